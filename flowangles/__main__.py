@@ -1,0 +1,3 @@
+from flowangles.cli import main
+
+raise SystemExit(main())

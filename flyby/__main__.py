@@ -1,0 +1,3 @@
+from flyby.cli import main
+
+raise SystemExit(main())
