@@ -8,7 +8,7 @@ from flyby import __version__
 from flyby.clikit import build_parser, run_cli
 
 COMMANDS = [
-    "flyby.commands.pressure",
+    "flyby.commands.atmosphere",
 ]
 
 

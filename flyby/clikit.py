@@ -24,7 +24,8 @@ def build_parser(prog: str, description: str, version: str,
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in command_modules:
         mod = importlib.import_module(name)
-        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.__doc__)
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
