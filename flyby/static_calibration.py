@@ -1,0 +1,128 @@
+"""Static pressure position error of both sources from the flyby passes (paper Fig. 5-6).
+
+Fits ``dp = c0 + c1 V + c2 V^2`` (V calibrated airspeed [m/s]) for the noseboom (`pst_nb`)
+and the basic system (`pst`), and ``dp / qc`` against Mach, by weighted least squares with
+covariance and outliers flagged; per flap setting when the passes span several; and the
+plain verdict per source.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flyby.flyby_passes import PassPoint
+from flyby.position_error import PolynomialFit, SourceVerdict, assess_source, fit_polynomial
+
+__all__ = ["StaticCalibration", "calibrate_static", "SOURCES"]
+
+SOURCES = {"noseboom": "dp_noseboom", "basic": "dp_basic"}
+
+
+@dataclass(frozen=True)
+class StaticCalibration:
+    """Fits and verdicts of both static sources; `points` are all passes, used or not."""
+
+    points: list[PassPoint]
+    fit_points: list[PassPoint]
+    speed_fits: dict[str, PolynomialFit]
+    mach_fits: dict[str, PolynomialFit]
+    verdicts: dict[str, SourceVerdict]
+    by_flaps: dict[float, dict[str, PolynomialFit]] = field(default_factory=dict)
+    level: float = 0.95
+
+    @property
+    def used_points(self) -> list[PassPoint]:
+        return [p for p in self.points if p.status == "ok"]
+
+    def to_json(self) -> dict:
+        """The contract's ``position_error.json`` content, plus the Mach form and verdicts."""
+        out: dict = {}
+        for src, fit in self.speed_fits.items():
+            out[src] = _fit_json(fit, "vcas", "m/s", "Pa", self.level)
+            out[src]["verdict"] = self.verdicts[src].text
+            out[src]["within_tolerance"] = self.verdicts[src].within_tolerance
+            out[src]["needs_correction"] = self.verdicts[src].needs_correction
+        for src, fit in self.mach_fits.items():
+            out[f"{src}_mach"] = _fit_json(fit, "mach", "-", "dp/qc", self.level)
+        if self.by_flaps:
+            out["by_flaps"] = {f"{flaps:g}": {src: _fit_json(f, "vcas", "m/s", "Pa", self.level)
+                                              for src, f in fits.items()}
+                               for flaps, fits in self.by_flaps.items()}
+        flagged: dict[int, list[str]] = {}
+        for src, fit in self.speed_fits.items():
+            for i in np.where(~fit.used)[0]:
+                flagged.setdefault(id(self.fit_points[i]), []).append(src)
+        out["points"] = []
+        for p in self.points:
+            d = _point_json(p)
+            d["outlier_in"] = flagged.get(id(p), [])
+            out["points"].append(d)
+        return out
+
+
+def _fit_json(fit: PolynomialFit, x: str, xunit: str, unit: str, level: float) -> dict:
+    return {"speed" if x == "vcas" else "x": x, "speed_unit" if x == "vcas" else "x_unit": xunit,
+            "unit": unit, "model": " + ".join(f"c{k}*{x}^{k}" if k else "c0"
+                                              for k in range(fit.degree + 1)),
+            "coefficients": fit.coefficients.tolist(), "std": fit.std.tolist(),
+            "covariance": fit.covariance.tolist(), "sigma": fit.sigma, "dof": fit.dof,
+            "level": level, "outliers": list(fit.outlier_reasons),
+            "significance_p": fit.significance()}
+
+
+def _point_json(p: PassPoint) -> dict:
+    d = {"file": p.files[0] if p.files else None, "files": p.files, "pass": p.name,
+         "time": p.time, "vcas": p.vcas, "mach": p.mach, "qc": p.qc, "height_m": p.height_m,
+         "height_std_m": p.height_std_m, "heights_by_camera": p.heights_by_camera,
+         "height_radio_m": p.height_radio_m, "p_ref": p.p_ref, "p_ref_std": p.p_ref_std,
+         "p_ref_radio": p.p_ref_radio, "pst": p.pst, "pst_nb": p.pst_nb, "ptot": p.ptot,
+         "oat": p.oat, "dp_noseboom": p.dp_noseboom, "dp_basic": p.dp_basic,
+         "flaps": p.flaps, "status": p.status}
+    return d
+
+
+def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float = 0.95,
+                     measurement_std_pa: float = 2.0,
+                     outlier_threshold: float | None = 3.5) -> StaticCalibration:
+    """Fit the position error of both sources from the usable passes.
+
+    Each point's weight comes from its reference-pressure uncertainty (the height's) and
+    `measurement_std_pa` of the transducers in quadrature; the covariance is scaled by the
+    scatter of the residuals. Points flagged as outliers keep their row in the output, with
+    the sources whose fit left them out (``outlier_in``) and the fits' reasons.
+    """
+    good = [p for p in points if p.status == "ok"]
+    if len(good) < degree + 2:
+        bad = [f"{p.name}: {p.status}" for p in points if p.status != "ok"]
+        raise ValueError(f"only {len(good)} flyby passes have a height and flight-log values;"
+                         f" a degree-{degree} fit needs {degree + 2}"
+                         + (" (unusable: " + "; ".join(bad) + ")" if bad else ""))
+    v = np.array([p.vcas for p in good])
+    mach = np.array([p.mach for p in good])
+    qc = np.array([p.qc for p in good])
+    sig = np.sqrt(np.array([p.p_ref_std for p in good]) ** 2 + measurement_std_pa**2)
+    speed_fits, mach_fits, verdicts = {}, {}, {}
+    pressure = float(np.mean([p.p_ref for p in good]))
+    temperature = float(np.mean([p.oat for p in good]))
+    for src, attr in SOURCES.items():
+        dp = np.array([getattr(p, attr) for p in good])
+        fit = fit_polynomial(v, dp, degree, sigma_y=sig, outlier_threshold=outlier_threshold)
+        speed_fits[src] = fit
+        mach_fits[src] = fit_polynomial(mach, dp / qc, degree, sigma_y=sig / qc,
+                                        outlier_threshold=outlier_threshold)
+        verdicts[src] = assess_source(fit, src, v, pressure, temperature, level=level)
+    by_flaps: dict[float, dict[str, PolynomialFit]] = {}
+    flap_values = sorted({p.flaps for p in good if p.flaps is not None})
+    if len(flap_values) > 1:
+        for fl in flap_values:
+            sel = [i for i, p in enumerate(good) if p.flaps == fl]
+            if len(sel) < degree + 2:
+                continue
+            by_flaps[fl] = {src: fit_polynomial(v[sel], np.array([getattr(good[i], attr)
+                                                                  for i in sel]), degree,
+                                                sigma_y=sig[sel], outlier_threshold=None)
+                            for src, attr in SOURCES.items()}
+    return StaticCalibration(points=points, fit_points=good, speed_fits=speed_fits,
+                             mach_fits=mach_fits, verdicts=verdicts, by_flaps=by_flaps, level=level)

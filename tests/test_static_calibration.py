@@ -1,0 +1,113 @@
+"""Static position error from synthetic flyby passes with a hidden quadratic error."""
+
+import numpy as np
+import pytest
+
+from flyby.airdata import impact_pressure_from_cas
+from flyby.atmosphere import height_to_pressure
+from flyby.flyby_passes import PhotoHeight, build_pass_points, group_passes, reduce_log
+from flyby.static_calibration import calibrate_static
+
+KT = 1852 / 3600
+ELEV, QNH, T0 = 83.0, 101200.0, 291.15
+# The paper's Table 1: flaps and KIAS of the 16 flybys.
+TABLE1 = [(14, 120), (14, 140), (14, 160), (14, 190), (5, 130), (5, 150), (5, 180), (5, 210),
+          (1, 140), (1, 170), (1, 200), (1, 240), (-6, 145), (-6, 170), (-6, 200), (-6, 240)]
+NB = np.array([15.0, -0.6, 0.011])     # hidden noseboom error dp(V) [Pa]
+BASIC = np.array([1.0, 0.0, 0.0001])   # small basic-system error [Pa]
+
+
+def dp(c, v):
+    return c[0] + c[1] * v + c[2] * v**2
+
+
+def synthetic_campaign(rng, height_std=0.3, noise_pa=2.0, rate=20.0):
+    photos, chunks = [], []
+    t = 100.0
+    for k, (flaps, kias) in enumerate(TABLE1):
+        v = kias * KT
+        h_true = 45.0 + rng.normal(0, 2.0)
+        tt = np.arange(t - 10, t + 10, 1 / rate)
+        p = height_to_pressure(ELEV + h_true, QNH, T0)
+        chunks.append(dict(t=tt, pst=p + dp(BASIC, v) + rng.normal(0, noise_pa, tt.size),
+                           pst_nb=p + dp(NB, v) + rng.normal(0, noise_pa, tt.size),
+                           ptot=p + impact_pressure_from_cas(v) + rng.normal(0, 1, tt.size),
+                           oat=np.full(tt.size, T0 - 0.0065 * (ELEV + h_true)),
+                           flaps=np.full(tt.size, float(flaps))))
+        for cam, dt in (("east", -0.4), ("west", 0.4)):
+            photos.append(PhotoHeight(f"pass{k:02d}_{cam}.png", cam, t + dt,
+                                      h_true + rng.normal(0, height_std), height_std))
+        t += 120.0
+    log = {name: np.concatenate([c[name] for c in chunks]) for name in chunks[0]}
+    return photos, log
+
+
+def test_fit_recovers_hidden_errors():
+    rng = np.random.default_rng(11)
+    photos, log = synthetic_campaign(rng)
+    points = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0)
+    assert len(points) == 16 and all(p.status == "ok" for p in points)
+    cal = calibrate_static(points)
+    v = np.linspace(120, 240, 40) * KT
+    assert np.max(np.abs(cal.speed_fits["noseboom"].predict(v) - dp(NB, v))) < 5.0
+    assert np.max(np.abs(cal.speed_fits["basic"].predict(v) - dp(BASIC, v))) < 3.0
+    assert cal.verdicts["noseboom"].needs_correction
+    assert not cal.verdicts["basic"].needs_correction
+    assert cal.verdicts["basic"].within_tolerance
+    assert set(cal.by_flaps) == {14.0, 5.0, 1.0, -6.0}
+    js = cal.to_json()
+    assert js["noseboom"]["speed"] == "vcas" and js["noseboom"]["unit"] == "Pa"
+    assert len(js["noseboom"]["coefficients"]) == 3
+    assert np.array(js["noseboom"]["covariance"]).shape == (3, 3)
+    assert {"file", "time", "vcas", "p_ref", "dp_noseboom", "dp_basic"} <= set(js["points"][0])
+    assert "noseboom_mach" in js
+
+
+def test_bands_cover_truth_over_seeds():
+    hits, n = 0, 0
+    v = np.array([130, 180, 230]) * KT
+    for seed in range(40):
+        photos, log = synthetic_campaign(np.random.default_rng(100 + seed), rate=5.0)
+        cal = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH,
+                                                 t0=T0), outlier_threshold=None)
+        lo, hi = cal.speed_fits["noseboom"].confidence_band(v)
+        hits += np.sum((lo <= dp(NB, v)) & (dp(NB, v) <= hi))
+        n += v.size
+    # 95 % band; 120 trials (binomial std 2 %); the full proof over many seeds is the benchmark.
+    assert 0.88 <= hits / n <= 1.0
+
+
+def test_pass_outside_log_and_missing_heights_are_flagged():
+    rng = np.random.default_rng(12)
+    photos, log = synthetic_campaign(rng)
+    photos.append(PhotoHeight("late.png", "east", log["t"][-1] + 500.0, 45.0, 0.3))
+    photos[0] = PhotoHeight(photos[0].file, "east", photos[0].time, np.nan, np.nan,
+                            "aircraft not found")
+    photos[1] = PhotoHeight(photos[1].file, "west", photos[1].time, np.nan, np.nan,
+                            "too few lights (2)")
+    points = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0)
+    assert "outside the flight log" in points[-1].status
+    assert points[0].status.startswith("no height from any photo")
+    assert "aircraft not found" in points[0].status
+    cal = calibrate_static(points)
+    assert len(cal.fit_points) == 15
+
+
+def test_too_few_passes_is_an_error():
+    rng = np.random.default_rng(13)
+    photos, log = synthetic_campaign(rng)
+    points = build_pass_points(photos[:6], log, runway_elevation=ELEV, qnh=QNH, t0=T0)
+    with pytest.raises(ValueError, match="only 3 flyby passes"):
+        calibrate_static(points)
+
+
+def test_grouping_and_reduction():
+    np.testing.assert_array_equal(group_passes([5.0, 0.0, 1.0, 30.0, 31.0]), [0, 0, 0, 1, 1])
+    t = np.linspace(0, 10, 101)
+    assert reduce_log(t, 2 * t, 2.0, 4.0) == pytest.approx(6.0)
+    assert reduce_log(t, 2 * t, 2.0, 4.0, "interp") == pytest.approx(6.0)
+    assert np.isnan(reduce_log(t, t, 9.0, 11.0))
+    with pytest.raises(ValueError, match="method must be"):
+        reduce_log(t, t, 2.0, 4.0, "median")
+    with pytest.raises(ValueError, match="window must be"):
+        build_pass_points([], {"t": t}, runway_elevation=0, qnh=QNH, t0=T0, window=-1)
