@@ -111,3 +111,23 @@ def test_grouping_and_reduction():
         reduce_log(t, t, 2.0, 4.0, "median")
     with pytest.raises(ValueError, match="window must be"):
         build_pass_points([], {"t": t}, runway_elevation=0, qnh=QNH, t0=T0, window=-1)
+
+
+def test_figures_draw(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from flyby import plotting
+
+    rng = np.random.default_rng(14)
+    photos, log = synthetic_campaign(rng)
+    cal = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    assert len(plotting.plot_heights_by_source(cal, axes[0])) >= 3
+    assert len(plotting.plot_static_pressures(cal, axes[1])) == 3
+    assert len(plotting.plot_position_error(cal, "noseboom", axes[2])) >= 4
+    fig.savefig(tmp_path / "f.png")
+    plt.close(fig)
+    assert (tmp_path / "f.png").stat().st_size > 10000

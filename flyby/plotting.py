@@ -1,0 +1,97 @@
+"""Figures of the tower flyby evaluation (paper Fig. 4-6). Matplotlib lives only here.
+
+Each ``plot_*(result, ax=None)`` draws on `ax` (a new figure when None) and returns the
+artists it made.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["plot_heights_by_source", "plot_static_pressures", "plot_position_error"]
+
+KT = 1852.0 / 3600.0
+
+
+def _axes(ax):
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(7, 4.2), layout="constrained")
+    return ax
+
+
+def plot_heights_by_source(cal, ax=None):
+    """Height of the reference point above the runway per pass, by source (Fig. 4)."""
+    ax = _axes(ax)
+    pts = cal.points
+    idx = np.arange(1, len(pts) + 1)
+    artists = []
+    cameras = sorted({c for p in pts for c in p.heights_by_camera})
+    markers = "os^vD"
+    for j, cam in enumerate(cameras):
+        h = [p.heights_by_camera.get(cam, np.nan) for p in pts]
+        artists += ax.plot(idx, h, markers[j % 5], mfc="none", label=f"camera {cam}")
+    fused = np.array([p.height_m for p in pts])
+    err = np.array([p.height_std_m for p in pts])
+    artists.append(ax.errorbar(idx, fused, yerr=1.96 * err, fmt="k.", capsize=3,
+                               label="fused (95 %)"))
+    radio = np.array([p.height_radio_m for p in pts])
+    if np.any(np.isfinite(radio)):
+        artists += ax.plot(idx, radio, "x", color="tab:red", label="radio altimeter")
+    ax.set_xlabel("flyby pass")
+    ax.set_ylabel("height above runway [m]")
+    ax.set_xticks(idx)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Height of the reference point by source")
+    return artists
+
+
+def plot_static_pressures(cal, ax=None):
+    """Static pressure per pass: reference (photos, radio) and both sources (Fig. 5)."""
+    ax = _axes(ax)
+    pts = [p for p in cal.points if p.status == "ok"]
+    v = np.array([p.vcas for p in pts]) / KT
+    order = np.argsort(v)
+    art = []
+    for attr, style, label in (("p_ref", "ko", "reference (photographs, Eq. 1)"),
+                               ("p_ref_radio", "rx", "reference (radio altimeter)"),
+                               ("pst", "bs", "basic system pst"),
+                               ("pst_nb", "g^", "noseboom pst_nb")):
+        y = np.array([getattr(p, attr) for p in pts]) / 100.0
+        if np.any(np.isfinite(y)):
+            art += ax.plot(v[order], y[order], style, mfc="none", label=label)
+    ax.set_xlabel("calibrated airspeed [kt]")
+    ax.set_ylabel("static pressure [hPa]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Static pressures during the tower flybys")
+    return art
+
+
+def plot_position_error(cal, source: str = "noseboom", ax=None):
+    """Position error dp against calibrated airspeed with its fit and bands (Fig. 6)."""
+    ax = _axes(ax)
+    fit = cal.speed_fits[source]
+    v = fit.x / KT
+    vv = np.linspace(fit.x.min(), fit.x.max(), 100)
+    lo, hi = fit.confidence_band(vv, cal.level)
+    plo, phi = fit.prediction_band(vv, cal.level)
+    pct = f"{100 * cal.level:.0f} %"
+    art = [ax.fill_between(vv / KT, plo, phi, color="tab:blue", alpha=0.12,
+                           label=f"prediction band {pct}"),
+           ax.fill_between(vv / KT, lo, hi, color="tab:blue", alpha=0.3,
+                           label=f"confidence band {pct}")]
+    art += ax.plot(vv / KT, fit.predict(vv), "b-", label="fit " + " ".join(
+        f"{c:+.3g}·V^{k}" if k else f"{c:.3g}" for k, c in enumerate(fit.coefficients)))
+    art += ax.plot(v[fit.used], fit.y[fit.used], "ko", label="flyby passes")
+    if np.any(~fit.used):
+        art += ax.plot(v[~fit.used], fit.y[~fit.used], "rx", ms=9, label="outliers")
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_xlabel("calibrated airspeed [kt]  (fit in m/s)")
+    ax.set_ylabel("dp = p_measured - p_ref [Pa]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"Position error of the {source} static source")
+    return art
