@@ -3,43 +3,20 @@
 import numpy as np
 import pytest
 
-from flyby.airdata import impact_pressure_from_cas
-from flyby.atmosphere import height_to_pressure
 from flyby.flyby_passes import PhotoHeight, build_pass_points, group_passes, reduce_log
 from flyby.static_calibration import calibrate_static
+from flyby.synthetic_passes import quadratic as dp
+from flyby.synthetic_passes import synthetic_flyby_passes
 
 KT = 1852 / 3600
 ELEV, QNH, T0 = 83.0, 101200.0, 291.15
-# The paper's Table 1: flaps and KIAS of the 16 flybys.
-TABLE1 = [(14, 120), (14, 140), (14, 160), (14, 190), (5, 130), (5, 150), (5, 180), (5, 210),
-          (1, 140), (1, 170), (1, 200), (1, 240), (-6, 145), (-6, 170), (-6, 200), (-6, 240)]
 NB = np.array([15.0, -0.6, 0.011])     # hidden noseboom error dp(V) [Pa]
 BASIC = np.array([1.0, 0.0, 0.0001])   # small basic-system error [Pa]
 
 
-def dp(c, v):
-    return c[0] + c[1] * v + c[2] * v**2
-
-
-def synthetic_campaign(rng, height_std=0.3, noise_pa=2.0, rate=20.0):
-    photos, chunks = [], []
-    t = 100.0
-    for k, (flaps, kias) in enumerate(TABLE1):
-        v = kias * KT
-        h_true = 45.0 + rng.normal(0, 2.0)
-        tt = np.arange(t - 10, t + 10, 1 / rate)
-        p = height_to_pressure(ELEV + h_true, QNH, T0)
-        chunks.append(dict(t=tt, pst=p + dp(BASIC, v) + rng.normal(0, noise_pa, tt.size),
-                           pst_nb=p + dp(NB, v) + rng.normal(0, noise_pa, tt.size),
-                           ptot=p + impact_pressure_from_cas(v) + rng.normal(0, 1, tt.size),
-                           oat=np.full(tt.size, T0 - 0.0065 * (ELEV + h_true)),
-                           flaps=np.full(tt.size, float(flaps))))
-        for cam, dt in (("east", -0.4), ("west", 0.4)):
-            photos.append(PhotoHeight(f"pass{k:02d}_{cam}.png", cam, t + dt,
-                                      h_true + rng.normal(0, height_std), height_std))
-        t += 120.0
-    log = {name: np.concatenate([c[name] for c in chunks]) for name in chunks[0]}
-    return photos, log
+def synthetic_campaign(rng, rate=20.0):
+    return synthetic_flyby_passes(rng, noseboom=NB, basic=BASIC, runway_elevation=ELEV,
+                                  qnh=QNH, t0=T0, rate=rate)
 
 
 def test_fit_recovers_hidden_errors():
