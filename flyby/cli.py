@@ -9,6 +9,7 @@ from flyby.clikit import build_parser, run_cli
 
 COMMANDS = [
     "flyby.commands.atmosphere",
+    "flyby.commands.static",
 ]
 
 

@@ -129,6 +129,8 @@ def build_pass_points(photos: list[PhotoHeight], log: dict[str, np.ndarray], *,
         raise ValueError(f"window must be >= 0 s, got {window}")
     labels = group_passes([p.time for p in photos], max_gap)
     points = []
+    t_log = np.asarray(log["t"], dtype=float)
+    step = float(np.median(np.diff(t_log))) if t_log.size > 1 else np.inf
     for k in range(labels.max() + 1 if labels.size else 0):
         members = [p for p, lab in zip(photos, labels, strict=True) if lab == k]
         times = np.array([p.time for p in members])
@@ -147,10 +149,13 @@ def build_pass_points(photos: list[PhotoHeight], log: dict[str, np.ndarray], *,
             pt.heights_by_camera[cam] = float(np.mean([p.height_m for p in ps]))
         if radio_height is not None:
             pt.height_radio_m = float(radio_height(t_start, t_end))
-        t_log = log["t"]
         if t_start < t_log[0] or t_end > t_log[-1]:
             pt.status = (f"pass time {t_start:.1f}-{t_end:.1f} s is outside the flight log "
                          f"({t_log[0]:.1f}-{t_log[-1]:.1f} s)")
+            continue
+        inside = t_log[(t_log >= t_start - step) & (t_log <= t_end + step)]
+        if inside.size < 2 or np.max(np.diff(inside)) > 5 * step:
+            pt.status = f"the flight log has a gap during the pass ({t_start:.1f}-{t_end:.1f} s)"
             continue
         for name in ("pst", "pst_nb", "ptot", "oat"):
             setattr(pt, name, reduce_log(t_log, log[name], t_start, t_end, method))

@@ -30,11 +30,12 @@ def quadratic(c, v):
 def synthetic_flyby_passes(rng: np.random.Generator, *, noseboom=(15.0, -0.6, 0.011),
                            basic=(1.0, 0.0, 1e-4), runway_elevation=83.0, qnh=101200.0,
                            t0=291.15, height_std=0.3, noise_pa=2.0, rate=20.0,
-                           cameras=("east", "west")):
+                           cameras=("east", "west"), photos_per_camera=3):
     """Photo heights and a flight log of the 16 passes of Table 1.
 
-    Returns ``(photos, log)``: a list of :class:`PhotoHeight` (one per camera and pass,
-    true height plus Gaussian noise of `height_std` [m]) and a dict of flight-log channels
+    Returns ``(photos, log)``: a list of :class:`PhotoHeight` (`photos_per_camera` per
+    camera and pass, 0.25 s apart, as a burst; true height plus Gaussian noise of
+    `height_std` [m]) and a dict of flight-log channels
     ``t, pst, pst_nb, ptot, oat, flaps`` in which ``pst_nb`` and ``pst`` carry the errors
     ``quadratic(noseboom, V)`` and ``quadratic(basic, V)`` [Pa], V the CAS [m/s].
     """
@@ -53,9 +54,10 @@ def synthetic_flyby_passes(rng: np.random.Generator, *, noseboom=(15.0, -0.6, 0.
             oat=np.full(n, t0 - 0.0065 * (runway_elevation + h_true)),
             flaps=np.full(n, float(flaps))))
         for j, cam in enumerate(cameras):
-            dt = 0.8 * (j - (len(cameras) - 1) / 2)
-            photos.append(PhotoHeight(f"pass{k + 1:02d}_{cam}.png", cam, t + dt,
-                                      h_true + rng.normal(0, height_std), height_std))
+            for i in range(photos_per_camera):
+                dt = 0.1 * j + 0.25 * (i - (photos_per_camera - 1) / 2)
+                photos.append(PhotoHeight(f"pass{k + 1:02d}_{cam}_{i + 1}.png", cam, t + dt,
+                                          h_true + rng.normal(0, height_std), height_std))
         t += 120.0
     log = {name: np.concatenate([c[name] for c in chunks]) for name in chunks[0]}
     return photos, log

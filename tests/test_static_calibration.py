@@ -58,10 +58,9 @@ def test_pass_outside_log_and_missing_heights_are_flagged():
     rng = np.random.default_rng(12)
     photos, log = synthetic_campaign(rng)
     photos.append(PhotoHeight("late.png", "east", log["t"][-1] + 500.0, 45.0, 0.3))
-    photos[0] = PhotoHeight(photos[0].file, "east", photos[0].time, np.nan, np.nan,
-                            "aircraft not found")
-    photos[1] = PhotoHeight(photos[1].file, "west", photos[1].time, np.nan, np.nan,
-                            "too few lights (2)")
+    for i in range(6):  # the three photos of each camera of pass 1
+        photos[i] = PhotoHeight(photos[i].file, photos[i].camera, photos[i].time, np.nan,
+                                np.nan, "aircraft not found" if i < 3 else "too few lights (2)")
     points = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0)
     assert "outside the flight log" in points[-1].status
     assert points[0].status.startswith("no height from any photo")
@@ -73,7 +72,7 @@ def test_pass_outside_log_and_missing_heights_are_flagged():
 def test_too_few_passes_is_an_error():
     rng = np.random.default_rng(13)
     photos, log = synthetic_campaign(rng)
-    points = build_pass_points(photos[:6], log, runway_elevation=ELEV, qnh=QNH, t0=T0)
+    points = build_pass_points(photos[:18], log, runway_elevation=ELEV, qnh=QNH, t0=T0)
     with pytest.raises(ValueError, match="only 3 flyby passes"):
         calibrate_static(points)
 
