@@ -23,7 +23,6 @@ array([101325.])
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -285,9 +284,11 @@ def check_quantity(unit: str, quantity: str, channel: str | None = None,
         fits = [u.name for u in UNITS.values() if u.quantity == quantity]
         head = f"{where}: " if where else ""
         what = f"channel {channel!r}" if channel else "the value"
-        raise ValueError(f"{head}{what} holds a {quantity.replace('_', ' ')} but its unit "
-                         f"{unit!r} is a {got.replace('_', ' ')} unit; use one of: "
-                         f"{', '.join(fits)}")
+        def a(q: str) -> str:
+            return ("an " if q[0] in "aeiou" else "a ") + q.replace("_", " ")
+
+        raise ValueError(f"{head}{what} holds {a(quantity)} but its unit {unit!r} is "
+                         f"{a(got)} unit; use one of: {', '.join(fits)}")
     return name
 
 
