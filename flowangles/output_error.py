@@ -1,0 +1,519 @@
+"""Maximum-likelihood output error method (paper Eq. 6-10), generic over the model.
+
+The model is a callable ``model(theta) -> (y, jac)``: ``y`` the outputs at the samples,
+shape (N, m), and ``jac`` their sensitivities ``dy/dtheta``, either dense (N, m, p), a
+:class:`BlockJacobian` (shared parameters over all samples plus local parameters per segment,
+as the initial conditions of each maneuver), or ``None`` (then central finite differences).
+
+Algorithm (Jategaonkar's ESTIMA practice):
+
+- Cost (Eq. 10) ``J = 1/2 sum_k r_k^T R^-1 r_k + 1/2 sum_j N_j ln R_jj`` over the valid samples
+  (NaN in ``z`` = not recorded); diagonal ``R`` estimated by relaxation: ``R_jj`` = mean square
+  residual of channel j, updated after every accepted step (or held fixed if given).
+- Gauss-Newton steps with ``R`` held; bounded-variable Gauss-Newton (Jategaonkar 2000): a
+  parameter on a bound whose gradient points outward is held there for the step, released as
+  soon as its gradient points inward; a step that would cross a bound stops at it.
+- Step halving: a step that raises the cost (or makes it non-finite) is halved, up to
+  ``max_halvings`` times.
+- Stopping rules: converged when the relative change of the cost is below ``ftol`` on
+  ``n_consecutive`` successive iterations, or when every step is below ``xtol`` Cramer-Rao
+  standard deviations; not converged (``success=False``) after ``max_iter`` iterations, when
+  the cost cannot be reduced although the predicted decrease is not negligible, or when the
+  information matrix is singular (an unidentifiable parameter, named in the message).
+- Cramer-Rao bounds ``std_cr`` from the inverse information matrix ``M = sum S^T R^-1 S``,
+  solved by the Schur complement over the local blocks; ``std`` corrected for coloured
+  residuals by Morelli & Klein (1997): ``Cov = M^-1 [sum_i sum_j S_i^T R^-1 Rvv(i-j) R^-1 S_j]
+  M^-1`` with the residual auto- and cross-correlations ``Rvv`` of each segment at all lags,
+  evaluated by FFT.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import fft as _fft
+
+__all__ = ["BlockJacobian", "OutputErrorResult", "estimate_output_error", "theil_u"]
+
+_RHO_FLAG = 0.9
+
+
+@dataclass(frozen=True)
+class BlockJacobian:
+    """Sensitivities of a model with shared and per-segment (local) parameters.
+
+    The parameter vector is ``[shared (n_s), local of segment 0 (n_0), local of segment 1, ...]``.
+
+    Attributes
+    ----------
+    shared : ndarray, shape (N, m, n_s)
+        ``dy/dtheta`` of the shared parameters at every sample.
+    local : tuple of ndarray, each (stop_l - start_l, m, n_l)
+        ``dy/dtheta`` of segment l's local parameters on its own rows (zero elsewhere).
+    segments : tuple of (int, int)
+        Row range ``[start, stop)`` of each segment; together they cover the rows in order.
+    """
+
+    shared: np.ndarray
+    local: tuple
+    segments: tuple
+
+
+@dataclass(frozen=True)
+class OutputErrorResult:
+    """Result of :func:`estimate_output_error`.
+
+    Attributes
+    ----------
+    params : ndarray (p,)
+        Estimates (fixed parameters keep their start value).
+    names : tuple of str
+    std : ndarray (p,)
+        Standard deviations corrected for coloured residuals (Morelli & Klein); NaN for
+        fixed parameters; equal to ``std_cr`` when ``colored=False``.
+    std_cr : ndarray (p,)
+        Cramer-Rao bounds ``sqrt(diag(M^-1))``.
+    covariance, correlation : ndarray (p, p)
+        Corrected covariance and its correlation matrix (NaN rows for fixed parameters).
+    high_correlations : tuple of (str, str, float)
+        Pairs of free parameters with ``|rho| > 0.9``.
+    free, at_bound : ndarray of bool (p,)
+        Estimated parameters; those held on a bound at the end.
+    outputs, residuals : ndarray (N, m)
+        Model outputs and ``z - y`` (NaN where not recorded).
+    R : ndarray (m,)
+        Residual variances (diagonal of R).
+    rms, theil : ndarray (m,)
+        Residual RMS and Theil's inequality coefficient per channel.
+    cost : float
+        Final cost, Eq. 10.
+    iterations : int
+    success : bool
+    message : str
+    history : tuple of dict
+        Per iteration: ``cost``, ``halvings``, ``max_step_std`` (largest step in CR stds).
+    """
+
+    params: np.ndarray
+    names: tuple
+    std: np.ndarray
+    std_cr: np.ndarray
+    covariance: np.ndarray
+    correlation: np.ndarray
+    high_correlations: tuple
+    free: np.ndarray
+    at_bound: np.ndarray
+    outputs: np.ndarray
+    residuals: np.ndarray
+    R: np.ndarray
+    rms: np.ndarray
+    theil: np.ndarray
+    cost: float
+    iterations: int
+    success: bool
+    message: str
+    history: tuple
+
+
+def theil_u(z: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Theil's inequality coefficient per column, ignoring NaN in ``z``: 0 perfect, 1 no skill.
+
+    ``U = rms(z - y) / (rms(z) + rms(y))``.
+    """
+    ok = np.isfinite(z)
+    n = np.maximum(ok.sum(axis=0), 1)
+    zz, yy = np.where(ok, z, 0.0), np.where(ok, y, 0.0)
+    num = np.sqrt(((zz - yy) ** 2).sum(axis=0) / n)
+    den = np.sqrt((zz**2).sum(axis=0) / n) + np.sqrt((yy**2).sum(axis=0) / n)
+    return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+
+
+# ----------------------------------------------------------------------------- normal equations
+class _Normal:
+    """Information matrix and gradient in shared/local block form."""
+
+    def __init__(self, jac, w: np.ndarray, r: np.ndarray, p: int) -> None:
+        wr = w * r
+        if isinstance(jac, BlockJacobian):
+            s = jac.shared
+            self.ns = s.shape[2]
+            sw = s * w[..., None]
+            self.mss = np.tensordot(sw, s, axes=([0, 1], [0, 1]))
+            self.gs = np.tensordot(s, wr, axes=([0, 1], [0, 1]))
+            self.msl, self.mll, self.gl = [], [], []
+            for (a, b), sl in zip(jac.segments, jac.local, strict=True):
+                slw = sl * w[a:b, :, None]
+                self.msl.append(np.tensordot(sw[a:b], sl, axes=([0, 1], [0, 1])))
+                self.mll.append(np.tensordot(slw, sl, axes=([0, 1], [0, 1])))
+                self.gl.append(np.tensordot(sl, wr[a:b], axes=([0, 1], [0, 1])))
+        else:
+            self.ns = p
+            self.mss = np.tensordot(jac * w[..., None], jac, axes=([0, 1], [0, 1]))
+            self.gs = np.tensordot(jac, wr, axes=([0, 1], [0, 1]))
+            self.msl, self.mll, self.gl = [], [], []
+        self.offsets = np.cumsum([self.ns] + [m.shape[0] for m in self.mll])
+
+    def gradient(self) -> np.ndarray:
+        """``S^T R^-1 r`` (= -dJ/dtheta)."""
+        return np.concatenate([self.gs, *self.gl]) if self.gl else self.gs.copy()
+
+    def dense(self) -> np.ndarray:
+        p = self.offsets[-1]
+        m = np.zeros((p, p))
+        m[: self.ns, : self.ns] = self.mss
+        for seg, (msl, mll) in enumerate(zip(self.msl, self.mll, strict=True)):
+            a, b = self.offsets[seg], self.offsets[seg + 1]
+            m[: self.ns, a:b] = msl
+            m[a:b, : self.ns] = msl.T
+            m[a:b, a:b] = mll
+        return m
+
+    def _blocks(self, free: np.ndarray):
+        fs = free[: self.ns]
+        out = []
+        for seg in range(len(self.mll)):
+            fl = free[self.offsets[seg] : self.offsets[seg + 1]]
+            out.append(fl)
+        return fs, out
+
+    def solve(self, free: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """Solve ``M x = rhs`` on the free parameters by the Schur complement (x = 0 elsewhere)."""
+        fs, fls = self._blocks(free)
+        a = self.mss[np.ix_(fs, fs)].copy()
+        b = rhs[: self.ns][fs].copy()
+        keep = []
+        for seg, fl in enumerate(fls):
+            o = self.offsets[seg]
+            ml = self.mll[seg][np.ix_(fl, fl)]
+            cl = self.msl[seg][np.ix_(fs, fl)]
+            rl = rhs[o : self.offsets[seg + 1]][fl]
+            bl = np.linalg.solve(ml, np.column_stack([cl.T, rl])) if fl.any() else None
+            if bl is not None:
+                a -= cl @ bl[:, :-1]
+                b -= cl @ bl[:, -1]
+            keep.append((ml, cl, rl))
+        x = np.zeros_like(rhs)
+        xs = np.linalg.solve(a, b) if fs.any() else np.zeros(0)
+        x[: self.ns][fs] = xs
+        for seg, fl in enumerate(fls):
+            if fl.any():
+                ml, cl, rl = keep[seg]
+                o = self.offsets[seg]
+                x[o : self.offsets[seg + 1]][fl] = np.linalg.solve(ml, rl - cl.T @ xs)
+        return x
+
+
+def _lag_windows(rho: np.ndarray, n: int) -> np.ndarray:
+    """Bartlett lag window of the segment, its length from the channels' correlation times.
+
+    ``rho`` (L, m, m) holds circular-lag correlations; the window spans twice the latest lag
+    at which a channel's autocorrelation first crosses zero (at least 2, at most n/2). One
+    window for all channel pairs keeps the tapered correlation sequence positive semidefinite
+    (the Bartlett window's transform, the Fejer kernel, is non-negative).
+    """
+    length, m = rho.shape[0], rho.shape[1]
+    auto = np.stack([rho[: n, a, a] for a in range(m)], axis=1)  # (n, m), lags 0..n-1
+    with np.errstate(invalid="ignore", divide="ignore"):
+        neg = auto <= 0.0
+    first = np.where(neg.any(axis=0), neg.argmax(axis=0), n)
+    span = float(np.clip(2 * first.max(), 2, max(2, n // 2)))
+    lag = np.arange(length)
+    lag = np.minimum(lag, length - lag)  # circular |k|
+    return np.clip(1.0 - lag / (span + 1.0), 0.0, None)[:, None, None]
+
+
+def _morelli_klein_middle(jac, w, r, segments, p, free) -> np.ndarray:
+    """``sum_i sum_j S_i^T R^-1 E[v_i v_j^T] R^-1 S_j`` per segment, by FFT.
+
+    ``E[v_i v_j^T]`` comes from the residual auto- and cross-correlations of the segment,
+    tapered by a Bartlett lag window (:func:`_lag_windows`); without a window the sum over all
+    lags of the sample correlations collapses for slowly varying sensitivities (a residual
+    orthogonal to a constant has a zero periodogram at zero frequency).
+    """
+    mid = np.zeros((p, p))
+    block = isinstance(jac, BlockJacobian)
+    ns = jac.shared.shape[2] if block else p
+    offset = ns
+    for seg, (a, b) in enumerate(segments):
+        n = b - a
+        if block:
+            loc = jac.local[seg]
+            cols = np.concatenate([np.arange(ns), offset + np.arange(loc.shape[2])])
+            s = np.concatenate([jac.shared[a:b], loc], axis=2)
+            offset += loc.shape[2]
+        else:
+            cols = np.arange(p)
+            s = jac[a:b]
+        sel = free[cols]
+        cols, s = cols[sel], s[:, :, sel]
+        if cols.size == 0:
+            continue
+        length = _fft.next_fast_len(2 * n - 1, real=True)
+        v_hat = _fft.rfft(r[a:b], length, axis=0)  # (F, m)
+        # rho[k, a, b] = 1/n sum_i v_a(i) v_b(i + k), circular lags
+        rho = _fft.irfft(np.conj(v_hat)[:, :, None] * v_hat[:, None, :], length, axis=0) / n
+        spec = _fft.rfft(rho * _lag_windows(rho, n), axis=0)  # (F, m, m)
+        a_hat = _fft.rfft(s * w[a:b, :, None], length, axis=0)  # (F, m, q)
+        c = np.full(a_hat.shape[0], 2.0)
+        c[0] = 1.0
+        if length % 2 == 0:
+            c[-1] = 1.0
+        pa = np.einsum("fab,fbq->faq", spec, np.conj(a_hat))
+        blk = np.real(np.einsum("f,fap,faq->pq", c, a_hat, pa)) / length
+        mid[np.ix_(cols, cols)] += 0.5 * (blk + blk.T)
+    return mid
+
+
+# ----------------------------------------------------------------------------- validation
+def _validate(z, theta0, names, free, bounds, R, max_iter):
+    z = np.asarray(z, dtype=float)
+    if z.ndim != 2 or z.shape[0] < 2:
+        raise ValueError(f"z must be a 2-D array (samples, outputs), got shape {z.shape}")
+    theta0 = np.asarray(theta0, dtype=float)
+    if theta0.ndim != 1 or theta0.size == 0 or not np.all(np.isfinite(theta0)):
+        raise ValueError(f"theta0 must be a non-empty 1-D finite array, got {theta0!r}")
+    p = theta0.size
+    names = tuple(f"theta[{i}]" for i in range(p)) if names is None else tuple(names)
+    if len(names) != p:
+        raise ValueError(f"names must have {p} entries (one per parameter), got {len(names)}")
+    free = np.ones(p, bool) if free is None else np.asarray(free)
+    if free.shape != (p,) or free.dtype != bool:
+        raise ValueError(f"free must be a boolean array of shape ({p},), got {free!r}")
+    if not free.any():
+        raise ValueError("free must mark at least one parameter to estimate, got none")
+    if bounds is None:
+        lo, hi = np.full(p, -np.inf), np.full(p, np.inf)
+    else:
+        lo, hi = (np.asarray(b, dtype=float) for b in bounds)
+        if lo.shape != (p,) or hi.shape != (p,) or np.any(lo > hi):
+            raise ValueError(f"bounds must be (lower, upper) arrays of shape ({p},) with "
+                             f"lower <= upper, got {bounds!r}")
+        bad = (theta0 < lo) | (theta0 > hi)
+        if bad.any():
+            raise ValueError(f"theta0 outside bounds for {[names[i] for i in np.flatnonzero(bad)]}")
+    if R is not None:
+        R = np.asarray(R, dtype=float)
+        if R.shape != (z.shape[1],) or np.any(~(R > 0)):
+            raise ValueError(f"R must be positive variances of shape ({z.shape[1]},), got {R!r}")
+    if int(max_iter) < 1:
+        raise ValueError(f"max_iter must be >= 1, got {max_iter!r}")
+    return z, theta0, names, free, lo, hi, R
+
+
+def _fd_jacobian(model, theta, y0, free):
+    jac = np.zeros(y0.shape + (theta.size,))
+    for i in np.flatnonzero(free):
+        h = 1e-6 * max(abs(theta[i]), 1.0)
+        tp, tm = theta.copy(), theta.copy()
+        tp[i] += h
+        tm[i] -= h
+        jac[:, :, i] = (model(tp)[0] - model(tm)[0]) / (2 * h)
+    return jac
+
+
+# ----------------------------------------------------------------------------- estimator
+def estimate_output_error(
+    model: Callable,
+    z: np.ndarray,
+    theta0: np.ndarray,
+    *,
+    names: Sequence[str] | None = None,
+    free: np.ndarray | None = None,
+    bounds: tuple | None = None,
+    R: np.ndarray | None = None,
+    segments: Sequence[tuple[int, int]] | None = None,
+    colored: bool = True,
+    max_iter: int = 50,
+    ftol: float = 1e-6,
+    xtol: float = 1e-3,
+    n_consecutive: int = 2,
+    max_halvings: int = 10,
+) -> OutputErrorResult:
+    """Estimate parameters by the maximum-likelihood output error method.
+
+    Parameters
+    ----------
+    model : callable
+        ``model(theta) -> (y, jac)`` with ``y`` (N, m) and ``jac`` dense (N, m, p), a
+        :class:`BlockJacobian`, or None (central finite differences, dense).
+    z : ndarray, shape (N, m)
+        Measured outputs; NaN where a channel is not recorded.
+    theta0 : ndarray, shape (p,)
+        Start values.
+    names : sequence of str, optional
+        Parameter names for messages and the result.
+    free : ndarray of bool, shape (p,), optional
+        Parameters to estimate (default all); the others stay at their start value.
+    bounds : (lower, upper), optional
+        Arrays of shape (p,), ``-inf``/``inf`` for none: bounded-variable Gauss-Newton.
+    R : ndarray, shape (m,), optional
+        Fixed residual variances; default: estimated by relaxation.
+    segments : sequence of (start, stop), optional
+        Independent time segments for the residual correlations (taken from a
+        :class:`BlockJacobian` when given; default one segment).
+    colored : bool
+        Correct the standard deviations for coloured residuals (Morelli & Klein).
+    max_iter, ftol, xtol, n_consecutive, max_halvings
+        Stopping rules, see the module docstring.
+
+    Returns
+    -------
+    OutputErrorResult
+    """
+    z, theta, names, free, lo, hi, r_fixed = _validate(z, theta0, names, free, bounds, R, max_iter)
+    valid = np.isfinite(z)
+    n_ch = valid.sum(axis=0)
+    if np.any(n_ch == 0):
+        raise ValueError(f"z has no valid sample in output column(s) {np.flatnonzero(n_ch == 0)}")
+    zf = np.where(valid, z, 0.0)
+    p = theta.size
+    r_floor = 1e-24 + (1e-9 * np.sqrt((zf**2).sum(axis=0) / n_ch)) ** 2
+
+    def evaluate(th):
+        out = model(th)
+        y, jac = out
+        y = np.asarray(y, dtype=float)
+        if y.shape != z.shape:
+            raise ValueError(f"model returned outputs of shape {y.shape}, expected {z.shape}")
+        if jac is None:
+            jac = _fd_jacobian(model, th, y, free)
+        return y, jac, np.where(valid, z - y, 0.0)
+
+    def relax(res):
+        return np.maximum((res**2).sum(axis=0) / n_ch, r_floor) if r_fixed is None else r_fixed
+
+    def cost(res, rr):
+        return float(0.5 * np.sum((res**2).sum(axis=0) / rr) + 0.5 * np.sum(n_ch * np.log(rr)))
+
+    history: list[dict] = []
+    y, jac, res = evaluate(theta)
+    if not np.all(np.isfinite(res)):
+        return _finish(theta, names, free, lo, hi, y, jac, res, z, valid, relax(res), np.inf, 0,
+                       False, "model outputs are not finite at the start values", history,
+                       segments, colored)
+    rr = relax(res)
+    j_cur = cost(res, rr)
+    small = 0
+    success, message = False, f"maximum number of iterations ({max_iter}) reached"
+    it = 0
+    for it in range(1, int(max_iter) + 1):
+        w = valid / rr
+        ne = _Normal(jac, w, res, p)
+        g = ne.gradient()
+        at_lo, at_hi = theta <= lo, theta >= hi
+        active = free & ~((at_lo & (g < 0)) | (at_hi & (g > 0)))
+        problem = _identifiability(ne, active, names) if it == 1 else ""
+        if problem:
+            success, message = False, problem
+            break
+        step = ne.solve(active, g)
+        std_cr = np.sqrt(np.clip(np.diag(_inverse(ne, active)), 0, None))
+        predicted = 0.5 * float(g @ step)
+        j_ref = cost(res, rr)  # cost at the current theta with R held
+        accepted = False
+        halvings = 0
+        for k in range(int(max_halvings) + 1):
+            halvings = k
+            trial = np.clip(theta + step, lo, hi)
+            y_t, jac_t, res_t = evaluate(trial)
+            j_t = cost(res_t, rr) if np.all(np.isfinite(res_t)) else np.inf
+            if j_t <= j_ref:
+                accepted = True
+                break
+            step = 0.5 * step
+        if not accepted:
+            tol = ftol * max(1.0, abs(j_cur))
+            success = predicted <= tol
+            message = ("converged: no further decrease of the cost" if success else
+                       f"the cost could not be reduced after {max_halvings} step halvings")
+            history.append({"cost": j_cur, "halvings": int(max_halvings), "max_step_std": 0.0})
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rel_step = np.where(active, np.abs(trial - theta) / std_cr, 0.0)
+        max_step_std = float(np.nanmax(rel_step)) if rel_step.size else 0.0
+        theta, y, jac, res = trial, y_t, jac_t, res_t
+        rr = relax(res)
+        j_new = cost(res, rr)
+        history.append({"cost": j_new, "halvings": halvings, "max_step_std": max_step_std})
+        small = small + 1 if abs(j_cur - j_new) <= ftol * max(1.0, abs(j_new)) else 0
+        j_cur = j_new
+        if small >= n_consecutive:
+            success, message = True, f"converged: relative cost change below {ftol:g}"
+            break
+        if max_step_std <= xtol:
+            success, message = True, f"converged: all steps below {xtol:g} standard deviations"
+            break
+    return _finish(theta, names, free, lo, hi, y, jac, res, z, valid, rr, j_cur, it, success,
+                   message, history, segments, colored)
+
+
+def _inverse(ne: _Normal, free: np.ndarray) -> np.ndarray:
+    """Dense inverse of the information matrix on the free parameters (zero elsewhere)."""
+    p = free.size
+    cov = np.zeros((p, p))
+    idx = np.flatnonzero(free)
+    m = ne.dense()[np.ix_(idx, idx)]
+    cov[np.ix_(idx, idx)] = np.linalg.inv(m)
+    return cov
+
+
+def _identifiability(ne: _Normal, free: np.ndarray, names) -> str:
+    idx = np.flatnonzero(free)
+    m = ne.dense()[np.ix_(idx, idx)]
+    d = np.diag(m)
+    dead = idx[~(d > 0)]
+    if dead.size:
+        return ("not identifiable: parameter(s) " + ", ".join(names[i] for i in dead)
+                + " have no influence on the outputs")
+    s = 1.0 / np.sqrt(d)
+    evals, evecs = np.linalg.eigh(m * s[:, None] * s[None, :])
+    if evals[0] < 1e-12 * max(evals[-1], 1.0):
+        vec = np.abs(evecs[:, 0])
+        worst = idx[np.argsort(vec)[::-1][: max(2, int((vec > 0.3).sum()))]]
+        return ("not identifiable: information matrix singular; the combination of "
+                + ", ".join(names[i] for i in worst) + " is not determined by the data")
+    return ""
+
+
+def _finish(theta, names, free, lo, hi, y, jac, res, z, valid, rr, j, it, success, message,
+            history, segments, colored) -> OutputErrorResult:
+    p = theta.size
+    nan = np.full(p, np.nan)
+    cov_cr = np.full((p, p), np.nan)
+    cov = np.full((p, p), np.nan)
+    at_bound = free & ((theta <= lo) | (theta >= hi))
+    if np.all(np.isfinite(res)) and np.isfinite(j):
+        w = valid / rr
+        ne = _Normal(jac, w, res, p)
+        if not _identifiability(ne, free, names):
+            inv = _inverse(ne, free)
+            cov_cr = np.where(np.outer(free, free), inv, np.nan)
+            if colored:
+                segs = jac.segments if isinstance(jac, BlockJacobian) else (
+                    tuple(segments) if segments is not None else ((0, z.shape[0]),))
+                mid = _morelli_klein_middle(jac, w, res, segs, p, free)
+                cov = np.where(np.outer(free, free), inv @ mid @ inv, np.nan)
+            else:
+                cov = cov_cr
+    std_cr = np.sqrt(np.clip(np.diag(cov_cr), 0, None)) if np.isfinite(cov_cr).any() else nan
+    std = np.sqrt(np.clip(np.diag(cov), 0, None)) if np.isfinite(cov).any() else nan
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(std, std)
+    flags = []
+    idx = np.flatnonzero(free)
+    for a_i, i in enumerate(idx):
+        for k in idx[a_i + 1 :]:
+            if abs(corr[i, k]) > _RHO_FLAG:
+                flags.append((names[i], names[k], float(corr[i, k])))
+    resid = np.where(valid, res, np.nan)
+    n_ch = np.maximum(valid.sum(axis=0), 1)
+    rms = np.sqrt(np.nansum(resid**2, axis=0) / n_ch)
+    return OutputErrorResult(
+        params=theta.copy(), names=tuple(names), std=std, std_cr=std_cr, covariance=cov,
+        correlation=corr, high_correlations=tuple(flags), free=free.copy(), at_bound=at_bound,
+        outputs=y, residuals=resid, R=np.asarray(rr, dtype=float), rms=rms,
+        theil=theil_u(z, y), cost=float(j), iterations=int(it), success=bool(success),
+        message=message, history=tuple(history),
+    )

@@ -1,0 +1,194 @@
+"""Generic maximum-likelihood output error estimator."""
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+
+from flowangles.output_error import BlockJacobian, estimate_output_error, theil_u
+
+T = np.linspace(0.0, 10.0, 400)
+N_SEG = 3
+
+
+def block_model(theta):
+    """Shared (a, b); per segment (c_l, d_l): y1 = a sin(b t) + c_l, y2 = d_l cos(b t)."""
+    a, b = theta[:2]
+    loc = theta[2:].reshape(N_SEG, 2)
+    ys, locs = [], []
+    shared = []
+    for c, d in loc:
+        s, co = np.sin(b * T), np.cos(b * T)
+        ys.append(np.stack([a * s + c, d * co], 1))
+        js = np.zeros((T.size, 2, 2))
+        js[:, 0, 0], js[:, 0, 1], js[:, 1, 1] = s, a * T * co, -d * T * s
+        jl = np.zeros((T.size, 2, 2))
+        jl[:, 0, 0], jl[:, 1, 1] = 1.0, co
+        shared.append(js)
+        locs.append(jl)
+    segs = tuple((k * T.size, (k + 1) * T.size) for k in range(N_SEG))
+    return np.concatenate(ys), BlockJacobian(np.concatenate(shared), tuple(locs), segs)
+
+
+def dense_model(theta):
+    y, bj = block_model(theta)
+    jac = np.zeros(y.shape + (theta.size,))
+    jac[:, :, :2] = bj.shared
+    for k, ((a, b), jl) in enumerate(zip(bj.segments, bj.local, strict=True)):
+        jac[a:b, :, 2 + 2 * k : 4 + 2 * k] = jl
+    return y, jac
+
+
+TRUTH = np.array([2.0, 1.3, 0.5, -1.0, -0.2, 0.8, 0.1, 1.2])
+START = np.array([1.6, 1.26, 0.0, -0.7, 0.0, 0.5, 0.0, 1.0])
+SIGMA = np.array([0.1, 0.2])
+
+
+def data(seed, ar=0.0):
+    rng = np.random.default_rng(seed)
+    e = rng.standard_normal((N_SEG * T.size, 2))
+    if ar:
+        for k in range(1, e.shape[0]):
+            e[k] = ar * e[k - 1] + np.sqrt(1 - ar**2) * e[k]
+    return block_model(TRUTH)[0] + SIGMA * e
+
+
+def test_recovers_truth_and_matches_least_squares():
+    """Fixed R: same optimum as scipy.optimize.least_squares to 1e-8 (relative)."""
+    z = data(0)
+    r = SIGMA**2
+    res = estimate_output_error(block_model, z, START, R=r, colored=False)
+    ls = least_squares(lambda th: ((z - block_model(th)[0]) / np.sqrt(r)).ravel(), START,
+                       xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    assert res.success, res.message
+    np.testing.assert_allclose(res.params, ls.x, rtol=1e-8, atol=1e-10)
+    assert np.all(np.abs(res.params - TRUTH) < 4 * res.std_cr)
+    # the Cramer-Rao bound is the least-squares covariance (J^T J)^-1
+    cov = np.linalg.inv(ls.jac.T @ ls.jac)
+    np.testing.assert_allclose(res.std_cr, np.sqrt(np.diag(cov)), rtol=1e-6)
+
+
+def test_block_and_dense_agree_and_relaxation_estimates_r():
+    z = data(1)
+    rb = estimate_output_error(block_model, z, START)
+    segs = block_model(START)[1].segments
+    rd = estimate_output_error(dense_model, z, START, segments=segs)
+    rf = estimate_output_error(lambda th: (block_model(th)[0], None), z, START, segments=segs)
+    np.testing.assert_allclose(rb.params, rd.params, rtol=1e-10)
+    np.testing.assert_allclose(rb.std, rd.std, rtol=1e-8)
+    np.testing.assert_allclose(rf.params, rd.params, rtol=1e-7)
+    np.testing.assert_allclose(rb.R, SIGMA**2, rtol=0.1)
+    np.testing.assert_allclose(rb.rms, np.sqrt(rb.R), rtol=1e-12)
+    rms = lambda x: np.sqrt(np.mean(x**2, axis=0))  # noqa: E731
+    np.testing.assert_allclose(rb.theil, rms(z - rb.outputs) / (rms(z) + rms(rb.outputs)))
+    assert np.all(rb.theil < 0.2)
+
+
+def test_bounded_variable_holds_and_releases():
+    """b bounded below its optimum is held on the bound; a started on a bound is released."""
+    z = data(2)
+    lo = np.full(8, -np.inf)
+    hi = np.full(8, np.inf)
+    hi[1] = 1.28  # optimum 1.3 lies above
+    lo[0] = START[0]  # a starts on its lower bound, optimum 2.0 is inside
+    res = estimate_output_error(block_model, z, START, bounds=(lo, hi))
+    assert res.success, res.message
+    assert res.params[1] == 1.28 and res.at_bound[1]
+    assert res.params[0] > START[0] + 0.1 and not res.at_bound[0]
+
+
+def test_step_halving_on_bad_start():
+    z = data(3)
+    bad = START.copy()
+    bad[1] = 1.0
+    res = estimate_output_error(block_model, z, bad)
+    assert any(h["halvings"] > 0 for h in res.history)
+    assert res.success and abs(res.params[1] - TRUTH[1]) < 1e-3
+
+
+def test_non_convergence_and_bad_model():
+    z = data(4)
+    res = estimate_output_error(block_model, z, START, max_iter=1)
+    assert not res.success and "maximum number of iterations" in res.message
+    res = estimate_output_error(lambda th: (np.full(z.shape, np.nan), None), z, START)
+    assert not res.success and "not finite" in res.message
+
+
+def test_unidentifiable_parameter_is_named():
+    z = data(5)
+    names = ["a", "b", "c0", "d0", "c1", "d1", "c2", "d2", "ghost"]
+
+    def model(th):
+        y, j = dense_model(th[:8])
+        return y, np.concatenate([j, np.zeros(j.shape[:2] + (1,))], axis=2)
+
+    res = estimate_output_error(model, z, np.append(START, 0.0), names=names)
+    assert not res.success and "ghost" in res.message
+
+    def collinear(th):
+        y, j = dense_model(th[:8] + np.r_[0, 0, th[8], 0, 0, 0, 0, 0])
+        return y, np.concatenate([j, j[:, :, 2:3]], axis=2)
+
+    res = estimate_output_error(collinear, z, np.append(START, 0.0), names=names)
+    assert not res.success and "c0" in res.message and "ghost" in res.message
+
+
+def _normalized_errors(ar, seeds=20):
+    z_std, z_cr = [], []
+    for s in range(seeds):
+        res = estimate_output_error(block_model, data(100 + s, ar), START)
+        assert res.success
+        z_std.append((res.params - TRUTH) / res.std)
+        z_cr.append((res.params - TRUTH) / res.std_cr)
+    return np.sqrt(np.mean(np.square(z_std))), np.sqrt(np.mean(np.square(z_cr)))
+
+
+def test_honest_std_white_noise():
+    """White noise: (est - truth)/std over 20 seeds x 8 parameters has RMS in [0.6, 1.6]."""
+    rms_std, rms_cr = _normalized_errors(0.0)
+    assert 0.6 < rms_std < 1.6 and 0.6 < rms_cr < 1.6
+
+
+def test_honest_std_coloured_noise():
+    """AR(1) noise (0.9): the plain bound understates >2x; the corrected std is near honest."""
+    rms_std, rms_cr = _normalized_errors(0.9)
+    assert rms_cr > 2.0
+    assert 0.6 < rms_std < 1.6
+
+
+def test_correlation_flags_and_theil():
+    z = data(6)
+    res = estimate_output_error(block_model, z, START)
+    assert np.allclose(np.diag(res.correlation), 1.0)
+    assert np.allclose(res.correlation, res.correlation.T)
+    assert np.all(np.linalg.eigvalsh(res.covariance) > 0)
+    for a, b, rho in res.high_correlations:
+        assert abs(rho) > 0.9 and a != b
+    assert theil_u(np.array([[1.0], [2.0]]), np.array([[1.0], [2.0]]))[0] == 0.0
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"z": np.zeros(5)}, "z must"),
+    ({"theta0": np.array([np.nan])}, "theta0"),
+    ({"names": ["a"]}, "names"),
+    ({"free": np.ones(3, bool)}, "free must"),
+    ({"free": np.zeros(8, bool)}, "free must mark"),
+    ({"bounds": (np.zeros(8), -np.ones(8))}, "bounds"),
+    ({"bounds": (np.full(8, 5.0), np.full(8, 6.0))}, "outside bounds"),
+    ({"R": np.array([1.0])}, "R must"),
+    ({"max_iter": 0}, "max_iter"),
+])
+def test_validation(kwargs, match):
+    args = {"z": data(7), "theta0": START}
+    args.update(kwargs)
+    z, th = args.pop("z"), args.pop("theta0")
+    with pytest.raises(ValueError, match=match):
+        estimate_output_error(block_model, z, th, **args)
+
+
+def test_model_output_shape_checked():
+    with pytest.raises(ValueError, match="model returned outputs"):
+        estimate_output_error(lambda th: (np.zeros((3, 2)), None), data(8), START)
+    z = data(8)
+    z[:, 1] = np.nan
+    with pytest.raises(ValueError, match="no valid sample"):
+        estimate_output_error(block_model, z, START)
