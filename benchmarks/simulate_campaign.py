@@ -1,0 +1,83 @@
+"""Time the default simulated campaign (issue 3: under 30 s on the project machine).
+
+Generates the full default campaign (32 dynamic maneuvers, 6 steady sideslips, 2 accel/decel
+runs, 2 wind boxes of about 700 s, 16 tower flybys) in memory, writes it to a temporary
+folder, and prints the times and sizes. With ``--consistency`` it also integrates the
+noise-free recorded inputs of every maneuver of an ideal-sensor campaign through the
+flight-path reconstruction kinematics and prints the largest state differences.
+
+    python benchmarks/simulate_campaign.py [--consistency] [--seed N]
+
+Exit status 1 if generation and writing together take longer than 30 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+BUDGET_S = 30.0
+
+
+def consistency(seed: int) -> None:
+    from flowangles.kinematics import reconstruct
+    from flowangles.sensors import SensorEffects
+    from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+    cfg = SimulationConfig(seed=seed, effects=SensorEffects.ideal(imu_position=(0.0, 0.0, 0.0)))
+    specs = [s for s in default_campaign(cfg) if s.kind != "flyby"]
+    worst: dict[str, np.ndarray] = {}
+    for m, truth_at in simulate_maneuvers(specs, cfg):
+        c = m.channels
+        t = c["t"] - c["t"][0]
+        s = truth_at(t)
+        a = np.column_stack([c["ax"], c["ay"], c["az"]])
+        om = np.column_stack([c["p"], c["q"], c["r"]])
+        x0 = s.x[0]
+        fp = reconstruct(t, a, om, x0[None, 0:3], x0[None, 6:9], np.array([x0[11]]))
+        de = fp.euler - s.x[:, 6:9]
+        de[:, 2] = (de[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        err = np.array([np.abs(fp.velocity - s.x[:, 0:3]).max(), np.abs(de).max(),
+                        np.abs(fp.height - s.x[:, 11]).max()])
+        worst[m.spec.kind] = np.maximum(worst.get(m.spec.kind, 0.0), err)
+    print("FPR kinematics driven by the noise-free recorded inputs vs simulated states "
+          "(largest difference per kind):")
+    for kind, (dv, de_, dh) in worst.items():
+        print(f"  {kind:9s} velocity {dv * 1000:7.2f} mm/s   Euler {np.degrees(de_) * 3600:7.2f}"
+              f" arcsec   height {dh * 100:7.2f} cm")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=2003)
+    ap.add_argument("--consistency", action="store_true")
+    args = ap.parse_args(argv)
+    from flowangles.simulation_io import write_simulation
+    from flowangles.simulator import SimulationConfig, build_campaign
+
+    t0 = time.perf_counter()
+    campaign = build_campaign(SimulationConfig(seed=args.seed))
+    t1 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        write_simulation(Path(tmp) / "sim", campaign)
+        t2 = time.perf_counter()
+        size = sum(f.stat().st_size for f in (Path(tmp) / "sim").rglob("*") if f.is_file())
+    kinds = [m.spec.kind for m in campaign.maneuvers]
+    samples = sum(m.channels["t"].size for m in campaign.maneuvers)
+    flight = sum(m.spec.duration for m in campaign.maneuvers)
+    print("default campaign: " + ", ".join(f"{kinds.count(k)} {k}" for k in dict.fromkeys(kinds))
+          + f", {len(campaign.photos)} photographs")
+    print(f"  {flight / 60:.0f} min of flight, {samples} samples, {size / 1e6:.1f} MB written")
+    print(f"  generation {t1 - t0:.1f} s, writing {t2 - t1:.1f} s, total {t2 - t0:.1f} s "
+          f"(budget {BUDGET_S:.0f} s)")
+    if args.consistency:
+        consistency(args.seed)
+    return 0 if t2 - t0 <= BUDGET_S else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
