@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 
 from flyby.atomic import atomic_write_text
 from flyby.channelmap import CANONICAL_CHANNELS, ChannelMap
-from flyby.flightdata import FlightData, read_flight_data
+from flyby.flightdata import MAX_GAP_FACTOR, FlightData, read_flight_data
 from flyby.tomlfile import (
     MissingFileError,
     check_keys,
@@ -229,9 +229,12 @@ class Campaign:
     def load(self, maneuver: Maneuver | str, allow_nan: Iterable[str] = ()) -> FlightData:
         """Read and validate the flight data of `maneuver` (a Maneuver or its name), cut to
         its time window if it has one; `allow_nan` as for
-        :func:`~flyby.flightdata.read_flight_data`."""
+        :func:`~flyby.flightdata.read_flight_data`. A flyby log may have gaps between the
+        passes (recorders often run only during them); other kinds may not."""
         m = self.maneuver(maneuver) if isinstance(maneuver, str) else maneuver
-        fd = read_flight_data(m.file, self.channel_map(m), allow_nan=allow_nan)
+        gaps = None if m.kind == "flyby" else MAX_GAP_FACTOR
+        fd = read_flight_data(m.file, self.channel_map(m), allow_nan=allow_nan,
+                              max_gap_factor=gaps)
         if m.t_start is not None or m.t_end is not None:
             fd = fd.select(fd.t[0] if m.t_start is None else m.t_start,
                            fd.t[-1] if m.t_end is None else m.t_end)

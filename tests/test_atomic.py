@@ -43,3 +43,12 @@ def test_replaces_existing(tmp_path):
     atomic.atomic_write_text(target, "one")
     atomic.atomic_write_bytes(target, b"two")
     assert target.read_bytes() == b"two"
+
+
+def test_permissions_are_those_of_a_normal_file(tmp_path):
+    old = os.umask(0o022)
+    try:
+        path = atomic.atomic_write_text(tmp_path / "a.txt", "x")
+    finally:
+        os.umask(old)
+    assert path.stat().st_mode & 0o777 == 0o644

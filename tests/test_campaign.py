@@ -215,3 +215,19 @@ def test_write_campaign_validates_before_writing(tmp_path):
     with pytest.raises(ValueError, match="unknown maneuver kind 'loop'"):
         Campaign("x", tmp_path, None, None, None, None, None, ()).maneuvers_of("loop")
     assert "flyby" in MANEUVER_KINDS
+
+
+def test_flyby_log_may_have_gaps_between_passes(tmp_path):
+    from flowangles.campaign import read_campaign, write_campaign_toml
+    from flyby.flightdata import write_flight_csv
+
+    t = np.concatenate([np.arange(0, 10, 0.1), np.arange(200, 210, 0.1)])
+    write_flight_csv(tmp_path / "log.csv", {"t": t, "pst": np.full(t.size, 1e5)})
+    write_flight_csv(tmp_path / "dyn.csv", {"t": t, "pst": np.full(t.size, 1e5)})
+    write_campaign_toml(tmp_path, "gaps", {"probe_position_m": [8.6, 0, 0.5]}, {},
+                        [{"file": "log.csv", "kind": "flyby"},
+                         {"file": "dyn.csv", "kind": "dynamic"}])
+    c = read_campaign(tmp_path)
+    assert c.load("log").n == t.size
+    with pytest.raises(ValueError, match="gap in t"):
+        c.load("dyn")
