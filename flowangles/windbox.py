@@ -1,0 +1,548 @@
+"""Wind-box calibration: error-state Kalman filter and RTS smoother (paper Eq. 11-12, Fig. 14).
+
+Each wind box is analysed alone: the air-data navigation of
+:mod:`flowangles.airdata_navigation` is compared with GPS, the paper's 18-state error filter
+(20 states with the difference-pressure biases) and a Rauch-Tung-Striebel smoother estimate the
+errors, the estimated errors are fed back into the navigation (its linearization point) and the
+pass is repeated until the feedback is below ``tolerance`` standard deviations (an iterated,
+Gauss-Newton-like smoother). Estimates and
+standard deviations are the smoothed values at the middle of the maneuver. Several wind boxes
+are combined by information weighting of their calibration coefficients (and, as an average,
+of their winds), with a chi-square test of their agreement (each box's wide prior on the
+coefficients is counted in each box; against the data's information it is negligible).
+
+Beyond the paper, Eq. 12 may carry the zero shifts of the difference pressures
+(``alpha = C_A0 + C_A1 (pda - bias_pda) / pdyn``): held at ``start`` values (e.g. the output
+error method's ``bias_pda``; zero by default, the paper's Eq. 12) or estimated
+(``estimate_pressure_biases``). With a biased ``pda`` the paper's form makes the bias term
+``-bias_pda / pdyn`` vary like 1/pdyn, which in level flight is nearly proportional to
+``pda / pdyn``: C_A1 then absorbs it (about ``bias_pda / (K pdyn alpha_deg)``, several percent).
+
+Beyond the paper (which left them out): recording delays of ``pda`` and ``pdb``, either fixed
+(``tau_alpha``, ``tau_beta``) or estimated from a profile of the filter's log-likelihood over a
+grid (``delay_grid``): a parabola through the best three points gives the delay and its
+standard deviation, the profile records how C_A1 (C_B1) changes with the delay, and that
+sensitivity times the delay's standard deviation is added to the coefficients' ones.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import stats
+
+from flowangles.airdata_navigation import (
+    DEG,
+    NP,
+    PAPER_STATES,
+    STATE_NAMES,
+    STATE_UNITS,
+    ErrorStateSystem,
+    NavInputs,
+    airdata_solution,
+    error_state_system,
+    navigation_inputs,
+)
+from flowangles.kalman import FilterResult, kalman_filter, nis_statistics, rts_smooth, whiteness
+
+__all__ = [
+    "DEFAULT_STATE_NOISE",
+    "DelayProfile",
+    "Estimate",
+    "ManeuverResult",
+    "WindboxConfig",
+    "WindboxManeuver",
+    "WindboxResult",
+    "calibrate_windbox",
+]
+
+PARAMETERS = ("C_A0", "C_A1", "C_B0", "C_B1", "C_p0", "C_p1", "wind_n", "wind_e", "wind_d")
+_NAMES = STATE_NAMES[3:]
+_UNITS = dict(zip(STATE_NAMES, STATE_UNITS, strict=True))
+
+#: Per state: (initial standard deviation, Gauss-Markov standard deviation, correlation time [s]),
+#: in the units of ``STATE_UNITS``. Over a 700 s box (T/tau = 0.19) the Gauss-Markov drive lets
+#: the horizontal wind wander by about 0.12 m/s, the vertical wind by 0.03 m/s, the INS attitude
+#: errors by 0.01 deg (heading 0.03 deg); the coefficients are nearly constant.
+DEFAULT_STATE_NOISE = {
+    "wind_n": (20.0, 0.2, 3600.0), "wind_e": (20.0, 0.2, 3600.0), "wind_d": (2.0, 0.05, 3600.0),
+    "C_A0": (2.0, 0.01, 3600.0), "C_A1": (2.0, 0.01, 3600.0),
+    "C_B0": (2.0, 0.01, 3600.0), "C_B1": (2.0, 0.01, 3600.0),
+    "C_p0": (300.0, 3.0, 3600.0), "C_p1": (0.05, 0.0005, 3600.0),
+    "bias_pda": (300.0, 1.0, 3600.0), "bias_pdb": (300.0, 1.0, 3600.0),
+    "bias_phi": (0.05 * DEG, 0.02 * DEG, 3600.0), "bias_theta": (0.05 * DEG, 0.02 * DEG, 3600.0),
+    "bias_psi": (0.2 * DEG, 0.05 * DEG, 3600.0),
+    "antenna_x": (0.1, 0.01, 3600.0), "antenna_y": (0.1, 0.01, 3600.0),
+    "antenna_z": (0.1, 0.01, 3600.0),
+}
+
+
+@dataclass(frozen=True)
+class WindboxConfig:
+    """Options of :func:`calibrate_windbox` (SI units unless the name says otherwise).
+
+    Start values: C_A1 = 1 / ``k_alpha_per_deg``, C_B1 = 1 / ``k_beta_per_deg`` (the
+    manufacturer's K), zero for the rest unless given in ``start`` (state name -> value; for
+    ``bias_pda``/``bias_pdb`` the value they are held at unless ``estimate_pressure_biases``).
+    ``state_noise`` overrides entries of :data:`DEFAULT_STATE_NOISE`. ``sigma_*`` are the white
+    noise standard deviations of the recorded inputs and of GPS; ``velocity_psd`` [m^2/s] is the
+    spectral density of unmodelled velocity errors of the air-data navigation. ``tau_alpha``,
+    ``tau_beta`` [s] are fixed delays of ``pda``/``pdb``; ``delay_grid`` [s] asks for the
+    likelihood profile (and adopts its maximum). The feedback stops when the last correction is
+    below ``tolerance`` standard deviations, or after ``max_passes``.
+    """
+
+    k_alpha_per_deg: float = 0.079
+    k_beta_per_deg: float = 0.079
+    gps_antenna_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    probe_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    sigma_gps_m: float = 0.5
+    sigma_gps_velocity_mps: float = 0.05
+    use_gps_velocity: bool = True
+    sigma_pda_pa: float = 3.0
+    sigma_pdb_pa: float = 3.0
+    sigma_pdyn_pa: float = 2.0
+    sigma_vtas_mps: float = 0.1
+    sigma_oat_k: float = 0.1
+    sigma_attitude_rad: float = 5e-4
+    velocity_psd: float = 1e-3
+    initial_position_std_m: float = 10.0
+    state_noise: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
+    start: Mapping[str, float] = field(default_factory=dict)
+    estimate_pressure_biases: bool = False
+    tau_alpha: float = 0.0
+    tau_beta: float = 0.0
+    delay_grid: tuple[float, ...] | None = None
+    max_passes: int = 6
+    tolerance: float = 0.05
+    min_heading_change_deg: float = 80.0
+    confidence: float = 0.95
+    whiteness_lags: int = 20
+
+
+@dataclass(frozen=True)
+class WindboxManeuver:
+    """One wind box: its name and its channels (contract names, SI units)."""
+
+    name: str
+    channels: Mapping[str, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """An estimate with its standard deviation and unit."""
+
+    value: float
+    std: float
+    unit: str
+
+    def to_dict(self) -> dict:
+        return {"value": float(self.value), "std": float(self.std), "unit": self.unit}
+
+
+@dataclass(frozen=True)
+class DelayProfile:
+    """Log-likelihood profile over the delay of ``channel`` (``pda`` or ``pdb``).
+
+    ``values`` and ``stds`` (n, 17) are the estimates of the 17 non-position states at each
+    delay of ``tau`` (n,) [s]; ``tau_best``/``tau_std`` from a parabola through the best three
+    points (``tau_std`` NaN when the maximum lies on the edge of the grid).
+    """
+
+    channel: str
+    tau: np.ndarray
+    loglik: np.ndarray
+    values: np.ndarray
+    stds: np.ndarray
+    tau_best: float
+    tau_std: float
+    on_edge: bool
+
+    def coefficient(self, name: str) -> np.ndarray:
+        """Values of one state over the grid, e.g. ``profile.coefficient("C_A1")``."""
+        return self.values[:, _NAMES.index(name)]
+
+
+@dataclass(frozen=True)
+class ManeuverResult:
+    """Result of one wind box.
+
+    ``estimates`` holds the estimated non-position states (smoothed, mid-maneuver), ``fixed``
+    those held at their start values (the pressure biases, unless estimated), ``covariance``
+    the (17, 17) covariance in the order of ``STATE_NAMES[3:]`` (zero for fixed states). Time
+    histories at the ``K`` GPS fixes ``t``: ``smoothed``/``smoothed_std`` and
+    ``filtered``/``filtered_std`` (K, 20) of the total states of ``STATE_NAMES`` (c.g.
+    position NED [m], then the 17), ``gps`` measured and
+    ``gps_reconstructed`` antenna positions (K, 3), ``innovations`` and ``innovation_std``
+    (K, m), ``nis`` (K,). At the data rate ``t_data``: ``alpha``, ``beta`` [rad] from Eq. 12,
+    ``vtas`` [m/s] and the c.g. ``velocity`` over ground (N, 3) with the final estimates.
+    """
+
+    name: str
+    estimates: dict[str, Estimate]
+    fixed: dict[str, float]
+    covariance: np.ndarray
+    t: np.ndarray
+    smoothed: np.ndarray
+    smoothed_std: np.ndarray
+    filtered: np.ndarray
+    filtered_std: np.ndarray
+    gps: np.ndarray
+    gps_reconstructed: np.ndarray
+    innovations: np.ndarray
+    innovation_std: np.ndarray
+    nis: np.ndarray
+    nis_statistics: dict
+    whiteness: dict
+    loglik: float
+    t_data: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    vtas: np.ndarray
+    velocity: np.ndarray
+    tau_alpha: float
+    tau_beta: float
+    profiles: tuple[DelayProfile, ...]
+    heading_change_deg: float
+    passes: int
+    success: bool
+    message: str
+
+    @property
+    def parameters(self) -> dict[str, Estimate]:
+        """The contract's parameters (C_A0 ... C_p1, wind_n/e/d)."""
+        return {k: self.estimates[k] for k in PARAMETERS}
+
+
+@dataclass(frozen=True)
+class WindboxResult:
+    """Combined result of :func:`calibrate_windbox`.
+
+    ``parameters``: information-weighted combination over the wind boxes of C_A0 ... C_p1 and
+    the average wind; ``covariance`` (6, 6) of the coefficients; ``consistency`` per group
+    (``coefficients``, ``wind``) the chi-square of the boxes' deviations from the combination,
+    its degrees of freedom and p-value; ``k_alpha``/``k_beta`` = 1/C_A1, 1/C_B1 [1/deg] for the
+    comparison with the output error method.
+    """
+
+    parameters: dict[str, Estimate]
+    covariance: np.ndarray
+    maneuvers: tuple[ManeuverResult, ...]
+    consistency: dict
+    k_alpha: Estimate
+    k_beta: Estimate
+    success: bool
+    message: str
+
+    def to_windbox_json(self) -> dict:
+        """The ``windbox.json`` dict of the contract (plain Python types)."""
+        def man(m: ManeuverResult) -> dict:
+            return {"name": m.name,
+                    "parameters": {k: e.to_dict() for k, e in m.parameters.items()},
+                    "states": {k: e.to_dict() for k, e in m.estimates.items()
+                               if k not in PARAMETERS},
+                    "fixed": {k: {"value": v, "unit": _UNITS[k]} for k, v in m.fixed.items()},
+                    "time_delays": {"tau_alpha": m.tau_alpha, "tau_beta": m.tau_beta},
+                    "delay_profiles": [
+                        {"channel": p.channel, "tau": p.tau.tolist(), "loglik": p.loglik.tolist(),
+                         "C_A1" if p.channel == "pda" else "C_B1":
+                             p.coefficient("C_A1" if p.channel == "pda" else "C_B1").tolist(),
+                         "tau_best": p.tau_best, "tau_std": p.tau_std, "on_edge": p.on_edge}
+                        for p in m.profiles],
+                    "innovations": _innov_json(m),
+                    "heading_change_deg": m.heading_change_deg, "passes": m.passes,
+                    "n_fixes": int(m.t.size), "success": m.success, "message": m.message}
+        return {"parameters": {k: e.to_dict() for k, e in self.parameters.items()},
+                "maneuvers": [man(m) for m in self.maneuvers],
+                "innovations": {m.name: _innov_json(m) for m in self.maneuvers},
+                "cross_check": {"K_alpha": self.k_alpha.to_dict(),
+                                "K_beta": self.k_beta.to_dict()},
+                "consistency": self.consistency,
+                "success": self.success, "message": self.message}
+
+
+def _innov_json(m: ManeuverResult) -> dict:
+    w = m.whiteness
+    return {"nis": {k: m.nis_statistics[k] for k in
+                    ("mean", "lower", "upper", "expected", "n_steps", "fraction_outside",
+                     "consistent")},
+            "whiteness": {"bound": w["bound"], "fraction_outside": w["fraction_outside"],
+                          "allowed_fraction": w["allowed_fraction"], "white": w["white"]},
+            "rms": np.sqrt(np.nanmean(m.innovations**2, axis=0)).tolist(),
+            "loglik": m.loglik}
+
+
+def _check_config(cfg: WindboxConfig) -> _Model:
+    for nm in ("k_alpha_per_deg", "k_beta_per_deg", "sigma_gps_m", "sigma_gps_velocity_mps",
+               "initial_position_std_m"):
+        v = getattr(cfg, nm)
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"config.{nm} must be positive, got {v!r}")
+    for nm in ("sigma_pda_pa", "sigma_pdb_pa", "sigma_pdyn_pa", "sigma_vtas_mps", "sigma_oat_k",
+               "sigma_attitude_rad", "velocity_psd", "tolerance", "min_heading_change_deg"):
+        v = getattr(cfg, nm)
+        if not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"config.{nm} must be >= 0, got {v!r}")
+    for nm in ("max_passes", "whiteness_lags"):
+        v = getattr(cfg, nm)
+        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+            raise ValueError(f"config.{nm} must be a positive integer, got {v!r}")
+    for nm in ("use_gps_velocity", "estimate_pressure_biases"):
+        if not isinstance(getattr(cfg, nm), bool):
+            raise ValueError(f"config.{nm} must be True or False, got {getattr(cfg, nm)!r}")
+    if not 0 < cfg.confidence < 1:
+        raise ValueError(f"config.confidence must be in (0, 1), got {cfg.confidence!r}")
+    noise = dict(DEFAULT_STATE_NOISE)
+    for k, v in cfg.state_noise.items():
+        if k not in noise:
+            raise ValueError(f"config.state_noise: unknown state {k!r}; known: {list(noise)}")
+        v = tuple(float(x) for x in v)
+        if len(v) != 3 or not (v[0] > 0 and v[1] >= 0 and v[2] > 0) or np.isnan(v).any():
+            raise ValueError(f"config.state_noise[{k!r}] must be (initial std > 0, "
+                             f"Gauss-Markov std >= 0, correlation time > 0), got {v!r}")
+        noise[k] = v
+    start = {n: 0.0 for n in _NAMES}
+    start["C_A1"], start["C_B1"] = 1.0 / cfg.k_alpha_per_deg, 1.0 / cfg.k_beta_per_deg
+    for k, v in cfg.start.items():
+        if k not in start or not np.isfinite(v):
+            raise ValueError(f"config.start: {k!r}={v!r}; expected a finite value of one of "
+                             f"{list(start)}")
+        start[k] = float(v)
+    if cfg.delay_grid is not None:
+        g = np.asarray(cfg.delay_grid, dtype=float)
+        if g.ndim != 1 or g.size < 3 or np.any(np.diff(g) <= 0) or not np.all(np.isfinite(g)):
+            raise ValueError(f"config.delay_grid must be >= 3 increasing delays [s], "
+                             f"got {cfg.delay_grid!r}")
+    arr = np.array([noise[n] for n in _NAMES])
+    active = np.array([i for i, n in enumerate(STATE_NAMES)
+                       if i in PAPER_STATES or cfg.estimate_pressure_biases])
+    sig_in = np.array([cfg.sigma_pda_pa, cfg.sigma_pdb_pa, cfg.sigma_pdyn_pa, cfg.sigma_vtas_mps,
+                       cfg.sigma_oat_k] + [cfg.sigma_attitude_rad] * 3)
+    return _Model(np.array([start[n] for n in _NAMES]), arr[:, 0], arr[:, 1], arr[:, 2], active,
+                  sig_in)
+
+
+@dataclass(frozen=True)
+class _Model:
+    start: np.ndarray        # (17,) start values of theta
+    init_std: np.ndarray     # (17,)
+    gm_std: np.ndarray       # (17,)
+    tau: np.ndarray          # (17,)
+    active: np.ndarray       # indices into STATE_NAMES of the filter's states
+    sigma_inputs: np.ndarray  # (8,)
+
+
+@dataclass(frozen=True)
+class _Pass:
+    system: ErrorStateSystem
+    filt: FilterResult
+    H: np.ndarray            # measurement matrices of the active states
+    xs: np.ndarray           # (K, n_active) smoothed errors
+    Ps: np.ndarray
+    theta: np.ndarray        # (17,) estimate (inactive entries: held values)
+    cov: np.ndarray          # (17, 17), zero rows/columns for inactive states
+    passes: int
+    converged: bool
+
+
+def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndarray,
+           max_passes: int) -> _Pass:
+    a = model.active
+    pa = a[3:] - 3
+    p0 = np.diag(np.concatenate([np.full(3, cfg.initial_position_std_m),
+                                 model.init_std]) ** 2)[np.ix_(a, a)]
+    sv = cfg.sigma_gps_velocity_mps if cfg.use_gps_velocity else None
+    for p in range(1, max_passes + 1):
+        sysm = error_state_system(nav, theta_ref, tau=model.tau, sigma_gm=model.gm_std,
+                                  sigma_inputs=model.sigma_inputs, velocity_psd=cfg.velocity_psd,
+                                  sigma_gps=cfg.sigma_gps_m, sigma_gps_velocity=sv)
+        F = sysm.F[:, a][:, :, a]
+        H = sysm.H[:, :, a]
+        x0 = np.concatenate([np.zeros(3), model.start - theta_ref])[a]
+        fr = kalman_filter(x0, p0, F, sysm.Q[:, a][:, :, a], sysm.z, H, sysm.R)
+        xs, Ps = rts_smooth(fr.x_filt, fr.P_filt, fr.x_pred, fr.P_pred, F)
+        mid = xs.shape[0] // 2
+        d, cov = np.zeros(NP), np.zeros((NP, NP))
+        d[pa], cov[np.ix_(pa, pa)] = xs[mid, 3:], Ps[mid, 3:, 3:]
+        done = bool(np.all(np.abs(xs[mid, 3:]) <= cfg.tolerance * np.sqrt(np.diag(
+            Ps[mid, 3:, 3:]))))
+        if done or p == max_passes:
+            return _Pass(sysm, fr, H, xs, Ps, theta_ref + d, cov, p, done)
+        theta_ref = theta_ref + d
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _heading_change(psi: np.ndarray) -> float:
+    return float(np.max(np.abs(np.angle(np.exp(1j * (psi - psi[0]))))) / DEG)
+
+
+def _profile(channels, name, cfg, model, theta_ref, which, taus) -> DelayProfile:
+    grid = np.asarray(cfg.delay_grid, dtype=float)
+    ll, vals, sds = [], [], []
+    for tau in grid:
+        kw = dict(taus, **{which: float(tau)})
+        nav = navigation_inputs(channels, gps_antenna_m=cfg.gps_antenna_m,
+                                probe_position_m=cfg.probe_position_m, name=name, **kw)
+        sol = _solve(nav, cfg, model, theta_ref, 2)
+        ll.append(sol.filt.loglik)
+        vals.append(sol.theta)
+        sds.append(np.sqrt(np.diag(sol.cov)))
+    ll = np.array(ll)
+    j = int(np.argmax(ll))
+    edge = j in (0, grid.size - 1)
+    best, std = float(grid[j]), float("nan")
+    if not edge:
+        a, b, _ = np.polyfit(grid[j - 1:j + 2] - grid[j], ll[j - 1:j + 2], 2)
+        if a < 0:
+            best = float(grid[j] - b / (2 * a))
+            std = float(1.0 / np.sqrt(-2.0 * a))
+    chan = "pda" if which == "tau_alpha" else "pdb"
+    return DelayProfile(chan, grid, ll, np.array(vals), np.array(sds), best, std, edge)
+
+
+def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> ManeuverResult:
+    ch = m.channels
+    taus = {"tau_alpha": float(cfg.tau_alpha), "tau_beta": float(cfg.tau_beta)}
+    nav = navigation_inputs(ch, gps_antenna_m=cfg.gps_antenna_m,
+                            probe_position_m=cfg.probe_position_m, name=m.name, **taus)
+    turn = _heading_change(nav.euler[:, 2])
+    if turn < cfg.min_heading_change_deg:
+        raise ValueError(f"maneuver {m.name!r}: the heading changes by only {turn:.0f} deg; a "
+                         f"wind box needs turns of at least {cfg.min_heading_change_deg:.0f} deg "
+                         "(90-deg legs) to separate the wind from the air-data errors")
+    sol = _solve(nav, cfg, model, model.start.copy(), cfg.max_passes)
+    profiles: list[DelayProfile] = []
+    extra_var = np.zeros(NP)
+    if cfg.delay_grid is not None:
+        for which in ("tau_alpha", "tau_beta"):
+            prof = _profile(ch, m.name, cfg, model, sol.theta, which, taus)
+            profiles.append(prof)
+            taus[which] = prof.tau_best
+            if np.isfinite(prof.tau_std):
+                slope = np.polyfit(prof.tau, prof.values, 1)[0]
+                extra_var += (slope * prof.tau_std) ** 2
+        nav = navigation_inputs(ch, gps_antenna_m=cfg.gps_antenna_m,
+                                probe_position_m=cfg.probe_position_m, name=m.name, **taus)
+        sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes)
+    s, fr, act = sol.system, sol.filt, model.active
+    cov = sol.cov + np.diag(extra_var)
+    sd = np.sqrt(np.diag(cov))
+    est = {_NAMES[i - 3]: Estimate(float(sol.theta[i - 3]), float(sd[i - 3]), _UNITS[
+        _NAMES[i - 3]]) for i in act[3:]}
+    fixed = {n: float(v) for i, (n, v) in enumerate(zip(_NAMES, sol.theta, strict=True))
+             if i + 3 not in act}
+
+    def total(x):
+        out = np.zeros((x.shape[0], NP + 3))
+        out[:, act] = x
+        out[:, :3] += s.position[s.index]
+        out[:, 3:] += s.theta_ref
+        return out
+
+    def std(P):
+        out = np.zeros((P.shape[0], NP + 3))
+        out[:, act] = np.sqrt(np.diagonal(P, axis1=1, axis2=2))
+        return out
+
+    gps_rec = s.antenna + np.einsum("kij,kj->ki", sol.H[:, :3], sol.xs)
+    final = airdata_solution(nav, sol.theta, jacobians=False)
+    nis_st = nis_statistics(fr.nis, fr.dof, cfg.confidence)
+    lags = int(min(cfg.whiteness_lags, max(1, s.t.size // 5)))
+    white = whiteness(fr.innovations, fr.innovation_cov, lags, cfg.confidence)
+    msg = (f"converged in {sol.passes} passes" if sol.converged else
+           f"feedback did not settle within {sol.passes} passes (last correction above "
+           f"{cfg.tolerance} std)")
+    if not nis_st["consistent"]:
+        msg += (f"; mean NIS {nis_st['mean']:.2f} outside [{nis_st['lower']:.2f}, "
+                f"{nis_st['upper']:.2f}]: noise settings do not match the data")
+    if not white["white"]:
+        msg += (f"; innovations not white ({100 * white['fraction_outside']:.0f} % of the "
+                f"autocorrelations beyond +-{white['bound']:.3f})")
+    for p in profiles:
+        if p.on_edge:
+            msg += (f"; the likelihood of the {p.channel} delay peaks at the edge of the grid "
+                    f"({p.tau_best:g} s): widen delay_grid")
+    return ManeuverResult(
+        name=m.name, estimates=est, fixed=fixed, covariance=cov, t=s.t,
+        smoothed=total(sol.xs), smoothed_std=std(sol.Ps), filtered=total(fr.x_filt),
+        filtered_std=std(fr.P_filt),
+        gps=nav.gps[s.index], gps_reconstructed=gps_rec, innovations=fr.innovations,
+        innovation_std=np.sqrt(np.diagonal(fr.innovation_cov, axis1=1, axis2=2)), nis=fr.nis,
+        nis_statistics=nis_st, whiteness=white, loglik=fr.loglik, t_data=nav.t,
+        alpha=final.alpha, beta=final.beta, vtas=final.vtas, velocity=final.velocity,
+        tau_alpha=taus["tau_alpha"], tau_beta=taus["tau_beta"], profiles=tuple(profiles),
+        heading_change_deg=turn, passes=sol.passes, success=sol.converged, message=msg)
+
+
+def _combine(results: Sequence[ManeuverResult], names: tuple[str, ...]):
+    idx = [_NAMES.index(n) for n in names]
+    xs = [np.array([r.estimates[n].value for n in names]) for r in results]
+    infos = [np.linalg.inv(r.covariance[np.ix_(idx, idx)]) for r in results]
+    info = np.sum(infos, axis=0)
+    cov = np.linalg.inv(info)
+    x = cov @ np.sum([i @ v for i, v in zip(infos, xs, strict=True)], axis=0)
+    chi2 = float(sum((v - x) @ i @ (v - x) for i, v in zip(infos, xs, strict=True)))
+    dof = len(names) * (len(results) - 1)
+    p = float(stats.chi2.sf(chi2, dof)) if dof else float("nan")
+    return x, 0.5 * (cov + cov.T), {"chi2": chi2, "dof": dof, "p_value": p}
+
+
+def calibrate_windbox(maneuvers: Sequence[WindboxManeuver | Mapping[str, np.ndarray]],
+                      config: WindboxConfig | None = None) -> WindboxResult:
+    """Calibrate the five-hole probe and the dynamic pressure from wind boxes (Eq. 11-12).
+
+    Parameters
+    ----------
+    maneuvers : sequence of WindboxManeuver or of channel mappings
+        The wind boxes (contract channel names, SI units; see
+        :func:`flowangles.airdata_navigation.navigation_inputs`). A bare mapping is named
+        ``windbox_<i>``.
+    config : WindboxConfig, optional
+        Geometry, start values, noise model, delays; defaults of :class:`WindboxConfig`.
+
+    Returns
+    -------
+    WindboxResult
+        Combined and per-maneuver estimates with standard deviations, smoothed histories and
+        innovation statistics.
+
+    Raises
+    ------
+    ValueError
+        For a bad configuration, a missing channel, a maneuver without GPS or without enough
+        heading change to separate the wind.
+    """
+    cfg = WindboxConfig() if config is None else config
+    if not isinstance(cfg, WindboxConfig):
+        raise ValueError(f"config must be a WindboxConfig, got {type(cfg).__name__}")
+    model = _check_config(cfg)
+    if isinstance(maneuvers, Mapping | WindboxManeuver) or len(maneuvers) == 0:
+        raise ValueError("maneuvers must be a non-empty sequence of wind boxes, got "
+                         f"{type(maneuvers).__name__}")
+    mans = []
+    for i, m in enumerate(maneuvers):
+        if isinstance(m, Mapping):
+            m = WindboxManeuver(f"windbox_{i + 1}", m)
+        if not isinstance(m, WindboxManeuver):
+            raise ValueError(f"maneuvers[{i}] must be a WindboxManeuver or a mapping of "
+                             f"channels, got {type(m).__name__}")
+        mans.append(m)
+    results = tuple(_maneuver(m, cfg, model) for m in mans)
+    coef = PARAMETERS[:6]
+    xc, cc, cons_c = _combine(results, coef)
+    xw, cw, cons_w = _combine(results, PARAMETERS[6:])
+    params = {n: Estimate(float(v), float(np.sqrt(cc[i, i])), _UNITS[n])
+              for i, (n, v) in enumerate(zip(coef, xc, strict=True))}
+    params.update({n: Estimate(float(v), float(np.sqrt(cw[i, i])), _UNITS[n])
+                   for i, (n, v) in enumerate(zip(PARAMETERS[6:], xw, strict=True))})
+    ka = Estimate(1.0 / xc[1], float(np.sqrt(cc[1, 1])) / xc[1] ** 2, "1/deg")
+    kb = Estimate(1.0 / xc[3], float(np.sqrt(cc[3, 3])) / xc[3] ** 2, "1/deg")
+    ok = all(r.success for r in results)
+    msgs = [f"{r.name}: {r.message}" for r in results]
+    if len(results) > 1 and cons_c["p_value"] < 1.0 - cfg.confidence:
+        msgs.append(f"the wind boxes disagree on the coefficients (chi2 {cons_c['chi2']:.1f} "
+                    f"for {cons_c['dof']} dof)")
+    return WindboxResult(params, cc, results, {"coefficients": cons_c, "wind": cons_w}, ka, kb,
+                         ok, "; ".join(msgs))
