@@ -10,6 +10,7 @@ from flyby.clikit import build_parser, run_cli
 COMMANDS = [
     "flowangles.commands.simulate",
     "flowangles.commands.demo",
+    "flowangles.commands.report",
 ]
 
 

@@ -1,0 +1,51 @@
+"""The full calibration report of a campaign: report.html (self-contained) and report.pdf.
+
+Reads the result files of the other steps from --results (default: --out): flybys.csv and
+position_error.json (also looked up in --flyby), estimates.json, windbox.json and
+diagnosis.json, plus the campaign and its flight data and the site. A section whose result
+file is absent is listed as "not run" with the command that produces it. Optional:
+fit_timehistories.npz beside estimates.json and windbox_timehistories.npz beside
+windbox.json (measured and model time histories), and a photograph with its detections
+(*overlay*.png or *detections*.png in the flyby results folder or its overlays/).
+
+Example::
+
+    flowangles report sim/campaign --results results --flyby sim/flyby --out results
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+from pathlib import Path
+
+from flowangles.report import build_report
+
+NAME = "report"
+HELP = "full calibration report -> report.html and report.pdf"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("campaign_dir", type=Path, metavar="CAMPAIGN_DIR",
+                   help="campaign folder (campaign.toml and the flight data)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="folder for report.html and report.pdf")
+    p.add_argument("--results", type=Path, default=None, metavar="DIR",
+                   help="folder with the result files (default: --out)")
+    p.add_argument("--flyby", type=Path, default=None, metavar="DIR",
+                   help="tower-flyby folder with site.toml (default: the campaign's sibling "
+                        "folder 'flyby' if it has a site.toml)")
+
+
+def run(args: argparse.Namespace) -> int:
+    results = args.results if args.results is not None else args.out
+    argv = ["flowangles", "report", str(args.campaign_dir), "--out", str(args.out)]
+    if args.results is not None:
+        argv += ["--results", str(args.results)]
+    if args.flyby is not None:
+        argv += ["--flyby", str(args.flyby)]
+    written = build_report(args.campaign_dir, results, args.out, args.flyby,
+                           command_line=shlex.join(argv))
+    print(f"wrote {written['pdf']}")
+    print(f"wrote {written['html']}")
+    return 0

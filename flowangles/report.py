@@ -1,0 +1,445 @@
+"""The full calibration report: the result files of a campaign gathered into one document.
+
+The report reads **only files** (design.md): the results of the contract, found in the
+results folder (and, for the tower flyby, in the flyby folder),
+
+=========================  =========================  ===============
+file                       written by                 section
+=========================  =========================  ===============
+``flybys.csv``             ``flyby process``          tower flyby
+``position_error.json``    ``flyby static``           tower flyby
+``estimates.json``         ``flowangles calibrate``   flow angles
+``windbox.json``           ``flowangles windbox``     wind box
+``diagnosis.json``         ``flowangles diagnose``    diagnosis
+=========================  =========================  ===============
+
+plus the campaign (``campaign.toml`` and its flight data) and the site (``site.toml``).
+Optional inputs, used when present:
+
+* ``fit_timehistories.npz`` beside ``estimates.json`` and ``windbox_timehistories.npz``
+  beside ``windbox.json``: measured and model time histories (see :data:`TIMEHISTORY_KEYS`
+  and :func:`write_timehistories`), for the figures of measured against estimated signals;
+* a photograph with its detections drawn in: the first (sorted) ``*overlay*.png`` or
+  ``*detections*.png`` in the flyby results folder or its ``overlays/`` subfolder.
+
+A section whose result file is absent is listed as *not run*, with the command that makes
+it; nothing is invented. :func:`collect_report` builds the renderer-neutral model
+(:class:`Report`), :func:`build_report` writes ``report.html`` and ``report.pdf``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flowangles.timehistories import (
+    TIMEHISTORY_KEYS,
+    TimeHistories,
+    read_timehistories,
+    write_timehistories,
+)
+from flyby.atomic import atomic_write_bytes, atomic_write_text
+
+__all__ = [
+    "OPTIONAL_CHANNELS",
+    "OPTIONAL_FILES",
+    "RESULT_FILES",
+    "TIMEHISTORY_KEYS",
+    "FigureSpec",
+    "InputFile",
+    "Report",
+    "ReportInputs",
+    "Section",
+    "Table",
+    "TimeHistories",
+    "build_report",
+    "collect_report",
+    "read_photo",
+    "read_report_inputs",
+    "read_timehistories",
+    "sha256_of",
+    "write_timehistories",
+]
+
+RESULT_FILES = {"flybys": "flybys.csv", "position_error": "position_error.json",
+                "estimates": "estimates.json", "windbox": "windbox.json",
+                "diagnosis": "diagnosis.json"}
+"""The contract's result files the report reads, by role."""
+
+OPTIONAL_FILES = {"fit_timehistories": "fit_timehistories.npz",
+                  "windbox_timehistories": "windbox_timehistories.npz"}
+"""Optional time-history files, each beside its result file (estimates.json, windbox.json)."""
+
+OPTIONAL_CHANNELS = ("gps_n", "gps_e", "gps_d", "gps_vn", "gps_ve", "gps_vd", "h_rad", "alpha",
+                     "beta")
+"""Channels that may hold empty cells (NaN) in the flight data the report reads: sensors
+recorded at a lower rate or with drop-outs."""
+
+@dataclass(frozen=True)
+class Table:
+    """A table of text cells: `title`, column headings, rows of equal length, a note."""
+
+    title: str
+    columns: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    note: str = ""
+    key: str = ""
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """A figure to draw: ``draw(fig)`` fills a matplotlib Figure (or SubFigure).
+
+    `size` is the figure size in inches for the HTML (the PDF scales it to its page).
+    """
+
+    key: str
+    caption: str
+    draw: Callable[[Any], Any]
+    size: tuple[float, float] = (7.0, 4.2)
+
+
+@dataclass(frozen=True)
+class Section:
+    """One section of the report.
+
+    `status` is ``"complete"``, ``"partial"`` (some inputs missing), ``"not run"`` (its
+    result file is absent) or ``"not applicable"``; `commands` are the command lines that
+    produce the missing inputs.
+    """
+
+    key: str
+    title: str
+    status: str
+    text: tuple[str, ...] = ()
+    tables: tuple[Table, ...] = ()
+    figures: tuple[FigureSpec, ...] = ()
+    commands: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class InputFile:
+    """A file the report read: its role, path, size [bytes] and SHA-256."""
+
+    role: str
+    path: Path
+    size: int
+    sha256: str
+
+
+@dataclass(frozen=True)
+class Report:
+    """The report model: title block and sections, independent of HTML or PDF."""
+
+    title: str
+    campaign: str
+    created: str
+    sections: tuple[Section, ...]
+    inputs: tuple[InputFile, ...] = ()
+
+    @property
+    def figures(self) -> tuple[FigureSpec, ...]:
+        return tuple(f for s in self.sections for f in s.figures)
+
+    @property
+    def tables(self) -> tuple[Table, ...]:
+        return tuple(t for s in self.sections for t in s.tables)
+
+    def section(self, key: str) -> Section:
+        """The section called `key` (``"flyby"``, ``"flow_angles"`` ...)."""
+        for s in self.sections:
+            if s.key == key:
+                return s
+        raise ValueError(f"key: no section {key!r}; sections: "
+                         f"{', '.join(s.key for s in self.sections)}")
+
+
+@dataclass(frozen=True, eq=False)
+class ReportInputs:
+    """Everything the report reads, validated.
+
+    ``files`` maps each role (``"estimates"``, ``"campaign"``, ``"maneuver:dyn_01"`` ...) to
+    the path read; ``results`` each role of :data:`RESULT_FILES` to its content (JSON dict,
+    or the list of flybys.csv rows), absent roles absent; ``flight`` the flight data of each
+    maneuver that could be read, ``problems`` the reason for each that could not; ``photo``
+    the photograph with detections (RGB array), if one was found.
+    """
+
+    campaign: Any
+    campaign_dir: Path
+    results_dir: Path
+    flyby_dir: Path | None
+    site: Any
+    results: dict[str, Any]
+    files: dict[str, Path]
+    flight: dict[str, Any]
+    timehistories: dict[str, TimeHistories]
+    overlay: Path | None
+    command_line: str
+    problems: dict[str, str] = field(default_factory=dict)
+    photo: np.ndarray | None = None
+
+
+# ----------------------------------------------------------------------------- io
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON: {exc.msg} at line {exc.lineno}, column "
+                         f"{exc.colno}") from None
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path}: expected a JSON object at the top, got {type(doc).__name__}")
+    return doc
+
+
+def _check_estimates(path: Path, doc: Mapping, key: str, required: bool = True) -> None:
+    """Each entry of ``doc[key]`` must be ``{"value": number, "std": number|null, ...}``."""
+    if key not in doc:
+        if required:
+            raise ValueError(f"{path}: key {key!r} missing (the contract's layout: "
+                             f"{{\"{key}\": {{name: {{\"value\", \"std\", \"unit\"}}}}}})")
+        return
+    params = doc[key]
+    if not isinstance(params, dict):
+        raise ValueError(f"{path}: {key!r} must be an object, got {type(params).__name__}")
+    for name, e in params.items():
+        where = f"{path}: {key}.{name}"
+        if not isinstance(e, dict):
+            raise ValueError(f"{where} must be an object with value/std/unit, got {e!r}")
+        v = e.get("value")
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"{where}: 'value' must be a number, got {v!r}")
+        s = e.get("std")
+        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, float))):
+            raise ValueError(f"{where}: 'std' must be a number or null, got {s!r}")
+
+
+def _check_position_error(path: Path, doc: Mapping) -> None:
+    for src in ("noseboom", "basic"):
+        if src not in doc:
+            continue
+        fit = doc[src]
+        c = fit.get("coefficients") if isinstance(fit, dict) else None
+        if not isinstance(c, list) or not c:
+            raise ValueError(f"{path}: {src}.coefficients must be a list of numbers, got {c!r}")
+        cov = np.asarray(fit.get("covariance", []), dtype=float)
+        if cov.shape != (len(c), len(c)):
+            raise ValueError(f"{path}: {src}.covariance must be {len(c)}x{len(c)}, got shape "
+                             f"{cov.shape}")
+    if not isinstance(doc.get("points"), list):
+        raise ValueError(f"{path}: 'points' must be a list of flyby passes, got "
+                         f"{type(doc.get('points')).__name__}")
+
+
+def _check_diagnosis(path: Path, doc: Mapping) -> None:
+    f = doc.get("findings")
+    if not isinstance(f, list):
+        raise ValueError(f"{path}: 'findings' must be a list, got {type(f).__name__}")
+    for i, e in enumerate(f):
+        if not isinstance(e, dict) or not isinstance(e.get("effect"), str):
+            raise ValueError(f"{path}: findings[{i}] must be an object with an 'effect' name, "
+                             f"got {e!r}")
+
+
+def _find_overlay(dirs: Sequence[Path]) -> Path | None:
+    for d in dirs:
+        for sub in (d, d / "overlays"):
+            if sub.is_dir():
+                hits = sorted({*sub.glob("*overlay*.png"), *sub.glob("*detections*.png")})
+                if hits:
+                    return hits[0]
+    return None
+
+
+def read_report_inputs(campaign_dir: str | os.PathLike, results_dir: str | os.PathLike,
+                       flyby_dir: str | os.PathLike | None = None,
+                       command_line: str = "") -> ReportInputs:
+    """Read the campaign, its flight data, the site and whatever result files exist.
+
+    Parameters
+    ----------
+    campaign_dir : path-like
+        Folder with ``campaign.toml`` (or the file itself).
+    results_dir : path-like
+        Folder with the result files (absent files are fine: their sections are "not run").
+    flyby_dir : path-like, optional
+        The tower-flyby folder (``site.toml``, photos); default the campaign's sibling folder
+        ``flyby`` when it holds a ``site.toml``. Its ``flybys.csv``/``position_error.json``
+        are used when the results folder has none.
+    command_line : str
+        The command that made the report, for the reproducibility block.
+
+    Raises
+    ------
+    ValueError
+        Naming the file and key of a result file that is not in the contract's layout.
+    """
+    from flowangles.campaign import read_campaign
+    from flyby.flybys_file import read_flybys_csv
+    from flyby.site import read_site
+
+    campaign = read_campaign(campaign_dir)
+    results = Path(results_dir)
+    if results.exists() and not results.is_dir():
+        raise ValueError(f"results_dir: {results} is a file, not a folder")
+    if flyby_dir is None:
+        cand = campaign.folder.parent / "flyby"
+        flyby = cand if (cand / "site.toml").is_file() else None
+    else:
+        flyby = Path(flyby_dir)
+        if not flyby.is_dir():
+            raise ValueError(f"flyby_dir: no such folder {flyby}")
+    files: dict[str, Path] = {"campaign": campaign.path}
+    for m in campaign.maneuvers:
+        files[f"maneuver:{m.name}"] = m.file
+    site = None
+    if flyby is not None and (flyby / "site.toml").is_file():
+        site = read_site(flyby)
+        files["site"] = site.path
+        if (flyby / "photos.csv").is_file():
+            files["photos"] = flyby / "photos.csv"
+    found: dict[str, Any] = {}
+    search = [results] + ([flyby] if flyby is not None else [])
+    for role, name in RESULT_FILES.items():
+        dirs = search if role in ("flybys", "position_error") else [results]
+        path = next((d / name for d in dirs if (d / name).is_file()), None)
+        if path is None:
+            continue
+        files[role] = path
+        if role == "flybys":
+            found[role] = read_flybys_csv(path)
+            continue
+        doc = _read_json(path)
+        if role == "estimates":
+            _check_estimates(path, doc, "parameters")
+        elif role == "windbox":
+            _check_estimates(path, doc, "parameters")
+        elif role == "position_error":
+            _check_position_error(path, doc)
+        else:
+            _check_diagnosis(path, doc)
+        found[role] = doc
+    th: dict[str, TimeHistories] = {}
+    for role, beside in (("fit_timehistories", "estimates"), ("windbox_timehistories",
+                                                              "windbox")):
+        if beside in files and (files[beside].parent / OPTIONAL_FILES[role]).is_file():
+            th[role] = read_timehistories(files[beside].parent / OPTIONAL_FILES[role])
+            files[role] = th[role].path
+    flight, problems = {}, {}
+    for m in campaign.maneuvers:
+        try:
+            flight[m.name] = campaign.load(m, allow_nan=OPTIONAL_CHANNELS)
+        except ValueError as exc:   # the report lists it; the analyses have said their word
+            problems[m.name] = str(exc)
+    base = files["flybys"].parent if "flybys" in files else (
+        files["position_error"].parent if "position_error" in files else None)
+    overlay = _find_overlay([d for d in (base, results, flyby) if d is not None])
+    photo = None
+    if overlay is not None:
+        files["photo"] = overlay
+        photo = read_photo(overlay)
+    return ReportInputs(campaign, campaign.folder, results, flyby, site, found, files, flight,
+                        th, overlay, command_line, problems, photo)
+
+
+def read_photo(path: str | os.PathLike, max_px: int = 1600) -> np.ndarray:
+    """A photograph as an RGB uint8 array, reduced to at most `max_px` on its long side."""
+    from PIL import Image, UnidentifiedImageError  # Pillow comes with matplotlib
+
+    try:
+        with Image.open(path) as im:
+            im = im.convert("RGB")
+            im.thumbnail((max_px, max_px))
+            return np.asarray(im)
+    except (OSError, UnidentifiedImageError) as exc:
+        raise ValueError(f"{path}: not a readable image ({exc})") from None
+
+
+def sha256_of(path: str | os.PathLike) -> str:
+    """SHA-256 of a file's bytes, hex."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _input_files(inp: ReportInputs) -> tuple[InputFile, ...]:
+    return tuple(InputFile(role, Path(p), Path(p).stat().st_size, sha256_of(p))
+                 for role, p in inp.files.items())
+
+
+# ----------------------------------------------------------------------------- building
+
+
+def collect_report(campaign_dir: str | os.PathLike, results_dir: str | os.PathLike,
+                   flyby_dir: str | os.PathLike | None = None, command_line: str = "",
+                   created: str | None = None) -> Report:
+    """The report model of a campaign and its results (no file written).
+
+    `created` is the date shown (ISO 8601; default now, UTC). See
+    :func:`read_report_inputs` for the other arguments.
+    """
+    from datetime import UTC, datetime
+
+    from flowangles import report_flowangles as rf
+    from flowangles import report_sections as rs
+    from flowangles import report_summary as rsum
+
+    inp = read_report_inputs(campaign_dir, results_dir, flyby_dir, command_line)
+    when = created or datetime.now(UTC).replace(microsecond=0).isoformat()
+    inputs = _input_files(inp)
+    ctx = rs.Context.from_inputs(inp)
+    sections = [rs.test_program(ctx), rs.tower_flyby(ctx), rf.flow_angles(ctx),
+                rf.wind_box(ctx), rf.diagnosis(ctx), rs.estimate_tables(ctx)]
+    sections.append(rsum.conclusions(ctx, sections))
+    sections.append(rsum.reproducibility(ctx, inputs, when))
+    return Report("Air data system calibration report", inp.campaign.name, when,
+                  tuple(sections), inputs)
+
+
+def _default_command(campaign_dir, results_dir, out_dir, flyby_dir) -> str:
+    import shlex
+
+    argv = ["flowangles", "report", os.fspath(campaign_dir), "--out", os.fspath(out_dir)]
+    if Path(results_dir) != Path(out_dir):
+        argv += ["--results", os.fspath(results_dir)]
+    if flyby_dir is not None:
+        argv += ["--flyby", os.fspath(flyby_dir)]
+    return shlex.join(argv)
+
+
+def build_report(campaign_dir: str | os.PathLike, results_dir: str | os.PathLike,
+                 out_dir: str | os.PathLike, flyby_dir: str | os.PathLike | None = None,
+                 command_line: str | None = None, created: str | None = None
+                 ) -> dict[str, Path]:
+    """Write ``report.html`` (self-contained) and ``report.pdf`` into `out_dir`.
+
+    Takes whatever result files exist in `results_dir` (see :func:`collect_report`).
+
+    Returns
+    -------
+    dict
+        ``{"html": Path, "pdf": Path}``.
+    """
+    from flowangles.report_html import render_html
+    from flowangles.report_pdf import render_pdf
+
+    cmd = command_line or _default_command(campaign_dir, results_dir, out_dir, flyby_dir)
+    report = collect_report(campaign_dir, results_dir, flyby_dir, cmd, created)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out_dir: {out} is a file, not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    html = atomic_write_text(out / "report.html", render_html(report))
+    pdf = atomic_write_bytes(out / "report.pdf", render_pdf(report))
+    return {"html": html, "pdf": pdf}

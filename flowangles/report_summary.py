@@ -1,0 +1,171 @@
+"""The closing sections of the report: conclusions (plain sentences generated from the
+numbers of the result files) and the reproducibility block (versions, input hashes,
+command lines, date)."""
+
+from __future__ import annotations
+
+import math
+import platform
+import sys
+from collections.abc import Sequence
+from importlib import metadata
+
+import numpy as np
+
+from flowangles import report_plots as rp
+from flowangles.report import InputFile, Section, Table
+from flowangles.report_flowangles import ratio_estimate
+from flowangles.report_sections import FT, Context, fmt_pm
+
+__all__ = ["PACKAGES", "conclusions", "reproducibility", "versions"]
+
+PACKAGES = ("airdata-calibration", "numpy", "scipy", "matplotlib", "opencv-python-headless",
+            "scikit-image")
+
+
+DELAYED = {"alpha": "angle-of-attack (pda)", "beta": "sideslip (pdb)",
+           "q": "dynamic pressure (pdyn)"}
+"""What the delay ``tau_<name>`` of Eq. 5 acts on."""
+
+
+def _static_sentences(pe: dict) -> list[str]:
+    out = []
+    pts = [p for p in pe["points"] if p.get("status", "ok") == "ok" and p.get("vcas")]
+    if not pts:
+        return out
+    v = np.array([[min(p["vcas"] for p in pts)], [max(p["vcas"] for p in pts)]]).ravel()
+    for src in ("noseboom", "basic"):
+        if src not in pe:
+            continue
+        y, hc, _ = rp.polynomial_bands(pe[src], v)
+        lvl = 100 * float(pe[src].get("level") or 0.95)
+        out.append(f"The {src} static source reads {y[0]:+.1f} Pa (± {hc[0]:.1f} Pa, {lvl:.0f} %)"
+                   f" at {v[0] / rp.KT:.0f} kt and {y[1]:+.1f} Pa (± {hc[1]:.1f} Pa) at "
+                   f"{v[1] / rp.KT:.0f} kt against the photographic reference.")
+        if pe[src].get("verdict"):
+            out.append(str(pe[src]["verdict"]))
+    return out
+
+
+def _agreement(z: float) -> str:
+    if not math.isfinite(z):
+        return "cannot be compared (no standard deviation)"
+    if abs(z) <= 2:
+        return f"agree within their uncertainties ({abs(z):.1f} std apart)"
+    if abs(z) <= 3:
+        return f"agree only marginally ({abs(z):.1f} std apart)"
+    return f"differ significantly ({abs(z):.1f} std apart)"
+
+
+def conclusions(ctx: Context, sections: Sequence[Section]) -> Section:
+    """Sentences from the numbers; sections not run are named, never filled in."""
+    text = []
+    ss = list(ctx.summaries.values())
+    mach = [x for s in ss for x in (s.mach[0], s.mach[2]) if math.isfinite(x)]
+    alt = [x for s in ss for x in (s.altitude[0], s.altitude[2]) if math.isfinite(x)]
+    if mach and alt:
+        text.append(f"{len(ss)} maneuvers were flown between Mach {min(mach):.2f} and "
+                    f"{max(mach):.2f} at pressure altitudes of {min(alt) / FT:.0f} to "
+                    f"{max(alt) / FT:.0f} ft.")
+    pe, est, wb, dg = (ctx.res(r) for r in ("position_error", "estimates", "windbox",
+                                            "diagnosis"))
+    if pe is not None:
+        text += _static_sentences(pe)
+    if est is not None:
+        p, fit = est["parameters"], est.get("fit") or {}
+        if fit.get("success") is False:
+            text.append(f"The output error fit did not converge ({fit.get('message', '')}); "
+                        "its estimates are not a calibration.")
+        for k in ("K_alpha", "K_beta"):
+            man = ctx.manufacturer(k)
+            if k in p:
+                e = p[k]
+                s = e.get("std")
+                pct = f", {100 * (e['value'] / man - 1):+.1f} % against the manufacturer's " \
+                      f"{man:g} /deg" if man else ""
+                zz = f" ({abs(e['value'] - man) / s:.1f} std)" if man and s else ""
+                text.append(f"The sensitivity {k} is {fmt_pm(e['value'], s, '/deg')}{pct}{zz}.")
+        for k, e in p.items():
+            if k.startswith("tau_"):
+                ms, s = 1000 * e["value"], None if e.get("std") is None else 1000 * e["std"]
+                ch = DELAYED.get(k[4:], k[4:])
+                text.append(f"The recorded {ch} signal {'lags' if ms > 0 else 'leads'} by "
+                            f"{fmt_pm(abs(ms), s, 'ms')}.")
+        for k in ("bias_pda", "bias_pdb"):
+            if k in p:
+                text.append(f"The {k[5:]} difference pressure has a bias of "
+                            f"{fmt_pm(p[k]['value'], p[k].get('std'), 'Pa')}.")
+    if wb is not None and est is not None:
+        for k, c in (("K_alpha", "C_A1"), ("K_beta", "C_B1")):
+            if k in est["parameters"] and c in wb["parameters"]:
+                inv, s_inv = ratio_estimate(wb["parameters"][c])
+                e = est["parameters"][k]
+                s = math.hypot(s_inv, e.get("std") or 0.0)
+                z = (inv - e["value"]) / s if s > 0 and math.isfinite(s) else math.nan
+                text.append(f"The wind box gives 1/{c} = {fmt_pm(inv, s_inv, '/deg')}; with "
+                            f"{k} = {fmt_pm(e['value'], e.get('std'), '/deg')} from the output "
+                            f"error method the two {_agreement(z)}.")
+    if dg is not None:
+        f = dg["findings"]
+        if not f:
+            text.append("The diagnosis found no missing effect: the starting model explains "
+                        "the data.")
+        else:
+            text.append(f"The diagnosis found {len(f)} missing effect(s): " + "; ".join(
+                e["effect"].replace("_", " ") + (f" on {e['channel']}" if e.get("channel")
+                                                 else "")
+                + (f" ({fmt_pm(e.get('value'), e.get('std'), e.get('unit') or '')})"
+                   if e.get("value") is not None else "") for e in f) + ".")
+    missing = [s.title for s in sections if s.status == "not run"]
+    if missing:
+        text.append("Not run, hence not concluded on: " + ", ".join(missing) + ".")
+    return Section("conclusions", "Conclusions", "complete", tuple(text))
+
+
+def versions() -> list[tuple[str, str]]:
+    """``(name, version)`` of Python, the platform and the packages of :data:`PACKAGES`."""
+    out = [("python", sys.version.split()[0]), ("platform", platform.platform())]
+    for p in PACKAGES:
+        try:
+            out.append((p, metadata.version(p)))
+        except metadata.PackageNotFoundError:
+            out.append((p, "not installed"))
+    return out
+
+
+def _provenance(doc) -> str:
+    prov = doc.get("provenance") if isinstance(doc, dict) else None
+    if prov is None:
+        return ""
+    if isinstance(prov, dict):
+        if prov.get("command"):
+            return str(prov["command"])
+        return "; ".join(f"{k}={v}" for k, v in prov.items())
+    return str(prov)
+
+
+def reproducibility(ctx: Context, inputs: Sequence[InputFile], created: str) -> Section:
+    """Versions, SHA-256 of every file read, the command lines and the date."""
+    inp = ctx.inp
+    text = [f"Made {created} with: {inp.command_line or '(library call)'}",
+            f"Results folder: {inp.results_dir}; campaign: {inp.campaign_dir}; flyby folder: "
+            f"{inp.flyby_dir if inp.flyby_dir is not None else 'none'}."]
+    t_ver = Table("Software", ("package", "version"), tuple(versions()), key="repro_versions")
+    t_files = Table("Input files (SHA-256)", ("role", "file", "bytes", "SHA-256"),
+                    tuple((f.role, str(f.path), str(f.size), f.sha256) for f in inputs),
+                    key="repro_files")
+    rows = []
+    for role in ("flybys", "position_error", "estimates", "windbox", "diagnosis"):
+        if role == "windbox" and not inp.campaign.maneuvers_of("windbox"):
+            continue
+        have = role in inp.results
+        prov = _provenance(inp.results.get(role))
+        rows.append((role, ctx.command(role), "present" if have else "missing",
+                     prov or "-"))
+    rows.append(("report", inp.command_line or "-", "this document", "-"))
+    t_cmd = Table("Command lines of the chain", ("step", "command", "result", "provenance "
+                                                 "recorded in the file"), tuple(rows),
+                  "The commands re-create the result files from the campaign and the site.",
+                  "repro_commands")
+    return Section("reproducibility", "Reproducibility", "complete", tuple(text),
+                   (t_ver, t_files, t_cmd))
