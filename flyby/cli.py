@@ -8,8 +8,9 @@ from flyby import __version__
 from flyby.clikit import build_parser, run_cli
 
 COMMANDS = [
-    "flyby.commands.atmosphere",
+    "flyby.commands.process",
     "flyby.commands.static",
+    "flyby.commands.atmosphere",
 ]
 
 

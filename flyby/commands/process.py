@@ -1,0 +1,63 @@
+"""Heights of the aircraft reference point from the tower photographs -> flybys.csv.
+
+Reads site.toml and photos.csv in PHOTO_DIR and measures every photograph: marker lights,
+camera orientation, aircraft, height above the runway (lateral offset of the flight path
+from the apparent fuselage length, or from two cameras that photographed the same pass).
+A photograph that gives no height gets a row with the reason in `status`.
+
+Example::
+
+    flyby process sim/flyby --out results --overlays
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from flyby.process import process_folder
+
+NAME = "process"
+HELP = "heights above the runway from the tower photographs -> flybys.csv"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("photo_dir", type=Path, metavar="PHOTO_DIR",
+                   help="folder with site.toml, photos.csv and the photographs")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default: PHOTO_DIR)")
+    p.add_argument("--workers", type=int, default=2, help="processes to use (default 2)")
+    p.add_argument("--overlays", action="store_true",
+                   help="also write annotated photographs into DIR/overlays")
+    p.add_argument("--pair-window", type=float, default=0.5, metavar="S",
+                   help="photos of two cameras this close in time are one pass and give "
+                        "the lateral position together [s] (default 0.5; 0: off)")
+    p.add_argument("--centreline", action="store_true",
+                   help="assume the flight path on the centreline for single photographs "
+                        "(default: lateral offset from the apparent fuselage length)")
+    p.add_argument("--light-sigma", type=float, default=1.6, metavar="PX",
+                   help="size (Gaussian sigma) of a light's image [px] (default 1.6)")
+
+
+def _progress(done: int, total: int) -> None:
+    if not sys.stderr.isatty():
+        return
+    n = 30 * done // max(total, 1)
+    print(f"\rflyby process: [{'#' * n}{' ' * (30 - n)}] {done}/{total}", end="",
+          file=sys.stderr, flush=True)
+    if done == total:
+        print(file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> int:
+    res = process_folder(args.photo_dir, args.out, workers=args.workers,
+                         overlays=args.overlays, pair_window_s=args.pair_window,
+                         centreline=args.centreline, light_sigma_px=args.light_sigma,
+                         progress=_progress)
+    print(f"flyby process: {res.n_ok} of {len(res.rows)} photographs with a height")
+    for r in res.rows:
+        if r.status != "ok":
+            print(f"  {r.file}: {r.status}")
+    print(f"wrote {res.flybys_csv}")
+    return 0
