@@ -4,9 +4,11 @@ Generates the full default campaign (32 dynamic maneuvers, 6 steady sideslips, 2
 runs, 2 wind boxes of about 700 s, 16 tower flybys) in memory, writes it to a temporary
 folder, and prints the times and sizes. With ``--consistency`` it also integrates the
 noise-free recorded inputs of every maneuver of an ideal-sensor campaign through the
-flight-path reconstruction kinematics and prints the largest state differences.
+flight-path reconstruction kinematics and prints the largest state differences. With
+``--figure PNG`` it also draws the README's figure: the elevator 3-2-1-1 of the small
+campaign's first dynamic maneuver, as notebooks/01_flight_test_time_histories.ipynb shows it.
 
-    python benchmarks/simulate_campaign.py [--consistency] [--seed N]
+    python benchmarks/simulate_campaign.py [--consistency] [--seed N] [--figure PNG]
 
 Exit status 1 if generation and writing together take longer than 30 s.
 """
@@ -51,10 +53,36 @@ def consistency(seed: int) -> None:
               f" arcsec   height {dh * 100:7.2f} cm")
 
 
+def figure(path: Path, seed: int) -> None:
+    """The 3-2-1-1 time histories of ``dyn_01`` of the small campaign, written to `path`."""
+    import io
+
+    from matplotlib.figure import Figure
+
+    from flowangles.simulation_io import MANUFACTURER_K
+    from flowangles.simulation_plots import plot_elevator_multistep
+    from flowangles.simulator import SimulationConfig, build_campaign
+    from flyby.atomic import atomic_write_bytes
+    campaign = build_campaign(SimulationConfig(seed=seed, small=True))
+    m = campaign.maneuvers[0]
+    card = m.truth
+    condition = (f"FL{card['pressure_altitude_ft'] / 100:03.0f}, {card['kias']:.0f} KIAS, "
+                 f"Mach {card['mach']:.3f}, flaps {card['flaps_deg']:.0f}")
+    fig = Figure(figsize=(7.5, 8), layout="constrained")
+    plot_elevator_multistep(m.channels, MANUFACTURER_K,
+                            window=(0.0, card["program"]["t_rudder"] - 1.0), fig=fig,
+                            title=f"{m.spec.name}: elevator 3-2-1-1, {condition}")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    atomic_write_bytes(path, buf.getvalue())
+    print(f"figure {path}: {len(buf.getvalue()) / 1024:.0f} KB")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=2003)
     ap.add_argument("--consistency", action="store_true")
+    ap.add_argument("--figure", type=Path, metavar="PNG", help="also draw the README figure")
     args = ap.parse_args(argv)
     from flowangles.simulation_io import write_simulation
     from flowangles.simulator import SimulationConfig, build_campaign
@@ -76,6 +104,8 @@ def main(argv=None) -> int:
           f"(budget {BUDGET_S:.0f} s)")
     if args.consistency:
         consistency(args.seed)
+    if args.figure is not None:
+        figure(args.figure, args.seed)
     return 0 if t2 - t0 <= BUDGET_S else 1
 
 

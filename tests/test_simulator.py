@@ -438,3 +438,66 @@ def test_radio_altimeter_and_photo_truth():
         assert abs(p.reference_position_m[0]) < 0.3 * 62.0      # shutter within 0.25 s
         assert abs(p.heading_runway) < 0.02                       # along the centreline
     assert [p.camera for p in camp.photos] == ["east", "west"]
+
+
+# ----------------------------------------------------------------- figures of the notebook
+def test_simulation_plots_draw_the_recorded_channels(base):
+    """Each panel shows the channel it names, in the window, in engineering units; the
+    indicated angles are pd / (K pdyn) in degrees (Eq. 3)."""
+    from matplotlib.figure import Figure
+
+    from flowangles import simulation_plots as sp
+    from flyby.atmosphere import G0
+    t = base["t"] - base["t"][0]
+    keep = (t >= 1.0) & (t <= 9.0)
+    lines = sp.plot_elevator_multistep(base, 0.079, window=(1.0, 9.0), fig=Figure())
+    assert [ln.axes.get_ylabel() for ln in lines] == [
+        "elevator [deg]", "indicated alpha [deg]", "q [deg/s]", "theta [deg]", "n_z [g]"]
+    assert all(np.array_equal(ln.get_xdata(), t[keep]) for ln in lines)
+    assert np.allclose(lines[0].get_ydata(), np.degrees(base["de"][keep]), rtol=1e-12)
+    assert np.allclose(lines[1].get_ydata(), base["pda"][keep] / (0.079 * base["pdyn"][keep]),
+                       rtol=1e-12)
+    assert np.allclose(lines[4].get_ydata(), -base["az"][keep] / G0, rtol=1e-12)
+    assert abs(np.mean(lines[4].get_ydata()[:20]) - 1.0) < 0.02          # level flight: 1 g
+    lat = sp.plot_rudder_doublet(base, 0.08, fig=Figure())
+    assert [ln.get_label() for ln in lat] == ["dr", "da", "pdb / (K pdyn)", "r", "p", "phi",
+                                              "a_y"]
+    assert np.allclose(lat[2].get_ydata(), base["pdb"] / (0.08 * base["pdyn"]), rtol=1e-12)
+    no_surfaces = {k: v for k, v in base.items() if k not in ("de", "da", "dr")}
+    assert len(sp.plot_elevator_multistep(no_surfaces, 0.079, fig=Figure())) == 4
+    pres = sp.plot_difference_pressures(base, fig=Figure())
+    assert np.allclose(pres[3].get_ydata(), base["pda"] / base["pdyn"], rtol=1e-12)
+    ssl = sp.plot_steady_sideslip(base, 0.08, window=(2.0, 10.0), fig=Figure())
+    heading = [ln for ln in ssl if ln.get_label() == "psi - psi_0"][0].get_ydata()
+    assert np.allclose(heading, np.degrees(base["psi"][(t >= 2) & (t <= 10)] - base["psi"][0]))
+    # GPS held between fixes: one point per fix
+    tt = np.arange(20) / 10.0
+    gps = {"t": tt, "gps_time": np.floor(tt * 5 + 1e-9) / 5, "gps_n": 1000.0 * tt,
+           "gps_e": -500.0 * tt}
+    track, start, end = sp.plot_ground_track(gps, ax=Figure().subplots())
+    assert np.allclose(track.get_ydata(), tt[::2]) and np.allclose(track.get_xdata(), -tt[::2] / 2)
+    assert start.get_ydata()[0] == 0.0 and end.get_ydata()[0] == pytest.approx(1.8)
+
+
+def test_simulation_plots_validation(base):
+    from matplotlib.figure import Figure
+
+    from flowangles import simulation_plots as sp
+    from flyby.flightdata import FlightData
+    with pytest.raises(ValueError, match=r"window must be \(t_start, t_end\)"):
+        sp.plot_difference_pressures(base, window=(1.0,), fig=Figure())
+    with pytest.raises(ValueError, match="t_start < t_end and hold at least two samples"):
+        sp.plot_difference_pressures(base, window=(5.0, 1.0), fig=Figure())
+    with pytest.raises(ValueError, match="t_start < t_end and hold at least two samples"):
+        sp.plot_difference_pressures(base, window=(100.0, 200.0), fig=Figure())
+    with pytest.raises(ValueError, match="plot_ground_track needs the channels gps_n, gps_e"):
+        sp.plot_ground_track(base, ax=Figure().subplots())
+    fd = FlightData.from_channels({k: v for k, v in base.items() if k != "pda"})
+    with pytest.raises(ValueError, match="channel 'pda' is missing.*plot_elevator_multistep"):
+        sp.plot_elevator_multistep(fd, 0.079, fig=Figure())
+    with pytest.raises(ValueError, match="k_alpha must be positive"):
+        sp.plot_elevator_multistep(base, 0.0, fig=Figure())
+    with pytest.raises(ValueError, match="panels must hold at least one"):
+        sp.plot_panels(np.arange(3.0), [], fig=Figure())
+    with pytest.raises(ValueError, match="curve 'y' has shape"):
+        sp.plot_panels(np.arange(3.0), [("y [-]", [("y", np.zeros(4))])], fig=Figure())
