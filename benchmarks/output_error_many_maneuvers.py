@@ -1,11 +1,17 @@
 """Benchmark: the output error calibration of many maneuvers at once (issue 6).
 
 32 maneuvers of 40 s at 50 Hz (64 000 samples) with delays, realistic sensor and IMU noise,
-from :func:`flowangles.calibration.synthetic_campaign`. Prints the time per Gauss-Newton
-iteration and in total, the scaling with the number of samples (8, 16, 32 maneuvers), the
-estimates against truth, and the 8-maneuver problem (R fixed at its final estimate) solved
-by ``scipy.optimize.least_squares`` with finite-difference Jacobians as the plain baseline
-(its dense Jacobian of 64 000 samples x 7 outputs x 234 parameters would need 0.8 GB).
+from :func:`flowangles.synthetic_fpr.synthetic_campaign`, the default model (K, biases, three
+delays, accelerometer biases, 7 initial conditions per maneuver: 234 parameters). Prints the
+wall-clock and CPU time in total and per Gauss-Newton iteration (standard deviations with
+both corrections included), the scaling with the number of samples (8, 16, 32 maneuvers),
+the estimates against truth, and the 8-maneuver problem (R fixed at its final estimate)
+solved by ``scipy.optimize.least_squares`` with finite-difference Jacobians as the plain
+baseline (its dense Jacobian of 64 000 samples x 7 outputs x 234 parameters would need
+0.8 GB, hence 8 maneuvers).
+
+The machine is shared: the CPU time of this process is the figure to compare; the wall-clock
+time is the larger when other processes hold the cores.
 
 Run: ``python benchmarks/output_error_many_maneuvers.py [--no-baseline]``
 """
@@ -18,8 +24,10 @@ import time
 import numpy as np
 from scipy.optimize import least_squares
 
-from flowangles.calibration import CalibrationConfig, calibrate, synthetic_campaign
+from flowangles.blas_threads import limited_blas_threads
+from flowangles.calibration import CalibrationConfig, calibrate
 from flowangles.fpr_model import FprModel
+from flowangles.synthetic_fpr import synthetic_campaign
 
 IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}
 CFG = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5))
@@ -27,27 +35,27 @@ CFG = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5))
 
 def run(n_maneuvers: int, duration: float = 40.0):
     man, truth = synthetic_campaign(np.random.default_rng(2024), n_maneuvers, duration, noise=IMU)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = calibrate(man, CFG)
-    elapsed = time.perf_counter() - t0
-    return man, truth, res, elapsed
+    return man, truth, res, time.perf_counter() - t0, time.process_time() - c0
 
 
 def main(baseline: bool = True) -> None:
-    print("output error, flight-path reconstruction, 50 Hz, 40 s maneuvers")
-    print(f"{'maneuvers':>9} {'samples':>8} {'params':>7} {'iter':>5} {'total s':>8} "
-          f"{'s/iter':>7} {'us/sample/iter':>15}")
+    print("output error, flight-path reconstruction, 50 Hz, 40 s maneuvers, default model")
+    print(f"{'maneuvers':>9} {'samples':>8} {'params':>7} {'iter':>5} {'wall s':>7} "
+          f"{'cpu s':>6} {'cpu s/iter':>10} {'cpu us/sample/iter':>19}")
     small = None
     for n in (8, 16, 32):
-        man, truth, res, elapsed = run(n)
+        man, truth, res, wall, cpu = run(n)
         if small is None:
-            small = (man, res, elapsed)
+            small = (man, res, wall, cpu)
         e = res.estimation
         it = max(e.iterations, 1)
-        print(f"{n:>9} {res.t.size:>8} {int(e.free.sum()):>7} {e.iterations:>5} "
-              f"{elapsed:>8.2f} {elapsed / it:>7.3f} {1e6 * elapsed / it / res.t.size:>15.2f}")
-    print(f"\nsuccess={res.success}: {res.message}")
-    print(f"{'parameter':>10} {'estimate':>12} {'truth':>10} {'std':>10} {'std_cr':>10} {'z':>6}")
+        print(f"{n:>9} {res.t.size:>8} {int(e.free.sum()):>7} {e.iterations:>5} {wall:>7.2f} "
+              f"{cpu:>6.2f} {cpu / it:>10.3f} {1e6 * cpu / it / res.t.size:>19.2f}")
+    print(f"\n32 maneuvers: success={res.success}: {res.message}")
+    print(f"{'parameter':>10} {'estimate':>12} {'truth':>10} {'std':>10} {'std_cr':>10} "
+          f"{'z':>6}")
     for name in res.estimated:
         i = e.names.index(name)
         z = (e.params[i] - truth[name]) / e.std[i]
@@ -56,10 +64,9 @@ def main(baseline: bool = True) -> None:
     if not baseline:
         return
     # the plain baseline: same model and data, R held, dense finite-difference Jacobians
-    man, res, elapsed = small
+    man, res, wall, cpu = small
     e = res.estimation
-    shared = list(res.estimated)
-    model = FprModel(list(man.items()), res.outputs, shared,
+    model = FprModel(list(man.items()), res.outputs, list(res.estimated),
                      {"K_alpha": 0.079, "K_beta": 0.079}, CFG.probe_position_m)
     free = model.free_default.copy()
     x0 = model.theta0[free]
@@ -71,14 +78,15 @@ def main(baseline: bool = True) -> None:
         th[free] = x
         return ((model.z - model.evaluate(th, False)[0]) / sig)[ok]
 
-    t0 = time.perf_counter()
-    ls = least_squares(fun, x0, method="trf", x_scale="jac")
-    t_ls = time.perf_counter() - t0
+    t0, c0 = time.perf_counter(), time.process_time()
+    with limited_blas_threads(1):
+        ls = least_squares(fun, x0, method="trf", x_scale="jac")
+    t_ls, c_ls = time.perf_counter() - t0, time.process_time() - c0
     ours = e.params[free]
     rel = np.max(np.abs(ls.x - ours) / np.maximum(e.std[free], 1e-12))
-    print(f"\nscipy least_squares (finite-difference Jacobian): {t_ls:.1f} s, {ls.nfev} "
-          f"evaluations, {ls.njev} Jacobians; ours {elapsed:.2f} s (8 maneuvers); "
-          f"ratio {t_ls / elapsed:.0f}x")
+    print(f"\nscipy least_squares (finite-difference Jacobian), 8 maneuvers: {t_ls:.1f} s wall, "
+          f"{c_ls:.1f} s cpu, {ls.nfev} evaluations, {ls.njev} Jacobians; ours {wall:.2f} s "
+          f"wall, {cpu:.2f} s cpu; cpu ratio {c_ls / cpu:.0f}x")
     print(f"largest difference between the optima: {rel:.3g} standard deviations")
 
 

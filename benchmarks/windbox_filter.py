@@ -27,9 +27,9 @@ from windbox_fixture import GEOMETRY, TRUTH, synthetic_windbox  # noqa: E402
 from flowangles.airdata_navigation import (  # noqa: E402
     PAPER_STATES,
     STATE_NAMES,
-    error_state_system,
     navigation_inputs,
 )
+from flowangles.error_state import error_state_system  # noqa: E402
 from flowangles.kalman import kalman_filter, rts_smooth  # noqa: E402
 from flowangles.windbox import (  # noqa: E402
     DEFAULT_STATE_NOISE,

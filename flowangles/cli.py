@@ -9,8 +9,10 @@ from flyby.clikit import build_parser, run_cli
 
 COMMANDS = [
     "flowangles.commands.simulate",
+    "flowangles.commands.calibrate",
     "flowangles.commands.demo",
     "flowangles.commands.report",
+    "flowangles.commands.windbox",
 ]
 
 

@@ -13,6 +13,7 @@ the derivative with respect to ``tau`` is zero.
 from __future__ import annotations
 
 import numpy as np
+from scipy import sparse
 
 __all__ = ["DelayOperator", "delay_signal"]
 
@@ -82,24 +83,30 @@ class DelayOperator:
             dw = np.stack([-d10 * c1, d00 - d11 * c2, d01 + d10 * c1, d11 * c2], axis=1)
         # d/dtau = -d/ds; zero where the query was clamped to an end of the segment
         self._dw = -dw * inside[:, None]
+        # the operators as sparse matrices (rows: samples, a few weights each)
+        k = self._idx.shape[1]
+        indptr = np.arange(0, k * n + 1, k)
+        self._mat = sparse.csr_matrix((self._w.ravel(), self._idx.ravel(), indptr), (n, n))
+        self._dmat = None
 
-    def _gather(self, weights: np.ndarray, y: np.ndarray) -> np.ndarray:
+    def _gather(self, mat, y: np.ndarray) -> np.ndarray:
         y = np.asarray(y, dtype=float)
         if y.shape[0] != self.n:
             raise ValueError(f"y must have {self.n} samples on its first axis, got {y.shape}")
-        shape = (self.n,) + (1,) * (y.ndim - 1)
-        out = np.zeros(y.shape)
-        for j in range(self._idx.shape[1]):
-            out += weights[:, j].reshape(shape) * y[self._idx[:, j]]
-        return out
+        return np.asarray(mat @ y.reshape(self.n, -1)).reshape(y.shape)
 
     def apply(self, y: np.ndarray) -> np.ndarray:
         """Return ``y(t - tau)`` for samples on the first axis of ``y`` (any trailing shape)."""
-        return self._gather(self._w, y)
+        return self._gather(self._mat, y)
 
     def derivative(self, y: np.ndarray) -> np.ndarray:
         """Return ``d y(t - tau) / d tau`` [units of y per s] (``-dy/dt`` at ``t - tau``)."""
-        return self._gather(self._dw, y)
+        if self._dmat is None:
+            k = self._idx.shape[1]
+            indptr = np.arange(0, k * self.n + 1, k)
+            self._dmat = sparse.csr_matrix((self._dw.ravel(), self._idx.ravel(), indptr),
+                                           (self.n, self.n))
+        return self._gather(self._dmat, y)
 
 
 def delay_signal(

@@ -1,19 +1,22 @@
 """Calibration model for many maneuvers: flight-path reconstruction plus probe equations.
 
-Parameter layout: ``[shared calibration parameters, local parameters of maneuver 0, of 1, ...]``.
-Local parameters of a maneuver are its initial conditions ``u0, v0, w0`` [m/s], ``phi0,
-theta0, psi0`` [rad], ``h0`` [m], and, where GPS velocities are outputs and the air is not
-declared still, its constant wind ``wind_n, wind_e, wind_d`` [m/s]. Their sensitivities touch
-only the maneuver's samples: the model returns a :class:`~flowangles.output_error.BlockJacobian`.
+Parameter layout: ``[shared calibration parameters, local parameters of maneuver 0, of 1, ...]``
+(names in :mod:`flowangles.fpr_layout`). Local parameters of a maneuver are its initial
+conditions ``u0, v0, w0`` [m/s], ``phi0, theta0, psi0`` [rad], ``h0`` [m], its constant wind
+``wind_n, wind_e, wind_d`` [m/s] where GPS velocities are outputs and the air is not declared
+still, and its own output biases when they are per maneuver (the zero shifts of Eq. 7). Their
+sensitivities touch only the maneuver's samples: the model returns a
+:class:`~flowangles.block_normal.BlockJacobian`.
 
 Outputs (each where recorded): ``pda``, ``pdb`` by Eq. 4/5, ``K * pdyn(t - tau_q) *
-alpha_nb_deg(t - tau_alpha) + bias``, with ``pdyn`` the recorded channel; vane angles
-``alpha``, ``beta`` as ``f * angle(t - tau) + bias``; ``vtas`` = ``|V|`` at the c.g. (the air
-data computer's); ``phi, theta, psi,
-h``; ``gps_vn, gps_ve, gps_vd`` = ``R (V + omega x r_gps) + wind``. Any of them may carry a delay
-``tau_<channel>``. Inputs: the measured ``ax..az`` and ``p..r`` minus their biases, the
-accelerometers corrected from ``imu_position_m`` to the c.g. Sensitivities are analytic except
-for the gyro biases (central differences, one extra integration each).
+alpha_nb_deg(t - tau_alpha) + bias``, with ``pdyn`` the recorded channel and ``K`` either one
+constant or one per Mach band of the sample (``K_alpha_mach1`` ...); vane angles ``alpha``,
+``beta`` as ``f * angle(t - tau) + bias``; ``vtas`` = ``|V|`` at the c.g. (the air data
+computer's); ``phi, theta, psi, h``; ``gps_vn, gps_ve, gps_vd`` = ``R (V + omega x r_gps) +
+wind``. Any of them may carry a delay ``tau_<channel>``. Inputs: the measured ``ax..az`` and
+``p..r`` minus their biases, the accelerometers corrected from ``imu_position_m`` to the c.g.
+Sensitivities are analytic except for the gyro biases (central differences, one extra
+integration each).
 """
 
 from __future__ import annotations
@@ -23,49 +26,34 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from scipy.signal import savgol_filter
 
+from flowangles.block_normal import BlockJacobian
 from flowangles.delays import DelayOperator
+from flowangles.fpr_layout import (
+    INPUTS,
+    OUTPUT_BIASES,
+    STATE_PARAMETERS,
+    WIND_PARAMETERS,
+    band_name,
+    band_of,
+    default_start,
+    initial_guess,
+)
 from flowangles.kinematics import (
-    _euler_rate_matrix,
-    _skew,
     cg_specific_force,
-    euler_to_quat,
+    euler_rate_matrix,
     flight_path,
     flow_angles,
     kinematic_integrals,
-    quat_rotate,
     quat_to_matrix,
     reconstruction_sensitivities,
+    skew,
     smoothed_derivative,
 )
-from flowangles.output_error import BlockJacobian
 from flowangles.probe import DEG
 
-__all__ = ["INPUTS", "OUTPUTS", "STATE_PARAMETERS", "WIND_PARAMETERS", "FprModel", "unit_of"]
+__all__ = ["FprModel"]
 
-INPUTS = ("ax", "ay", "az", "p", "q", "r")
-OUTPUTS = ("pda", "pdb", "alpha", "beta", "vtas", "phi", "theta", "psi", "h",
-           "gps_vn", "gps_ve", "gps_vd")
-STATE_PARAMETERS = ("u0", "v0", "w0", "phi0", "theta0", "psi0", "h0")
-WIND_PARAMETERS = ("wind_n", "wind_e", "wind_d")
-_CORE = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "f_alpha", "f_beta", "bias_alpha",
-         "bias_beta", "tau_alpha", "tau_beta", "tau_q", "bias_ax", "bias_ay", "bias_az",
-         "bias_p", "bias_q", "bias_r")
-_NEEDS = {"K_alpha": "pda", "bias_pda": "pda", "K_beta": "pdb", "bias_pdb": "pdb",
-          "f_alpha": "alpha", "bias_alpha": "alpha", "f_beta": "beta", "bias_beta": "beta",
-          "tau_q": "pda|pdb", "tau_alpha": "pda|alpha", "tau_beta": "pdb|beta"}
-_DEFAULT_START = {"f_alpha": 1.0, "f_beta": 1.0, "K_alpha": 0.079, "K_beta": 0.079}
-_UNITS = {"K_": "1/deg", "bias_pd": "Pa", "tau_": "s", "bias_a": "m/s^2", "bias_alpha": "rad",
-          "bias_beta": "rad", "bias_": "rad/s", "f_": "-", "wind_": "m/s", "h0": "m",
-          "phi0": "rad", "theta0": "rad", "psi0": "rad"}
-
-
-def unit_of(name: str) -> str:
-    """Unit of a parameter name of ``estimates.json`` (``"m/s"`` for initial velocities)."""
-    for prefix in ("bias_alpha", "bias_beta", "bias_pd", "bias_a", "K_", "tau_", "bias_", "f_",
-                   "wind_", "h0", "phi0", "theta0", "psi0"):
-        if name.startswith(prefix):
-            return _UNITS[prefix]
-    return "m/s"
+_DELAYED = {"pda": ("tau_alpha", "tau_q"), "pdb": ("tau_beta", "tau_q")}
 
 
 def _smooth(x: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
@@ -86,9 +74,10 @@ class FprModel:
     outputs : sequence of str
         Output channels to fit (those a maneuver lacks are simply absent there).
     shared : sequence of str
-        Shared parameter names (estimated or held), e.g. ``K_alpha``, ``tau_psi``.
+        Shared parameter names (estimated or held), e.g. ``K_alpha``, ``K_beta_mach2``,
+        ``tau_psi``.
     shared_start : mapping of str to float
-        Start values of the shared parameters (default 0, and 1 for ``f_*``).
+        Start values of the shared parameters (default 0, 1 for ``f_*``, 0.079 for K).
     probe_position_m, imu_position_m : array_like (3,)
         Probe tip and accelerometer position relative to the c.g., body axes [m].
     gps_antenna_m : array_like (3,), optional
@@ -105,14 +94,23 @@ class FprModel:
         before it enters Eq. 5 (0: none). Dynamic pressure varies slowly; its noise would
         otherwise dominate the sensitivity to ``tau_q`` (errors in variables, biasing
         ``tau_q`` towards zero).
+    mach_bands : sequence of ndarray of int, optional
+        Per maneuver, the Mach band (0, 1, ...) of each sample; needed when a shared name
+        is a band of K (``K_alpha_mach1`` is band 0).
+    local_biases : sequence of str
+        Output biases (``bias_pda``, ``bias_pdb``, ``bias_alpha``, ``bias_beta``) estimated
+        per maneuver, as local parameters, instead of shared.
     """
 
     def __init__(self, maneuvers, outputs: Sequence[str], shared: Sequence[str],
                  shared_start: Mapping[str, float], probe_position_m, imu_position_m=(0, 0, 0),
                  gps_antenna_m=None, still_air: bool = False, delay_method: str = "cubic",
-                 delay_margin_s: float = 0.5, pdyn_smoothing_s: float = 1.0):
+                 delay_margin_s: float = 0.5, pdyn_smoothing_s: float = 1.0,
+                 mach_bands: Sequence[np.ndarray] | None = None,
+                 local_biases: Sequence[str] = ()):
         self.outputs = tuple(outputs)
         self.shared = tuple(shared)
+        self._col = {n: i for i, n in enumerate(self.shared)}
         self.maneuver_names = tuple(name for name, _ in maneuvers)
         self.r_nb = np.asarray(probe_position_m, dtype=float)
         self.r_imu = np.asarray(imu_position_m, dtype=float)
@@ -138,9 +136,8 @@ class FprModel:
             for j, c in enumerate(self.outputs):
                 if c in ch:
                     self.z[a:b, j] = np.asarray(ch[c], float)
-        delayed = {"pda": ("tau_alpha", "tau_q"), "pdb": ("tau_beta", "tau_q")}
         for j, c in enumerate(self.outputs):
-            if set(delayed.get(c, (f"tau_{c}",))) & set(self.shared):
+            if set(_DELAYED.get(c, (f"tau_{c}",))) & set(self.shared):
                 for a, b in self.segments:
                     edge = (self.t[a:b] < self.t[a] + delay_margin_s) | (
                         self.t[a:b] > self.t[b - 1] - delay_margin_s)
@@ -149,12 +146,46 @@ class FprModel:
         self.pdyn = np.concatenate([
             _smooth(np.asarray(ch["pdyn"], float), np.asarray(ch["t"], float), pdyn_smoothing_s)
             if need_pdyn else np.zeros(len(ch["t"])) for _, ch in maneuvers])
-        # parameter layout
+        self._bands(mach_bands, n)
+        self._layout(maneuvers, shared_start, gps and not still_air, tuple(local_biases))
+        self._cache_key = None
+
+    # ------------------------------------------------------------------ layout
+    def _bands(self, mach_bands, n: int) -> None:
+        """Per-sample band index and the columns of the banded sensitivities."""
+        self.k_cols: dict[str, np.ndarray] = {}
+        banded = {}
+        for name in self.shared:
+            b = band_of(name)
+            if b is not None:
+                banded.setdefault(b[0], {})[b[1]] = self._col[name]
+        self.band = np.zeros(n, dtype=int)
+        if not banded:
+            return
+        if mach_bands is None or len(mach_bands) != len(self.segments):
+            raise ValueError(f"mach_bands must give the band of every sample of the "
+                             f"{len(self.segments)} maneuvers for {sorted(banded)} by Mach")
+        self.band = np.concatenate([np.asarray(b, dtype=int) for b in mach_bands])
+        if self.band.shape != (n,):
+            raise ValueError(f"mach_bands must have one entry per sample ({n}), got "
+                             f"{self.band.shape}")
+        n_bands = int(self.band.max()) + 1
+        for base, cols in banded.items():
+            if base in self.shared:
+                raise ValueError(f"shared names {base!r} and its Mach bands exclude each other")
+            missing = [band_name(base, k) for k in range(n_bands) if k not in cols]
+            if missing:
+                raise ValueError(f"shared names lack {missing} for samples in those Mach bands")
+            self.k_cols[base] = np.array([cols[k] for k in range(n_bands)])
+
+    def _layout(self, maneuvers, shared_start, wind: bool, local_biases: tuple) -> None:
+        self.local_biases = local_biases
         self.local_names = []
         for _, ch in maneuvers:
             loc = list(STATE_PARAMETERS)
-            if gps and not still_air and any(f"gps_v{x}" in ch for x in "ned"):
+            if wind and any(f"gps_v{x}" in ch for x in "ned"):
                 loc += list(WIND_PARAMETERS)
+            loc += list(local_biases)
             self.local_names.append(tuple(loc))
         self.names = tuple(self.shared) + tuple(
             f"{p}[{m}]" for m, loc in zip(self.maneuver_names, self.local_names, strict=True)
@@ -162,52 +193,30 @@ class FprModel:
         self.offsets = np.cumsum([len(self.shared)] + [len(x) for x in self.local_names])
         self.theta0 = np.zeros(len(self.names))
         for i, s in enumerate(self.shared):
-            self.theta0[i] = shared_start.get(s, _DEFAULT_START.get(s, 0.0))
+            self.theta0[i] = shared_start.get(s, default_start(s))
+        k_a = self._start_k("K_alpha", shared_start)
+        k_b = self._start_k("K_beta", shared_start)
         self.free_default = np.ones(len(self.names), bool)
         for seg, (_, ch) in enumerate(maneuvers):
-            start = self._initial_guess(ch)
+            biases = {b: shared_start.get(b, 0.0) for b in OUTPUT_BIASES}
+            start = {**initial_guess(ch, k_a, k_b, biases), **biases}
             o = self.offsets[seg]
+            has = set(ch) & set(self.outputs)
             for k, p in enumerate(self.local_names[seg]):
                 self.theta0[o + k] = start[p]
-            has = set(ch)
+                if p in OUTPUT_BIASES and OUTPUT_BIASES[p] not in has:
+                    self.free_default[o + k] = False
             # initial conditions that no output of this maneuver sees are held
-            if not ({"psi", "gps_vn", "gps_ve"} & has & set(self.outputs)):
+            if not ({"psi", "gps_vn", "gps_ve"} & has):
                 self.free_default[o + 5] = False
-            if "h" not in has or "h" not in self.outputs:
+            if "h" not in has:
                 self.free_default[o + 6] = False
-        self._cache_key = None
 
-    # ------------------------------------------------------------------ start values
-    def _initial_guess(self, ch) -> dict:
-        k_a = self.theta0[self.shared.index("K_alpha")] if "K_alpha" in self.shared else 0.079
-        k_b = self.theta0[self.shared.index("K_beta")] if "K_beta" in self.shared else 0.079
-
-        def first(name, default):
-            return float(np.mean(np.asarray(ch[name], float)[:5])) if name in ch else default
-
-        speed = first("vtas", np.nan)
-        if not np.isfinite(speed):
-            gps = [first(f"gps_v{x}", np.nan) for x in "ned"]
-            speed = float(np.linalg.norm(gps))
-        pdyn = first("pdyn", np.nan)
-        if "pda" in ch and pdyn > 0:
-            alpha = first("pda", 0.0) / (k_a * pdyn) * DEG
-        else:
-            alpha = first("alpha", first("theta", 0.05))
-        beta = first("pdb", 0.0) / (k_b * pdyn) * DEG if "pdb" in ch and pdyn > 0 else \
-            first("beta", 0.0)
-        phi, theta = first("phi", 0.0), first("theta", alpha)
-        psi = first("psi", np.nan)
-        if not np.isfinite(psi):
-            psi = float(np.arctan2(first("gps_ve", 0.0), first("gps_vn", 1.0))) - beta
-        u, v, w = (speed * np.cos(alpha) * np.cos(beta), speed * np.sin(beta),
-                   speed * np.sin(alpha) * np.cos(beta))
-        start = {"u0": u, "v0": v, "w0": w, "phi0": phi, "theta0": theta, "psi0": psi,
-                 "h0": first("h", 0.0)}
-        v_ned = quat_rotate(euler_to_quat(phi, theta, psi), np.array([u, v, w]))
-        for i, x in enumerate("ned"):
-            start[f"wind_{x}"] = first(f"gps_v{x}", v_ned[i]) - v_ned[i]
-        return start
+    def _start_k(self, base: str, start) -> float:
+        if base in start:
+            return float(start[base])
+        bands = [v for k, v in start.items() if band_of(k) and band_of(k)[0] == base]
+        return float(np.mean(bands)) if bands else 0.079
 
     # ------------------------------------------------------------------ evaluation
     def _integrals(self, b_g):
@@ -220,112 +229,109 @@ class FprModel:
         return self._cache
 
     def _value(self, theta, name, default=0.0):
-        return theta[self.shared.index(name)] if name in self.shared else default
+        i = self._col.get(name)
+        return default if i is None else theta[i]
 
     def __call__(self, theta: np.ndarray):
         """Outputs (N, m) and their :class:`BlockJacobian` at ``theta``."""
-        y, jac = self.evaluate(theta, jacobian=True)
-        return y, jac
+        return self.evaluate(theta, jacobian=True)
+
+    def _states(self, theta):
+        b_a = np.array([self._value(theta, n) for n in ("bias_ax", "bias_ay", "bias_az")])
+        b_g = np.array([self._value(theta, n) for n in ("bias_p", "bias_q", "bias_r")])
+        ints, omega = self._integrals(b_g)
+        loc = [theta[self.offsets[s] : self.offsets[s + 1]] for s in range(len(self.segments))]
+        path = flight_path(ints, np.array([x[0:3] for x in loc]), np.array([x[3:6] for x in loc]),
+                           np.array([x[6] for x in loc]), bias_a=b_a)
+        return path, omega, loc
+
+    def reconstructed(self, theta: np.ndarray) -> dict[str, np.ndarray]:
+        """Reconstructed flight at the probe without delays or sensor errors (N,) each.
+
+        Keys ``alpha``, ``beta`` [rad] at the probe, ``vtas`` [m/s] at the c.g., ``phi``,
+        ``theta``, ``psi`` [rad], ``h`` [m].
+        """
+        path, omega, _ = self._states(np.asarray(theta, dtype=float))
+        alpha, beta, _, _ = flow_angles(path.velocity + np.cross(omega, self.r_nb))
+        return {"alpha": alpha, "beta": beta, "vtas": np.linalg.norm(path.velocity, axis=1),
+                "phi": path.euler[:, 0], "theta": path.euler[:, 1], "psi": path.euler[:, 2],
+                "h": path.height}
 
     def evaluate(self, theta: np.ndarray, jacobian: bool = True):
-        """Model outputs, and (if ``jacobian``) their sensitivities, at ``theta``."""
+        """Model outputs (N, m), and (if ``jacobian``) their BlockJacobian, at ``theta``."""
         theta = np.asarray(theta, dtype=float)
-        val = self._value
-        b_a = np.array([val(theta, n) for n in ("bias_ax", "bias_ay", "bias_az")])
-        b_g = np.array([val(theta, n) for n in ("bias_p", "bias_q", "bias_r")])
-        ints, omega = self._integrals(b_g)
-        nl = len(self.segments)
-        loc = [theta[self.offsets[seg] : self.offsets[seg + 1]] for seg in range(nl)]
-        v0 = np.array([x[0:3] for x in loc])
-        e0 = np.array([x[3:6] for x in loc])
-        h0 = np.array([x[6] for x in loc])
-        path = flight_path(ints, v0, e0, h0, bias_a=b_a)
-        vnb = path.velocity + np.cross(omega, self.r_nb)
-        alpha, beta, _, jf = flow_angles(vnb)
-        rmat = quat_to_matrix(path.quaternion)
-        vg_body = path.velocity + np.cross(omega, self.r_gps)
-        v_gps = np.einsum("nij,nj->ni", rmat, vg_body)
-        psi = np.concatenate([np.unwrap(path.euler[a:b, 2]) for a, b in self.segments])
-        v_cg = np.linalg.norm(path.velocity, axis=1)
-        base = {"alpha": alpha, "beta": beta, "vtas": v_cg, "phi": path.euler[:, 0],
-                "theta": path.euler[:, 1], "psi": psi, "h": path.height,
-                "gps_vn": v_gps[:, 0], "gps_ve": v_gps[:, 1], "gps_vd": v_gps[:, 2]}
-        if jacobian:
-            dv, de, dh = reconstruction_sensitivities(path)
-            dflow = jf @ dv
-            deul = _euler_rate_matrix(path.euler[:, 0], path.euler[:, 1]) @ de
-            dgps = rmat @ dv - rmat @ _skew(vg_body) @ de
-            dspeed = np.einsum("ni,nij->nj", path.velocity / v_cg[:, None], dv)
-            dbase = {"alpha": dflow[:, 0], "beta": dflow[:, 1], "vtas": dspeed,
-                     "phi": deul[:, 0], "theta": deul[:, 1], "psi": deul[:, 2], "h": dh,
-                     "gps_vn": dgps[:, 0], "gps_ve": dgps[:, 1], "gps_vd": dgps[:, 2]}
+        val, col = self._value, self._col.get
+        path, omega, loc = self._states(theta)
+        need = {("alpha" if c == "pda" else "beta" if c == "pdb" else c) for c in self.outputs}
+        base, dbase = self._base(path, omega, need, jacobian)
         n, m, ns = self.t.size, len(self.outputs), len(self.shared)
         y = np.zeros((n, m))
-        dstate = np.zeros((n, m, 10)) if jacobian else None
-        dshared = np.zeros((n, m, ns)) if jacobian else None
-        dwind = np.zeros((n, m, 3)) if jacobian else None
-        ops = {}
+        full = np.zeros((n, m, ns + max(len(x) for x in self.local_names))) if jacobian else None
+        dshared = full[:, :, :ns] if jacobian else None
+        acc_cols = [(7 + i, col(f"bias_a{x}")) for i, x in enumerate("xyz")
+                    if col(f"bias_a{x}") is not None]
+
+        def put(j, sens):
+            """State sensitivities (N, 10) of output j: initial conditions, accel biases."""
+            full[:, j, ns : ns + 7] = sens[:, :7]
+            for i, ci in acc_cols:
+                full[:, j, ci] = sens[:, i]
+
+        ops: dict[str, DelayOperator | None] = {}
 
         def op(tau_name):
-            tau = val(theta, tau_name)
-            if tau_name not in self.shared:
-                return None
             if tau_name not in ops:
-                ops[tau_name] = DelayOperator(self.t, tau, self.starts, self.delay_method)
+                ops[tau_name] = (DelayOperator(self.t, val(theta, tau_name), self.starts,
+                                               self.delay_method)
+                                 if tau_name in self._col else None)
             return ops[tau_name]
-
-        def col(name):
-            return self.shared.index(name) if name in self.shared else None
 
         for j, c in enumerate(self.outputs):
             if c in ("pda", "pdb"):
-                ang, sfx = ("alpha", "alpha") if c == "pda" else ("beta", "beta")
-                k, bias = val(theta, f"K_{sfx}"), val(theta, f"bias_{c}")
+                ang = "alpha" if c == "pda" else "beta"
+                kname = f"K_{ang}"
+                if kname in self.k_cols:
+                    k = theta[self.k_cols[kname]][self.band]
+                else:
+                    k = val(theta, kname)
                 oa, oq = op(f"tau_{ang}"), op("tau_q")
                 a_d = (oa.apply(base[ang]) if oa else base[ang]) / DEG
                 q_d = oq.apply(self.pdyn) if oq else self.pdyn
-                y[:, j] = k * q_d * a_d + bias  # Eq. 5
+                y[:, j] = k * q_d * a_d + val(theta, f"bias_{c}")  # Eq. 5
                 if jacobian:
                     ds = oa.apply(dbase[ang]) if oa else dbase[ang]
-                    dstate[:, j] = (k * q_d / DEG)[:, None] * ds
-                    for name, v in ((f"K_{sfx}", q_d * a_d), (f"bias_{c}", 1.0),
-                                    (f"tau_{ang}", k * q_d * oa.derivative(base[ang]) / DEG
-                                     if oa else None),
-                                    ("tau_q", k * a_d * oq.derivative(self.pdyn) if oq else None)):
-                        if col(name) is not None and v is not None:
-                            dshared[:, j, col(name)] = v
+                    put(j, (k * q_d / DEG)[:, None] * ds)
+                    if kname in self.k_cols:
+                        for b, ci in enumerate(self.k_cols[kname]):
+                            dshared[:, j, ci] = np.where(self.band == b, q_d * a_d, 0.0)
+                    elif col(kname) is not None:
+                        dshared[:, j, col(kname)] = q_d * a_d
+                    if col(f"bias_{c}") is not None:
+                        dshared[:, j, col(f"bias_{c}")] = 1.0
+                    if oa is not None:
+                        dshared[:, j, col(f"tau_{ang}")] = k * q_d * oa.derivative(base[ang]) / DEG
+                    if oq is not None:
+                        dshared[:, j, col("tau_q")] += k * a_d * oq.derivative(self.pdyn)
                 continue
             o = op(f"tau_{c}")
             s = o.apply(base[c]) if o else base[c]
-            scale, offset = 1.0, 0.0
-            if c in ("alpha", "beta"):
-                scale, offset = val(theta, f"f_{c}", 1.0), val(theta, f"bias_{c}")
-            y[:, j] = scale * s + offset
-            if c.startswith("gps_"):
-                wi = "ned".index(c[-1])
-                for seg, (a, b) in enumerate(self.segments):
-                    if len(loc[seg]) > 7:
-                        y[a:b, j] += loc[seg][7 + wi]
-                        if jacobian:
-                            dwind[a:b, j, wi] = 1.0
+            scale = val(theta, f"f_{c}", 1.0) if c in ("alpha", "beta") else 1.0
+            y[:, j] = scale * s + (val(theta, f"bias_{c}") if c in ("alpha", "beta") else 0.0)
             if jacobian:
-                dstate[:, j] = scale * (o.apply(dbase[c]) if o else dbase[c])
+                put(j, scale * (o.apply(dbase[c]) if o else dbase[c]))
                 if o is not None:
                     dshared[:, j, col(f"tau_{c}")] = scale * o.derivative(base[c])
                 if c in ("alpha", "beta"):
                     for name, v in ((f"f_{c}", s), (f"bias_{c}", 1.0)):
                         if col(name) is not None:
                             dshared[:, j, col(name)] = v
+        local = self._local_terms(y, loc, full, jacobian)
         if "psi" in self.outputs:  # heading residuals taken the short way round
             j = self.outputs.index("psi")
-            zj = self.z[:, j]
-            ok = np.isfinite(zj)
-            y[ok, j] += 2 * np.pi * np.round((zj[ok] - y[ok, j]) / (2 * np.pi))
+            ok = np.isfinite(self.z[:, j])
+            y[ok, j] += 2 * np.pi * np.round((self.z[ok, j] - y[ok, j]) / (2 * np.pi))
         if not jacobian:
             return y, None
-        for i, name in enumerate(("bias_ax", "bias_ay", "bias_az")):
-            if col(name) is not None:
-                dshared[:, :, col(name)] = dstate[:, :, 7 + i]
         for name in ("bias_p", "bias_q", "bias_r"):
             if col(name) is not None:
                 h = 1e-6
@@ -334,11 +340,66 @@ class FprModel:
                 tm[col(name)] -= h
                 dshared[:, :, col(name)] = (self.evaluate(tp, False)[0]
                                             - self.evaluate(tm, False)[0]) / (2 * h)
-        self._integrals(b_g)
+        return y, BlockJacobian(dshared, tuple(local), self.segments, full)
+
+    def _base(self, path, omega, need, jacobian):
+        """Undelayed model channels and their state sensitivities (N, 10) each."""
+        base, dbase = {}, {}
+        if jacobian:
+            dv, de, dh = reconstruction_sensitivities(path)
+        if need & {"alpha", "beta"}:
+            alpha, beta, _, jf = flow_angles(path.velocity + np.cross(omega, self.r_nb))
+            base["alpha"], base["beta"] = alpha, beta
+            if jacobian:
+                dflow = np.matmul(jf[:, :2], dv)
+                dbase["alpha"], dbase["beta"] = dflow[:, 0], dflow[:, 1]
+        if "vtas" in need:
+            speed = np.linalg.norm(path.velocity, axis=1)
+            base["vtas"] = speed
+            if jacobian:
+                dbase["vtas"] = np.einsum("ni,nij->nj", path.velocity / speed[:, None], dv)
+        if need & {"phi", "theta", "psi"}:
+            psi = np.concatenate([np.unwrap(path.euler[a:b, 2]) for a, b in self.segments])
+            base.update(phi=path.euler[:, 0], theta=path.euler[:, 1], psi=psi)
+            if jacobian:
+                deul = np.matmul(euler_rate_matrix(path.euler[:, 0], path.euler[:, 1]), de)
+                dbase.update(phi=deul[:, 0], theta=deul[:, 1], psi=deul[:, 2])
+        if "h" in need:
+            base["h"] = path.height
+            if jacobian:
+                dbase["h"] = dh
+        if need & {"gps_vn", "gps_ve", "gps_vd"}:
+            rmat = quat_to_matrix(path.quaternion)
+            vg_body = path.velocity + np.cross(omega, self.r_gps)
+            v_gps = np.einsum("nij,nj->ni", rmat, vg_body)
+            if jacobian:
+                dgps = rmat @ dv - rmat @ skew(vg_body) @ de
+            for i, x in enumerate("ned"):
+                base[f"gps_v{x}"] = v_gps[:, i]
+                if jacobian:
+                    dbase[f"gps_v{x}"] = dgps[:, i]
+        return base, dbase
+
+    def _local_terms(self, y, loc, full, jacobian):
+        """Add wind and per-maneuver biases to ``y``; the local sensitivity blocks (views of
+        `full`, whose initial-condition columns are filled already)."""
+        ns = len(self.shared)
         local = []
         for seg, (a, b) in enumerate(self.segments):
-            blk = dstate[a:b, :, :7]
-            if len(self.local_names[seg]) > 7:
-                blk = np.concatenate([blk, dwind[a:b]], axis=2)
+            names = self.local_names[seg]
+            blk = full[a:b, :, ns : ns + len(names)] if jacobian else None
+            for k, name in enumerate(names[7:], start=7):
+                if name in WIND_PARAMETERS:
+                    c = f"gps_v{name[-1]}"
+                    if c in self.outputs:
+                        j = self.outputs.index(c)
+                        y[a:b, j] += loc[seg][k]
+                        if jacobian:
+                            blk[:, j, k] = 1.0
+                elif name in OUTPUT_BIASES and OUTPUT_BIASES[name] in self.outputs:
+                    j = self.outputs.index(OUTPUT_BIASES[name])
+                    y[a:b, j] += loc[seg][k]
+                    if jacobian:
+                        blk[:, j, k] = 1.0
             local.append(blk)
-        return y, BlockJacobian(dshared, tuple(local), self.segments)
+        return local

@@ -24,7 +24,9 @@ Algorithm (Jategaonkar's ESTIMA practice):
   solved by the Schur complement over the local blocks; ``std`` corrected for coloured
   residuals by Morelli & Klein (1997): ``Cov = M^-1 [sum_i sum_j S_i^T R^-1 Rvv(i-j) R^-1 S_j]
   M^-1`` with the residual auto- and cross-correlations ``Rvv`` of each segment at all lags,
-  evaluated by FFT.
+  evaluated by FFT; where the model says how noise on its inputs propagates (the integrated
+  IMU noise of the flight-path reconstruction, :mod:`flowangles.input_noise`), ``std`` is the
+  larger of that and the model-based value (:mod:`flowangles.residual_colour`).
 """
 
 from __future__ import annotations
@@ -33,32 +35,18 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import fft as _fft
+
+from flowangles.blas_threads import limited_blas_threads
+from flowangles.block_normal import BlockJacobian, BlockNormal
+from flowangles.residual_colour import (
+    combine_covariances,
+    morelli_klein_middle,
+    white_floor_middle,
+)
 
 __all__ = ["BlockJacobian", "OutputErrorResult", "estimate_output_error", "theil_u"]
 
 _RHO_FLAG = 0.9
-
-
-@dataclass(frozen=True)
-class BlockJacobian:
-    """Sensitivities of a model with shared and per-segment (local) parameters.
-
-    The parameter vector is ``[shared (n_s), local of segment 0 (n_0), local of segment 1, ...]``.
-
-    Attributes
-    ----------
-    shared : ndarray, shape (N, m, n_s)
-        ``dy/dtheta`` of the shared parameters at every sample.
-    local : tuple of ndarray, each (stop_l - start_l, m, n_l)
-        ``dy/dtheta`` of segment l's local parameters on its own rows (zero elsewhere).
-    segments : tuple of (int, int)
-        Row range ``[start, stop)`` of each segment; together they cover the rows in order.
-    """
-
-    shared: np.ndarray
-    local: tuple
-    segments: tuple
 
 
 @dataclass(frozen=True)
@@ -71,12 +59,15 @@ class OutputErrorResult:
         Estimates (fixed parameters keep their start value).
     names : tuple of str
     std : ndarray (p,)
-        Standard deviations corrected for coloured residuals (Morelli & Klein); NaN for
-        fixed parameters; equal to ``std_cr`` when ``colored=False``.
+        Standard deviations corrected for coloured residuals (Morelli & Klein, and with an
+        input-noise model the larger of that and the model-based value); NaN for fixed
+        parameters; equal to ``std_cr`` when ``colored=False``.
     std_cr : ndarray (p,)
         Cramer-Rao bounds ``sqrt(diag(M^-1))``.
     covariance, correlation : ndarray (p, p)
         Corrected covariance and its correlation matrix (NaN rows for fixed parameters).
+    covariance_cr : ndarray (p, p)
+        The Cramer-Rao covariance ``M^-1``.
     high_correlations : tuple of (str, str, float)
         Pairs of free parameters with ``|rho| > 0.9``.
     free, at_bound : ndarray of bool (p,)
@@ -93,7 +84,12 @@ class OutputErrorResult:
     success : bool
     message : str
     history : tuple of dict
-        Per iteration: ``cost``, ``halvings``, ``max_step_std`` (largest step in CR stds).
+        Per iteration: ``iteration``, ``cost``, ``halvings``, ``max_step_std`` (largest
+        step in Cramer-Rao standard deviations).
+    std_parts : dict of str to ndarray (p,)
+        The standard deviations ``std`` was made from: ``residual_colour`` (Morelli-Klein)
+        and, with an input-noise model, ``input_noise`` (model-based); empty when
+        ``colored=False``.
     """
 
     params: np.ndarray
@@ -101,6 +97,7 @@ class OutputErrorResult:
     std: np.ndarray
     std_cr: np.ndarray
     covariance: np.ndarray
+    covariance_cr: np.ndarray
     correlation: np.ndarray
     high_correlations: tuple
     free: np.ndarray
@@ -115,6 +112,7 @@ class OutputErrorResult:
     success: bool
     message: str
     history: tuple
+    std_parts: dict
 
 
 def theil_u(z: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -128,142 +126,6 @@ def theil_u(z: np.ndarray, y: np.ndarray) -> np.ndarray:
     num = np.sqrt(((zz - yy) ** 2).sum(axis=0) / n)
     den = np.sqrt((zz**2).sum(axis=0) / n) + np.sqrt((yy**2).sum(axis=0) / n)
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
-
-
-# ----------------------------------------------------------------------------- normal equations
-class _Normal:
-    """Information matrix and gradient in shared/local block form."""
-
-    def __init__(self, jac, w: np.ndarray, r: np.ndarray, p: int) -> None:
-        wr = w * r
-        if isinstance(jac, BlockJacobian):
-            s = jac.shared
-            self.ns = s.shape[2]
-            sw = s * w[..., None]
-            self.mss = np.tensordot(sw, s, axes=([0, 1], [0, 1]))
-            self.gs = np.tensordot(s, wr, axes=([0, 1], [0, 1]))
-            self.msl, self.mll, self.gl = [], [], []
-            for (a, b), sl in zip(jac.segments, jac.local, strict=True):
-                slw = sl * w[a:b, :, None]
-                self.msl.append(np.tensordot(sw[a:b], sl, axes=([0, 1], [0, 1])))
-                self.mll.append(np.tensordot(slw, sl, axes=([0, 1], [0, 1])))
-                self.gl.append(np.tensordot(sl, wr[a:b], axes=([0, 1], [0, 1])))
-        else:
-            self.ns = p
-            self.mss = np.tensordot(jac * w[..., None], jac, axes=([0, 1], [0, 1]))
-            self.gs = np.tensordot(jac, wr, axes=([0, 1], [0, 1]))
-            self.msl, self.mll, self.gl = [], [], []
-        self.offsets = np.cumsum([self.ns] + [m.shape[0] for m in self.mll])
-
-    def gradient(self) -> np.ndarray:
-        """``S^T R^-1 r`` (= -dJ/dtheta)."""
-        return np.concatenate([self.gs, *self.gl]) if self.gl else self.gs.copy()
-
-    def dense(self) -> np.ndarray:
-        p = self.offsets[-1]
-        m = np.zeros((p, p))
-        m[: self.ns, : self.ns] = self.mss
-        for seg, (msl, mll) in enumerate(zip(self.msl, self.mll, strict=True)):
-            a, b = self.offsets[seg], self.offsets[seg + 1]
-            m[: self.ns, a:b] = msl
-            m[a:b, : self.ns] = msl.T
-            m[a:b, a:b] = mll
-        return m
-
-    def _blocks(self, free: np.ndarray):
-        fs = free[: self.ns]
-        out = []
-        for seg in range(len(self.mll)):
-            fl = free[self.offsets[seg] : self.offsets[seg + 1]]
-            out.append(fl)
-        return fs, out
-
-    def solve(self, free: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-        """Solve ``M x = rhs`` on the free parameters by the Schur complement (x = 0 elsewhere)."""
-        fs, fls = self._blocks(free)
-        a = self.mss[np.ix_(fs, fs)].copy()
-        b = rhs[: self.ns][fs].copy()
-        keep = []
-        for seg, fl in enumerate(fls):
-            o = self.offsets[seg]
-            ml = self.mll[seg][np.ix_(fl, fl)]
-            cl = self.msl[seg][np.ix_(fs, fl)]
-            rl = rhs[o : self.offsets[seg + 1]][fl]
-            bl = np.linalg.solve(ml, np.column_stack([cl.T, rl])) if fl.any() else None
-            if bl is not None:
-                a -= cl @ bl[:, :-1]
-                b -= cl @ bl[:, -1]
-            keep.append((ml, cl, rl))
-        x = np.zeros_like(rhs)
-        xs = np.linalg.solve(a, b) if fs.any() else np.zeros(0)
-        x[: self.ns][fs] = xs
-        for seg, fl in enumerate(fls):
-            if fl.any():
-                ml, cl, rl = keep[seg]
-                o = self.offsets[seg]
-                x[o : self.offsets[seg + 1]][fl] = np.linalg.solve(ml, rl - cl.T @ xs)
-        return x
-
-
-def _lag_windows(rho: np.ndarray, n: int) -> np.ndarray:
-    """Bartlett lag window of the segment, its length from the channels' correlation times.
-
-    ``rho`` (L, m, m) holds circular-lag correlations; the window spans twice the latest lag
-    at which a channel's autocorrelation first crosses zero (at least 2, at most n/2). One
-    window for all channel pairs keeps the tapered correlation sequence positive semidefinite
-    (the Bartlett window's transform, the Fejer kernel, is non-negative).
-    """
-    length, m = rho.shape[0], rho.shape[1]
-    auto = np.stack([rho[: n, a, a] for a in range(m)], axis=1)  # (n, m), lags 0..n-1
-    with np.errstate(invalid="ignore", divide="ignore"):
-        neg = auto <= 0.0
-    first = np.where(neg.any(axis=0), neg.argmax(axis=0), n)
-    span = float(np.clip(2 * first.max(), 2, max(2, n // 2)))
-    lag = np.arange(length)
-    lag = np.minimum(lag, length - lag)  # circular |k|
-    return np.clip(1.0 - lag / (span + 1.0), 0.0, None)[:, None, None]
-
-
-def _morelli_klein_middle(jac, w, r, segments, p, free) -> np.ndarray:
-    """``sum_i sum_j S_i^T R^-1 E[v_i v_j^T] R^-1 S_j`` per segment, by FFT.
-
-    ``E[v_i v_j^T]`` comes from the residual auto- and cross-correlations of the segment,
-    tapered by a Bartlett lag window (:func:`_lag_windows`); without a window the sum over all
-    lags of the sample correlations collapses for slowly varying sensitivities (a residual
-    orthogonal to a constant has a zero periodogram at zero frequency).
-    """
-    mid = np.zeros((p, p))
-    block = isinstance(jac, BlockJacobian)
-    ns = jac.shared.shape[2] if block else p
-    offset = ns
-    for seg, (a, b) in enumerate(segments):
-        n = b - a
-        if block:
-            loc = jac.local[seg]
-            cols = np.concatenate([np.arange(ns), offset + np.arange(loc.shape[2])])
-            s = np.concatenate([jac.shared[a:b], loc], axis=2)
-            offset += loc.shape[2]
-        else:
-            cols = np.arange(p)
-            s = jac[a:b]
-        sel = free[cols]
-        cols, s = cols[sel], s[:, :, sel]
-        if cols.size == 0:
-            continue
-        length = _fft.next_fast_len(2 * n - 1, real=True)
-        v_hat = _fft.rfft(r[a:b], length, axis=0)  # (F, m)
-        # rho[k, a, b] = 1/n sum_i v_a(i) v_b(i + k), circular lags
-        rho = _fft.irfft(np.conj(v_hat)[:, :, None] * v_hat[:, None, :], length, axis=0) / n
-        spec = _fft.rfft(rho * _lag_windows(rho, n), axis=0)  # (F, m, m)
-        a_hat = _fft.rfft(s * w[a:b, :, None], length, axis=0)  # (F, m, q)
-        c = np.full(a_hat.shape[0], 2.0)
-        c[0] = 1.0
-        if length % 2 == 0:
-            c[-1] = 1.0
-        pa = np.einsum("fab,fbq->faq", spec, np.conj(a_hat))
-        blk = np.real(np.einsum("f,fap,faq->pq", c, a_hat, pa)) / length
-        mid[np.ix_(cols, cols)] += 0.5 * (blk + blk.T)
-    return mid
 
 
 # ----------------------------------------------------------------------------- validation
@@ -330,6 +192,8 @@ def estimate_output_error(
     xtol: float = 1e-3,
     n_consecutive: int = 2,
     max_halvings: int = 10,
+    callback: Callable[[dict], None] | None = None,
+    input_noise: Callable | None = None,
 ) -> OutputErrorResult:
     """Estimate parameters by the maximum-likelihood output error method.
 
@@ -357,18 +221,41 @@ def estimate_output_error(
         Correct the standard deviations for coloured residuals (Morelli & Klein).
     max_iter, ftol, xtol, n_consecutive, max_halvings
         Stopping rules, see the module docstring.
+    callback : callable, optional
+        Called after every iteration with its history entry (``iteration``, ``cost``,
+        ``halvings``, ``max_step_std``), e.g. to print progress.
+    input_noise : callable, optional
+        ``input_noise(theta, jac, w, free) -> (p, p)``: the middle matrix
+        ``sum_s A(s) Sigma_n A(s)^T`` of noise on the model's inputs (see
+        :mod:`flowangles.input_noise`). With it and ``colored``, ``std`` is the larger of the
+        Morelli-Klein value and the model-based one (input noise plus the white floor of the
+        residuals), see :func:`flowangles.residual_colour.combine_covariances`.
 
     Returns
     -------
     OutputErrorResult
+
+    Notes
+    -----
+    BLAS runs single-threaded during the estimation (:mod:`flowangles.blas_threads`): the
+    products are many and small.
     """
     z, theta, names, free, lo, hi, r_fixed = _validate(z, theta0, names, free, bounds, R, max_iter)
     valid = np.isfinite(z)
     n_ch = valid.sum(axis=0)
     if np.any(n_ch == 0):
         raise ValueError(f"z has no valid sample in output column(s) {np.flatnonzero(n_ch == 0)}")
+    with limited_blas_threads(1):
+        return _run(model, z, theta, names, free, lo, hi, r_fixed, segments,
+                    (colored, input_noise), int(max_iter), ftol, xtol, n_consecutive,
+                    max_halvings, callback)
+
+
+def _run(model, z, theta, names, free, lo, hi, r_fixed, segments, colored, max_iter, ftol,
+         xtol, n_consecutive, max_halvings, callback) -> OutputErrorResult:
+    valid = np.isfinite(z)
+    n_ch = valid.sum(axis=0)
     zf = np.where(valid, z, 0.0)
-    p = theta.size
     r_floor = 1e-24 + (1e-9 * np.sqrt((zf**2).sum(axis=0) / n_ch)) ** 2
 
     def evaluate(th):
@@ -400,16 +287,16 @@ def estimate_output_error(
     it = 0
     for it in range(1, int(max_iter) + 1):
         w = valid / rr
-        ne = _Normal(jac, w, res, p)
+        ne = BlockNormal(jac, w, res)
         g = ne.gradient()
         at_lo, at_hi = theta <= lo, theta >= hi
         active = free & ~((at_lo & (g < 0)) | (at_hi & (g > 0)))
-        problem = _identifiability(ne, active, names) if it == 1 else ""
+        problem = ne.identifiability(active, names) if it == 1 else ""
         if problem:
             success, message = False, problem
             break
         step = ne.solve(active, g)
-        std_cr = np.sqrt(np.clip(np.diag(_inverse(ne, active)), 0, None))
+        std_cr = np.sqrt(np.clip(ne.inverse_diagonal(active), 0, None))
         predicted = 0.5 * float(g @ step)
         j_ref = cost(res, rr)  # cost at the current theta with R held
         accepted = False
@@ -428,7 +315,10 @@ def estimate_output_error(
             success = predicted <= tol
             message = ("converged: no further decrease of the cost" if success else
                        f"the cost could not be reduced after {max_halvings} step halvings")
-            history.append({"cost": j_cur, "halvings": int(max_halvings), "max_step_std": 0.0})
+            history.append({"iteration": it, "cost": j_cur, "halvings": int(max_halvings),
+                            "max_step_std": 0.0})
+            if callback is not None:
+                callback(history[-1])
             break
         with np.errstate(divide="ignore", invalid="ignore"):
             rel_step = np.where(active, np.abs(trial - theta) / std_cr, 0.0)
@@ -436,7 +326,10 @@ def estimate_output_error(
         theta, y, jac, res = trial, y_t, jac_t, res_t
         rr = relax(res)
         j_new = cost(res, rr)
-        history.append({"cost": j_new, "halvings": halvings, "max_step_std": max_step_std})
+        history.append({"iteration": it, "cost": j_new, "halvings": halvings,
+                        "max_step_std": max_step_std})
+        if callback is not None:
+            callback(history[-1])
         small = small + 1 if abs(j_cur - j_new) <= ftol * max(1.0, abs(j_new)) else 0
         j_cur = j_new
         if small >= n_consecutive:
@@ -449,70 +342,51 @@ def estimate_output_error(
                    message, history, segments, colored)
 
 
-def _inverse(ne: _Normal, free: np.ndarray) -> np.ndarray:
-    """Dense inverse of the information matrix on the free parameters (zero elsewhere)."""
-    p = free.size
-    cov = np.zeros((p, p))
-    idx = np.flatnonzero(free)
-    m = ne.dense()[np.ix_(idx, idx)]
-    cov[np.ix_(idx, idx)] = np.linalg.inv(m)
-    return cov
-
-
-def _identifiability(ne: _Normal, free: np.ndarray, names) -> str:
-    idx = np.flatnonzero(free)
-    m = ne.dense()[np.ix_(idx, idx)]
-    d = np.diag(m)
-    dead = idx[~(d > 0)]
-    if dead.size:
-        return ("not identifiable: parameter(s) " + ", ".join(names[i] for i in dead)
-                + " have no influence on the outputs")
-    s = 1.0 / np.sqrt(d)
-    evals, evecs = np.linalg.eigh(m * s[:, None] * s[None, :])
-    if evals[0] < 1e-12 * max(evals[-1], 1.0):
-        vec = np.abs(evecs[:, 0])
-        worst = idx[np.argsort(vec)[::-1][: max(2, int((vec > 0.3).sum()))]]
-        return ("not identifiable: information matrix singular; the combination of "
-                + ", ".join(names[i] for i in worst) + " is not determined by the data")
-    return ""
-
-
 def _finish(theta, names, free, lo, hi, y, jac, res, z, valid, rr, j, it, success, message,
             history, segments, colored) -> OutputErrorResult:
     p = theta.size
     nan = np.full(p, np.nan)
+    colored, input_noise = colored
     cov_cr = np.full((p, p), np.nan)
     cov = np.full((p, p), np.nan)
+    parts = {}
     at_bound = free & ((theta <= lo) | (theta >= hi))
     if np.all(np.isfinite(res)) and np.isfinite(j):
         w = valid / rr
-        ne = _Normal(jac, w, res, p)
-        if not _identifiability(ne, free, names):
-            inv = _inverse(ne, free)
-            cov_cr = np.where(np.outer(free, free), inv, np.nan)
+        ne = BlockNormal(jac, w, res)
+        if not ne.identifiability(free, names):
+            inv = ne.inverse(free)
+            both = np.outer(free, free)
+            cov_cr = np.where(both, inv, np.nan)
+            cov = cov_cr
             if colored:
                 segs = jac.segments if isinstance(jac, BlockJacobian) else (
                     tuple(segments) if segments is not None else ((0, z.shape[0]),))
-                mid = _morelli_klein_middle(jac, w, res, segs, p, free)
-                cov = np.where(np.outer(free, free), inv @ mid @ inv, np.nan)
-            else:
-                cov = cov_cr
+                cov_mk = inv @ morelli_klein_middle(jac, w, res, segs, p, free) @ inv
+                parts["residual_colour"] = cov_mk
+                cov = cov_mk
+                if input_noise is not None:
+                    mid = input_noise(theta, jac, w, free) + white_floor_middle(
+                        jac, valid, rr, res, segs)
+                    parts["input_noise"] = inv @ mid @ inv
+                    cov = combine_covariances(cov_mk, parts["input_noise"], free)
+                cov = np.where(both, cov, np.nan)
     std_cr = np.sqrt(np.clip(np.diag(cov_cr), 0, None)) if np.isfinite(cov_cr).any() else nan
     std = np.sqrt(np.clip(np.diag(cov), 0, None)) if np.isfinite(cov).any() else nan
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(std, std)
-    flags = []
-    idx = np.flatnonzero(free)
-    for a_i, i in enumerate(idx):
-        for k in idx[a_i + 1 :]:
-            if abs(corr[i, k]) > _RHO_FLAG:
-                flags.append((names[i], names[k], float(corr[i, k])))
+    with np.errstate(invalid="ignore"):
+        hi_i, hi_k = np.nonzero(np.triu(np.abs(np.nan_to_num(corr)) > _RHO_FLAG, k=1))
+    flags = [(names[i], names[k], float(corr[i, k])) for i, k in zip(hi_i, hi_k, strict=True)]
     resid = np.where(valid, res, np.nan)
     n_ch = np.maximum(valid.sum(axis=0), 1)
     rms = np.sqrt(np.nansum(resid**2, axis=0) / n_ch)
     return OutputErrorResult(
         params=theta.copy(), names=tuple(names), std=std, std_cr=std_cr, covariance=cov,
-        correlation=corr, high_correlations=tuple(flags), free=free.copy(), at_bound=at_bound,
+        covariance_cr=cov_cr, correlation=corr, high_correlations=tuple(flags),
+        free=free.copy(), at_bound=at_bound,
+        std_parts={k: np.where(free, np.sqrt(np.clip(np.diag(v), 0, None)), np.nan)
+                   for k, v in parts.items()},
         outputs=y, residuals=resid, R=np.asarray(rr, dtype=float), rms=rms,
         theil=theil_u(z, y), cost=float(j), iterations=int(it), success=bool(success),
         message=message, history=tuple(history),

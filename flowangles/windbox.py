@@ -39,13 +39,20 @@ from flowangles.airdata_navigation import (
     PAPER_STATES,
     STATE_NAMES,
     STATE_UNITS,
-    ErrorStateSystem,
     NavInputs,
     airdata_solution,
-    error_state_system,
+    antenna_offset,
     navigation_inputs,
 )
+from flowangles.error_state import ErrorStateSystem, error_state_system
 from flowangles.kalman import FilterResult, kalman_filter, nis_statistics, rts_smooth, whiteness
+from flowangles.windbox_results import (
+    PARAMETERS,
+    DelayProfile,
+    Estimate,
+    ManeuverResult,
+    WindboxResult,
+)
 
 __all__ = [
     "DEFAULT_STATE_NOISE",
@@ -58,8 +65,9 @@ __all__ = [
     "calibrate_windbox",
 ]
 
-PARAMETERS = ("C_A0", "C_A1", "C_B0", "C_B1", "C_p0", "C_p1", "wind_n", "wind_e", "wind_d")
 _NAMES = STATE_NAMES[3:]
+_EUL = slice(_NAMES.index("bias_phi"), _NAMES.index("bias_psi") + 1)
+_ANT = slice(_NAMES.index("antenna_x"), _NAMES.index("antenna_z") + 1)
 _UNITS = dict(zip(STATE_NAMES, STATE_UNITS, strict=True))
 
 #: Per state: (initial standard deviation, Gauss-Markov standard deviation, correlation time [s]),
@@ -129,149 +137,6 @@ class WindboxManeuver:
     name: str
     channels: Mapping[str, np.ndarray]
 
-
-@dataclass(frozen=True)
-class Estimate:
-    """An estimate with its standard deviation and unit."""
-
-    value: float
-    std: float
-    unit: str
-
-    def to_dict(self) -> dict:
-        return {"value": float(self.value), "std": float(self.std), "unit": self.unit}
-
-
-@dataclass(frozen=True)
-class DelayProfile:
-    """Log-likelihood profile over the delay of ``channel`` (``pda`` or ``pdb``).
-
-    ``values`` and ``stds`` (n, 17) are the estimates of the 17 non-position states at each
-    delay of ``tau`` (n,) [s]; ``tau_best``/``tau_std`` from a parabola through the best three
-    points (``tau_std`` NaN when the maximum lies on the edge of the grid).
-    """
-
-    channel: str
-    tau: np.ndarray
-    loglik: np.ndarray
-    values: np.ndarray
-    stds: np.ndarray
-    tau_best: float
-    tau_std: float
-    on_edge: bool
-
-    def coefficient(self, name: str) -> np.ndarray:
-        """Values of one state over the grid, e.g. ``profile.coefficient("C_A1")``."""
-        return self.values[:, _NAMES.index(name)]
-
-
-@dataclass(frozen=True)
-class ManeuverResult:
-    """Result of one wind box.
-
-    ``estimates`` holds the estimated non-position states (smoothed, mid-maneuver), ``fixed``
-    those held at their start values (the pressure biases, unless estimated), ``covariance``
-    the (17, 17) covariance in the order of ``STATE_NAMES[3:]`` (zero for fixed states). Time
-    histories at the ``K`` GPS fixes ``t``: ``smoothed``/``smoothed_std`` and
-    ``filtered``/``filtered_std`` (K, 20) of the total states of ``STATE_NAMES`` (c.g.
-    position NED [m], then the 17), ``gps`` measured and
-    ``gps_reconstructed`` antenna positions (K, 3), ``innovations`` and ``innovation_std``
-    (K, m), ``nis`` (K,). At the data rate ``t_data``: ``alpha``, ``beta`` [rad] from Eq. 12,
-    ``vtas`` [m/s] and the c.g. ``velocity`` over ground (N, 3) with the final estimates.
-    """
-
-    name: str
-    estimates: dict[str, Estimate]
-    fixed: dict[str, float]
-    covariance: np.ndarray
-    t: np.ndarray
-    smoothed: np.ndarray
-    smoothed_std: np.ndarray
-    filtered: np.ndarray
-    filtered_std: np.ndarray
-    gps: np.ndarray
-    gps_reconstructed: np.ndarray
-    innovations: np.ndarray
-    innovation_std: np.ndarray
-    nis: np.ndarray
-    nis_statistics: dict
-    whiteness: dict
-    loglik: float
-    t_data: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
-    vtas: np.ndarray
-    velocity: np.ndarray
-    tau_alpha: float
-    tau_beta: float
-    profiles: tuple[DelayProfile, ...]
-    heading_change_deg: float
-    passes: int
-    success: bool
-    message: str
-
-    @property
-    def parameters(self) -> dict[str, Estimate]:
-        """The contract's parameters (C_A0 ... C_p1, wind_n/e/d)."""
-        return {k: self.estimates[k] for k in PARAMETERS}
-
-
-@dataclass(frozen=True)
-class WindboxResult:
-    """Combined result of :func:`calibrate_windbox`.
-
-    ``parameters``: information-weighted combination over the wind boxes of C_A0 ... C_p1 and
-    the average wind; ``covariance`` (6, 6) of the coefficients; ``consistency`` per group
-    (``coefficients``, ``wind``) the chi-square of the boxes' deviations from the combination,
-    its degrees of freedom and p-value; ``k_alpha``/``k_beta`` = 1/C_A1, 1/C_B1 [1/deg] for the
-    comparison with the output error method.
-    """
-
-    parameters: dict[str, Estimate]
-    covariance: np.ndarray
-    maneuvers: tuple[ManeuverResult, ...]
-    consistency: dict
-    k_alpha: Estimate
-    k_beta: Estimate
-    success: bool
-    message: str
-
-    def to_windbox_json(self) -> dict:
-        """The ``windbox.json`` dict of the contract (plain Python types)."""
-        def man(m: ManeuverResult) -> dict:
-            return {"name": m.name,
-                    "parameters": {k: e.to_dict() for k, e in m.parameters.items()},
-                    "states": {k: e.to_dict() for k, e in m.estimates.items()
-                               if k not in PARAMETERS},
-                    "fixed": {k: {"value": v, "unit": _UNITS[k]} for k, v in m.fixed.items()},
-                    "time_delays": {"tau_alpha": m.tau_alpha, "tau_beta": m.tau_beta},
-                    "delay_profiles": [
-                        {"channel": p.channel, "tau": p.tau.tolist(), "loglik": p.loglik.tolist(),
-                         "C_A1" if p.channel == "pda" else "C_B1":
-                             p.coefficient("C_A1" if p.channel == "pda" else "C_B1").tolist(),
-                         "tau_best": p.tau_best, "tau_std": p.tau_std, "on_edge": p.on_edge}
-                        for p in m.profiles],
-                    "innovations": _innov_json(m),
-                    "heading_change_deg": m.heading_change_deg, "passes": m.passes,
-                    "n_fixes": int(m.t.size), "success": m.success, "message": m.message}
-        return {"parameters": {k: e.to_dict() for k, e in self.parameters.items()},
-                "maneuvers": [man(m) for m in self.maneuvers],
-                "innovations": {m.name: _innov_json(m) for m in self.maneuvers},
-                "cross_check": {"K_alpha": self.k_alpha.to_dict(),
-                                "K_beta": self.k_beta.to_dict()},
-                "consistency": self.consistency,
-                "success": self.success, "message": self.message}
-
-
-def _innov_json(m: ManeuverResult) -> dict:
-    w = m.whiteness
-    return {"nis": {k: m.nis_statistics[k] for k in
-                    ("mean", "lower", "upper", "expected", "n_steps", "fraction_outside",
-                     "consistent")},
-            "whiteness": {"bound": w["bound"], "fraction_outside": w["fraction_outside"],
-                          "allowed_fraction": w["allowed_fraction"], "white": w["white"]},
-            "rms": np.sqrt(np.nanmean(m.innovations**2, axis=0)).tolist(),
-            "loglik": m.loglik}
 
 
 def _check_config(cfg: WindboxConfig) -> _Model:
@@ -446,7 +311,12 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
         out[:, act] = np.sqrt(np.diagonal(P, axis1=1, axis2=2))
         return out
 
-    gps_rec = s.antenna + np.einsum("kij,kj->ki", sol.H[:, :3], sol.xs)
+    corr = np.einsum("kij,kj->ki", sol.H[:, :3], sol.xs)
+    gps_rec = s.antenna + corr
+    lever = nav.gps_antenna + s.theta_ref[_ANT]
+    r_all = antenna_offset(nav.euler, s.theta_ref[_EUL], lever)[0]
+    nav_ant = s.position + r_all + np.stack([np.interp(nav.t, s.t, corr[:, j])
+                                              for j in range(3)], axis=1)
     final = airdata_solution(nav, sol.theta, jacobians=False)
     nis_st = nis_statistics(fr.nis, fr.dof, cfg.confidence)
     lags = int(min(cfg.whiteness_lags, max(1, s.t.size // 5)))
@@ -472,6 +342,7 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
         innovation_std=np.sqrt(np.diagonal(fr.innovation_cov, axis1=1, axis2=2)), nis=fr.nis,
         nis_statistics=nis_st, whiteness=white, loglik=fr.loglik, t_data=nav.t,
         alpha=final.alpha, beta=final.beta, vtas=final.vtas, velocity=final.velocity,
+        nav_antenna=nav_ant, fix_index=s.index,
         tau_alpha=taus["tau_alpha"], tau_beta=taus["tau_beta"], profiles=tuple(profiles),
         heading_change_deg=turn, passes=sol.passes, success=sol.converged, message=msg)
 

@@ -6,8 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from flowangles.calibration import CalibrationConfig, calibrate, synthetic_campaign
+from flowangles.calibration import DEFAULT_PROBE, CalibrationConfig, calibrate
 from flowangles.fpr_model import FprModel
+from flowangles.synthetic_fpr import synthetic_campaign
 
 CFG = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5))
 QUIET = {"ax": 0.0, "ay": 0.0, "az": 0.0, "p": 0.0, "q": 0.0, "r": 0.0}
@@ -21,19 +22,14 @@ def campaign():
 
 
 def test_recovers_truth(campaign):
-    """Realistic noise incl. IMU: K within 1 % and 3 std, delays within 5 ms, biases 3 std.
-
-    Accelerometer biases: within 0.01 m/s^2 (their corrected std is optimistic, see below).
-    """
+    """Realistic noise incl. IMU: every parameter within 3.5 std, K within 1 %, delays
+    within 5 ms."""
     man, tr = campaign
     res = calibrate(man, CFG)
     assert res.success, res.message
     for name in res.estimated:
         err = res.value(name) - tr[name]
-        if name.startswith("bias_a"):
-            assert abs(err) < 0.01, (name, err)
-        else:
-            assert abs(err) < 3 * res.std(name), (name, err, res.std(name))
+        assert abs(err) < 3.5 * res.std(name), (name, err, res.std(name))
     for k in ("K_alpha", "K_beta"):
         assert abs(res.value(k) / tr[k] - 1) < 0.01
     for k in ("tau_alpha", "tau_beta"):
@@ -74,42 +70,56 @@ def test_sensitivities_match_finite_differences():
         assert err.max() < tol, (name, err.max(), tol)
 
 
-PROBE = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_beta")
+SCORED = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_beta", "tau_q",
+          "bias_ax", "bias_ay", "bias_az")  # the default model
 
 
 def _z_scores(noise, seeds=20):
-    """RMS of (estimate - truth) / std over seeds and the probe parameters (accel biases are
-    estimated too but not scored: under integrated IMU noise their corrected std stays some
-    4x optimistic, a known limit of the residual-autocorrelation correction for parameters
-    whose sensitivities are slow ramps)."""
-    z_std, z_cr = [], []
+    """(estimate - truth) / std per parameter over seeds: with the corrected std, the
+    Cramer-Rao bound, and the Morelli-Klein correction alone (dict of arrays each)."""
+    z = {"std": {}, "cr": {}, "mk": {}}
     for s in range(seeds):
         man, tr = synthetic_campaign(np.random.default_rng(100 + s), n_maneuvers=1,
                                      duration_s=20.0, noise=noise)
-        res = calibrate(man, dataclasses.replace(CFG, estimate=(
-            "K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_beta",
-            "bias_ax", "bias_ay", "bias_az")))
+        res = calibrate(man, CFG)
         assert res.success, res.message
         e = res.estimation
-        for n in PROBE:
+        assert res.estimated == SCORED
+        for n in SCORED:
             i = e.names.index(n)
-            z_std.append((e.params[i] - tr[n]) / e.std[i])
-            z_cr.append((e.params[i] - tr[n]) / e.std_cr[i])
-    return np.sqrt(np.mean(np.square(z_std))), np.sqrt(np.mean(np.square(z_cr)))
+            for key, std in (("std", e.std), ("cr", e.std_cr),
+                             ("mk", e.std_parts["residual_colour"])):
+                z[key].setdefault(n, []).append((e.params[i] - tr[n]) / std[i])
+    return {k: {n: np.array(v) for n, v in d.items()} for k, d in z.items()}
+
+
+def _rms(a):
+    return float(np.sqrt(np.mean(np.square(a))))
 
 
 def test_honest_std_white_noise():
-    """Noise-free IMU: normalized errors over 20 seeds x 6 parameters have RMS in [0.6, 1.6]."""
-    rms_std, rms_cr = _z_scores(QUIET)
-    assert 0.6 < rms_std < 1.6 and 0.6 < rms_cr < 1.6
+    """Noise-free IMU: normalized errors over 20 seeds have RMS in [0.6, 1.6] for each
+    parameter with the corrected std, and overall with the Cramer-Rao bound."""
+    z = _z_scores(QUIET)
+    for n in SCORED:
+        assert 0.6 < _rms(z["std"][n]) < 1.6, (n, _rms(z["std"][n]))
+        assert np.abs(z["std"][n]).max() < 3.5, n
+    assert 0.6 < _rms(np.concatenate(list(z["cr"].values()))) < 1.6
 
 
 def test_honest_std_integrated_imu_noise():
-    """Noisy IMU (4x the realistic level): std_cr understates >2.5x, corrected std is honest."""
+    """Noisy IMU (4x the realistic level), 20 seeds: the Cramer-Rao bound understates every
+    parameter (RMS z > 2.5), Morelli-Klein alone the accelerometer biases (RMS z > 3, the
+    random-walk ramps the fit absorbs); the corrected std (larger of Morelli-Klein and the
+    propagated IMU noise) is honest for each: RMS z in [0.6, 1.6], no |z| above 3.5."""
     loud = {k: 4 * v for k, v in IMU.items()}
-    rms_std, rms_cr = _z_scores(loud)
-    assert rms_cr > 2.5
-    assert 0.6 < rms_std < 1.6
+    z = _z_scores(loud)
+    for n in SCORED:
+        assert _rms(z["cr"][n]) > 2.5, n
+        assert 0.6 < _rms(z["std"][n]) < 1.6, (n, _rms(z["std"][n]))
+        assert np.abs(z["std"][n]).max() < 3.5, n
+    for n in ("bias_ay", "bias_az"):
+        assert _rms(z["mk"][n]) > 3.0, n
 
 
 def test_estimates_json(campaign):
@@ -129,6 +139,18 @@ def test_estimates_json(campaign):
     assert set(fit["residual_rms"]) >= {"pda", "pdb"} and "theil_u" in fit
     assert [m["name"] for m in out["maneuvers"]] == ["m0", "m1"]
     assert out["maneuvers"][0]["parameters"]["u0"]["unit"] == "m/s"
+    # std is the larger of its two corrections; the IMU noise it assumed is stated
+    for entry in out["parameters"].values():
+        assert entry["std"] == pytest.approx(max(entry["std_residual"],
+                                                 entry["std_input_noise"]), rel=1e-9)
+    assert set(fit["imu_noise"]) == {"ax", "ay", "az", "p", "q", "r"}
+    assert fit["imu_noise"]["ay"] == pytest.approx(IMU["ay"], rel=0.1)
+    assert "Morelli-Klein" in fit["std_method"]
+    plain = calibrate(man, dataclasses.replace(CFG, estimate=("K_alpha", "bias_pda"),
+                                               colored=False)).to_estimates_json()
+    assert plain["parameters"]["K_alpha"]["std"] == plain["parameters"]["K_alpha"]["std_cr"]
+    assert "std_residual" not in plain["parameters"]["K_alpha"]
+    assert plain["fit"]["imu_noise"] is None
 
 
 def test_gps_and_wind():
@@ -199,6 +221,12 @@ def _one(**drop):
     (_one(), dataclasses.replace(CFG, min_duration_s=60.0), "too short"),
     (_one(), dataclasses.replace(CFG, pst_nb_position_error=(1.0,)), "pst_nb_position_error"),
     (_one(), "config", "config must be a CalibrationConfig"),
+    (_one(), dataclasses.replace(CFG, imu_noise={"ax": -1.0}), "imu_noise must map"),
+    (_one(), dataclasses.replace(CFG, estimate=("K_alpha_mach1",)), "is made from 'K_alpha'"),
+    (_one(), dataclasses.replace(CFG, estimate=("bias_pda",), mach_bands=(0.4,)),
+     "neither is estimated"),
+    (_one(), dataclasses.replace(CFG, mach_bands=(0.4, 0.3)), "mach_bands must be increasing"),
+    (_one(), dataclasses.replace(CFG, estimate=("K_alpha", "K_alpha")), "more than once"),
 ])
 def test_validation(maneuvers, config, match):
     with pytest.raises(ValueError, match=match):
@@ -242,3 +270,155 @@ def test_simulated_campaign_truth():
     assert abs(res.value("tau_beta") - eff.tau_beta) < 0.002
     for name, true in (("bias_pda", eff.bias_pda), ("bias_pdb", eff.bias_pdb)):
         assert abs(res.value(name) - true) < max(5.0, 3 * res.std(name)), name
+
+
+@pytest.fixture(scope="module")
+def k_law_flights():
+    """Simulated dynamic maneuvers at Mach 0.25, 0.36, 0.44 and 0.60 with the simulator's
+    default K law (K_alpha 0.0819 up to Mach 0.5, falling to 0.0781 at 0.6; K_beta 0.0819)."""
+    sim = pytest.importorskip("flowangles.simulator")
+    from flowangles.sensors import SensorEffects
+
+    eff = SensorEffects()
+    cfg = sim.SimulationConfig(seed=7, effects=eff, n_dynamic=4)
+    specs = [s for s in sim.default_campaign(cfg) if s.kind == "dynamic"]
+    man = {m.spec.name: m.channels for m, _ in sim.simulate_maneuvers(specs, cfg)}
+    config = CalibrationConfig(probe_position_m=tuple(eff.declared("probe")),
+                               imu_position_m=tuple(eff.declared("imu")),
+                               pst_nb_position_error=eff.dp_noseboom)
+    return man, config
+
+
+def test_mach_bands_recover_the_k_law(k_law_flights):
+    """K per Mach band (the paper's separate Mach 0.6 analysis): within 0.5 % of the law."""
+    man, config = k_law_flights
+    res = calibrate(man, dataclasses.replace(config, mach_bands=(0.5,)))
+    assert res.success, res.message
+    assert abs(res.value("K_alpha_mach1") / 0.0819 - 1) < 0.005
+    assert abs(res.value("K_alpha_mach2") / 0.0781 - 1) < 0.005
+    for k in ("K_beta_mach1", "K_beta_mach2"):
+        assert abs(res.value(k) / 0.0819 - 1) < 0.005, k
+    assert res.value("K_alpha_mach1") - res.value("K_alpha_mach2") > 10 * np.hypot(
+        res.std("K_alpha_mach1"), res.std("K_alpha_mach2"))
+    doc = res.to_estimates_json()["parameters"]
+    assert doc["K_alpha_mach2"]["mach_range"][0] > 0.59 and doc["K_alpha_mach1"]["band"] == [
+        None, 0.5]
+    # one K for all lies in between, 3 % off the law at Mach 0.6
+    one = calibrate(man, config)
+    assert res.value("K_alpha_mach2") < one.value("K_alpha") < res.value("K_alpha_mach1")
+    assert one.value("K_alpha") > 0.0781 * 1.03
+
+
+def test_mach_band_without_samples_is_named(k_law_flights):
+    man, config = k_law_flights
+    with pytest.raises(ValueError, match=r"band 2 \(Mach 0.5 to 0.58\) holds 0 samples"):
+        calibrate(man, dataclasses.replace(config, mach_bands=(0.5, 0.58)))
+    with pytest.raises(ValueError, match="lacks channel 'mach'"):
+        calibrate({"m": {k: v for k, v in man["dyn_01"].items() if k not in ("mach", "pst",
+                                                                           "pst_nb")}},
+                  dataclasses.replace(config, mach_bands=(0.5,)))
+
+
+def test_vane_variant_recovers_truth():
+    """Vanes instead of the five-hole probe (alpha, beta channels): scale factors within
+    0.5 %, angle biases within 3.5 std and 0.02 deg (alpha; 0.05 deg for beta, whose absolute
+    value rests on integrated accelerations without GPS), delays within 2 ms (simulated,
+    realistic sensors)."""
+    sim = pytest.importorskip("flowangles.simulator")
+    from flowangles.sensors import SensorEffects
+
+    truth = {"f_alpha": 1.05, "f_beta": 0.97, "bias_alpha": 0.01, "bias_beta": -0.004,
+             "tau_alpha": 0.05, "tau_beta": 0.05}
+    eff = SensorEffects(vanes="replace", vane_f_alpha=1.05, vane_f_beta=0.97,
+                        vane_bias_alpha=0.01, vane_bias_beta=-0.004, tau_vane=0.05)
+    cfg = sim.SimulationConfig(seed=5, effects=eff, small=True)
+    specs = [s for s in sim.default_campaign(cfg) if s.kind in ("dynamic", "sideslip")]
+    man = {m.spec.name: m.channels for m, _ in sim.simulate_maneuvers(specs, cfg)}
+    assert "pda" not in man["dyn_01"] and "alpha" in man["dyn_01"]
+    res = calibrate(man, CalibrationConfig(probe_position_m=tuple(eff.declared("probe")),
+                                           imu_position_m=tuple(eff.declared("imu"))))
+    assert res.success, res.message
+    assert set(res.estimated) >= set(truth) and "K_alpha" not in res.estimated
+    for f in ("f_alpha", "f_beta"):
+        assert abs(res.value(f) / truth[f] - 1) < 0.005, f
+    for b, tol in (("bias_alpha", 0.02), ("bias_beta", 0.05)):
+        assert abs(res.value(b) - truth[b]) < np.radians(tol), b
+        assert abs(res.value(b) - truth[b]) < 3.5 * res.std(b), b
+    for d in ("tau_alpha", "tau_beta"):
+        assert abs(res.value(d) - truth[d]) < 0.002, d
+    doc = res.to_estimates_json()["parameters"]
+    assert doc["f_alpha"]["unit"] == "-" and doc["bias_beta"]["unit"] == "rad"
+
+
+@pytest.mark.parametrize("axis", range(6))
+def test_input_noise_pulse_acts_as_initial_conditions(axis):
+    """A pulse on one input (ax..az, p..r) at sample s changes every later output as the
+    equivalent initial-condition change of flowangles.input_noise predicts (to 2 % of the
+    response), the height with its offset."""
+    from flowangles.input_noise import noise_to_initial_conditions
+    from flowangles.rotations import euler_rate_matrix
+
+    man, _ = synthetic_campaign(np.random.default_rng(6), n_maneuvers=1, duration_s=12.0)
+    outputs = ("pda", "pdb", "vtas", "phi", "theta", "psi", "h")
+    model = FprModel(list(man.items()), outputs, ("K_alpha", "K_beta", "bias_pda", "bias_pdb"),
+                     {"K_alpha": 0.0819, "K_beta": 0.0819, "bias_pda": 131.0,
+                      "bias_pdb": 200.0}, (8.6, 0.0, 0.5))
+    th = model.theta0
+    y0, jac = model(th)
+    s, amp = 200, (0.5 if axis < 3 else 0.01)
+    dt = 0.02
+    pert = np.zeros(6)
+    pert[axis] = amp
+    (model.a_imu if axis < 3 else model.omega_m)[s, axis % 3] += amp
+    model._cache_key = None
+    y1 = model.evaluate(th, False)[0]
+    path = model._states(th)[0]
+    # prediction from the unperturbed path
+    model.a_imu[s, axis % 3] -= amp if axis < 3 else 0.0
+    model.omega_m[s, axis % 3] -= amp if axis >= 3 else 0.0
+    model._cache_key = None
+    path = model._states(th)[0]
+    tmap, h_row = noise_to_initial_conditions(path, 0, 0, len(model.t))
+    l0 = euler_rate_matrix(np.array(th[len(model.shared) + 3]), np.array(th[len(model.shared) + 4]))
+    loc = jac.local[0]
+    j_ic = np.concatenate([loc[:, :, 0:3], loc[:, :, 3:6] @ l0], axis=2)
+    pred = j_ic @ (tmap[s] @ pert * dt)
+    pred[:, outputs.index("h")] += h_row[s] @ pert * dt
+    later = slice(s + 3, None)
+    dy = (y1 - y0)[later]
+    for j, c in enumerate(outputs):
+        scale = np.abs(dy[:, j]).max()
+        if scale > 1e-9:
+            assert np.abs(dy[:, j] - pred[later, j]).max() < 0.02 * scale, (c, axis)
+
+
+def test_gyro_biases_when_asked():
+    """Gyro biases added to the default model are recovered within 3.5 std (and 1e-4 rad/s),
+    the rest of the model stays within 3.5 std."""
+    truth = {"bias_p": 1.0e-3, "bias_q": -5.0e-4, "bias_r": 8.0e-4}
+    man, tr = synthetic_campaign(np.random.default_rng(12), n_maneuvers=2, duration_s=20.0,
+                                 noise=IMU, truth=truth)
+    estimate = DEFAULT_PROBE + tuple(truth)
+    res = calibrate(man, dataclasses.replace(CFG, estimate=estimate))
+    assert res.success, res.message
+    for name in estimate:
+        assert abs(res.value(name) - tr[name]) < 3.5 * res.std(name), name
+    for name in truth:
+        assert abs(res.value(name) - tr[name]) < 1e-4, name
+    without = calibrate(man, CFG)  # the unmodelled gyro biases spoil the fit
+    assert without.estimation.cost > res.estimation.cost + 100
+
+
+def test_still_air_holds_the_wind():
+    """GPS velocities in still air: with still_air there are no wind parameters, and the
+    fit is as good as with them (the estimated wind is then near zero)."""
+    man, tr = synthetic_campaign(np.random.default_rng(13), n_maneuvers=1, duration_s=12.0,
+                                 gps_antenna_m=(1.5, 0.0, -2.0))
+    cfg = dataclasses.replace(CFG, gps_antenna_m=(1.5, 0.0, -2.0))
+    still = calibrate(man, dataclasses.replace(cfg, still_air=True))
+    windy = calibrate(man, cfg)
+    assert still.success and windy.success
+    assert not any(n.startswith("wind_") for n in still.estimation.names)
+    assert abs(windy.value("wind_n[m0]")) < 0.05 and abs(windy.value("wind_e[m0]")) < 0.05
+    assert "gps_vn" in still.outputs
+    assert abs(still.value("K_alpha") / tr["K_alpha"] - 1) < 0.005

@@ -73,7 +73,7 @@ def test_sensitivities_match_finite_differences():
 
     p0 = path(base)
     dv, de, dh = km.reconstruction_sensitivities(p0)
-    lmat = km._euler_rate_matrix(p0.euler[:, 0], p0.euler[:, 1])
+    lmat = km.euler_rate_matrix(p0.euler[:, 0], p0.euler[:, 1])
     for i in range(10):
         h = 1e-6 if 3 <= i <= 5 else 1e-4
         tp, tm = base.copy(), base.copy()

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import least_squares
 
 from flowangles.output_error import BlockJacobian, estimate_output_error, theil_u
@@ -192,3 +194,78 @@ def test_model_output_shape_checked():
     z[:, 1] = np.nan
     with pytest.raises(ValueError, match="no valid sample"):
         estimate_output_error(block_model, z, START)
+
+
+# ----------------------------------------------------------------------------- building blocks
+def _normal(seed=9):
+    from flowangles.block_normal import BlockNormal
+
+    z = data(seed)
+    y, jac = block_model(START)
+    w = np.tile(1.0 / SIGMA**2, (z.shape[0], 1))
+    return BlockNormal(jac, w, z - y), dense_model(START)[1], w, z - y
+
+
+def test_block_normal_equals_dense_algebra():
+    """Schur-complement solve, inverse and its diagonal equal the dense ones (1e-10)."""
+    ne, dense_jac, w, r = _normal()
+    m = np.einsum("nmp,nm,nmq->pq", dense_jac, w, dense_jac)
+    np.testing.assert_allclose(ne.dense(), m, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(ne.gradient(), np.einsum("nmp,nm,nm->p", dense_jac, w, r),
+                               rtol=1e-12)
+    free = np.ones(8, bool)
+    free[[1, 5]] = False
+    idx = np.flatnonzero(free)
+    inv = np.zeros((8, 8))
+    inv[np.ix_(idx, idx)] = np.linalg.inv(m[np.ix_(idx, idx)])
+    np.testing.assert_allclose(ne.inverse(free), inv, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(ne.inverse_diagonal(free), np.diag(inv), rtol=1e-10, atol=1e-14)
+    rhs = np.arange(8.0)
+    np.testing.assert_allclose(ne.solve(free, rhs), inv @ rhs, rtol=1e-9, atol=1e-12)
+    assert ne.identifiability(free, [f"p{i}" for i in range(8)]) == ""
+
+
+def test_white_noise_levels_and_white_floor():
+    """The high-frequency periodogram gives the white-noise level (within 5 %) under a slow
+    signal, and counts only the valid samples."""
+    from flowangles.residual_colour import white_noise_levels
+
+    rng = np.random.default_rng(10)
+    t = np.arange(4000) * 0.02
+    x = np.column_stack([3 * np.sin(0.5 * t) + 0.2 * rng.standard_normal(t.size),
+                         0.05 * rng.standard_normal(t.size)])
+    sig = white_noise_levels(x, [(0, 2000), (2000, 4000)])
+    np.testing.assert_allclose(sig, [0.2, 0.05], rtol=0.05)
+    valid = np.ones_like(x, bool)
+    valid[:1000] = False
+    np.testing.assert_allclose(white_noise_levels(np.where(valid, x, 0.0), [(0, 4000)],
+                                                  valid=valid), [0.2, 0.05], rtol=0.08)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000))
+def test_combined_covariance_is_psd_with_the_larger_variances(seed):
+    from flowangles.residual_colour import combine_covariances
+
+    rng = np.random.default_rng(seed)
+    a, b = rng.standard_normal((2, 5, 5))
+    ca, cb = a @ a.T + 1e-3 * np.eye(5), b @ b.T + 1e-3 * np.eye(5)
+    free = np.array([True, True, False, True, True])
+    c = combine_covariances(ca, cb, free)
+    idx = np.flatnonzero(free)
+    np.testing.assert_allclose(np.diag(c)[idx], np.maximum(np.diag(ca), np.diag(cb))[idx])
+    assert np.all(c[2] == 0) and np.allclose(c, c.T)
+    assert np.linalg.eigvalsh(c[np.ix_(idx, idx)]).min() > -1e-10
+
+
+def test_blas_threads_are_limited_and_restored():
+    from flowangles.blas_threads import _libraries, limited_blas_threads
+
+    before = [get() for get, _ in _libraries()]
+    with limited_blas_threads(1):
+        assert all(get() == 1 for get, _ in _libraries())
+        a = np.ones((50, 50))
+        assert (a @ a)[0, 0] == 50.0
+    assert [get() for get, _ in _libraries()] == before
+    with pytest.raises(ValueError, match="n must be >= 1"), limited_blas_threads(0):
+        pass

@@ -20,9 +20,9 @@ from flowangles.airdata_navigation import (
     airspeed_ratio,
     antenna_offset,
     dcm_body_to_ned,
-    error_state_system,
     navigation_inputs,
 )
+from flowangles.error_state import error_state_system
 from flowangles.windbox import (
     DEFAULT_STATE_NOISE,
     WindboxConfig,
@@ -237,6 +237,9 @@ def test_targets_on_two_wind_boxes(result, boxes):
         # reconstruction: GPS track within its noise, flow angles close to the truth
         res = m.gps - m.gps_reconstructed
         assert np.sqrt(np.mean(res**2)) < 0.6
+        # the track at the data rate passes through the reconstruction at the fixes
+        np.testing.assert_allclose(m.nav_antenna[m.fix_index], m.gps_reconstructed, atol=1e-9)
+        np.testing.assert_array_equal(m.t_data[m.fix_index], m.t)
         assert np.sqrt(np.mean((m.alpha - tr["alpha"]) ** 2)) < 0.02 * DEG
         assert np.sqrt(np.mean((m.beta - tr["beta"]) ** 2)) < 0.02 * DEG
 

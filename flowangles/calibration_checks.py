@@ -1,0 +1,138 @@
+"""Validation and preparation of the channels and options of the flow-angle calibration.
+
+Every bad input raises a ValueError that names the maneuver, the channel or the option and
+what was received.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from flowangles.fpr_layout import NEEDS, OUTPUTS, band_of, is_model_parameter
+
+__all__ = ["check_estimate", "check_maneuver", "correct_pdyn", "mach_of", "select_outputs",
+           "vector3"]
+
+
+def vector3(name: str, v) -> np.ndarray:
+    """`v` as 3 finite numbers [m], else ValueError naming `name`."""
+    a = np.asarray(v, dtype=float)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be 3 finite numbers [m], got {v!r}")
+    return a
+
+
+def select_outputs(recorded: set, outputs, gps: bool) -> tuple[bool, tuple]:
+    """(vane variant?, the output channels to fit) from the recorded channels."""
+    vane = not ({"pda", "pdb"} <= recorded) and {"alpha", "beta"} <= recorded
+    if outputs is None:
+        skip = {"pda", "pdb"} if vane else {"alpha", "beta"}
+        outputs = tuple(c for c in OUTPUTS if c in recorded and c not in skip)
+        if not gps:
+            outputs = tuple(c for c in outputs if not c.startswith("gps_"))
+    else:
+        outputs = tuple(outputs)
+        bad = [c for c in outputs if c not in OUTPUTS]
+        if bad or not outputs:
+            raise ValueError(f"outputs must be a non-empty subset of {OUTPUTS}, got {outputs!r}")
+    if not {"pda", "pdb", "alpha", "beta"} & set(outputs):
+        raise ValueError(f"outputs must include pda/pdb or alpha/beta (flow-angle "
+                         f"calibration), got {outputs!r}; recorded: {sorted(recorded)}")
+    return vane, outputs
+
+
+def check_estimate(estimate: Sequence[str], outputs: Sequence[str], mach_bands) -> None:
+    """Names of `estimate` known to the model and acting on one of `outputs`."""
+    for p in estimate:
+        if not is_model_parameter(p):
+            raise ValueError(f"estimate: unknown parameter {p!r}; known: the contract's names "
+                             f"and tau_<channel> for {OUTPUTS}, K_alpha_mach<n> with Mach bands")
+        band = band_of(p)
+        if band is not None:
+            raise ValueError(f"estimate: {p!r} is made from 'K_{p.split('_')[1]}' by "
+                             "mach_bands (--mach-bands); name the base parameter")
+        need = NEEDS.get(p, p[4:] if p.startswith("tau_") else None)
+        if need and not set(need.split("|")) & set(outputs):
+            raise ValueError(f"estimate: parameter {p!r} needs output channel {need!r}, which "
+                             f"is not among the outputs {tuple(outputs)}")
+    if len(set(estimate)) != len(estimate):
+        dup = sorted({p for p in estimate if list(estimate).count(p) > 1})
+        raise ValueError(f"estimate names {dup} more than once")
+    if mach_bands is not None:
+        e = np.asarray(mach_bands, dtype=float)
+        if e.ndim != 1 or e.size == 0 or not np.all(np.isfinite(e)) or np.any(e <= 0) or \
+                np.any(e >= 2) or np.any(np.diff(e) <= 0):
+            raise ValueError(f"mach_bands must be increasing Mach numbers in (0, 2), got "
+                             f"{mach_bands!r}")
+        if not {"K_alpha", "K_beta"} & set(estimate):
+            raise ValueError("mach_bands split K_alpha/K_beta by Mach, but neither is "
+                             f"estimated (estimate: {list(estimate)})")
+
+
+def check_maneuver(name: str, ch: Mapping, needed: Sequence[str], min_duration: float) -> dict:
+    """The channels of maneuver `name` as float arrays, checked for the calibration."""
+    if "t" not in ch:
+        raise ValueError(f"maneuver {name!r} lacks channel 't' (time), needed by calibrate")
+    t = np.asarray(ch["t"], dtype=float)
+    if t.ndim != 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ValueError(f"maneuver {name!r}: channel 't' must be finite and strictly increasing")
+    if t.size < 20 or t[-1] - t[0] < min_duration:
+        raise ValueError(f"maneuver {name!r} is too short: {t.size} samples over "
+                         f"{t[-1] - t[0]:.2f} s (need >= 20 samples and {min_duration:g} s)")
+    out = {}
+    for c, v in ch.items():
+        a = np.asarray(v, dtype=float)
+        if a.shape != t.shape:
+            raise ValueError(f"maneuver {name!r}: channel {c!r} has shape {a.shape}, "
+                             f"expected {t.shape} like 't'")
+        out[c] = a
+    for c in needed:
+        if c not in out:
+            raise ValueError(f"maneuver {name!r} lacks channel {c!r}, needed by calibrate "
+                             "(flow-angle calibration, flight-path reconstruction)")
+        if not np.all(np.isfinite(out[c])):
+            raise ValueError(f"maneuver {name!r}: channel {c!r} has non-finite samples")
+    if "vtas" not in out and not all(f"gps_v{x}" in out for x in "ned"):
+        raise ValueError(f"maneuver {name!r} needs 'vtas' or 'gps_vn', 'gps_ve', 'gps_vd' "
+                         "for the start value of the airspeed")
+    return out
+
+
+def correct_pdyn(name: str, ch: dict, coeffs) -> dict:
+    """``pdyn + dp(vcas)``: undo the noseboom static position error in ``ptot - pst_nb``.
+
+    ``dp = c0 + c1 V + c2 V^2`` [Pa], V the calibrated airspeed [m/s] of the recorded pdyn.
+    """
+    from flyby.airdata import cas_from_impact_pressure
+
+    c = np.asarray(coeffs, dtype=float)
+    if c.shape != (3,) or not np.all(np.isfinite(c)):
+        raise ValueError(f"pst_nb_position_error must be 3 finite coefficients, got {coeffs!r}")
+    if "pdyn" not in ch:
+        return ch
+    if np.any(ch["pdyn"] <= 0):
+        raise ValueError(f"maneuver {name!r}: channel 'pdyn' must be positive for the position "
+                         "error correction")
+    v = cas_from_impact_pressure(ch["pdyn"])
+    return {**ch, "pdyn": ch["pdyn"] + c[0] + c[1] * v + c[2] * v**2}
+
+
+def mach_of(name: str, ch: Mapping, required: bool) -> np.ndarray:
+    """Mach number of each sample: the recorded ``mach``, else from ``pdyn`` and ``pst`` (or
+    ``pst_nb``); NaN if neither is there (ValueError if `required`)."""
+    from flyby.airdata import mach_from_impact_pressure
+
+    n = len(ch["t"])
+    if "mach" in ch:
+        return np.asarray(ch["mach"], dtype=float)
+    for p in ("pst", "pst_nb"):
+        if "pdyn" in ch and p in ch and np.all(np.asarray(ch[p]) > 0):
+            return np.asarray(mach_from_impact_pressure(np.maximum(ch["pdyn"], 0.0), ch[p]),
+                              dtype=float)
+    if required:
+        raise ValueError(f"maneuver {name!r} lacks channel 'mach' (or 'pdyn' with 'pst'), "
+                         "needed by mach_bands (K as a function of Mach, flow-angle "
+                         "calibration)")
+    return np.full(n, np.nan)

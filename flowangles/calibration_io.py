@@ -1,0 +1,288 @@
+"""Files of ``flowangles calibrate``: campaign in, ``estimates.json``, time histories, figures out.
+
+:func:`load_maneuvers` reads the maneuvers of the chosen kinds of a campaign (validated, each
+file checked for the channels the flow-angle calibration needs), :func:`calibration_config`
+makes the :class:`~flowangles.calibration.CalibrationConfig` from the campaign and the
+options (default model, then ``[model] estimate`` of campaign.toml, then the command line),
+:func:`read_position_error` takes the noseboom correction from ``position_error.json``, and
+:func:`write_calibration` writes, atomically,
+
+* ``estimates.json`` -- the contract's layout plus ``provenance`` (campaign, maneuvers,
+  options);
+* ``fit_timehistories.npz`` -- see :func:`timehistory_arrays`;
+* the figures of :mod:`flowangles.calibration_plots` as PNG.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from flowangles.calibration import (
+    DEFAULT_PROBE,
+    DEFAULT_VANE,
+    CalibrationConfig,
+    CalibrationResult,
+    calibrate,
+)
+from flowangles.fpr_layout import INPUTS
+from flyby.atomic import atomic_write_bytes, write_json
+
+__all__ = ["ANALYSIS", "FIGURES", "calibration_config", "fit_without_delays", "load_maneuvers",
+           "read_position_error", "timehistory_arrays", "write_calibration"]
+
+ANALYSIS = "flow-angle calibration"
+FIGURES = ("fit_{maneuver}", "overview", "sideslips", "k_vs_mach")
+"""PNG files written (``fit_<maneuver>`` for up to two dynamic maneuvers, paper Fig. 8/9;
+``overview`` Fig. 10; ``sideslips`` Fig. 11 when there are any; ``k_vs_mach`` Fig. 12)."""
+
+
+def load_maneuvers(campaign, kinds: Sequence[str]) -> tuple[dict, dict]:
+    """The channels of the campaign's maneuvers of `kinds`, checked for the calibration.
+
+    Parameters
+    ----------
+    campaign : flowangles.campaign.Campaign
+    kinds : sequence of str
+        Maneuver kinds to use (``dynamic``, ``sideslip``, ``accel``, ...).
+
+    Returns
+    -------
+    maneuvers : dict of str to dict of ndarray
+        Per maneuver name, its channels (writable float copies) [SI].
+    kinds_of : dict of str to str
+        The kind of each maneuver.
+
+    Raises
+    ------
+    ValueError
+        No maneuver of those kinds; a file lacking a channel the calibration needs (named
+        with the file and the analysis).
+    """
+    chosen = [m for k in kinds for m in campaign.maneuvers_of(k)]
+    chosen.sort(key=lambda m: campaign.maneuvers.index(m))
+    if not chosen:
+        have = sorted({m.kind for m in campaign.maneuvers})
+        raise ValueError(f"{campaign.path}: no maneuver of kind {', '.join(kinds)} to calibrate "
+                         f"from (kinds in the campaign: {', '.join(have)})")
+    probe = campaign.probe.k_alpha_per_deg is not None or campaign.probe.k_beta_per_deg is not None
+    out, kind_of = {}, {}
+    for m in chosen:
+        fd = campaign.load(m)
+        vane = not probe and not fd.has("pda") and fd.has("alpha")
+        fd.require(list(INPUTS) + (["alpha", "beta"] if vane else ["pda", "pdb", "pdyn"]),
+                   ANALYSIS)
+        if "vtas" not in fd.channels and not fd.has("gps_vn", "gps_ve", "gps_vd"):
+            fd.require(["vtas"], ANALYSIS)
+        out[m.name] = {c: np.array(v, dtype=float) for c, v in fd.channels.items()}
+        kind_of[m.name] = m.kind
+    return out, kind_of
+
+
+def read_position_error(path: str | os.PathLike) -> tuple[float, float, float]:
+    """Noseboom coefficients ``c0, c1, c2`` of ``position_error.json`` (dp [Pa] vs CAS [m/s])."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise FileNotFoundError(f"--position-error: no such file {path}") from None
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: not a readable JSON file ({exc})") from None
+    nb = doc.get("noseboom") if isinstance(doc, dict) else None
+    if not isinstance(nb, dict) or "coefficients" not in nb:
+        raise ValueError(f"{path}: needs a 'noseboom' object with 'coefficients' [c0, c1, c2] "
+                         "(the position_error.json of 'flyby static')")
+    for key, want in (("speed", "vcas"), ("speed_unit", "m/s"), ("unit", "Pa")):
+        if key in nb and nb[key] != want:
+            raise ValueError(f"{path}: noseboom.{key} must be {want!r}, got {nb[key]!r}")
+    c = nb["coefficients"]
+    if not isinstance(c, list) or len(c) > 3 or not c or not all(
+            isinstance(x, (int, float)) and np.isfinite(x) for x in c):
+        raise ValueError(f"{path}: noseboom.coefficients must be up to 3 finite numbers "
+                         f"[c0, c1, c2], got {c!r}")
+    c = list(map(float, c)) + [0.0] * (3 - len(c))
+    return c[0], c[1], c[2]
+
+
+def _names(values: Sequence[str] | None) -> list[str]:
+    """Names from repeated and/or comma-separated arguments."""
+    return [n.strip() for v in values or () for n in v.split(",") if n.strip()]
+
+
+def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] | None = None,
+                       add: Sequence[str] = (), fix: Sequence[str] = (),
+                       still_air: bool = False, mach_bands: Sequence[float] | None = None,
+                       biases_per_maneuver: bool = False, colored: bool = True,
+                       position_error: Sequence[float] | None = None,
+                       max_iter: int = 50) -> CalibrationConfig:
+    """The CalibrationConfig of a campaign and the command-line options.
+
+    The estimated parameters: the contract's default (paper Eq. 5; scale factors and biases
+    of the angles for vane campaigns), replaced by ``[model] estimate`` of campaign.toml,
+    replaced by `estimate`; then `add` appended and `fix` removed. A `fix` entry
+    ``NAME=VALUE`` holds the parameter at VALUE instead of its start value.
+    """
+    from flowangles.campaign import check_parameter_name
+
+    recorded = set().union(*(set(m) for m in maneuvers.values()))
+    vane = not ({"pda", "pdb"} <= recorded) and {"alpha", "beta"} <= recorded
+    names = list(DEFAULT_VANE if vane else DEFAULT_PROBE)
+    if campaign.estimate is not None:
+        names = list(campaign.estimate)
+    if estimate:
+        names = _names(estimate)
+    for n in _names(add):
+        if n not in names:
+            names.append(n)
+    held = {}
+    for item in _names(fix):
+        name, _, value = item.partition("=")
+        name = name.strip()
+        check_parameter_name(name, "--fix")
+        if name not in names:
+            raise ValueError(f"--fix: {name!r} is not estimated (estimated: {', '.join(names)})")
+        names.remove(name)
+        if value:
+            try:
+                held[name] = float(value)
+            except ValueError:
+                raise ValueError(f"--fix {name}: expected a number after '=', got "
+                                 f"{value!r}") from None
+    for n in names:
+        check_parameter_name(n, "--estimate")
+    a = campaign.aircraft
+    k_a = campaign.probe.k_alpha_per_deg or 0.079
+    k_b = campaign.probe.k_beta_per_deg or 0.079
+    return CalibrationConfig(
+        probe_position_m=tuple(a.probe_position_m), imu_position_m=tuple(a.imu_position_m),
+        gps_antenna_m=None if a.gps_antenna_m is None else tuple(a.gps_antenna_m),
+        k_alpha_per_deg=k_a, k_beta_per_deg=k_b, estimate=tuple(names), start=held,
+        still_air=still_air, mach_bands=None if mach_bands is None else tuple(mach_bands),
+        biases_per_maneuver=biases_per_maneuver, colored=colored,
+        pst_nb_position_error=None if position_error is None else tuple(position_error),
+        max_iter=max_iter)
+
+
+def fit_without_delays(maneuvers: Mapping, kinds_of: Mapping, config: CalibrationConfig,
+                       ) -> CalibrationResult | None:
+    """The paper's Fig. 8 fit: up to two dynamic maneuvers with Eq. 4 (no time delays).
+
+    None when no delay is estimated or there is no dynamic maneuver.
+    """
+    taus = [p for p in config.estimate or () if p.startswith("tau_")]
+    names = [n for n in maneuvers if kinds_of.get(n) == "dynamic"][:2]
+    if not taus or not names:
+        return None
+    cfg = replace(config, estimate=tuple(p for p in config.estimate if p not in taus),
+                  start={k: v for k, v in config.start.items() if k not in taus},
+                  mach_bands=None)
+    return calibrate({n: maneuvers[n] for n in names}, cfg)
+
+
+def timehistory_arrays(result: CalibrationResult, maneuvers: Mapping,
+                       nodelay: CalibrationResult | None = None) -> dict[str, np.ndarray]:
+    """Arrays of ``fit_timehistories.npz``.
+
+    Two layouts in one file. Per maneuver (``maneuvers``: names, ``channels``: the fitted
+    channels; ``<m>/t``, ``<m>/<c>/measured``, ``<m>/<c>/estimated``, ``<m>/<c>/nodelay``
+    where the fit without delays covers it, ``<m>/mach``, ``<m>/alpha_deg``,
+    ``<m>/beta_deg`` -- the flow angles reconstructed at the probe). And flat, as
+    :func:`flowangles.report.read_timehistories` reads it: ``t``, ``maneuver``,
+    ``measured_<c>``, ``estimated_<c>``, ``nodelay_<c>``, ``nodelay_label``, ``mach``
+    (NaN where there is no value).
+    """
+    est = result.estimation
+    n = result.t.size
+    chans = list(result.outputs)
+    flat = {"t": result.t.copy(), "maneuver": np.empty(n, dtype=object),
+            "mach": result.mach.copy()}
+    meas = {c: np.full(n, np.nan) for c in chans}
+    nod = {c: np.full(n, np.nan) for c in chans}
+    arrays = {"maneuvers": np.asarray(result.maneuver_names, dtype=str),
+              "channels": np.asarray(chans, dtype=str)}
+    nd_rows = {}
+    if nodelay is not None:
+        for m, (a, b) in zip(nodelay.maneuver_names, nodelay.segments, strict=True):
+            nd_rows[m] = nodelay.estimation.outputs[a:b]
+    for m, (a, b) in zip(result.maneuver_names, result.segments, strict=True):
+        flat["maneuver"][a:b] = m
+        arrays[f"{m}/t"] = result.t[a:b]
+        arrays[f"{m}/mach"] = result.mach[a:b]
+        arrays[f"{m}/alpha_deg"] = np.degrees(result.reconstructed["alpha"][a:b])
+        arrays[f"{m}/beta_deg"] = np.degrees(result.reconstructed["beta"][a:b])
+        for j, c in enumerate(chans):
+            raw = maneuvers[m].get(c)
+            meas[c][a:b] = np.nan if raw is None else raw
+            arrays[f"{m}/{c}/measured"] = meas[c][a:b]
+            arrays[f"{m}/{c}/estimated"] = est.outputs[a:b, j]
+            if m in nd_rows and c in nodelay.outputs:
+                nod[c][a:b] = nd_rows[m][:, nodelay.outputs.index(c)]
+                arrays[f"{m}/{c}/nodelay"] = nod[c][a:b]
+    flat["maneuver"] = flat["maneuver"].astype(str)
+    for c in chans:
+        flat[f"measured_{c}"] = meas[c]
+        flat[f"estimated_{c}"] = est.outputs[:, chans.index(c)]
+        if nodelay is not None and c in nodelay.outputs:
+            flat[f"nodelay_{c}"] = nod[c]
+    if nodelay is not None:
+        flat["nodelay_label"] = np.asarray(
+            f"fit without time delays (Eq. 4), {len(nodelay.maneuver_names)} maneuvers")
+    return {**flat, **arrays}
+
+
+def write_calibration(out_dir: str | os.PathLike, result: CalibrationResult, maneuvers: Mapping,
+                      kinds_of: Mapping, provenance: Mapping,
+                      nodelay: CalibrationResult | None = None,
+                      figures: bool = True) -> dict[str, Path]:
+    """Write ``estimates.json``, ``fit_timehistories.npz`` and the figures into `out_dir`.
+
+    Returns the paths written, by name.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = result.to_estimates_json()
+    doc["provenance"] = dict(provenance)
+    written = {"estimates": write_json(out / "estimates.json", doc)}
+    th = timehistory_arrays(result, maneuvers, nodelay)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **th)
+    written["timehistories"] = atomic_write_bytes(out / "fit_timehistories.npz", buf.getvalue())
+    if figures:
+        written.update(_write_figures(out, doc, th, kinds_of))
+    return written
+
+
+def _write_figures(out: Path, doc: dict, th: Mapping, kinds_of: Mapping) -> dict[str, Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from flowangles import calibration_plots as cp
+
+    names = [str(m) for m in th["maneuvers"]]
+    dynamic = [m for m in names if kinds_of.get(m) == "dynamic"][:2] or names[:1]
+    side = [m for m in names if kinds_of.get(m) == "sideslip"]
+    jobs = [(f"fit_{m}", (7.5, 6.0), lambda fig, m=m: cp.plot_delay_comparison(th, m, fig=fig))
+            for m in dynamic]
+    jobs.append(("overview", (9.0, 8.0), lambda fig: cp.plot_overview(th, fig=fig)))
+    if side:
+        jobs.append(("sideslips", (9.0, 7.0), lambda fig: cp.plot_sideslips(th, side, fig=fig)))
+    jobs.append(("k_vs_mach", (9.0, 4.0), lambda fig: cp.plot_k_vs_mach(doc, th, fig=fig)))
+    written = {}
+    for name, size, draw in jobs:
+        fig = plt.figure(figsize=size, layout="constrained")
+        try:
+            draw(fig)
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=110)
+        finally:
+            plt.close(fig)
+        written[f"{name}.png"] = atomic_write_bytes(out / f"{name}.png", buf.getvalue())
+    return written

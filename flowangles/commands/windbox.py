@@ -1,0 +1,91 @@
+"""Wind-box calibration: the error-state Kalman filter and smoother of the paper (Eq. 11-12)
+on the wind-box maneuvers of a campaign.
+
+Reads campaign.toml and its wind-box maneuvers (GPS position required; GPS held between fixes
+is reduced to the fixes by its gps_time column). With an output error result (--estimates, or
+an estimates.json in --out) its pda/pdb biases are held in Eq. 12 and its delays are at hand
+for --delays fixed; --paper-form holds the biases at zero as the paper did.
+
+Writes into --out: windbox.json (C_A0, C_A1, C_B0, C_B1 [deg], C_p0 [Pa], C_p1 [-], the wind
+[m/s], per maneuver, innovation statistics, the cross-check 1/C_A1 against K_alpha),
+windbox_timehistories.npz (measured and reconstructed, for the report) and PNG figures.
+
+Examples::
+
+    flowangles windbox sim/campaign --out results
+    flowangles windbox sim/campaign --out results --estimates results/estimates.json --delays fixed
+    flowangles windbox sim/campaign --out results --paper-form --delays none
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+NAME = "windbox"
+HELP = "wind-box calibration by Kalman filter and smoother -> windbox.json"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("campaign_dir", type=Path, metavar="CAMPAIGN_DIR",
+                   help="campaign folder (campaign.toml and the flight data)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="folder for windbox.json, windbox_timehistories.npz and the figures")
+    p.add_argument("--estimates", type=Path, default=None, metavar="FILE",
+                   help="output error result estimates.json (default: DIR/estimates.json if "
+                        "there): its bias_pda, bias_pdb are held, its tau_alpha, tau_beta used "
+                        "by --delays fixed")
+    p.add_argument("--delays", choices=("profile", "none", "fixed"), default="profile",
+                   help="time delays of pda, pdb: likelihood profile (default), none, or "
+                        "fixed at the output error's")
+    p.add_argument("--delay-grid", type=_grid, default=None, metavar="T0,T1,...",
+                   help="delays [s] of the likelihood profile (default 0,0.05,...,0.3)")
+    p.add_argument("--paper-form", action="store_true",
+                   help="the paper's Eq. 12: no pda/pdb biases (held at zero)")
+    p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
+
+
+def _grid(text: str) -> tuple[float, ...]:
+    try:
+        g = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected delays in s separated by commas, got "
+                                         f"{text!r}") from None
+    if len(g) < 3 or any(b <= a for a, b in zip(g, g[1:], strict=False)):
+        raise argparse.ArgumentTypeError(f"expected at least 3 increasing delays, got {text!r}")
+    return g
+
+
+def run(args: argparse.Namespace) -> int:
+    from flowangles.windbox_io import DEFAULT_DELAY_GRID, run_windbox
+    r = run_windbox(args.campaign_dir, args.out, args.estimates, args.delays, args.paper_form,
+                    figures=not args.no_figures,
+                    delay_grid=args.delay_grid or DEFAULT_DELAY_GRID)
+    for note in r.notes:
+        print(f"note: {note}")
+    p = r.result.parameters
+    for m in r.result.maneuvers:
+        e, n = m.estimates, m.nis_statistics
+        print(f"{m.name}: C_A1 {e['C_A1'].value:.3f} +- {e['C_A1'].std:.3f} deg, C_B1 "
+              f"{e['C_B1'].value:.3f} +- {e['C_B1'].std:.3f} deg, tau_alpha {m.tau_alpha:.3f} s, "
+              f"tau_beta {m.tau_beta:.3f} s, mean NIS {n['mean']:.2f} "
+              f"[{n['lower']:.2f}, {n['upper']:.2f}], {m.message}")
+    print("combined: " + ", ".join(f"{k} {p[k].value:.4g} +- {p[k].std:.2g} {p[k].unit}"
+                                    for k in p))
+    for k, c in r.document["cross_check"].items():
+        w = c["windbox"]
+        line = f"cross-check {k}: wind box {w['value']:.5f} +- {w['std']:.5f} /deg ({w['from']})"
+        if "output_error" in c:
+            o = c["output_error"]
+            line += (f", output error {o['value']:.5f} +- {o['std']:.5f} /deg, difference "
+                     f"{c['difference']:+.5f} ({c['z']:+.1f} std)")
+        print(line)
+    print(f"wrote {r.files['windbox']}")
+    print(f"wrote {r.files['timehistories']}")
+    n_fig = len(r.files) - 2
+    if n_fig:
+        print(f"wrote {n_fig} figures into {args.out}")
+    if not r.result.success:
+        print(f"flowangles windbox: not successful: {r.result.message}")
+        return 1
+    return 0

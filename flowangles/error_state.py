@@ -1,0 +1,167 @@
+"""Discrete error-state system of the wind-box air-data navigation (paper Eq. 11-12, Fig. 14).
+
+Between two GPS fixes the position error of the air-data navigation grows by the trapezoidal
+integral of the velocity Jacobians of :func:`flowangles.airdata_navigation.airdata_solution`
+times the errors of the 17 non-position states (wind, C_A0 ... C_p1, the difference-pressure
+biases, the Euler angle biases, the antenna offset errors), which are first-order Gauss-Markov
+processes; the GPS antenna position (and velocity) measures it through the lever arm. The
+system is linearized about a reference ``theta_ref``; the estimator feeds the estimated errors
+back into the reference and repeats. Arrays in, arrays out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flowangles.airdata_navigation import (
+    INPUT_NAMES,
+    NP,
+    STATE_NAMES,
+    AirData,
+    NavInputs,
+    airdata_solution,
+    antenna_offset,
+)
+
+__all__ = ["ErrorStateSystem", "error_state_system"]
+
+_THETA = STATE_NAMES[3:]
+_EUL = slice(_THETA.index("bias_phi"), _THETA.index("bias_psi") + 1)      # within theta
+_ANT = slice(_THETA.index("antenna_x"), _THETA.index("antenna_z") + 1)
+
+
+@dataclass(frozen=True)
+class ErrorStateSystem:
+    """Discrete error-state system between the ``K`` GPS fixes of a wind box.
+
+    The state is ``[position error (3), theta - theta_ref (17)]`` in the units of
+    :data:`~flowangles.airdata_navigation.STATE_UNITS`; ``F``, ``Q`` (K-1, 20, 20) propagate
+    it from fix to fix, ``z`` (K, m) are the GPS measurements minus their prediction by the
+    air-data navigation (``m = 3``, or 6 with GPS velocity), ``H`` (K, m, 20), ``R`` (K, m, m).
+    ``position`` (N, 3) is the air-data navigation of the c.g. at all samples [m].
+    """
+
+    t: np.ndarray
+    index: np.ndarray
+    F: np.ndarray
+    Q: np.ndarray
+    z: np.ndarray
+    H: np.ndarray
+    R: np.ndarray
+    position: np.ndarray
+    antenna: np.ndarray
+    airdata: AirData
+    theta_ref: np.ndarray
+
+
+def _segment_sums(incr: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Sums of per-step increments ``incr`` (N-1, ...) between consecutive indices ``idx``."""
+    c = np.concatenate([np.zeros((1,) + incr.shape[1:]), np.cumsum(incr, axis=0)])
+    return c[idx[1:]] - c[idx[:-1]]
+
+
+def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray,
+                       sigma_gm: np.ndarray, sigma_inputs: np.ndarray, velocity_psd: float,
+                       sigma_gps: float, sigma_gps_velocity: float | None = None
+                       ) -> ErrorStateSystem:
+    """Discrete error-state system of the air-data navigation about ``theta_ref``.
+
+    Between fixes ``i`` and ``i + 1`` (interval ``T``): ``dp <- dp + B dtheta``, with ``B`` the
+    trapezoidal sum of the velocity Jacobians over the samples (decayed to mid-interval), and
+    ``dtheta <- exp(-T / tau) dtheta`` (Gauss-Markov). Process noise: the recorded inputs'
+    white noise through their Jacobians (``sum (dt/2)^2 J_u S_u J_u'``), an unmodelled velocity
+    noise of spectral density ``velocity_psd`` [m^2/s] (turbulence, model error), and the
+    Gauss-Markov drive ``sigma_gm^2 (1 - exp(-2 T / tau))`` with its integral into position.
+
+    Parameters
+    ----------
+    nav : NavInputs
+    theta_ref : ndarray, shape (17,)
+        Linearization point (units of :data:`~flowangles.airdata_navigation.STATE_UNITS` [3:]).
+    tau : ndarray, shape (17,)
+        Correlation times [s]; ``inf`` for a random constant.
+    sigma_gm : ndarray, shape (17,)
+        Steady-state standard deviations of the Gauss-Markov processes.
+    sigma_inputs : ndarray, shape (8,)
+        White noise of :data:`INPUT_NAMES` [Pa, Pa, Pa, m/s, K, rad, rad, rad].
+    velocity_psd : float
+        [m^2/s]
+    sigma_gps : float
+        GPS position noise per axis [m].
+    sigma_gps_velocity : float, optional
+        GPS velocity noise per axis [m/s]; used when given and ``nav.gps_vel`` exists.
+
+    Returns
+    -------
+    ErrorStateSystem
+    """
+    theta_ref = np.asarray(theta_ref, dtype=float)
+    tau, sigma_gm = np.asarray(tau, dtype=float), np.asarray(sigma_gm, dtype=float)
+    sigma_inputs = np.asarray(sigma_inputs, dtype=float)
+    if np.shape(theta_ref) != (NP,):
+        raise ValueError(f"theta_ref must have {NP} entries, got shape {np.shape(theta_ref)}")
+    for nm, arr, k in (("tau", tau, NP), ("sigma_gm", sigma_gm, NP),
+                       ("sigma_inputs", sigma_inputs, len(INPUT_NAMES))):
+        if arr.shape != (k,) or np.any(~(arr >= 0)):
+            raise ValueError(f"{nm} must be {k} non-negative numbers, got {arr!r}")
+    if np.any(tau <= 0):
+        raise ValueError(f"tau must be positive [s], got {tau!r}")
+    ad = airdata_solution(nav, theta_ref)
+    t, v, J = nav.t, ad.velocity, ad.d_theta
+    qu = np.einsum("nik,k,njk->nij", ad.d_inputs, sigma_inputs**2, ad.d_inputs)
+    dt = np.diff(t)
+    h = 0.5 * dt
+    idx = np.flatnonzero(np.all(np.isfinite(nav.gps), axis=1))
+    K = idx.size
+    step_v = h[:, None] * (v[:-1] + v[1:])
+    pos_rel = np.concatenate([np.zeros((1, 3)), np.cumsum(step_v, axis=0)])
+    B = _segment_sums(h[:, None, None] * (J[:-1] + J[1:]), idx)            # (K-1, 3, 17)
+    q_in = _segment_sums(h[:, None, None] ** 2 * (qu[:-1] + qu[1:]), idx)  # (K-1, 3, 3)
+    T = np.diff(t[idx])
+    decay = np.exp(-T[:, None] / tau)
+    q_gm = sigma_gm**2 * (-np.expm1(-2.0 * T[:, None] / tau))             # (K-1, 17)
+    Bt = B * np.exp(-0.5 * T[:, None] / tau)[:, None, :]
+    ns = NP + 3
+    F = np.zeros((K - 1, ns, ns))
+    F[:, :3, :3] = np.eye(3)
+    F[:, :3, 3:] = Bt
+    F[:, 3:, 3:] = decay[:, :, None] * np.eye(NP)
+    Q = np.zeros((K - 1, ns, ns))
+    bq = B * q_gm[:, None, :]
+    Q[:, :3, :3] = q_in + velocity_psd * T[:, None, None] * np.eye(3) + bq @ B.transpose(
+        0, 2, 1) / 3.0
+    Q[:, :3, 3:] = 0.5 * bq
+    Q[:, 3:, :3] = 0.5 * bq.transpose(0, 2, 1)
+    Q[:, 3:, 3:] = q_gm[:, :, None] * np.eye(NP)
+    lever = nav.gps_antenna + theta_ref[_ANT]
+    omega = nav.omega[idx] if nav.omega is not None else None
+    r, dr_db, dr_dd, w, dw_db, dw_dd = antenna_offset(nav.euler[idx], theta_ref[_EUL], lever,
+                                                      omega)
+    pos0 = nav.gps[idx[0]] - r[0]
+    position = pos0 + pos_rel - pos_rel[idx[0]]
+    antenna = position[idx] + r
+    eul, ant = slice(_EUL.start + 3, _EUL.stop + 3), slice(_ANT.start + 3, _ANT.stop + 3)
+    Hp = np.zeros((K, 3, ns))
+    Hp[:, :, :3] = np.eye(3)
+    Hp[:, :, eul] = dr_db
+    Hp[:, :, ant] = dr_dd
+    z, H = nav.gps[idx] - antenna, Hp
+    R = np.broadcast_to(sigma_gps**2 * np.eye(3), (K, 3, 3))
+    if sigma_gps_velocity is not None and nav.gps_vel is not None:
+        Hv = np.zeros((K, 3, ns))
+        Hv[:, :, 3:] = J[idx]
+        vel = v[idx]
+        if w is not None:
+            Hv[:, :, eul] += dw_db
+            Hv[:, :, ant] += dw_dd
+            vel = vel + w
+        z = np.concatenate([z, nav.gps_vel[idx] - vel], axis=1)
+        H = np.concatenate([Hp, Hv], axis=1)
+        Rv = sigma_gps_velocity**2 * np.eye(3) + qu[idx]
+        R = np.zeros((K, 6, 6))
+        R[:, :3, :3] = sigma_gps**2 * np.eye(3)
+        R[:, 3:, 3:] = Rv
+    return ErrorStateSystem(t[idx], idx, F, Q, z, H, np.ascontiguousarray(R), position, antenna,
+                            ad, theta_ref)

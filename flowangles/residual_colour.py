@@ -1,0 +1,190 @@
+"""Standard deviations corrected for coloured residuals (Morelli & Klein, 1997), and their
+combination with a model of the input noise.
+
+With correlated residuals the covariance of an output error estimate is not the inverse
+information matrix ``M^-1`` but the sandwich
+
+    ``Cov = M^-1 [sum_i sum_j S_i^T R^-1 E(v_i v_j^T) R^-1 S_j] M^-1``,
+
+``S_i`` the sensitivities at sample i. :func:`morelli_klein_middle` forms the middle matrix
+from the residual auto- and cross-correlations of each segment (maneuver) -- all pairs of
+output channels, not each channel alone -- tapered by a Bartlett lag window, by FFT.
+Segments are independent: the middle matrix is block sparse like ``M`` (a segment touches
+the shared parameters and its own local ones).
+
+Residuals alone cannot reveal the slow part of an error that the fit absorbed: integrated
+IMU noise is a random walk, whose ramp the initial conditions and the accelerometer biases
+take up, so Morelli-Klein understates their spread (measured: RMS normalized error 4-4.7 for
+``bias_ay``, ``bias_az`` over 20 seeds). The model-based alternative propagates the input
+noise (:mod:`flowangles.input_noise`) and adds the white floor of the measurement noise
+(:func:`white_floor_middle`); :func:`combine_covariances` keeps, per parameter, the larger of
+the two -- each is honest where the other's assumption fails (unmodelled colour such as
+turbulence or noise in pdyn for the first, random walks for the second).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import fft as _fft
+
+from flowangles.block_normal import BlockJacobian, segment_jacobian
+
+__all__ = ["combine_covariances", "lag_window", "morelli_klein_middle", "white_floor_middle",
+           "white_noise_levels"]
+
+
+def lag_window(rho: np.ndarray, n: int) -> np.ndarray:
+    """Bartlett lag window of a segment, its length from the channels' correlation times.
+
+    Parameters
+    ----------
+    rho : ndarray (L, m, m)
+        Circular-lag residual correlations of the segment (lags 0 .. L-1).
+    n : int
+        Samples of the segment.
+
+    Returns
+    -------
+    ndarray (L, 1, 1)
+        The window spans twice the latest lag at which a channel's autocorrelation first
+        crosses zero (at least 2, at most n/2). One window for all channel pairs keeps the
+        tapered correlation sequence positive semidefinite (the Bartlett window's transform,
+        the Fejer kernel, is non-negative).
+    """
+    length, m = rho.shape[0], rho.shape[1]
+    auto = np.stack([rho[:n, a, a] for a in range(m)], axis=1)  # (n, m), lags 0..n-1
+    with np.errstate(invalid="ignore", divide="ignore"):
+        neg = auto <= 0.0
+    first = np.where(neg.any(axis=0), neg.argmax(axis=0), n)
+    span = float(np.clip(2 * first.max(), 2, max(2, n // 2)))
+    lag = np.arange(length)
+    lag = np.minimum(lag, length - lag)  # circular |k|
+    return np.clip(1.0 - lag / (span + 1.0), 0.0, None)[:, None, None]
+
+
+def morelli_klein_middle(jac, w: np.ndarray, r: np.ndarray, segments, p: int,
+                         free: np.ndarray) -> np.ndarray:
+    """``sum_i sum_j S_i^T R^-1 E[v_i v_j^T] R^-1 S_j`` summed over segments (p, p).
+
+    Parameters
+    ----------
+    jac : BlockJacobian or ndarray (N, m, p)
+    w : ndarray (N, m)
+        ``1/R_jj`` on valid samples, 0 elsewhere.
+    r : ndarray (N, m)
+        Residuals (0 where not valid).
+    segments : sequence of (int, int)
+        Independent segments (taken from `jac` when it is a BlockJacobian).
+    p : int
+        Number of parameters.
+    free : ndarray of bool (p,)
+
+    Notes
+    -----
+    ``E[v_i v_j^T]`` comes from the residual correlations of the segment, tapered by
+    :func:`lag_window`; without a window the sum over all lags of the sample correlations
+    collapses for slowly varying sensitivities (a residual orthogonal to a constant has a
+    zero periodogram at zero frequency).
+    """
+    mid = np.zeros((p, p))
+    block = isinstance(jac, BlockJacobian)
+    ns = jac.shared.shape[2] if block else p
+    offset = ns
+    segs = jac.segments if block else tuple(segments)
+    for seg, (a, b) in enumerate(segs):
+        n = b - a
+        if block:
+            nl = jac.local[seg].shape[2]
+            cols = np.concatenate([np.arange(ns), offset + np.arange(nl)])
+            s = segment_jacobian(jac, seg)
+            offset += nl
+        else:
+            cols = np.arange(p)
+            s = jac[a:b]
+        sel = free[cols]
+        cols, s = cols[sel], s[:, :, sel]
+        if cols.size == 0:
+            continue
+        length = _fft.next_fast_len(2 * n - 1, real=True)
+        v_hat = _fft.rfft(r[a:b], length, axis=0)  # (F, m)
+        # rho[k, a, b] = 1/n sum_i v_a(i) v_b(i + k), circular lags
+        rho = _fft.irfft(np.conj(v_hat)[:, :, None] * v_hat[:, None, :], length, axis=0) / n
+        spec = _fft.rfft(rho * lag_window(rho, n), axis=0)  # (F, m, m)
+        a_hat = _fft.rfft(s * w[a:b, :, None], length, axis=0)  # (F, m, q)
+        c = np.full(a_hat.shape[0], 2.0)
+        c[0] = 1.0
+        if length % 2 == 0:
+            c[-1] = 1.0
+        pa = np.matmul(spec, np.conj(a_hat))  # (F, m, q)
+        q = cols.size
+        lhs = (a_hat * c[:, None, None]).reshape(-1, q)
+        blk = np.real(lhs.T @ pa.reshape(-1, q)) / length
+        mid[np.ix_(cols, cols)] += 0.5 * (blk + blk.T)
+    return mid
+
+
+def white_noise_levels(x: np.ndarray, segments, band: tuple[float, float] = (0.6, 1.0),
+                       valid: np.ndarray | None = None) -> np.ndarray:
+    """White-noise standard deviation of each column of `x` from its high-frequency power.
+
+    Parameters
+    ----------
+    x : ndarray (N, k)
+        Sampled signals (several segments concatenated); zeros where not `valid`.
+    segments : sequence of (int, int)
+        Row ranges of the segments (each analysed alone, its end-to-end trend removed).
+    band : (float, float)
+        Frequency band as fractions of the Nyquist frequency.
+    valid : ndarray of bool (N, k), optional
+        Samples that carry a value; the power is scaled up by the fraction valid.
+
+    Returns
+    -------
+    ndarray (k,)
+        ``sigma`` [unit of x]: for white noise of variance ``sigma^2`` the periodogram
+        ``|X_f|^2 / n`` has mean ``sigma^2`` at every frequency.
+    """
+    power, count = np.zeros(x.shape[1]), np.zeros(x.shape[1])
+    for a, b in segments:
+        n = b - a
+        if n < 16:
+            continue
+        seg = x[a:b] - np.linspace(x[a], x[b - 1], n)
+        spec = np.abs(_fft.rfft(seg, axis=0)) ** 2 / n
+        f = np.arange(spec.shape[0]) / (spec.shape[0] - 1)
+        sel = (f >= band[0]) & (f <= band[1])
+        frac = np.ones(x.shape[1]) if valid is None else valid[a:b].mean(axis=0)
+        power += spec[sel].sum(axis=0) / np.where(frac > 0, frac, np.inf)
+        count += int(sel.sum()) * (frac > 0)
+    return np.sqrt(power / np.maximum(count, 1))
+
+
+def white_floor_middle(jac, valid: np.ndarray, rr: np.ndarray, r: np.ndarray,
+                       segments) -> np.ndarray:
+    """``S^T R^-1 R_w R^-1 S`` (p, p): the white part ``R_w`` of the residuals.
+
+    ``R_w`` per channel is the high-frequency level of its residuals
+    (:func:`white_noise_levels`), at most the residual variance ``rr``: the measurement noise
+    without the slow errors the input noise makes.
+    """
+    from flowangles.block_normal import BlockNormal
+
+    r_w = np.minimum(white_noise_levels(r, segments, valid=valid) ** 2, rr)
+    return BlockNormal(jac, valid * r_w / rr**2, r).dense()
+
+
+def combine_covariances(cov_a: np.ndarray, cov_b: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """Per parameter the larger variance of two covariance estimates, as one PSD matrix.
+
+    ``D^1/2 C D^1/2`` with ``D = max(diag(cov_a), diag(cov_b))`` and ``C`` the correlation
+    matrix of ``(cov_a + cov_b) / 2`` (positive semidefinite as a sum of such).
+    """
+    idx = np.flatnonzero(free)
+    out = np.zeros_like(cov_a)
+    a, b = cov_a[np.ix_(idx, idx)], cov_b[np.ix_(idx, idx)]
+    mean = 0.5 * (a + b)
+    s = np.sqrt(np.clip(np.diag(mean), 1e-300, None))
+    corr = mean / np.outer(s, s)
+    d = np.sqrt(np.maximum(np.diag(a), np.diag(b)).clip(0, None))
+    out[np.ix_(idx, idx)] = corr * np.outer(d, d)
+    return out

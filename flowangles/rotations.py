@@ -1,0 +1,129 @@
+"""Quaternions, rotation matrices and Euler angles (body -> NED), vectorized over leading axes.
+
+Quaternions are ``[w, x, y, z]`` on the last axis, Hamilton convention; ``q`` rotates body
+vectors into NED (``v_ned = q v_body q*``). Euler angles are yaw ``psi``, pitch ``theta``,
+roll ``phi`` applied in that order [rad].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "euler_rate_matrix",
+    "euler_to_quat",
+    "prefix_product",
+    "quat_conjugate",
+    "quat_from_rotvec",
+    "quat_multiply",
+    "quat_rotate",
+    "quat_to_euler",
+    "quat_to_matrix",
+    "skew",
+]
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a * b`` of quaternions ``[w, x, y, z]`` (last axis, broadcasting)."""
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
+
+
+def quat_conjugate(q: np.ndarray) -> np.ndarray:
+    """Conjugate (the inverse rotation, for unit quaternions)."""
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def quat_from_rotvec(v: np.ndarray) -> np.ndarray:
+    """Unit quaternion of rotation vectors ``v`` [rad] (last axis 3)."""
+    angle = np.linalg.norm(v, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    # sin(x/2)/x by its series below 1e-4 rad (error < 1e-17)
+    k = np.where(angle > 1e-4, np.sin(half) / np.where(angle > 1e-4, angle, 1.0),
+                 0.5 - angle**2 / 48.0)
+    return np.concatenate([np.cos(half), k * v], axis=-1)
+
+
+def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors ``v`` (last axis 3) by unit quaternions ``q``: ``q v q*``."""
+    qv = q[..., 1:]
+    t = 2.0 * np.cross(qv, v)
+    return v + q[..., :1] * t + np.cross(qv, t)
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (last two axes 3 x 3) of unit quaternions ``[w, x, y, z]``."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        axis=-2,
+    )
+
+
+def euler_to_quat(phi, theta, psi) -> np.ndarray:
+    """Quaternion body -> NED of Euler angles (yaw ``psi``, pitch ``theta``, roll ``phi``) [rad]."""
+    cf, sf = np.cos(0.5 * np.asarray(phi)), np.sin(0.5 * np.asarray(phi))
+    ct, st = np.cos(0.5 * np.asarray(theta)), np.sin(0.5 * np.asarray(theta))
+    cp, sp = np.cos(0.5 * np.asarray(psi)), np.sin(0.5 * np.asarray(psi))
+    return np.stack(
+        [
+            cf * ct * cp + sf * st * sp,
+            sf * ct * cp - cf * st * sp,
+            cf * st * cp + sf * ct * sp,
+            cf * ct * sp - sf * st * cp,
+        ],
+        axis=-1,
+    )
+
+
+def quat_to_euler(q: np.ndarray) -> np.ndarray:
+    """Euler angles ``[phi, theta, psi]`` [rad] (last axis) of quaternions body -> NED."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    phi = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    theta = np.arcsin(np.clip(2 * (w * y - x * z), -1.0, 1.0))
+    psi = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.stack([phi, theta, psi], axis=-1)
+
+
+def prefix_product(d: np.ndarray) -> np.ndarray:
+    """Inclusive ordered product ``d[0] * d[1] * ... * d[k]`` along axis -2 (log2(N) passes)."""
+    p = d.copy()
+    shift = 1
+    n = d.shape[-2]
+    while shift < n:
+        p[..., shift:, :] = quat_multiply(p[..., :-shift, :], p[..., shift:, :])
+        shift *= 2
+    return p / np.linalg.norm(p, axis=-1, keepdims=True)
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices ``[v x]`` (last two axes 3 x 3) of vectors ``v`` (last axis 3)."""
+    x, y, z = np.moveaxis(v, -1, 0)
+    o = np.zeros_like(x)
+    return np.stack(
+        [np.stack([o, -z, y], -1), np.stack([z, o, -x], -1), np.stack([-y, x, o], -1)], axis=-2
+    )
+
+
+def euler_rate_matrix(phi: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """``L`` with ``d(phi, theta, psi) = L eps`` for a small body-axis rotation ``eps`` [rad]."""
+    sf, cf, tt, ct = np.sin(phi), np.cos(phi), np.tan(theta), np.cos(theta)
+    o, one = np.zeros_like(phi), np.ones_like(phi)
+    return np.stack(
+        [np.stack([one, sf * tt, cf * tt], -1), np.stack([o, cf, -sf], -1),
+         np.stack([o, sf / ct, cf / ct], -1)],
+        axis=-2,
+    )

@@ -1,0 +1,375 @@
+"""Files of the wind-box calibration: campaign in, ``windbox.json`` and time histories out.
+
+:func:`run_windbox` is the chain behind ``flowangles windbox``: the wind-box maneuvers of a
+campaign (:func:`load_windboxes`, GPS held between fixes reduced to the fixes by its
+``gps_time`` column), the filter's configuration from ``campaign.toml`` and, when there is one,
+the output error result ``estimates.json`` (:func:`windbox_config`: its ``bias_pda``,
+``bias_pdb`` held in Eq. 12, its ``tau_alpha``, ``tau_beta`` for ``delays="fixed"``),
+:func:`~flowangles.windbox.calibrate_windbox`, then ``windbox.json`` (the contract's document
+plus the inputs used and the cross-check 1/C_A1 against K_alpha, :func:`windbox_document`),
+``windbox_timehistories.npz`` (:func:`timehistory_arrays`) and the figures, each written
+atomically.
+
+``windbox_timehistories.npz`` holds, per maneuver ``m``: ``m/t`` [s] (data rate), ``m/gps_n``,
+``m/gps_e``, ``m/gps_d`` measured antenna position (NaN between fixes), ``m/nav_n``,
+``m/nav_e``, ``m/nav_d`` reconstructed, ``m/alpha_deg``, ``m/beta_deg`` (Eq. 12), ``m/vtas``
+[m/s] (Eq. 11), and at the fixes ``m/innov_t``, ``m/innov_n``, ``m/innov_e``, ``m/innov_d`` [m]
+with their predicted standard deviations ``m/innov_std_n`` ...; plus the layout the report
+reads (:data:`flowangles.timehistories.TIMEHISTORY_KEYS`): ``t``, ``maneuver``,
+``measured_gps_n`` ... against ``estimated_gps_n`` ..., and ``measured_vtas`` (recorded)
+against ``estimated_vtas`` (Eq. 11).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flowangles.airdata_navigation import gps_fixes
+from flowangles.campaign import Campaign, read_campaign
+from flowangles.windbox import WindboxConfig, WindboxManeuver, calibrate_windbox
+from flowangles.windbox_results import ManeuverResult, WindboxResult
+from flyby.atomic import atomic_write_bytes, write_json
+
+__all__ = [
+    "DEFAULT_DELAY_GRID",
+    "DELAY_MODES",
+    "WindboxRun",
+    "load_windboxes",
+    "read_estimates",
+    "run_windbox",
+    "timehistory_arrays",
+    "windbox_config",
+    "windbox_document",
+    "write_figures",
+    "write_windbox",
+]
+
+DELAY_MODES = ("profile", "none", "fixed")
+DEFAULT_DELAY_GRID = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
+"""Delays [s] of the likelihood profile of ``delays="profile"``."""
+_GPS = ("gps_n", "gps_e", "gps_d")
+_GPSV = ("gps_vn", "gps_ve", "gps_vd")
+_NEEDED = ("t", "phi", "theta", "psi", "vtas", "pda", "pdb", "pdyn") + _GPS
+
+
+def load_windboxes(campaign: Campaign) -> list[WindboxManeuver]:
+    """The wind-box maneuvers of `campaign`, read and validated, GPS reduced to its fixes.
+
+    Raises
+    ------
+    ValueError
+        Without wind-box maneuvers, or naming the file and channel a maneuver lacks.
+    """
+    boxes = campaign.maneuvers_of("windbox")
+    if not boxes:
+        kinds = sorted({m.kind for m in campaign.maneuvers})
+        raise ValueError(f"{campaign.path}: no maneuver of kind 'windbox' (kinds present: "
+                         f"{', '.join(kinds)}); the wind-box analysis needs at least one")
+    out = []
+    for m in boxes:
+        fd = campaign.load(m, allow_nan=_GPS + _GPSV)
+        fd.require(_NEEDED, "windbox")
+        ch = dict(fd.channels)
+        gt = fd["gps_time"] if "gps_time" in fd else None
+        out.append(WindboxManeuver(m.name, gps_fixes(ch, gt, m.name)))
+    return out
+
+
+def read_estimates(path: str | os.PathLike) -> dict:
+    """Read an output error result ``estimates.json`` (its ``parameters`` table checked)."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc})") from None
+    params = doc.get("parameters") if isinstance(doc, dict) else None
+    if not isinstance(params, dict):
+        raise ValueError(f"{path}: an estimates.json needs a 'parameters' table, got "
+                         f"{type(params).__name__}")
+    for k, v in params.items():
+        if not (isinstance(v, dict) and isinstance(v.get("value"), int | float)):
+            raise ValueError(f"{path}: parameters.{k} must be {{'value': number, ...}}, "
+                             f"got {v!r}")
+    return doc
+
+
+def _value(est: Mapping | None, name: str) -> float | None:
+    if est is None or name not in est.get("parameters", {}):
+        return None
+    return float(est["parameters"][name]["value"])
+
+
+def windbox_config(campaign: Campaign, estimates: Mapping | None = None,
+                   delays: str = "profile", paper_form: bool = False,
+                   delay_grid: Sequence[float] = DEFAULT_DELAY_GRID,
+                   base: WindboxConfig | None = None) -> tuple[WindboxConfig, list[str]]:
+    """The filter's configuration for `campaign`, and notes saying where each input came from.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        Gives the GPS antenna and probe positions and the manufacturer's K.
+    estimates : dict, optional
+        An ``estimates.json`` document: its ``bias_pda``, ``bias_pdb`` [Pa] are held in Eq. 12
+        (unless `paper_form`), its ``tau_alpha``, ``tau_beta`` [s] are the delays of
+        ``delays="fixed"``.
+    delays : {"profile", "none", "fixed"}
+        Delays of ``pda``/``pdb``: from the likelihood profile over `delay_grid`, zero, or the
+        output error's.
+    paper_form : bool
+        The paper's Eq. 12 without difference-pressure biases (held at zero).
+    delay_grid : sequence of float
+        [s], for ``delays="profile"``.
+    base : WindboxConfig, optional
+        Noise model and other options (default :class:`WindboxConfig`'s).
+    """
+    if delays not in DELAY_MODES:
+        raise ValueError(f"delays must be one of {DELAY_MODES}, got {delays!r}")
+    where = campaign.path or campaign.name
+    if campaign.aircraft.gps_antenna_m is None:
+        raise ValueError(f"{where}: [aircraft] gps_antenna_m is needed for the wind-box "
+                         "analysis (GPS antenna position from the c.g., body axes [m])")
+    cfg = base or WindboxConfig()
+    notes = []
+    ka, kb = campaign.probe.k_alpha_per_deg, campaign.probe.k_beta_per_deg
+    if ka is None or kb is None:
+        notes.append(f"[probe] k_alpha_per_deg/k_beta_per_deg not given: start values "
+                     f"C_A1 = 1/{cfg.k_alpha_per_deg}, C_B1 = 1/{cfg.k_beta_per_deg}")
+    start = dict(cfg.start)
+    if paper_form:
+        start.update(bias_pda=0.0, bias_pdb=0.0)
+        notes.append("paper's Eq. 12: no difference-pressure biases (held at 0 Pa)")
+    elif estimates is not None and _value(estimates, "bias_pda") is not None:
+        for b in ("bias_pda", "bias_pdb"):
+            v = _value(estimates, b)
+            if v is not None:
+                start[b] = v
+                notes.append(f"{b} held at {v:.1f} Pa from estimates.json (output error)")
+    else:
+        notes.append("no output error biases (estimates.json): bias_pda, bias_pdb held at "
+                     "0 Pa as in the paper's Eq. 12; C_A1 then absorbs about "
+                     "bias_pda / (K pdyn alpha)")
+    kw: dict[str, Any] = {"tau_alpha": 0.0, "tau_beta": 0.0, "delay_grid": None}
+    if delays == "fixed":
+        taus = {n: _value(estimates, n) for n in ("tau_alpha", "tau_beta")}
+        missing = [n for n, v in taus.items() if v is None]
+        if missing:
+            why = ("no estimates.json was found" if estimates is None else
+                   "estimates.json has no " + ", ".join(missing))
+            raise ValueError(f"--delays fixed takes the delays of the output error method, but "
+                             f"{why}; use --delays profile or none")
+        kw.update(taus)
+        notes.append(f"delays held at the output error's: tau_alpha {taus['tau_alpha']:.3f} s, "
+                     f"tau_beta {taus['tau_beta']:.3f} s")
+    elif delays == "profile":
+        kw["delay_grid"] = tuple(float(x) for x in delay_grid)
+        notes.append("delays of pda and pdb from the filter's likelihood profile over "
+                     f"{kw['delay_grid'][0]:g}..{kw['delay_grid'][-1]:g} s")
+    else:
+        notes.append("no time delays (as in the paper)")
+    cfg = replace(cfg, k_alpha_per_deg=ka or cfg.k_alpha_per_deg,
+                  k_beta_per_deg=kb or cfg.k_beta_per_deg,
+                  gps_antenna_m=tuple(float(x) for x in campaign.aircraft.gps_antenna_m),
+                  probe_position_m=tuple(float(x) for x in campaign.aircraft.probe_position_m),
+                  start=start, estimate_pressure_biases=False, **kw)
+    return cfg, notes
+
+
+def _ratio(value: float, std: float) -> tuple[float, float]:
+    return 1.0 / value, std / value**2
+
+
+def windbox_document(result: WindboxResult, estimates: Mapping | None = None,
+                     notes: Sequence[str] = (), inputs: Mapping | None = None) -> dict:
+    """``windbox.json``: the contract's document, the inputs used and the cross-check.
+
+    ``cross_check`` holds for ``K_alpha`` (``K_beta``): ``windbox`` = 1/C_A1 (1/C_B1) with
+    ``std(C) / C^2`` [1/deg], and when `estimates` has it ``output_error`` (value, std),
+    ``difference`` (wind box minus output error), its ``difference_std`` (both std combined:
+    independent maneuvers) and ``z`` = difference / difference_std.
+    """
+    doc = result.to_windbox_json()
+    cross = {}
+    for k, c in (("K_alpha", "C_A1"), ("K_beta", "C_B1")):
+        e = result.parameters[c]
+        v, s = _ratio(e.value, e.std)
+        entry: dict[str, Any] = {"windbox": {"value": v, "std": s, "unit": "1/deg",
+                                             "from": f"1/{c}"}}
+        oe = (estimates or {}).get("parameters", {}).get(k)
+        if oe is not None:
+            so = oe.get("std")
+            so = float(so) if isinstance(so, int | float) else math.nan
+            d, sd = v - float(oe["value"]), math.hypot(s, so)
+            entry.update(output_error={"value": float(oe["value"]), "std": so,
+                                       "unit": "1/deg"},
+                         difference=d, difference_std=sd,
+                         z=d / sd if sd > 0 and math.isfinite(sd) else math.nan)
+        cross[k] = entry
+    doc["cross_check"] = cross
+    doc["inputs"] = dict(inputs or {})
+    doc["notes"] = list(notes)
+    return doc
+
+
+def _maneuver_arrays(m: ManeuverResult) -> dict[str, np.ndarray]:
+    n = m.t_data.size
+    gps = np.full((n, 3), np.nan)
+    gps[m.fix_index] = m.gps
+    a = {"t": m.t_data, "alpha_deg": np.degrees(m.alpha), "beta_deg": np.degrees(m.beta),
+         "vtas": m.vtas, "innov_t": m.t}
+    for j, x in enumerate("ned"):
+        a[f"gps_{x}"] = gps[:, j]
+        a[f"nav_{x}"] = m.nav_antenna[:, j]
+        a[f"innov_{x}"] = m.innovations[:, j]
+        a[f"innov_std_{x}"] = m.innovation_std[:, j]
+    if m.innovations.shape[1] == 6:
+        for j, x in enumerate("ned"):
+            a[f"innov_v{x}"] = m.innovations[:, 3 + j]
+            a[f"innov_std_v{x}"] = m.innovation_std[:, 3 + j]
+    return a
+
+
+def timehistory_arrays(result: WindboxResult,
+                       recorded_vtas: Mapping[str, np.ndarray] | None = None
+                       ) -> dict[str, np.ndarray]:
+    """Arrays of ``windbox_timehistories.npz`` (module docstring), plain numpy, no objects.
+
+    Parameters
+    ----------
+    result : WindboxResult
+    recorded_vtas : mapping of maneuver name to ndarray, optional
+        The recorded true airspeed [m/s] for ``measured_vtas`` (else that channel is left out).
+    """
+    out: dict[str, np.ndarray] = {}
+    report: dict[str, list] = {"t": [], "maneuver": []}
+    for m in result.maneuvers:
+        a = _maneuver_arrays(m)
+        out.update({f"{m.name}/{k}": np.asarray(v, dtype=float) for k, v in a.items()})
+        report["t"].append(m.t_data)
+        report["maneuver"].append(np.full(m.t_data.size, m.name))
+        for x in "ned":
+            report.setdefault(f"measured_gps_{x}", []).append(a[f"gps_{x}"])
+            report.setdefault(f"estimated_gps_{x}", []).append(a[f"nav_{x}"])
+        if recorded_vtas is not None and m.name in recorded_vtas:
+            report.setdefault("measured_vtas", []).append(np.asarray(recorded_vtas[m.name],
+                                                                     dtype=float))
+            report.setdefault("estimated_vtas", []).append(m.vtas)
+    if len(report.get("measured_vtas", [])) != len(result.maneuvers):
+        report.pop("measured_vtas", None)
+        report.pop("estimated_vtas", None)
+    for k, parts in report.items():
+        out[k] = np.concatenate(parts).astype(str if k == "maneuver" else float)
+    out["nodelay_label"] = np.asarray("")
+    return out
+
+
+def write_windbox(out_dir: str | os.PathLike, document: Mapping,
+                  arrays: Mapping[str, np.ndarray]) -> dict[str, Path]:
+    """Write ``windbox.json`` and ``windbox_timehistories.npz`` into `out_dir`, atomically."""
+    out = Path(out_dir)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **{k: np.asarray(v) for k, v in arrays.items()})
+    npz = atomic_write_bytes(out / "windbox_timehistories.npz", buf.getvalue())
+    return {"windbox": write_json(out / "windbox.json", document), "timehistories": npz}
+
+
+def write_figures(out_dir: str | os.PathLike, result: WindboxResult, dpi: int = 110
+                  ) -> list[Path]:
+    """PNG figures of `result` in `out_dir`: ``windbox_track.png`` (paper Fig. 13), and per
+    maneuver ``windbox_<m>_timehistories.png`` (Fig. 15), ``windbox_<m>_innovations.png`` and,
+    with delay profiles, ``windbox_<m>_delay_profile.png``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from flowangles import windbox_plots as wp
+
+    out = Path(out_dir)
+    written = []
+
+    def save(fig: Figure, name: str) -> None:
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi)
+        written.append(atomic_write_bytes(out / name, buf.getvalue()))
+
+    fig = Figure(figsize=(7.0, 6.0), layout="constrained")
+    wp.plot_track(result, ax=fig.add_subplot())
+    save(fig, "windbox_track.png")
+    for m in result.maneuvers:
+        fig = Figure(figsize=(8.0, 9.0), layout="constrained")
+        wp.plot_time_histories(m, fig=fig)
+        save(fig, f"windbox_{m.name}_timehistories.png")
+        fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+        wp.plot_innovations(m, fig=fig)
+        save(fig, f"windbox_{m.name}_innovations.png")
+        if m.profiles:
+            fig = Figure(figsize=(8.0, 3.6 * len(m.profiles)), layout="constrained")
+            wp.plot_delay_profile(m, fig=fig)
+            save(fig, f"windbox_{m.name}_delay_profile.png")
+    return written
+
+
+@dataclass(frozen=True)
+class WindboxRun:
+    """What :func:`run_windbox` did: the result, the document written, the files, the notes
+    and the estimates.json used (None if none)."""
+
+    result: WindboxResult
+    document: dict
+    files: dict[str, Path]
+    notes: tuple[str, ...]
+    estimates_path: Path | None
+
+
+def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
+                estimates: str | os.PathLike | None = None, delays: str = "profile",
+                paper_form: bool = False, figures: bool = True,
+                base: WindboxConfig | None = None,
+                delay_grid: Sequence[float] = DEFAULT_DELAY_GRID) -> WindboxRun:
+    """Campaign -> wind boxes -> filter and smoother -> ``windbox.json``, time histories, figures.
+
+    Parameters
+    ----------
+    campaign_dir : path-like
+        Folder with ``campaign.toml`` (or the file).
+    out_dir : path-like
+        Output folder; an ``estimates.json`` there is used when `estimates` is not given.
+    estimates : path-like, optional
+        Output error result to take the pressure biases and delays from.
+    delays, paper_form, base, delay_grid
+        As for :func:`windbox_config`.
+    figures : bool
+        Also write the PNG figures.
+    """
+    camp = read_campaign(campaign_dir)
+    out = Path(out_dir)
+    est_path = Path(estimates) if estimates is not None else (
+        out / "estimates.json" if (out / "estimates.json").is_file() else None)
+    if est_path is not None and not est_path.is_file():
+        raise FileNotFoundError(f"--estimates: no such file {est_path}")
+    est = read_estimates(est_path) if est_path is not None else None
+    cfg, notes = windbox_config(camp, est, delays, paper_form, delay_grid, base)
+    if est_path is not None:
+        notes.insert(0, f"output error result: {est_path}")
+    mans = load_windboxes(camp)
+    result = calibrate_windbox(mans, cfg)
+    inputs = {"campaign": str(camp.path), "estimates": None if est_path is None else
+              str(est_path), "delays": delays, "paper_form": paper_form,
+              "held": {k: cfg.start.get(k, 0.0) for k in ("bias_pda", "bias_pdb")},
+              "maneuvers": [m.name for m in mans]}
+    doc = windbox_document(result, est, notes, inputs)
+    arrays = timehistory_arrays(result, {m.name: m.channels["vtas"] for m in mans})
+    files = write_windbox(out, doc, arrays)
+    if figures:
+        for p in write_figures(out, result):
+            files[p.stem] = p
+    return WindboxRun(result, doc, files, tuple(notes), est_path)

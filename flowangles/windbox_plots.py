@@ -1,0 +1,166 @@
+"""Figures of the wind-box calibration (matplotlib only here).
+
+* :func:`plot_track`: horizontal track of each box, GPS fixes against the reconstruction, and
+  the estimated wind (paper Fig. 13);
+* :func:`plot_time_histories`: measured and reconstructed antenna position, the flow angles
+  of Eq. 12 and the true airspeed of Eq. 11 against time (paper Fig. 15);
+* :func:`plot_innovations`: the filter's innovations with their predicted +/-2 sigma;
+* :func:`plot_delay_profile`: the log-likelihood over the delay of ``pda``/``pdb`` and how
+  C_A1 (C_B1) moves with it.
+
+Each takes a result object and an ``ax`` (or ``fig``) and returns the artists (or axes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flowangles.windbox_results import ManeuverResult, WindboxResult
+
+__all__ = ["plot_delay_profile", "plot_innovations", "plot_time_histories", "plot_track"]
+
+
+def _axes(ax):
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+    return plt.figure().add_subplot()
+
+
+def _figure(fig):
+    if fig is not None:
+        return fig
+    import matplotlib.pyplot as plt
+    return plt.figure()
+
+
+def plot_track(result: WindboxResult, ax=None):
+    """North against east [km] of every box: GPS fixes (dots), reconstruction (line), the
+    start (black dot) and the combined wind (arrow); paper Fig. 13.
+
+    Returns
+    -------
+    list
+        The artists drawn.
+    """
+    ax = _axes(ax)
+    art = []
+    for m in result.maneuvers:
+        art += ax.plot(m.gps[:, 1] / 1e3, m.gps[:, 0] / 1e3, ".", ms=1.5, alpha=0.5,
+                       label=f"{m.name} GPS")
+        art += ax.plot(m.nav_antenna[:, 1] / 1e3, m.nav_antenna[:, 0] / 1e3, "-", lw=0.8,
+                       label=f"{m.name} reconstructed")
+        art += ax.plot(m.gps[:1, 1] / 1e3, m.gps[:1, 0] / 1e3, "ko", ms=4)
+    p = result.parameters
+    wn, we = p["wind_n"].value, p["wind_e"].value
+    speed = float(np.hypot(wn, we))
+    if speed > 0:
+        art.append(ax.annotate("", xy=(0.88 + 0.09 * we / speed, 0.88 + 0.09 * wn / speed),
+                               xytext=(0.88, 0.88), xycoords="axes fraction",
+                               arrowprops={"arrowstyle": "->", "lw": 2, "color": "tab:red"}))
+        to = np.degrees(np.arctan2(we, wn)) % 360.0
+        art.append(ax.text(0.88, 0.74, f"wind {speed:.1f} m/s\ntowards {to:.0f} deg",
+                           transform=ax.transAxes, ha="center", fontsize=8, color="tab:red"))
+    ax.set_xlabel("east [km]")
+    ax.set_ylabel("north [km]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left", markerscale=4)
+    ax.set_title("Wind box: GPS track and air-data navigation (Fig. 13)", fontsize=10)
+    return art
+
+
+def plot_time_histories(m: ManeuverResult, fig=None):
+    """Measured (dots) and reconstructed (line) antenna position north/east/down [m],
+    alpha and beta [deg] (Eq. 12) and true airspeed [m/s] (Eq. 11) of one box; Fig. 15.
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    fig = _figure(fig)
+    axes = fig.subplots(6, 1, sharex=True)
+    t0 = m.t_data[0]
+    for j, (ax, x) in enumerate(zip(axes[:3], ("north", "east", "down"), strict=True)):
+        ax.plot(m.t - t0, m.gps[:, j], "k.", ms=1.5, label="GPS")
+        ax.plot(m.t_data - t0, m.nav_antenna[:, j], "r-", lw=0.8, label="reconstructed")
+        ax.set_ylabel(f"{x} [m]", fontsize=8)
+    axes[0].legend(fontsize=7, loc="best")
+    for ax, y, lab in ((axes[3], m.alpha, "alpha [deg]"), (axes[4], m.beta, "beta [deg]")):
+        ax.plot(m.t_data - t0, np.degrees(y), "b-", lw=0.8)
+        ax.set_ylabel(lab, fontsize=8)
+    axes[5].plot(m.t_data - t0, m.vtas, "b-", lw=0.8)
+    axes[5].set_ylabel("V_TAS [m/s]", fontsize=8)
+    axes[5].set_xlabel(f"time from {t0:.1f} s [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    fig.suptitle(f"{m.name}: measured and reconstructed (Fig. 15)", fontsize=10)
+    return axes
+
+
+def plot_innovations(m: ManeuverResult, fig=None):
+    """Innovations of the GPS position (and velocity) [m, m/s] against time, with the
+    filter's predicted +/-2 standard deviations; the NIS summary in the title.
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    fig = _figure(fig)
+    k = m.innovations.shape[1]
+    axes = fig.subplots(k, 1, sharex=True, squeeze=False)[:, 0]
+    t = m.t - m.t[0]
+    labels = ("north [m]", "east [m]", "down [m]", "v north [m/s]", "v east [m/s]",
+              "v down [m/s]")
+    for j, ax in enumerate(axes):
+        s = 2.0 * m.innovation_std[:, j]
+        ax.fill_between(t, -s, s, color="0.85", label="+/-2 sigma")
+        ax.plot(t, m.innovations[:, j], "k-", lw=0.5, label="innovation")
+        ax.set_ylabel(labels[j], fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+        # the prior makes the first innovations large: scale to the settled filter
+        lim = max(3.0 * float(np.nanmedian(s)), float(np.nanpercentile(
+            np.abs(m.innovations[:, j]), 99.5)))
+        ax.set_ylim(-lim, lim)
+        inside = np.mean(np.abs(m.innovations[:, j]) <= s)
+        ax.text(0.99, 0.95, f"{100 * inside:.1f} % inside", transform=ax.transAxes,
+                ha="right", va="top", fontsize=7)
+    axes[0].legend(fontsize=7, loc="lower left")
+    axes[-1].set_xlabel("time from the first fix [s]")
+    n = m.nis_statistics
+    fig.suptitle(f"{m.name}: innovations; mean NIS {n['mean']:.2f} (expected "
+                 f"{n['expected']:.0f}, bounds {n['lower']:.2f}-{n['upper']:.2f})", fontsize=10)
+    return axes
+
+
+def plot_delay_profile(m: ManeuverResult, fig=None):
+    """Log-likelihood over the delay of each profiled channel (relative to its maximum),
+    the adopted delay, and the sensitivity coefficient C_A1 / C_B1 over the same grid.
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    fig = _figure(fig)
+    if not m.profiles:
+        raise ValueError(f"maneuver {m.name!r} has no delay profile (delays were not profiled)")
+    axes = fig.subplots(len(m.profiles), 1, squeeze=False)[:, 0]
+    for ax, p in zip(axes, m.profiles, strict=True):
+        c = "C_A1" if p.channel == "pda" else "C_B1"
+        ax.plot(p.tau, p.loglik - p.loglik.max(), "ko-", ms=3, label="log-likelihood")
+        ax.axvline(p.tau_best, color="tab:red", lw=1,
+                   label=f"tau = {p.tau_best:.3f}" + (f" +- {p.tau_std:.3f} s"
+                                                     if np.isfinite(p.tau_std) else " s"))
+        ax.set_xlabel(f"delay of {p.channel} [s]", fontsize=8)
+        ax.set_ylabel("log L - max", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower left")
+        ax2 = ax.twinx()
+        ax2.plot(p.tau, p.coefficient(c), "b--", lw=1)
+        ax2.set_ylabel(f"{c} [deg]", color="tab:blue", fontsize=8)
+        for a in (ax, ax2):
+            a.tick_params(labelsize=7)
+    fig.suptitle(f"{m.name}: likelihood of the recording delays", fontsize=10)
+    return axes

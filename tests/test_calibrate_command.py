@@ -1,0 +1,221 @@
+"""``flowangles calibrate``: campaign folder in, estimates.json, time histories, figures out."""
+
+import json
+
+import numpy as np
+import pytest
+
+from flowangles.campaign import write_campaign_toml
+from flowangles.cli import main
+from flowangles.synthetic_fpr import synthetic_campaign
+from flyby.flightdata import write_flight_csv
+
+IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}
+AIRCRAFT = {"probe_position_m": [8.6, 0.0, 0.5], "imu_position_m": [0.0, 0.0, 0.0]}
+PROBE = {"k_alpha_per_deg": 0.079, "k_beta_per_deg": 0.079}
+
+
+def _campaign(folder, seed=0, n=2, duration=20.0, model=None, drop=(), truth=None,
+              kinds=None, **kw):
+    """A campaign folder of synthetic maneuvers (known truth) written as CSV files."""
+    man, tr = synthetic_campaign(np.random.default_rng(seed), n_maneuvers=n,
+                                 duration_s=duration, noise=IMU, truth=truth, **kw)
+    folder.mkdir(parents=True, exist_ok=True)
+    entries = []
+    for i, (name, ch) in enumerate(man.items()):
+        write_flight_csv(folder / f"{name}.csv", {k: v for k, v in ch.items() if k not in drop},
+                         precision=12)
+        entries.append({"file": f"{name}.csv", "kind": (kinds or ["dynamic"] * n)[i],
+                        "name": name})
+    write_campaign_toml(folder, "synthetic", AIRCRAFT, PROBE, entries, model=model)
+    return man, tr
+
+
+@pytest.fixture(scope="module")
+def run_default(tmp_path_factory):
+    """The default run on a 2-maneuver campaign, its output folder and the printed lines."""
+    root = tmp_path_factory.mktemp("cal")
+    _, tr = _campaign(root / "camp")
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        rc = main(["calibrate", str(root / "camp"), "--out", str(root / "out")])
+    return rc, root / "out", buf.getvalue(), tr
+
+
+def test_default_run_writes_contract_files(run_default):
+    rc, out, printed, tr = run_default
+    assert rc == 0, printed
+    doc = json.loads((out / "estimates.json").read_text())
+    assert set(doc["parameters"]) == {"K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha",
+                                      "tau_beta", "tau_q", "bias_ax", "bias_ay", "bias_az"}
+    for name, e in doc["parameters"].items():
+        assert set(e) >= {"value", "std", "std_cr", "unit"}, name
+        assert e["std"] > 0 and e["std_cr"] > 0
+    assert doc["parameters"]["K_alpha"]["unit"] == "1/deg"
+    assert doc["parameters"]["tau_q"]["unit"] == "s"
+    fit = doc["fit"]
+    assert fit["success"] is True and fit["iterations"] >= 1 and np.isfinite(fit["cost"])
+    assert set(fit["residual_rms"]) >= {"pda", "pdb", "vtas", "phi", "theta", "psi", "h"}
+    prov = doc["provenance"]
+    assert prov["campaign"].endswith("campaign.toml")
+    assert [m["name"] for m in prov["maneuvers"]] == ["m0", "m1"]
+    assert prov["options"]["estimate"][0] == "K_alpha" and prov["options"]["method"] == \
+        "output-error"
+    # near the truth: K within 1 %, delays within 5 ms
+    for k in ("K_alpha", "K_beta"):
+        assert abs(doc["parameters"][k]["value"] / tr[k] - 1) < 0.01
+    for k in ("tau_alpha", "tau_beta"):
+        assert abs(doc["parameters"][k]["value"] - tr[k]) < 0.005
+    # progress per iteration, and the summary
+    assert "iteration  1: cost" in printed and "wrote" in printed
+    for png in ("fit_m0.png", "fit_m1.png", "overview.png", "k_vs_mach.png"):
+        assert (out / png).stat().st_size > 10_000, png
+    assert not list(out.glob(".*tmp"))
+
+
+def test_timehistories_file_layout(run_default):
+    _, out, _, _ = run_default
+    with np.load(out / "fit_timehistories.npz", allow_pickle=False) as z:
+        assert list(z["maneuvers"]) == ["m0", "m1"]
+        chans = list(z["channels"])
+        assert chans[:2] == ["pda", "pdb"]
+        n0 = z["m0/t"].size
+        for c in chans:
+            for kind in ("measured", "estimated"):
+                assert z[f"m0/{c}/{kind}"].shape == (n0,)
+        assert "m0/pda/nodelay" in z.files  # the fit without delays (paper Fig. 8)
+        for k in ("mach", "alpha_deg", "beta_deg"):
+            assert z[f"m1/{k}"].shape == z["m1/t"].shape
+        # the reconstructed angle is what pda measures (Eq. 4 with the estimates)
+        doc = json.loads((out / "estimates.json").read_text())
+        p = doc["parameters"]
+        resid = z["m0/pda/measured"] - z["m0/pda/estimated"]
+        assert np.sqrt(np.nanmean(resid**2)) < 20.0
+        assert np.nanmax(np.abs(z["m0/alpha_deg"])) < 15.0 and p["K_alpha"]["value"] > 0
+        # the flat layout of the report beside it
+        assert z["t"].size == z["maneuver"].size == n0 + z["m1/t"].size
+        assert {"measured_pda", "estimated_pda", "nodelay_pda", "mach"} <= set(z.files)
+    report = pytest.importorskip("flowangles.report")
+    th = report.read_timehistories(out / "fit_timehistories.npz")
+    assert th.maneuvers == ("m0", "m1") and "pda" in th.channels and th.mach is not None
+
+
+def test_model_table_then_command_line_options(tmp_path):
+    _campaign(tmp_path / "c", seed=1, n=1, model=["K_alpha", "K_beta", "bias_pda", "bias_pdb",
+                                                  "tau_alpha", "tau_beta"])
+    out = tmp_path / "o"
+    assert main(["calibrate", str(tmp_path / "c"), "--out", str(out), "--quiet",
+                 "--no-figures"]) == 0
+    doc = json.loads((out / "estimates.json").read_text())
+    assert set(doc["parameters"]) == {"K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha",
+                                      "tau_beta"}
+    assert not list(out.glob("*.png"))
+    assert main(["calibrate", str(tmp_path / "c"), "--out", str(out), "--quiet", "--no-figures",
+                 "--add", "bias_ax,bias_ay", "--fix", "tau_beta=0.13", "bias_pdb"]) == 0
+    doc = json.loads((out / "estimates.json").read_text())
+    assert set(doc["parameters"]) == {"K_alpha", "K_beta", "bias_pda", "tau_alpha", "bias_ax",
+                                      "bias_ay"}
+    assert doc["provenance"]["options"]["fixed"] == {"tau_beta": 0.13}
+    assert main(["calibrate", str(tmp_path / "c"), "--out", str(out), "--quiet", "--no-figures",
+                 "--estimate", "K_alpha", "K_beta", "bias_pda", "bias_pdb"]) == 0
+    doc = json.loads((out / "estimates.json").read_text())
+    assert set(doc["parameters"]) == {"K_alpha", "K_beta", "bias_pda", "bias_pdb"}
+
+
+def test_position_error_file_corrects_pdyn(tmp_path):
+    """pdyn recorded with a noseboom static error: the position_error.json restores K."""
+    man, tr = synthetic_campaign(np.random.default_rng(2), n_maneuvers=1, duration_s=20.0)
+    from flyby.airdata import cas_from_impact_pressure
+
+    coeffs = [-10.0, 0.25, 0.0085]
+    ch = dict(man["m0"])
+    v = cas_from_impact_pressure(ch["pdyn"])
+    ch["pdyn"] = ch["pdyn"] - (coeffs[0] + coeffs[1] * v + coeffs[2] * v**2)
+    (tmp_path / "c").mkdir()
+    write_flight_csv(tmp_path / "c" / "m0.csv", ch, precision=12)
+    write_campaign_toml(tmp_path / "c", "pe", AIRCRAFT, PROBE,
+                        [{"file": "m0.csv", "kind": "dynamic"}])
+    pe = tmp_path / "position_error.json"
+    pe.write_text(json.dumps({"noseboom": {"speed": "vcas", "speed_unit": "m/s", "unit": "Pa",
+                                           "coefficients": coeffs}}))
+    k = {}
+    for label, extra in (("raw", []), ("fixed", ["--position-error", str(pe)])):
+        assert main(["calibrate", str(tmp_path / "c"), "--out", str(tmp_path / label),
+                     "--quiet", "--no-figures", *extra]) == 0
+        doc = json.loads((tmp_path / label / "estimates.json").read_text())
+        k[label] = doc["parameters"]["K_alpha"]["value"]
+    assert k["raw"] / tr["K_alpha"] - 1 > 0.01
+    assert abs(k["fixed"] / tr["K_alpha"] - 1) < 0.003
+    assert doc["provenance"]["options"]["position_error"]["noseboom_coefficients"] == coeffs
+
+
+def test_biases_per_maneuver_and_mach_bands(tmp_path):
+    man, tr = _campaign(tmp_path / "c", seed=3, n=3, duration=15.0,
+                        truth={"bias_pdb": 200.0}, speed_range=(150.0, 200.0))
+    mach = np.concatenate([m["mach"] for m in man.values()])
+    edge = float(np.round(np.median(mach), 3))
+    out = tmp_path / "o"
+    assert main(["calibrate", str(tmp_path / "c"), "--out", str(out), "--quiet",
+                 "--no-figures", "--biases-per-maneuver", "--mach-bands", f"{edge}"]) == 0
+    doc = json.loads((out / "estimates.json").read_text())
+    p = doc["parameters"]
+    assert {"K_alpha_mach1", "K_alpha_mach2", "K_beta_mach1", "K_beta_mach2"} <= set(p)
+    assert "K_alpha" not in p
+    assert p["K_alpha_mach1"]["mach"] < edge < p["K_alpha_mach2"]["mach"]
+    assert p["K_alpha_mach1"]["band"] == [None, edge]
+    for k in ("K_alpha_mach1", "K_alpha_mach2", "K_beta_mach1", "K_beta_mach2"):
+        assert abs(p[k]["value"] / 0.0819 - 1) < 0.01, k
+    assert p["bias_pda"]["per_maneuver"] is True
+    per = [m["parameters"]["bias_pda"]["value"] for m in doc["maneuvers"]]
+    assert len(per) == 3 and np.mean(per) == pytest.approx(p["bias_pda"]["value"])
+    assert all(abs(b - tr["bias_pda"]) < 15 for b in per)
+
+
+def test_non_convergence_exits_1_and_writes_result(tmp_path, capsys):
+    _campaign(tmp_path / "c", seed=4, n=1, duration=10.0)
+    rc = main(["calibrate", str(tmp_path / "c"), "--out", str(tmp_path / "o"), "--max-iter",
+               "1", "--quiet", "--no-figures"])
+    assert rc == 1
+    assert "did not converge" in capsys.readouterr().err
+    doc = json.loads((tmp_path / "o" / "estimates.json").read_text())
+    assert doc["fit"]["success"] is False and "maximum number" in doc["fit"]["message"]
+
+
+@pytest.mark.parametrize("args,drop,match", [
+    ([], ("pda",), r"channel 'pda' is missing; the analysis 'flow-angle calibration'"),
+    (["--kinds", "windbox"], (), "no maneuver of kind windbox"),
+    (["--estimate", "K_gamma"], (), "unknown parameter 'K_gamma'"),
+    (["--fix", "bias_p"], (), "'bias_p' is not estimated"),
+    (["--fix", "tau_q=fast"], (), "expected a number"),
+    (["--mach-bands", "0.9"], (), r"band 2 \(Mach 0.9 to above\) holds 0 samples"),
+    (["--mach-bands", "0.5,0.4"], (), "mach_bands must be increasing"),
+    (["--max-iter", "0"], (), "--max-iter must be >= 1"),
+    (["--position-error", "PE"], (), "needs a 'noseboom' object"),
+])
+def test_bad_input_is_a_clear_error(tmp_path, capsys, args, drop, match):
+    _campaign(tmp_path / "c", seed=5, n=1, duration=8.0, drop=drop)
+    (tmp_path / "PE").write_text(json.dumps({"basic": {}}))
+    args = [str(tmp_path / "PE") if a == "PE" else a for a in args]
+    rc = main(["calibrate", str(tmp_path / "c"), "--out", str(tmp_path / "o"), "--quiet",
+               "--no-figures", *args])
+    err = capsys.readouterr().err
+    assert rc == 2
+    import re
+
+    assert re.search(match, err), err
+    if drop:
+        assert "m0.csv" in err
+
+
+def test_argument_errors(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["calibrate", str(tmp_path), "--method", "two-step"])
+    assert "invalid choice" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["calibrate", str(tmp_path), "--kinds", "dynamic,loops"])
+    assert "kinds must be among" in capsys.readouterr().err
+    assert main(["calibrate", str(tmp_path / "none")]) == 2
+    assert "campaign.toml" in capsys.readouterr().err
