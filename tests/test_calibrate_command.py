@@ -219,3 +219,28 @@ def test_argument_errors(tmp_path, capsys):
     assert "kinds must be among" in capsys.readouterr().err
     assert main(["calibrate", str(tmp_path / "none")]) == 2
     assert "campaign.toml" in capsys.readouterr().err
+
+
+def test_two_step_method_on_simulated_campaign(tmp_path, capsys):
+    sim = tmp_path / "sim"
+    assert main(["simulate", "--out", str(sim), "--small", "--gps-all", "--quiet",
+                 "--k-alpha", "0.0819", "--k-beta", "0.0819"]) == 0
+    out = tmp_path / "out"
+    truth = json.loads((sim / "truth.json").read_text())
+    (tmp_path / "pe.json").write_text(json.dumps(truth["position_error"]))
+    assert main(["calibrate", str(sim / "campaign"), "--method", "two-step", "--still-air",
+                 "--position-error", str(tmp_path / "pe.json"),
+                 "--no-figures", "--quiet", "--out", str(out)]) == 0
+    doc = json.loads((out / "estimates.json").read_text())
+    assert doc["provenance"]["options"]["method"] == "two-step"
+    p = doc["parameters"]
+    for k in ("K_alpha", "K_beta"):
+        assert abs(p[k]["value"] - 0.0819) < 0.01 * 0.0819
+    assert abs(p["bias_pda"]["value"] - 131.0) < max(5.0, 3 * p["bias_pda"]["std"])
+    assert abs(p["tau_alpha"]["value"] - 0.13) < 0.01
+    # Without GPS velocities the two-step method is refused with a clear message.
+    assert main(["simulate", "--out", str(tmp_path / "nogps"), "--small", "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["calibrate", str(tmp_path / "nogps" / "campaign"), "--method", "two-step",
+                 "--quiet", "--no-figures", "--out", str(tmp_path / "o2")]) == 2
+    assert "gps" in capsys.readouterr().err.lower()

@@ -18,6 +18,11 @@ Examples::
     flowangles calibrate sim/campaign --position-error results/position_error.json --out results
     flowangles calibrate sim/campaign --mach-bands 0.5,0.58 --add bias_p,bias_q,bias_r
     flowangles calibrate sim/campaign --fix tau_q=0.05 --kinds dynamic
+    flowangles calibrate sim/campaign --method two-step --still-air   # needs GPS velocities
+
+With --method two-step the flight path of each maneuver is first reconstructed by a Kalman
+filter and smoother (IMU noise as process noise, GPS velocities as measurements), then Eq. 5
+is fitted to the smoothed flow angles; on noisy IMUs it gives the biases more precisely.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ import time
 from pathlib import Path
 
 NAME = "calibrate"
-HELP = "flow-angle calibration by the output error method -> estimates.json"
+HELP = "flow-angle calibration (output error or two-step) -> estimates.json"
 
 _KINDS = ("dynamic", "sideslip", "accel", "windbox")
 
@@ -88,9 +93,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-colored-correction", action="store_true",
                    help="report the plain Cramer-Rao bound as std (no correction for "
                         "coloured residuals)")
-    p.add_argument("--method", choices=("output-error",), default="output-error",
-                   help="estimation method; only output-error (paper Eq. 6-10) for now, the "
-                        "two-step method is to follow")
+    p.add_argument("--method", choices=("output-error", "two-step"), default="output-error",
+                   help="output-error (default; paper Eq. 6-10), or two-step: a Kalman "
+                        "smoother reconstructs the flight path with the IMU noise as process "
+                        "noise and GPS velocities as measurements, then Eq. 5 is fitted to "
+                        "it (needs GPS velocities and gps_antenna_m)")
     p.add_argument("--max-iter", type=int, default=50, metavar="N",
                    help="Gauss-Newton iterations at most (default 50)")
     p.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
@@ -105,7 +112,7 @@ def _argv(args: argparse.Namespace) -> list[str]:
     for opt in ("estimate", "add", "fix"):
         if getattr(args, opt):
             argv += [f"--{opt}", *getattr(args, opt)]
-    argv += ["--kinds", ",".join(args.kinds)]
+    argv += ["--kinds", ",".join(args.kinds), "--method", args.method]
     if args.mach_bands is not None:
         argv += ["--mach-bands", ",".join(f"{m:g}" for m in args.mach_bands)]
     for flag in ("still_air", "biases_per_maneuver", "no_colored_correction", "no_figures"):
@@ -147,8 +154,14 @@ def run(args: argparse.Namespace) -> int:
         print(f"  iteration {h['iteration']:2d}: cost {h['cost']:.8g}, largest step "
               f"{h['max_step_std']:.3g} std, {h['halvings']} step halvings", flush=True)
 
-    result = calibrate(maneuvers, config, progress=None if args.quiet else progress)
-    nodelay = fit_without_delays(maneuvers, kinds_of, config) if result.success else None
+    if args.method == "two-step":
+        from flowangles.two_step import two_step_calibrate
+
+        result = two_step_calibrate(maneuvers, config)
+        nodelay = None
+    else:
+        result = calibrate(maneuvers, config, progress=None if args.quiet else progress)
+        nodelay = fit_without_delays(maneuvers, kinds_of, config) if result.success else None
     provenance = {
         "campaign": str(campaign.path), "campaign_name": campaign.name,
         "maneuvers": [{"name": m, "kind": kinds_of[m], "file": str(campaign.maneuver(m).file)}
