@@ -64,7 +64,7 @@ def _dynamic_amplitudes(spec: ManeuverSpec, config: SimulationConfig,
 
 def default_campaign(config: SimulationConfig) -> list[ManeuverSpec]:
     """The maneuver list of the campaign (``config.small``: 2 dynamic, 1 sideslip, 1 accel,
-    1 short wind box, 2 flybys, all short). ``config.n_dynamic`` dynamic maneuvers are spread
+    1 short wind box, 6 flybys (enough for the quadratic position error), all short). ``config.n_dynamic`` dynamic maneuvers are spread
     over :data:`DYNAMIC_TABLE` (more than 32 repeat its conditions with new inputs)."""
     rng = rng_stream(config.seed, "design")
     specs: list[ManeuverSpec] = []
@@ -106,7 +106,7 @@ def default_campaign(config: SimulationConfig) -> list[ManeuverSpec]:
         specs.append(ManeuverSpec(f"wbx_{k + 1:02d}", "windbox", alt, kias, -6.0, dur, -135.0,
                                   *bw, clock, params=params))
         clock += dur + 300.0
-    for k, (flaps, kias) in enumerate(FLYBY_TABLE[::8] if small else FLYBY_TABLE):
+    for k, (flaps, kias) in enumerate(FLYBY_TABLE[::3] if small else FLYBY_TABLE):
         params = {"y_offset": float(rng.normal(0.0, 3.0)), "dh": float(rng.normal(0.0, 1.0)),
                   "y_wander": float(rng.uniform(0.5, 2.0)),
                   "h_wander": float(rng.uniform(0.3, 1.0)),

@@ -380,7 +380,7 @@ def test_written_folder_reads_back(written):
         assert 40.0 < tp["reference_height_m"] < 50.0              # about 150 ft
         assert abs(tp["reference_position_m"][0]) < 25.0            # abeam the tower
     assert truth["parameters"]["tau_alpha"] == 0.13 and truth["parameters"]["bias_pdb"] == 200.0
-    assert len(truth["maneuvers"]) == 7
+    assert len(truth["maneuvers"]) == 11  # 2 dynamic, sideslip, accel, wind box, 6 flybys
 
 
 def test_command_line_errors(tmp_path, capsys):

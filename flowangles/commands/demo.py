@@ -13,9 +13,10 @@ Example::
 from __future__ import annotations
 
 import argparse
-import shlex
 import time
 from pathlib import Path
+
+from flowangles.pipeline import Step, calibration_steps, run_steps
 
 NAME = "demo"
 HELP = "run the whole calibration chain on the synthetic campaign"
@@ -29,66 +30,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="a reduced campaign (fewer maneuvers): for a quick look")
 
 
-# Steps whose input another step makes: a step runs only when those it needs run too.
-NEEDS = {"static": {"process"}, "calibrate": {"static"}}
-
-
-def steps(out: Path, seed: int, small: bool) -> list[tuple[str, str, list[str]]]:
-    """The chain as ``(title, program, argv)``, in order."""
-    sim, res = out / "sim", out / "results"
-    camp, fly = sim / "campaign", sim / "flyby"
-    simulate = ["simulate", "--out", str(sim), "--seed", str(seed)] + (["--small"] if small
-                                                                        else [])
-    return [
-        ("simulate the flight-test campaign", "flowangles", simulate),
-        ("evaluate the tower photographs", "flyby", ["process", str(fly), "--out", str(res)]),
-        ("static pressure position error", "flyby",
-         ["static", str(fly), "--flight", str(camp / "flyby_log.csv"), "--out", str(res)]),
-        ("flow-angle calibration (output error)", "flowangles",
-         ["calibrate", str(camp), "--position-error", str(res / "position_error.json"),
-          "--out", str(res)]),
-        ("wind-box calibration (Kalman filter)", "flowangles",
-         ["windbox", str(camp), "--out", str(res)]),
-        ("model discrepancy diagnosis", "flowangles", ["diagnose", str(camp), "--out", str(res)]),
-        ("calibration report", "flowangles",
-         ["report", str(camp), "--results", str(res), "--flyby", str(fly), "--out", str(res)]),
-    ]
-
-
-def _available(prog: str, command: str) -> bool:
-    if prog == "flyby":
-        from flyby.cli import COMMANDS
-    else:
-        from flowangles.cli import COMMANDS
-    return f"{prog}.commands.{command}" in COMMANDS
+def simulate_step(out: Path, seed: int, small: bool) -> Step:
+    argv = ["simulate", "--out", str(out / "sim"), "--seed", str(seed)]
+    return Step("simulate", "simulate the flight-test campaign", "flowangles",
+                argv + (["--small"] if small else []), out / "sim" / "truth.json")
 
 
 def run(args: argparse.Namespace) -> int:
-    from flowangles.cli import main as flowangles_main
-    from flyby.cli import main as flyby_main
-
-    mains = {"flyby": flyby_main, "flowangles": flowangles_main}
-    chain, skipped, ran = [], [], set()
-    for s in steps(args.out, args.seed, args.small):
-        command = s[2][0]
-        if _available(s[1], command) and NEEDS.get(command, set()) <= ran:
-            chain.append(s)
-            ran.add(command)
-        else:
-            skipped.append(s)
-    t_all = time.perf_counter()
-    for i, (title, prog, argv) in enumerate(chain, start=1):
-        print(f"\n[{i}/{len(chain)}] {title}\n$ {prog} {shlex.join(argv)}", flush=True)
-        t0 = time.perf_counter()
-        rc = mains[prog](argv)
-        if rc != 0:
-            print(f"demo: step {i} ({title}) failed with exit status {rc}")
-            return rc
-        print(f"    done in {time.perf_counter() - t0:.1f} s", flush=True)
-    if skipped:
-        print("\nnot part of this version yet: " + ", ".join(f"{p} {a[0]}" for _, p, a in
-                                                            skipped))
-    report = args.out / "results" / "report.html"
-    final = report if report.exists() else args.out
-    print(f"\ndemo finished in {time.perf_counter() - t_all:.0f} s: {final}")
+    sim, res = args.out / "sim", args.out / "results"
+    t0 = time.perf_counter()
+    status = run_steps([simulate_step(args.out, args.seed, args.small)])
+    if status.get("simulate") != 0:
+        return status.get("simulate", 1)
+    steps = calibration_steps(sim / "campaign", res, sim / "flyby", report_out=res)
+    status = run_steps(steps)
+    failed = [n for n, rc in status.items() if rc != 0]
+    if failed:
+        print(f"demo: {failed[0]} failed")
+        return status[failed[0]]
+    report = res / "report.html"
+    final = report if report.exists() else res
+    print(f"\ndemo finished in {time.perf_counter() - t0:.0f} s: {final}")
     return 0

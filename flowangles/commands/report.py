@@ -3,7 +3,9 @@
 Reads the result files of the other steps from --results (default: --out): flybys.csv and
 position_error.json (also looked up in --flyby), estimates.json, windbox.json and
 diagnosis.json, plus the campaign and its flight data and the site. A section whose result
-file is absent is listed as "not run" with the command that produces it. Optional:
+file is absent is first computed by running its step (flyby process, flyby static,
+calibrate, windbox, diagnose), unless --no-compute; what still is missing is listed as
+"not run" with the command that produces it. Optional:
 fit_timehistories.npz beside estimates.json and windbox_timehistories.npz beside
 windbox.json (measured and model time histories), and a photograph with its detections
 (*overlay*.png or *detections*.png in the flyby results folder or its overlays/).
@@ -32,6 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="folder for report.html and report.pdf")
     p.add_argument("--results", type=Path, default=None, metavar="DIR",
                    help="folder with the result files (default: --out)")
+    p.add_argument("--no-compute", action="store_true",
+                   help="only report what exists; by default the steps whose result file is "
+                        "missing are run first (flyby process and static, calibrate, "
+                        "windbox, diagnose)")
     p.add_argument("--flyby", type=Path, default=None, metavar="DIR",
                    help="tower-flyby folder with site.toml (default: the campaign's sibling "
                         "folder 'flyby' if it has a site.toml)")
@@ -44,6 +50,18 @@ def run(args: argparse.Namespace) -> int:
         argv += ["--results", str(args.results)]
     if args.flyby is not None:
         argv += ["--flyby", str(args.flyby)]
+    if not args.no_compute:
+        from flowangles.pipeline import calibration_steps, run_steps
+
+        flyby = args.flyby
+        if flyby is None and (args.campaign_dir.parent / "flyby" / "site.toml").is_file():
+            flyby = args.campaign_dir.parent / "flyby"
+        status = run_steps(calibration_steps(args.campaign_dir, results, flyby),
+                           only_missing=True, stop_on_error=False)
+        for name, rc in status.items():
+            if rc != 0:
+                print(f"flowangles report: step {name} failed (exit status {rc}); its "
+                      f"section says so")
     written = build_report(args.campaign_dir, results, args.out, args.flyby,
                            command_line=shlex.join(argv))
     print(f"wrote {written['pdf']}")

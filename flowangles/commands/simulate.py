@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=2003, help="random seed (default 2003)")
     p.add_argument("--small", action="store_true",
                    help="a tiny quick campaign (2 dynamic, 1 sideslip, 1 accel, 1 short wind "
-                        "box, 2 flybys)")
+                        "box, 6 flybys)")
     p.add_argument("--maneuvers", type=int, default=None, metavar="N",
                    help="number of dynamic maneuvers (default 32, with --small 2)")
     p.add_argument("--no-noise", action="store_true", help="switch all sensor noise off")
