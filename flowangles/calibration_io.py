@@ -187,15 +187,16 @@ def fit_without_delays(maneuvers: Mapping, kinds_of: Mapping, config: Calibratio
 
 def timehistory_arrays(result: CalibrationResult, maneuvers: Mapping,
                        nodelay: CalibrationResult | None = None) -> dict[str, np.ndarray]:
-    """Arrays of ``fit_timehistories.npz``.
+    """Arrays of the fit's time histories, in two layouts.
 
-    Two layouts in one file. Per maneuver (``maneuvers``: names, ``channels``: the fitted
-    channels; ``<m>/t``, ``<m>/<c>/measured``, ``<m>/<c>/estimated``, ``<m>/<c>/nodelay``
-    where the fit without delays covers it, ``<m>/mach``, ``<m>/alpha_deg``,
-    ``<m>/beta_deg`` -- the flow angles reconstructed at the probe). And flat, as
-    :func:`flowangles.report.read_timehistories` reads it: ``t``, ``maneuver``,
-    ``measured_<c>``, ``estimated_<c>``, ``nodelay_<c>``, ``nodelay_label``, ``mach``
-    (NaN where there is no value).
+    Per maneuver, for the figures of :mod:`flowangles.calibration_plots` (``maneuvers``:
+    names, ``channels``: the fitted channels; ``<m>/t``, ``<m>/<c>/measured``,
+    ``<m>/<c>/estimated``, ``<m>/<c>/nodelay`` where the fit without delays covers it,
+    ``<m>/mach``, ``<m>/alpha_deg``, ``<m>/beta_deg`` -- the flow angles reconstructed at
+    the probe). And flat, the layout of ``fit_timehistories.npz`` that
+    :func:`flowangles.timehistories.read_timehistories` reads: ``t``, ``maneuver``,
+    ``measured_<c>``, ``estimated_<c>``, ``nodelay_<c>``, ``nodelay_label``, ``mach``,
+    ``alpha_deg``, ``beta_deg`` (NaN where there is no value).
     """
     est = result.estimation
     n = result.t.size
@@ -225,6 +226,8 @@ def timehistory_arrays(result: CalibrationResult, maneuvers: Mapping,
                 nod[c][a:b] = nd_rows[m][:, nodelay.outputs.index(c)]
                 arrays[f"{m}/{c}/nodelay"] = nod[c][a:b]
     flat["maneuver"] = flat["maneuver"].astype(str)
+    flat["alpha_deg"] = np.degrees(result.reconstructed["alpha"])
+    flat["beta_deg"] = np.degrees(result.reconstructed["beta"])
     for c in chans:
         flat[f"measured_{c}"] = meas[c]
         flat[f"estimated_{c}"] = est.outputs[:, chans.index(c)]
@@ -250,8 +253,12 @@ def write_calibration(out_dir: str | os.PathLike, result: CalibrationResult, man
     doc["provenance"] = dict(provenance)
     written = {"estimates": write_json(out / "estimates.json", doc)}
     th = timehistory_arrays(result, maneuvers, nodelay)
+    # The file holds the flat layout only, signals as float32 (7 digits are plenty for
+    # plots): a full campaign is then a few MB.
+    flat = {k: (v.astype(np.float32) if v.dtype == np.float64 and k != "t" else v)
+            for k, v in th.items() if "/" not in k}
     buf = io.BytesIO()
-    np.savez_compressed(buf, **th)
+    np.savez_compressed(buf, **flat)
     written["timehistories"] = atomic_write_bytes(out / "fit_timehistories.npz", buf.getvalue())
     if figures:
         written.update(_write_figures(out, doc, th, kinds_of))

@@ -79,27 +79,24 @@ def test_default_run_writes_contract_files(run_default):
 def test_timehistories_file_layout(run_default):
     _, out, _, _ = run_default
     with np.load(out / "fit_timehistories.npz", allow_pickle=False) as z:
-        assert list(z["maneuvers"]) == ["m0", "m1"]
-        chans = list(z["channels"])
-        assert chans[:2] == ["pda", "pdb"]
-        n0 = z["m0/t"].size
-        for c in chans:
-            for kind in ("measured", "estimated"):
-                assert z[f"m0/{c}/{kind}"].shape == (n0,)
-        assert "m0/pda/nodelay" in z.files  # the fit without delays (paper Fig. 8)
+        m = z["maneuver"]
+        assert list(dict.fromkeys(m)) == ["m0", "m1"]
+        assert z["t"].size == m.size and z["t"].dtype == np.float64
+        for c in ("pda", "pdb"):
+            for kind in ("measured", "estimated", "nodelay"):  # nodelay: paper Fig. 8
+                assert z[f"{kind}_{c}"].shape == m.shape
         for k in ("mach", "alpha_deg", "beta_deg"):
-            assert z[f"m1/{k}"].shape == z["m1/t"].shape
+            assert z[k].shape == m.shape
         # the reconstructed angle is what pda measures (Eq. 4 with the estimates)
         doc = json.loads((out / "estimates.json").read_text())
         p = doc["parameters"]
-        resid = z["m0/pda/measured"] - z["m0/pda/estimated"]
+        sel = m == "m0"
+        resid = z["measured_pda"][sel] - z["estimated_pda"][sel]
         assert np.sqrt(np.nanmean(resid**2)) < 20.0
-        assert np.nanmax(np.abs(z["m0/alpha_deg"])) < 15.0 and p["K_alpha"]["value"] > 0
-        # the flat layout of the report beside it
-        assert z["t"].size == z["maneuver"].size == n0 + z["m1/t"].size
-        assert {"measured_pda", "estimated_pda", "nodelay_pda", "mach"} <= set(z.files)
-    report = pytest.importorskip("flowangles.report")
-    th = report.read_timehistories(out / "fit_timehistories.npz")
+        assert np.nanmax(np.abs(z["alpha_deg"])) < 15.0 and p["K_alpha"]["value"] > 0
+    from flowangles.timehistories import read_timehistories
+
+    th = read_timehistories(out / "fit_timehistories.npz")
     assert th.maneuvers == ("m0", "m1") and "pda" in th.channels and th.mach is not None
 
 
@@ -212,7 +209,7 @@ def test_bad_input_is_a_clear_error(tmp_path, capsys, args, drop, match):
 
 def test_argument_errors(tmp_path, capsys):
     with pytest.raises(SystemExit):
-        main(["calibrate", str(tmp_path), "--method", "two-step"])
+        main(["calibrate", str(tmp_path), "--method", "kalman"])
     assert "invalid choice" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["calibrate", str(tmp_path), "--kinds", "dynamic,loops"])
