@@ -100,7 +100,7 @@ def _photo(cam: str, t_local: float, spec: ManeuverSpec, truth_at: TruthFunction
     cg_ned = np.array([x[9], x[10], -(x[11] - config.runway_elevation)])
     ref_body = NOSE_TIP - np.array([REFERENCE_STATION, 0.0, 0.0])
     cg, ref, nose = (rw @ (cg_ned + dcm_t @ r) for r in (np.zeros(3), ref_body, NOSE_TIP))
-    return PhotoTruth(f"{spec.name}_{cam}.png", cam, spec.start_time + t_local, cg, ref,
+    return PhotoTruth(f"{spec.name}_{cam}.jpg", cam, spec.start_time + t_local, cg, ref,
                       float(ref[2]), nose, rw @ dcm_t, x[6:9].copy(), float(x[8] - psi_r))
 
 

@@ -82,7 +82,7 @@ def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
         argv = ["report", str(campaign_dir), "--results", str(results), "--out",
                 str(report_out), "--no-compute"]
         if flyby_dir is not None:
-            argv[3:3] = ["--flyby", str(flyby_dir)]
+            argv += ["--flyby", str(flyby_dir)]
         steps.append(Step("report", "calibration report", "flowangles", argv,
                           Path(report_out) / "report.html"))
     return steps

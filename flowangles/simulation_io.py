@@ -154,8 +154,13 @@ def _write_site(folder: Path, campaign: Campaign) -> None:
                  [PhotoRecord(p.file, p.camera, p.time) for p in campaign.photos])
 
 
-def write_simulation(out: str | os.PathLike, campaign: Campaign) -> dict[str, Path]:
+def write_simulation(out: str | os.PathLike, campaign: Campaign, *, photos: bool = True,
+                     photo_scale: float = 0.5, progress=None) -> dict[str, Path]:
     """Write the campaign folder, the flyby folder and ``truth.json`` under `out`.
+
+    With `photos`, the tower photographs are rendered at `photo_scale` of the cameras' full
+    size (JPEG; ``site.toml`` written with intrinsics to match); `progress(done, total)` is
+    called as they are written.
 
     Returns the paths written: ``campaign`` (folder), ``campaign_toml``, ``flyby`` (folder),
     ``truth``.
@@ -178,6 +183,10 @@ def write_simulation(out: str | os.PathLike, campaign: Campaign) -> dict[str, Pa
     if campaign.photos:
         flyby.mkdir(parents=True, exist_ok=True)
         _write_site(flyby, campaign)
+        if photos:
+            from flowangles.simulate_photos import render_campaign_photos
+
+            render_campaign_photos(campaign, flyby, scale=photo_scale, progress=progress)
     truth = write_json(out / "truth.json", truth_document(campaign))
     return {"campaign": folder, "campaign_toml": toml, "flyby": flyby, "truth": truth}
 

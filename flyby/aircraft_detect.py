@@ -34,7 +34,10 @@ __all__ = ["AircraftDetection", "detect_aircraft", "sky_model"]
 #: ``(constant [px], fraction of the apparent fuselage length [-])`` added in quadrature;
 #: calibrated on rendered photos from 1368 to 5472 px wide (tip shapes seen obliquely,
 #: anti-aliasing, blur, noise, JPEG): RMS errors 0.25-0.95 px along, 0.13-0.23 px across.
-TIP_STD = (0.25, 1.0e-3)
+#: The along-axis errors are mostly outward (the blunt tail cone seen a few degrees off
+#: the perpendicular): 0.1-0.5 px at the nose, 0.2-0.9 px at the tail for a fuselage
+#: 370 px long in the simulated campaign's photos, hence the fraction 1.6e-3.
+TIP_STD = (0.25, 1.6e-3)
 AXIS_STD = (0.12, 2.5e-4)
 
 

@@ -9,6 +9,8 @@ from flyby.clikit import build_parser, run_cli
 
 COMMANDS = [
     "flyby.commands.process",
+    "flyby.commands.pick",
+    "flyby.commands.intrinsics",
     "flyby.commands.static",
     "flyby.commands.atmosphere",
 ]

@@ -60,6 +60,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effect", action="append", default=[], metavar="NAME=VALUE",
                    help="set any sensor effect (see flowangles.sensors.SensorEffects), e.g. "
                         "bias_pda=150 or imu_position_error=0.1,0,0; repeatable")
+    p.add_argument("--no-photos", action="store_true",
+                   help="do not render the tower photographs (flight data only)")
+    p.add_argument("--photo-scale", type=float, default=0.5, metavar="S",
+                   help="size of the rendered photographs relative to the cameras' "
+                        "5472x3648 (default 0.5; site.toml is written to match)")
     p.add_argument("--quiet", action="store_true", help="print only the summary line")
 
 
@@ -148,7 +153,15 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     campaign = build_campaign(config)
     t1 = time.perf_counter()
-    paths = write_simulation(args.out, campaign)
+    if not 0 < args.photo_scale <= 1:
+        raise ValueError(f"--photo-scale must be in (0, 1], got {args.photo_scale}")
+
+    def progress(done: int, total: int) -> None:
+        if not args.quiet and (done == total or done % 8 == 0):
+            print(f"  rendered {done}/{total} photographs", flush=True)
+
+    paths = write_simulation(args.out, campaign, photos=not args.no_photos,
+                             photo_scale=args.photo_scale, progress=progress)
     t2 = time.perf_counter()
     if not args.quiet:
         for line in condition_summary(campaign):

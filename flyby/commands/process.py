@@ -3,7 +3,9 @@
 Reads site.toml and photos.csv in PHOTO_DIR and measures every photograph: marker lights,
 camera orientation, aircraft, height above the runway (lateral offset of the flight path
 from the apparent fuselage length, or from two cameras that photographed the same pass).
-A photograph that gives no height gets a row with the reason in `status`.
+A photograph that gives no height gets a row with the reason in `status`. Manual picks
+made with `flyby pick` (PHOTO_DIR/picks.json) take precedence over the automatic detection
+for the photos they cover (method "manual").
 
 Example::
 
@@ -38,6 +40,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(default: lateral offset from the apparent fuselage length)")
     p.add_argument("--light-sigma", type=float, default=1.6, metavar="PX",
                    help="size (Gaussian sigma) of a light's image [px] (default 1.6)")
+    p.add_argument("--no-picks", action="store_true",
+                   help="ignore the manual picks of PHOTO_DIR/picks.json")
 
 
 def _progress(done: int, total: int) -> None:
@@ -54,8 +58,10 @@ def run(args: argparse.Namespace) -> int:
     res = process_folder(args.photo_dir, args.out, workers=args.workers,
                          overlays=args.overlays, pair_window_s=args.pair_window,
                          centreline=args.centreline, light_sigma_px=args.light_sigma,
-                         progress=_progress)
-    print(f"flyby process: {res.n_ok} of {len(res.rows)} photographs with a height")
+                         use_picks=not args.no_picks, progress=_progress)
+    n_manual = sum(r.method == "manual" and r.status == "ok" for r in res.rows)
+    manual = f" ({n_manual} from manual picks)" if n_manual else ""
+    print(f"flyby process: {res.n_ok} of {len(res.rows)} photographs with a height{manual}")
     for r in res.rows:
         if r.status != "ok":
             print(f"  {r.file}: {r.status}")
