@@ -60,7 +60,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     campaign = build_campaign(cfg, [s for s in default_campaign(cfg) if s.kind == "flyby"])
     with tempfile.TemporaryDirectory() as tmp:
-        paths = write_simulation(tmp, campaign)
+        paths = write_simulation(tmp, campaign, photos=False)
         flyby = paths["flyby"]
         t1 = time.perf_counter()
         rendered = render_campaign_photos(campaign, flyby, scale=args.scale,

@@ -50,7 +50,7 @@ def main(argv=None) -> int:
     cfg = SimulationConfig(small=True)
     campaign = build_campaign(cfg, [s for s in default_campaign(cfg) if s.kind == "flyby"])
     with tempfile.TemporaryDirectory() as tmp:
-        paths = write_simulation(tmp, campaign)
+        paths = write_simulation(tmp, campaign, photos=False)
         render_campaign_photos(campaign, paths["flyby"], scale=args.scale, jpeg_quality=95)
         site = read_site(paths["flyby"])
         rec = read_photos(paths["flyby"])[0]

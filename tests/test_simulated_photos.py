@@ -33,7 +33,7 @@ def simulated(tmp_path_factory):
     cfg = SimulationConfig(small=True)
     specs = [s for s in default_campaign(cfg) if s.kind == "flyby"]
     campaign = build_campaign(cfg, specs)
-    paths = write_simulation(tmp_path_factory.mktemp("sim"), campaign)
+    paths = write_simulation(tmp_path_factory.mktemp("sim"), campaign, photos=False)
     return campaign, paths, time.perf_counter() - t0
 
 
