@@ -85,8 +85,21 @@ def site_document(config: SimulationConfig, cams: Sequence[Mapping[str, Any]]
                            "tower_pressure_hpa": round(p_tower, 2),
                            "tower_elevation_m": tower_elev},
             "aircraft": {"fuselage_length_m": 20.6, "fuselage_diameter_m": 2.8,
-                         "reference_station_m": REFERENCE_STATION},
+                         "reference_station_m": REFERENCE_STATION,
+                         **_declared_positions(config)},
             "camera": cameras, "light": lights}
+
+
+def _declared_positions(config: SimulationConfig) -> dict[str, list[float]]:
+    """Radio altimeter antenna and static sources from the reference point, body axes [m],
+    as the site file declares them (the noseboom's static orifices at the probe)."""
+    ref = NOSE_TIP - np.array([REFERENCE_STATION, 0.0, 0.0])
+    eff = config.effects
+    declared_probe = np.asarray(eff.probe_position) + np.asarray(eff.probe_position_error)
+    return {name: [round(float(v), 4) for v in np.asarray(pos, dtype=float) - ref]
+            for name, pos in (("radio_antenna_m", eff.radalt_position),
+                              ("static_port_m", eff.static_port_position),
+                              ("noseboom_static_m", declared_probe))}
 
 
 def _photo(cam: str, t_local: float, spec: ManeuverSpec, truth_at: TruthFunction,

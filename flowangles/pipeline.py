@@ -58,7 +58,7 @@ def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
     log = _flyby_log(campaign_dir)
     if flyby_dir is not None and (Path(flyby_dir) / "site.toml").is_file():
         steps.append(Step("process", "evaluate the tower photographs", "flyby",
-                          ["process", str(flyby_dir), "--out", str(results)],
+                          ["process", str(flyby_dir), "--out", str(results), "--overlays"],
                           results / "flybys.csv"))
         if log is not None:
             steps.append(Step("static", "static pressure position error", "flyby",

@@ -37,7 +37,7 @@ from flyby.airdata import (
     mach_from_impact_pressure,
     tas_from_mach,
 )
-from flyby.atmosphere import GAMMA, R_AIR, pressure_altitude
+from flyby.atmosphere import G0, GAMMA, R_AIR, pressure_altitude
 
 __all__ = ["SensorEffects", "TrueSample", "k_of_mach", "position_error", "probe_flow",
            "record", "VANE_MODES"]
@@ -85,6 +85,7 @@ class SensorEffects:
     # static sources, air data computer
     dp_noseboom: Vec3 = (-10.0, 0.25, 0.0085)       # c0 [Pa], c1 [Pa s/m], c2 [Pa s^2/m^2]
     dp_basic: Vec3 = (1.0, 0.0, 2.0e-4)
+    static_port_position: Vec3 = (3.0, 0.0, 0.6)    # basic static ports from the c.g. [m]
     noise_pst: float = 3.0              # [Pa]
     noise_qc_adc: float = 3.0           # [Pa]
     noise_oat: float = 0.1              # [K]
@@ -223,6 +224,16 @@ def _lag(y: NDArray, tc: float, dt: float) -> NDArray:
     return out
 
 
+def _hydrostatic(s: TrueSample, r_body) -> NDArray:
+    """Static pressure at body point `r_body` minus that at the c.g. [Pa]: ``rho g`` times
+    how far below the c.g. the point is (the down component of the body vector)."""
+    r = np.asarray(r_body, dtype=float)
+    phi, theta = s.x[:, 6], s.x[:, 7]
+    down = (-np.sin(theta) * r[0] + np.sin(phi) * np.cos(theta) * r[1]
+            + np.cos(phi) * np.cos(theta) * r[2])
+    return s.pressure / (R_AIR * s.temperature) * G0 * down
+
+
 def record(truth_at: Callable[[NDArray], TrueSample], t: NDArray, eff: SensorEffects,
            streams: Callable[[str], np.random.Generator], *, gps: bool, radalt: bool,
            ground_elevation: float = 0.0, gps_origin=(0.0, 0.0)) -> dict[str, NDArray]:
@@ -261,10 +272,12 @@ def record(truth_at: Callable[[NDArray], TrueSample], t: NDArray, eff: SensorEff
         out[ch] = (1 + eff.scale_gyro[i]) * om[:, i] + eff.bias_gyro[i] + noise(ch, eff.noise_gyro)
     for i, ch in enumerate(("phi", "theta", "psi")):
         out[ch] = x[:, 6 + i] + eff.bias_attitude[i] + noise(ch, eff.noise_attitude)
-    # basic static system and air data computer
+    # basic static system and air data computer; each source senses the free-stream static
+    # pressure at its own height (hydrostatic offset from the c.g. through the attitude)
     qc_cg = impact_pressure_from_mach(s0.mach, s0.pressure)
     vcas = cas_from_impact_pressure(qc_cg)
-    pst = quant(s0.pressure + position_error(eff.dp_basic, vcas) + noise("pst", eff.noise_pst),
+    p_port = s0.pressure + _hydrostatic(s0, eff.static_port_position)
+    pst = quant(p_port + position_error(eff.dp_basic, vcas) + noise("pst", eff.noise_pst),
                 eff.lsb_pressure)
     qc_adc = np.maximum(qc_cg + noise("qc_adc", eff.noise_qc_adc), 1.0)
     out["oat"] = s0.temperature + eff.bias_oat + noise("oat", eff.noise_oat)
@@ -276,9 +289,10 @@ def record(truth_at: Callable[[NDArray], TrueSample], t: NDArray, eff: SensorEff
     rp = np.asarray(eff.probe_position, dtype=float)
     flow0 = probe_flow(s0, rp, eff)
     dp_nb = position_error(eff.dp_noseboom, vcas)
-    out["ptot"] = quant(s0.pressure + flow0["qc"] + noise("ptot", eff.noise_ptot),
+    p_probe = s0.pressure + _hydrostatic(s0, rp)
+    out["ptot"] = quant(p_probe + flow0["qc"] + noise("ptot", eff.noise_ptot),
                         eff.lsb_pressure)
-    out["pst_nb"] = quant(s0.pressure + dp_nb + noise("pst_nb", eff.noise_pst_nb),
+    out["pst_nb"] = quant(p_probe + dp_nb + noise("pst_nb", eff.noise_pst_nb),
                           eff.lsb_pressure)
     if eff.tau_pdyn:
         sd = at(eff.tau_pdyn)

@@ -29,16 +29,16 @@ import numpy as np
 
 from flowangles.simulator import Campaign, photo_truth
 from flyby.aircraft_mesh import twin_jet_mesh
-from flyby.atomic import atomic_write_bytes
+from flyby.atomic import atomic_write_bytes, to_jsonable
 from flyby.camera import CameraModel
 from flyby.render import Nuisances, render_photo
 from flyby.site import (
     SITE_FILE,
     Camera,
-    Light,
     PhotoRecord,
     Site,
     read_site,
+    site_from_dict,
     write_photos,
     write_site,
 )
@@ -101,27 +101,9 @@ def attitude_from_rotation(rotation) -> np.ndarray:
 
 
 def site_from_document(doc: dict[str, Any]) -> Site:
-    """The :class:`flyby.site.Site` of a ``site.toml`` document (``campaign.site``)."""
-    cams = []
-    for c in doc["camera"]:
-        f = c["focal_px"]
-        fx, fy = (f, f) if np.isscalar(f) else (f[0], f[-1])
-        cams.append(Camera(c["name"], np.asarray(c["position_m"], float), float(fx), float(fy),
-                           float(c["principal_px"][0]), float(c["principal_px"][1]),
-                           np.asarray(c.get("distortion", np.zeros(5)), float),
-                           None if c.get("orientation_deg") is None
-                           else np.asarray(c["orientation_deg"], float),
-                           None if c.get("image_size_px") is None
-                           else tuple(int(v) for v in c["image_size_px"])))
-    lights = tuple(Light(lt["name"], np.asarray(lt["position_m"], float)) for lt in doc["light"])
-    atm, ac = doc["atmosphere"], doc["aircraft"]
-    antenna = ac.get("radio_antenna_m")
-    return Site(None, float(doc["runway"]["elevation_m"]), float(atm["qnh_hpa"]),
-                float(atm["t0_degc"]), float(ac["fuselage_length_m"]),
-                float(ac["fuselage_diameter_m"]), float(ac["reference_station_m"]),
-                tuple(cams), lights, atm.get("tower_pressure_hpa"),
-                atm.get("tower_elevation_m"),
-                None if antenna is None else np.asarray(antenna, float))
+    """The :class:`flyby.site.Site` of a ``site.toml`` document (``campaign.site``),
+    validated as a file would be."""
+    return site_from_dict(to_jsonable(doc), "simulated site")
 
 
 def _true_camera(c: dict[str, Any]) -> CameraModel:

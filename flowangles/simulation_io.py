@@ -137,19 +137,10 @@ def _write_csv(path: Path, channels: dict[str, np.ndarray]) -> None:
 
 
 def _write_site(folder: Path, campaign: Campaign) -> None:
-    from flyby.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
-    doc = campaign.site
-    cams = tuple(Camera(c["name"], np.asarray(c["position_m"], float), c["focal_px"],
-                        c["focal_px"], c["principal_px"][0], c["principal_px"][1],
-                        np.asarray(c["distortion"], float),
-                        np.asarray(c["orientation_deg"], float), tuple(c["image_size_px"]))
-                 for c in doc["camera"])
-    lights = tuple(Light(lt["name"], np.asarray(lt["position_m"], float)) for lt in doc["light"])
-    atm, ac = doc["atmosphere"], doc["aircraft"]
-    site = Site(None, doc["runway"]["elevation_m"], atm["qnh_hpa"], atm["t0_degc"],
-                ac["fuselage_length_m"], ac["fuselage_diameter_m"], ac["reference_station_m"],
-                cams, lights, atm["tower_pressure_hpa"], atm["tower_elevation_m"])
-    write_site(folder / "site.toml", site)
+    from flowangles.simulate_photos import site_from_document
+    from flyby.site import PhotoRecord, write_photos, write_site
+
+    write_site(folder / "site.toml", site_from_document(campaign.site))
     write_photos(folder / "photos.csv",
                  [PhotoRecord(p.file, p.camera, p.time) for p in campaign.photos])
 

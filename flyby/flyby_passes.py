@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flyby.airdata import cas_from_impact_pressure, mach_from_impact_pressure
-from flyby.reference_pressure import pressure_from_height_above_runway
+from flyby.reference_pressure import height_of_body_point, pressure_from_height_above_runway
 
 __all__ = ["PhotoHeight", "PassPoint", "group_passes", "reduce_log", "build_pass_points"]
 
@@ -47,6 +47,10 @@ class PassPoint:
     p_ref: float = np.nan
     p_ref_std: float = np.nan
     p_ref_radio: float = np.nan
+    p_ref_basic: float = np.nan
+    p_ref_noseboom: float = np.nan
+    phi: float = np.nan
+    theta: float = np.nan
     pst: float = np.nan
     pst_nb: float = np.nan
     ptot: float = np.nan
@@ -98,8 +102,8 @@ def reduce_log(t_log, values, t_start, t_end, method: str = "mean"):
 def build_pass_points(photos: list[PhotoHeight], log: dict[str, np.ndarray], *,
                       runway_elevation: float, qnh: float, t0: float,
                       window: float = 4.0, method: str = "mean", max_gap: float = 10.0,
-                      radio_height=None, height_error_floor_m: float = 0.0
-                      ) -> list[PassPoint]:
+                      radio_height=None, height_error_floor_m: float = 0.0,
+                      static_port_m=None, noseboom_static_m=None) -> list[PassPoint]:
     """One :class:`PassPoint` per pass of `photos`, with the flight log reduced over it.
 
     Parameters
@@ -122,7 +126,16 @@ def build_pass_points(photos: list[PhotoHeight], log: dict[str, np.ndarray], *,
     height_error_floor_m : float
         Added in quadrature to each pass's height std (unmodelled flight path deviation
         between exposures).
+    static_port_m, noseboom_static_m : array_like, shape (3,), optional
+        The basic static ports and the noseboom static orifices relative to the reference
+        point, body axes [m]. Given, each source is compared with the free-stream pressure at
+        its own height (the log's ``theta`` and ``phi`` averaged over the pass); otherwise
+        with the pressure at the reference point.
     """
+    offsets = {"basic": static_port_m, "noseboom": noseboom_static_m}
+    if any(v is not None for v in offsets.values()) and "theta" not in log:
+        raise ValueError("the flight log has no 'theta': the static source positions of the "
+                         "site need the pitch attitude to move the reference height to them")
     if method not in ("mean", "interp"):
         raise ValueError(f"method must be 'mean' or 'interp', got {method!r}")
     if window < 0:
@@ -159,6 +172,10 @@ def build_pass_points(photos: list[PhotoHeight], log: dict[str, np.ndarray], *,
             continue
         for name in ("pst", "pst_nb", "ptot", "oat"):
             setattr(pt, name, reduce_log(t_log, log[name], t_start, t_end, method))
+        if "theta" in log:
+            pt.theta = reduce_log(t_log, log["theta"], t_start, t_end, method)
+            pt.phi = (reduce_log(t_log, log["phi"], t_start, t_end, method) if "phi" in log
+                      else 0.0)
         if "flaps" in log:
             pt.flaps = float(np.round(reduce_log(t_log, log["flaps"], t_start, t_end, method)))
         if not good:
@@ -174,12 +191,17 @@ def build_pass_points(photos: list[PhotoHeight], log: dict[str, np.ndarray], *,
         dpdh = abs(float(pressure_from_height_above_runway(pt.height_m + 0.5, runway_elevation,
                                                            qnh, t0)) - pt.p_ref) / 0.5
         pt.p_ref_std = dpdh * pt.height_std_m
+        for src, off in offsets.items():
+            h_src = pt.height_m if off is None else float(height_of_body_point(
+                pt.height_m, pt.phi, pt.theta, np.zeros(3), off))
+            setattr(pt, f"p_ref_{src}", float(pressure_from_height_above_runway(
+                h_src, runway_elevation, qnh, t0)))  # Eq. 1 at the source's height
         if np.isfinite(pt.height_radio_m):
             pt.p_ref_radio = float(pressure_from_height_above_runway(
                 pt.height_radio_m, runway_elevation, qnh, t0))
         pt.qc = pt.ptot - pt.p_ref
         pt.vcas = float(cas_from_impact_pressure(max(pt.qc, 0.0)))
         pt.mach = float(mach_from_impact_pressure(max(pt.qc, 0.0), pt.p_ref))
-        pt.dp_basic = pt.pst - pt.p_ref
-        pt.dp_noseboom = pt.pst_nb - pt.p_ref
+        pt.dp_basic = pt.pst - pt.p_ref_basic
+        pt.dp_noseboom = pt.pst_nb - pt.p_ref_noseboom
     return points

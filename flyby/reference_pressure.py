@@ -17,7 +17,8 @@ from flyby.atmosphere import G0, LAPSE, R_AIR, height_to_pressure
 
 __all__ = [
     "pressure_from_height_above_runway", "pressure_from_tower_barometer",
-    "reference_point_height_from_radio", "pressure_difference_per_metre",
+    "reference_point_height_from_radio", "height_of_body_point",
+    "pressure_difference_per_metre",
 ]
 
 
@@ -70,6 +71,28 @@ def pressure_from_tower_barometer(height, barometer_pressure, barometer_height,
     return pb * (t_h / tb) ** (-G0 / (R_AIR * LAPSE))
 
 
+def height_of_body_point(height, phi, theta, known_m, point_m):
+    """Height [m] of body point `point_m` given the height `height` [m] of body point `known_m`.
+
+    The two points are ``point_m - known_m`` apart in body axes (x forward, y right, z down);
+    the vertical component of that vector depends on roll `phi` and pitch `theta` [rad].
+    Used to move a radio altimeter reading from its antenna to the reference point, and the
+    reference point's height to a static source's.
+    """
+    known = np.asarray(known_m, dtype=float)
+    point = np.asarray(point_m, dtype=float)
+    if known.shape != (3,) or point.shape != (3,):
+        raise ValueError("body points must be 3-vectors, got shapes "
+                         f"{known.shape} and {point.shape}")
+    d = point - known
+    phi = np.asarray(phi, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    # Down component in NED of a body vector d (third row of the body-to-NED matrix).
+    down = (-np.sin(theta) * d[0] + np.sin(phi) * np.cos(theta) * d[1]
+            + np.cos(phi) * np.cos(theta) * d[2])
+    return np.asarray(height, dtype=float) - down
+
+
 def reference_point_height_from_radio(h_rad, phi, theta, antenna_m, reference_m):
     """Height [m] of the reference point above the runway from a radio altimeter.
 
@@ -86,18 +109,11 @@ def reference_point_height_from_radio(h_rad, phi, theta, antenna_m, reference_m)
     antenna_m, reference_m : array_like, shape (3,)
         Antenna and reference point in body axes (x forward, y right, z down) [m].
     """
-    antenna = np.asarray(antenna_m, dtype=float)
-    reference = np.asarray(reference_m, dtype=float)
-    if antenna.shape != (3,) or reference.shape != (3,):
+    try:
+        return height_of_body_point(h_rad, phi, theta, antenna_m, reference_m)
+    except ValueError:
         raise ValueError("antenna_m and reference_m must be 3-vectors, got shapes "
-                         f"{antenna.shape} and {reference.shape}")
-    d = reference - antenna
-    phi = np.asarray(phi, dtype=float)
-    theta = np.asarray(theta, dtype=float)
-    # Down component in NED of a body vector d (third row of the body-to-NED matrix).
-    down = (-np.sin(theta) * d[0] + np.sin(phi) * np.cos(theta) * d[1]
-            + np.cos(phi) * np.cos(theta) * d[2])
-    return np.asarray(h_rad, dtype=float) - down
+                         f"{np.shape(antenna_m)} and {np.shape(reference_m)}") from None
 
 
 def pressure_difference_per_metre(pressure, temperature):

@@ -16,6 +16,8 @@ tower on the runway surface)::
     reference_station_m = 6.0
     radio_antenna_m = [-4.0, 0.0, 1.2]  # optional: radio altimeter antenna from the
                                         # reference point, body axes (x fwd, y right, z down)
+    static_port_m = [2.4, 0.0, 0.1]     # optional: basic static ports (pst) and the
+    noseboom_static_m = [8.0, 0.0, 0.0] # noseboom static (pst_nb), from the reference point
     [[camera]]
     name = "east"
     position_m = [0.0, -152.0, 31.0]
@@ -74,6 +76,7 @@ __all__ = [
     "SITE_FILE",
     "read_photos",
     "read_site",
+    "site_from_dict",
     "site_to_dict",
     "write_photos",
     "write_site",
@@ -145,6 +148,10 @@ class Site:
         A tower barometer's reading [hPa] and its height above mean sea level [m], if given.
     radio_antenna_m : ndarray, shape (3,), or None
         Radio altimeter antenna relative to the reference point, body axes [m], if given.
+    static_port_m, noseboom_static_m : ndarray, shape (3,), or None
+        The basic system's static ports and the noseboom's static orifices relative to the
+        reference point, body axes [m], if given: the static analysis then compares each
+        source with the free-stream pressure at its own height (pitch and roll from the log).
     """
 
     path: Path | None
@@ -159,6 +166,8 @@ class Site:
     tower_pressure_hpa: float | None = None
     tower_elevation_m: float | None = None
     radio_antenna_m: NDArray[np.float64] | None = None
+    static_port_m: NDArray[np.float64] | None = None
+    noseboom_static_m: NDArray[np.float64] | None = None
 
     @property
     def qnh_pa(self) -> float:
@@ -259,52 +268,63 @@ def read_site(path_or_dir: str | os.PathLike) -> Site:
         Naming the file, the table and the key of any wrong or missing value.
     """
     path = _in_folder(path_or_dir, SITE_FILE)
-    doc = load_toml(path)
-    check_keys(doc, _TOP, "top level", path)
+    return site_from_dict(load_toml(path), path)
+
+
+def site_from_dict(doc: dict[str, Any], path: str | os.PathLike | None = None) -> Site:
+    """Validate a ``site.toml`` document already parsed into a dict (as :func:`read_site`).
+
+    `path` names the document in messages (and becomes ``Site.path``); without it the
+    messages say "site document". Used by the simulator, which builds the site in memory.
+    """
+    where = path if path is not None else "site document"
+    check_keys(doc, _TOP, "top level", where)
     for key in ("runway", "atmosphere", "aircraft"):
         if key not in doc:
-            raise ValueError(f"{path}: the [{key}] table is required")
-    rw = get_table(doc, "runway", "", path)
-    check_keys(rw, ("elevation_m",), "[runway]", path)
-    elev = get_float(rw, "elevation_m", "[runway]", path, lo=-500.0, hi=6000.0)
-    atm = get_table(doc, "atmosphere", "", path)
+            raise ValueError(f"{where}: the [{key}] table is required")
+    rw = get_table(doc, "runway", "", where)
+    check_keys(rw, ("elevation_m",), "[runway]", where)
+    elev = get_float(rw, "elevation_m", "[runway]", where, lo=-500.0, hi=6000.0)
+    atm = get_table(doc, "atmosphere", "", where)
     check_keys(atm, ("qnh_hpa", "t0_degc", "tower_pressure_hpa", "tower_elevation_m"),
-               "[atmosphere]", path)
+               "[atmosphere]", where)
     hpa = "a pressure in hPa in [850, 1100] (not Pa, not inHg)"
-    qnh = get_float(atm, "qnh_hpa", "[atmosphere]", path, lo=850.0, hi=1100.0, expected=hpa)
-    t0 = get_float(atm, "t0_degc", "[atmosphere]", path, lo=-60.0, hi=60.0,
+    qnh = get_float(atm, "qnh_hpa", "[atmosphere]", where, lo=850.0, hi=1100.0, expected=hpa)
+    t0 = get_float(atm, "t0_degc", "[atmosphere]", where, lo=-60.0, hi=60.0,
                    expected="a temperature in degC in [-60, 60]")
-    p_tower = get_float(atm, "tower_pressure_hpa", "[atmosphere]", path, None, lo=500.0,
+    p_tower = get_float(atm, "tower_pressure_hpa", "[atmosphere]", where, None, lo=500.0,
                         hi=1100.0, expected="a pressure in hPa in [500, 1100]")
-    h_tower = get_float(atm, "tower_elevation_m", "[atmosphere]", path, None, lo=-500.0,
+    h_tower = get_float(atm, "tower_elevation_m", "[atmosphere]", where, None, lo=-500.0,
                         hi=6000.0)
     if (p_tower is None) != (h_tower is None):
-        raise ValueError(f"{path}: [atmosphere]: tower_pressure_hpa and tower_elevation_m go "
+        raise ValueError(f"{where}: [atmosphere]: tower_pressure_hpa and tower_elevation_m go "
                          f"together; give both or neither")
-    ac = get_table(doc, "aircraft", "", path)
+    ac = get_table(doc, "aircraft", "", where)
     check_keys(ac, ("fuselage_length_m", "fuselage_diameter_m", "reference_station_m",
-                    "radio_antenna_m"), "[aircraft]", path)
-    length = get_float(ac, "fuselage_length_m", "[aircraft]", path, positive=True)
-    diam = get_float(ac, "fuselage_diameter_m", "[aircraft]", path, positive=True)
-    station = get_float(ac, "reference_station_m", "[aircraft]", path, lo=0.0, hi=length,
+                    "radio_antenna_m", "static_port_m", "noseboom_static_m"), "[aircraft]", where)
+    length = get_float(ac, "fuselage_length_m", "[aircraft]", where, positive=True)
+    diam = get_float(ac, "fuselage_diameter_m", "[aircraft]", where, positive=True)
+    station = get_float(ac, "reference_station_m", "[aircraft]", where, lo=0.0, hi=length,
                         expected=f"a distance aft of the nose within the fuselage [0, {length:g}]")
-    antenna = get_vec3(ac, "radio_antenna_m", "[aircraft]", path, None)
-    cams = tuple(_camera(c, i + 1, path) for i, c in enumerate(get_tables(doc, "camera", path)))
+    antenna = get_vec3(ac, "radio_antenna_m", "[aircraft]", where, None)
+    port = get_vec3(ac, "static_port_m", "[aircraft]", where, None)
+    nb_port = get_vec3(ac, "noseboom_static_m", "[aircraft]", where, None)
+    cams = tuple(_camera(c, i + 1, where) for i, c in enumerate(get_tables(doc, "camera", where)))
     lights = []
-    for i, lt in enumerate(get_tables(doc, "light", path)):
+    for i, lt in enumerate(get_tables(doc, "light", where)):
         label = f"[[light]] {i + 1}"
-        check_keys(lt, ("name", "position_m"), label, path)
-        lights.append(Light(get_str(lt, "name", label, path),
-                            get_vec3(lt, "position_m", label, path)))
+        check_keys(lt, ("name", "position_m"), label, where)
+        lights.append(Light(get_str(lt, "name", label, where),
+                            get_vec3(lt, "position_m", label, where)))
     if not cams:
-        raise ValueError(f"{path}: no [[camera]] defined; at least one is needed")
+        raise ValueError(f"{where}: no [[camera]] defined; at least one is needed")
     if len(lights) < 2:
-        raise ValueError(f"{path}: {len(lights)} [[light]] defined; at least 2 are needed "
+        raise ValueError(f"{where}: {len(lights)} [[light]] defined; at least 2 are needed "
                          f"to orient a camera")
-    _unique((c.name for c in cams), "camera", path)
-    _unique((lt.name for lt in lights), "light", path)
-    return Site(path, elev, qnh, t0, length, diam, station, cams, tuple(lights),
-                p_tower, h_tower, antenna)
+    _unique((c.name for c in cams), "camera", where)
+    _unique((lt.name for lt in lights), "light", where)
+    return Site(None if path is None else Path(path), elev, qnh, t0, length, diam, station,
+                cams, tuple(lights), p_tower, h_tower, antenna, port, nb_port)
 
 
 def site_to_dict(site: Site) -> dict[str, Any]:
@@ -323,7 +343,9 @@ def site_to_dict(site: Site) -> dict[str, Any]:
             "aircraft": {"fuselage_length_m": site.fuselage_length_m,
                          "fuselage_diameter_m": site.fuselage_diameter_m,
                          "reference_station_m": site.reference_station_m,
-                         "radio_antenna_m": site.radio_antenna_m},
+                         "radio_antenna_m": site.radio_antenna_m,
+                         "static_port_m": site.static_port_m,
+                         "noseboom_static_m": site.noseboom_static_m},
             "camera": cams,
             "light": [{"name": lt.name, "position_m": lt.position_m} for lt in site.lights]}
 

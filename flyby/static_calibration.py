@@ -77,7 +77,9 @@ def _point_json(p: PassPoint) -> dict:
          "time": p.time, "vcas": p.vcas, "mach": p.mach, "qc": p.qc, "height_m": p.height_m,
          "height_std_m": p.height_std_m, "heights_by_camera": p.heights_by_camera,
          "height_radio_m": p.height_radio_m, "p_ref": p.p_ref, "p_ref_std": p.p_ref_std,
-         "p_ref_radio": p.p_ref_radio, "pst": p.pst, "pst_nb": p.pst_nb, "ptot": p.ptot,
+         "p_ref_radio": p.p_ref_radio, "p_ref_basic": p.p_ref_basic,
+         "p_ref_noseboom": p.p_ref_noseboom, "theta": p.theta, "phi": p.phi, "pst": p.pst,
+         "pst_nb": p.pst_nb, "ptot": p.ptot,
          "oat": p.oat, "dp_noseboom": p.dp_noseboom, "dp_basic": p.dp_basic,
          "flaps": p.flaps, "status": p.status}
     return d

@@ -41,8 +41,17 @@ def read_flight_log(path: str | os.PathLike, channel_map=None) -> FlightData:
     return fd
 
 
+def _require_attitude(fd: FlightData, site: Site) -> None:
+    if site.static_port_m is not None or site.noseboom_static_m is not None:
+        fd.require(["theta"], STATIC_ANALYSIS + " with the static source positions of "
+                   f"{site.path or 'site.toml'}")
+
+
 def _log_dict(fd: FlightData) -> dict[str, np.ndarray]:
     log = {k: fd[k] for k in STATIC_CHANNELS}
+    for k in ("phi", "theta"):
+        if k in fd:
+            log[k] = fd[k]
     if "flaps" in fd.extra:
         log["flaps"] = np.asarray(fd.extra["flaps"], dtype=float)
     return log
@@ -77,11 +86,14 @@ def static_from_files(site: Site, flybys_csv: str | os.PathLike, flight: FlightD
         if r.camera not in cams:
             raise ValueError(f"{flybys_csv}: photo {r.file!r} names camera {r.camera!r}, "
                              f"not in {site.path or 'site.toml'} ({', '.join(sorted(cams))})")
+    _require_attitude(flight, site)
     photos: list[PhotoHeight] = [r.photo_height() for r in rows]
     points = build_pass_points(photos, _log_dict(flight),
                                runway_elevation=site.runway_elevation_m, qnh=site.qnh_pa,
                                t0=site.t0_k, window=window, method=method,
-                               radio_height=_radio(flight, site))
+                               radio_height=_radio(flight, site),
+                               static_port_m=site.static_port_m,
+                               noseboom_static_m=site.noseboom_static_m)
     return calibrate_static(points, degree=degree, level=level)
 
 

@@ -95,7 +95,12 @@ def test_probe_outputs_follow_eq5_exactly():
     assert np.allclose(c["pdb"], 0.0819 * qc_d * np.degrees(beta) + 200.0, rtol=1e-10,
                        atol=1e-8)
     _, _, qc0, s0 = at_probe(t)
-    assert np.allclose(c["ptot"], s0.pressure + qc0, rtol=1e-12)
+    # the probe senses the static pressure at its own height: rho g (down of r below c.g.)
+    phi, theta = s0.x[:, 6], s0.x[:, 7]
+    down = -np.sin(theta) * r[0] + np.sin(phi) * np.cos(theta) * r[1] + np.cos(phi) * np.cos(
+        theta) * r[2]
+    p_probe = s0.pressure * (1 + 9.80665 * down / (R_AIR * s0.temperature))
+    assert np.allclose(c["ptot"], p_probe + qc0, rtol=1e-12)
     assert np.allclose(c["pdyn"], c["ptot"] - c["pst_nb"], rtol=1e-12, atol=1e-7)
     assert np.ptp(np.degrees(alpha)) > 3.0 and np.ptp(np.degrees(beta)) > 3.0
 
@@ -111,7 +116,10 @@ def test_delay_shifts_the_record():
 
 
 def test_static_sources_and_air_data():
-    eff = replace(IDEAL_CG, dp_noseboom=(-10.0, 0.25, 0.0085), dp_basic=(1.0, 0.0, 2e-4))
+    # sources at the c.g. height (probe and ports on the c.g.'s horizontal through the attitude
+    # would not be): here both at the c.g. so that only the position errors remain
+    eff = replace(IDEAL_CG, dp_noseboom=(-10.0, 0.25, 0.0085), dp_basic=(1.0, 0.0, 2e-4),
+                  probe_position=(0.0, 0.0, 0.0), static_port_position=(0.0, 0.0, 0.0))
     (m, truth_at), = fly(eff)
     c = m.channels
     s = truth_at(c["t"] - c["t"][0])
@@ -123,6 +131,20 @@ def test_static_sources_and_air_data():
     assert np.allclose(c["mach"], s.mach, atol=2e-5)                 # basic error: tiny
     assert np.allclose(c["vtas"], s.vtas, atol=0.01)
     assert np.allclose(c["oat"], s.temperature)
+
+
+def test_static_sources_sense_the_pressure_at_their_height():
+    """A source 1 m below the c.g. reads rho g more than the c.g.'s static pressure."""
+    base = replace(IDEAL_CG, dp_noseboom=(0.0, 0.0, 0.0), dp_basic=(0.0, 0.0, 0.0),
+                   static_port_position=(0.0, 0.0, 0.0))
+    low = replace(base, static_port_position=(0.0, 0.0, 1.0))
+    (m0, truth_at), = fly(base)
+    (m1, _), = fly(low)
+    s = truth_at(m0.channels["t"] - m0.channels["t"][0])
+    rho_g = s.pressure / (R_AIR * s.temperature) * 9.80665
+    expected = rho_g * np.cos(s.x[:, 6]) * np.cos(s.x[:, 7])
+    assert np.allclose(m1.channels["pst"] - m0.channels["pst"], expected, rtol=1e-9)
+    assert 5.0 < np.mean(expected) < 13.0         # rho g at the maneuver's altitude [Pa/m]
 
 
 # ----------------------------------------------------------------- each effect, exactly
@@ -137,7 +159,8 @@ CASES = [
     ({"misalignment_alpha": 0.01}, {"pda"}),
     ({"upwash": 0.05}, {"pda"}),
     ({"sidewash": 0.05}, {"pdb"}),
-    ({"probe_position": (7.6, 0.1, 0.7)}, {"pda", "pdb", "ptot", "pdyn"}),
+    ({"probe_position": (7.6, 0.1, 0.7)}, {"pda", "pdb", "ptot", "pdyn", "pst_nb"}),
+    ({"static_port_position": (2.0, 0.0, 1.0)}, {"pst", "h", "mach", "vtas"}),
     ({"probe_position_error": (0.4, 0.0, 0.0)}, set()),      # only the declared value
     ({"imu_position": (1.5, 0.2, 0.3)}, {"ax", "ay", "az"}),
     ({"bias_accel": (0.03, -0.02, 0.1)}, {"az"}),

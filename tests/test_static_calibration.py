@@ -107,3 +107,17 @@ def test_figures_draw(tmp_path):
     fig.savefig(tmp_path / "f.png")
     plt.close(fig)
     assert (tmp_path / "f.png").stat().st_size > 10000
+
+
+def test_source_positions_need_the_pitch_attitude():
+    photos, log = synthetic_campaign(np.random.default_rng(15))
+    with pytest.raises(ValueError, match="no 'theta'"):
+        build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0,
+                          static_port_m=[2.4, 0.0, 0.1])
+    # Level flight: a source 1 m above the reference point reads rho g (1 m) less.
+    log = {**log, "theta": np.zeros_like(log["t"]), "phi": np.zeros_like(log["t"])}
+    up = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0,
+                           noseboom_static_m=[8.0, 0.0, -1.0])
+    flat = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0)
+    assert up[0].p_ref_noseboom - flat[0].p_ref_noseboom == pytest.approx(-11.9, abs=0.2)
+    assert up[0].p_ref_basic == flat[0].p_ref_basic
