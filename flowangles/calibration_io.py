@@ -266,10 +266,7 @@ def write_calibration(out_dir: str | os.PathLike, result: CalibrationResult, man
 
 
 def _write_figures(out: Path, doc: dict, th: Mapping, kinds_of: Mapping) -> dict[str, Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
     from flowangles import calibration_plots as cp
 
@@ -284,12 +281,9 @@ def _write_figures(out: Path, doc: dict, th: Mapping, kinds_of: Mapping) -> dict
     jobs.append(("k_vs_mach", (9.0, 4.0), lambda fig: cp.plot_k_vs_mach(doc, th, fig=fig)))
     written = {}
     for name, size, draw in jobs:
-        fig = plt.figure(figsize=size, layout="constrained")
-        try:
-            draw(fig)
-            buf = io.BytesIO()
-            fig.savefig(buf, format="png", dpi=110)
-        finally:
-            plt.close(fig)
+        fig = Figure(figsize=size, layout="constrained")
+        draw(fig)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
         written[f"{name}.png"] = atomic_write_bytes(out / f"{name}.png", buf.getvalue())
     return written

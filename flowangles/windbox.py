@@ -325,8 +325,8 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
            f"feedback did not settle within {sol.passes} passes (last correction above "
            f"{cfg.tolerance} std)")
     if not nis_st["consistent"]:
-        msg += (f"; mean NIS {nis_st['mean']:.2f} outside [{nis_st['lower']:.2f}, "
-                f"{nis_st['upper']:.2f}]: noise settings do not match the data")
+        msg += (f"; mean NIS {nis_st['mean']:.4f} outside [{nis_st['lower']:.4f}, "
+                f"{nis_st['upper']:.4f}]: noise settings do not match the data")
     if not white["white"]:
         msg += (f"; innovations not white ({100 * white['fraction_outside']:.0f} % of the "
                 f"autocorrelations beyond +-{white['bound']:.3f})")

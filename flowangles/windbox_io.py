@@ -287,9 +287,7 @@ def write_figures(out_dir: str | os.PathLike, result: WindboxResult, dpi: int = 
     """PNG figures of `result` in `out_dir`: ``windbox_track.png`` (paper Fig. 13), and per
     maneuver ``windbox_<m>_timehistories.png`` (Fig. 15), ``windbox_<m>_innovations.png`` and,
     with delay profiles, ``windbox_<m>_delay_profile.png``."""
-    import matplotlib
-    matplotlib.use("Agg")
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
     from flowangles import windbox_plots as wp
 

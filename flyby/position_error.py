@@ -142,7 +142,11 @@ def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool 
         normal quantiles); otherwise as relative ones (rescaled, Student's t).
     outlier_threshold : float or None
         Points whose externally studentized residual exceeds this are flagged, the worst
-        first, one per refit. None: no flagging.
+        first, one per refit. The threshold is raised to the Bonferroni-corrected 5 % point
+        of Student's t with the leave-one-out degrees of freedom where that is higher, so
+        that a clean point is flagged with at most 5 % probability per fit even with few
+        points (with 6 points and a quadratic nothing short of a gross error is flagged).
+        None: no flagging.
     max_outlier_fraction : float
         At most this fraction of the points is flagged.
     """
@@ -186,12 +190,13 @@ def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool 
             break
         cand = np.where(used)[0]
         worst = cand[np.argmax(np.abs(t[cand]))]
-        if abs(t[worst]) <= outlier_threshold:
+        limit = max(outlier_threshold, float(stats.t.ppf(1 - 0.025 / cand.size, dof - 1)))
+        if abs(t[worst]) <= limit:
             break
         used[worst] = False
         studentized[worst] = t[worst]
         reasons.append(f"point {worst} (x = {x[worst]:.4g}): studentized residual "
-                       f"{t[worst]:+.1f} exceeds {outlier_threshold}")
+                       f"{t[worst]:+.1f} exceeds {limit:.2f}")
     cov = cov_unit if absolute_sigma else cov_unit * s2
     return PolynomialFit(coefficients=coef, covariance=cov, sigma=float(np.sqrt(s2)), dof=dof,
                          x=x, y=y, sigma_y=sy, used=used, studentized=studentized,

@@ -100,10 +100,7 @@ def static_from_files(site: Site, flybys_csv: str | os.PathLike, flight: FlightD
 def write_static_outputs(cal: StaticCalibration, out_dir: str | os.PathLike,
                          extra: dict | None = None) -> dict[str, Path]:
     """Write ``position_error.json`` and the figures (PNG and SVG) into `out_dir`."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
     from flyby import plotting
 
@@ -119,11 +116,11 @@ def write_static_outputs(cal: StaticCalibration, out_dir: str | os.PathLike,
                                                                                ax),
             "position_error_basic": lambda ax: plotting.plot_position_error(cal, "basic", ax)}
     for name in FIGURES:
-        fig, ax = plt.subplots(figsize=(7, 4.2), layout="constrained")
+        fig = Figure(figsize=(7, 4.2), layout="constrained")
+        ax = fig.subplots()
         draw[name](ax)
         for ext in ("png", "svg"):
             buf = io.BytesIO()
             fig.savefig(buf, format=ext, dpi=120)
             written[f"{name}.{ext}"] = atomic_write_bytes(out / f"{name}.{ext}", buf.getvalue())
-        plt.close(fig)
     return written

@@ -168,7 +168,9 @@ def run(args: argparse.Namespace) -> int:
             print(line)
     kinds = [m.spec.kind for m in campaign.maneuvers]
     counts = ", ".join(f"{kinds.count(k)} {k}" for k in dict.fromkeys(kinds))
-    print(f"simulated {counts} maneuvers and {len(campaign.photos)} photographs in "
+    photos = ("no photographs" if args.no_photos or not campaign.photos
+              else f"{len(campaign.photos)} photographs")
+    print(f"simulated {counts} maneuvers and {photos} in "
           f"{t1 - t0:.1f} s, written in {t2 - t1:.1f} s: {paths['campaign_toml']}, "
           f"{paths['truth']}")
     return 0
