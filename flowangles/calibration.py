@@ -24,6 +24,7 @@ from flowangles.calibration_checks import (
 )
 from flowangles.fpr_layout import (
     CORE_PARAMETERS,
+    INPUT_SCALES,
     INPUTS,
     NEEDS,
     OUTPUT_BIASES,
@@ -45,7 +46,8 @@ DEFAULT_PROBE = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_
 DEFAULT_VANE = ("f_alpha", "f_beta", "bias_alpha", "bias_beta", "tau_alpha", "tau_beta",
                 "bias_ax", "bias_ay", "bias_az")
 """The default for campaigns that record flow angles from vanes instead of pda, pdb."""
-_DEFAULT_BOUNDS = {"K_": (1e-3, 1.0), "tau_": (-0.5, 0.5), "f_": (0.2, 5.0)}
+_DEFAULT_BOUNDS = {"K_": (1e-3, 1.0), "tau_": (-0.5, 0.5), "f_": (0.2, 5.0),
+                   "scale_": (-0.5, 0.5)}
 
 
 @dataclass(frozen=True)
@@ -64,12 +66,14 @@ class CalibrationConfig:
         Manufacturer's sensitivities [1/deg]: start values of ``K_alpha``, ``K_beta``.
     estimate : tuple of str, optional
         Parameters to estimate (contract names); default :data:`DEFAULT_PROBE` when ``pda`` and
-        ``pdb`` are recorded, else :data:`DEFAULT_VANE`. Initial conditions of every maneuver
+        ``pdb`` are recorded, else :data:`DEFAULT_VANE`; the scale factors of the inputs
+        ``scale_ax`` ... ``scale_r`` [-] may be added. Initial conditions of every maneuver
         (and its wind, with GPS outputs) are always estimated.
     start : mapping of str to float
         Start values of shared parameters (held ones keep them).
     bounds : mapping of str to (float, float)
-        Bounds per parameter; defaults: K in [0.001, 1], tau in [-0.5, 0.5] s, f in [0.2, 5].
+        Bounds per parameter; defaults: K in [0.001, 1], tau in [-0.5, 0.5] s, f in [0.2, 5],
+        input scale factors in [-0.5, 0.5].
     outputs : tuple of str, optional
         Output channels to fit; default every recorded one of ``pda, pdb, vtas, phi, theta,
         psi, h, gps_vn, gps_ve, gps_vd`` (``alpha``, ``beta`` instead of ``pda``, ``pdb`` in
@@ -223,8 +227,9 @@ def _shared_names(estimate, config, outputs, bands) -> tuple[list, list, list]:
             est += [band_name(p, b) for b in range(len(bands) + 1)]
         else:
             est.append(p)
+    known = (*CORE_PARAMETERS, *INPUT_SCALES)
     shared = list(est) + [p for p in config.start if p not in est and p not in per_man and (
-        p in CORE_PARAMETERS or (p.startswith("tau_") and p[4:] in outputs))]
+        p in known or (p.startswith("tau_") and p[4:] in outputs))]
     # parameters the outputs need are shared and held at their start unless estimated
     covered = set(shared) | set(per_man) | {band_of(q)[0] for q in shared if band_of(q)}
     for p in CORE_PARAMETERS:

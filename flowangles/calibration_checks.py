@@ -10,7 +10,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from flowangles.fpr_layout import NEEDS, OUTPUTS, band_of, is_model_parameter
+from flowangles.fpr_layout import INPUT_SCALES, NEEDS, OUTPUTS, band_of, is_model_parameter
 
 __all__ = ["check_estimate", "check_maneuver", "correct_pdyn", "mach_of", "select_outputs",
            "vector3"]
@@ -46,9 +46,10 @@ def select_outputs(recorded: set, outputs, gps: bool) -> tuple[bool, tuple]:
 def check_estimate(estimate: Sequence[str], outputs: Sequence[str], mach_bands) -> None:
     """Names of `estimate` known to the model and acting on one of `outputs`."""
     for p in estimate:
-        if not is_model_parameter(p):
-            raise ValueError(f"estimate: unknown parameter {p!r}; known: the contract's names "
-                             f"and tau_<channel> for {OUTPUTS}, K_alpha_mach<n> with Mach bands")
+        if not (is_model_parameter(p) or p in INPUT_SCALES):
+            raise ValueError(f"estimate: unknown parameter {p!r}; known: the contract's names, "
+                             f"tau_<channel> for {OUTPUTS}, K_alpha_mach<n> with Mach bands, "
+                             f"the input scale factors {', '.join(INPUT_SCALES)}")
         band = band_of(p)
         if band is not None:
             raise ValueError(f"estimate: {p!r} is made from 'K_{p.split('_')[1]}' by "

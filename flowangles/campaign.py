@@ -27,7 +27,8 @@ maneuver.
     t_start = 12.0                        # optional window on the flight-data clock [s]
     t_end = 60.0
 
-Parameter names of ``[model] estimate`` are those of :data:`PARAMETER_NAMES`, plus
+Parameter names of ``[model] estimate`` are those of :data:`PARAMETER_NAMES` and of
+:data:`OPTIONAL_PARAMETER_UNITS` (the input scale factors ``scale_ax`` ... ``scale_r``), plus
 ``tau_<channel>`` for a delay of any canonical channel, plus *extensions*: a known name
 followed by ``_`` and a suffix of letters and digits (``K_alpha_mach1``, ``bias_pda_flap2``)
 for models that split a parameter by condition.
@@ -66,6 +67,7 @@ from flyby.tomlfile import (
 __all__ = [
     "CAMPAIGN_FILE",
     "MANEUVER_KINDS",
+    "OPTIONAL_PARAMETER_UNITS",
     "PARAMETER_NAMES",
     "PARAMETER_UNITS",
     "Aircraft",
@@ -95,19 +97,26 @@ PARAMETER_UNITS: dict[str, str] = {
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(PARAMETER_UNITS)
 
+OPTIONAL_PARAMETER_UNITS: dict[str, str] = {
+    f"scale_{c}": "-" for c in ("ax", "ay", "az", "p", "q", "r")}
+"""Parameters beyond the contract's and their units: the scale factors of the accelerometers
+and gyros (``ax_measured = (1 + scale_ax) ax + bias_ax``)."""
+
+_KNOWN_UNITS = {**PARAMETER_UNITS, **OPTIONAL_PARAMETER_UNITS}
+
 _EXTENSION = re.compile(r"^(?P<base>.+?)_(?P<suffix>[A-Za-z0-9]+)$")
 
 
 def _base_name(name: str) -> str | None:
     """The known name `name` is, or extends; None if neither."""
-    if name in PARAMETER_UNITS:
+    if name in _KNOWN_UNITS:
         return name
     if name.startswith("tau_") and name[4:] in CANONICAL_CHANNELS:
         return name
     m = _EXTENSION.match(name)
     while m is not None:
         base = m.group("base")
-        if base in PARAMETER_UNITS or (base.startswith("tau_") and base[4:] in CANONICAL_CHANNELS):
+        if base in _KNOWN_UNITS or (base.startswith("tau_") and base[4:] in CANONICAL_CHANNELS):
             return base
         m = _EXTENSION.match(base)
     return None
@@ -122,9 +131,9 @@ def check_parameter_name(name: str, where: str = "parameter") -> str:
     ('tau_psi', 'K_alpha_mach1')
     """
     if not isinstance(name, str) or _base_name(name) is None:
-        hint = did_you_mean(name, PARAMETER_NAMES) if isinstance(name, str) else ""
+        hint = did_you_mean(name, tuple(_KNOWN_UNITS)) if isinstance(name, str) else ""
         raise ValueError(f"{where}: unknown parameter {name!r}{hint} (known: "
-                         f"{', '.join(PARAMETER_NAMES)}, tau_<channel>, and extensions "
+                         f"{', '.join(_KNOWN_UNITS)}, tau_<channel>, and extensions "
                          f"<name>_<suffix> such as K_alpha_mach1)")
     return name
 
@@ -133,7 +142,7 @@ def parameter_unit(name: str) -> str:
     """Unit of parameter `name` as written in ``estimates.json`` (``"s"`` for any tau)."""
     base = _base_name(check_parameter_name(name))
     assert base is not None
-    return "s" if base.startswith("tau_") else PARAMETER_UNITS[base]
+    return "s" if base.startswith("tau_") else _KNOWN_UNITS[base]
 
 
 @dataclass(frozen=True, eq=False)

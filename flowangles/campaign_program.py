@@ -64,8 +64,9 @@ def _dynamic_amplitudes(spec: ManeuverSpec, config: SimulationConfig,
 
 def default_campaign(config: SimulationConfig) -> list[ManeuverSpec]:
     """The maneuver list of the campaign (``config.small``: 2 dynamic, 1 sideslip, 1 accel,
-    1 short wind box, 6 flybys (enough for the quadratic position error), all short). ``config.n_dynamic`` dynamic maneuvers are spread
-    over :data:`DYNAMIC_TABLE` (more than 32 repeat its conditions with new inputs)."""
+    1 short wind box, 6 flybys -- enough for the quadratic position error --, all short).
+    ``config.n_dynamic`` dynamic maneuvers are spread over :data:`DYNAMIC_TABLE` (more than
+    32 repeat its conditions with new inputs)."""
     rng = rng_stream(config.seed, "design")
     specs: list[ManeuverSpec] = []
     clock = config.clock_start

@@ -5,7 +5,9 @@ Shared (calibration) parameters carry the contract's names (``K_alpha``, ``bias_
 ``K_alpha_mach2`` ... (one sensitivity per Mach band). Local parameters belong to one maneuver
 and are named ``u0[dyn_01]``: its initial conditions (:data:`STATE_PARAMETERS`), its wind
 (:data:`WIND_PARAMETERS`, with GPS outputs), and, with biases per maneuver, its own output
-biases (``bias_pda[dyn_01]``).
+biases (``bias_pda[dyn_01]``). The scale factors of the inputs (:data:`INPUT_SCALES`,
+``scale_ax`` ... ``scale_r`` [-], ``u_measured = (1 + scale) u + bias``) are shared too, an
+optional term beyond the contract's names.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 from flowangles.probe import DEG
 from flowangles.rotations import euler_to_quat, quat_rotate
 
-__all__ = ["CORE_PARAMETERS", "INPUTS", "NEEDS", "OUTPUTS", "OUTPUT_BIASES",
+__all__ = ["CORE_PARAMETERS", "INPUTS", "INPUT_SCALES", "NEEDS", "OUTPUTS", "OUTPUT_BIASES",
            "STATE_PARAMETERS", "WIND_PARAMETERS", "band_name", "band_of", "default_start",
            "initial_guess", "is_model_parameter", "unit_of"]
 
@@ -30,6 +32,8 @@ WIND_PARAMETERS = ("wind_n", "wind_e", "wind_d")
 CORE_PARAMETERS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "f_alpha", "f_beta",
                    "bias_alpha", "bias_beta", "tau_alpha", "tau_beta", "tau_q", "bias_ax",
                    "bias_ay", "bias_az", "bias_p", "bias_q", "bias_r")
+INPUT_SCALES = tuple(f"scale_{c}" for c in INPUTS)
+"""Scale factors of the accelerometers and gyros [-]: ``u_measured = (1 + scale) u + bias``."""
 OUTPUT_BIASES = {"bias_pda": "pda", "bias_pdb": "pdb", "bias_alpha": "alpha",
                  "bias_beta": "beta"}
 """Output biases (zero shifts of Eq. 7) and their channel: those that may be per maneuver."""
@@ -41,7 +45,7 @@ NEEDS = {"K_alpha": "pda", "bias_pda": "pda", "K_beta": "pdb", "bias_pdb": "pdb"
 _DEFAULT_START = {"f_alpha": 1.0, "f_beta": 1.0, "K_alpha": 0.079, "K_beta": 0.079}
 _UNITS = (("bias_alpha", "rad"), ("bias_beta", "rad"), ("bias_pd", "Pa"), ("bias_a", "m/s^2"),
           ("K_", "1/deg"), ("tau_", "s"), ("bias_", "rad/s"), ("f_", "-"), ("wind_", "m/s"),
-          ("h0", "m"), ("phi0", "rad"), ("theta0", "rad"), ("psi0", "rad"))
+          ("h0", "m"), ("phi0", "rad"), ("theta0", "rad"), ("psi0", "rad"), ("scale_", "-"))
 _BAND = re.compile(r"^(K_alpha|K_beta)_mach(\d+)$")
 
 

@@ -14,14 +14,18 @@ constant or one per Mach band of the sample (``K_alpha_mach1`` ...); vane angles
 ``beta`` as ``f * angle(t - tau) + bias``; ``vtas`` = ``|V|`` at the c.g. (the air data
 computer's); ``phi, theta, psi, h``; ``gps_vn, gps_ve, gps_vd`` = ``R (V + omega x r_gps) +
 wind``. Any of them may carry a delay ``tau_<channel>``. Inputs: the measured ``ax..az`` and
-``p..r`` minus their biases, the accelerometers corrected from ``imu_position_m`` to the c.g.
-Sensitivities are analytic except for the gyro biases (central differences, one extra
-integration each).
+``p..r`` minus their biases and divided by one plus their scale factors (shared parameters
+``scale_ax`` ... ``scale_r`` [-] where named: ``u_measured = (1 + scale) u + bias``), the
+accelerometers corrected from ``imu_position_m`` to the c.g. Sensitivities are analytic
+except for the gyro biases and scale factors (central differences, one extra integration
+each); those to the accelerometer scale factors come from the integrals of each measured
+accelerometer axis (formed with the others in one batched integration).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 
 import numpy as np
 from scipy.signal import savgol_filter
@@ -29,6 +33,7 @@ from scipy.signal import savgol_filter
 from flowangles.block_normal import BlockJacobian
 from flowangles.delays import DelayOperator
 from flowangles.fpr_layout import (
+    INPUT_SCALES,
     INPUTS,
     OUTPUT_BIASES,
     STATE_PARAMETERS,
@@ -48,6 +53,7 @@ from flowangles.kinematics import (
     reconstruction_sensitivities,
     skew,
     smoothed_derivative,
+    specific_force_sensitivities,
 )
 from flowangles.probe import DEG
 
@@ -75,7 +81,7 @@ class FprModel:
         Output channels to fit (those a maneuver lacks are simply absent there).
     shared : sequence of str
         Shared parameter names (estimated or held), e.g. ``K_alpha``, ``K_beta_mach2``,
-        ``tau_psi``.
+        ``tau_psi``, ``scale_az``.
     shared_start : mapping of str to float
         Start values of the shared parameters (default 0, 1 for ``f_*``, 0.079 for K).
     probe_position_m, imu_position_m : array_like (3,)
@@ -111,6 +117,7 @@ class FprModel:
         self.outputs = tuple(outputs)
         self.shared = tuple(shared)
         self._col = {n: i for i, n in enumerate(self.shared)}
+        self._accel_scaled = any(n in self._col for n in INPUT_SCALES[:3])
         self.maneuver_names = tuple(name for name, _ in maneuvers)
         self.r_nb = np.asarray(probe_position_m, dtype=float)
         self.r_imu = np.asarray(imu_position_m, dtype=float)
@@ -219,12 +226,23 @@ class FprModel:
         return float(np.mean(bands)) if bands else 0.079
 
     # ------------------------------------------------------------------ evaluation
-    def _integrals(self, b_g):
-        key = tuple(np.round(b_g, 15))
-        if self._cache_key != key:
-            omega = self.omega_m - b_g
-            a_cg = cg_specific_force(self.a_imu, omega, self.omega_dot, self.r_imu)
-            self._cache = (kinematic_integrals(self.t, a_cg, omega, self.starts), omega)
+    def _integrals(self, b_g, s_g, s_a, per_axis: bool = False):
+        """Input integrals, body rates and (with `per_axis`) the integrals of each measured
+        accelerometer axis ``e_i a_i`` (k, N, 3) each, for gyro biases `b_g` [rad/s] and
+        scale factors `s_g`, `s_a` [-]."""
+        key = tuple(np.round(np.concatenate([b_g, s_g, s_a]), 15))
+        if self._cache_key != key or (per_axis and self._cache[2] is None):
+            omega = (self.omega_m - b_g) / (1.0 + s_g)
+            a = cg_specific_force(self.a_imu / (1.0 + s_a), omega, self.omega_dot / (1.0 + s_g),
+                                  self.r_imu)
+            if per_axis:
+                a = np.stack([a, *(self.a_imu * e for e in np.eye(3))])
+            ints = kinematic_integrals(self.t, a, omega, self.starts)
+            axes = None
+            if per_axis:
+                axes = (ints.int_a[1:], ints.int2_a[1:])
+                ints = replace(ints, int_a=ints.int_a[0], int2_a=ints.int2_a[0])
+            self._cache = (ints, omega, axes)
             self._cache_key = key
         return self._cache
 
@@ -236,13 +254,20 @@ class FprModel:
         """Outputs (N, m) and their :class:`BlockJacobian` at ``theta``."""
         return self.evaluate(theta, jacobian=True)
 
-    def _states(self, theta):
-        b_a = np.array([self._value(theta, n) for n in ("bias_ax", "bias_ay", "bias_az")])
-        b_g = np.array([self._value(theta, n) for n in ("bias_p", "bias_q", "bias_r")])
-        ints, omega = self._integrals(b_g)
+    def _input_errors(self, theta):
+        """Accelerometer biases [m/s^2], gyro biases [rad/s], their scale factors [-]."""
+        b_a, b_g, s_a, s_g = (np.array([self._value(theta, f"{k}_{c}") for c in chans])
+                              for k, chans in (("bias", INPUTS[:3]), ("bias", INPUTS[3:]),
+                                               ("scale", INPUTS[:3]), ("scale", INPUTS[3:])))
+        return b_a, b_g, s_a, s_g
+
+    def _states(self, theta, per_axis: bool = False):
+        b_a, b_g, s_a, s_g = self._input_errors(theta)
+        ints, omega, _ = self._integrals(b_g, s_g, s_a, per_axis)
         loc = [theta[self.offsets[s] : self.offsets[s + 1]] for s in range(len(self.segments))]
+        # a = (a_measured - bias) / (1 + scale): the bias enters as bias / (1 + scale)
         path = flight_path(ints, np.array([x[0:3] for x in loc]), np.array([x[3:6] for x in loc]),
-                           np.array([x[6] for x in loc]), bias_a=b_a)
+                           np.array([x[6] for x in loc]), bias_a=b_a / (1.0 + s_a))
         return path, omega, loc
 
     def reconstructed(self, theta: np.ndarray) -> dict[str, np.ndarray]:
@@ -261,18 +286,20 @@ class FprModel:
         """Model outputs (N, m), and (if ``jacobian``) their BlockJacobian, at ``theta``."""
         theta = np.asarray(theta, dtype=float)
         val, col = self._value, self._col.get
-        path, omega, loc = self._states(theta)
+        per_axis = jacobian and self._accel_scaled
+        path, omega, loc = self._states(theta, per_axis)
         need = {("alpha" if c == "pda" else "beta" if c == "pdb" else c) for c in self.outputs}
-        base, dbase = self._base(path, omega, need, jacobian)
+        base, dbase = self._base(path, omega, need, jacobian, theta if per_axis else None)
         n, m, ns = self.t.size, len(self.outputs), len(self.shared)
         y = np.zeros((n, m))
         full = np.zeros((n, m, ns + max(len(x) for x in self.local_names))) if jacobian else None
         dshared = full[:, :, :ns] if jacobian else None
-        acc_cols = [(7 + i, col(f"bias_a{x}")) for i, x in enumerate("xyz")
-                    if col(f"bias_a{x}") is not None]
+        acc_cols = [(k + i, col(f"{p}_a{x}")) for k, p in ((7, "bias"), (10, "scale"))
+                    for i, x in enumerate("xyz") if col(f"{p}_a{x}") is not None]
 
         def put(j, sens):
-            """State sensitivities (N, 10) of output j: initial conditions, accel biases."""
+            """State sensitivities (N, 10 or 13) of output j: initial conditions, accel biases
+            (and scale factors)."""
             full[:, j, ns : ns + 7] = sens[:, :7]
             for i, ci in acc_cols:
                 full[:, j, ci] = sens[:, i]
@@ -332,7 +359,7 @@ class FprModel:
             y[ok, j] += 2 * np.pi * np.round((self.z[ok, j] - y[ok, j]) / (2 * np.pi))
         if not jacobian:
             return y, None
-        for name in ("bias_p", "bias_q", "bias_r"):
+        for name in ("bias_p", "bias_q", "bias_r", *INPUT_SCALES[3:]):
             if col(name) is not None:
                 h = 1e-6
                 tp, tm = theta.copy(), theta.copy()
@@ -342,11 +369,22 @@ class FprModel:
                                             - self.evaluate(tm, False)[0]) / (2 * h)
         return y, BlockJacobian(dshared, tuple(local), self.segments, full)
 
-    def _base(self, path, omega, need, jacobian):
-        """Undelayed model channels and their state sensitivities (N, 10) each."""
+    def _base(self, path, omega, need, jacobian, scaled_theta=None):
+        """Undelayed model channels and their state sensitivities (N, 10) each; (N, 13) with
+        the accelerometer scale factors at `scaled_theta` (after a per-axis :meth:`_states`)."""
         base, dbase = {}, {}
         if jacobian:
-            dv, de, dh = reconstruction_sensitivities(path)
+            dv, de, dh = reconstruction_sensitivities(path)  # to bias / (1 + scale)
+            if scaled_theta is not None:
+                b_a, _, s_a, _ = self._input_errors(scaled_theta)
+                rv, rh = specific_force_sensitivities(path, *self._cache[2])  # e_i a_measured_i
+                k = 1.0 / (1.0 + s_a)
+                # d/ds_i: the response to -e_i (a_measured_i - bias_i) / (1 + s_i)^2
+                dv = np.concatenate([dv[:, :, :7], dv[:, :, 7:] * k,
+                                     -(rv + b_a * dv[:, :, 7:]) * k**2], axis=2)
+                de = np.concatenate([de, np.zeros(de.shape[:2] + (3,))], axis=2)
+                dh = np.concatenate([dh[:, :7], dh[:, 7:] * k, -(rh + b_a * dh[:, 7:]) * k**2],
+                                    axis=1)
         if need & {"alpha", "beta"}:
             alpha, beta, _, jf = flow_angles(path.velocity + np.cross(omega, self.r_nb))
             base["alpha"], base["beta"] = alpha, beta

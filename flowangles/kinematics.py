@@ -19,10 +19,12 @@ product; then
 ``V_b(t) = Q(t)^T [V_b0 + int_0^t Q a ds + R0^T g t]`` (Simpson's rule per step, the same
 quadrature RK4 applies to a pure integral) and ``h(t) = h0 - int V_down ds``. The states are
 linear in ``V_b0`` and in accelerometer biases, which gives the analytic sensitivities of
-:func:`reconstruction_sensitivities`. :func:`~flowangles.kinematic_equations.integrate_rk4`
-is the textbook fixed-step RK4 of the equations above, the reference the fast form is tested
-against; it and the helpers of :mod:`flowangles.kinematic_equations` and the rotations of
-:mod:`flowangles.rotations` are importable from here too.
+:func:`reconstruction_sensitivities` (and, for any added specific-force signal such as a
+scale-factor error, of :func:`specific_force_sensitivities`).
+:func:`~flowangles.kinematic_equations.integrate_rk4` is the textbook fixed-step RK4 of the
+equations above, the reference the fast form is tested against; it and the helpers of
+:mod:`flowangles.kinematic_equations` and the rotations of :mod:`flowangles.rotations` are
+importable from here too.
 """
 
 from __future__ import annotations
@@ -72,6 +74,7 @@ __all__ = [
     "reconstruction_sensitivities",
     "skew",
     "smoothed_derivative",
+    "specific_force_sensitivities",
 ]
 
 
@@ -333,3 +336,35 @@ def reconstruction_sensitivities(path: FlightPath) -> tuple[np.ndarray, np.ndarr
     dh[:, 6] = 1.0
     dh[:, 7:10] = np.einsum("ni,nij->nj", r0_down, ints.int2_q)
     return dv, de, dh
+
+
+def specific_force_sensitivities(
+    path: FlightPath, int_a: np.ndarray, int2_a: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Derivatives of velocity and height with respect to added specific-force signals.
+
+    The states are linear in the specific force: adding ``c_k da_k(t)`` to it adds
+    ``c_k Q^T int_0^t Q da_k`` to the velocity and ``-c_k e_d^T R0 int int Q da_k`` to the
+    height; the attitude does not change. Only an unbatched path is accepted.
+
+    Parameters
+    ----------
+    path : FlightPath
+    int_a, int2_a : ndarray, shape (k, N, 3)
+        ``int_0^t Q da_k ds`` [m/s per unit c_k] and its time integral [m] of the k signals
+        ``da_k`` [m/s^2] (:func:`kinematic_integrals` of them, batched on the first axis).
+
+    Returns
+    -------
+    d_velocity : ndarray, shape (N, 3, k)
+        d(u, v, w) / d(c_k).
+    d_height : ndarray, shape (N, k)
+        dh / d(c_k).
+    """
+    if path.velocity.ndim != 2:
+        raise ValueError(
+            f"path must be unbatched (velocity shape (N, 3)), got {path.velocity.shape}")
+    qt = path.integrals.rot_rel.transpose(0, 2, 1)
+    r0_down = quat_to_matrix(path.q0)[:, 2, :][path.integrals.segment]
+    return (np.einsum("nij,knj->nik", qt, int_a),
+            -np.einsum("ni,kni->nk", r0_down, int2_a))

@@ -63,7 +63,8 @@ def synthetic_campaign(rng: np.random.Generator, n_maneuvers: int = 2, duration_
 
     Smooth random flow angles (about 3 deg), bank and heading are drawn; rates and specific
     forces follow from them exactly; then the recorded channels get the truth's sensor errors
-    (``truth``: any of the contract parameters) and white noise (``noise``: standard
+    (``truth``: any of the contract parameters, and the input scale factors ``scale_ax`` ...
+    ``scale_r`` [-], ``ax = (1 + scale_ax) ax_true + bias_ax``) and white noise (``noise``: standard
     deviations per channel, inputs included, in SI units).
 
     Parameters
@@ -151,9 +152,11 @@ def synthetic_campaign(rng: np.random.Generator, n_maneuvers: int = 2, duration_
         ch = {"t": t + 100.0 * k}
         n = t.size
         for i, c in enumerate(("ax", "ay", "az")):
-            ch[c] = a_imu[:, i] + tr[f"bias_{c}"] + sd[c] * rng.standard_normal(n)
+            ch[c] = ((1 + tr.get(f"scale_{c}", 0.0)) * a_imu[:, i] + tr[f"bias_{c}"]
+                     + sd[c] * rng.standard_normal(n))
         for i, c in enumerate(("p", "q", "r")):
-            ch[c] = om[:, i] + tr[f"bias_{c}"] + sd[c] * rng.standard_normal(n)
+            ch[c] = ((1 + tr.get(f"scale_{c}", 0.0)) * om[:, i] + tr[f"bias_{c}"]
+                     + sd[c] * rng.standard_normal(n))
         al, be, qd, spd = airflow(t)
         ch["mach"] = spd / speed_of_sound
         if vanes:

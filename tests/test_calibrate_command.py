@@ -241,3 +241,20 @@ def test_two_step_method_on_simulated_campaign(tmp_path, capsys):
     assert main(["calibrate", str(tmp_path / "nogps" / "campaign"), "--method", "two-step",
                  "--quiet", "--no-figures", "--out", str(tmp_path / "o2")]) == 2
     assert "gps" in capsys.readouterr().err.lower()
+
+
+def test_scale_factors_from_model_table_and_add(tmp_path):
+    """``scale_az`` named in [model] estimate and ``scale_q`` added by --add: both in
+    estimates.json with unit "-", the simulated scale_az = 0.01 within 3 std."""
+    default = ["K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_beta", "tau_q",
+               "bias_ax", "bias_ay", "bias_az"]
+    _campaign(tmp_path / "c", seed=20, model=default + ["scale_az"], truth={"scale_az": 0.01})
+    out = tmp_path / "o"
+    assert main(["calibrate", str(tmp_path / "c"), "--out", str(out), "--quiet",
+                 "--no-figures", "--add", "scale_q"]) == 0
+    doc = json.loads((out / "estimates.json").read_text())
+    assert set(doc["parameters"]) == set(default) | {"scale_az", "scale_q"}
+    az, q = doc["parameters"]["scale_az"], doc["parameters"]["scale_q"]
+    assert az["unit"] == "-" and q["unit"] == "-"
+    assert abs(az["value"] - 0.01) < 3 * az["std"] and az["std"] < 0.005
+    assert abs(q["value"]) < 3 * q["std"]

@@ -422,3 +422,53 @@ def test_still_air_holds_the_wind():
     assert abs(windy.value("wind_n[m0]")) < 0.05 and abs(windy.value("wind_e[m0]")) < 0.05
     assert "gps_vn" in still.outputs
     assert abs(still.value("K_alpha") / tr["K_alpha"] - 1) < 0.005
+
+
+def test_scale_factor_sensitivities_match_finite_differences():
+    """Analytic accelerometer scale-factor sensitivities (and the gyro ones by central
+    differences) equal central differences of the model, with biases, scale factors and an
+    IMU away from the c.g. all nonzero."""
+    man, _ = synthetic_campaign(np.random.default_rng(2), n_maneuvers=2, duration_s=8.0,
+                                gps_antenna_m=(1.5, 0.0, -2.0), wind_ned=(5.0, -3.0, 0.0))
+    outputs = ("pda", "pdb", "vtas", "phi", "theta", "psi", "h", "gps_vn", "gps_ve", "gps_vd")
+    shared = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "bias_ax", "bias_az",
+              "bias_q", "scale_ax", "scale_ay", "scale_az", "scale_p", "scale_q", "scale_r")
+    start = {"tau_alpha": 0.1037, "bias_ax": 0.01, "bias_az": 0.05, "bias_q": 1e-4,
+             "scale_ax": 0.02, "scale_ay": -0.01, "scale_az": 0.01, "scale_p": 0.01,
+             "scale_q": -0.02, "scale_r": 0.005}
+    model = FprModel(list(man.items()), outputs, shared, start, (8.6, 0, 0.5), (0.3, 0.1, 0.1),
+                     (1.5, 0, -2.0))
+    th = model.theta0
+    _, jac = model(th)
+    scale = np.nanstd(model.z, axis=0)
+    for i, name in enumerate(model.shared):
+        h = 1e-7 * max(1.0, abs(th[i]))
+        tp, tm = th.copy(), th.copy()
+        tp[i] += h
+        tm[i] -= h
+        num = (model.evaluate(tp, False)[0] - model.evaluate(tm, False)[0]) / (2 * h)
+        big = np.max(np.abs(jac.shared[:, :, i]) / scale)
+        assert big > 1e-4, name  # every parameter acts on the outputs
+        err = np.abs(num - jac.shared[:, :, i]) / scale
+        assert err.max() < 1e-4 * max(1.0, big), (name, err.max(), big)
+
+
+def test_accelerometer_scale_factor_recovered():
+    """A simulated scale_az = 0.01 (1 % of the vertical specific force) is recovered within
+    3 std, with a std below a third of it, the rest within 3.5 std; estimates.json gives it
+    unit "-"; left out of the model, the scale factor spoils the fit."""
+    truth = {"scale_az": 0.01}
+    man, tr = synthetic_campaign(np.random.default_rng(20), n_maneuvers=2, duration_s=20.0,
+                                 noise=IMU, truth=truth)
+    estimate = DEFAULT_PROBE + ("scale_az",)
+    res = calibrate(man, dataclasses.replace(CFG, estimate=estimate))
+    assert res.success, res.message
+    assert abs(res.value("scale_az") - 0.01) < 3 * res.std("scale_az")
+    assert res.std("scale_az") < 0.0033
+    for name in estimate:
+        assert abs(res.value(name) - tr[name]) < 3.5 * res.std(name), name
+    entry = res.to_estimates_json()["parameters"]["scale_az"]
+    assert entry["unit"] == "-" and entry["value"] == pytest.approx(res.value("scale_az"))
+    held = calibrate(man, dataclasses.replace(CFG, start={"scale_az": 0.0}))
+    assert "scale_az" in held.estimation.names and "scale_az" not in held.estimated
+    assert held.estimation.cost > res.estimation.cost + 100

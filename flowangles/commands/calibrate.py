@@ -72,7 +72,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(names of estimates.json, comma- or space-separated)")
     p.add_argument("--add", nargs="+", default=[], metavar="NAME",
                    help="parameters to estimate in addition, e.g. bias_p,bias_q,bias_r "
-                        "(gyro biases) or tau_psi")
+                        "(gyro biases), scale_ax..scale_r (IMU scale factors, "
+                        "u_m = (1 + scale) u + bias) or tau_psi")
     p.add_argument("--fix", nargs="+", default=[], metavar="NAME[=VALUE]",
                    help="parameters to hold instead of estimating (at VALUE, SI units, or at "
                         "their start value: 0, the manufacturer's K)")
