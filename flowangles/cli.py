@@ -13,6 +13,7 @@ COMMANDS = [
     "flowangles.commands.demo",
     "flowangles.commands.report",
     "flowangles.commands.windbox",
+    "flowangles.commands.diagnose",
 ]
 
 

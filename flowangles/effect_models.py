@@ -1,0 +1,355 @@
+"""Calibration models extended by candidate effects: :class:`EffectModel` wraps
+:class:`~flowangles.fpr_model.FprModel` for :func:`~flowangles.output_error.estimate_output_error`.
+
+A :class:`ModelSpec` says which parameters the model carries:
+
+* ``shared`` -- parameters of the flight-path reconstruction model itself (contract names:
+  ``K_alpha``, ``bias_pda``, ``tau_alpha``, ``tau_<channel>``, ``bias_ax``, ``bias_p`` ...);
+* ``wind`` -- a constant wind per maneuver with GPS velocities (else still air);
+* ``extra`` -- terms on top of the model's outputs (computed in
+  :mod:`flowangles.effect_terms`; ``P`` is the pressure part ``y - bias`` of a flow-angle
+  channel, Eq. 4, ``G`` its gain ``K pdyn / (pi/180)`` [Pa/rad], or ``f`` for vanes):
+
+  =====================  ======================================================  ======
+  name                   change of the output                                    unit
+  =====================  ======================================================  ======
+  ``upwash_<c>``         ``+ u P``                                               -
+  ``mach_slope_<c>``     ``+ k (M - M_ref) P / K``, i.e. ``K(M) = K + k (M - M_ref)`` 1/deg
+  ``dp_noseboom``        ``+ dp P / pdyn`` on pda and pdb (pdyn = qc - dp)       Pa
+  ``misalignment_<c>``   ``+ G m``                                               rad
+  ``misalignment_roll``  pda ``+ phi G_a beta``, pdb ``- phi G_b alpha``         rad
+  ``lever_arm_<x|y|z>``  ``+ G d(angle)`` of the probe velocity ``- omega x e``  m
+  ``bias_<c>``           ``+ b`` (phi, theta, vtas)                              unit
+  ``bias_<c>@<m>``       ``+ b`` on the rows of maneuver m                       unit
+  ``scale_vtas``         ``+ s vtas``                                            -
+  ``lag_<c>``            first-order lag of the whole channel, last              s
+  ``scale_<ax..r>``      input ``/ (1 + s)``; the model is rebuilt               -
+  =====================  ======================================================  ======
+
+  ``M_ref`` is the mean Mach number of the data. The input scale factors take central
+  differences of the rebuilt model; every other sensitivity is analytic.
+
+Parameter vector: ``[FprModel shared, extra, FprModel locals (initial conditions, wind)]``,
+the Jacobian a :class:`~flowangles.block_normal.BlockJacobian` whose shared block holds the
+extra terms' columns. :func:`prepare_data` builds the one sample set every compared model is
+fitted to (so their costs compare): the ends of each maneuver and held GPS fixes are left out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from flowangles.block_normal import BlockJacobian
+from flowangles.calibration_checks import (
+    check_maneuver,
+    correct_pdyn,
+    mach_of,
+    select_outputs,
+    vector3,
+)
+from flowangles.effect_terms import EXTRA_CHANNELS, EXTRA_PREFIXES, Jac, apply_terms, lag_filter
+from flowangles.effects import Candidate
+from flowangles.fpr_layout import INPUTS, is_model_parameter
+from flowangles.fpr_model import FprModel
+
+__all__ = ["INPUT_SCALES", "EffectData", "EffectModel", "ModelSpec", "lag_filter",
+           "parameter_bounds", "prepare_data", "start_spec"]
+
+INPUT_SCALES = tuple(f"scale_{c}" for c in INPUTS)
+_BOUNDS = (("K_", (1e-3, 1.0)), ("f_", (0.2, 5.0)), ("tau_", (-0.4, 0.4)), ("lag_", (0.0, 1.0)),
+           ("lever_arm_", (-2.0, 2.0)), ("mach_slope_", (-0.5, 0.5)), ("scale_", (-0.3, 0.3)),
+           ("misalignment_", (-0.1, 0.1)), ("upwash_", (-0.5, 0.5)),
+           ("dp_noseboom", (-2000.0, 2000.0)))
+
+
+def parameter_bounds(name: str) -> tuple[float, float]:
+    """(lower, upper) of a model parameter (``(-inf, inf)`` where none)."""
+    base = name.split("[")[0]
+    if base in ("bias_p", "bias_q", "bias_r"):
+        return (-0.05, 0.05)
+    for prefix, b in _BOUNDS:
+        if base.startswith(prefix) and "@" not in base:
+            return b
+    return (-np.inf, np.inf)
+
+
+@dataclass(frozen=True, eq=False)
+class EffectData:
+    """Maneuvers prepared for the diagnosis (one sample set for every model compared).
+
+    Attributes
+    ----------
+    maneuvers : tuple of (str, dict)
+        Name and channels [SI] of each maneuver (``pdyn`` corrected if a position error was
+        given).
+    outputs : tuple of str
+    vane : bool
+        Flow angles from vanes (``alpha``, ``beta``) instead of ``pda``, ``pdb``.
+    probe_position_m, imu_position_m : ndarray (3,)
+    gps_antenna_m : ndarray (3,) or None
+    k_start : dict
+        Manufacturer's ``K_alpha``, ``K_beta`` [1/deg].
+    z : ndarray (N, m)
+        Recorded outputs, NaN where not recorded or not compared: the first and last
+        ``margin_s`` of every maneuver (so a delay never reaches outside the record), and
+        GPS rows that repeat a held fix.
+    t : ndarray (N,)
+    segments : tuple of (int, int)
+    mach : ndarray (N,)
+        Mach number (NaN where unknown).
+    """
+
+    maneuvers: tuple
+    outputs: tuple
+    vane: bool
+    probe_position_m: np.ndarray
+    imu_position_m: np.ndarray
+    gps_antenna_m: np.ndarray | None
+    k_start: dict
+    z: np.ndarray
+    t: np.ndarray
+    segments: tuple
+    mach: np.ndarray
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Maneuver names."""
+        return tuple(n for n, _ in self.maneuvers)
+
+    @property
+    def gps(self) -> bool:
+        """GPS velocities are outputs."""
+        return any(c.startswith("gps_") for c in self.outputs)
+
+
+def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
+                 gps_antenna_m=None, k_alpha_per_deg: float = 0.079,
+                 k_beta_per_deg: float = 0.079, margin_s: float = 0.5,
+                 outputs: Sequence[str] | None = None,
+                 pst_nb_position_error: Sequence[float] | None = None) -> EffectData:
+    """Check the maneuvers and build the common sample set of the diagnosis.
+
+    Parameters
+    ----------
+    maneuvers : mapping of str to mapping
+        Per maneuver its channels (contract names, SI): ``t``, ``ax..r``, ``pdyn`` with
+        ``pda``/``pdb`` (or ``alpha``/``beta``), ``vtas`` or GPS velocities.
+    probe_position_m, imu_position_m, gps_antenna_m : array_like (3,)
+        Declared positions [m] (``gps_antenna_m`` None: GPS velocities are not fitted).
+    k_alpha_per_deg, k_beta_per_deg : float
+        Start values of K [1/deg].
+    margin_s : float
+        Samples within this time [s] of a maneuver's ends are not compared.
+    outputs : sequence of str, optional
+        Output channels (default: every recorded one the model knows).
+    pst_nb_position_error : 3 floats, optional
+        Known noseboom position error ``c0, c1, c2`` (``dp = c0 + c1 V + c2 V^2``, Pa):
+        ``pdyn`` is corrected before Eq. 4.
+    """
+    if not isinstance(maneuvers, Mapping) or not maneuvers:
+        raise ValueError(f"maneuvers must be a non-empty mapping of name to channels, got "
+                         f"{type(maneuvers).__name__} of {len(maneuvers) if maneuvers else 0}")
+    if not 0.0 <= float(margin_s) <= 5.0:
+        raise ValueError(f"margin_s must be within 0-5 s, got {margin_s!r}")
+    probe = vector3("probe_position_m", probe_position_m)
+    imu = vector3("imu_position_m", imu_position_m)
+    gps = None if gps_antenna_m is None else vector3("gps_antenna_m", gps_antenna_m)
+    recorded = set().union(*(set(m) for m in maneuvers.values()))
+    vane, outs = select_outputs(recorded, outputs, gps is not None)
+    needed = list(INPUTS) + (["pdyn"] if {"pda", "pdb"} & set(outs) else [])
+    checked = []
+    for name, ch in maneuvers.items():
+        m = check_maneuver(name, ch, needed, 5.0)
+        if pst_nb_position_error is not None:
+            m = correct_pdyn(name, m, pst_nb_position_error)
+        checked.append((name, m))
+    n = sum(len(m["t"]) for _, m in checked)
+    z = np.full((n, len(outs)), np.nan)
+    segs, a = [], 0
+    for _, m in checked:
+        t = m["t"]
+        b = a + t.size
+        keep = (t >= t[0] + margin_s) & (t <= t[-1] - margin_s)
+        fresh = np.ones(t.size, bool)
+        if "gps_time" in m:
+            fresh = np.isclose(m["gps_time"], t, atol=1e-6, rtol=0.0)
+        for j, c in enumerate(outs):
+            if c in m:
+                ok = keep & (fresh if c.startswith("gps_") else True)
+                z[a:b, j] = np.where(ok, m[c], np.nan)
+        segs.append((a, b))
+        a = b
+    mach = np.concatenate([mach_of(nm, m, required=False) for nm, m in checked])
+    return EffectData(tuple(checked), outs, vane, probe, imu, gps,
+                      {"K_alpha": float(k_alpha_per_deg), "K_beta": float(k_beta_per_deg)},
+                      z, np.concatenate([m["t"] for _, m in checked]), tuple(segs), mach)
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """The parameters a model carries (see the module docstring)."""
+
+    shared: tuple[str, ...]
+    extra: tuple[str, ...] = ()
+    wind: bool = False
+
+    def plus(self, candidate: Candidate) -> ModelSpec:
+        """This spec with the parameters of `candidate` added."""
+        shared, extra, wind = list(self.shared), list(self.extra), self.wind
+        for p in candidate.parameters:
+            if p == "wind":
+                wind = True
+            elif is_model_parameter(p):
+                if p not in shared:
+                    shared.append(p)
+            elif p not in extra:
+                extra.append(p)
+        return replace(self, shared=tuple(shared), extra=tuple(extra), wind=wind)
+
+    def minus(self, candidate: Candidate) -> ModelSpec:
+        """This spec without the parameters of `candidate`."""
+        drop = set(candidate.parameters)
+        return replace(self, shared=tuple(p for p in self.shared if p not in drop),
+                       extra=tuple(p for p in self.extra if p not in drop),
+                       wind=self.wind and "wind" not in drop)
+
+    def has(self, name: str) -> bool:
+        """Whether parameter `name` (or ``"wind"``) is in the spec."""
+        return name in self.shared or name in self.extra or (name == "wind" and self.wind)
+
+
+def start_spec(data: EffectData, estimate: Sequence[str] | None = None) -> ModelSpec:
+    """The contract's starting model of ``diagnose`` (or the parameters `estimate`)."""
+    if estimate is None:
+        estimate = (("f_alpha", "f_beta", "bias_alpha", "bias_beta") if data.vane else
+                    ("K_alpha", "K_beta", "bias_pda", "bias_pdb")) + ("bias_ax", "bias_ay",
+                                                                      "bias_az")
+    shared, extra = [], []
+    for p in estimate:
+        (shared if is_model_parameter(p) else extra).append(p)
+    for c, names in (("pda", ("K_alpha", "bias_pda")), ("pdb", ("K_beta", "bias_pdb")),
+                     ("alpha", ("f_alpha", "bias_alpha")), ("beta", ("f_beta", "bias_beta"))):
+        if c in data.outputs:
+            shared += [n for n in names if n not in shared]
+    return ModelSpec(tuple(shared), tuple(extra))
+
+
+class EffectModel:
+    """Calibration model of `spec` on `data`, callable as ``model(theta) -> (y, jac)``.
+
+    Parameters
+    ----------
+    data : EffectData
+    spec : ModelSpec
+    start : mapping of str to float, optional
+        Start values by parameter name (shared, extra, or local such as ``u0[dyn_01]``);
+        others: the model's initial guess, 0 for the extra terms and the wind.
+
+    Attributes
+    ----------
+    names : tuple of str
+        ``[FprModel shared, extra, FprModel locals]``.
+    theta0, lower, upper : ndarray
+    free : ndarray of bool
+    """
+
+    def __init__(self, data: EffectData, spec: ModelSpec, start: Mapping | None = None):
+        self.data, self.spec = data, spec
+        start = dict(start or {})
+        for p in spec.extra:
+            if not (p in INPUT_SCALES or p.split("@")[0] in EXTRA_CHANNELS
+                    or p.startswith(EXTRA_PREFIXES)):
+                raise ValueError(f"spec: unknown parameter {p!r}")
+        self._inputs = tuple(p for p in spec.extra if p in INPUT_SCALES)
+        self._shared_start = {**data.k_start, **{k: v for k, v in start.items()
+                                                 if k in spec.shared}}
+        self._cache: dict = {}
+        base = self._base(tuple(start.get(p, 0.0) for p in self._inputs))
+        self.outputs = base.outputs
+        self.segments = base.segments
+        self._nb, self._ne = len(base.shared), len(spec.extra)
+        local = base.names[self._nb:]
+        self.names = tuple(base.shared) + tuple(spec.extra) + tuple(local)
+        th_local = base.theta0[self._nb:].copy()
+        for i, n in enumerate(local):
+            if n in start:
+                th_local[i] = start[n]
+            elif n.startswith("wind_"):
+                th_local[i] = 0.0
+        self.theta0 = np.concatenate([base.theta0[:self._nb],
+                                      [start.get(p, 0.0) for p in spec.extra], th_local])
+        self.free = np.concatenate([base.free_default[:self._nb], np.ones(self._ne, bool),
+                                    base.free_default[self._nb:]])
+        bounds = np.array([parameter_bounds(n) for n in self.names])
+        self.lower, self.upper = bounds[:, 0], bounds[:, 1]
+        self.theta0 = np.clip(self.theta0, self.lower, self.upper)
+        self._dt = np.concatenate([np.full(b - a, float(np.median(np.diff(data.t[a:b]))))
+                                   for a, b in data.segments])
+
+    # ------------------------------------------------------------------ base models
+    def _base(self, scales: tuple) -> FprModel:
+        key = tuple(np.round(scales, 14))
+        if key not in self._cache:
+            d = self.data
+            mans = []
+            for name, ch in d.maneuvers:
+                ch = dict(ch)
+                for p, s in zip(self._inputs, scales, strict=True):
+                    ch[p[6:]] = ch[p[6:]] / (1.0 + s)
+                mans.append((name, ch))
+            if len(self._cache) > 8:
+                self._cache.clear()
+            self._cache[key] = FprModel(mans, d.outputs, self.spec.shared, self._shared_start,
+                                        d.probe_position_m, d.imu_position_m, d.gps_antenna_m,
+                                        still_air=not self.spec.wind)
+        return self._cache[key]
+
+    def split(self, theta: np.ndarray) -> tuple[np.ndarray, dict]:
+        """The FprModel parameter vector and the extra terms by name."""
+        theta = np.asarray(theta, dtype=float)
+        nb, ne = self._nb, self._ne
+        return (np.concatenate([theta[:nb], theta[nb + ne:]]),
+                dict(zip(self.spec.extra, theta[nb:nb + ne], strict=True)))
+
+    def base_model(self, theta: np.ndarray) -> FprModel:
+        """The FprModel the parameters `theta` evaluate (input scale factors applied)."""
+        _, ex = self.split(theta)
+        return self._base(tuple(ex[p] for p in self._inputs))
+
+    def __call__(self, theta: np.ndarray):
+        """Outputs (N, m) and their :class:`BlockJacobian` at `theta`."""
+        tb, ex = self.split(theta)
+        scales = tuple(ex[p] for p in self._inputs)
+        base = self._base(scales)
+        y, jb = base(tb)
+        n, m = y.shape
+        nb, ne = self._nb, self._ne
+        shared = np.zeros((n, m, nb + ne))
+        shared[:, :, :nb] = jb.shared
+        local = [np.array(blk, dtype=float) for blk in jb.local]
+        for k, p in enumerate(self._inputs):
+            h = 1e-5
+            up, dn = list(scales), list(scales)
+            up[k] += h
+            dn[k] -= h
+            yp = self._base(tuple(up)).evaluate(tb, False)[0]
+            ym = self._base(tuple(dn)).evaluate(tb, False)[0]
+            shared[:, :, nb + self.spec.extra.index(p)] = (yp - ym) / (2 * h)
+        jac = Jac(shared, local, self.segments)
+        values = dict(zip(base.shared, tb[:nb], strict=True))
+        values.update(ex)
+        apply_terms(self, base, tb, values, y, jac)
+        return y, BlockJacobian(jac.shared, tuple(jac.local), self.segments)
+
+    # ------------------------------------------------------------------ helpers for terms
+    def column(self, name: str) -> int:
+        """Shared column of parameter `name` (ValueError if it is not a shared one)."""
+        i = self.names.index(name)
+        if i >= self._nb + self._ne:
+            raise ValueError(f"name must be a shared or extra parameter, got {name!r}")
+        return i
+
+

@@ -1,0 +1,172 @@
+"""The noise floor of a flight-path reconstruction: white output noise plus integrated input noise.
+
+The output error method treats the measured accelerations and rates as exact, but their noise
+integrates into the reconstructed velocity and attitude: random walks that colour the residuals
+of even a perfect model, at low frequency, where they mimic biases and drifts. A residual-based
+covariance (Morelli & Klein) underestimates that colour for slowly varying sensitivities (the
+fit removes the very components of the random walk it would need), so the diagnosis also uses
+this model of the floor:
+
+- each input channel's white noise ``sigma_u = sqrt(mean((d2 u)^2) / 6)`` from its second
+  differences (smooth aircraft motion barely enters them), per maneuver, for ``ax..az``,
+  ``p..r`` and ``pdyn``;
+- :func:`input_noise_outputs`: ``n_draws`` Monte Carlo draws of that noise added to the inputs
+  and propagated through the model, ``e_k = y(u + n_k) - y(u)`` (N, m) each;
+- :func:`noise_middle`: the covariance of the score ``S^T W e`` under the floor,
+  ``S^T W Sigma_w W S + mean_k (S^T W e_k)(S^T W e_k)^T``, with ``Sigma_w`` the outputs' white
+  noise (second differences of the residual).
+
+The sandwich ``M^-1 [noise_middle] M^-1`` is then the covariance of the estimates under the
+floor, and ``A [noise_middle] A^T`` that of an efficient score.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flowangles.block_normal import BlockJacobian, BlockNormal
+from flowangles.fpr_layout import INPUTS
+from flowangles.fpr_model import FprModel
+from flowangles.residual_analysis import noise_floor
+
+__all__ = ["floor_sigma", "input_noise_outputs", "jacobian_vector", "noise_middle",
+           "predicted_rms", "white_variance"]
+
+NOISY_INPUTS = tuple(INPUTS) + ("pdyn",)
+
+
+def floor_sigma(x: np.ndarray) -> float:
+    """White-noise standard deviation of a series from its second differences (NaN skipped;
+    0 for fewer than 3 finite differences)."""
+    s = noise_floor(x)
+    return s if np.isfinite(s) else 0.0
+
+
+def white_variance(residuals: np.ndarray, segments) -> np.ndarray:
+    """Per sample and channel (N, m) the white-noise variance of the residual, per maneuver."""
+    r = np.asarray(residuals, dtype=float)
+    out = np.zeros(r.shape)
+    for a, b in segments:
+        for j in range(r.shape[1]):
+            out[a:b, j] = floor_sigma(r[a:b, j]) ** 2
+    return out
+
+
+def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws: int = 48,
+                        seed: int = 0) -> np.ndarray:
+    """Output perturbations (n_draws, N, m) from white noise on the inputs.
+
+    Parameters
+    ----------
+    data : flowangles.effect_models.EffectData
+    spec : flowangles.effect_models.ModelSpec
+        The model whose flight-path reconstruction propagates the noise (its extra terms
+        are left out: they change the propagation only to second order).
+    theta_base : ndarray
+        FprModel parameter vector at which the outputs are evaluated.
+    start : dict
+        Start values of the FprModel's shared parameters (K ...).
+    n_draws : int
+    seed : int
+    """
+    if int(n_draws) < 2:
+        raise ValueError(f"n_draws must be >= 2, got {n_draws!r}")
+    rng = np.random.default_rng(seed)
+    sig = {(name, c): floor_sigma(ch[c]) for name, ch in data.maneuvers
+           for c in NOISY_INPUTS if c in ch}
+
+    def model(mans):
+        return FprModel(mans, data.outputs, spec.shared, start, data.probe_position_m,
+                        data.imu_position_m, data.gps_antenna_m, still_air=not spec.wind)
+
+    y0 = model(list(data.maneuvers)).evaluate(theta_base, False)[0]
+    out = np.empty((int(n_draws),) + y0.shape)
+    for k in range(int(n_draws)):
+        mans = []
+        for name, ch in data.maneuvers:
+            ch = dict(ch)
+            for c in NOISY_INPUTS:
+                if c in ch:
+                    ch[c] = ch[c] + rng.normal(0.0, sig[(name, c)], ch[c].shape)
+            mans.append((name, ch))
+        out[k] = model(mans).evaluate(theta_base, False)[0] - y0
+    return out
+
+
+def _jt(jac, v: np.ndarray) -> np.ndarray:
+    """``S^T v`` for v of shape (K, N, m): (K, p)."""
+    if not isinstance(jac, BlockJacobian):
+        return np.einsum("nmp,knm->kp", jac, v)
+    parts = [np.einsum("nmp,knm->kp", jac.shared, v)]
+    for (a, b), blk in zip(jac.segments, jac.local, strict=True):
+        parts.append(np.einsum("nmp,knm->kp", blk, v[:, a:b]))
+    return np.concatenate(parts, axis=1)
+
+
+def noise_middle(jac, w: np.ndarray, white: np.ndarray, draws: np.ndarray | None) -> np.ndarray:
+    """Covariance (p, p) of ``S^T W e`` under the floor (see the module docstring).
+
+    Parameters
+    ----------
+    jac : BlockJacobian or ndarray (N, m, p)
+    w : ndarray (N, m)
+        Weights ``1/R_jj`` on compared samples, 0 elsewhere.
+    white : ndarray (N, m)
+        White output-noise variances.
+    draws : ndarray (K, N, m), optional
+        Input-noise output perturbations (:func:`input_noise_outputs`).
+    """
+    mid = BlockNormal(jac, w * w * white, np.zeros_like(w)).dense()
+    if draws is not None and len(draws):
+        b = _jt(jac, np.nan_to_num(draws) * w[None])
+        b = b - b.mean(axis=0)
+        mid = mid + b.T @ b / (len(draws) - 1)
+    return mid
+
+
+def predicted_rms(jac, w: np.ndarray, cov: np.ndarray, white: np.ndarray,
+                  draws: np.ndarray, segments) -> np.ndarray:
+    """Residual RMS (n_segments, m) the noise floor predicts after the fit.
+
+    Each draw ``e_k`` less its least-squares projection on the model, ``e_k - S M^-1 S^T W
+    e_k``, plus the white variance.
+
+    Parameters
+    ----------
+    jac : BlockJacobian or ndarray (N, m, p)
+        Sensitivities at the fit.
+    w : ndarray (N, m)
+        ``1/R_jj`` on compared samples, 0 elsewhere.
+    cov : ndarray (p, p)
+        ``M^-1`` on the free parameters (0 elsewhere).
+    white : ndarray (N, m)
+    draws : ndarray (K, N, m)
+    segments : sequence of (int, int)
+    """
+    e = np.nan_to_num(draws)
+    d = _jt(jac, e * w[None]) @ cov.T  # (K, p): the fitted parameter change of each draw
+    res = np.empty_like(e)
+    for k in range(e.shape[0]):
+        res[k] = e[k] - jacobian_vector(jac, d[k])
+    ok = w > 0
+    out = np.zeros((len(segments), w.shape[1]))
+    for s, (a, b) in enumerate(segments):
+        n = np.maximum(ok[a:b].sum(axis=0), 1)
+        var = (np.where(ok[a:b][None], res[:, a:b], 0.0) ** 2).sum(axis=(0, 1)) / (
+            n * e.shape[0])
+        out[s] = np.sqrt(var + (np.where(ok[a:b], white[a:b], 0.0)).sum(axis=0) / n)
+    return out
+
+
+def jacobian_vector(jac, d: np.ndarray) -> np.ndarray:
+    """``S d`` (N, m) for a BlockJacobian or a dense (N, m, p) Jacobian and a parameter
+    vector `d` (p,)."""
+    if not isinstance(jac, BlockJacobian):
+        return jac @ d
+    ns = jac.shared.shape[2]
+    out = jac.shared @ d[:ns]
+    o = ns
+    for (a, b), blk in zip(jac.segments, jac.local, strict=True):
+        out[a:b] += blk @ d[o:o + blk.shape[2]]
+        o += blk.shape[2]
+    return out

@@ -1,0 +1,192 @@
+"""Model discrepancy diagnosis (flowangles.diagnosis, flowangles diagnose) on simulated
+campaigns with one concealed effect: the effect and its channel are named first, its size is
+within 3 standard deviations of the truth and the cost drops; clean data yields no finding.
+
+Campaigns: the simulator's small campaign (2 dynamic maneuvers of 30 s, one sideslip of 61 s,
+realistic sensor noise), K constant and no delays unless concealed. Each diagnosis takes a
+few seconds.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from flowangles.diagnosis import DiagnosisConfig, diagnose
+from flowangles.sensors import SensorEffects
+from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+from flyby.atomic import to_jsonable
+
+CLEAN = dict(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,), tau_alpha=0.0, tau_beta=0.0,
+             tau_q=0.0, dp_noseboom=(0.0, 0.0, 0.0))
+
+
+def _campaign(seed=7, **effects):
+    eff = replace(SensorEffects(**CLEAN), **effects)
+    cfg = SimulationConfig(seed=seed, effects=eff, small=True)
+    specs = [s for s in default_campaign(cfg) if s.kind in ("dynamic", "sideslip")]
+    man = {m.spec.name: m.channels for m, _ in simulate_maneuvers(specs, cfg)}
+    conf = DiagnosisConfig(probe_position_m=tuple(eff.declared("probe")),
+                           imu_position_m=tuple(eff.declared("imu")))
+    return man, conf
+
+
+@pytest.fixture(scope="module")
+def delayed():
+    """pda recorded 0.1 s late (the paper's Fig. 8 -> 9 case)."""
+    man, conf = _campaign(tau_alpha=0.1)
+    events = []
+    return diagnose(man, conf, events.append), events
+
+
+def _within_3_std(f, truth):
+    return abs(f.value - truth) <= 3 * f.std
+
+
+def test_clean_data_yields_no_finding():
+    man, conf = _campaign(seed=7)
+    res = diagnose(man, conf)
+    assert res.findings == () and res.ambiguous == () and res.unexplained == ()
+    assert res.final_cost == res.initial_cost
+    doc = res.to_diagnosis_json()
+    assert doc["findings"] == []
+    assert doc["summary"] == ["the starting model explains the data: no finding"]
+    # upwash is collinear with K on pda/pdb: reported as absorbed, not tested
+    assert {(a["effect"], a["channel"], a["by"]) for a in res.absorbed} == {
+        ("upwash", "pda", "K_alpha"), ("upwash", "pdb", "K_beta")}
+
+
+def test_time_delay_on_pda_is_named_sized_and_lowers_the_cost(delayed):
+    res, events = delayed
+    assert len(res.findings) == 1
+    f = res.findings[0]
+    assert (f.effect, f.channel, f.unit) == ("time_delay", "pda", "s")
+    assert _within_3_std(f, 0.1) and f.std < 0.002
+    assert f.cost_after < f.cost_before - 1000 and res.final_cost == f.cost_after
+    assert f.rms_after["pda"] < 0.2 * f.rms_before["pda"]
+    assert "pda lags the model by 0.1" in f.explanation and "residual RMS" in f.explanation
+    assert "sensor_lag:pda" in f.preferred_over  # its confusable partner, refitted and worse
+    # progress reports the finding when it is accepted, before the end
+    kinds = [e["event"] for e in events]
+    assert kinds.index("finding") < kinds.index("end")
+    # the cross-correlation of recording and starting model peaks at the delay
+    lags, xc = np.array(f.evidence["lags"]), np.array(f.evidence["xcorr"])
+    assert abs(lags[np.argmax(xc)] - 0.1) <= 0.021
+
+
+def test_diagnosis_json_has_the_contract_form(delayed):
+    res, _ = delayed
+    doc = json.loads(json.dumps(to_jsonable(res.to_diagnosis_json()), allow_nan=False))
+    assert doc["initial_cost"] > doc["final_cost"]
+    (f,) = doc["findings"]
+    for key in ("effect", "channel", "value", "std", "unit", "cost_before", "cost_after",
+                "explanation"):
+        assert key in f
+    assert f["parameters"]["tau_alpha"]["std"] >= f["parameters"]["tau_alpha"]["std_cr"]
+    before = {(r["channel"], r["maneuver"]): r for r in doc["localisation"]["before"]}
+    after = {(r["channel"], r["maneuver"]): r for r in doc["localisation"]["after"]}
+    # the mismatch lived in pda in the dynamic maneuvers (fast inputs excite a delay; the
+    # slow sideslip hardly) and is gone after the finding
+    assert before[("pda", "dyn_01")]["above_floor"] and before[("pda", "dyn_02")]["above_floor"]
+    assert not before[("pda", "ssl_01")]["above_floor"]
+    assert not any(r["above_floor"] for r in after.values())
+    assert not before[("theta", "dyn_01")]["above_floor"]
+    step = doc["steps"][0]
+    assert step["chosen"] == "time_delay:pda"
+    assert min(c["p_value"] for c in step["candidates"]) < step["significance_level"]
+
+
+def test_lever_arm_error_along_x():
+    man, conf = _campaign(probe_position_error=(0.3, 0.0, 0.0))
+    res = diagnose(man, conf)
+    f = res.findings[0]
+    assert (f.effect, f.channel) == ("lever_arm", "x")
+    assert _within_3_std(f, 0.3) and f.std < 0.05
+    assert "behind its declared position" in f.explanation
+
+
+def test_gyro_bias():
+    man, conf = _campaign(bias_gyro=(0.002, 0.0, 0.0))
+    res = diagnose(man, conf)
+    f = res.findings[0]
+    assert (f.effect, f.channel, f.unit) == ("gyro_bias", "p", "rad/s")
+    assert _within_3_std(f, 0.002)
+
+
+def test_sensor_lag_is_told_from_a_delay_or_reported_ambiguous():
+    man, conf = _campaign(lag_alpha=0.08)
+    res = diagnose(man, conf)
+    if res.findings:
+        f = res.findings[0]
+        assert (f.effect, f.channel) == ("sensor_lag", "pda")
+        assert _within_3_std(f, 0.08)
+    else:
+        (amb,) = res.ambiguous
+        assert {c.key for c in amb.candidates} == {"sensor_lag:pda", "time_delay:pda"}
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="alpha must be within"):
+        DiagnosisConfig(probe_position_m=(8.6, 0, 0.5), alpha=0.7)
+    with pytest.raises(ValueError, match="wald_threshold must be positive"):
+        DiagnosisConfig(probe_position_m=(8.6, 0, 0.5), wald_threshold=0.0)
+    with pytest.raises(ValueError, match="collinear must be within"):
+        DiagnosisConfig(probe_position_m=(8.6, 0, 0.5), collinear=1.0)
+    with pytest.raises(ValueError, match="max_refits must be >= 1"):
+        DiagnosisConfig(probe_position_m=(8.6, 0, 0.5), max_refits=0)
+    with pytest.raises(ValueError, match=r"effects: unknown \['gust'\]"):
+        DiagnosisConfig(probe_position_m=(8.6, 0, 0.5), effects=("gust",))
+    with pytest.raises(ValueError, match="config must be a DiagnosisConfig"):
+        diagnose({}, {"probe_position_m": (8.6, 0, 0.5)})
+
+
+def test_plots_return_artists(delayed):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from flowangles.diagnosis_plots import (
+        main_channel,
+        plot_cost_steps,
+        plot_finding,
+        plot_localisation,
+    )
+
+    res, _ = delayed
+    assert main_channel(res.findings[0]) == "pda"
+    fig, axes = plt.subplots(1, 2)
+    assert len(plot_finding(res, 0, axes)) > 4
+    assert plot_cost_steps(res, axes[0])
+    assert plot_localisation(res, axes[1], after=True)
+    with pytest.raises(ValueError, match="k must index one of the 1 findings, got 3"):
+        plot_finding(res, 3, axes)
+    plt.close(fig)
+
+
+def test_command_writes_diagnosis_json(tmp_path, capsys):
+    from flowangles.cli import main
+    from flowangles.simulation_io import write_simulation
+    from flowangles.simulator import build_campaign
+
+    eff = replace(SensorEffects(**CLEAN), tau_beta=0.08)
+    cfg = SimulationConfig(seed=3, effects=eff, small=True)
+    specs = [s for s in default_campaign(cfg) if s.kind in ("dynamic", "sideslip")]
+    write_simulation(tmp_path / "sim", build_campaign(cfg, specs), photos=False)
+    out = tmp_path / "diag"
+    assert main(["diagnose", str(tmp_path / "sim" / "campaign"), "--out", str(out),
+                 "--kinds", "dynamic,sideslip"]) == 0
+    text = capsys.readouterr().out
+    assert "finding: time_delay on pdb" in text
+    doc = json.loads((out / "diagnosis.json").read_text())
+    assert doc["findings"][0]["effect"] == "time_delay"
+    assert doc["findings"][0]["channel"] == "pdb"
+    assert abs(doc["findings"][0]["value"] - 0.08) <= 3 * doc["findings"][0]["std"]
+    assert "diagnose" in doc["provenance"]["command"]
+    assert (out / "diagnosis_finding_1_time_delay_pdb.png").stat().st_size > 1000
+    assert (out / "diagnosis_localisation.png").exists()
+    assert main(["diagnose", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
