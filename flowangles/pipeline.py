@@ -75,9 +75,11 @@ def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
                           "flowangles", ["windbox", str(campaign_dir), "--out", str(results),
                                          "--delays", "fixed"],
                           results / "windbox.json", frozenset({"calibrate"})))
+    # The diagnosis refits the model for each candidate effect: on a large campaign it looks
+    # at 8 maneuvers spread over it (a diagnosis of all of them takes minutes).
     steps.append(Step("diagnose", "model discrepancy diagnosis", "flowangles",
-                      ["diagnose", str(campaign_dir), "--out", str(results)],
-                      results / "diagnosis.json"))
+                      ["diagnose", str(campaign_dir), "--out", str(results),
+                       "--max-maneuvers", "8"], results / "diagnosis.json"))
     if report_out is not None:
         argv = ["report", str(campaign_dir), "--results", str(results), "--out",
                 str(report_out), "--no-compute"]

@@ -42,3 +42,17 @@ def test_run_steps_skips_what_exists_and_unmet_needs(tmp_path):
     (res / "estimates.json").unlink()
     done = run_steps([s for s in steps if s.name == "windbox"], log=lines.append)
     assert done == {} and "skipped (needs calibrate)" in lines[-1]
+
+
+def test_diagnose_subset_of_maneuvers(tmp_path, capsys):
+    assert main(["simulate", "--out", str(tmp_path / "s"), "--small", "--quiet",
+                 "--no-photos"]) == 0
+    camp = str(tmp_path / "s" / "campaign")
+    assert main(["diagnose", camp, "--max-maneuvers", "0", "--out", str(tmp_path)]) == 2
+    assert "--max-maneuvers must be >= 1" in capsys.readouterr().err
+    assert main(["diagnose", camp, "--max-maneuvers", "2", "--no-figures", "--quiet",
+                 "--out", str(tmp_path / "d")]) == 0
+    import json
+
+    doc = json.loads((tmp_path / "d" / "diagnosis.json").read_text())
+    assert doc["provenance"]["command"].count("--max-maneuvers 2") == 1

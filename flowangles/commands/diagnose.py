@@ -30,6 +30,8 @@ import shlex
 import time
 from pathlib import Path
 
+import numpy as np
+
 NAME = "diagnose"
 HELP = "name what the model leaves out (delays, lags, lever arm, K(Mach) ...) -> diagnosis.json"
 
@@ -60,6 +62,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--kinds", type=_kinds, default=("dynamic", "sideslip", "accel"),
                    metavar="KINDS", help="maneuver kinds to analyse, comma-separated (default "
                                          "dynamic,sideslip,accel; wind boxes fly in wind)")
+    p.add_argument("--max-maneuvers", type=int, default=None, metavar="N",
+                   help="analyse at most N maneuvers of the chosen kinds, evenly spread over "
+                        "the campaign's list (a quicker look at a large campaign; the "
+                        "diagnosis refits the model for every candidate effect)")
     p.add_argument("--position-error", type=Path, default=None, metavar="FILE",
                    help="position_error.json of 'flyby static': corrects pdyn before Eq. 4")
     p.add_argument("--start", type=_names, default=None, metavar="NAMES",
@@ -80,7 +86,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _argv(args: argparse.Namespace) -> list[str]:
     argv = ["flowangles", "diagnose", str(args.campaign_dir)]
-    for opt in ("out", "position_error"):
+    for opt in ("out", "position_error", "max_maneuvers"):
         if getattr(args, opt) is not None:
             argv += [f"--{opt.replace('_', '-')}", str(getattr(args, opt))]
     for opt in ("kinds", "start", "effects"):
@@ -105,7 +111,14 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     campaign = read_campaign(args.campaign_dir)
     out = args.out if args.out is not None else campaign.folder
+    if args.max_maneuvers is not None and args.max_maneuvers < 1:
+        raise ValueError(f"--max-maneuvers must be >= 1, got {args.max_maneuvers}")
     maneuvers, kinds_of = load_maneuvers(campaign, args.kinds)
+    if args.max_maneuvers is not None and len(maneuvers) > args.max_maneuvers:
+        names = list(maneuvers)
+        keep = {names[int(i)] for i in np.linspace(0, len(names) - 1, args.max_maneuvers)}
+        maneuvers = {n: m for n, m in maneuvers.items() if n in keep}
+        kinds_of = {n: k for n, k in kinds_of.items() if n in keep}
     pe = None if args.position_error is None else read_position_error(args.position_error)
     a = campaign.aircraft
     config = DiagnosisConfig(
