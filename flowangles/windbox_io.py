@@ -40,6 +40,7 @@ from flowangles.windbox_results import ManeuverResult, WindboxResult
 from flyby.atomic import atomic_write_bytes, write_json
 
 __all__ = [
+    "innovation_findings",
     "DEFAULT_DELAY_GRID",
     "DELAY_MODES",
     "WindboxRun",
@@ -217,7 +218,39 @@ def windbox_document(result: WindboxResult, estimates: Mapping | None = None,
     doc["cross_check"] = cross
     doc["inputs"] = dict(inputs or {})
     doc["notes"] = list(notes)
+    doc["findings"] = innovation_findings(doc.get("maneuvers", []))
     return doc
+
+
+def innovation_findings(maneuvers: Sequence[Mapping]) -> list[dict]:
+    """Findings of the filter's own discipline: innovations that are not white, or whose
+    normalized squared value (NIS) is outside its chi-square bounds, name what the filter
+    left out (as ``diagnosis.json`` names effects): a time delay or turbulence."""
+    out = []
+    for m in maneuvers:
+        inn = m.get("innovations", {})
+        w, nis = inn.get("whiteness", {}), inn.get("nis", {})
+        delays = m.get("time_delays") or {}
+        if w and not w.get("white", True):
+            effect = "turbulence" if delays else "time_delay"
+            out.append({
+                "effect": effect, "channel": None, "maneuver": m.get("name"),
+                "value": w.get("fraction_outside"), "std": None, "unit": "-",
+                "explanation": (f"{m.get('name')}: the innovations are not white "
+                                f"({100 * w.get('fraction_outside', 0):.0f} % of the "
+                                f"autocorrelations beyond +-{w.get('bound', 0):.3f}): "
+                                + ("turbulence or an unmodelled dynamic remains; the filter "
+                                   "error method or more process noise would account for it"
+                                   if delays else "time delays of pda/pdb are probably left "
+                                   "out: try --delays profile or --delays fixed"))})
+        if nis and not nis.get("consistent", True) and nis.get("mean", 0) > nis.get("upper", 0):
+            out.append({
+                "effect": "turbulence", "channel": None, "maneuver": m.get("name"),
+                "value": nis.get("mean"), "std": None, "unit": "-",
+                "explanation": (f"{m.get('name')}: mean NIS {nis.get('mean'):.3f} above its "
+                                f"bound {nis.get('upper'):.3f}: the data vary more than the "
+                                "filter's noise model allows (turbulence, or a term left out)")})
+    return out
 
 
 def _maneuver_arrays(m: ManeuverResult) -> dict[str, np.ndarray]:

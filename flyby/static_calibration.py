@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import stats
 
 from flyby.flyby_passes import PassPoint
 from flyby.position_error import PolynomialFit, SourceVerdict, assess_source, fit_polynomial
@@ -31,6 +32,7 @@ class StaticCalibration:
     verdicts: dict[str, SourceVerdict]
     by_flaps: dict[float, dict[str, PolynomialFit]] = field(default_factory=dict)
     level: float = 0.95
+    findings: tuple[dict, ...] = ()
 
     @property
     def used_points(self) -> list[PassPoint]:
@@ -46,6 +48,7 @@ class StaticCalibration:
             out[src]["needs_correction"] = self.verdicts[src].needs_correction
         for src, fit in self.mach_fits.items():
             out[f"{src}_mach"] = _fit_json(fit, "mach", "-", "dp/qc", self.level)
+        out["findings"] = list(self.findings)
         if self.by_flaps:
             out["by_flaps"] = {f"{flaps:g}": {src: _fit_json(f, "vcas", "m/s", "Pa", self.level)
                                               for src, f in fits.items()}
@@ -126,5 +129,52 @@ def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float =
                                                                   for i in sel]), degree,
                                                 sigma_y=sig[sel], outlier_threshold=None)
                             for src, attr in SOURCES.items()}
+    findings = tuple(f for src, fit in speed_fits.items()
+                     if (f := flap_dependence(fit, [p.flaps for p in good], src)) is not None)
     return StaticCalibration(points=points, fit_points=good, speed_fits=speed_fits,
-                             mach_fits=mach_fits, verdicts=verdicts, by_flaps=by_flaps, level=level)
+                             mach_fits=mach_fits, verdicts=verdicts, by_flaps=by_flaps,
+                             level=level, findings=findings)
+
+
+def flap_dependence(fit: PolynomialFit, flaps, source: str, alpha: float = 0.01) -> dict | None:
+    """A finding when the residuals of the pooled fit depend on the flap setting.
+
+    F-test of an offset per flap setting on the weighted residuals of the used points against
+    none (the pooled dp(V) alone): a flap-dependent position error left out of the model.
+    Returns the finding (effect ``flap_dependence``, the largest offset with its std, the
+    p-value) or None when the offsets are not significant at `alpha` or there is only one
+    setting.
+    """
+    flaps = np.asarray([np.nan if f is None else f for f in flaps], dtype=float)[fit.used]
+    if np.any(~np.isfinite(flaps)):
+        return None
+    groups = np.unique(flaps)
+    k = groups.size
+    w = 1.0 / fit.sigma_y[fit.used] ** 2
+    r = fit.y[fit.used] - fit.predict(fit.x[fit.used])
+    dof1 = fit.dof - (k - 1)
+    if k < 2 or dof1 < 1:
+        return None
+    rss0 = float(np.sum(w * r**2))
+    offsets, rss1 = [], 0.0
+    for g in groups:
+        sel = flaps == g
+        m = float(np.sum(w[sel] * r[sel]) / np.sum(w[sel]))
+        offsets.append(m)
+        rss1 += float(np.sum(w[sel] * (r[sel] - m) ** 2))
+    f_stat = ((rss0 - rss1) / (k - 1)) / (rss1 / dof1) if rss1 > 0 else np.inf
+    p_value = float(stats.f.sf(f_stat, k - 1, dof1))
+    if p_value >= alpha:
+        return None
+    j = int(np.argmax(np.abs(offsets)))
+    s2 = rss1 / dof1
+    sel = flaps == groups[j]
+    std = float(np.sqrt(s2 / np.sum(w[sel])))
+    channel = {"noseboom": "pst_nb", "basic": "pst"}.get(source, source)
+    return {"effect": "flap_dependence", "channel": channel, "value": offsets[j], "std": std,
+            "unit": "Pa", "flaps_deg": float(groups[j]), "p_value": p_value,
+            "offsets_by_flaps": {f"{g:g}": o for g, o in zip(groups, offsets, strict=True)},
+            "explanation": (f"the {source} residuals depend on the flap setting (F-test "
+                            f"p = {p_value:.1g}): at flaps {groups[j]:g} deg they sit "
+                            f"{offsets[j]:+.1f} Pa off the pooled dp(V); a flap-dependent "
+                            f"position error is left out: see the per-flap fits (by_flaps)")}

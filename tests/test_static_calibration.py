@@ -121,3 +121,19 @@ def test_source_positions_need_the_pitch_attitude():
     flat = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0)
     assert up[0].p_ref_noseboom - flat[0].p_ref_noseboom == pytest.approx(-11.9, abs=0.2)
     assert up[0].p_ref_basic == flat[0].p_ref_basic
+
+
+def test_flap_dependent_error_is_a_finding():
+    rng = np.random.default_rng(16)
+    photos, log = synthetic_campaign(rng)
+    clean = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH,
+                                               t0=T0))
+    assert clean.findings == () and clean.to_json()["findings"] == []
+    # 25 Pa more on the noseboom with flaps 14: a flap-dependent position error.
+    log = dict(log)
+    log["pst_nb"] = log["pst_nb"] + np.where(log["flaps"] == 14.0, 25.0, 0.0)
+    cal = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0))
+    (f,) = [f for f in cal.findings if f["channel"] == "pst_nb"]
+    assert f["effect"] == "flap_dependence" and f["flaps_deg"] == 14.0
+    assert f["p_value"] < 0.01 and abs(f["value"]) > 10.0
+    assert "flap" in f["explanation"]

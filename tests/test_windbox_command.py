@@ -274,3 +274,20 @@ def test_plots_draw_every_box(held_run, camp):
         plot_delay_profile(res.maneuvers[0], fig=Figure())
     arrays = timehistory_arrays(res)
     assert "measured_vtas" not in arrays and "wbx_01/innov_e" in arrays
+
+
+def test_innovation_findings_name_what_the_filter_left_out():
+    from flowangles.windbox_io import innovation_findings
+
+    white = {"name": "wb", "time_delays": {}, "innovations": {
+        "whiteness": {"white": True, "fraction_outside": 0.01, "bound": 0.03},
+        "nis": {"consistent": True, "mean": 6.0, "upper": 6.1}}}
+    assert innovation_findings([white]) == []
+    coloured = {**white, "innovations": {
+        "whiteness": {"white": False, "fraction_outside": 0.2, "bound": 0.03},
+        "nis": {"consistent": False, "mean": 7.5, "upper": 6.1}}}
+    found = innovation_findings([coloured])
+    assert [f["effect"] for f in found] == ["time_delay", "turbulence"]
+    assert "--delays profile" in found[0]["explanation"]
+    with_delays = {**coloured, "time_delays": {"tau_alpha": 0.13}}
+    assert innovation_findings([with_delays])[0]["effect"] == "turbulence"
