@@ -57,8 +57,11 @@ class DelayOperator:
         s = t - float(tau)
         inside = (s > t[lo]) & (s < t[hi])
         s = np.clip(s, t[lo], t[hi])
-        # interval i with t[i] <= s < t[i+1], kept inside the segment
-        i = np.searchsorted(t, s, side="right") - 1
+        # interval i with t[i] <= s < t[i+1], looked up within each segment: the clocks of
+        # concatenated maneuvers may restart, overlap or run backwards between segments
+        i = np.empty(n, dtype=int)
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            i[a:b] = a + np.searchsorted(t[a:b], s[a:b], side="right") - 1
         i = np.clip(i, lo, hi - 1)
         h = t[i + 1] - t[i]
         u = (s - t[i]) / h

@@ -36,7 +36,9 @@ def input_midpoints(x: np.ndarray, first: np.ndarray, last: np.ndarray) -> np.nd
     xm2, xm1, xp1 = (np.roll(x, s, axis=-2) for s in (2, 1, -1))
     cubic = (9.0 * (xm1 + x) - xm2 - xp1) / 16.0
     linear = 0.5 * (xm1 + x)
-    edge = first | np.roll(first, -1) | last  # k-1 or k-2 outside, or k+1 outside
+    # k is a segment's first sample (no step), k-2 lies before it (k-1 is first), or k+1
+    # lies after it (k is last); at a segment's second sample, k-2 would be another segment's
+    edge = first | np.roll(first, 1) | last
     return np.where(edge[:, None], linear, cubic)
 
 
