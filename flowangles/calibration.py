@@ -28,11 +28,13 @@ from flowangles.fpr_layout import (
     INPUTS,
     NEEDS,
     OUTPUT_BIASES,
+    STATE_PARAMETERS,
     band_name,
     band_of,
 )
 from flowangles.fpr_model import FprModel
 from flowangles.input_noise import input_noise_levels, input_noise_middle
+from flowangles.kinematic_equations import Conventions
 from flowangles.output_error import OutputErrorResult, estimate_output_error
 from flowangles.result_json import estimates_document
 from flowangles.synthetic_fpr import synthetic_campaign
@@ -116,6 +118,13 @@ class CalibrationConfig:
         Gauss-Newton iterations at most.
     min_duration_s : float
         Shortest maneuver accepted [s].
+    conventions : Conventions
+        Gravity [m/s^2] and the sideslip definition of the reconstruction (defaults 9.80665
+        and ``asin``; FVSysID's ATTAS cases: 9.80 and ``atan2``).
+    hold_initial : mapping of str to mapping of str to float or None
+        Initial conditions to hold instead of estimating, per maneuver name: ``u0`` ...
+        ``h0`` [m/s, rad, m] at a value, or None for the first recorded sample (``phi``,
+        ``theta``, ``psi``, ``h``; the start guess for the velocities).
     """
 
     probe_position_m: tuple
@@ -139,6 +148,8 @@ class CalibrationConfig:
     imu_noise: Mapping | None = None
     max_iter: int = 50
     min_duration_s: float = 5.0
+    conventions: Conventions = field(default_factory=Conventions)
+    hold_initial: Mapping = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -299,7 +310,7 @@ def calibrate(maneuvers, config: CalibrationConfig,
             start[p] = start[b[0]]
     model = FprModel(checked, outputs, shared, start, probe, imu, gps, config.still_air,
                      config.delay_method, config.delay_margin_s, config.pdyn_smoothing_s,
-                     mach_bands=bands, local_biases=per_man)
+                     mach_bands=bands, local_biases=per_man, conventions=config.conventions)
     free = model.free_default.copy()
     lo, hi = np.full(len(model.names), -np.inf), np.full(len(model.names), np.inf)
     for i, p in enumerate(shared):
@@ -307,6 +318,9 @@ def calibrate(maneuvers, config: CalibrationConfig,
         for prefix, (a, b) in _DEFAULT_BOUNDS.items():
             if p.startswith(prefix):
                 lo[i], hi[i] = a, b
+        if p.startswith("tau_"):   # a delay reaches no further than the unfitted margin
+            m = config.delay_margin_s
+            lo[i], hi[i] = max(lo[i], -m), min(hi[i], m)
         key = p if p in config.bounds else (band_of(p) or (None,))[0]
         if key in config.bounds:
             lo[i], hi[i] = (float(x) for x in config.bounds[key])
@@ -315,6 +329,7 @@ def calibrate(maneuvers, config: CalibrationConfig,
             raise ValueError(f"bounds of {p!r} ({lo[i]:g}, {hi[i]:g}) s reach beyond "
                              f"delay_margin_s={config.delay_margin_s:g} s")
     theta0 = np.clip(model.theta0, lo, hi)
+    _hold_initial(model, dict(checked), config.hold_initial, theta0, free)
     imu_noise, noise_model = None, None
     if config.colored and config.input_noise:
         imu_noise = {**input_noise_levels(model), **_check_noise(config.imu_noise)}
@@ -335,6 +350,31 @@ def calibrate(maneuvers, config: CalibrationConfig,
         per_maneuver=tuple(per_man),
         mach_bands=None if config.mach_bands is None else tuple(config.mach_bands),
         imu_noise=imu_noise)
+
+
+def _hold_initial(model: FprModel, maneuvers: Mapping, hold: Mapping, theta0: np.ndarray,
+                  free: np.ndarray) -> None:
+    """Hold initial conditions of maneuvers (``u0`` ... ``h0``) at given values, or at the
+    first recorded sample (None) for the attitude and height (the start guess for u0, v0,
+    w0); `theta0` and `free` are changed in place."""
+    for name, states in dict(hold).items():
+        if name not in model.maneuver_names:
+            raise ValueError(f"hold_initial: no maneuver {name!r} (maneuvers: "
+                             f"{', '.join(model.maneuver_names)})")
+        for state, value in dict(states).items():
+            if state not in STATE_PARAMETERS:
+                raise ValueError(f"hold_initial[{name!r}]: unknown initial condition "
+                                 f"{state!r} (known: {', '.join(STATE_PARAMETERS)})")
+            i = model.names.index(f"{state}[{name}]")
+            if value is None and state[:-1] in maneuvers[name] and state not in ("u0", "v0",
+                                                                                  "w0"):
+                value = float(np.asarray(maneuvers[name][state[:-1]], float)[0])
+            if value is not None:
+                if not np.isfinite(value):
+                    raise ValueError(f"hold_initial[{name!r}][{state!r}] must be finite, got "
+                                     f"{value!r}")
+                theta0[i] = float(value)
+            free[i] = False
 
 
 def _check_noise(noise) -> dict:

@@ -166,7 +166,11 @@ def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] 
         still_air=still_air, mach_bands=None if mach_bands is None else tuple(mach_bands),
         biases_per_maneuver=biases_per_maneuver, colored=colored,
         pst_nb_position_error=None if position_error is None else tuple(position_error),
-        max_iter=max_iter)
+        max_iter=max_iter, conventions=campaign.conventions,
+        hold_initial={m.name: m.hold_initial for m in campaign.maneuvers
+                      if m.hold_initial and m.name in maneuvers},
+        **({} if campaign.delay_margin_s is None else
+           {"delay_margin_s": campaign.delay_margin_s}))
 
 
 def fit_without_delays(maneuvers: Mapping, kinds_of: Mapping, config: CalibrationConfig,

@@ -19,6 +19,9 @@ maneuver.
     pda = { column = "PDA_ALPHA", unit = "hPa" }
     [model]                               # optional
     estimate = ["K_alpha", "K_beta", "bias_pda", "bias_pdb"]
+    gravity_m_s2 = 9.80                   # optional, default 9.80665
+    sideslip = "atan2"                    # optional: "asin" (default) or "atan2"
+    delay_margin_s = 0.1                  # optional, default 0.5: delays bounded by it
     [[maneuver]]
     file = "dyn_01.csv"                   # relative to the folder
     kind = "dynamic"                      # dynamic | sideslip | accel | windbox | flyby
@@ -26,6 +29,8 @@ maneuver.
     channels = { theta = { column = "THETA2", unit = "deg" } }   # optional, this file only
     t_start = 12.0                        # optional window on the flight-data clock [s]
     t_end = 60.0
+    hold_initial = {u0 = 129.4, phi0 = "first"}   # optional: initial conditions held, not
+                                          # estimated, at a value or the first sample
 
 Parameter names of ``[model] estimate`` are those of :data:`PARAMETER_NAMES` and of
 :data:`OPTIONAL_PARAMETER_UNITS` (the input scale factors ``scale_ax`` ... ``scale_r``), plus
@@ -47,6 +52,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from flowangles.kinematic_equations import (
+    DEFAULT_CONVENTIONS,
+    SIDESLIP_DEFINITIONS,
+    Conventions,
+)
 from flyby.atomic import atomic_write_text
 from flyby.channelmap import CANONICAL_CHANNELS, ChannelMap
 from flyby.flightdata import MAX_GAP_FACTOR, FlightData, read_flight_data
@@ -174,7 +184,8 @@ class Atmosphere:
 @dataclass(frozen=True)
 class Maneuver:
     """One maneuver: its flight-data `file` (absolute), `kind`, unique `name`, a channel
-    map for this file only (merged over the campaign's) and an optional time window [s]."""
+    map for this file only (merged over the campaign's), an optional time window [s] and
+    the initial conditions to hold (state name to value, None for the first sample)."""
 
     file: Path
     kind: str
@@ -182,6 +193,7 @@ class Maneuver:
     channels: ChannelMap | None = None
     t_start: float | None = None
     t_end: float | None = None
+    hold_initial: dict | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -203,6 +215,12 @@ class Campaign:
     maneuvers : tuple of Maneuver
     estimate : tuple of str or None
         ``[model] estimate``, or None for the default model of ``flowangles calibrate``.
+    conventions : Conventions
+        ``[model] gravity_m_s2`` and ``sideslip`` (``asin`` or ``atan2``) of the
+        reconstruction; the defaults are standard gravity and ``asin``.
+    delay_margin_s : float or None
+        ``[model] delay_margin_s``: delayed channels are not fitted this close to a
+        maneuver's ends [s], and the delays are bounded by it (None: the estimator's 0.5 s).
     """
 
     name: str
@@ -214,6 +232,8 @@ class Campaign:
     channels: ChannelMap
     maneuvers: tuple[Maneuver, ...]
     estimate: tuple[str, ...] | None = None
+    conventions: Conventions = DEFAULT_CONVENTIONS
+    delay_margin_s: float | None = None
 
     def maneuver(self, name: str) -> Maneuver:
         """The maneuver called `name`."""
@@ -257,7 +277,8 @@ def _resolve(path_or_dir: str | os.PathLike) -> Path:
 
 def _maneuver(m: dict[str, Any], i: int, folder: Path, path: Path) -> Maneuver:
     label = f"[[maneuver]] {i}" + (f" ({m['file']!r})" if isinstance(m.get("file"), str) else "")
-    check_keys(m, ("file", "kind", "name", "channels", "t_start", "t_end"), label, path)
+    check_keys(m, ("file", "kind", "name", "channels", "t_start", "t_end", "hold_initial"),
+               label, path)
     file = get_str(m, "file", label, path)
     kind = get_str(m, "kind", label, path, choices=MANEUVER_KINDS)
     name = get_str(m, "name", label, path, Path(file).stem)
@@ -269,8 +290,26 @@ def _maneuver(m: dict[str, Any], i: int, folder: Path, path: Path) -> Maneuver:
     t1 = get_float(m, "t_end", label, path, None)
     if t0 is not None and t1 is not None and not t0 < t1:
         raise ValueError(f"{path}: {label}: t_start must be before t_end, got {t0} and {t1}")
+    hold = _hold_initial(get_table(m, "hold_initial", label, path, {}), label, path)
     return Maneuver((folder / file).resolve() if not Path(file).is_absolute() else Path(file),
-                    kind, name, cmap, t0, t1)
+                    kind, name, cmap, t0, t1, hold)
+
+
+_INITIAL = ("u0", "v0", "w0", "phi0", "theta0", "psi0", "h0")
+
+
+def _hold_initial(table: Mapping[str, Any], label: str, path: Path) -> dict | None:
+    """``hold_initial = {u0 = 129.4, phi0 = "first"}``: values [m/s, rad, m], or "first"."""
+    where = f"{label} hold_initial"
+    check_keys(table, _INITIAL, where, path)
+    out: dict[str, float | None] = {}
+    for key, value in table.items():
+        if value == "first":
+            out[key] = None
+        else:
+            out[key] = get_float(table, key, where, path,
+                                 expected='a number (SI units, rad) or "first"')
+    return out or None
 
 
 def _parse(doc: Mapping[str, Any], path: Path, check_files: bool) -> Campaign:
@@ -302,10 +341,19 @@ def _parse(doc: Mapping[str, Any], path: Path, check_files: bool) -> Campaign:
                       expected="a temperature in degC in [-60, 60]"))
     channels = ChannelMap.from_dict(get_table(doc, "channels", "", path, {}),
                                     source=f"{path}: [channels]")
-    estimate = None
+    estimate, delay_margin = None, None
+    conventions = DEFAULT_CONVENTIONS
     if "model" in doc:
         model = get_table(doc, "model", "", path)
-        check_keys(model, ("estimate",), "[model]", path)
+        check_keys(model, ("estimate", "gravity_m_s2", "sideslip", "delay_margin_s"),
+                   "[model]", path)
+        delay_margin = get_float(model, "delay_margin_s", "[model]", path, None, lo=0.02,
+                                 hi=5.0, expected="a time in s in [0.02, 5]")
+        conventions = Conventions(
+            get_float(model, "gravity_m_s2", "[model]", path, DEFAULT_CONVENTIONS.gravity_m_s2,
+                      lo=9.7, hi=9.9, expected="a gravity in m/s^2 in [9.7, 9.9]"),
+            get_str(model, "sideslip", "[model]", path, DEFAULT_CONVENTIONS.sideslip,
+                    choices=SIDESLIP_DEFINITIONS))
         if "estimate" in model:
             est = get_list(model, "estimate", "[model]", path, of=str, nonempty=True)
             for p in est:
@@ -331,7 +379,7 @@ def _parse(doc: Mapping[str, Any], path: Path, check_files: bool) -> Campaign:
         if missing:
             raise MissingFileError(f"{path}: maneuver file(s) not found: {', '.join(missing)}")
     return Campaign(name, folder, path, aircraft, probe, atmosphere, channels, maneuvers,
-                    estimate)
+                    estimate, conventions, delay_margin)
 
 
 def read_campaign(dir_or_toml: str | os.PathLike, check_files: bool = True) -> Campaign:
@@ -368,7 +416,10 @@ def campaign_to_dict(campaign: Campaign, folder: str | os.PathLike | None = None
 
     man = [{"file": rel(m.file), "kind": m.kind, "name": m.name,
             "channels": m.channels.to_dict() if m.channels else None,
-            "t_start": m.t_start, "t_end": m.t_end} for m in campaign.maneuvers]
+            "t_start": m.t_start, "t_end": m.t_end,
+            "hold_initial": None if m.hold_initial is None else {
+                k: "first" if v is None else v for k, v in m.hold_initial.items()}}
+           for m in campaign.maneuvers]
     a = campaign.aircraft
     atm = campaign.atmosphere
     return {"campaign": {"name": campaign.name},
@@ -379,8 +430,23 @@ def campaign_to_dict(campaign: Campaign, folder: str | os.PathLike | None = None
             "atmosphere": None if atm is None else {"qnh_hpa": atm.qnh_hpa,
                                                     "t0_degc": atm.t0_degc},
             "channels": campaign.channels.to_dict() or None,
-            "model": None if campaign.estimate is None else {"estimate": list(campaign.estimate)},
+            "model": _model_table(campaign),
             "maneuver": man}
+
+
+def _model_table(campaign: Campaign) -> dict | None:
+    """The ``[model]`` table of `campaign` (None when everything is default)."""
+    model: dict[str, Any] = {}
+    if campaign.estimate is not None:
+        model["estimate"] = list(campaign.estimate)
+    conv = campaign.conventions
+    if conv.gravity_m_s2 != DEFAULT_CONVENTIONS.gravity_m_s2:
+        model["gravity_m_s2"] = conv.gravity_m_s2
+    if conv.sideslip != DEFAULT_CONVENTIONS.sideslip:
+        model["sideslip"] = conv.sideslip
+    if campaign.delay_margin_s is not None:
+        model["delay_margin_s"] = campaign.delay_margin_s
+    return model or None
 
 
 def write_campaign(path: str | os.PathLike, campaign: Campaign | Mapping[str, Any]) -> Path:

@@ -49,7 +49,7 @@ noise integrated by the reconstruction); the score statistic likewise is the sma
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import chi2
@@ -75,6 +75,7 @@ from flowangles.diagnosis_steps import (
 from flowangles.effect_models import EffectData, prepare_data, start_spec
 from flowangles.effects import CATALOG, candidates, separating_maneuver
 from flowangles.imu_noise import input_noise_outputs, predicted_rms, white_variance
+from flowangles.kinematic_equations import Conventions
 from flowangles.residual_analysis import EXCESS_THRESHOLD, localise
 
 __all__ = ["ROUGH_AIR_WALD", "DiagnosisConfig", "DiagnosisResult", "diagnose"]
@@ -126,6 +127,8 @@ class DiagnosisConfig:
         (:mod:`flowangles.imu_noise`); 0: residual colour only.
     seed : int
         Seed of those draws.
+    conventions : Conventions
+        Gravity and the sideslip definition of the reconstruction.
     """
 
     probe_position_m: tuple
@@ -147,6 +150,7 @@ class DiagnosisConfig:
     max_iter: int = 30
     noise_draws: int = 48
     seed: int = 0
+    conventions: Conventions = field(default_factory=Conventions)
 
     def __post_init__(self) -> None:
         if not 0.0 < self.alpha < 0.5:
@@ -192,7 +196,8 @@ def diagnose(maneuvers: Mapping, config: DiagnosisConfig,
 def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
     data = prepare_data(maneuvers, config.probe_position_m, config.imu_position_m,
                         config.gps_antenna_m, config.k_alpha_per_deg, config.k_beta_per_deg,
-                        config.margin_s, pst_nb_position_error=config.pst_nb_position_error)
+                        config.margin_s, pst_nb_position_error=config.pst_nb_position_error,
+                        conventions=config.conventions)
     n_samples = int(np.isfinite(data.z).sum())
     first = fit_spec(data, start_spec(data, config.start_estimate), None, config.max_iter)
     if not first.result.success:

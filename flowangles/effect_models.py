@@ -54,6 +54,7 @@ from flowangles.effect_terms import EXTRA_CHANNELS, EXTRA_PREFIXES, Jac, apply_t
 from flowangles.effects import Candidate
 from flowangles.fpr_layout import INPUTS, is_model_parameter
 from flowangles.fpr_model import FprModel
+from flowangles.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
 
 __all__ = ["INPUT_SCALES", "EffectData", "EffectModel", "ModelSpec", "lag_filter",
            "parameter_bounds", "prepare_data", "start_spec"]
@@ -100,6 +101,8 @@ class EffectData:
     segments : tuple of (int, int)
     mach : ndarray (N,)
         Mach number (NaN where unknown).
+    conventions : Conventions
+        Gravity and the sideslip definition of the reconstruction.
     """
 
     maneuvers: tuple
@@ -113,6 +116,7 @@ class EffectData:
     t: np.ndarray
     segments: tuple
     mach: np.ndarray
+    conventions: Conventions = DEFAULT_CONVENTIONS
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -129,7 +133,8 @@ def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
                  gps_antenna_m=None, k_alpha_per_deg: float = 0.079,
                  k_beta_per_deg: float = 0.079, margin_s: float = 0.5,
                  outputs: Sequence[str] | None = None,
-                 pst_nb_position_error: Sequence[float] | None = None) -> EffectData:
+                 pst_nb_position_error: Sequence[float] | None = None,
+                 conventions: Conventions = DEFAULT_CONVENTIONS) -> EffectData:
     """Check the maneuvers and build the common sample set of the diagnosis.
 
     Parameters
@@ -148,6 +153,8 @@ def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
     pst_nb_position_error : 3 floats, optional
         Known noseboom position error ``c0, c1, c2`` (``dp = c0 + c1 V + c2 V^2``, Pa):
         ``pdyn`` is corrected before Eq. 4.
+    conventions : Conventions
+        Gravity and the sideslip definition of the reconstruction.
     """
     if not isinstance(maneuvers, Mapping) or not maneuvers:
         raise ValueError(f"maneuvers must be a non-empty mapping of name to channels, got "
@@ -185,7 +192,8 @@ def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
     mach = np.concatenate([mach_of(nm, m, required=False) for nm, m in checked])
     return EffectData(tuple(checked), outs, vane, probe, imu, gps,
                       {"K_alpha": float(k_alpha_per_deg), "K_beta": float(k_beta_per_deg)},
-                      z, np.concatenate([m["t"] for _, m in checked]), tuple(segs), mach)
+                      z, np.concatenate([m["t"] for _, m in checked]), tuple(segs), mach,
+                      conventions)
 
 
 @dataclass(frozen=True)
@@ -304,7 +312,8 @@ class EffectModel:
                 self._cache.clear()
             self._cache[key] = FprModel(mans, d.outputs, self.spec.shared, self._shared_start,
                                         d.probe_position_m, d.imu_position_m, d.gps_antenna_m,
-                                        still_air=not self.spec.wind)
+                                        still_air=not self.spec.wind,
+                                        conventions=d.conventions)
         return self._cache[key]
 
     def split(self, theta: np.ndarray) -> tuple[np.ndarray, dict]:

@@ -43,6 +43,7 @@ from flowangles.fpr_layout import (
     default_start,
     initial_guess,
 )
+from flowangles.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
 from flowangles.kinematics import (
     cg_specific_force,
     euler_rate_matrix,
@@ -106,6 +107,8 @@ class FprModel:
     local_biases : sequence of str
         Output biases (``bias_pda``, ``bias_pdb``, ``bias_alpha``, ``bias_beta``) estimated
         per maneuver, as local parameters, instead of shared.
+    conventions : Conventions
+        Gravity and the sideslip definition of the reconstruction.
     """
 
     def __init__(self, maneuvers, outputs: Sequence[str], shared: Sequence[str],
@@ -113,7 +116,11 @@ class FprModel:
                  gps_antenna_m=None, still_air: bool = False, delay_method: str = "cubic",
                  delay_margin_s: float = 0.5, pdyn_smoothing_s: float = 1.0,
                  mach_bands: Sequence[np.ndarray] | None = None,
-                 local_biases: Sequence[str] = ()):
+                 local_biases: Sequence[str] = (), conventions: Conventions = DEFAULT_CONVENTIONS):
+        if not isinstance(conventions, Conventions):
+            raise ValueError(f"conventions must be a Conventions, got "
+                             f"{type(conventions).__name__}")
+        self.conventions = conventions
         self.outputs = tuple(outputs)
         self.shared = tuple(shared)
         self._col = {n: i for i, n in enumerate(self.shared)}
@@ -267,7 +274,8 @@ class FprModel:
         loc = [theta[self.offsets[s] : self.offsets[s + 1]] for s in range(len(self.segments))]
         # a = (a_measured - bias) / (1 + scale): the bias enters as bias / (1 + scale)
         path = flight_path(ints, np.array([x[0:3] for x in loc]), np.array([x[3:6] for x in loc]),
-                           np.array([x[6] for x in loc]), bias_a=b_a / (1.0 + s_a))
+                           np.array([x[6] for x in loc]), bias_a=b_a / (1.0 + s_a),
+                           g=self.conventions.gravity_m_s2)
         return path, omega, loc
 
     def reconstructed(self, theta: np.ndarray) -> dict[str, np.ndarray]:
@@ -277,7 +285,8 @@ class FprModel:
         ``theta``, ``psi`` [rad], ``h`` [m].
         """
         path, omega, _ = self._states(np.asarray(theta, dtype=float))
-        alpha, beta, _, _ = flow_angles(path.velocity + np.cross(omega, self.r_nb))
+        alpha, beta, _, _ = flow_angles(path.velocity + np.cross(omega, self.r_nb),
+                                         self.conventions.sideslip)
         return {"alpha": alpha, "beta": beta, "vtas": np.linalg.norm(path.velocity, axis=1),
                 "phi": path.euler[:, 0], "theta": path.euler[:, 1], "psi": path.euler[:, 2],
                 "h": path.height}
@@ -386,7 +395,8 @@ class FprModel:
                 dh = np.concatenate([dh[:, :7], dh[:, 7:] * k, -(rh + b_a * dh[:, 7:]) * k**2],
                                     axis=1)
         if need & {"alpha", "beta"}:
-            alpha, beta, _, jf = flow_angles(path.velocity + np.cross(omega, self.r_nb))
+            alpha, beta, _, jf = flow_angles(path.velocity + np.cross(omega, self.r_nb),
+                                             self.conventions.sideslip)
             base["alpha"], base["beta"] = alpha, beta
             if jacobian:
                 dflow = np.matmul(jf[:, :2], dv)

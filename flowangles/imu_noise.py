@@ -77,7 +77,8 @@ def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws
 
     def model(mans):
         return FprModel(mans, data.outputs, spec.shared, start, data.probe_position_m,
-                        data.imu_position_m, data.gps_antenna_m, still_air=not spec.wind)
+                        data.imu_position_m, data.gps_antenna_m, still_air=not spec.wind,
+                        conventions=data.conventions)
 
     y0 = model(list(data.maneuvers)).evaluate(theta_base, False)[0]
     out = np.empty((int(n_draws),) + y0.shape)

@@ -18,13 +18,51 @@ derivatives of sampled signals.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.signal import savgol_filter
 
 from flyby.atmosphere import G0
 
-__all__ = ["cg_specific_force", "flow_angles", "input_midpoints", "integrate_rk4",
-           "kinematic_rhs", "smoothed_derivative"]
+__all__ = ["DEFAULT_CONVENTIONS", "SIDESLIP_DEFINITIONS", "Conventions", "cg_specific_force",
+           "flow_angles", "input_midpoints", "integrate_rk4", "kinematic_rhs",
+           "smoothed_derivative"]
+
+SIDESLIP_DEFINITIONS = ("asin", "atan2")
+"""``asin``: ``beta = asin(v / V)`` (the aerodynamic sideslip, our default); ``atan2``:
+``beta = atan2(v, u)`` (the flank angle a sideslip vane in the x-y plane reads, FVSysID's
+definition)."""
+
+
+@dataclass(frozen=True)
+class Conventions:
+    """Constants and definitions of the flight-path reconstruction that software differs in.
+
+    Attributes
+    ----------
+    gravity_m_s2 : float
+        Gravity of the kinematic equations [m/s^2] (default the standard 9.80665; FVSysID's
+        ATTAS test cases take 9.80, which moves bias_az by 0.0067 m/s^2).
+    sideslip : {"asin", "atan2"}
+        Definition of the sideslip angle of a body velocity (see :data:`SIDESLIP_DEFINITIONS`).
+    """
+
+    gravity_m_s2: float = G0
+    sideslip: str = "asin"
+
+    def __post_init__(self) -> None:
+        g = self.gravity_m_s2
+        if not isinstance(g, (int, float)) or not 9.7 <= g <= 9.9:
+            raise ValueError(f"gravity_m_s2 must be a gravity on earth in [9.7, 9.9] m/s^2, "
+                             f"got {g!r}")
+        if self.sideslip not in SIDESLIP_DEFINITIONS:
+            raise ValueError(f"sideslip must be one of {SIDESLIP_DEFINITIONS}, got "
+                             f"{self.sideslip!r}")
+
+
+DEFAULT_CONVENTIONS = Conventions()
+"""Standard gravity and ``beta = asin(v / V)``."""
 
 
 def input_midpoints(x: np.ndarray, first: np.ndarray, last: np.ndarray) -> np.ndarray:
@@ -77,18 +115,21 @@ def cg_specific_force(
     return a_imu - np.cross(omega_dot, r) - np.cross(omega, np.cross(omega, r))
 
 
-def flow_angles(v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def flow_angles(v: np.ndarray, sideslip: str = "asin"
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Angle of attack, sideslip and airspeed of body velocities, with their Jacobian.
 
     Parameters
     ----------
     v : ndarray, shape (..., 3)
         Velocity relative to the air, body axes [m/s].
+    sideslip : {"asin", "atan2"}
+        ``beta = asin(v / V)`` or ``atan2(v, u)`` (:data:`SIDESLIP_DEFINITIONS`).
 
     Returns
     -------
     alpha, beta, speed : ndarray, shape (...)
-        ``atan2(w, u)`` [rad], ``asin(v / V)`` [rad], ``V`` [m/s].
+        ``atan2(w, u)`` [rad], ``asin(v / V)`` or ``atan2(v, u)`` [rad], ``V`` [m/s].
     jac : ndarray, shape (..., 3, 3)
         Rows d(alpha, beta, V) / d(u, v, w).
     """
@@ -98,12 +139,20 @@ def flow_angles(v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     speed = np.sqrt(speed2)
     uw = np.sqrt(uw2)
     alpha = np.arctan2(w, u)
-    beta = np.arcsin(np.clip(vv / speed, -1.0, 1.0))
     z = np.zeros_like(u)
+    if sideslip == "atan2":
+        uv2 = u * u + vv * vv
+        beta = np.arctan2(vv, u)
+        d_beta = np.stack([-vv / uv2, u / uv2, z], -1)
+    elif sideslip == "asin":
+        beta = np.arcsin(np.clip(vv / speed, -1.0, 1.0))
+        d_beta = np.stack([-u * vv / (speed2 * uw), uw / speed2, -w * vv / (speed2 * uw)], -1)
+    else:
+        raise ValueError(f"sideslip must be one of {SIDESLIP_DEFINITIONS}, got {sideslip!r}")
     jac = np.stack(
         [
             np.stack([-w / uw2, z, u / uw2], -1),
-            np.stack([-u * vv / (speed2 * uw), uw / speed2, -w * vv / (speed2 * uw)], -1),
+            d_beta,
             np.stack([u / speed, vv / speed, w / speed], -1),
         ],
         axis=-2,

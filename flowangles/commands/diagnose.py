@@ -127,7 +127,9 @@ def run(args: argparse.Namespace) -> int:
         k_alpha_per_deg=campaign.probe.k_alpha_per_deg or 0.079,
         k_beta_per_deg=campaign.probe.k_beta_per_deg or 0.079, start_estimate=args.start,
         effects=args.effects, alpha=args.alpha, wald_threshold=args.wald,
-        max_findings=args.max_findings, pst_nb_position_error=pe)
+        max_findings=args.max_findings, pst_nb_position_error=pe,
+        conventions=campaign.conventions,
+        **({} if campaign.delay_margin_s is None else {"margin_s": campaign.delay_margin_s}))
     n = sum(len(m["t"]) for m in maneuvers.values())
     if not args.quiet:
         print(f"diagnosing {len(maneuvers)} maneuvers ({n} samples) from {campaign.path}",
