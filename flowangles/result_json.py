@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from flowangles.fit_plausibility import fit_problems
 from flowangles.fpr_layout import band_of, unit_of
 
 __all__ = ["estimates_document"]
@@ -105,9 +106,13 @@ def estimates_document(res) -> dict:
                            if n.endswith(sfx) and est.free[i]}})
     shared = [est.names.index(n) for n in res.estimated]
     corr = est.correlation[np.ix_(shared, shared)]
+    problems = fit_problems(res) if est.success else ()
     fit = {
-        "cost": float(est.cost), "iterations": est.iterations, "success": est.success,
-        "message": est.message, "samples": int(res.t.size),
+        "cost": float(est.cost), "iterations": est.iterations,
+        "success": est.success and not problems,
+        "message": est.message if not problems else "; ".join(p.message for p in problems),
+        "converged": est.success,
+        "problems": [p.to_dict() for p in problems], "samples": int(res.t.size),
         "residual_rms": {c: float(v) for c, v in zip(res.outputs, est.rms, strict=True)},
         "theil_u": {c: float(v) for c, v in zip(res.outputs, est.theil, strict=True)},
         "residual_variance": {c: float(v) for c, v in zip(res.outputs, est.R, strict=True)},

@@ -101,6 +101,7 @@ class SensorEffects:
     noise_gyro: float = 5.0e-4          # [rad/s]
     noise_attitude: float = 5.0e-4      # [rad]
     bias_attitude: Vec3 = (0.0, 0.0, 0.0)
+    tau_attitude: Vec3 = (0.0, 0.0, 0.0)            # delays of phi, theta, psi [s]
     # radio altimeter, GPS
     radalt_position: Vec3 = (2.0, 0.0, 1.4)
     noise_radalt: float = 0.3           # [m]
@@ -117,7 +118,9 @@ class SensorEffects:
     vane_bias_alpha: float = 0.0        # [rad]
     vane_bias_beta: float = 0.0
     noise_vane: float = 5.0e-4          # [rad]
-    tau_vane: float = 0.0               # [s]
+    tau_vane: float = 0.0               # [s], both vanes
+    tau_vane_alpha: float = 0.0         # [s], added to tau_vane for the alpha vane (< 0: leads)
+    tau_vane_beta: float = 0.0          # [s], added to tau_vane for the beta vane
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -133,11 +136,14 @@ class SensorEffects:
             arr = np.atleast_1d(np.asarray(v, dtype=float))
             if not np.all(np.isfinite(arr)):
                 raise ValueError(f"SensorEffects.{f.name} must be finite, got {v!r}")
-            if isinstance(f.default, tuple) and f.name.startswith(("probe", "dp_", "imu", "bias_",
-                                                                    "scale", "radalt", "gps_ant")):
+            if isinstance(f.default, tuple) and f.name.startswith(
+                    ("probe", "dp_", "imu", "bias_", "scale", "radalt", "gps_ant", "tau_att")):
                 if len(arr) != 3:
                     raise ValueError(f"SensorEffects.{f.name} needs 3 values, got {v!r}")
-            if f.name.startswith(("noise_", "tau_", "lag_", "lsb_")) and np.any(arr < 0):
+            # a recording clock may run early: these delays may be negative (the signal leads)
+            leads = f.name in ("tau_vane_alpha", "tau_vane_beta", "tau_attitude")
+            if (f.name.startswith(("noise_", "tau_", "lag_", "lsb_")) and not leads
+                    and np.any(arr < 0)):
                 raise ValueError(f"SensorEffects.{f.name} must be >= 0, got {v!r}")
         for k, m in (("alpha", self.k_alpha_mach), ("beta", self.k_beta_mach)):
             vals = getattr(self, f"k_{k}_per_deg")
@@ -271,7 +277,8 @@ def record(truth_at: Callable[[NDArray], TrueSample], t: NDArray, eff: SensorEff
     for i, ch in enumerate(("p", "q", "r")):
         out[ch] = (1 + eff.scale_gyro[i]) * om[:, i] + eff.bias_gyro[i] + noise(ch, eff.noise_gyro)
     for i, ch in enumerate(("phi", "theta", "psi")):
-        out[ch] = x[:, 6 + i] + eff.bias_attitude[i] + noise(ch, eff.noise_attitude)
+        xa = x if eff.tau_attitude[i] == 0 else at(eff.tau_attitude[i]).x
+        out[ch] = xa[:, 6 + i] + eff.bias_attitude[i] + noise(ch, eff.noise_attitude)
     # basic static system and air data computer; each source senses the free-stream static
     # pressure at its own height (hydrostatic offset from the c.g. through the attitude)
     qc_cg = impact_pressure_from_mach(s0.mach, s0.pressure)
@@ -314,12 +321,11 @@ def record(truth_at: Callable[[NDArray], TrueSample], t: NDArray, eff: SensorEff
         name = "pda" if ang == "alpha" else "pdb"
         out[name] = quant(pd + bias + noise(name, sig), eff.lsb_difference)
     if eff.vanes != "none":
-        sv = at(eff.tau_vane)
-        flow_v = flow0 if sv is s0 else probe_flow(sv, rp, eff)
-        out["alpha"] = (eff.vane_f_alpha * flow_v["alpha"] + eff.vane_bias_alpha
-                        + noise("vane_alpha", eff.noise_vane))
-        out["beta"] = (eff.vane_f_beta * flow_v["beta"] + eff.vane_bias_beta
-                       + noise("vane_beta", eff.noise_vane))
+        for ang, extra in (("alpha", eff.tau_vane_alpha), ("beta", eff.tau_vane_beta)):
+            sv = at(eff.tau_vane + extra)
+            flow_v = flow0 if sv is s0 else probe_flow(sv, rp, eff)
+            out[ang] = (getattr(eff, f"vane_f_{ang}") * flow_v[ang]
+                        + getattr(eff, f"vane_bias_{ang}") + noise(f"vane_{ang}", eff.noise_vane))
         if eff.vanes == "replace":
             del out["pda"], out["pdb"]
     if radalt:

@@ -9,8 +9,10 @@ change it. Writes into --out: estimates.json (the contract's layout, plus proven
 fit_timehistories.npz (measured and model outputs, read by the report) and the figures
 fit_<maneuver>.png, overview.png, sideslips.png, k_vs_mach.png.
 
-Exit status 0 when the estimation converged, 1 when it did not (the results are written all
-the same, with "success": false), 2 for bad input.
+Exit status 0 when the estimation converged to a plausible result; 1 when it did not converge,
+or converged with a parameter at a bound, a channel the model does not explain (Theil's U above
+0.5) or residuals far above their noise floor (the results are written all the same, with
+"success": false and the problems named); 2 for bad input.
 
 Examples::
 
@@ -133,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
         write_calibration,
     )
     from flowangles.campaign import read_campaign
+    from flowangles.fit_plausibility import fit_problems
 
     if args.max_iter < 1:
         raise ValueError(f"--max-iter must be >= 1, got {args.max_iter}")
@@ -190,5 +193,13 @@ def run(args: argparse.Namespace) -> int:
     if not result.success:
         print(f"flowangles calibrate: the estimation did not converge: {result.message}",
               file=sys.stderr)
+        return 1
+    problems = fit_problems(result)
+    if problems:
+        print(f"flowangles calibrate: converged, but the result is not plausible "
+              f"({len(problems)} problem{'s' if len(problems) > 1 else ''}; estimates.json says "
+              "\"success\": false):", file=sys.stderr)
+        for p in problems:
+            print(f"  {p.message}", file=sys.stderr)
         return 1
     return 0
