@@ -262,12 +262,9 @@ class Campaign:
         passes (recorders often run only during them); other kinds may not."""
         m = self.maneuver(maneuver) if isinstance(maneuver, str) else maneuver
         gaps = None if m.kind == "flyby" else MAX_GAP_FACTOR
-        fd = read_flight_data(m.file, self.channel_map(m), allow_nan=allow_nan,
-                              max_gap_factor=gaps)
-        if m.t_start is not None or m.t_end is not None:
-            fd = fd.select(fd.t[0] if m.t_start is None else m.t_start,
-                           fd.t[-1] if m.t_end is None else m.t_end)
-        return fd
+        window = None if m.t_start is None and m.t_end is None else (m.t_start, m.t_end)
+        return read_flight_data(m.file, self.channel_map(m), allow_nan=allow_nan,
+                                max_gap_factor=gaps, window=window)
 
 
 def _resolve(path_or_dir: str | os.PathLike) -> Path:

@@ -300,7 +300,8 @@ def validate_flight_data(fd: FlightData, max_gap_factor: float | None = MAX_GAP_
 
 def read_flight_data(path: str | os.PathLike, channel_map: ChannelMap | Mapping | None = None,
                      max_gap_factor: float | None = MAX_GAP_FACTOR,
-                     allow_nan: Iterable[str] = ()) -> FlightData:
+                     allow_nan: Iterable[str] = (),
+                     window: tuple[float | None, float | None] | None = None) -> FlightData:
     """Read and validate one flight-data file (CSV, headerless ASCII or .mat).
 
     Parameters
@@ -315,6 +316,10 @@ def read_flight_data(path: str | os.PathLike, channel_map: ChannelMap | Mapping 
     allow_nan : iterable of str
         Channels that may hold empty cells or NaN (a GPS recorded at a lower rate than the
         rest, with empty cells between fixes); see :func:`validate_flight_data`.
+    window : (float or None, float or None), optional
+        Keep only ``t0 <= t <= t1`` [s] (None: the file's first or last sample); only that
+        span is validated, so a gap, a NaN or a restarted clock elsewhere in the file does
+        not refuse the maneuver cut from it.
 
     Returns
     -------
@@ -340,6 +345,19 @@ def read_flight_data(path: str | os.PathLike, channel_map: ChannelMap | Mapping 
         n_indexed = len(columns)
     allow_nan = frozenset(allow_nan)
     fd = FlightData(**assemble(p, columns, n_indexed, lines, cmap, allow_nan))
+    if window is not None and "t" in fd.channels:
+        t = fd.t
+        t0 = np.nanmin(t) if window[0] is None else float(window[0])
+        t1 = np.nanmax(t) if window[1] is None else float(window[1])
+        inside = np.flatnonzero((t >= t0) & (t <= t1))
+        breaks = np.flatnonzero(np.diff(inside) > 1)
+        if breaks.size:
+            i = int(inside[breaks[0] + 1])
+            raise ValueError(f"{fd.label}: the window t = [{t0:g}, {t1:g}] s falls into the "
+                             f"file twice (its clock leaves the window and comes back at "
+                             f"{fd.at(i)}); cut the file, or choose a window the clock "
+                             f"crosses once")
+        fd = fd.select(t0, t1)
     return validate_flight_data(fd, max_gap_factor, allow_nan)
 
 

@@ -231,3 +231,28 @@ def test_flyby_log_may_have_gaps_between_passes(tmp_path):
     assert c.load("log").n == t.size
     with pytest.raises(ValueError, match="gap in t"):
         c.load("dyn")
+
+
+def test_window_validates_only_its_span(tmp_path):
+    """A gap, a NaN and a restarted clock outside [t_start, t_end] do not refuse the maneuver
+    (the real ATTAS files carry such defects elsewhere); inside the span they do."""
+    t = np.r_[np.arange(0, 10, 0.1), np.arange(12, 20, 0.1), np.arange(0, 0.5, 0.1)]
+    pda = np.ones(t.size)
+    pda[150] = np.nan
+    write_flight_csv(tmp_path / "long.csv", {"t": t, "pda": pda})
+    text = ('[aircraft]\nprobe_position_m = [8.6, 0.0, 0.5]\n[[maneuver]]\nfile = "long.csv"\n'
+            'kind = "dynamic"\nt_start = 1.0\nt_end = 9.0\n')
+    (tmp_path / "campaign.toml").write_text(text)
+    fd = read_campaign(tmp_path).load("long")
+    assert fd.t[0] == pytest.approx(1.0) and fd.t[-1] == pytest.approx(9.0)
+    (tmp_path / "campaign.toml").write_text(text.replace("t_end = 9.0", "t_end = 13.0"))
+    with pytest.raises(ValueError, match=r"long.csv: gap in t of 2.1 s"):
+        read_campaign(tmp_path).load("long")
+    (tmp_path / "campaign.toml").write_text(text.replace("t_start = 1.0", "t_start = 13.0")
+                                            .replace("t_end = 9.0", "t_end = 19.0"))
+    with pytest.raises(ValueError, match=r"channel 'pda' has 1 missing"):
+        read_campaign(tmp_path).load("long")
+    (tmp_path / "campaign.toml").write_text(text.replace("t_start = 1.0", "t_start = 0.2"))
+    with pytest.raises(ValueError, match=r"the window t = \[0.2, 9\] s falls into the file "
+                                         r"twice .* at line 184"):
+        read_campaign(tmp_path).load("long")
