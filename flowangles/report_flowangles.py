@@ -23,11 +23,41 @@ from flowangles.report_sections import (
     param_rows,
 )
 
-__all__ = ["diagnosis", "flow_angles", "k_points", "ratio_estimate", "wind_box"]
+__all__ = ["VANE_ANGLES", "diagnosis", "flow_angles", "k_points", "ratio_estimate",
+           "sensitivity_names", "vane_bias", "vane_scale", "wind_box"]
 
 UNITS = {"pda": "Pa", "pdb": "Pa", "pdyn": "Pa", "vtas": "m/s", "phi": "rad", "theta": "rad",
          "psi": "rad", "h": "m", "mach": "-", "alpha": "rad", "beta": "rad", "gps_vn": "m/s",
          "gps_ve": "m/s", "gps_vd": "m/s", "gps_n": "m", "gps_e": "m", "gps_d": "m"}
+
+
+VANE_ANGLES = {"alpha": "angle-of-attack vane", "beta": "sideslip vane"}
+"""The sensor behind each vane parameter (``f_<angle>``, ``bias_<angle>``)."""
+
+WINDBOX_OF = {"K_alpha": "C_A1", "K_beta": "C_B1"}
+"""The wind-box coefficient whose inverse is comparable to a sensitivity K (Eq. 12)."""
+
+
+def sensitivity_names(ctx: Context) -> tuple[str, str]:
+    """The two sensitivities of the campaign's flow-angle sensors: ``("K_alpha", "K_beta")``
+    of the five-hole probe, or the vanes' scale factors ``("f_alpha", "f_beta")``."""
+    return ("f_alpha", "f_beta") if ctx.vanes else ("K_alpha", "K_beta")
+
+
+def vane_scale(e: dict) -> str:
+    """``"1.0016 ± 0.0010 (+0.16 ± 0.10 % from unity)"`` of a scale factor estimate."""
+    s = e.get("std")
+    pct = 100 * (float(e["value"]) - 1)
+    sign = "+" if pct >= 0 else ""
+    return (f"{fmt_pm(e['value'], s)} ({sign}{fmt_pm(pct, None if s is None else 100 * s)} % "
+            "from unity)")
+
+
+def vane_bias(e: dict) -> str:
+    """``"0.0036 ± 0.0010 deg"`` of a flow-angle bias estimate [rad]."""
+    s = e.get("std")
+    return fmt_pm(math.degrees(float(e["value"])), None if s is None else math.degrees(s),
+                  "deg")
 
 
 def ratio_estimate(c: dict) -> tuple[float, float]:
@@ -84,22 +114,31 @@ def k_points(ctx: Context, which: str) -> list[dict]:
         e = (m.get("parameters") or {}).get(which)
         if e is not None:
             add("output error per maneuver", e, _mach_of(ctx, [m.get("name")]))
-    c = (wb.get("parameters") or {}).get("C_A1" if which == "K_alpha" else "C_B1")
+    c = (wb.get("parameters") or {}).get(WINDBOX_OF.get(which, ""))
     if c is not None and c["value"]:
         k, s = ratio_estimate(c)
-        add(f"wind box 1/{'C_A1' if which == 'K_alpha' else 'C_B1'}",
+        add(f"wind box 1/{WINDBOX_OF[which]}",
             {"value": k, "std": s if math.isfinite(s) else None},
             _mach_of(ctx, [m.name for m in ctx.inp.campaign.maneuvers_of("windbox")]))
     return pts
 
 
 def _k_figure(ctx: Context):
+    which = sensitivity_names(ctx)
+    unit = "-" if ctx.vanes else "1/deg"
+
     def draw(fig):
         axes = fig.subplots(1, 2)
-        return [rp.plot_k_vs_mach(k_points(ctx, w), ctx.manufacturer(w), w, ax=ax)
-                for w, ax in zip(("K_alpha", "K_beta"), axes, strict=True)]
-    return _fig("k_vs_mach", "Sensitivity factors against Mach with the manufacturer's value "
-                "(paper Fig. 12).", draw, (7.0, 3.6))
+        return [rp.plot_k_vs_mach(k_points(ctx, w), ctx.manufacturer(w), w, ax=ax, unit=unit)
+                for w, ax in zip(which, axes, strict=True)]
+    if ctx.vanes:
+        return _fig("k_vs_mach", "Scale factors of the vanes against the recorded Mach number.",
+                    draw, (7.0, 3.6))
+    if any(ctx.manufacturer(w) is not None for w in which):
+        return _fig("k_vs_mach", "Sensitivity factors against Mach with the manufacturer's "
+                    "value (paper Fig. 12).", draw, (7.0, 3.6))
+    return _fig("k_vs_mach", "Sensitivity factors against Mach (paper Fig. 12; campaign.toml "
+                "gives no [probe] values to compare with).", draw, (7.0, 3.6))
 
 
 def _segments(th, names, channels):
@@ -161,7 +200,8 @@ def _timehistory_figures(ctx: Context, est: dict) -> list:
                                   _segments(th, side, ch), ch))
         return figs
     names = [n for n in ctx.calibration_maneuvers() if ctx.flight(n) is not None]
-    chans = [c for c in ("pda", "pdb", "pdyn", "mach")
+    chans = [c for c in (("alpha", "beta", "vtas", "mach") if ctx.vanes else
+                         ("pda", "pdb", "pdyn", "mach"))
              if any(c in ctx.flight(n).channels for n in names)]
     if chans:
         figs.append(_overview("overview", "Recorded signals of the maneuvers analysed (no "
@@ -185,7 +225,7 @@ def _timehistory_figures(ctx: Context, est: dict) -> list:
 
 
 def flow_angles(ctx: Context) -> Section:
-    """Output error calibration of the five-hole probe (Eq. 4-10)."""
+    """Output error calibration of the five-hole probe (Eq. 4-10), or of the vanes."""
     title = "Flow angles (output error method)"
     est = ctx.res("estimates")
     if est is None:
@@ -210,6 +250,12 @@ def flow_angles(ctx: Context) -> Section:
             text.append(f"{w} = {fmt_pm(e['value'], e.get('std'), '/deg')}, "
                         f"{100 * (e['value'] / man - 1):+.1f} % against the manufacturer's "
                         f"{man:g} /deg.")
+    for ang in VANE_ANGLES:
+        f, b = params.get(f"f_{ang}"), params.get(f"bias_{ang}")
+        if f is not None or b is not None:
+            text.append(", ".join(([f"f_{ang} = {vane_scale(f)}"] if f is not None else [])
+                                  + ([f"bias_{ang} = {vane_bias(b)}"] if b is not None
+                                     else [])) + f" ({ang} vane).")
     for n, e in params.items():
         if n.startswith("tau_"):
             s = None if e.get("std") is None else 1000 * e["std"]
@@ -219,7 +265,9 @@ def flow_angles(ctx: Context) -> Section:
         text.append("High correlations: " + "; ".join(f"{c.get('a')}–{c.get('b')} "
                                                       f"{_g(c.get('rho'), '+.2f')}"
                                                       for c in corr[:8]) + ".")
-    tables = [Table("Calibration parameters (Eq. 5)", PARAM_COLUMNS, param_rows(params),
+    tables = [Table("Calibration parameters (vanes: alpha_m = f_alpha · alpha + bias_alpha, "
+                    "beta_m = f_beta · beta + bias_beta)" if ctx.vanes else
+                    "Calibration parameters (Eq. 5)", PARAM_COLUMNS, param_rows(params),
                     key="fa_parameters")]
     rms = fit.get("residual_rms") or {}
     if rms:
@@ -229,11 +277,16 @@ def flow_angles(ctx: Context) -> Section:
                             tuple((c, _g(v, ".4g"), UNITS.get(c, ""), _g(theil.get(c), ".3f"))
                                   for c, v in rms.items()), key="fa_fit"))
     figs = _timehistory_figures(ctx, est)
-    if any(k_points(ctx, w) for w in ("K_alpha", "K_beta")):
+    which = sensitivity_names(ctx)
+    what = ("The scale factors f_alpha and f_beta against Mach are" if ctx.vanes else
+            "K against Mach is")
+    if any(k_points(ctx, w) for w in which):
         figs.append(_k_figure(ctx))
+    elif _mach_of(ctx, names) is None:
+        text.append(f"{what} not drawn: the flight data of the maneuvers have no Mach number "
+                    "(mach, or ptot and pst).")
     else:
-        text.append("K against Mach is not drawn: the flight data of the maneuvers have no "
-                    "Mach number (mach, or ptot and pst).")
+        text.append(f"{what} not drawn: neither {which[0]} nor {which[1]} was estimated.")
     return Section("flow_angles", title, "complete", tuple(text), tuple(tables), tuple(figs))
 
 
@@ -270,6 +323,11 @@ def wind_box(ctx: Context) -> Section:
         if not boxes:
             return Section("windbox", title, "not applicable",
                            ("The campaign has no wind-box maneuver.",))
+        if not ctx.windbox_applicable():
+            return Section("windbox", title, "not applicable", (
+                "The wind-box analysis (Kalman filter, Eq. 11-12) calibrates the difference "
+                "pressures of a five-hole probe; the flow angles of this campaign come from "
+                f"vanes, so it does not apply to its {len(boxes)} wind-box maneuver(s).",))
         return Section("windbox", title, "not run", (
             f"windbox.json is missing: the {len(boxes)} wind-box maneuver(s) were not "
             "analysed.",), commands=(ctx.command("windbox"),))
@@ -325,7 +383,7 @@ def wind_box(ctx: Context) -> Section:
         figs.append(_overview("wb_reconstruction", "Wind box: measured (solid) and "
                               "reconstructed (dashed) (paper Fig. 15).",
                               _segments(th, th.maneuvers, ch), ch))
-    if ctx.res("estimates") is None and any(k_points(ctx, w) for w in ("K_alpha", "K_beta")):
+    if ctx.res("estimates") is None and any(k_points(ctx, w) for w in sensitivity_names(ctx)):
         figs.append(_k_figure(ctx))    # otherwise the flow-angle section draws it
     return Section("windbox", title, "complete", tuple(text), tuple(tables), tuple(figs))
 
@@ -366,7 +424,13 @@ def diagnosis(ctx: Context) -> Section:
             commands=(ctx.command("diagnosis"),))
     f = dg["findings"]
     j0, j1 = dg.get("initial_cost"), dg.get("final_cost")
-    text = [f"Cost of the starting model (Eq. 4): {_g(j0, '.6g')}; with the effects found: "
+    start = "Eq. 4"
+    names = dg.get("starting_model")
+    if isinstance(names, list) and names and all(isinstance(n, str) for n in names):
+        start = ("" if ctx.vanes else "Eq. 4: ") + ", ".join(names)
+    elif ctx.vanes:
+        start = "scale factors and biases of the vanes"
+    text = [f"Cost of the starting model ({start}): {_g(j0, '.6g')}; with the effects found: "
             f"{_g(j1, '.6g')}" + (f" (lower by {_g(j0 - j1, '.4g')})" if isinstance(j0, (int,
                                   float)) and isinstance(j1, (int, float)) else "") + "."]
     if not f:

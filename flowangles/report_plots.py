@@ -300,9 +300,10 @@ def plot_overview(segments: Sequence[tuple[str, np.ndarray, Mapping[str, tuple]]
 
 
 def plot_k_vs_mach(points: Sequence[Mapping], manufacturer: float | None, name: str,
-                   ax=None):
+                   ax=None, unit: str = "1/deg"):
     """Sensitivity K [1/deg] against Mach with 95 % bars and the manufacturer's value
-    (paper Fig. 12). `points` are dicts ``label, mach, mach_lo, mach_hi, value, std``."""
+    (paper Fig. 12). `points` are dicts ``label, mach, mach_lo, mach_hi, value, std``;
+    `unit` that of the values (``"-"`` for the scale factor of a vane)."""
     ax = _axes(ax)
     art = []
     styles = {}
@@ -315,9 +316,10 @@ def plot_k_vs_mach(points: Sequence[Mapping], manufacturer: float | None, name: 
                                capsize=3, label=lab))
     if manufacturer is not None:
         art.append(ax.axhline(manufacturer, color="k", ls="--", lw=1,
-                              label=f"manufacturer {manufacturer:g} /deg"))
+                              label=f"manufacturer {manufacturer:g}"
+                                    + (" /deg" if unit == "1/deg" else "")))
     ax.set_xlabel("Mach number [-]")
-    ax.set_ylabel(f"{name} [1/deg]")
+    ax.set_ylabel(f"{name} [{unit}]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     ax.set_title(f"{name} against Mach (bars: 95 %, Mach range)", fontsize=9)

@@ -22,11 +22,16 @@ import numpy as np
 from flowangles import report_plots as rp
 from flowangles.report import FigureSpec, ReportInputs, Section, Table
 
-__all__ = ["PARAM_COLUMNS", "Context", "ManeuverSummary", "estimate_tables", "fmt_pm",
-           "param_rows", "summarize", "test_program", "tower_flyby"]
+__all__ = ["PARAM_COLUMNS", "PROBE_PARAMS", "VANE_PARAMS", "Context", "ManeuverSummary",
+           "estimate_tables", "fmt_pm", "param_rows", "summarize", "test_program",
+           "tower_flyby"]
 
 FT = 0.3048
 CAL_KINDS = ("dynamic", "sideslip", "accel")
+PROBE_PARAMS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb")
+"""Calibration parameters of the five-hole probe (Eq. 4)."""
+VANE_PARAMS = ("f_alpha", "f_beta", "bias_alpha", "bias_beta")
+"""Calibration parameters of flow-angle vanes: ``alpha_m = f_alpha * alpha + bias_alpha``."""
 
 
 def fmt_pm(value, std=None, unit: str = "") -> str:
@@ -156,11 +161,42 @@ class Context:
         return names or [n for n, s in self.summaries.items() if s.kind in CAL_KINDS]
 
     def manufacturer(self, which: str) -> float | None:
+        """The manufacturer's K_alpha or K_beta [1/deg] of the ``[probe]`` table of
+        campaign.toml, else None (the start value that ``flowangles calibrate`` writes into
+        estimates.json without a ``[probe]`` table is no manufacturer's value)."""
+        if which not in ("K_alpha", "K_beta"):
+            return None
         pr = self.inp.campaign.probe
         v = pr.k_alpha_per_deg if which == "K_alpha" else pr.k_beta_per_deg
-        if v is None:
-            v = ((self.res("estimates") or {}).get("manufacturer") or {}).get(which)
         return None if v is None else float(v)
+
+    @property
+    def vanes(self) -> bool:
+        """Whether the flow angles come from vanes (``alpha``, ``beta``, calibrated by
+        ``f_alpha``, ``f_beta``, ``bias_alpha``, ``bias_beta``) rather than from the five-hole
+        probe's ``pda``, ``pdb``: by the parameters of estimates.json, else by the channels
+        of the calibration maneuvers (as ``flowangles calibrate`` chooses)."""
+        params = (self.res("estimates") or {}).get("parameters") or {}
+        if any(n in params or any(k.startswith(n + "_") for k in params) for n in PROBE_PARAMS):
+            return False
+        if any(n in params for n in VANE_PARAMS):
+            return True
+        fds = [self.flight(n) for n in self.calibration_maneuvers()]
+        fds = [fd for fd in fds if fd is not None]
+        if not fds:
+            return False
+        recorded = set.intersection(*(set(fd.channels) for fd in fds))
+        return not ({"pda", "pdb"} <= recorded) and {"alpha", "beta"} <= recorded
+
+    def windbox_applicable(self) -> bool:
+        """Whether the wind-box analysis (Eq. 11-12, on ``pda``, ``pdb``) applies: the
+        campaign has wind boxes and not all of those that could be read lack ``pda``/``pdb``
+        (flow angles from vanes)."""
+        fds = [self.flight(m.name) for m in self.inp.campaign.maneuvers_of("windbox")]
+        if not fds:
+            return False
+        read = [fd for fd in fds if fd is not None]
+        return not read or any(fd.has("pda", "pdb") for fd in read)
 
 
 def _fig(key: str, caption: str, draw, size=(7.0, 4.2)) -> FigureSpec:
@@ -234,10 +270,15 @@ def test_program(ctx: Context) -> Section:
     counts = ", ".join(f"{len(v)} {k}" for k, v in by_kind.items())
     bad = (f"; {len(ctx.inp.problems)} more could not be read" if ctx.inp.problems else "")
     text = [f"Campaign “{camp.name}”: {len(ctx.summaries)} maneuvers ({counts}), "
-            f"{sum(s.duration for s in ctx.summaries.values()):.0f} s of flight data{bad}.",
-            "Five-hole probe tip at " + ", ".join(f"{x:g}" for x in
-                                                  camp.aircraft.probe_position_m)
-            + " m from the c.g. (body axes x, y, z)."]
+            f"{sum(s.duration for s in ctx.summaries.values()):.0f} s of flight data{bad}."]
+    where = ", ".join(f"{x:g}" for x in camp.aircraft.probe_position_m)
+    if ctx.vanes:
+        text.append(f"Flow angles from vanes (channels alpha and beta, no difference "
+                    f"pressures), at {where} m from the c.g. (body axes x, y, z); calibrated as "
+                    "alpha_m = f_alpha · alpha + bias_alpha, beta_m = f_beta · beta + "
+                    "bias_beta.")
+    else:
+        text.append(f"Five-hole probe tip at {where} m from the c.g. (body axes x, y, z).")
     for w in ("K_alpha", "K_beta"):
         if ctx.manufacturer(w) is not None:
             text.append(f"Manufacturer's {w}: {ctx.manufacturer(w):g} /deg (campaign.toml).")

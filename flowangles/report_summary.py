@@ -14,7 +14,7 @@ import numpy as np
 
 from flowangles import report_plots as rp
 from flowangles.report import InputFile, Section, Table
-from flowangles.report_flowangles import ratio_estimate
+from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate, vane_bias, vane_scale
 from flowangles.report_sections import FT, Context, fmt_pm
 
 __all__ = ["PACKAGES", "conclusions", "reproducibility", "versions"]
@@ -26,6 +26,22 @@ PACKAGES = ("airdata-calibration", "numpy", "scipy", "matplotlib", "opencv-pytho
 DELAYED = {"alpha": "angle-of-attack (pda)", "beta": "sideslip (pdb)",
            "q": "dynamic pressure (pdyn)"}
 """What the delay ``tau_<name>`` of Eq. 5 acts on."""
+
+DELAYED_VANES = {"alpha": "angle-of-attack vane (alpha)", "beta": "sideslip vane (beta)"}
+"""What the delay ``tau_<name>`` acts on when the flow angles come from vanes."""
+
+RECORDED = {"phi": "roll angle (phi)", "theta": "pitch angle (theta)", "psi": "heading (psi)",
+            "vtas": "true airspeed (vtas)", "h": "altitude (h)", "pdyn": "dynamic pressure "
+            "(pdyn)", "mach": "Mach number (mach)"}
+"""The other recorded outputs a delay ``tau_<channel>`` may act on."""
+
+IMU_BIASES = (("accelerometer", ("ax", "ay", "az"), "m/s^2", 1.0),
+              ("gyro", ("p", "q", "r"), "deg/s", 180.0 / math.pi))
+"""Biases of the inertial sensors in the conclusions: group, axes, unit shown, factor from SI."""
+
+SKIP_OTHERS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "f_alpha", "f_beta", "bias_alpha",
+               "bias_beta") + tuple(f"bias_{a}" for _, axes, _, _ in IMU_BIASES for a in axes)
+"""Parameters concluded on by their own sentences (with the delays ``tau_*``)."""
 
 
 def _static_sentences(pe: dict) -> list[str]:
@@ -57,6 +73,55 @@ def _agreement(z: float) -> str:
     return f"differ significantly ({abs(z):.1f} std apart)"
 
 
+def _vane_sentences(p: dict) -> list[str]:
+    """Scale factor and bias of each vane estimated (``alpha_m = f_alpha * alpha +
+    bias_alpha``)."""
+    out = []
+    for ang, sensor in VANE_ANGLES.items():
+        f, b = p.get(f"f_{ang}"), p.get(f"bias_{ang}")
+        if f is not None:
+            out.append(f"The scale factor f_{ang} of the {sensor} is {vane_scale(f)}.")
+        if b is not None:
+            out.append(f"The {sensor} has a bias bias_{ang} of {vane_bias(b)}.")
+    return out
+
+
+def _imu_sentences(p: dict) -> list[str]:
+    """The biases of the accelerometers and gyros estimated, then any other calibration
+    parameter not concluded on by a sentence of its own (IMU scale factors, K by Mach ...)."""
+    out = []
+    for group, axes, unit, c in IMU_BIASES:
+        es = [(a, p[f"bias_{a}"]) for a in axes if f"bias_{a}" in p]
+        if es:
+            out.append(f"The {group} biases are " + ", ".join(
+                f"bias_{a} = " + fmt_pm(c * e["value"], None if e.get("std") is None
+                                        else c * e["std"], unit) for a, e in es) + ".")
+    rest = [(k, e) for k, e in p.items() if k not in SKIP_OTHERS and not k.startswith("tau_")]
+    if rest:
+        out.append("Also estimated: " + ", ".join(
+            f"{k} = {fmt_pm(e['value'], e.get('std'), str(e.get('unit') or ''))}"
+            for k, e in rest) + ".")
+    return out
+
+
+def _findings_against_estimates(findings: Sequence[dict], params: dict) -> list[str]:
+    """Which parameters of the diagnosis' findings (their ``parameters`` names) the output
+    error calibration already estimates, and which it lacks."""
+    names = [n for e in findings if isinstance(e.get("parameters"), dict)
+             for n in e["parameters"]]
+    names = list(dict.fromkeys(names))
+    have = [n for n in names if n in params]
+    lack = [n for n in names if n not in params]
+    out = []
+    if have:
+        out.append("Of the parameters of these findings, the output error calibration "
+                   f"(estimates.json) already estimates {', '.join(have)}.")
+    if lack:
+        out.append(f"It does not estimate {', '.join(lack)} (option --add of flowangles "
+                   "calibrate).")
+    return out
+
+
 def conclusions(ctx: Context, sections: Sequence[Section]) -> Section:
     """Sentences from the numbers; sections not run are named, never filled in."""
     text = []
@@ -85,16 +150,19 @@ def conclusions(ctx: Context, sections: Sequence[Section]) -> Section:
                       f"{man:g} /deg" if man else ""
                 zz = f" ({abs(e['value'] - man) / s:.1f} std)" if man and s else ""
                 text.append(f"The sensitivity {k} is {fmt_pm(e['value'], s, '/deg')}{pct}{zz}.")
+        text += _vane_sentences(p)
+        delayed = DELAYED_VANES if ctx.vanes else DELAYED
         for k, e in p.items():
             if k.startswith("tau_"):
                 ms, s = 1000 * e["value"], None if e.get("std") is None else 1000 * e["std"]
-                ch = DELAYED.get(k[4:], k[4:])
+                ch = delayed.get(k[4:], RECORDED.get(k[4:], k[4:]))
                 text.append(f"The recorded {ch} signal {'lags' if ms > 0 else 'leads'} by "
                             f"{fmt_pm(abs(ms), s, 'ms')}.")
         for k in ("bias_pda", "bias_pdb"):
             if k in p:
                 text.append(f"The {k[5:]} difference pressure has a bias of "
                             f"{fmt_pm(p[k]['value'], p[k].get('std'), 'Pa')}.")
+        text += _imu_sentences(p)
     if wb is not None and est is not None:
         for k, c in (("K_alpha", "C_A1"), ("K_beta", "C_B1")):
             if k in est["parameters"] and c in wb["parameters"]:
@@ -116,6 +184,8 @@ def conclusions(ctx: Context, sections: Sequence[Section]) -> Section:
                                                  else "")
                 + (f" ({fmt_pm(e.get('value'), e.get('std'), e.get('unit') or '')})"
                    if e.get("value") is not None else "") for e in f) + ".")
+            if est is not None:
+                text += _findings_against_estimates(f, est["parameters"])
     missing = [s.title for s in sections if s.status == "not run"]
     if missing:
         text.append("Not run, hence not concluded on: " + ", ".join(missing) + ".")
@@ -156,7 +226,8 @@ def reproducibility(ctx: Context, inputs: Sequence[InputFile], created: str) -> 
                     key="repro_files")
     rows = []
     for role in ("flybys", "position_error", "estimates", "windbox", "diagnosis"):
-        if role == "windbox" and not inp.campaign.maneuvers_of("windbox"):
+        if role == "windbox" and (not inp.campaign.maneuvers_of("windbox") or (
+                role not in inp.results and not ctx.windbox_applicable())):
             continue
         have = role in inp.results
         prov = _provenance(inp.results.get(role))
