@@ -28,7 +28,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from flowangles.block_normal import BlockJacobian
 from flowangles.delays import DelayOperator
@@ -57,6 +56,7 @@ from flowangles.kinematics import (
     specific_force_sensitivities,
 )
 from flowangles.probe import DEG
+from flowangles.savitzky_golay import savgol_filter
 
 __all__ = ["FprModel"]
 

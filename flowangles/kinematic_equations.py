@@ -21,8 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import savgol_filter
 
+from flowangles.savitzky_golay import savgol_filter
 from flyby.atmosphere import G0
 
 __all__ = ["DEFAULT_CONVENTIONS", "SIDESLIP_DEFINITIONS", "Conventions", "cg_specific_force",

@@ -35,8 +35,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import welch
-from scipy.stats import chi2
 
 __all__ = ["BANDS", "EXCESS_THRESHOLD", "LocalRow", "effective_sample_size", "ljung_box",
            "localise", "noise_floor", "theil_split"]
@@ -73,6 +71,8 @@ def ljung_box(r: np.ndarray, lags: int = _LB_LAGS) -> tuple[float, float]:
         raise ValueError(f"r needs more than {lags + 1} finite samples, got {n}")
     rho = _acf(r, lags)[1:]
     q = float(n * (n + 2) * np.sum(rho**2 / (n - np.arange(1, lags + 1))))
+    from scipy.stats import chi2  # here: scipy.stats costs 0.3 s to import
+
     return q, float(chi2.sf(q, lags))
 
 
@@ -232,6 +232,8 @@ def _worst_window(t, r, floor, window_s):
 
 def _worst_band(r, dt, floor):
     fs = 1.0 / dt
+    from scipy.signal import welch  # here: scipy.signal costs 0.6 s to import
+
     f, pxx = welch(r, fs=fs, nperseg=min(512, r.size))
     white = 2.0 * floor**2 / fs  # one-sided density of white noise of variance floor^2
     best = (BANDS[0], 0.0)

@@ -181,3 +181,22 @@ def test_probe_equations_round_trip():
         angles_from_pressures(1.0, 1.0, 7000.0, 0.0, 0.08)
     with pytest.raises(ValueError, match="pdyn"):
         flow_angle_from_coefficients(1.0, -1.0, 0.0, 12.0)
+
+
+@pytest.mark.parametrize("window, polyorder, deriv", [(5, 2, 1), (11, 3, 0), (25, 3, 0),
+                                                      (9, 2, 1), (5, 4, 0)])
+def test_savitzky_golay_equals_scipy(window, polyorder, deriv):
+    """Our numpy Savitzky-Golay filter (kept to spare scipy.signal's import) is scipy's
+    mode='interp' filter to rounding, along either axis, at the ends too."""
+    from scipy.signal import savgol_filter as scipy_savgol
+
+    from flowangles.savitzky_golay import savgol_filter
+
+    x = np.random.default_rng(window).normal(size=(60, 3))
+    for axis in (0, 1):
+        xx = x if axis == 0 else x.T.copy()
+        want = scipy_savgol(xx, window, polyorder, deriv=deriv, delta=0.04, axis=axis)
+        got = savgol_filter(xx, window, polyorder, deriv=deriv, delta=0.04, axis=axis)
+        assert np.abs(got - want).max() < 1e-12 * np.abs(want).max()
+    with pytest.raises(ValueError, match="window must be odd"):
+        savgol_filter(x, 6, 2)
