@@ -242,6 +242,8 @@ def flow_angles(ctx: Context) -> Section:
         text.append(f"Fit: cost {_g(fit.get('cost'), '.6g')} after {fit.get('iterations', '?')}"
                     f" iterations on {fit.get('samples', '?')} samples"
                     + ("" if ok is None else (f"; {msg or 'converged'}" if ok else
+                                              f"; converged but NOT plausible: {msg}"
+                                              if fit.get("converged") else
                                               f"; NOT converged: {msg}")) + ".")
     for w in ("K_alpha", "K_beta"):
         man = ctx.manufacturer(w)

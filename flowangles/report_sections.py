@@ -49,8 +49,12 @@ def fmt_pm(value, std=None, unit: str = "") -> str:
     if last < -8 or abs(v) >= 1e9:
         return f"{v:.4g} ± {float(std):.2g}{u}"
     if last >= 0:
-        return f"{round(v, -last):.0f} ± {round(float(std), -last):.0f}{u}"
-    return f"{v:.{-last}f} ± {float(std):.{-last}f}{u}"
+        a, b = f"{round(v, -last):.0f}", f"{round(float(std), -last):.0f}"
+    else:
+        a, b = f"{v:.{-last}f}", f"{float(std):.{-last}f}"
+    if a.startswith("-") and not a.strip("-0."):   # "-0", "-0.00": rounds to zero
+        a = a[1:]
+    return f"{a} ± {b}{u}"
 
 
 def _g(x, spec: str = ".4g") -> str:

@@ -139,8 +139,9 @@ def conclusions(ctx: Context, sections: Sequence[Section]) -> Section:
     if est is not None:
         p, fit = est["parameters"], est.get("fit") or {}
         if fit.get("success") is False:
-            text.append(f"The output error fit did not converge ({fit.get('message', '')}); "
-                        "its estimates are not a calibration.")
+            text.append(("The output error fit converged but its result is not plausible "
+                         if fit.get("converged") else "The output error fit did not converge ")
+                        + f"({fit.get('message', '')}); its estimates are not a calibration.")
         for k in ("K_alpha", "K_beta"):
             man = ctx.manufacturer(k)
             if k in p:

@@ -249,3 +249,26 @@ def test_simulated_vane_campaign_end_to_end(tmp_path, capsys):
     assert "bias_alpha of" in concl and "bias_beta of" in concl
     assert "The gyro biases are bias_p = " in concl
     assert "The recorded heading (psi) signal" in concl
+
+
+def test_converged_but_implausible_fit_is_not_called_unconverged(tmp_path):
+    """estimates.json of a converged fit that failed the plausibility checks (f_alpha at a
+    bound: the vane campaign without gyro biases)."""
+    res = _results(tmp_path / "results")
+    doc = json.loads((res / "estimates.json").read_text())
+    doc["fit"].update(success=False, converged=True,
+                      message="f_alpha = 0.2 is held at a bound of its range")
+    write_json(res / "estimates.json", doc)
+    rep = collect_report(_campaign(tmp_path / "campaign"), res)
+    concl = " ".join(rep.section("conclusions").text)
+    assert ("The output error fit converged but its result is not plausible (f_alpha = 0.2 is "
+            "held at a bound of its range); its estimates are not a calibration.") in concl
+    assert "converged but NOT plausible: f_alpha = 0.2" in " ".join(
+        rep.section("flow_angles").text)
+    assert "did not converge" not in concl
+
+
+def test_a_value_that_rounds_to_zero_has_no_sign():
+    assert fmt_pm(-0.3, 500.0, "ms") == "0 ± 500 ms"
+    assert fmt_pm(-0.00001, 0.002) == "0.0000 ± 0.0020"
+    assert fmt_pm(-0.04, 0.05) == "-0.04 ± 0.05"
