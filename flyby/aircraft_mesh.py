@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["AircraftMesh", "PART_NAMES", "twin_jet_mesh", "body_to_runway",
+__all__ = ["AircraftMesh", "PART_NAMES", "twin_jet_mesh", "business_jet_mesh",
+           "turboprop_mesh", "aircraft_mesh", "AIRCRAFT_SHAPES", "body_to_runway",
            "body_to_runway_matrix"]
 
 PART_NAMES = ("fuselage", "wing", "fin", "stabilizer", "nacelle", "pylon")
@@ -237,3 +238,143 @@ def twin_jet_mesh(fuselage_length_m: float = 20.6, fuselage_diameter_m: float = 
     return AircraftMesh(vertices_m=np.concatenate(b.v), faces=np.concatenate(b.f),
                         part=np.concatenate(b.p), fuselage_length_m=length,
                         fuselage_diameter_m=diam, reference_station_m=ref)
+
+
+def _check_dims(length, diam, ref):
+    if not (np.isfinite(length) and length > 0):
+        raise ValueError(f"fuselage_length_m must be > 0, got {length!r}")
+    if not (np.isfinite(diam) and 0 < diam < 0.5 * length):
+        raise ValueError(f"fuselage_diameter_m must be in (0, length/2), got {diam!r}")
+    if not (np.isfinite(ref) and 0 <= ref <= length):
+        raise ValueError(f"reference_station_m must be within [0, {length:g}] m, got {ref!r}")
+
+
+def _fuselage(b: _Builder, length, diam, ref, *, nose_frac, cyl_end, end_frac, tail_pow,
+              n_around=24, n_along=48, tail_up=0.0):
+    """Fuselage of revolution: elliptic nose over `nose_frac` D, cylinder to `cyl_end` L,
+    tail cone to `end_frac` of the radius; `tail_up` lifts the cone's axis (a fraction of
+    the radius at the tip, kept small so that the tip stays near the axis)."""
+    rad, L = 0.5 * diam, length
+    ln, ltc = nose_frac * diam, cyl_end * L
+    u = np.linspace(0.0, 1.0, n_along)
+    s = np.concatenate([ln * (1 - np.cos(0.5 * np.pi * u[: n_along // 3])),
+                        np.linspace(ln, ltc, n_along // 3, endpoint=False),
+                        np.linspace(ltc, L, n_along - 2 * (n_along // 3))])
+    r = np.where(s < ln, rad * np.sqrt(np.clip(1 - (1 - s / ln) ** 2, 0, 1)), rad)
+    tc = np.clip((s - ltc) / (L - ltc), 0.0, 1.0)
+    r_end = end_frac * rad
+    r = np.where(s > ltc, r_end + (rad - r_end) * (1 - tc ** tail_pow), r)
+    phi = np.linspace(0.0, 2.0 * np.pi, n_around, endpoint=False)
+    zc = -tail_up * rad * tc ** 2 * (1 - r_end / rad)
+    pts = np.stack([np.broadcast_to((ref - s)[:, None], (n_along, n_around)),
+                    r[:, None] * np.cos(phi)[None, :],
+                    zc[:, None] + r[:, None] * np.sin(phi)[None, :]], axis=-1)
+    b.grid(pts, "fuselage")
+    ring = np.arange(n_around * (n_along - 1), n_around * n_along) - n_around * n_along
+    cap = np.stack([ring, np.roll(ring, -1), np.zeros(n_around, int)], 1)
+    b.add(np.array([[ref - L, 0.0, 0.0]]), cap, "fuselage")
+
+
+def business_jet_mesh(fuselage_length_m: float = 15.4, fuselage_diameter_m: float = 1.9,
+                      reference_station_m: float = 4.5) -> AircraftMesh:
+    """A T-tail business jet (Learjet / Citation X style): a slim fuselage with a long
+    pointed nose, low wings well aft with little sweep, two engines high on the rear
+    fuselage, a tall swept fin with the stabilizer on top. Body axes, reference point at
+    the origin (as :func:`twin_jet_mesh`)."""
+    length, diam, ref = float(fuselage_length_m), float(fuselage_diameter_m), \
+        float(reference_station_m)
+    _check_dims(length, diam, ref)
+    rad, L = 0.5 * diam, length
+    b = _Builder()
+    _fuselage(b, L, diam, ref, nose_frac=2.4, cyl_end=0.62, end_frac=0.12, tail_pow=1.5)
+    semi, c_root, c_tip = 0.48 * L, 0.19 * L, 0.07 * L
+    x_le = ref - 0.40 * L
+    for side in (1.0, -1.0):
+        tip_le = (x_le - semi * np.tan(np.radians(24.0)), side * semi,
+                  0.6 * rad - semi * np.tan(np.radians(3.0)))
+        _surface(b, (x_le, 0.0, 0.6 * rad), tip_le, c_root, c_tip, 0.13, 0.10, "wing")
+    h_fin, fc_root, fc_tip = 0.22 * L, 0.17 * L, 0.10 * L
+    fin_root = (ref - 0.78 * L, 0.0, -0.6 * rad)
+    fin_tip = (fin_root[0] - h_fin * np.tan(np.radians(38.0)), 0.0, fin_root[2] - h_fin)
+    _surface(b, fin_root, fin_tip, fc_root, fc_tip, 0.12, 0.10, "fin", vertical=True)
+    for side in (1.0, -1.0):
+        tip = (fin_tip[0] - 0.2 * L * np.tan(np.radians(30.0)), side * 0.2 * L, fin_tip[2])
+        _surface(b, fin_tip, tip, 0.10 * L, 0.05 * L, 0.10, 0.09, "stabilizer")
+    n_len, n_rad = 0.19 * L, 0.24 * diam
+    ns = np.linspace(0.0, 1.0, 10)
+    nr = n_rad * (0.75 + 0.25 * np.sin(np.pi * np.minimum(ns / 0.6, 1.0) * 0.5)
+                  - 0.2 * np.clip((ns - 0.6) / 0.4, 0.0, 1.0) ** 2)
+    yc, zc = rad + n_rad + 0.15, -0.45 * rad
+    for side in (1.0, -1.0):
+        b.grid(_revolution(ref - (0.60 * L + ns * n_len), nr, 16, centre=(side * yc, zc)),
+               "nacelle")
+        x0, x1 = ref - 0.64 * L, ref - 0.74 * L
+        quad = np.array([[x0, side * 0.7 * rad, zc], [x1, side * 0.7 * rad, zc],
+                         [x1, side * (yc - 0.8 * n_rad), zc], [x0, side * (yc - 0.8 * n_rad),
+                                                               zc]])
+        b.grid(np.stack([quad, quad + [0.0, 0.0, -0.06]]), "pylon")
+    return AircraftMesh(np.concatenate(b.v), np.concatenate(b.f), np.concatenate(b.p),
+                        length, diam, ref)
+
+
+def turboprop_mesh(fuselage_length_m: float = 22.7, fuselage_diameter_m: float = 2.6,
+                   reference_station_m: float = 6.0) -> AircraftMesh:
+    """A high-wing twin turboprop (ATR 42 / Dash 8 style): a fuselage with a short nose and
+    an upswept tail cone, straight wings on top of the fuselage with the engine nacelles
+    under them (propeller discs are not drawn: they are a blur on a photograph), a swept
+    fin with the stabilizer low on the fuselage. Body axes, reference point at the
+    origin."""
+    length, diam, ref = float(fuselage_length_m), float(fuselage_diameter_m), \
+        float(reference_station_m)
+    _check_dims(length, diam, ref)
+    rad, L = 0.5 * diam, length
+    b = _Builder()
+    _fuselage(b, L, diam, ref, nose_frac=1.2, cyl_end=0.70, end_frac=0.15, tail_pow=1.3,
+              tail_up=0.0)
+    semi, c_root, c_tip = 0.55 * L, 0.10 * L, 0.06 * L
+    x_le = ref - 0.38 * L
+    for side in (1.0, -1.0):
+        tip_le = (x_le - semi * np.tan(np.radians(3.0)), side * semi,
+                  -1.05 * rad + semi * np.tan(np.radians(1.5)))
+        _surface(b, (x_le, 0.0, -1.05 * rad), tip_le, c_root, c_tip, 0.16, 0.12, "wing")
+    for side in (1.0, -1.0):
+        ns = np.linspace(0.0, 1.0, 10)
+        n_len, n_rad = 0.24 * L, 0.18 * diam
+        nr = n_rad * (0.55 + 0.45 * np.sin(np.pi * np.minimum(ns / 0.3, 1.0) * 0.5)
+                      - 0.6 * np.clip((ns - 0.55) / 0.45, 0.0, 1.0) ** 2)
+        b.grid(_revolution(x_le + 0.06 * L - ns * n_len, nr, 16,
+                           centre=(side * 0.28 * L, -0.95 * rad + 0.4 * n_rad)), "nacelle")
+    h_fin, fc_root, fc_tip = 0.20 * L, 0.20 * L, 0.10 * L
+    fin_root = (ref - 0.74 * L, 0.0, -0.7 * rad)
+    fin_tip = (fin_root[0] - h_fin * np.tan(np.radians(35.0)), 0.0, fin_root[2] - h_fin)
+    _surface(b, fin_root, fin_tip, fc_root, fc_tip, 0.12, 0.10, "fin", vertical=True)
+    hs_root = (ref - 0.84 * L, 0.0, -0.3 * rad)
+    for side in (1.0, -1.0):
+        tip = (hs_root[0] - 0.2 * L * np.tan(np.radians(10.0)), side * 0.2 * L, hs_root[2])
+        _surface(b, hs_root, tip, 0.10 * L, 0.06 * L, 0.10, 0.09, "stabilizer")
+    for side in (1.0, -1.0):                       # a small pylon part: wing-body fairing
+        x0, x1 = x_le + 0.02 * L, x_le - 0.12 * L
+        quad = np.array([[x0, side * 0.5 * rad, -0.95 * rad], [x1, side * 0.5 * rad,
+                                                               -0.95 * rad],
+                         [x1, side * 0.9 * rad, -0.8 * rad], [x0, side * 0.9 * rad,
+                                                              -0.8 * rad]])
+        b.grid(np.stack([quad, quad + [0.0, 0.0, -0.05]]), "pylon")
+    return AircraftMesh(np.concatenate(b.v), np.concatenate(b.f), np.concatenate(b.p),
+                        length, diam, ref)
+
+
+#: The aircraft shapes of the renderer, by name.
+AIRCRAFT_SHAPES = {"twin_jet": twin_jet_mesh, "business_jet": business_jet_mesh,
+                   "turboprop": turboprop_mesh}
+
+
+def aircraft_mesh(shape: str, fuselage_length_m: float | None = None,
+                  fuselage_diameter_m: float | None = None,
+                  reference_station_m: float | None = None) -> AircraftMesh:
+    """The mesh of one of :data:`AIRCRAFT_SHAPES` (its default dimensions where None)."""
+    if shape not in AIRCRAFT_SHAPES:
+        raise ValueError(f"shape must be one of {', '.join(AIRCRAFT_SHAPES)}, got {shape!r}")
+    kw = {k: v for k, v in (("fuselage_length_m", fuselage_length_m),
+                            ("fuselage_diameter_m", fuselage_diameter_m),
+                            ("reference_station_m", reference_station_m)) if v is not None}
+    return AIRCRAFT_SHAPES[shape](**kw)

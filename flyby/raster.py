@@ -22,10 +22,13 @@ from flyby.scene import (
     SKY_HORIZON,
     SKY_ZENITH,
     SUN,
+    TREES,
     Nuisances,
     RunwayLayout,
+    cloud_field,
     haze,
     runway_polygons,
+    treeline_top,
 )
 
 __all__ = ["frustum_planes", "clip_polygon", "polygon_px", "draw_background", "draw_runway",
@@ -86,7 +89,9 @@ def draw_background(cam: CameraModel, nz: Nuisances, phases: np.ndarray) -> np.n
     """Sky (zenith to horizon) and hazed, textured ground of the whole image (H, W, 3);
     `phases` [rad] shift the ground texture."""
     w, h = cam.image_size_px
-    f, g = 8, 4                                  # colour every 8 px, rays every 32 px
+    clutter = nz.clouds > 0 or nz.treeline_height_m > 0 or nz.glare > 0 \
+        or nz.sky_gradient != 0
+    f, g = (8, 4) if not clutter else (4 if w > 2000 else 2, 8)   # colour every f px
     gw, gh = -(-w // f), -(-h // f)
     rw, rh = -(-gw // g), -(-gh // g)
     uu, vv = np.meshgrid(f * g * np.arange(rw) + (f * g - 1) / 2.0,
@@ -106,9 +111,40 @@ def draw_background(cam: CameraModel, nz: Nuisances, phases: np.ndarray) -> np.n
            + 0.05 * np.sin((gx + 0.6 * gy) / 71.0 + phases[2]))
     g = haze(GRASS * tex[..., None], rng_m, nz.visibility_m)
     out = np.where(ground[..., None], g, out)
+    if clutter:
+        out = _clutter(out, d, dz, ground, cam, nz)
     small = np.clip(out, 0, 255).astype(np.uint8)
     big = cv2.resize(small, (gw * f, gh * f), interpolation=cv2.INTER_LINEAR)
     return np.ascontiguousarray(big[:h, :w])
+
+
+def _clutter(out, d, dz, ground, cam: CameraModel, nz: Nuisances):
+    """Sky gradient, glare, clouds and the treeline on the coarse background `out`."""
+    sky = ~ground
+    if nz.sky_gradient != 0:
+        az = np.arctan2(d[..., 1], d[..., 0])
+        gain = 1.0 + nz.sky_gradient * np.tanh((az - np.pi / 2) / 0.6)
+        out = np.where(sky[..., None], out * gain[..., None], out)
+    if nz.glare > 0:
+        gd = np.asarray(SUN if nz.glare_dir is None else nz.glare_dir, float)
+        gd = gd / np.linalg.norm(gd)
+        ang = np.arccos(np.clip(d @ gd, -1.0, 1.0))
+        glow = nz.glare * (np.exp(-ang / 0.12) + 0.35 * np.exp(-ang / 0.5))
+        out = out + (255.0 - out) * np.clip(glow, 0.0, 1.0)[..., None]
+    if nz.clouds > 0:
+        alpha, colour = cloud_field(d, nz)
+        alpha = np.where(sky, alpha, 0.0)[..., None]
+        out = out * (1.0 - alpha) + haze(colour, 4000.0, nz.visibility_m) * alpha
+    if nz.treeline_height_m > 0:
+        c = cam.position_m
+        dy = np.where(d[..., 1] > 1e-6, d[..., 1], np.nan)
+        t = (nz.treeline_y_m - c[1]) / dy
+        x, z = c[0] + t * d[..., 0], c[2] + t * d[..., 2]
+        trees = np.isfinite(t) & (t > 0) & (z >= 0.0) & (z <= treeline_top(x, nz))
+        tex = 1.0 + 0.18 * np.sin(x / 2.3) * np.sin(z / 1.7 + x / 5.0) + 0.08 * np.sin(x / 0.7)
+        colour = haze(TREES * tex[..., None], np.where(trees, t, 1e3), nz.visibility_m)
+        out = np.where(trees[..., None], colour, out)
+    return out
 
 
 def draw_runway(img, cam: CameraModel, rw: RunwayLayout, nz: Nuisances) -> None:

@@ -118,6 +118,9 @@ def render_photo(camera, lights_m, *, aircraft: AircraftMesh | None = None,
         gain = cv2.resize(gain.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
         gain = cv2.merge([np.round(gain).astype(np.uint8)] * 3)
         img = cv2.multiply(img, gain, scale=1.0 / 255.0)
+    if nz.exposure_gradient != 0:
+        ramp = 1.0 + nz.exposure_gradient * np.linspace(1.0, 0.0, h, dtype=np.float32)
+        img = np.clip(img * ramp[:, None, None], 0, 255).astype(np.uint8)
     if nz.exposure != 1.0:
         img = cv2.LUT(img, np.clip(np.arange(256) * nz.exposure, 0, 255).astype(np.uint8))
     if nz.blur_sigma_px > 0:

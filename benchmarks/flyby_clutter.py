@@ -1,0 +1,145 @@
+"""Benchmark of `flyby process` and `flyby static` on rendered sets with clutter (issue 13).
+
+Each set (:func:`flyby.synthetic_flybys.write_flyby_set`): the 16 passes of Table 1 at
+27-59 m, lateral offsets up to 15 m, both flight directions, two cameras firing together
+on the same side of the runway (the tower camera and an oblique apron camera, each with its
+distortion), cloud streaks, a sky gradient, haze, glare, a treeline on the horizon, a
+burnt-out light and three bad photos. The folder is measured by
+:func:`flyby.process.process_folder` (what ``flyby process`` runs) and the position error
+fitted by :func:`flyby.static_io.static_from_files` (what ``flyby static`` runs); the rows
+of ``flybys.csv`` are compared with the truth:
+
+* height RMS of the photos with a height, two cameras (lateral position from both) and one
+  camera (``--cameras tower``), and the normalized RMS (error / ``height_std_m``);
+* wrong detections: a photo whose height is off by more than 0.5 m (or 5 stated std) with
+  status ``ok`` is a silent failure; flagged ones are counted apart;
+* dp(V) of both sources against the hidden truth over 120-240 kt.
+
+    python benchmarks/flyby_clutter.py [--seeds 101 102 103] [--shapes twin_jet ...]
+        [--scale 0.3] [--cameras tower apron]
+
+The seeds of the benchmark (101-) are not those the detector's thresholds were set on
+(1-9, in the tests).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from flyby.process import process_folder  # noqa: E402
+from flyby.site import read_site  # noqa: E402
+from flyby.static_io import read_flight_log, static_from_files  # noqa: E402
+from flyby.synthetic_flybys import FlybySetConfig, write_flyby_set  # noqa: E402
+from flyby.synthetic_passes import KT, quadratic  # noqa: E402
+
+
+def rms(x) -> float:
+    x = np.asarray(x, float)
+    return float(np.sqrt(np.mean(x ** 2))) if x.size else float("nan")
+
+
+def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False) -> dict:
+    """Process `folder` as ``flyby process`` and ``flyby static`` do; errors vs truth."""
+    truth = json.loads((folder / "truth.json").read_text())
+    res = process_folder(folder, out, workers=workers)
+    details = {d["file"]: d for d in json.loads(res.details_json.read_text())["photos"]}
+    photos = {p["file"]: p for p in truth["photos"]}
+    err2, err1, z2, z1, silent, flagged, missed = [], [], [], [], [], [], []
+    for row in res.rows:
+        t = photos[row.file]
+        d = details[row.file]
+        if row.status != "ok":
+            if t["bad"] is None:
+                missed.append(f"{row.file}: {row.status}")
+            if np.isfinite(row.height_m) and abs(row.height_m - t["reference_height_m"]) > 0.5:
+                flagged.append(row.file)
+            if verbose:
+                print(f"  {row.file}: {row.status}")
+            continue
+        e = row.height_m - t["reference_height_m"]
+        two = d.get("lateral_source") == "two cameras"
+        (err2 if two else err1).append(e)
+        (z2 if two else z1).append(e / row.height_std_m)
+        if abs(e) > max(0.5, 5 * row.height_std_m) or t["bad"] is not None:
+            silent.append(f"{row.file}: {e:+.2f} m (std {row.height_std_m:.2f} m)")
+    cal = static_from_files(read_site(folder), res.flybys_csv,
+                            read_flight_log(folder / "flight_log.csv"))
+    v = np.linspace(120, 240, 61) * KT
+    dp_err = {src: float(np.max(np.abs(cal.speed_fits[src].predict(v)
+                                       - quadratic(truth[src], v))))
+              for src in ("noseboom", "basic")}
+    used = sum(p.status == "ok" for p in cal.points)
+    flagged_passes = [f"{p.name}: {p.status}" for p in cal.points if p.status != "ok"]
+    return dict(err2=err2, err1=err1, z2=z2, z1=z1, silent=silent, flagged=flagged,
+                missed=missed, dp=dp_err, n_rows=len(res.rows), n_ok=res.n_ok,
+                passes_used=used, passes=len(cal.points), flagged_passes=flagged_passes,
+                outliers={s: list(f.outlier_reasons) for s, f in cal.speed_fits.items()})
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[101, 102, 103])
+    ap.add_argument("--shapes", nargs="+", default=["twin_jet", "business_jet", "turboprop"])
+    ap.add_argument("--scale", type=float, default=0.3)
+    ap.add_argument("--cameras", nargs="+", default=["tower", "apron"])
+    ap.add_argument("--no-clutter", action="store_true")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--verbose", action="store_true")
+    args = ap.parse_args(argv)
+    tot = {k: [] for k in ("err2", "err1", "z2", "z1", "silent", "flagged", "missed")}
+    dps = {"noseboom": [], "basic": []}
+    for seed in args.seeds:
+        for shape in args.shapes:
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                cfg = FlybySetConfig(seed=seed, scale=args.scale, shape=shape,
+                                     clutter=not args.no_clutter,
+                                     cameras=tuple(args.cameras))
+                write_flyby_set(Path(tmp) / "set", cfg, workers=args.workers)
+                t1 = time.perf_counter()
+                r = evaluate(Path(tmp) / "set", Path(tmp) / "out", args.workers,
+                             args.verbose)
+                t2 = time.perf_counter()
+            for k in tot:
+                tot[k] += r[k]
+            for s in dps:
+                dps[s].append(r["dp"][s])
+            print(f"seed {seed} {shape:12s}: {r['n_ok']}/{r['n_rows']} photos ok, height RMS "
+                  f"two cameras {rms(r['err2']):.3f} m (n={len(r['err2'])}), one camera "
+                  f"{rms(r['err1']):.3f} m (n={len(r['err1'])}); normalized RMS "
+                  f"{rms(r['z2']):.2f} / {rms(r['z1']):.2f}; silent wrong {len(r['silent'])},"
+                  f" flagged {len(r['flagged'])}, good photos refused {len(r['missed'])}; "
+                  f"passes used {r['passes_used']}/{r['passes']}; dp(V) worst error "
+                  f"noseboom {r['dp']['noseboom']:.2f} Pa, basic {r['dp']['basic']:.2f} Pa "
+                  f"(render {t1 - t0:.0f} s, process+static {t2 - t1:.0f} s)")
+            for s in r["silent"]:
+                print(f"    SILENT {s}")
+            for s in r["missed"]:
+                print(f"    refused {s}")
+            for s in r["flagged_passes"]:
+                print(f"    pass flagged {s}")
+            for src, o in r["outliers"].items():
+                for s in o:
+                    print(f"    {src} outlier {s}")
+    print(f"overall: height RMS two cameras {rms(tot['err2']):.3f} m (max "
+          f"{np.max(np.abs(tot['err2']), initial=0):.3f} m, n={len(tot['err2'])}), one camera "
+          f"{rms(tot['err1']):.3f} m (n={len(tot['err1'])}); normalized RMS two cameras "
+          f"{rms(tot['z2']):.2f}, one camera {rms(tot['z1']):.2f}; silent wrong "
+          f"{len(tot['silent'])}, flagged {len(tot['flagged'])}, good photos refused "
+          f"{len(tot['missed'])}; dp(V) worst error over 120-240 kt: noseboom max "
+          f"{max(dps['noseboom']):.2f} Pa, basic max {max(dps['basic']):.2f} Pa")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
