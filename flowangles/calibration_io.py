@@ -32,6 +32,7 @@ from flowangles.calibration import (
     calibrate,
 )
 from flowangles.fpr_layout import INPUTS
+from flyby.atmosphere import G0
 from flyby.atomic import atomic_write_bytes, write_json
 
 __all__ = ["ANALYSIS", "FIGURES", "calibration_config", "fit_without_delays", "load_maneuvers",
@@ -43,19 +44,27 @@ FIGURES = ("fit_{maneuver}", "overview", "sideslips", "k_vs_mach")
 ``overview`` Fig. 10; ``sideslips`` Fig. 11 when there are any; ``k_vs_mach`` Fig. 12)."""
 
 
-def load_maneuvers(campaign, kinds: Sequence[str]) -> tuple[dict, dict]:
+def load_maneuvers(campaign, kinds: Sequence[str], notes: list | None = None
+                   ) -> tuple[dict, dict]:
     """The channels of the campaign's maneuvers of `kinds`, checked for the calibration.
+
+    Each file passes the data-compatibility checks of
+    :func:`flowangles.data_compatibility.check_compatibility` (channels in another unit than
+    declared, jumps of records glued together, stuck channels) before it is used.
 
     Parameters
     ----------
     campaign : flowangles.campaign.Campaign
     kinds : sequence of str
         Maneuver kinds to use (``dynamic``, ``sideslip``, ``accel``, ...).
+    notes : list, optional
+        Receives one sentence per channel left out (stuck, e.g. a radio altimeter out of
+        range), naming the maneuver, the file and the channel.
 
     Returns
     -------
     maneuvers : dict of str to dict of ndarray
-        Per maneuver name, its channels (writable float copies) [SI].
+        Per maneuver name, its channels (writable float copies) [SI], stuck ones left out.
     kinds_of : dict of str to str
         The kind of each maneuver.
 
@@ -63,7 +72,9 @@ def load_maneuvers(campaign, kinds: Sequence[str]) -> tuple[dict, dict]:
     ------
     ValueError
         No maneuver of those kinds; a file lacking a channel the calibration needs (named
-        with the file and the analysis).
+        with the file and the analysis); a file failing the compatibility checks (a unit
+        mistake or a jump, named with the file, the channel and the fix), or whose channel
+        needed by the calibration is stuck.
     """
     chosen = [m for k in kinds for m in campaign.maneuvers_of(k)]
     chosen.sort(key=lambda m: campaign.maneuvers.index(m))
@@ -76,13 +87,39 @@ def load_maneuvers(campaign, kinds: Sequence[str]) -> tuple[dict, dict]:
     for m in chosen:
         fd = campaign.load(m)
         vane = not probe and not fd.has("pda") and fd.has("alpha")
-        fd.require(list(INPUTS) + (["alpha", "beta"] if vane else ["pda", "pdb", "pdyn"]),
-                   ANALYSIS)
-        if "vtas" not in fd.channels and not fd.has("gps_vn", "gps_ve", "gps_vd"):
+        needed = list(INPUTS) + (["alpha", "beta"] if vane else ["pda", "pdb", "pdyn"])
+        fd.require(needed, ANALYSIS)
+        if not fd.has("gps_vn", "gps_ve", "gps_vd"):
             fd.require(["vtas"], ANALYSIS)
-        out[m.name] = {c: np.array(v, dtype=float) for c, v in fd.channels.items()}
+            needed.append("vtas")
+        left_out = _compatibility(campaign, m, fd, needed, notes)
+        out[m.name] = {c: np.array(v, dtype=float) for c, v in fd.channels.items()
+                       if c not in left_out}
         kind_of[m.name] = m.kind
     return out, kind_of
+
+
+def _compatibility(campaign, maneuver, fd, needed: Sequence[str], notes: list | None
+                   ) -> set[str]:
+    """Run the data-compatibility checks on a maneuver's file: raise on errors and on stuck
+    needed channels; the stuck channels to leave out (with a note each)."""
+    from flowangles.data_compatibility import check_compatibility
+
+    conventions = getattr(campaign, "conventions", None)
+    result = check_compatibility(
+        fd.channels, source=fd.label, imu_position_m=campaign.aircraft.imu_position_m,
+        g=getattr(conventions, "gravity_m_s2", G0), rows=fd.lines)
+    if result.errors:
+        raise ValueError(result.message)
+    stuck = [f for f in result.findings if f.kind == "stuck"]
+    for f in stuck:
+        if f.channels[0] in needed:
+            raise ValueError(f"{f.message.split('; it is left out')[0]}; the analysis "
+                             f"{ANALYSIS!r} needs it: map a working channel to "
+                             f"{f.channels[0]}, or leave maneuver {maneuver.name!r} out")
+    if notes is not None:
+        notes.extend(f"maneuver {maneuver.name!r}: {f.message}" for f in stuck)
+    return set(result.stuck)
 
 
 def read_position_error(path: str | os.PathLike) -> tuple[float, float, float]:

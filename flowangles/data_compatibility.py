@@ -179,6 +179,7 @@ _FACTORS = {   # group: (factor as read / true, what it is, the unit to map)
              (1000.0, "Pa declared as kPa", 'unit = "Pa"')),
 }
 _RATES, _ANGLES, _ACCEL = ("p", "q", "r"), ("phi", "theta", "psi"), ("ax", "ay", "az")
+_JUMPERS = ("phi", "theta", "psi", "vtas", "h")   # the channels with a predictor
 
 
 # ---------------------------------------------------------------------------- results
@@ -930,10 +931,14 @@ def _jump_check(rec: _Record, ch: Mapping, source: str, g: float, r_imu, rows, s
     notes["jumps"] = f"ran on {', '.join(rates)}: {len(events)} event(s)"
     out = [_jump_finding(rec, ch, source, ev, rows) for ev in events[:MAX_JUMPS]]
     if len(events) > MAX_JUMPS:
+        rest = events[MAX_JUMPS:]
+        first = min(rest[0][c][0] for c in rest[0])
+        chs = tuple(c for c in _JUMPERS if any(c in ev for ev in rest))
         out.append(CompatibilityFinding(
-            "jump", tuple(sorted({c for ev in events[MAX_JUMPS:] for c in ev})),
-            f"{source}: {len(events) - MAX_JUMPS} more jumps after t = "
-            f"{rec.t[min(events[MAX_JUMPS].values())] :.6g} s"))
+            "jump", chs, f"{source}: {len(rest)} more jumps of {_names(chs)}, the first "
+            f"between {_at(rows, first)} and {_at(rows, first + 1)} (t = "
+            f"{rec.t[first + 1]:.9g} s); cut the file into records without jumps", None,
+            first + 1, float(rec.t[first + 1])))
     return out
 
 
@@ -958,7 +963,7 @@ def _jump_finding(rec: _Record, ch: Mapping, source: str, ev: Mapping[str, list[
                   rows) -> CompatibilityFinding:
     first = min(min(v) for v in ev.values())
     last = max(max(v) for v in ev.values())
-    chs = [c for c in ("phi", "theta", "psi", "vtas", "h") if c in ev]
+    chs = [c for c in _JUMPERS if c in ev]
     sizes = []
     for c in chs:
         d = ch[c][last + 1] - ch[c][first]
@@ -967,7 +972,7 @@ def _jump_finding(rec: _Record, ch: Mapping, source: str, ev: Mapping[str, list[
                      f"{c} by {d:.3g} {'m/s' if c == 'vtas' else 'm'}")
     n = last + 1 - first
     where = (f"between {_at(rows, first)} and {_at(rows, last + 1)} (t = "
-             f"{rec.t[first]:.6g} to {rec.t[last + 1]:.6g} s"
+             f"{rec.t[first]:.9g} to {rec.t[last + 1]:.9g} s"
              + (f", {n} samples" if n > 1 else "") + ")")
     look = "jump" if len(chs) > 1 else "jumps"
     return CompatibilityFinding(
@@ -1069,7 +1074,7 @@ def _stuck_in(rec: _Record, ch: Mapping, name: str, kind: str, movers) -> str | 
                 size = moved / DEG if kind == "angle" else moved
                 what = f"the integral of {m[4:]}" if m.startswith("int_") else m
                 return (f"holds {value} over {100 * length / x.size:.0f} % of the "
-                        f"record (t = {t[start]:.6g} to {t[start] + span:.6g} s) while "
+                        f"record (t = {t[start]:.9g} to {t[start] + span:.9g} s) while "
                         f"{what} moves by {size:.3g} {unit}: stuck, or out of its range")
     return None
 
