@@ -310,12 +310,14 @@ def _write_figures(out: Path, doc: dict, th: Mapping, kinds_of: Mapping) -> dict
     from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
     from flowangles import calibration_plots as cp
+    from flyby.result_set import safe_name
 
     names = [str(m) for m in th["maneuvers"]]
     dynamic = [m for m in names if kinds_of.get(m) == "dynamic"][:2] or names[:1]
     side = [m for m in names if kinds_of.get(m) == "sideslip"]
-    jobs = [(f"fit_{m}", (7.5, 6.0), lambda fig, m=m: cp.plot_delay_comparison(th, m, fig=fig))
-            for m in dynamic]
+    used: set[str] = set()   # maneuver names are data: never a path in a file name
+    jobs = [(f"fit_{safe_name(m, used)}", (7.5, 6.0),
+             lambda fig, m=m: cp.plot_delay_comparison(th, m, fig=fig)) for m in dynamic]
     jobs.append(("overview", (9.0, 8.0), lambda fig: cp.plot_overview(th, fig=fig)))
     if side:
         jobs.append(("sideslips", (9.0, 7.0), lambda fig: cp.plot_sideslips(th, side, fig=fig)))

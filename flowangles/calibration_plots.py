@@ -91,7 +91,7 @@ def plot_delay_comparison(th: Mapping, maneuver: str, channels: Sequence[str] | 
             pad = 0.05 * (vals.max() - vals.min() + 1e-9)
             row[1].set_ylim(vals.min() - pad, vals.max() + pad)
     axes[0, 0].legend(fontsize=7, loc="best")
-    axes[0, 0].set_title(f"{maneuver}: measured and estimated")
+    axes[0, 0].set_title(f"{maneuver}: measured and estimated".replace("$", r"\$"))
     axes[0, 1].set_title("expanded time scale")
     for ax in axes[-1]:
         ax.set_xlabel("time in maneuver [s]")
@@ -174,7 +174,8 @@ def plot_sideslips(th: Mapping, maneuvers: Sequence[str], fig=None):
         ax.set_ylabel(_LABELS.get(c, c), fontsize=8)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
-    axes[0].set_title("Steady-heading sideslip maneuvers: " + ", ".join(names))
+    axes[0].set_title(("Steady-heading sideslip maneuvers: " + ", ".join(names))
+                      .replace("$", r"\$"))   # a name is not math text
     axes[-1].set_xlabel("time, maneuvers concatenated [s]")
     return art
 

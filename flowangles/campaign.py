@@ -60,6 +60,7 @@ from flowangles.kinematic_equations import (
 from flyby.atomic import atomic_write_text
 from flyby.channelmap import CANONICAL_CHANNELS, ChannelMap
 from flyby.flightdata import MAX_GAP_FACTOR, FlightData, read_flight_data
+from flyby.result_set import inside_folder
 from flyby.tomlfile import (
     MissingFileError,
     check_keys,
@@ -288,8 +289,21 @@ def _maneuver(m: dict[str, Any], i: int, folder: Path, path: Path) -> Maneuver:
     if t0 is not None and t1 is not None and not t0 < t1:
         raise ValueError(f"{path}: {label}: t_start must be before t_end, got {t0} and {t1}")
     hold = _hold_initial(get_table(m, "hold_initial", label, path, {}), label, path)
-    return Maneuver((folder / file).resolve() if not Path(file).is_absolute() else Path(file),
-                    kind, name, cmap, t0, t1, hold)
+    return Maneuver(inside_folder(folder, file, f"{path}: {_line_of(path, file)}{label}: "
+                                  "file").resolve(), kind, name, cmap, t0, t1, hold)
+
+
+def _line_of(path: Path, file: str) -> str:
+    """``"line N: "`` of the ``file = ...`` entry naming `file` in `path` (or "")."""
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        return ""
+    for n, line in enumerate(lines, start=1):
+        key, _, value = line.partition("=")
+        if key.strip() == "file" and file in value:
+            return f"line {n}: "
+    return ""
 
 
 _INITIAL = ("u0", "v0", "w0", "phi0", "theta0", "psi0", "h0")

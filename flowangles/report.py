@@ -250,6 +250,79 @@ def _check_diagnosis(path: Path, doc: Mapping) -> None:
                              f"got {e!r}")
 
 
+WRITTEN_BY = {"flybys": "process", "position_error": "static", "estimates": "calibrate",
+              "windbox": "windbox", "diagnosis": "diagnose", "fit_timehistories": "calibrate",
+              "windbox_timehistories": "windbox"}
+"""The command whose manifest (``manifest_<command>.json``) lists each result file."""
+
+
+def _same_file(recorded: Mapping, current: Path | None) -> bool:
+    """Whether a manifest's campaign entry names the file `current` (same path, or a copy
+    with the same SHA-256)."""
+    from flyby.result_set import sha256_file
+
+    if current is None or not recorded:
+        return True
+    if str(current.resolve()) == recorded.get("path"):
+        return True
+    return bool(recorded.get("sha256")) and current.is_file() and \
+        sha256_file(current) == recorded["sha256"]
+
+
+def check_result_origin(role: str, path: Path, doc: Any, campaign, site_path: Path | None
+                        ) -> None:
+    """Refuse a result file that is not this campaign's, or was computed from inputs that
+    have changed since.
+
+    With a manifest beside the file (``manifest_<command>.json``): the file must be the one
+    it lists, its campaign this campaign (the same ``campaign.toml``, or a copy with the same
+    SHA-256; for the flyby results the same ``site.toml``), and every input it lists
+    unchanged. Without one: the ``provenance`` of the JSON, if any, must name this campaign.
+
+    Raises
+    ------
+    ValueError
+        Naming the result file, the campaign it belongs to or the input that changed, and
+        the command to run again.
+    """
+    from flyby.result_set import check_result_file, sha256_file
+
+    command = WRITTEN_BY[role]
+    manifest = check_result_file(path, command)
+    flyby = command in ("process", "static")
+    this = site_path if flyby else campaign.path
+    what = "site" if flyby else "campaign"
+    if manifest is None:
+        prov = doc.get("provenance") if isinstance(doc, dict) else None
+        if isinstance(prov, dict) and not flyby and isinstance(prov.get("campaign"), str):
+            other = Path(prov["campaign"])
+            same_path = other.resolve() == campaign.path.resolve()
+            name = prov.get("campaign_name")
+            if not same_path and name is not None and name != campaign.name:
+                raise ValueError(f"{path}: computed for another campaign ({name!r}, "
+                                 f"{other}), not {campaign.name!r} ({campaign.path}); run "
+                                 f"{command} for this campaign, or use another --results")
+        return
+    rec = manifest.get("campaign") or {}
+    if not _same_file(rec, this):
+        raise ValueError(f"{path}: computed for another {what} ({rec.get('name')!r}, "
+                         f"{rec.get('path')}), not {this.resolve()}; run {command} for "
+                         f"this {what} "
+                         "into this folder, or use another --results")
+    # A campaign moved or copied with its files: its inputs are checked where they are now.
+    here = this.parent if this is not None else None
+    moved = here is not None and rec.get("path") != str(this.resolve())
+    for e in manifest.get("inputs", []):
+        if not e.get("sha256"):
+            continue
+        p = here / e["relative"] if moved and e.get("relative") else Path(e["path"])
+        if not p.is_file() or sha256_file(p) != e["sha256"]:
+            state = "is missing" if not p.is_file() else "has changed since"
+            raise ValueError(f"{path}: was computed from {e.get('role')} {p}, which {state} "
+                             f"(SHA-256 in {path.parent / f'manifest_{command}.json'}); run "
+                             f"{command} again")
+
+
 def _find_overlay(dirs: Sequence[Path]) -> Path | None:
     for d in dirs:
         for sub in (d, d / "overlays"):
@@ -316,9 +389,11 @@ def read_report_inputs(campaign_dir: str | os.PathLike, results_dir: str | os.Pa
             continue
         files[role] = path
         if role == "flybys":
+            check_result_origin(role, path, None, campaign, files.get("site"))
             found[role] = read_flybys_csv(path)
             continue
         doc = _read_json(path)
+        check_result_origin(role, path, doc, campaign, files.get("site"))
         if role == "estimates":
             _check_estimates(path, doc, "parameters")
         elif role == "windbox":
@@ -332,6 +407,8 @@ def read_report_inputs(campaign_dir: str | os.PathLike, results_dir: str | os.Pa
     for role, beside in (("fit_timehistories", "estimates"), ("windbox_timehistories",
                                                               "windbox")):
         if beside in files and (files[beside].parent / OPTIONAL_FILES[role]).is_file():
+            check_result_origin(role, files[beside].parent / OPTIONAL_FILES[role], None,
+                                campaign, files.get("site"))
             th[role] = read_timehistories(files[beside].parent / OPTIONAL_FILES[role])
             files[role] = th[role].path
     flight, problems = {}, {}
@@ -420,11 +497,12 @@ def _default_command(campaign_dir, results_dir, out_dir, flyby_dir) -> str:
 
 def build_report(campaign_dir: str | os.PathLike, results_dir: str | os.PathLike,
                  out_dir: str | os.PathLike, flyby_dir: str | os.PathLike | None = None,
-                 command_line: str | None = None, created: str | None = None
-                 ) -> dict[str, Path]:
+                 command_line: str | None = None, created: str | None = None,
+                 inputs: dict | None = None) -> dict[str, Path]:
     """Write ``report.html`` (self-contained) and ``report.pdf`` into `out_dir`.
 
     Takes whatever result files exist in `results_dir` (see :func:`collect_report`).
+    `inputs`, a dict, receives the files read by role (for a manifest).
 
     Returns
     -------
@@ -436,6 +514,8 @@ def build_report(campaign_dir: str | os.PathLike, results_dir: str | os.PathLike
 
     cmd = command_line or _default_command(campaign_dir, results_dir, out_dir, flyby_dir)
     report = collect_report(campaign_dir, results_dir, flyby_dir, cmd, created)
+    if inputs is not None:
+        inputs.update({f.role: f.path for f in report.inputs})
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"out_dir: {out} is a file, not a folder")

@@ -323,9 +323,11 @@ def write_figures(out_dir: str | os.PathLike, result: WindboxResult, dpi: int = 
     from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
     from flowangles import windbox_plots as wp
+    from flyby.result_set import safe_name
 
     out = Path(out_dir)
     written = []
+    used: set[str] = set()   # maneuver names are data: never a path in a file name
 
     def save(fig: Figure, name: str) -> None:
         buf = io.BytesIO()
@@ -336,16 +338,17 @@ def write_figures(out_dir: str | os.PathLike, result: WindboxResult, dpi: int = 
     wp.plot_track(result, ax=fig.add_subplot())
     save(fig, "windbox_track.png")
     for m in result.maneuvers:
+        name = safe_name(m.name, used)
         fig = Figure(figsize=(8.0, 9.0), layout="constrained")
         wp.plot_time_histories(m, fig=fig)
-        save(fig, f"windbox_{m.name}_timehistories.png")
+        save(fig, f"windbox_{name}_timehistories.png")
         fig = Figure(figsize=(8.0, 6.0), layout="constrained")
         wp.plot_innovations(m, fig=fig)
-        save(fig, f"windbox_{m.name}_innovations.png")
+        save(fig, f"windbox_{name}_innovations.png")
         if m.profiles:
             fig = Figure(figsize=(8.0, 3.6 * len(m.profiles)), layout="constrained")
             wp.plot_delay_profile(m, fig=fig)
-            save(fig, f"windbox_{m.name}_delay_profile.png")
+            save(fig, f"windbox_{name}_delay_profile.png")
     return written
 
 
@@ -365,7 +368,8 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
                 estimates: str | os.PathLike | None = None, delays: str = "profile",
                 paper_form: bool = False, figures: bool = True,
                 base: WindboxConfig | None = None,
-                delay_grid: Sequence[float] = DEFAULT_DELAY_GRID) -> WindboxRun:
+                delay_grid: Sequence[float] = DEFAULT_DELAY_GRID,
+                write_dir: str | os.PathLike | None = None, result_set=None) -> WindboxRun:
     """Campaign -> wind boxes -> filter and smoother -> ``windbox.json``, time histories, figures.
 
     Parameters
@@ -380,13 +384,22 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
         As for :func:`windbox_config`.
     figures : bool
         Also write the PNG figures.
+    write_dir : path-like, optional
+        Where the files are written (default `out_dir`): the staging folder of a
+        :class:`flyby.result_set.ResultSet` on `out_dir`.
+    result_set : flyby.result_set.ResultSet, optional
+        Receives the input files (campaign, wind boxes, estimates.json) for its manifest.
     """
+    from flyby.result_set import check_result_file
+
     camp = read_campaign(campaign_dir)
     out = Path(out_dir)
     est_path = Path(estimates) if estimates is not None else (
         out / "estimates.json" if (out / "estimates.json").is_file() else None)
     if est_path is not None and not est_path.is_file():
         raise FileNotFoundError(f"--estimates: no such file {est_path}")
+    if est_path is not None:
+        check_result_file(est_path, "calibrate")
     est = read_estimates(est_path) if est_path is not None else None
     cfg, notes = windbox_config(camp, est, delays, paper_form, delay_grid, base)
     if est_path is not None:
@@ -399,8 +412,13 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
               "maneuvers": [m.name for m in mans]}
     doc = windbox_document(result, est, notes, inputs)
     arrays = timehistory_arrays(result, {m.name: m.channels["vtas"] for m in mans})
-    files = write_windbox(out, doc, arrays)
+    if result_set is not None:
+        result_set.add_inputs({"campaign": camp.path, "estimates": est_path,
+                               **{f"maneuver:{m.name}": camp.maneuver(m.name).file
+                                  for m in mans}})
+    target = Path(write_dir) if write_dir is not None else out
+    files = write_windbox(target, doc, arrays)
     if figures:
-        for p in write_figures(out, result):
+        for p in write_figures(target, result):
             files[p.stem] = p
     return WindboxRun(result, doc, files, tuple(notes), est_path)

@@ -53,6 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flyby.atomic import atomic_write_text
+from flyby.result_set import inside_folder
 from flyby.tomlfile import (
     check_file,
     check_keys,
@@ -367,8 +368,8 @@ class PhotoRecord:
     time: float
 
     def resolve(self, folder: str | os.PathLike) -> Path:
-        """The photo's path, relative paths taken from `folder`."""
-        return Path(folder) / self.file
+        """The photo's path inside `folder` (refused if absolute or outside it)."""
+        return inside_folder(folder, self.file, f"{PHOTOS_FILE}: file")
 
 
 def read_photos(path_or_dir: str | os.PathLike, site: Site | None = None) -> list[PhotoRecord]:
@@ -418,6 +419,7 @@ def read_photos(path_or_dir: str | os.PathLike, site: Site | None = None) -> lis
                              f"{tstr!r}") from None
         if not math.isfinite(t):
             raise ValueError(f"{path}: line {line}: time must be finite, got {tstr!r}")
+        inside_folder(path.parent, file, f"{path}: line {line}: file")
         if file in first_line:
             raise ValueError(f"{path}: line {line}: photo {file!r} is listed twice (first at "
                              f"line {first_line[file]})")

@@ -196,10 +196,14 @@ def test_write_campaign_toml_round_trip(tmp_path):
     assert c.maneuvers[1].t_start == 0.5 and c.maneuvers[1].t_end is None
     np.testing.assert_allclose(c.load("box")["theta"], 0.05)
     np.testing.assert_allclose(c.load("dyn_01")["pda"], 150.0)
-    # a Campaign written elsewhere keeps the same meaning
-    other = tmp_path / "copy"
-    write_campaign(other, c)
-    c2 = read_campaign(other / "campaign.toml", check_files=False)
+    # a Campaign written elsewhere would name files outside its folder: refused, by name
+    with pytest.raises(ValueError, match=r"\[\[maneuver\]\] 1 .*dyn_01.csv' is absolute; "
+                                         "files must be given relative to the folder"):
+        write_campaign(tmp_path / "copy", c)
+    assert not (tmp_path / "copy").exists()
+    # written again into its folder it keeps the same meaning
+    write_campaign(tmp_path / "again.toml", c)
+    c2 = read_campaign(tmp_path / "again.toml", check_files=False)
     assert [m.file for m in c2.maneuvers] == [m.file for m in c.maneuvers]
     assert (c2.name, c2.estimate, c2.probe, c2.atmosphere) == (c.name, c.estimate, c.probe,
                                                                 c.atmosphere)

@@ -126,6 +126,43 @@ def _argv(args: argparse.Namespace) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
+    from flowangles.campaign import read_campaign
+    from flowangles.fit_plausibility import fit_problems
+    from flyby.result_set import ResultSet
+
+    if args.max_iter < 1:
+        raise ValueError(f"--max-iter must be >= 1, got {args.max_iter}")
+    t0 = time.perf_counter()
+    campaign = read_campaign(args.campaign_dir)
+    out = args.out if args.out is not None else campaign.folder
+    with ResultSet(out, NAME, software=f"flowangles {__version__}", argv=_argv(args),
+                   campaign=campaign.path, campaign_name=campaign.name) as rs:
+        result, written = _calibrate(args, campaign, rs, t0)
+    est = result.estimation
+    for name in result.estimated:
+        i = est.names.index(name)
+        print(f"  {name:>14} = {est.params[i]:.6g} +- {est.std[i]:.2g} "
+              f"(Cramer-Rao {est.std_cr[i]:.2g})")
+    print(f"wrote {written['estimates']} and {len(written) - 1} more files in "
+          f"{time.perf_counter() - t0:.1f} s")
+    if not result.success:
+        print(f"flowangles calibrate: the estimation did not converge: {result.message}",
+              file=sys.stderr)
+        return 1
+    problems = fit_problems(result)
+    if problems:
+        print(f"flowangles calibrate: converged, but the result is not plausible "
+              f"({len(problems)} problem{'s' if len(problems) > 1 else ''}; estimates.json says "
+              "\"success\": false):", file=sys.stderr)
+        for p in problems:
+            print(f"  {p.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
+    """Load, estimate and write into the staging folder of `rs`: (result, final paths)."""
+    from flowangles import __version__
     from flowangles.calibration import calibrate
     from flowangles.calibration_io import (
         calibration_config,
@@ -134,16 +171,14 @@ def run(args: argparse.Namespace) -> int:
         read_position_error,
         write_calibration,
     )
-    from flowangles.campaign import read_campaign
-    from flowangles.fit_plausibility import fit_problems
+    from flyby.result_set import check_result_file
 
-    if args.max_iter < 1:
-        raise ValueError(f"--max-iter must be >= 1, got {args.max_iter}")
-    t0 = time.perf_counter()
-    campaign = read_campaign(args.campaign_dir)
-    out = args.out if args.out is not None else campaign.folder
     maneuvers, kinds_of = load_maneuvers(campaign, args.kinds)
+    if args.position_error is not None:
+        check_result_file(args.position_error, "static")
     pe = None if args.position_error is None else read_position_error(args.position_error)
+    rs.add_inputs({"campaign": campaign.path, "position_error": args.position_error,
+                   **{f"maneuver:{m}": campaign.maneuver(m).file for m in maneuvers}})
     config = calibration_config(
         campaign, maneuvers, estimate=args.estimate, add=args.add, fix=args.fix,
         still_air=args.still_air, mach_bands=args.mach_bands,
@@ -181,25 +216,6 @@ def run(args: argparse.Namespace) -> int:
         "command": shlex.join(_argv(args)), "software": f"flowangles {__version__}",
         "seconds": round(time.perf_counter() - t0, 3),
     }
-    written = write_calibration(out, result, maneuvers, kinds_of, provenance, nodelay,
+    written = write_calibration(rs.staging, result, maneuvers, kinds_of, provenance, nodelay,
                                 figures=not args.no_figures)
-    est = result.estimation
-    for name in result.estimated:
-        i = est.names.index(name)
-        print(f"  {name:>14} = {est.params[i]:.6g} +- {est.std[i]:.2g} "
-              f"(Cramer-Rao {est.std_cr[i]:.2g})")
-    print(f"wrote {written['estimates']} and {len(written) - 1} more files in "
-          f"{time.perf_counter() - t0:.1f} s")
-    if not result.success:
-        print(f"flowangles calibrate: the estimation did not converge: {result.message}",
-              file=sys.stderr)
-        return 1
-    problems = fit_problems(result)
-    if problems:
-        print(f"flowangles calibrate: converged, but the result is not plausible "
-              f"({len(problems)} problem{'s' if len(problems) > 1 else ''}; estimates.json says "
-              "\"success\": false):", file=sys.stderr)
-        for p in problems:
-            print(f"  {p.message}", file=sys.stderr)
-        return 1
-    return 0
+    return result, rs.finals(written)

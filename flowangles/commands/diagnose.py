@@ -101,25 +101,46 @@ def _argv(args: argparse.Namespace) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
-    from flowangles.calibration_io import load_maneuvers, read_position_error
     from flowangles.campaign import read_campaign
-    from flowangles.diagnosis import DiagnosisConfig, diagnose
-    from flowangles.diagnosis_io import write_diagnosis
+    from flyby.result_set import ResultSet
 
     if args.max_findings < 1:
         raise ValueError(f"--max-findings must be >= 1, got {args.max_findings}")
+    if args.max_maneuvers is not None and args.max_maneuvers < 1:
+        raise ValueError(f"--max-maneuvers must be >= 1, got {args.max_maneuvers}")
     t0 = time.perf_counter()
     campaign = read_campaign(args.campaign_dir)
     out = args.out if args.out is not None else campaign.folder
-    if args.max_maneuvers is not None and args.max_maneuvers < 1:
-        raise ValueError(f"--max-maneuvers must be >= 1, got {args.max_maneuvers}")
+    with ResultSet(out, NAME, software=f"flowangles {__version__}", argv=_argv(args),
+                   campaign=campaign.path, campaign_name=campaign.name) as rs:
+        result, written = _diagnose(args, campaign, rs, t0)
+    for line in result.summary():
+        print(f"  {line}")
+    print(f"cost {result.initial_cost:.8g} -> {result.final_cost:.8g}; wrote "
+          f"{written['diagnosis']} and {len(written) - 1} figures in "
+          f"{time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
+    """Load, diagnose and write into the staging folder of `rs`: (result, final paths)."""
+    from flowangles import __version__
+    from flowangles.calibration_io import load_maneuvers, read_position_error
+    from flowangles.diagnosis import DiagnosisConfig, diagnose
+    from flowangles.diagnosis_io import write_diagnosis
+    from flyby.result_set import check_result_file
+
     maneuvers, kinds_of = load_maneuvers(campaign, args.kinds)
     if args.max_maneuvers is not None and len(maneuvers) > args.max_maneuvers:
         names = list(maneuvers)
         keep = {names[int(i)] for i in np.linspace(0, len(names) - 1, args.max_maneuvers)}
         maneuvers = {n: m for n, m in maneuvers.items() if n in keep}
         kinds_of = {n: k for n, k in kinds_of.items() if n in keep}
+    if args.position_error is not None:
+        check_result_file(args.position_error, "static")
     pe = None if args.position_error is None else read_position_error(args.position_error)
+    rs.add_inputs({"campaign": campaign.path, "position_error": args.position_error,
+                   **{f"maneuver:{m}": campaign.maneuver(m).file for m in maneuvers}})
     a = campaign.aircraft
     config = DiagnosisConfig(
         probe_position_m=tuple(a.probe_position_m), imu_position_m=tuple(a.imu_position_m),
@@ -140,13 +161,8 @@ def run(args: argparse.Namespace) -> int:
                                  "file": str(campaign.maneuver(m).file)} for m in maneuvers],
                   "command": shlex.join(_argv(args)), "software": f"flowangles {__version__}",
                   "seconds": round(time.perf_counter() - t0, 3)}
-    written = write_diagnosis(out, result, provenance, figures=not args.no_figures)
-    for line in result.summary():
-        print(f"  {line}")
-    print(f"cost {result.initial_cost:.8g} -> {result.final_cost:.8g}; wrote "
-          f"{written['diagnosis']} and {len(written) - 1} figures in "
-          f"{time.perf_counter() - t0:.1f} s")
-    return 0
+    written = write_diagnosis(rs.staging, result, provenance, figures=not args.no_figures)
+    return result, rs.finals(written)
 
 
 def _progress(event: dict, quiet: bool) -> None:

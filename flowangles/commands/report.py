@@ -44,26 +44,35 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from flowangles import __version__
+    from flowangles.campaign import read_campaign
+    from flyby.result_set import ResultSet
+
     results = args.results if args.results is not None else args.out
     argv = ["flowangles", "report", str(args.campaign_dir), "--out", str(args.out)]
     if args.results is not None:
         argv += ["--results", str(args.results)]
     if args.flyby is not None:
         argv += ["--flyby", str(args.flyby)]
-    if not args.no_compute:
-        from flowangles.pipeline import calibration_steps, run_steps
+    camp = read_campaign(args.campaign_dir, check_files=False)
+    with ResultSet(args.out, NAME, software=f"flowangles {__version__}", argv=argv,
+                   campaign=camp.path, campaign_name=camp.name) as rs:
+        if not args.no_compute:
+            from flowangles.pipeline import calibration_steps, run_steps
 
-        flyby = args.flyby
-        if flyby is None and (args.campaign_dir.parent / "flyby" / "site.toml").is_file():
-            flyby = args.campaign_dir.parent / "flyby"
-        status = run_steps(calibration_steps(args.campaign_dir, results, flyby),
-                           only_missing=True, stop_on_error=False)
-        for name, rc in status.items():
-            if rc != 0:
-                print(f"flowangles report: step {name} failed (exit status {rc}); its "
-                      f"section says so")
-    written = build_report(args.campaign_dir, results, args.out, args.flyby,
-                           command_line=shlex.join(argv))
+            flyby = args.flyby
+            if flyby is None and (args.campaign_dir.parent / "flyby" / "site.toml").is_file():
+                flyby = args.campaign_dir.parent / "flyby"
+            status = run_steps(calibration_steps(args.campaign_dir, results, flyby),
+                               only_missing=True, stop_on_error=False)
+            for name, rc in status.items():
+                if rc != 0:
+                    print(f"flowangles report: step {name} failed (exit status {rc}); its "
+                          f"section says so")
+        inputs: dict = {}
+        written = rs.finals(build_report(args.campaign_dir, results, rs.staging, args.flyby,
+                                         command_line=shlex.join(argv), inputs=inputs))
+        rs.add_inputs(inputs)
     print(f"wrote {written['pdf']}")
     print(f"wrote {written['html']}")
     return 0

@@ -45,6 +45,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
 
 
+def _argv(args: argparse.Namespace) -> list[str]:
+    argv = ["flowangles", "windbox", str(args.campaign_dir), "--out", str(args.out),
+            "--delays", args.delays]
+    if args.estimates is not None:
+        argv += ["--estimates", str(args.estimates)]
+    if args.delay_grid is not None:
+        argv += ["--delay-grid", ",".join(f"{d:g}" for d in args.delay_grid)]
+    argv += [f for f, on in (("--paper-form", args.paper_form),
+                             ("--no-figures", args.no_figures)) if on]
+    return argv
+
+
 def _grid(text: str) -> tuple[float, ...]:
     try:
         g = tuple(float(v) for v in text.split(","))
@@ -57,10 +69,19 @@ def _grid(text: str) -> tuple[float, ...]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from flowangles import __version__
+    from flowangles.campaign import read_campaign
     from flowangles.windbox_io import DEFAULT_DELAY_GRID, run_windbox
-    r = run_windbox(args.campaign_dir, args.out, args.estimates, args.delays, args.paper_form,
-                    figures=not args.no_figures,
-                    delay_grid=args.delay_grid or DEFAULT_DELAY_GRID)
+    from flyby.result_set import ResultSet
+
+    camp = read_campaign(args.campaign_dir, check_files=False)
+    with ResultSet(args.out, NAME, software=f"flowangles {__version__}", argv=_argv(args),
+                   campaign=camp.path, campaign_name=camp.name) as rs:
+        r = run_windbox(args.campaign_dir, args.out, args.estimates, args.delays,
+                        args.paper_form, figures=not args.no_figures,
+                        delay_grid=args.delay_grid or DEFAULT_DELAY_GRID,
+                        write_dir=rs.staging, result_set=rs)
+    files = rs.finals(r.files)
     for note in r.notes:
         print(f"note: {note}")
     p = r.result.parameters
@@ -80,9 +101,9 @@ def run(args: argparse.Namespace) -> int:
             line += (f", output error {o['value']:.5f} +- {o['std']:.5f} /deg, difference "
                      f"{c['difference']:+.5f} ({c['z']:+.1f} std)")
         print(line)
-    print(f"wrote {r.files['windbox']}")
-    print(f"wrote {r.files['timehistories']}")
-    n_fig = len(r.files) - 2
+    print(f"wrote {files['windbox']}")
+    print(f"wrote {files['timehistories']}")
+    n_fig = len(files) - 2
     if n_fig:
         print(f"wrote {n_fig} figures into {args.out}")
     if not r.result.success:
