@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flyby.airdata import cas_from_impact_pressure, mach_from_impact_pressure
+from flyby.crosschecks import radio_outliers
 from flyby.reference_pressure import height_of_body_point, pressure_from_height_above_runway
 
 __all__ = ["PhotoHeight", "PassPoint", "group_passes", "reduce_log", "build_pass_points"]
@@ -103,7 +104,8 @@ def build_pass_points(photos: list[PhotoHeight], log: dict[str, np.ndarray], *,
                       runway_elevation: float, qnh: float, t0: float,
                       window: float = 4.0, method: str = "mean", max_gap: float = 10.0,
                       radio_height=None, height_error_floor_m: float = 0.0,
-                      static_port_m=None, noseboom_static_m=None) -> list[PassPoint]:
+                      static_port_m=None, noseboom_static_m=None,
+                      radio_check: bool = True) -> list[PassPoint]:
     """One :class:`PassPoint` per pass of `photos`, with the flight log reduced over it.
 
     Parameters
@@ -131,6 +133,10 @@ def build_pass_points(photos: list[PhotoHeight], log: dict[str, np.ndarray], *,
         point, body axes [m]. Given, each source is compared with the free-stream pressure at
         its own height (the log's ``theta`` and ``phi`` averaged over the pass); otherwise
         with the pressure at the reference point.
+    radio_check : bool
+        With `radio_height`: a pass whose camera height disagrees with the radio altimeter
+        beyond 3 sigma (:func:`flyby.crosschecks.radio_outliers`, the paper's Fig. 4) gets
+        that as its status and is left out of the fits (its heights stay in the point).
     """
     offsets = {"basic": static_port_m, "noseboom": noseboom_static_m}
     if any(v is not None for v in offsets.values()) and "theta" not in log:
@@ -204,4 +210,11 @@ def build_pass_points(photos: list[PhotoHeight], log: dict[str, np.ndarray], *,
         pt.mach = float(mach_from_impact_pressure(max(pt.qc, 0.0), pt.p_ref))
         pt.dp_basic = pt.pst - pt.p_ref_basic
         pt.dp_noseboom = pt.pst_nb - pt.p_ref_noseboom
+    if radio_check and radio_height is not None:
+        ok = [p for p in points if p.status == "ok" and np.isfinite(p.height_radio_m)]
+        statuses, _ = radio_outliers([p.height_m for p in ok], [p.height_std_m for p in ok],
+                                     [p.height_radio_m for p in ok])
+        for p, st in zip(ok, statuses, strict=True):
+            if st != "ok":
+                p.status = st
     return points

@@ -29,6 +29,7 @@ import numpy as np
 
 from flyby.aircraft_detect import AircraftDetection, detect_aircraft
 from flyby.camera import CameraModel, look_at_orientation
+from flyby.crosschecks import detection_credibility
 from flyby.height import (
     HeightResult,
     fuselage_from_endpoints,
@@ -240,5 +241,26 @@ def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
     except ValueError as exc:
         return PhotoMeasurement(f"no height: {exc}", detection=used_det, method=method,
                                 manual=manual, **common)
+    if not ({"nose", "tail"} & set(used)):
+        status = _credible(cam, used_det, hr if src == "length" else None, fuselage_length_m,
+                           fuselage_diameter_m, reference_station_m)
+        if status != "ok":                 # the measurement is kept for the details only
+            return PhotoMeasurement(status, detection=used_det, height=hr,
+                                    lateral_source=src, method=method, manual=manual, **common)
     return PhotoMeasurement("ok", detection=used_det, height=hr, lateral_source=src,
                             method=method, manual=manual, **common)
+
+
+def _credible(cam, det, hl, length_m, diam_m, ref_m) -> str:
+    """:func:`flyby.crosschecks.detection_credibility` of an automatic detection, at the
+    position its apparent length gives (`hl`, computed here when the height came from the
+    centreline)."""
+    try:
+        if hl is None:
+            hl = height_from_length(cam, det.nose_px, det.tail_px, fuselage_length_m=length_m,
+                                    reference_station_m=ref_m)
+    except ValueError as exc:
+        return f"detection not credible: {exc}"
+    return detection_credibility(cam, det.nose_px, det.tail_px, det.diameter_px,
+                                 hl.position_m, fuselage_length_m=length_m,
+                                 fuselage_diameter_m=diam_m)

@@ -126,7 +126,7 @@ def _solve(a, y, w):
 
 def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool = False,
                    outlier_threshold: float | None = 3.5,
-                   max_outlier_fraction: float = 0.25) -> PolynomialFit:
+                   max_outlier_fraction: float = 0.25, robust: bool = True) -> PolynomialFit:
     """Weighted least-squares polynomial fit with outlier flagging.
 
     Parameters
@@ -149,6 +149,15 @@ def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool 
         None: no flagging.
     max_outlier_fraction : float
         At most this fraction of the points is flagged.
+    robust : bool
+        Start the flagging from a robust fit, so that several gross errors cannot hide each
+        other (masking) nor pull the least-squares fit towards them: the least median of
+        squares over exact fits of ``degree + 1`` points (all subsets up to 3000, else a
+        seeded sample) gives a robust scale; points beyond 2.5 of it are set aside, the
+        others fitted, and each point set aside is taken back when its prediction residual
+        against that fit (studentized with its leverage) is within the threshold. Then the
+        one-at-a-time flagging goes on as without. On clean data the result is the plain
+        fit's.
     """
     x = np.asarray(x, dtype=float).ravel()
     y = np.asarray(y, dtype=float).ravel()
@@ -171,6 +180,9 @@ def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool 
     reasons: list[str] = []
     a_all = np.vander(x, ncoef, increasing=True)
     max_out = int(np.floor(max_outlier_fraction * x.size))
+    if robust and outlier_threshold is not None and max_out > 0 and x.size >= ncoef + 4:
+        used, studentized, reasons = _robust_start(a_all, y, w, ncoef, max_out,
+                                                   outlier_threshold)
     while True:
         coef, cov_unit, q = _solve(a_all[used], y[used], w[used])
         dof = int(used.sum()) - ncoef
@@ -201,6 +213,61 @@ def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool 
     return PolynomialFit(coefficients=coef, covariance=cov, sigma=float(np.sqrt(s2)), dof=dof,
                          x=x, y=y, sigma_y=sy, used=used, studentized=studentized,
                          outlier_reasons=tuple(reasons), absolute_sigma=absolute_sigma)
+
+
+def _lmeds(a, y, w, ncoef):
+    """Coefficients of the least median of squares over exact fits of `ncoef` points."""
+    from itertools import combinations
+    from math import comb
+
+    n = len(y)
+    if comb(n, ncoef) <= 3000:
+        subsets = np.array(list(combinations(range(n), ncoef)))
+    else:
+        rng = np.random.default_rng(0)
+        subsets = np.array([rng.choice(n, ncoef, replace=False) for _ in range(3000)])
+    asub, ysub = a[subsets], y[subsets]
+    det = np.linalg.det(asub / np.abs(asub).max(axis=(1, 2), keepdims=True))
+    good = np.abs(det) > 1e-10
+    coef = np.linalg.solve(asub[good], ysub[good][..., None])[..., 0]
+    r2 = ((y[None, :] - coef @ a.T) ** 2) * w[None, :]
+    med = np.median(r2, axis=1)
+    k = int(np.argmin(med))
+    return coef[k], float(med[k])
+
+
+def _robust_start(a, y, w, ncoef, max_out, threshold):
+    """(used, studentized, reasons) of the robust start of :func:`fit_polynomial`."""
+    n = len(y)
+    coef, med = _lmeds(a, y, w, ncoef)
+    s0 = 1.4826 * (1.0 + 5.0 / (n - ncoef)) * np.sqrt(med)
+    r = (y - a @ coef) * np.sqrt(w)
+    used = np.ones(n, bool)
+    studentized = np.zeros(n)
+    if not s0 > 0:
+        return used, studentized, []
+    out = np.argsort(-np.abs(r))[:max_out]
+    out = out[np.abs(r[out]) > 2.5 * s0]
+    used[out] = False
+    for _ in range(5):
+        c, cov_unit, _ = _solve(a[used], y[used], w[used])
+        dof = int(used.sum()) - ncoef
+        res = (y - a @ c) * np.sqrt(w)
+        s = np.sqrt(np.sum(res[used] ** 2) / dof)
+        h = np.einsum("ij,jk,ik->i", a, cov_unit, a) * w
+        t = res / (s * np.sqrt(1.0 + h))
+        limit = max(threshold, float(stats.t.ppf(1 - 0.025 / n, dof)))
+        back = ~used & (np.abs(t) <= limit)
+        if not back.any():
+            break
+        used |= back
+    reasons = []
+    for i in np.where(~used)[0]:
+        studentized[i] = t[i]
+        reasons.append(f"point {i} (x = {a[i, 1] if ncoef > 1 else 0:.4g}): studentized "
+                       f"residual {t[i]:+.1f} against the robust fit of the others exceeds "
+                       f"{limit:.2f}")
+    return used, studentized, reasons
 
 
 def altimetry_tolerance_pa(vcas, pressure, temperature, ft_per_100kt: float = 30.0):

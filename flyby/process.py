@@ -34,8 +34,9 @@ import cv2
 import numpy as np
 
 from flyby.atomic import atomic_write_bytes, write_json
+from flyby.crosschecks import RADIO_STD_M, heights_agree
 from flyby.flybys_file import FlybyRow, write_flybys_csv
-from flyby.height import height_from_plane, triangulate
+from flyby.height import triangulate
 from flyby.overlay import draw_overlay
 from flyby.photo_measure import PhotoMeasurement, measure_photo
 from flyby.picks import read_picks
@@ -87,17 +88,63 @@ def _task(args):
     return m
 
 
-def _pair(records: list[PhotoRecord], meas: list[PhotoMeasurement], window_s: float):
-    """Replace the lateral position by the two-camera one where a pass has two cameras and
-    they fix it better than the photo alone."""
+def _pair_status(recs, ms, radio):
+    """None if the single-camera heights of the photos `ms` agree, else a status per photo
+    (the radio altimeter sides with one where it can)."""
+    a, b = ms
+    dt = recs[1].time - recs[0].time
+    agree, lim = heights_agree(a.height.height_m, a.height.height_std_m, b.height.height_m,
+                               b.height.height_std_m, dt)
+    if agree:
+        return None
+    text = (f"cameras disagree: {recs[0].camera} {a.height.height_m:.2f} m, "
+            f"{recs[1].camera} {b.height.height_m:.2f} m (limit {lim:.2f} m)")
+    if radio is None:
+        return [text + "; no radio altimeter to side with either"] * 2
+    sides = []
+    for rec, m in zip(recs, ms, strict=True):
+        h_r = radio(rec.time - 0.5, rec.time + 0.5)
+        lim_r = 3.0 * math.hypot(m.height.height_std_m, RADIO_STD_M)
+        sides.append(math.isfinite(h_r) and abs(m.height.height_m - h_r) <= lim_r)
+    if sides[0] == sides[1]:
+        return [text + ("; the radio altimeter sides with neither" if not sides[0] else
+                        "; the radio altimeter cannot tell them apart")] * 2
+    return [f"ok ({text}; kept: the radio altimeter agrees)" if s_ else
+            f"{text}; the radio altimeter sides with the other camera" for s_ in sides]
+
+
+def _pair(records: list[PhotoRecord], meas: list[PhotoMeasurement], window_s: float,
+          radio=None):
+    """Cross-check the two cameras of a pass, then replace the lateral position by the
+    two-camera one where they fix it better than the photo alone.
+
+    Two photos of different cameras within `window_s` whose single-camera heights disagree
+    (:func:`flyby.crosschecks.heights_agree`) are both flagged (their heights stay in the
+    details, not in ``flybys.csv``), unless the radio altimeter (``radio(t0, t1)``, the
+    reference point's height [m]) agrees with one of them: that one is kept alone.
+    """
     out = list(meas)
     ok = [i for i, m in enumerate(meas) if m.status == "ok"]
+    partner = {}
     for i in ok:
         partners = [j for j in ok if records[j].camera != records[i].camera
                     and abs(records[j].time - records[i].time) <= window_s]
-        if not partners:
+        if partners:
+            partner[i] = min(partners, key=lambda k: abs(records[k].time - records[i].time))
+    flagged = set()
+    for i, j in partner.items():
+        lo, hi = min(i, j), max(i, j)
+        st = _pair_status([records[lo], records[hi]], [meas[lo], meas[hi]], radio)
+        if st is None:
             continue
-        j = min(partners, key=lambda k: abs(records[k].time - records[i].time))
+        mine = st[0] if i == lo else st[1]
+        if mine.startswith("ok ("):
+            continue                             # keeps its own single-camera height
+        out[i] = replace(meas[i], status=mine)
+        flagged.add(i)
+    for i, j in partner.items():
+        if i in flagged or j in flagged:
+            continue
         a, b = meas[i], meas[j]
         try:
             tri = triangulate([a.camera, b.camera],
@@ -106,14 +153,13 @@ def _pair(records: list[PhotoRecord], meas: list[PhotoMeasurement], window_s: fl
                                           b.detection.reference_cov_px2],
                               orientation_covs=[a.pose.covariance, b.pose.covariance],
                               cross_plane=True)
-            hr = height_from_plane(a.camera, a.detection.reference_px, y_plane_m=tri.y_plane_m,
-                                   y_plane_std_m=tri.y_plane_std_m,
-                                   pixel_cov=a.detection.reference_cov_px2,
-                                   orientation_cov=a.pose.covariance)
         except ValueError:
             continue                                  # cameras that cannot triangulate
         alone = a.height.y_plane_std_m if a.lateral_source == "length" else CENTRELINE_Y_STD_M
         if math.isfinite(tri.y_plane_std_m) and tri.y_plane_std_m < alone:
+            # the point is on a's ray (cross-plane triangulation with a first), and its
+            # covariance counts each photo's pixel and orientation errors once
+            hr = replace(tri, method="triangulation")
             out[i] = replace(a, height=hr, lateral_source="two cameras",
                              method="manual" if "manual" in (a.method, b.method) else "auto")
     return out
@@ -152,7 +198,7 @@ def _details(rec: PhotoRecord, m: PhotoMeasurement) -> dict:
 def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | None = None, *,
                    workers: int = 2, overlays: bool = False, pair_window_s: float = 0.5,
                    centreline: bool = False, light_sigma_px: float = 1.6,
-                   use_picks: bool = True,
+                   use_picks: bool = True, flight: str | os.PathLike | None = None,
                    progress: Callable[[int, int], None] | None = None) -> ProcessResult:
     """Measure every photograph of ``photos.csv`` and write ``flybys.csv`` into `out_dir`.
 
@@ -168,6 +214,9 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
     light_sigma_px : float   PSF standard deviation of the lights [px].
     use_picks : bool   use the picks file of `photo_dir` (``picks.json``) where it has
         picks; False: automatic detection everywhere.
+    flight : path-like, optional   a flight log with ``h_rad`` (the radio altimeter): when
+        the two cameras of a pass disagree, the photo whose height the radio altimeter
+        confirms is kept (else both are flagged).
     progress : callable(done, total), optional
 
     Raises
@@ -186,6 +235,14 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
         raise ValueError(f"light_sigma_px must be > 0, got {light_sigma_px}")
     site = read_site(photo_dir)
     records = read_photos(photo_dir)
+    radio = None
+    if flight is not None:
+        from flyby.flightdata import read_flight_data
+        from flyby.static_io import radio_height_function
+
+        fd = read_flight_data(flight, max_gap_factor=None)
+        fd.require(["h_rad"], "the radio altimeter cross-check of flyby process --flight")
+        radio = radio_height_function(fd, site)
     picks = read_picks(photo_dir, light_names=site.light_names,
                        photo_files=[r.file for r in records]) if use_picks else {}
     lights, names = site.light_positions, site.light_names
@@ -224,7 +281,7 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
             done += 1
             if progress is not None:
                 progress(done, len(records))
-    final = _pair(records, meas, pair_window_s) if pair_window_s > 0 else meas
+    final = _pair(records, meas, pair_window_s, radio) if pair_window_s > 0 else meas
     rows = tuple(_row(r, m) for r, m in zip(records, final, strict=True))
     csv_path = write_flybys_csv(out / "flybys.csv", list(rows))
     details = write_json(out / "flybys_details.json",

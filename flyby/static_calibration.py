@@ -62,7 +62,24 @@ class StaticCalibration:
             d = _point_json(p)
             d["outlier_in"] = flagged.get(id(p), [])
             out["points"].append(d)
+        out["flagged"] = self.flagged()
         return out
+
+    def flagged(self) -> list[dict]:
+        """Every pass left out of a fit, and why: its status (no height, outside the log, a
+        cross-check of the heights) or the fits that found it an outlier."""
+        rows = [{"pass": p.name, "files": p.files, "time": p.time, "left_out_of": "all",
+                 "reason": p.status} for p in self.points if p.status != "ok"]
+        for src, fit in self.speed_fits.items():
+            out_idx = np.where(~fit.used)[0]
+            reasons = {int(r.split()[1]): r for r in fit.outlier_reasons}
+            for i in out_idx:
+                p = self.fit_points[i]
+                rows.append({"pass": p.name, "files": p.files, "time": p.time,
+                             "left_out_of": src,
+                             "reason": f"outlier of the {src} fit: "
+                                       + reasons.get(int(i), "").split(": ", 1)[-1]})
+        return rows
 
 
 def _fit_json(fit: PolynomialFit, x: str, xunit: str, unit: str, level: float) -> dict:
@@ -129,7 +146,12 @@ def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float =
                                                                   for i in sel]), degree,
                                                 sigma_y=sig[sel], outlier_threshold=None)
                             for src, attr in SOURCES.items()}
-    findings = tuple(f for src, fit in speed_fits.items()
+    # The flap test on the plain fit: a robust start would set a flap setting's passes
+    # aside as outliers when they are a flap-dependent error, which the test is to find.
+    plain = {src: fit_polynomial(v, np.array([getattr(p, attr) for p in good]), degree,
+                                 sigma_y=sig, outlier_threshold=outlier_threshold,
+                                 robust=False) for src, attr in SOURCES.items()}
+    findings = tuple(f for src, fit in plain.items()
                      if (f := flap_dependence(fit, [p.flaps for p in good], src)) is not None)
     return StaticCalibration(points=points, fit_points=good, speed_fits=speed_fits,
                              mach_fits=mach_fits, verdicts=verdicts, by_flaps=by_flaps,

@@ -22,7 +22,7 @@ from flyby.site import Site
 from flyby.static_calibration import StaticCalibration, calibrate_static
 
 __all__ = ["STATIC_ANALYSIS", "STATIC_CHANNELS", "read_flight_log", "static_from_files",
-           "write_static_outputs", "FIGURES"]
+           "write_static_outputs", "FIGURES", "radio_height_function"]
 
 STATIC_ANALYSIS = "static position error (flyby static)"
 STATIC_CHANNELS = ("t", "pst", "pst_nb", "ptot", "oat")
@@ -57,7 +57,10 @@ def _log_dict(fd: FlightData) -> dict[str, np.ndarray]:
     return log
 
 
-def _radio(fd: FlightData, site: Site):
+def radio_height_function(fd: FlightData, site: Site):
+    """``radio(t0, t1)``: the radio altimeter's height of the reference point [m] averaged
+    over ``[t0, t1]`` (NaN outside the log), the antenna lever arm of `site` moved through
+    the log's attitude; None when the log has no ``h_rad``."""
     if "h_rad" not in fd:
         return None
     antenna = getattr(site, "radio_antenna_m", None)
@@ -91,7 +94,7 @@ def static_from_files(site: Site, flybys_csv: str | os.PathLike, flight: FlightD
     points = build_pass_points(photos, _log_dict(flight),
                                runway_elevation=site.runway_elevation_m, qnh=site.qnh_pa,
                                t0=site.t0_k, window=window, method=method,
-                               radio_height=_radio(flight, site),
+                               radio_height=radio_height_function(flight, site),
                                static_port_m=site.static_port_m,
                                noseboom_static_m=site.noseboom_static_m)
     return calibrate_static(points, degree=degree, level=level)

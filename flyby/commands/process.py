@@ -42,6 +42,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="size (Gaussian sigma) of a light's image [px] (default 1.6)")
     p.add_argument("--no-picks", action="store_true",
                    help="ignore the manual picks of PHOTO_DIR/picks.json")
+    p.add_argument("--flight", type=Path, default=None, metavar="FLIGHT.csv",
+                   help="flight log with h_rad: when the two cameras of a pass disagree, "
+                        "keep the photo the radio altimeter confirms (default: flag both)")
 
 
 def _progress(done: int, total: int) -> None:
@@ -58,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
     res = process_folder(args.photo_dir, args.out, workers=args.workers,
                          overlays=args.overlays, pair_window_s=args.pair_window,
                          centreline=args.centreline, light_sigma_px=args.light_sigma,
-                         use_picks=not args.no_picks, progress=_progress)
+                         use_picks=not args.no_picks, flight=args.flight,
+                         progress=_progress)
     n_manual = sum(r.method == "manual" and r.status == "ok" for r in res.rows)
     manual = f" ({n_manual} from manual picks)" if n_manual else ""
     print(f"flyby process: {res.n_ok} of {len(res.rows)} photographs with a height{manual}")

@@ -70,9 +70,9 @@ def run(args: argparse.Namespace) -> int:
         "window_s": args.window, "method": args.method})
     used = len(cal.fit_points)
     print(f"flyby static: {used} of {len(cal.points)} passes used")
-    for p in cal.points:
-        if p.status != "ok":
-            print(f"  {p.name}: {p.status}")
+    for f in cal.flagged():
+        scope = "" if f["left_out_of"] == "all" else f" (left out of the {f['left_out_of']} fit)"
+        print(f"  {f['pass']}{scope}: {f['reason']}")
     for v in cal.verdicts.values():
         print("  " + v.text)
     print(f"wrote {written['json']}")

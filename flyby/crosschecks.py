@@ -1,0 +1,139 @@
+"""Cross-checks of the flyby heights: nothing wrong passes quietly with a small std (issue 13).
+
+Three redundancies of the tower flyby, as the paper's Fig. 4 compares them:
+
+* a detection is credible (:func:`detection_credibility`): the fuselage of the declared
+  length, put where its apparent length says (the lateral offset of
+  :func:`flyby.height.height_from_length`), is over the runway strip and above the ground,
+  looks as thick as the declared diameter at that range, and lies along the runway
+  direction (within the pitch and crab of a flyby);
+* the two cameras of a pass agree (:func:`heights_agree`): their single-camera heights
+  within `k` of their combined standard deviation (plus what the aircraft can climb between
+  the exposures);
+* the cameras agree with the radio altimeter per pass (:func:`radio_outliers`), beyond
+  3 sigma flagged, the radio's own constant offset (an antenna lever arm left out) taken
+  out first by a robust centre.
+
+Each returns ``"ok"`` or a short reason (the ``status`` of ``flybys.csv`` and of the points
+of ``position_error.json``). Models only: arrays in, strings and arrays out.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from flyby.camera import as_camera
+
+__all__ = ["MAX_LATERAL_M", "MIN_HEIGHT_M", "MAX_HEIGHT_M", "DIAMETER_RATIO", "MAX_AXIS_DEG",
+           "PAIR_SIGMA", "CLIMB_RATE_MPS", "RADIO_STD_M", "detection_credibility",
+           "heights_agree", "radio_outliers"]
+
+#: A flyby passes over the runway: its lateral offset stays within this [m] of the centreline.
+MAX_LATERAL_M = 60.0
+#: Credible heights of the reference point above the runway [m].
+MIN_HEIGHT_M, MAX_HEIGHT_M = 3.0, 300.0
+#: The apparent fuselage diameter over the declared one at the range found, lowest and
+#: highest credible (wing roots, nacelles and blur widen it; a cloud is no fuselage).
+DIAMETER_RATIO = (0.72, 1.45)
+#: Largest angle between the fuselage axis and the runway direction in the image [deg]
+#: (pitch, crab and roll of a flyby, seen obliquely).
+MAX_AXIS_DEG = 14.0
+#: Two cameras disagree beyond this many combined standard deviations.
+PAIR_SIGMA = 3.0
+#: Vertical speed allowed between the exposures of a pair [m/s].
+CLIMB_RATE_MPS = 1.5
+#: Floor of the radio altimeter's standard deviation over a pass [m].
+RADIO_STD_M = 0.3
+
+
+def detection_credibility(camera, nose_px, tail_px, diameter_px: float, position_m, *,
+                          fuselage_length_m: float, fuselage_diameter_m: float,
+                          max_lateral_m: float = MAX_LATERAL_M) -> str:
+    """``"ok"`` or why a detection is not the aircraft of the declared dimensions.
+
+    Parameters
+    ----------
+    camera : CameraModel (refined orientation)
+    nose_px, tail_px : array_like (2,)   detected fuselage tips [px].
+    diameter_px : float   apparent fuselage diameter [px] (NaN: not checked).
+    position_m : array_like (3,)   reference point from the fuselage length [m].
+    fuselage_length_m, fuselage_diameter_m : float   declared [m].
+    """
+    cam = as_camera(camera)
+    p = np.asarray(position_m, float)
+    if not np.all(np.isfinite(p)):
+        return "detection not credible: no position from its length"
+    if abs(p[1]) > max_lateral_m:
+        return (f"detection not credible: its apparent length puts the aircraft {p[1]:+.0f} m "
+                f"off the centreline (more than {max_lateral_m:g} m)")
+    if not MIN_HEIGHT_M <= p[2] <= MAX_HEIGHT_M:
+        return (f"detection not credible: its apparent length puts the aircraft {p[2]:.1f} m "
+                f"above the runway")
+    rng = float(np.linalg.norm(p - cam.position_m))
+    if math.isfinite(diameter_px) and diameter_px > 0:
+        expected = 0.5 * (cam.fx + cam.fy) * fuselage_diameter_m / rng
+        ratio = diameter_px / expected
+        if not DIAMETER_RATIO[0] <= ratio <= DIAMETER_RATIO[1]:
+            return (f"detection not credible: fuselage {diameter_px:.1f} px thick, "
+                    f"{expected:.1f} px expected at {rng:.0f} m (ratio {ratio:.2f})")
+    half = 0.5 * fuselage_length_m
+    ends = cam.project(np.array([p - [half, 0, 0], p + [half, 0, 0]]))
+    if np.all(np.isfinite(ends)):
+        runway_dir = ends[1] - ends[0]
+        axis = np.asarray(nose_px, float) - np.asarray(tail_px, float)
+        c = abs(float(runway_dir @ axis)) / max(np.linalg.norm(runway_dir)
+                                                * np.linalg.norm(axis), 1e-12)
+        ang = math.degrees(math.acos(min(c, 1.0)))
+        if ang > MAX_AXIS_DEG:
+            return (f"detection not credible: fuselage axis {ang:.0f} deg off the runway "
+                    f"direction (more than {MAX_AXIS_DEG:g} deg)")
+    return "ok"
+
+
+def heights_agree(h1: float, s1: float, h2: float, s2: float, dt_s: float = 0.0,
+                  k: float = PAIR_SIGMA) -> tuple[bool, float]:
+    """Whether two single-camera heights [m] (stds `s1`, `s2`) of one pass agree within `k`
+    combined standard deviations; and that limit [m]. `dt_s` [s] between the exposures
+    adds what the aircraft can climb meanwhile (:data:`CLIMB_RATE_MPS`)."""
+    lim = k * math.sqrt(s1 ** 2 + s2 ** 2) + CLIMB_RATE_MPS * abs(dt_s)
+    return abs(h1 - h2) <= lim, lim
+
+
+def radio_outliers(camera_m, camera_std_m, radio_m, *, radio_std_m: float = RADIO_STD_M,
+                   k: float = 3.0):
+    """Per pass, ``"ok"`` or why the camera height disagrees with the radio altimeter.
+
+    The differences camera - radio are centred on their median when there are 4 passes or
+    more (a constant offset is the radio's lever arm, not the cameras' error), and compared
+    with `k` times ``sqrt(camera_std^2 + s_r^2)``, ``s_r`` the larger of `radio_std_m` and
+    the differences' robust scatter (1.4826 MAD). NaN inputs give ``"ok"`` (nothing to
+    compare).
+
+    Returns
+    -------
+    list of str, float
+        The statuses, and the offset removed [m].
+    """
+    cam = np.asarray(camera_m, float)
+    std = np.asarray(camera_std_m, float)
+    rad = np.asarray(radio_m, float)
+    d = cam - rad
+    ok = np.isfinite(d) & np.isfinite(std)
+    centre = float(np.median(d[ok])) if ok.sum() >= 4 else 0.0
+    scatter = 1.4826 * float(np.median(np.abs(d[ok] - centre))) if ok.sum() >= 4 else 0.0
+    s_r = max(radio_std_m, scatter)
+    out = []
+    for i in range(d.size):
+        if not ok[i]:
+            out.append("ok")
+            continue
+        lim = k * math.hypot(std[i], s_r)
+        if abs(d[i] - centre) > lim:
+            out.append(f"camera height {cam[i]:.2f} m disagrees with the radio altimeter "
+                       f"{rad[i]:.2f} m by {d[i] - centre:+.2f} m (limit {lim:.2f} m, "
+                       f"{k:g} sigma)")
+        else:
+            out.append("ok")
+    return out, centre

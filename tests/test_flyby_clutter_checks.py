@@ -1,0 +1,106 @@
+"""Cross-checks of the flyby heights and the robust static fit (issue 13)."""
+
+import numpy as np
+import pytest
+
+from flyby.camera import CameraModel
+from flyby.crosschecks import detection_credibility, heights_agree, radio_outliers
+from flyby.flyby_passes import PhotoHeight
+from flyby.height import HeightResult
+from flyby.photo_measure import PhotoMeasurement
+from flyby.position_error import fit_polynomial
+from flyby.process import _pair
+from flyby.site import PhotoRecord
+from flyby.synthetic_passes import KT, TABLE1, quadratic
+
+L, D = 20.6, 2.8
+CAM = CameraModel([0.0, -152.0, 31.0], np.radians([90.0, -2.0, 0.0]), 1320.0, 1320.0, 600.0,
+                  400.0, np.zeros(5), (1200, 800), "tower")
+
+
+def _tips(pos, length=L):
+    return CAM.project(np.array([pos + [length / 2, 0, 0], pos - [length / 2, 0, 0]]))
+
+
+def test_credible_detection_and_three_ways_not_to_be():
+    pos = np.array([3.0, 6.0, 45.0])
+    nose, tail = _tips(pos)
+    rng = np.linalg.norm(pos - CAM.position_m)
+    d_px = 1320.0 * D / rng
+    ok = detection_credibility(CAM, nose, tail, d_px, pos, fuselage_length_m=L,
+                               fuselage_diameter_m=D)
+    assert ok == "ok"
+    # a cloud streak 2.5 times the fuselage's apparent length: the length puts it 90 m
+    # nearer the tower, off the runway strip
+    far = CAM.position_m + (pos - CAM.position_m) * 0.4
+    st = detection_credibility(CAM, nose, tail, d_px, far, fuselage_length_m=L,
+                               fuselage_diameter_m=D)
+    assert st.startswith("detection not credible") and "off the centreline" in st
+    st = detection_credibility(CAM, nose, tail, 2.2 * d_px, pos, fuselage_length_m=L,
+                               fuselage_diameter_m=D)
+    assert "thick" in st and "expected" in st
+    c = 0.5 * (nose + tail)
+    st = detection_credibility(CAM, c + [0, 60], c - [0, 60], d_px, pos,
+                               fuselage_length_m=L, fuselage_diameter_m=D)
+    assert "off the runway direction" in st
+    st = detection_credibility(CAM, nose, tail, d_px, [0.0, 0.0, -4.0], fuselage_length_m=L,
+                               fuselage_diameter_m=D)
+    assert "above the runway" in st
+
+
+def test_heights_agree_within_combined_std():
+    assert heights_agree(45.0, 0.05, 45.1, 0.05)[0]
+    agree, lim = heights_agree(45.0, 0.05, 45.5, 0.05)
+    assert not agree and lim == pytest.approx(3 * np.hypot(0.05, 0.05))
+    assert heights_agree(45.0, 0.05, 45.5, 0.05, dt_s=0.4)[0]       # it may climb meanwhile
+
+
+def test_radio_outliers_beyond_3_sigma_after_its_offset():
+    rng = np.random.default_rng(1)
+    h = rng.uniform(27, 59, 16)
+    radio = h + 1.2 + rng.normal(0, 0.1, 16)         # an antenna offset left out: not flagged
+    cams = h + rng.normal(0, 0.05, 16)
+    st, off = radio_outliers(cams, np.full(16, 0.05), radio)
+    assert st == ["ok"] * 16 and off == pytest.approx(-1.2, abs=0.1)
+    cams[[3, 11]] += [2.0, -9.0]
+    st, _ = radio_outliers(cams, np.full(16, 0.05), radio)
+    assert [i for i, s in enumerate(st) if s != "ok"] == [3, 11]
+    assert "disagrees with the radio altimeter" in st[3] and "3 sigma" in st[3]
+
+
+def _photo(h, std, cam="tower"):
+    hr = HeightResult(np.array([0.0, 0.0, h]), np.diag([1.0, 1.0, std ** 2]), h, std,
+                      "length", 0.0, 1.0)
+    return PhotoMeasurement("ok", height=hr, lateral_source="length")
+
+
+def test_cameras_that_disagree_are_flagged_or_resolved_by_the_radio():
+    recs = [PhotoRecord("a.jpg", "tower", 10.0), PhotoRecord("b.jpg", "apron", 10.0)]
+    meas = [_photo(45.0, 0.05), _photo(51.0, 0.06)]
+    out = _pair(recs, meas, 0.5)
+    assert all(m.status.startswith("cameras disagree: tower 45.00 m, apron 51.00 m")
+               for m in out)
+    assert "no radio altimeter" in out[0].status
+    out = _pair(recs, meas, 0.5, radio=lambda t0, t1: 45.1)
+    assert out[0].status == "ok" and out[0].height.height_m == 45.0
+    assert "sides with the other camera" in out[1].status
+    out = _pair(recs, meas, 0.5, radio=lambda t0, t1: 48.0)
+    assert all("sides with neither" in m.status for m in out)
+
+
+def test_robust_fit_is_not_moved_by_a_few_bad_passes():
+    rng = np.random.default_rng(7)
+    v = np.array([k for _, k in TABLE1], float) * KT
+    true = (15.0, -0.6, 0.011)
+    dp = quadratic(true, v) + rng.normal(0, 2.0, v.size)
+    clean = fit_polynomial(v, dp, 2, sigma_y=np.full(v.size, 2.0))
+    assert clean.used.all()
+    bad = dp.copy()
+    bad[[2, 7, 13]] += [24.0, -30.0, 18.0]           # wrong heights of three passes
+    fit = fit_polynomial(v, bad, 2, sigma_y=np.full(v.size, 2.0))
+    assert set(np.where(~fit.used)[0]) == {2, 7, 13}
+    assert len(fit.outlier_reasons) == 3 and "studentized residual" in fit.outlier_reasons[0]
+    vv = np.linspace(120, 240, 30) * KT
+    assert np.max(np.abs(fit.predict(vv) - quadratic(true, vv))) < 3.0
+    unseen = PhotoHeight("x.jpg", "tower", 1.0, 45.0, 0.05)
+    assert unseen.status == "ok"
