@@ -180,6 +180,7 @@ _FACTORS = {   # group: (factor as read / true, what it is, the unit to map)
 }
 _RATES, _ANGLES, _ACCEL = ("p", "q", "r"), ("phi", "theta", "psi"), ("ax", "ay", "az")
 _JUMPERS = ("phi", "theta", "psi", "vtas", "h")   # the channels with a predictor
+_ATTITUDE = ("phi", "theta")                        # needed by Eq. A-C (psi only by A)
 
 
 # ---------------------------------------------------------------------------- results
@@ -505,7 +506,7 @@ def _accel_check(rec: _Record, ch: dict, source: str, g: float, r_imu: NDArray, 
 
 def _ax_like_az(rec: _Record, ch: Mapping, factor: float, g: float, r_imu) -> bool:
     """Whether the airspeed changes (Eq. C) decide for ax in the unit found for az."""
-    if not all(c in ch for c in _RATES + _ANGLES + ("vtas",)):
+    if not all(c in ch for c in _RATES + _ATTITUDE + ("vtas",)):
         return False
     fits = {}
     for fx in (1.0, factor):
@@ -520,31 +521,33 @@ def _ax_like_az(rec: _Record, ch: Mapping, factor: float, g: float, r_imu) -> bo
 _RATE_FACTORS = (1.0, *_RAD_DEG)
 
 
-def _angle_hypotheses() -> list[tuple[float, float, float]]:
-    """Factors of phi, theta, psi of every angle hypothesis: as read first."""
+def _angle_hypotheses(psi: bool = True) -> list[tuple[float, float, float]]:
+    """Factors of phi, theta, psi of every angle hypothesis: as read first (`psi` False:
+    the heading is not recorded, its factor stays 1)."""
+    n = 3 if psi else 2
     out = [(1.0, 1.0, 1.0)]
     for f in _RAD_DEG:
-        out.append((f, f, f))
-        out += [tuple(f if j == i else 1.0 for j in range(3)) for i in range(3)]
+        out.append((f, f, f if psi else 1.0))
+        out += [tuple(f if j == i else 1.0 for j in range(3)) for i in range(n)]
     return out
 
 
-def _attitude_hypotheses() -> list[tuple[float, tuple[float, float, float]]]:
+def _attitude_hypotheses(psi: bool = True) -> list[tuple[float, tuple[float, float, float]]]:
     """(rate factor, angle factors) of every hypothesis: as read first."""
-    return [(fr, fa) for fr, fa in product(_RATE_FACTORS, _angle_hypotheses())]
+    return [(fr, fa) for fr, fa in product(_RATE_FACTORS, _angle_hypotheses(psi))]
 
 
 def _corrected(ch: Mapping, hyp) -> dict:
     fr, fa = hyp
     out = {c: ch[c] / fr for c in _RATES}
-    out.update({c: ch[c] / f for c, f in zip(_ANGLES, fa, strict=True)})
+    out.update({c: ch[c] / f for c, f in zip(_ANGLES, fa, strict=True) if c in ch})
     return out
 
 
 def _plausible(c: Mapping) -> bool:
     return (max(np.max(np.abs(c[r])) for r in _RATES) <= RATE_MAX
             and np.max(np.abs(c["phi"])) <= math.pi and np.max(np.abs(c["theta"])) <= THETA_MAX
-            and np.max(np.abs(c["psi"])) <= 2 * math.pi)
+            and ("psi" not in c or np.max(np.abs(c["psi"])) <= 2 * math.pi))
 
 
 def _euler_residuals(rec: _Record, ch: Mapping) -> NDArray:
@@ -553,11 +556,12 @@ def _euler_residuals(rec: _Record, ch: Mapping) -> NDArray:
     unexplained. The rates' factor scales the Euler rates: one fit per angle hypothesis."""
     w = rec.nuisance()
     out = {}
-    for fa in _angle_hypotheses():
+    psi = "psi" in ch
+    for fa in _angle_hypotheses(psi):
         c = _corrected(ch, (1.0, fa))
         rates = euler_rates(c["p"], c["q"], c["r"], c["phi"], c["theta"])
         shares = []
-        for name, rate in zip(_ANGLES, rates, strict=True):
+        for name, rate in zip(_ANGLES[:3 if psi else 2], rates, strict=False):
             fit = _factor_fit(rec.inc(c[name], wrap=name == "psi"), rec.inc_rate(rate), w,
                               tuple(1.0 / fr for fr in _RATE_FACTORS))
             shares.append(None if fit is None else
@@ -565,7 +569,7 @@ def _euler_residuals(rec: _Record, ch: Mapping) -> NDArray:
         for k, fr in enumerate(_RATE_FACTORS):
             out[(fr, fa)] = (math.nan if None in shares else
                              float(np.mean([s[k] for s in shares])))
-    return np.array([out[h] for h in _attitude_hypotheses()])
+    return np.array([out[h] for h in _attitude_hypotheses(psi)])
 
 
 def _vertical_share(rec: _Record, ch: Mapping, att: Mapping) -> float:
@@ -585,10 +589,10 @@ def _free_explained(fit: _Fit) -> float:
 def _attitude_check(rec: _Record, rec_v: _Record, ch: dict, source: str, notes: dict
                     ) -> list[CompatibilityFinding]:
     """Eq. A for every unit hypothesis of rates and angles; the consistent plausible one."""
-    if not all(c in ch for c in _RATES + _ANGLES):
-        notes["Euler rates"] = "skipped: needs p, q, r, phi, theta, psi"
+    if not all(c in ch for c in _RATES + _ATTITUDE):
+        notes["Euler rates"] = "skipped: needs p, q, r, phi, theta (psi optional)"
         return []
-    hyps = _attitude_hypotheses()
+    hyps = _attitude_hypotheses("psi" in ch)
     corr = [_corrected(ch, h) for h in hyps]
     e = _euler_residuals(rec, ch)
     if not np.isfinite(e[0]):
@@ -604,10 +608,11 @@ def _attitude_check(rec: _Record, rec_v: _Record, ch: dict, source: str, notes: 
         choice, alt = _best_plausible(corr, e, v, close)
     if choice is None or 1.0 - e[choice] < EXPLAINED:
         return []
-    for c in _RATES + _ANGLES:
+    for c in corr[choice]:
         ch[c] = corr[choice][c]
-    ev = (f"the Euler rates of p, q, r explain {_pct(e[choice])} of the changes of phi, "
-          f"theta, psi in that unit against {_pct(e[0])} as read")
+    angles = _names([c for c in _ANGLES if c in ch])
+    ev = (f"the Euler rates of p, q, r explain {_pct(e[choice])} of the changes of {angles} "
+          f"in that unit against {_pct(e[0])} as read")
     if v.get(choice) is not None and np.isfinite(v.get(0, np.nan)):
         ev += (f", and the vertical speed {_pct(v[choice])} of those of h against "
                f"{_pct(v[0])}")
@@ -763,11 +768,12 @@ def _speed_check(rec: _Record, ch: dict, source: str, g: float, r_imu, notes: di
     ratios = {k: float(np.median(ch["vtas"] / v)) for k, v in _pressure_speeds(ch).items()}
     level = _ratio_verdict(list(ratios.values()), vf)
     fit = None
-    if all(c in ch for c in _ACCEL + _RATES + _ANGLES):
+    if all(c in ch for c in _ACCEL + _RATES + _ATTITUDE):
         fit = _speed_fit(rec, ch, g, r_imu, vf)
     dyn = _verdict(fit, vf, EXCITATION["vtas"])
-    notes["airspeed"] = ("ran: vtas / TAS of " + ", ".join(f"{k} {r:.3f}" for k, r in
-                                                         ratios.items())
+    level_text = ("vtas / TAS of " + ", ".join(f"{k} {r:.3f}" for k, r in ratios.items())
+                  if ratios else "no pressures with a temperature")
+    notes["airspeed"] = (f"ran: {level_text}"
                          + ("" if fit is None else f"; gain on the acceleration {fit.gain:.3g}"))
     verdicts = {v for v in (level, dyn) if v is not None}
     if len(verdicts) != 1 or 1.0 in verdicts:
@@ -869,11 +875,11 @@ def _level_verdict(h: NDArray, hp: NDArray, factors) -> float | None:
 def _predicted_rates(rec: _Record, ch: Mapping, g: float, r_imu) -> dict[str, NDArray]:
     """The rate of each channel with a predictor, from the other channels."""
     out = {}
-    if all(c in ch for c in _RATES + _ANGLES):
-        out.update(zip(_ANGLES, euler_rates(ch["p"], ch["q"], ch["r"], ch["phi"],
-                                            ch["theta"]), strict=True))
+    if all(c in ch for c in _RATES + _ATTITUDE):
+        rates = euler_rates(ch["p"], ch["q"], ch["r"], ch["phi"], ch["theta"])
+        out.update((c, x) for c, x in zip(_ANGLES, rates, strict=True) if c in ch)
     flow = _flow(ch)
-    if "vtas" in ch and all(c in ch for c in _ACCEL + _RATES + _ANGLES):
+    if "vtas" in ch and all(c in ch for c in _ACCEL + _RATES + _ATTITUDE):
         f = np.column_stack([ch[c] for c in _ACCEL])
         out["vtas"] = airspeed_rate(f, ch["phi"], ch["theta"], *(flow or (0.0, 0.0)), g=g)
     if "h" in ch and "gps_vd" in ch:
