@@ -21,6 +21,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from flyby.atomic import atomic_write_bytes, write_json
+from flyby.result_set import safe_name
 
 __all__ = ["DIAGNOSIS_FILE", "write_diagnosis"]
 
@@ -90,7 +91,7 @@ def _figures(out: Path, result) -> dict[str, Path]:
     for k, f in enumerate(result.findings):
         fig, axes = plt.subplots(1, 2, figsize=(11, 3.5), gridspec_kw={"width_ratios": [3, 1]})
         plot_finding(result, k, axes)
-        name = f"diagnosis_finding_{k + 1}_{f.effect}_{f.channel or 'none'}.png"
+        name = safe_name(f"diagnosis_finding_{k + 1}_{f.effect}_{f.channel or 'none'}") + ".png"
         paths[f"finding_{k + 1}"] = atomic_write_bytes(out / name, _png(fig))
         plt.close(fig)
     return paths

@@ -17,11 +17,19 @@ from collections.abc import Sequence
 
 __all__ = ["EXIT_STATUS_EPILOG", "build_parser", "run_cli"]
 
-EXIT_STATUS_EPILOG = ("exit status: 0 success; 1 the computation failed (estimation not "
-                      "converged or not plausible); 2 bad input (the message names the file, "
-                      "line, channel or argument); 3 environment problem (output folder not "
-                      "a folder, not writable, full, locked by another run; disk full while "
-                      "writing): nothing of this run is left in the output folder.")
+EXIT_STATUS_EPILOG = """\
+exit status:
+  0  success
+  1  the computation failed (the estimation did not converge or is not plausible;
+     its results are written all the same, saying so)
+  2  bad input: the message names the file, line, channel, path or argument
+  3  environment problem: the output folder is a file, cannot be created, is not
+     writable, has too little free space or is locked by another run of the same
+     command, or the disk filled while writing; checked before the work starts, and
+     the previous results in the folder are kept as they were
+
+Results are written as one unit: into a staging folder beside them, moved into place
+at the end, manifest_<command>.json (inputs and files with their SHA-256) written last."""
 
 
 def build_parser(prog: str, description: str, version: str,
@@ -33,7 +41,7 @@ def build_parser(prog: str, description: str, version: str,
     for name in command_modules:
         mod = importlib.import_module(name)
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.__doc__,
-                           epilog=getattr(mod, "EPILOG", None),
+                           epilog=getattr(mod, "EPILOG", EXIT_STATUS_EPILOG),
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)

@@ -40,6 +40,7 @@ from flyby.height import triangulate
 from flyby.overlay import draw_overlay
 from flyby.photo_measure import PhotoMeasurement, measure_photo
 from flyby.picks import read_picks
+from flyby.result_set import safe_name
 from flyby.site import PhotoRecord, read_photos, read_site
 
 __all__ = ["PhotoMeasurement", "ProcessResult", "measure_photo", "process_folder",
@@ -261,7 +262,8 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
         elif not path.is_file():
             meas[k] = PhotoMeasurement("missing file", method=method)
         else:
-            ov = out / "overlays" / (Path(rec.file).stem + "_overlay.jpg") if overlays else None
+            ov = (out / "overlays" / (safe_name(Path(rec.file).stem) + "_overlay.jpg")
+                  if overlays else None)   # a photo's name is data: a plain file name
             tasks.append((path, site.camera(rec.camera), lights, names, dims, opts,
                           picks.get(rec.file), ov))
             index.append(k)

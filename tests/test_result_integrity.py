@@ -427,3 +427,15 @@ def test_lock_refuses_a_second_run_in_process(tmp_path):
     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)    # released at the end
     os.close(fd)
     assert verify(tmp_path, "windbox") == []
+
+
+@pytest.mark.parametrize("command", sorted(OWNED))
+def test_help_documents_the_exit_statuses(command, capsys):
+    main = flyby_main if command in ("process", "static") else flowangles_main
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    for line in ("exit status:", "1  the computation failed", "2  bad input",
+                 "3  environment problem", "manifest_<command>.json"):
+        assert line in text

@@ -12,7 +12,8 @@ fit_<maneuver>.png, overview.png, sideslips.png, k_vs_mach.png.
 Exit status 0 when the estimation converged to a plausible result; 1 when it did not converge,
 or converged with a parameter at a bound, a channel the model does not explain (Theil's U above
 0.5) or residuals far above their noise floor (the results are written all the same, with
-"success": false and the problems named); 2 for bad input.
+"success": false and the problems named); 2 for bad input; 3 for an environment problem
+(output folder unusable, disk full: nothing of the run is left, the previous results stay).
 
 Examples::
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from flyby.process import process_folder
@@ -57,12 +58,49 @@ def _progress(done: int, total: int) -> None:
         print(file=sys.stderr)
 
 
+def _argv(args: argparse.Namespace) -> list[str]:
+    argv = ["flyby", "process", str(args.photo_dir)]
+    if args.out is not None:
+        argv += ["--out", str(args.out)]
+    argv += ["--workers", str(args.workers), "--pair-window", f"{args.pair_window:g}",
+             "--light-sigma", f"{args.light_sigma:g}"]
+    argv += [f for f, on in (("--overlays", args.overlays), ("--centreline", args.centreline),
+                             ("--no-picks", args.no_picks)) if on]
+    if args.flight is not None:
+        argv += ["--flight", str(args.flight)]
+    return argv
+
+
+def process_into(photo_dir: Path, out: Path, argv: list[str], **options):
+    """:func:`flyby.process.process_folder` written as one unit into `out` (a result set of
+    the command ``process``: lock, staging folder, ``manifest_process.json``)."""
+    from flyby import __version__
+    from flyby.result_set import ResultSet
+    from flyby.site import PHOTOS_FILE, SITE_FILE, read_photos
+
+    with ResultSet(out, NAME, software=f"flyby {__version__}", argv=argv,
+                   campaign=photo_dir / SITE_FILE, campaign_name=photo_dir.name) as rs:
+        res = process_folder(photo_dir, rs.staging, **options)
+        inputs = {"site": photo_dir / SITE_FILE, "photos": photo_dir / PHOTOS_FILE}
+        if options.get("flight") is not None:
+            inputs["flight"] = Path(options["flight"])
+        if (photo_dir / "picks.json").is_file() and options.get("use_picks", True):
+            inputs["picks"] = photo_dir / "picks.json"
+        for rec in read_photos(photo_dir):
+            path = rec.resolve(photo_dir)
+            if path.is_file():
+                inputs[f"photo:{rec.file}"] = path
+        rs.add_inputs(inputs)
+    return replace(res, flybys_csv=rs.final(res.flybys_csv),
+                   details_json=rs.final(res.details_json))
+
+
 def run(args: argparse.Namespace) -> int:
-    res = process_folder(args.photo_dir, args.out, workers=args.workers,
-                         overlays=args.overlays, pair_window_s=args.pair_window,
-                         centreline=args.centreline, light_sigma_px=args.light_sigma,
-                         use_picks=not args.no_picks, flight=args.flight,
-                         progress=_progress)
+    out = args.out if args.out is not None else args.photo_dir
+    res = process_into(args.photo_dir, out, _argv(args), workers=args.workers,
+                       overlays=args.overlays, pair_window_s=args.pair_window,
+                       centreline=args.centreline, light_sigma_px=args.light_sigma,
+                       use_picks=not args.no_picks, flight=args.flight, progress=_progress)
     n_manual = sum(r.method == "manual" and r.status == "ok" for r in res.rows)
     manual = f" ({n_manual} from manual picks)" if n_manual else ""
     print(f"flyby process: {res.n_ok} of {len(res.rows)} photographs with a height{manual}")

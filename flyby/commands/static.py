@@ -15,6 +15,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from flyby import __version__
+from flyby.result_set import ResultSet, check_output_folder, check_result_file
 from flyby.site import read_site
 from flyby.static_io import read_flight_log, static_from_files, write_static_outputs
 
@@ -40,6 +42,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="confidence level of the bands (default 0.95)")
 
 
+def _argv(args: argparse.Namespace) -> list[str]:
+    argv = ["flyby", "static", str(args.photo_dir), "--flight", str(args.flight)]
+    for opt in ("out", "flybys"):
+        if getattr(args, opt) is not None:
+            argv += [f"--{opt}", str(getattr(args, opt))]
+    return argv + ["--window", f"{args.window:g}", "--method", args.method, "--degree",
+                   str(args.degree), "--level", f"{args.level:g}"]
+
+
 def _flybys_file(args, out: Path) -> Path:
     if args.flybys is not None:
         if not args.flybys.is_file():
@@ -48,10 +59,11 @@ def _flybys_file(args, out: Path) -> Path:
     for cand in (out / "flybys.csv", args.photo_dir / "flybys.csv"):
         if cand.is_file():
             return cand
-    from flyby import process  # the photographs have not been evaluated yet
+    from flyby.commands.process import process_into  # not evaluated yet
 
     print(f"flyby static: no flybys.csv yet: processing the photographs of {args.photo_dir}")
-    return process.process_folder(args.photo_dir, out).flybys_csv
+    return process_into(args.photo_dir, out, ["flyby", "process", str(args.photo_dir),
+                                              "--out", str(out)]).flybys_csv
 
 
 def run(args: argparse.Namespace) -> int:
@@ -62,12 +74,17 @@ def run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else args.photo_dir
     site = read_site(args.photo_dir)
     flight = read_flight_log(args.flight)
+    check_output_folder(out)
     flybys = _flybys_file(args, out)
-    cal = static_from_files(site, flybys, flight, window=args.window, method=args.method,
-                            degree=args.degree, level=args.level)
-    written = write_static_outputs(cal, out, extra={
-        "site": str(site.path), "flybys": str(flybys), "flight": str(args.flight),
-        "window_s": args.window, "method": args.method})
+    check_result_file(flybys, "process")
+    with ResultSet(out, NAME, software=f"flyby {__version__}", argv=_argv(args),
+                   campaign=site.path, campaign_name=args.photo_dir.name) as rs:
+        rs.add_inputs({"site": site.path, "flybys": flybys, "flight": args.flight})
+        cal = static_from_files(site, flybys, flight, window=args.window, method=args.method,
+                                degree=args.degree, level=args.level)
+        written = rs.finals(write_static_outputs(cal, rs.staging, extra={
+            "site": str(site.path), "flybys": str(flybys), "flight": str(args.flight),
+            "window_s": args.window, "method": args.method}))
     used = len(cal.fit_points)
     print(f"flyby static: {used} of {len(cal.points)} passes used")
     for f in cal.flagged():
