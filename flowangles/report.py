@@ -256,19 +256,6 @@ WRITTEN_BY = {"flybys": "process", "position_error": "static", "estimates": "cal
 """The command whose manifest (``manifest_<command>.json``) lists each result file."""
 
 
-def _same_file(recorded: Mapping, current: Path | None) -> bool:
-    """Whether a manifest's campaign entry names the file `current` (same path, or a copy
-    with the same SHA-256)."""
-    from flyby.result_set import sha256_file
-
-    if current is None or not recorded:
-        return True
-    if str(current.resolve()) == recorded.get("path"):
-        return True
-    return bool(recorded.get("sha256")) and current.is_file() and \
-        sha256_file(current) == recorded["sha256"]
-
-
 def check_result_origin(role: str, path: Path, doc: Any, campaign, site_path: Path | None
                         ) -> None:
     """Refuse a result file that is not this campaign's, or was computed from inputs that
@@ -285,7 +272,7 @@ def check_result_origin(role: str, path: Path, doc: Any, campaign, site_path: Pa
         Naming the result file, the campaign it belongs to or the input that changed, and
         the command to run again.
     """
-    from flyby.result_set import check_result_file, sha256_file
+    from flyby.result_set import check_result_file, same_campaign, sha256_file
 
     command = WRITTEN_BY[role]
     manifest = check_result_file(path, command)
@@ -304,7 +291,7 @@ def check_result_origin(role: str, path: Path, doc: Any, campaign, site_path: Pa
                                  f"{command} for this campaign, or use another --results")
         return
     rec = manifest.get("campaign") or {}
-    if not _same_file(rec, this):
+    if not same_campaign(rec, this):
         raise ValueError(f"{path}: computed for another {what} ({rec.get('name')!r}, "
                          f"{rec.get('path')}), not {this.resolve()}; run {command} for "
                          f"this {what} "

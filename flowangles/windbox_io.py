@@ -399,7 +399,7 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
     if est_path is not None and not est_path.is_file():
         raise FileNotFoundError(f"--estimates: no such file {est_path}")
     if est_path is not None:
-        check_result_file(est_path, "calibrate")
+        check_result_file(est_path, "calibrate", campaign=camp.path)
     est = read_estimates(est_path) if est_path is not None else None
     cfg, notes = windbox_config(camp, est, delays, paper_form, delay_grid, base)
     if est_path is not None:

@@ -50,7 +50,7 @@ from typing import Any
 __all__ = ["ENVIRONMENT_ERRNOS", "MIN_FREE_BYTES", "WRITE_ERRNOS", "OutputFolderError",
            "ResultMismatchError", "ResultSet", "check_output_folder", "check_result_file",
            "inside_folder", "manifest_path", "read_manifest", "recover", "safe_name",
-           "sha256_file", "verify"]
+           "same_campaign", "sha256_file", "verify"]
 
 MIN_FREE_BYTES = 32 * 1024 * 1024
 """Free space an output folder must have before a command starts [bytes]."""
@@ -558,17 +558,32 @@ def verify(folder: str | os.PathLike, command: str) -> list[str]:
     return problems
 
 
-def check_result_file(path: str | os.PathLike, command: str) -> dict | None:
+def same_campaign(recorded: Mapping | None, campaign: str | os.PathLike | None) -> bool:
+    """Whether a manifest's ``campaign`` entry names the file `campaign` (the same path, or
+    a copy with the same SHA-256); True when either is unknown."""
+    if campaign is None or not recorded:
+        return True
+    current = Path(campaign)
+    if str(current.resolve()) == recorded.get("path"):
+        return True
+    return bool(recorded.get("sha256")) and current.is_file() and \
+        sha256_file(current) == recorded["sha256"]
+
+
+def check_result_file(path: str | os.PathLike, command: str,
+                      campaign: str | os.PathLike | None = None) -> dict | None:
     """Check a result file against the manifest of `command` beside it.
 
     Returns the manifest when it lists the file and the file is the one it lists; None when
     there is no manifest of `command` beside the file (results from elsewhere: not checked).
+    With `campaign` (its ``campaign.toml``), the manifest must name that campaign.
 
     Raises
     ------
     ResultMismatchError
         The manifest does not list the file, or lists other bytes for it (the file was
-        written by another run, or changed since), naming the file and the manifest.
+        written by another run, or changed since), or names another campaign; naming the
+        file and the manifest.
     """
     path = Path(path)
     doc = read_manifest(path.parent, command)
@@ -583,4 +598,9 @@ def check_result_file(path: str | os.PathLike, command: str) -> dict | None:
         raise ResultMismatchError(f"{path}: not the file {mpath} lists (SHA-256 differs: "
                                   f"changed or written by another run since); run {command} "
                                   "again")
+    if not same_campaign(doc.get("campaign"), campaign):
+        rec = doc.get("campaign") or {}
+        raise ResultMismatchError(f"{path}: computed for another campaign ({rec.get('name')!r}, "
+                                  f"{rec.get('path')}), not {Path(campaign).resolve()}; run "
+                                  f"{command} for this campaign, or give the right file")
     return doc

@@ -384,6 +384,20 @@ def test_report_refuses_another_campaigns_results(tmp_path, sim, old_results, ca
     assert not (out / "report.html").exists()
 
 
+def test_windbox_refuses_another_campaigns_estimates(tmp_path, sim, old_results, capsys):
+    other = tmp_path / "other"
+    shutil.copytree(sim / "campaign", other)
+    toml = other / "campaign.toml"
+    toml.write_text(toml.read_text().replace("(seed ", "(flight 2, seed "))
+    out = tmp_path / "out"
+    shutil.copytree(old_results, out)
+    assert flowangles_main(["windbox", str(other), "--out", str(out), "--delays",
+                            "fixed"]) == 2
+    err = capsys.readouterr().err
+    assert f"{out / 'estimates.json'}: computed for another campaign" in err
+    assert not (out / "windbox.json").exists()
+
+
 def test_report_refuses_results_of_changed_inputs_and_accepts_a_moved_campaign(
         tmp_path, sim, old_results):
     from flowangles.report import read_report_inputs
