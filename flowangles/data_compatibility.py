@@ -153,7 +153,10 @@ STUCK_MIN_S = 2.0
 """... of at least 2 s ..."""
 STUCK_MOVES = {"altitude": 15.0, "speed": 3.0, "angle": 2.0 * DEG}
 """... is stuck when a quantity it depends on moves meanwhile by more than this [m, m/s, rad]
-(ATTAS h_rad at 2517.2 m while h moves by 40-110 m)."""
+(ATTAS h_rad at 2517.2 m while h moves by 40-110 m) ..."""
+STUCK_MOVES_OAT = 300.0
+"""... and the static temperature when the altitude moves by 300 m (2 K of the standard lapse
+rate; a probe recorded in steps of 0.5 K stays put over 15 m)."""
 
 _RAD_DEG = (1.0 / DEG, DEG)
 _FACTORS = {   # group: (factor as read / true, what it is, the unit to map)
@@ -738,15 +741,15 @@ def _pressure_speeds(ch: Mapping) -> dict[str, NDArray]:
     pname = "pst_nb" if "pst_nb" in ch else "pst"
     sources = []
     if "pdyn" in ch and p is not None:
-        sources.append((f"pdyn, {pname}", ch["pdyn"]))
+        sources.append((f"pdyn, {pname}, oat", ch["pdyn"]))
     if "ptot" in ch and p is not None:
-        sources.append((f"ptot - {pname}", ch["ptot"] - p))
+        sources.append((f"ptot - {pname}, oat", ch["ptot"] - p))
     with np.errstate(all="ignore"):
         for name, qc in sources:
             if np.median(qc) > 0:
                 out[name] = _tas(qc, p, ch["oat"])
         if "mach" in ch and np.all(ch["mach"] >= 0):
-            out["mach"] = tas_from_mach(ch["mach"], ch["oat"])
+            out["mach, oat"] = tas_from_mach(ch["mach"], ch["oat"])
     return out
 
 
@@ -779,7 +782,7 @@ def _speed_check(rec: _Record, ch: dict, source: str, g: float, r_imu, notes: di
     if len(verdicts) != 1 or 1.0 in verdicts:
         return []
     factor = verdicts.pop()
-    ev = (f"vtas is {factor:.3g} times the true airspeed of {', '.join(ratios)}" if level
+    ev = (f"vtas is {factor:.3g} times the true airspeed of {' and of '.join(ratios)}" if level
           else f"its increments are {fit.gain:.3g} times those of the acceleration along it")
     ch["vtas"] = ch["vtas"] / factor
     return [_unit_finding(source, "vtas", ("vtas",), factor, ev)]
@@ -818,7 +821,8 @@ def _pdyn_finding(ch: dict, source: str, notes: dict) -> CompatibilityFinding | 
             ch["pdyn"] = ch["pdyn"] / factor
             notes["airspeed"] = "ran: pdyn off"
             return _unit_finding(source, "pdyn", ("pdyn",), factor,
-                                 f"its airspeed disagrees with vtas and with {', '.join(others)}")
+                                 f"its airspeed disagrees with vtas and with that of "
+                                 f"{' and of '.join(others)}")
     return None
 
 
@@ -1075,7 +1079,7 @@ def _stuck_in(rec: _Record, ch: Mapping, name: str, kind: str, movers) -> str | 
             if y is None or m in (name, f"int_{name}"):
                 continue
             moved = float(np.ptp(y[run]))
-            if moved > STUCK_MOVES[kind]:
+            if moved > (STUCK_MOVES_OAT if name == "oat" else STUCK_MOVES[kind]):
                 unit = {"altitude": "m", "speed": "m/s", "angle": "deg"}[kind]
                 size = moved / DEG if kind == "angle" else moved
                 what = f"the integral of {m[4:]}" if m.startswith("int_") else m

@@ -88,6 +88,13 @@ def test_clean_simulated_maneuvers_give_no_finding_at_50_25_and_10_hz(simulated,
             assert res.ok and res.errors == () and res.stuck == ()
 
 
+def test_clean_maneuvers_interpolated_to_100_hz_give_no_finding(simulated):
+    for name, ch in simulated["seed 13, moderate turbulence"].items():
+        t = np.arange(ch["t"][0], ch["t"][-1], 0.01)
+        res = _check({c: np.interp(t, ch["t"], v) for c, v in ch.items()})
+        assert res.findings == (), (name, [f.message for f in res.findings])
+
+
 def test_clean_campaign_read_back_gives_no_finding(written):
     """Every file of the written campaign, the flyby log with its gaps between passes and
     the 20 Hz wind box with GPS included; and a record of 5 s."""
