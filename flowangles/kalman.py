@@ -24,6 +24,8 @@ import numpy as np
 from scipy import stats
 from scipy.linalg.lapack import dposv, dpotrf, dpotrs
 
+from flowangles.residual_analysis import effective_sample_size
+
 __all__ = [
     "FilterResult",
     "kalman_filter",
@@ -250,8 +252,12 @@ def rts_smooth(x_filt: np.ndarray, P_filt: np.ndarray, x_pred: np.ndarray, P_pre
 def nis_statistics(nis: np.ndarray, dof: np.ndarray, confidence: float = 0.95) -> dict:
     """Mean NIS against the chi-square bounds of a consistent filter.
 
-    With ``N`` steps of ``m_k`` measurements, ``sum(nis)`` is chi-square with ``sum(m_k)``
-    degrees of freedom; the mean NIS per step and its two-sided bounds follow.
+    With ``N`` independent steps of ``m_k`` measurements, ``sum(nis)`` is chi-square with
+    ``sum(m_k)`` degrees of freedom. The NIS of successive steps are not independent (slowly
+    varying errors the model leaves, GPS fixes held or filtered by the receiver), so the
+    bounds are those of ``N_eff = N / (1 + 2 sum rho_k)`` independent steps, ``rho_k`` the NIS
+    autocorrelation up to its first zero crossing: a mean of ``N`` correlated steps is known
+    no better than one of ``N_eff`` independent ones.
 
     Parameters
     ----------
@@ -266,8 +272,8 @@ def nis_statistics(nis: np.ndarray, dof: np.ndarray, confidence: float = 0.95) -
     -------
     dict
         ``mean``, ``lower``, ``upper`` (bounds of the mean), ``expected`` (mean dof),
-        ``n_steps``, ``fraction_outside`` (steps whose NIS lies outside its own chi-square
-        interval) and ``consistent`` (mean within the bounds).
+        ``n_steps``, ``n_effective``, ``fraction_outside`` (steps whose NIS lies outside its
+        own chi-square interval) and ``consistent`` (mean within the bounds).
     """
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
@@ -278,20 +284,31 @@ def nis_statistics(nis: np.ndarray, dof: np.ndarray, confidence: float = 0.95) -
         raise ValueError("nis has no finite entries: no measurement was processed")
     n, total = int(use.sum()), int(dof[use].sum())
     a = 0.5 * (1.0 - confidence)
-    lo, hi = stats.chi2.ppf([a, 1.0 - a], total) / n
+    n_eff = min(float(n), effective_sample_size(nis[use]))
+    lo, hi = stats.chi2.ppf([a, 1.0 - a], total / n * n_eff) / n_eff
     lo_k, hi_k = stats.chi2.ppf(a, dof[use]), stats.chi2.ppf(1.0 - a, dof[use])
     mean = float(nis[use].mean())
     outside = float(np.mean((nis[use] < lo_k) | (nis[use] > hi_k)))
     return {"mean": mean, "lower": float(lo), "upper": float(hi), "expected": total / n,
-            "n_steps": n, "fraction_outside": outside, "consistent": bool(lo <= mean <= hi)}
+            "n_steps": n, "n_effective": n_eff, "fraction_outside": outside,
+            "consistent": bool(lo <= mean <= hi)}
+
+
+MATERIAL_CORRELATION = 0.1
+"""Autocorrelations of the normalized innovations below this are not counted as colour,
+however significant: with 10^4 fixes a correlation of 0.02 is significant, but colour that
+carries under 1 % of the innovation variance biases no estimate, and real data (and any
+independent simulator) always hold some. A delay or turbulence left out gives 0.3 and more."""
 
 
 def whiteness(innovations: np.ndarray, innovation_cov: np.ndarray, max_lag: int = 20,
-              confidence: float = 0.95) -> dict:
+              confidence: float = 0.95, material: float = MATERIAL_CORRELATION) -> dict:
     """Autocorrelation of the normalized innovations at lags 1..``max_lag``.
 
     Each component is divided by its predicted standard deviation ``sqrt(S_ii)``; for a white
-    sequence of ``N`` samples the sample autocorrelations are about ``N(0, 1/N)``.
+    sequence of ``N`` samples the sample autocorrelations are about ``N(0, 1/N)``. A lag counts
+    as coloured when its autocorrelation lies beyond that bound and beyond `material`
+    (:data:`MATERIAL_CORRELATION`).
 
     Parameters
     ----------
@@ -333,7 +350,7 @@ def whiteness(innovations: np.ndarray, innovation_cov: np.ndarray, max_lag: int 
         c0 = ej @ ej
         acf[:, j] = [ej[:-lag] @ ej[lag:] / c0 for lag in range(1, max_lag + 1)]
     z = stats.norm.ppf(0.5 + 0.5 * confidence)
-    bound = z / np.sqrt(counts.min())
+    bound = max(z / np.sqrt(counts.min()), float(material))
     frac = float(np.mean(np.abs(acf) > bound))
     p_out = 1.0 - confidence
     n_tests = acf.size

@@ -28,7 +28,7 @@ sensitivity times the delay's standard deviation is added to the coefficients' o
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import stats
@@ -46,6 +46,7 @@ from flowangles.airdata_navigation import (
 )
 from flowangles.error_state import ErrorStateSystem, error_state_system
 from flowangles.kalman import FilterResult, kalman_filter, nis_statistics, rts_smooth, whiteness
+from flowangles.windbox_noise import gps_noise_em, input_noise_from_data, interpolation_gain
 from flowangles.windbox_results import (
     PARAMETERS,
     DelayProfile,
@@ -98,8 +99,12 @@ class WindboxConfig:
     noise standard deviations of the recorded inputs and of GPS; ``velocity_psd`` [m^2/s] is the
     spectral density of unmodelled velocity errors of the air-data navigation. ``tau_alpha``,
     ``tau_beta`` [s] are fixed delays of ``pda``/``pdb``; ``delay_grid`` [s] asks for the
-    likelihood profile (and adopts its maximum). The feedback stops when the last correction is
-    below ``tolerance`` standard deviations, or after ``max_passes``.
+    likelihood profile (and adopts its maximum when its likelihood ratio against no delay is
+    significant at ``confidence_delay``; the grid should hold 0). The feedback stops when the
+    last correction is below ``tolerance`` standard deviations, or after ``max_passes``. With
+    ``noise_from_data`` (the default) the ``sigma_*`` values are only start values: the inputs'
+    noise is taken from each channel's own white-noise floor and the GPS noise is estimated by
+    EM with the smoother (:mod:`flowangles.windbox_noise`); both are reported per wind box.
     """
 
     k_alpha_per_deg: float = 0.079
@@ -123,11 +128,13 @@ class WindboxConfig:
     tau_alpha: float = 0.0
     tau_beta: float = 0.0
     delay_grid: tuple[float, ...] | None = None
-    max_passes: int = 6
+    max_passes: int = 12
     tolerance: float = 0.05
     min_heading_change_deg: float = 80.0
     confidence: float = 0.95
+    confidence_delay: float = 0.999
     whiteness_lags: int = 20
+    noise_from_data: bool = True
 
 
 @dataclass(frozen=True)
@@ -154,11 +161,12 @@ def _check_config(cfg: WindboxConfig) -> _Model:
         v = getattr(cfg, nm)
         if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
             raise ValueError(f"config.{nm} must be a positive integer, got {v!r}")
-    for nm in ("use_gps_velocity", "estimate_pressure_biases"):
+    for nm in ("use_gps_velocity", "estimate_pressure_biases", "noise_from_data"):
         if not isinstance(getattr(cfg, nm), bool):
             raise ValueError(f"config.{nm} must be True or False, got {getattr(cfg, nm)!r}")
-    if not 0 < cfg.confidence < 1:
-        raise ValueError(f"config.confidence must be in (0, 1), got {cfg.confidence!r}")
+    for nm in ("confidence", "confidence_delay"):
+        if not 0 < getattr(cfg, nm) < 1:
+            raise ValueError(f"config.{nm} must be in (0, 1), got {getattr(cfg, nm)!r}")
     noise = dict(DEFAULT_STATE_NOISE)
     for k, v in cfg.state_noise.items():
         if k not in noise:
@@ -210,19 +218,26 @@ class _Pass:
     cov: np.ndarray          # (17, 17), zero rows/columns for inactive states
     passes: int
     converged: bool
+    gps_noise: tuple         # (sigma position [m], sigma velocity [m/s] or None) used
 
 
 def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndarray,
-           max_passes: int) -> _Pass:
+           max_passes: int, gps_noise: tuple | None = None) -> _Pass:
+    """Iterated filter and smoother. `gps_noise` given: the GPS noise is held at it;
+    otherwise it starts from the config and, with ``noise_from_data``, is re-estimated by EM
+    in every pass (the passes then also wait for it to settle within 2 %)."""
     a = model.active
     pa = a[3:] - 3
     p0 = np.diag(np.concatenate([np.full(3, cfg.initial_position_std_m),
                                  model.init_std]) ** 2)[np.ix_(a, a)]
-    sv = cfg.sigma_gps_velocity_mps if cfg.use_gps_velocity else None
+    em = gps_noise is None and cfg.noise_from_data
+    if gps_noise is None:
+        gps_noise = (cfg.sigma_gps_m,
+                     cfg.sigma_gps_velocity_mps if cfg.use_gps_velocity else None)
     for p in range(1, max_passes + 1):
         sysm = error_state_system(nav, theta_ref, tau=model.tau, sigma_gm=model.gm_std,
                                   sigma_inputs=model.sigma_inputs, velocity_psd=cfg.velocity_psd,
-                                  sigma_gps=cfg.sigma_gps_m, sigma_gps_velocity=sv)
+                                  sigma_gps=gps_noise[0], sigma_gps_velocity=gps_noise[1])
         F = sysm.F[:, a][:, :, a]
         H = sysm.H[:, :, a]
         x0 = np.concatenate([np.zeros(3), model.start - theta_ref])[a]
@@ -233,24 +248,43 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
         d[pa], cov[np.ix_(pa, pa)] = xs[mid, 3:], Ps[mid, 3:, 3:]
         done = bool(np.all(np.abs(xs[mid, 3:]) <= cfg.tolerance * np.sqrt(np.diag(
             Ps[mid, 3:, 3:]))))
+        if em:
+            new = gps_noise_em(sysm.z, H, xs, Ps, sysm.R, gps_noise)
+            new = (new[0], gps_noise[1] if new[1] is None or gps_noise[1] is None else new[1])
+            change = max(abs(n / o - 1.0) for n, o in zip(new, gps_noise, strict=True)
+                         if o is not None and n is not None)
+            done = done and change < 0.02
+            if not done and p < max_passes:
+                gps_noise = new
         if done or p == max_passes:
-            return _Pass(sysm, fr, H, xs, Ps, theta_ref + d, cov, p, done)
+            return _Pass(sysm, fr, H, xs, Ps, theta_ref + d, cov, p, done, gps_noise)
         theta_ref = theta_ref + d
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _delayed(model: _Model, taus: Mapping[str, float], t: np.ndarray) -> _Model:
+    """The model with the noise of ``pda``, ``pdb`` as the delayed (interpolated) signals
+    carry it: a fraction of a sample averages two samples' noise, and a filter that did not
+    know it would find a higher likelihood at every half sample -- a delay the data lack."""
+    dt = float(np.median(np.diff(t)))
+    sig = model.sigma_inputs.copy()
+    sig[0] *= interpolation_gain(taus.get("tau_alpha", 0.0), dt)
+    sig[1] *= interpolation_gain(taus.get("tau_beta", 0.0), dt)
+    return replace(model, sigma_inputs=sig)
 
 
 def _heading_change(psi: np.ndarray) -> float:
     return float(np.max(np.abs(np.angle(np.exp(1j * (psi - psi[0]))))) / DEG)
 
 
-def _profile(channels, name, cfg, model, theta_ref, which, taus) -> DelayProfile:
+def _profile(channels, name, cfg, model, theta_ref, which, taus, gps_noise) -> DelayProfile:
     grid = np.asarray(cfg.delay_grid, dtype=float)
     ll, vals, sds = [], [], []
     for tau in grid:
         kw = dict(taus, **{which: float(tau)})
         nav = navigation_inputs(channels, gps_antenna_m=cfg.gps_antenna_m,
                                 probe_position_m=cfg.probe_position_m, name=name, **kw)
-        sol = _solve(nav, cfg, model, theta_ref, 2)
+        sol = _solve(nav, cfg, _delayed(model, kw, nav.t), theta_ref, 2, gps_noise)
         ll.append(sol.filt.loglik)
         vals.append(sol.theta)
         sds.append(np.sqrt(np.diag(sol.cov)))
@@ -264,7 +298,14 @@ def _profile(channels, name, cfg, model, theta_ref, which, taus) -> DelayProfile
             best = float(grid[j] - b / (2 * a))
             std = float(1.0 / np.sqrt(-2.0 * a))
     chan = "pda" if which == "tau_alpha" else "pdb"
-    return DelayProfile(chan, grid, ll, np.array(vals), np.array(sds), best, std, edge)
+    # likelihood ratio against no delay (the log-likelihood at 0 from the grid, which the
+    # configuration makes hold 0, or interpolated)
+    ll_best = float(ll[j]) if edge or not np.isfinite(std) else float(
+        np.polyval(np.polyfit(grid[j - 1:j + 2] - grid[j], ll[j - 1:j + 2], 2), best - grid[j]))
+    lr = 2.0 * (max(ll_best, float(ll[j])) - float(np.interp(0.0, grid, ll)))
+    significant = bool(lr > stats.chi2.ppf(cfg.confidence_delay, 1))
+    return DelayProfile(chan, grid, ll, np.array(vals), np.array(sds), best, std, edge, lr,
+                        significant)
 
 
 def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> ManeuverResult:
@@ -277,20 +318,24 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
         raise ValueError(f"maneuver {m.name!r}: the heading changes by only {turn:.0f} deg; a "
                          f"wind box needs turns of at least {cfg.min_heading_change_deg:.0f} deg "
                          "(90-deg legs) to separate the wind from the air-data errors")
-    sol = _solve(nav, cfg, model, model.start.copy(), cfg.max_passes)
+    if cfg.noise_from_data:
+        model = replace(model, sigma_inputs=input_noise_from_data(ch, model.sigma_inputs))
+    sol = _solve(nav, cfg, _delayed(model, taus, nav.t), model.start.copy(), cfg.max_passes)
     profiles: list[DelayProfile] = []
     extra_var = np.zeros(NP)
     if cfg.delay_grid is not None:
         for which in ("tau_alpha", "tau_beta"):
-            prof = _profile(ch, m.name, cfg, model, sol.theta, which, taus)
+            prof = _profile(ch, m.name, cfg, model, sol.theta, which, taus, sol.gps_noise)
             profiles.append(prof)
+            if not prof.significant:
+                continue       # the data do not support a delay: none is adopted
             taus[which] = prof.tau_best
             if np.isfinite(prof.tau_std):
                 slope = np.polyfit(prof.tau, prof.values, 1)[0]
                 extra_var += (slope * prof.tau_std) ** 2
         nav = navigation_inputs(ch, gps_antenna_m=cfg.gps_antenna_m,
                                 probe_position_m=cfg.probe_position_m, name=m.name, **taus)
-        sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes)
+        sol = _solve(nav, cfg, _delayed(model, taus, nav.t), sol.theta, cfg.max_passes)
     s, fr, act = sol.system, sol.filt, model.active
     cov = sol.cov + np.diag(extra_var)
     sd = np.sqrt(np.diag(cov))
@@ -331,7 +376,7 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
         msg += (f"; innovations not white ({100 * white['fraction_outside']:.0f} % of the "
                 f"autocorrelations beyond +-{white['bound']:.3f})")
     for p in profiles:
-        if p.on_edge:
+        if p.on_edge and p.significant:
             msg += (f"; the likelihood of the {p.channel} delay peaks at the edge of the grid "
                     f"({p.tau_best:g} s): widen delay_grid")
     return ManeuverResult(
@@ -344,7 +389,17 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
         alpha=final.alpha, beta=final.beta, vtas=final.vtas, velocity=final.velocity,
         nav_antenna=nav_ant, fix_index=s.index,
         tau_alpha=taus["tau_alpha"], tau_beta=taus["tau_beta"], profiles=tuple(profiles),
-        heading_change_deg=turn, passes=sol.passes, success=sol.converged, message=msg)
+        heading_change_deg=turn, passes=sol.passes, success=sol.converged, message=msg,
+        noise=_noise_report(model, sol, cfg))
+
+
+def _noise_report(model: _Model, sol: _Pass, cfg: WindboxConfig) -> dict:
+    sig = model.sigma_inputs
+    return {"source": "data" if cfg.noise_from_data else "declared",
+            "pda": float(sig[0]), "pdb": float(sig[1]), "pdyn": float(sig[2]),
+            "vtas": float(sig[3]), "oat": float(sig[4]), "attitude": float(sig[5]),
+            "gps_position": float(sol.gps_noise[0]),
+            "gps_velocity": None if sol.gps_noise[1] is None else float(sol.gps_noise[1])}
 
 
 def _combine(results: Sequence[ManeuverResult], names: tuple[str, ...]):

@@ -55,8 +55,9 @@ __all__ = [
 ]
 
 DELAY_MODES = ("profile", "none", "fixed")
-DEFAULT_DELAY_GRID = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
-"""Delays [s] of the likelihood profile of ``delays="profile"``."""
+DEFAULT_DELAY_GRID = (-0.1, -0.05, 0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
+"""Delays [s] of the likelihood profile of ``delays="profile"`` (negative: a recorded signal
+may lead, e.g. a clock offset between recorders)."""
 _GPS = ("gps_n", "gps_e", "gps_d")
 _GPSV = ("gps_vn", "gps_ve", "gps_vd")
 _NEEDED = ("t", "phi", "theta", "psi", "vtas", "pda", "pdb", "pdyn") + _GPS

@@ -42,7 +42,10 @@ class DelayProfile:
 
     ``values`` and ``stds`` (n, 17) are the estimates of the 17 non-position states at each
     delay of ``tau`` (n,) [s]; ``tau_best``/``tau_std`` from a parabola through the best three
-    points (``tau_std`` NaN when the maximum lies on the edge of the grid).
+    points (``tau_std`` NaN when the maximum lies on the edge of the grid). ``lr`` is the
+    likelihood-ratio statistic ``2 (loglik(tau_best) - loglik(0))``; the delay is
+    ``significant`` when it exceeds the chi-square(1) quantile of the configured confidence
+    (otherwise the filter keeps the delay at zero and none is reported).
     """
 
     channel: str
@@ -53,6 +56,8 @@ class DelayProfile:
     tau_best: float
     tau_std: float
     on_edge: bool
+    lr: float = float("nan")
+    significant: bool = True
 
     def coefficient(self, name: str) -> np.ndarray:
         """Values of one state over the grid, e.g. ``profile.coefficient("C_A1")``."""
@@ -75,6 +80,9 @@ class ManeuverResult:
     ``velocity`` over ground (N, 3) with the final estimates, and ``nav_antenna`` (N, 3) the
     reconstructed antenna position, NED [m] (the air-data navigation with the smoothed
     corrections, which are interpolated between fixes; at the fixes ``gps_reconstructed``).
+    ``noise``: the white-noise standard deviations the filter used (``source`` says whether
+    from the data or declared): ``pda``, ``pdb``, ``pdyn`` [Pa], ``vtas`` [m/s], ``oat`` [K],
+    ``attitude`` [rad], ``gps_position`` [m], ``gps_velocity`` [m/s].
     """
 
     name: str
@@ -108,6 +116,7 @@ class ManeuverResult:
     passes: int
     success: bool
     message: str
+    noise: dict | None = None
 
     @property
     def parameters(self) -> dict[str, Estimate]:
@@ -148,11 +157,13 @@ class WindboxResult:
                         {"channel": p.channel, "tau": p.tau.tolist(), "loglik": p.loglik.tolist(),
                          "C_A1" if p.channel == "pda" else "C_B1":
                              p.coefficient("C_A1" if p.channel == "pda" else "C_B1").tolist(),
-                         "tau_best": p.tau_best, "tau_std": p.tau_std, "on_edge": p.on_edge}
+                         "tau_best": p.tau_best, "tau_std": p.tau_std, "on_edge": p.on_edge,
+                         "lr": p.lr, "significant": p.significant}
                         for p in m.profiles],
                     "innovations": innovation_summary(m),
                     "heading_change_deg": m.heading_change_deg, "passes": m.passes,
-                    "n_fixes": int(m.t.size), "success": m.success, "message": m.message}
+                    "n_fixes": int(m.t.size), "noise": m.noise,
+                    "success": m.success, "message": m.message}
         return {"parameters": {k: e.to_dict() for k, e in self.parameters.items()},
                 "maneuvers": [man(m) for m in self.maneuvers],
                 "innovations": {m.name: innovation_summary(m) for m in self.maneuvers},

@@ -307,9 +307,15 @@ def test_delay_profile_finds_the_recording_delays():
     assert r.tau_alpha == pa.tau_best and r.tau_beta == pb.tau_best
     assert r.loglik > plain.loglik + 10.0
     assert pa.coefficient("C_A1").shape == (4,) and not pb.on_edge
+    assert r.profiles[0].significant and r.profiles[1].significant
     # modelling the delays does not make the estimates worse, and std grows by the tau share
+    # (against the same delays held: the model without them gets a larger GPS noise by EM)
     assert abs(r.estimates["C_B1"].value - tr["C_B1"]) < 3 * r.estimates["C_B1"].std
-    assert r.estimates["C_B1"].std >= 0.999 * plain.estimates["C_B1"].std
+    same = calibrate_windbox([ch], _cfg(geo, noise_from_data=False)).maneuvers[0]
+    fixed = calibrate_windbox([ch], _cfg(geo, tau_alpha=r.tau_alpha,
+                                         tau_beta=r.tau_beta)).maneuvers[0]
+    assert r.estimates["C_B1"].std >= 0.999 * fixed.estimates["C_B1"].std
+    assert same.loglik < r.loglik
 
 
 def test_sample_and_hold_gps_and_wrapped_heading_give_the_same_answer():
