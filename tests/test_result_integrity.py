@@ -81,28 +81,32 @@ def _state(out: Path, old: dict) -> str:
     assert _owned(out, "calibrate") == set(man["files"])
     if man == old:
         return "old"
-    assert "sideslips.png" not in man["files"]      # the new run: dynamic maneuvers only
+    assert "fit_dyn_01.png" not in man["files"]     # the new run: the sideslip only
+    assert "fit_ssl_01.png" in man["files"]
     doc = json.loads((out / "estimates.json").read_text())
-    assert doc["provenance"]["options"]["kinds"] == ["dynamic"]
+    assert doc["provenance"]["options"]["kinds"] == ["sideslip"]
     return "new"
 
 
 # ----------------------------------------------------------------------------- kills
 
 def test_sigkill_at_random_points_leaves_old_or_new_complete_set(tmp_path, sim, old_results):
+    """The new run (the sideslip only: other figures, exit status 1 as it is not plausible)
+    is killed at 5 random points of its duration over a complete earlier result."""
     old = read_manifest(old_results, "calibrate")
     ref = tmp_path / "ref"
     shutil.copytree(old_results, ref)
     t0 = time.monotonic()
-    subprocess.run(_calibrate_cmd(sim / "campaign", ref), check=False, capture_output=True)
+    subprocess.run(_calibrate_cmd(sim / "campaign", ref, "sideslip"), check=False,
+                   capture_output=True)
     duration = time.monotonic() - t0
     assert _state(ref, old) == "new"
     rng = np.random.default_rng(15)
     states = []
-    for k, at in enumerate(np.sort(rng.uniform(0.4, 1.05, 5)) * duration):
+    for k, at in enumerate(np.sort(rng.uniform(0.4, 1.0, 5)) * duration):
         out = tmp_path / f"kill{k}"
         shutil.copytree(old_results, out)
-        proc = subprocess.Popen(_calibrate_cmd(sim / "campaign", out),
+        proc = subprocess.Popen(_calibrate_cmd(sim / "campaign", out, "sideslip"),
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             proc.wait(at)
@@ -118,7 +122,8 @@ def test_sigkill_at_random_points_leaves_old_or_new_complete_set(tmp_path, sim, 
     (out / ".calibrate.staging" / "fit_timehistories.npz").write_bytes(b"x" * 1000)
     (out / ".fit_timehistories.npz.k2j3.tmp").write_bytes(b"x" * 1000)
     (out / ".flybys.csv.abcd.tmp").write_bytes(b"other command's")
-    subprocess.run(_calibrate_cmd(sim / "campaign", out), check=False, capture_output=True)
+    subprocess.run(_calibrate_cmd(sim / "campaign", out, "sideslip"), check=False,
+                   capture_output=True)
     assert _state(out, old) == "new"
     hidden = sorted(p.name for p in out.iterdir() if p.name.startswith("."))
     assert hidden == [".calibrate.lock", ".flybys.csv.abcd.tmp"]
@@ -308,6 +313,27 @@ def test_disk_full_while_writing_keeps_the_previous_results(tmp_path, sim, old_r
     assert verify(out, "calibrate") == []
     assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == [
         ".calibrate.lock"]
+
+
+def test_file_size_limit_is_exit_3_and_keeps_the_previous_results(tmp_path, sim, old_results):
+    """``ulimit -f``: the write fails with EFBIG (Python ignores SIGXFSZ)."""
+    import resource
+
+    out = tmp_path / "out"
+    shutil.copytree(old_results, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir() if not p.name.startswith(".")}
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (8000, 8000))
+
+    run = subprocess.run(_calibrate_cmd(sim / "campaign", out, "sideslip") + ["--no-figures"],
+                         preexec_fn=limit, capture_output=True, text=True)
+    assert run.returncode == 3, run.stderr
+    assert f"output folder {out}: the results could not be written (the previous results " \
+           "are kept): File too large" in run.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir() if not p.name.startswith(".")} \
+        == before
+    assert verify(out, "calibrate") == []
 
 
 # ----------------------------------------------------------------------------- names and paths
