@@ -194,7 +194,8 @@ def test_non_convergence_and_unidentifiable():
              "vtas": np.full(n, 125.0)}
     res = calibrate({"level": level}, CFG)
     assert not res.success and "not identifiable" in res.message
-    assert "tau_alpha" in res.message or "K_alpha" in res.message
+    # constant pdyn and pda: the delays (tau_q first) and K are what the data cannot tell
+    assert any(p in res.message for p in ("tau_q", "tau_alpha", "K_alpha"))
 
 
 def _one(**drop):
