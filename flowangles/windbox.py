@@ -291,19 +291,26 @@ def _profile(channels, name, cfg, model, theta_ref, which, taus, gps_noise) -> D
     ll = np.array(ll)
     j = int(np.argmax(ll))
     edge = j in (0, grid.size - 1)
-    best, std = float(grid[j]), float("nan")
-    if not edge:
-        a, b, _ = np.polyfit(grid[j - 1:j + 2] - grid[j], ll[j - 1:j + 2], 2)
+    best, std, lr, significant = float(grid[j]), float("nan"), 0.0, False
+    # a parabola through the (up to) five points about the maximum: where the delay is
+    # weakly seen the profile is rough (shifting a noisy pressure by a sample re-pairs its
+    # noise with the GPS noise: tens of log-likelihood units), and the scatter of the points
+    # about the parabola is that roughness; a delay counts only when the parabola's rise from
+    # zero delay passes the chi-square test and stands three times above the scatter
+    near = np.arange(max(0, j - 2), min(grid.size, j + 3))
+    if not edge and near.size >= 3:
+        x = grid[near] - grid[j]
+        a, b, c = np.polyfit(x, ll[near], 2)
         if a < 0:
-            best = float(grid[j] - b / (2 * a))
+            best = float(np.clip(grid[j] - b / (2 * a), grid[near[0]], grid[near[-1]]))
+            fit = np.polyval((a, b, c), x)
+            scatter = float(np.sqrt(np.sum((ll[near] - fit) ** 2) / max(1, near.size - 3)))
+            rise = float(np.polyval((a, b, c), best - grid[j]) - np.interp(0.0, grid, ll))
+            lr = 2.0 * rise
             std = float(1.0 / np.sqrt(-2.0 * a))
+            significant = bool(lr > stats.chi2.ppf(cfg.confidence_delay, 1)
+                               and rise > 3.0 * scatter)
     chan = "pda" if which == "tau_alpha" else "pdb"
-    # likelihood ratio against no delay (the log-likelihood at 0 from the grid, which the
-    # configuration makes hold 0, or interpolated)
-    ll_best = float(ll[j]) if edge or not np.isfinite(std) else float(
-        np.polyval(np.polyfit(grid[j - 1:j + 2] - grid[j], ll[j - 1:j + 2], 2), best - grid[j]))
-    lr = 2.0 * (max(ll_best, float(ll[j])) - float(np.interp(0.0, grid, ll)))
-    significant = bool(lr > stats.chi2.ppf(cfg.confidence_delay, 1))
     return DelayProfile(chan, grid, ll, np.array(vals), np.array(sds), best, std, edge, lr,
                         significant)
 

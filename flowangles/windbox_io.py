@@ -54,7 +54,7 @@ __all__ = [
     "write_windbox",
 ]
 
-DELAY_MODES = ("profile", "none", "fixed")
+DELAY_MODES = ("auto", "profile", "none", "fixed")
 DEFAULT_DELAY_GRID = (-0.1, -0.05, 0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
 """Delays [s] of the likelihood profile of ``delays="profile"`` (negative: a recorded signal
 may lead, e.g. a clock offset between recorders)."""
@@ -111,7 +111,7 @@ def _value(est: Mapping | None, name: str) -> float | None:
 
 
 def windbox_config(campaign: Campaign, estimates: Mapping | None = None,
-                   delays: str = "profile", paper_form: bool = False,
+                   delays: str = "auto", paper_form: bool = False,
                    delay_grid: Sequence[float] = DEFAULT_DELAY_GRID,
                    base: WindboxConfig | None = None) -> tuple[WindboxConfig, list[str]]:
     """The filter's configuration for `campaign`, and notes saying where each input came from.
@@ -124,9 +124,11 @@ def windbox_config(campaign: Campaign, estimates: Mapping | None = None,
         An ``estimates.json`` document: its ``bias_pda``, ``bias_pdb`` [Pa] are held in Eq. 12
         (unless `paper_form`), its ``tau_alpha``, ``tau_beta`` [s] are the delays of
         ``delays="fixed"``.
-    delays : {"profile", "none", "fixed"}
+    delays : {"auto", "profile", "none", "fixed"}
         Delays of ``pda``/``pdb``: from the likelihood profile over `delay_grid`, zero, or the
-        output error's.
+        output error's; ``auto`` (the default): the output error's where `estimates` hold
+        them (determined far better by the dynamic maneuvers than by a wind box), else the
+        profile.
     paper_form : bool
         The paper's Eq. 12 without difference-pressure biases (held at zero).
     delay_grid : sequence of float
@@ -161,6 +163,9 @@ def windbox_config(campaign: Campaign, estimates: Mapping | None = None,
                      "0 Pa as in the paper's Eq. 12; C_A1 then absorbs about "
                      "bias_pda / (K pdyn alpha)")
     kw: dict[str, Any] = {"tau_alpha": 0.0, "tau_beta": 0.0, "delay_grid": None}
+    if delays == "auto":
+        have = all(_value(estimates, n) is not None for n in ("tau_alpha", "tau_beta"))
+        delays = "fixed" if have else "profile"
     if delays == "fixed":
         taus = {n: _value(estimates, n) for n in ("tau_alpha", "tau_beta")}
         missing = [n for n, v in taus.items() if v is None]
@@ -366,7 +371,7 @@ class WindboxRun:
 
 
 def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
-                estimates: str | os.PathLike | None = None, delays: str = "profile",
+                estimates: str | os.PathLike | None = None, delays: str = "auto",
                 paper_form: bool = False, figures: bool = True,
                 base: WindboxConfig | None = None,
                 delay_grid: Sequence[float] = DEFAULT_DELAY_GRID,
@@ -408,7 +413,9 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
     mans = load_windboxes(camp)
     result = calibrate_windbox(mans, cfg)
     inputs = {"campaign": str(camp.path), "estimates": None if est_path is None else
-              str(est_path), "delays": delays, "paper_form": paper_form,
+              str(est_path), "delays": delays if delays != "auto" else (
+                  "profile" if cfg.delay_grid is not None else "fixed"),
+              "paper_form": paper_form,
               "held": {k: cfg.start.get(k, 0.0) for k in ("bias_pda", "bias_pdb")},
               "maneuvers": [m.name for m in mans]}
     doc = windbox_document(result, est, notes, inputs)

@@ -170,12 +170,15 @@ def test_paper_form_without_biases_gives_a_low_c_a1(camp, tmp_path, capsys):
     assert not list(tmp_path.glob("*.png"))
 
 
-def test_fixed_delays_come_from_the_estimates(camp, tmp_path):
+@pytest.mark.parametrize("mode", ["fixed", "auto"])
+def test_fixed_delays_come_from_the_estimates(camp, tmp_path, mode):
+    """--delays fixed, and the default auto when estimates.json holds the delays."""
     folder, _ = camp
     est = _estimates(tmp_path / "oe.json", tau_alpha={"value": 0.02, "std": 0.01, "unit": "s"},
                      tau_beta={"value": 0.03, "std": 0.01, "unit": "s"})
     out = tmp_path / "out"
-    r = run_windbox(folder, out, est, delays="fixed", figures=False)
+    r = run_windbox(folder, out, est, delays=mode, figures=False)
+    assert r.document["inputs"]["delays"] == "fixed"
     m = r.result.maneuvers[0]
     assert (m.tau_alpha, m.tau_beta) == (0.02, 0.03) and not m.profiles
     assert r.estimates_path == est and r.document["inputs"]["estimates"] == str(est)

@@ -35,11 +35,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="output error result estimates.json (default: DIR/estimates.json if "
                         "there): its bias_pda, bias_pdb are held, its tau_alpha, tau_beta used "
                         "by --delays fixed")
-    p.add_argument("--delays", choices=("profile", "none", "fixed"), default="profile",
-                   help="time delays of pda, pdb: likelihood profile (default), none, or "
+    p.add_argument("--delays", choices=("auto", "profile", "none", "fixed"), default="auto",
+                   help="time delays of pda, pdb: auto (default: the output error's from "
+                        "estimates.json when it has them, else the profile), the filter's "
+                        "likelihood profile (a delay adopted only when significant), none, or "
                         "fixed at the output error's")
     p.add_argument("--delay-grid", type=_grid, default=None, metavar="T0,T1,...",
-                   help="delays [s] of the likelihood profile (default 0,0.05,...,0.3)")
+                   help="delays [s] of the likelihood profile (default -0.1,-0.05,...,0.3)")
     p.add_argument("--paper-form", action="store_true",
                    help="the paper's Eq. 12: no pda/pdb biases (held at zero)")
     p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
