@@ -253,6 +253,17 @@ class FprModel:
             self._cache_key = key
         return self._cache
 
+    def _delay_operator(self, name: str, tau: float) -> DelayOperator:
+        """The delay operator of `tau`, reused while tau stays (the finite-difference
+        evaluations of the gyro terms and the step halvings keep the delays)."""
+        cache = self.__dict__.setdefault("_ops", {})
+        key = (name, float(tau))
+        if key not in cache:
+            if len(cache) > 16:
+                cache.clear()
+            cache[key] = DelayOperator(self.t, float(tau), self.starts, self.delay_method)
+        return cache[key]
+
     def _value(self, theta, name, default=0.0):
         i = self._col.get(name)
         return default if i is None else theta[i]
@@ -317,8 +328,7 @@ class FprModel:
 
         def op(tau_name):
             if tau_name not in ops:
-                ops[tau_name] = (DelayOperator(self.t, val(theta, tau_name), self.starts,
-                                               self.delay_method)
+                ops[tau_name] = (self._delay_operator(tau_name, val(theta, tau_name))
                                  if tau_name in self._col else None)
             return ops[tau_name]
 
@@ -368,14 +378,16 @@ class FprModel:
             y[ok, j] += 2 * np.pi * np.round((self.z[ok, j] - y[ok, j]) / (2 * np.pi))
         if not jacobian:
             return y, None
+        # gyro biases and scale factors by forward differences (they move the attitude of the
+        # whole reconstruction; one evaluation each, the truncation error ~ h y'' / 2 is 1e-7
+        # of the derivative at h = 1e-7 rad/s and rounding 1e-9: negligible for Gauss-Newton
+        # and the covariance)
         for name in ("bias_p", "bias_q", "bias_r", *INPUT_SCALES[3:]):
             if col(name) is not None:
-                h = 1e-6
-                tp, tm = theta.copy(), theta.copy()
+                h = 1e-7
+                tp = theta.copy()
                 tp[col(name)] += h
-                tm[col(name)] -= h
-                dshared[:, :, col(name)] = (self.evaluate(tp, False)[0]
-                                            - self.evaluate(tm, False)[0]) / (2 * h)
+                dshared[:, :, col(name)] = (self.evaluate(tp, False)[0] - y) / h
         return y, BlockJacobian(dshared, tuple(local), self.segments, full)
 
     def _base(self, path, omega, need, jacobian, scaled_theta=None):
