@@ -13,7 +13,6 @@ the derivative with respect to ``tau`` is zero.
 from __future__ import annotations
 
 import numpy as np
-from scipy import sparse
 
 __all__ = ["DelayOperator", "delay_signal"]
 
@@ -86,30 +85,25 @@ class DelayOperator:
             dw = np.stack([-d10 * c1, d00 - d11 * c2, d01 + d10 * c1, d11 * c2], axis=1)
         # d/dtau = -d/ds; zero where the query was clamped to an end of the segment
         self._dw = -dw * inside[:, None]
-        # the operators as sparse matrices (rows: samples, a few weights each)
-        k = self._idx.shape[1]
-        indptr = np.arange(0, k * n + 1, k)
-        self._mat = sparse.csr_matrix((self._w.ravel(), self._idx.ravel(), indptr), (n, n))
-        self._dmat = None
 
-    def _gather(self, mat, y: np.ndarray) -> np.ndarray:
+    def _gather(self, w: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Rows ``sum_k w[i, k] y[idx[i, k]]``: a banded operator of a few weights a row."""
         y = np.asarray(y, dtype=float)
         if y.shape[0] != self.n:
             raise ValueError(f"y must have {self.n} samples on its first axis, got {y.shape}")
-        return np.asarray(mat @ y.reshape(self.n, -1)).reshape(y.shape)
+        flat = y.reshape(self.n, -1)
+        out = w[:, 0, None] * flat[self._idx[:, 0]]
+        for k in range(1, w.shape[1]):
+            out += w[:, k, None] * flat[self._idx[:, k]]
+        return out.reshape(y.shape)
 
     def apply(self, y: np.ndarray) -> np.ndarray:
         """Return ``y(t - tau)`` for samples on the first axis of ``y`` (any trailing shape)."""
-        return self._gather(self._mat, y)
+        return self._gather(self._w, y)
 
     def derivative(self, y: np.ndarray) -> np.ndarray:
         """Return ``d y(t - tau) / d tau`` [units of y per s] (``-dy/dt`` at ``t - tau``)."""
-        if self._dmat is None:
-            k = self._idx.shape[1]
-            indptr = np.arange(0, k * self.n + 1, k)
-            self._dmat = sparse.csr_matrix((self._dw.ravel(), self._idx.ravel(), indptr),
-                                           (self.n, self.n))
-        return self._gather(self._dmat, y)
+        return self._gather(self._dw, y)
 
 
 def delay_signal(

@@ -25,13 +25,29 @@ turbulence or noise in pdyn for the first, random walks for the second).
 from __future__ import annotations
 
 import numpy as np
-from scipy import fft as _fft
 
 from flowangles.block_normal import BlockJacobian, segment_jacobian
 
 __all__ = ["combine_covariances", "lag_window", "morelli_klein_middle", "white_floor_middle",
            "white_noise_levels"]
 
+
+
+def _fast_len(n: int) -> int:
+    """Smallest 2^a 3^b 5^c >= n (a length the FFT handles fast; numpy's FFT is used rather
+    than scipy's, whose import costs a third of a second of a small calibration)."""
+    best = 1 << max(0, int(n - 1).bit_length())
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            m = p35
+            while m < n:
+                m *= 2
+            best = min(best, m)
+            p35 *= 3
+        p5 *= 5
+    return best
 
 def lag_window(rho: np.ndarray, n: int) -> np.ndarray:
     """Bartlett lag window of a segment, its length from the channels' correlation times.
@@ -105,12 +121,12 @@ def morelli_klein_middle(jac, w: np.ndarray, r: np.ndarray, segments, p: int,
         cols, s = cols[sel], s[:, :, sel]
         if cols.size == 0:
             continue
-        length = _fft.next_fast_len(2 * n - 1, real=True)
-        v_hat = _fft.rfft(r[a:b], length, axis=0)  # (F, m)
+        length = _fast_len(2 * n - 1)
+        v_hat = np.fft.rfft(r[a:b], length, axis=0)  # (F, m)
         # rho[k, a, b] = 1/n sum_i v_a(i) v_b(i + k), circular lags
-        rho = _fft.irfft(np.conj(v_hat)[:, :, None] * v_hat[:, None, :], length, axis=0) / n
-        spec = _fft.rfft(rho * lag_window(rho, n), axis=0)  # (F, m, m)
-        a_hat = _fft.rfft(s * w[a:b, :, None], length, axis=0)  # (F, m, q)
+        rho = np.fft.irfft(np.conj(v_hat)[:, :, None] * v_hat[:, None, :], length, axis=0) / n
+        spec = np.fft.rfft(rho * lag_window(rho, n), axis=0)  # (F, m, m)
+        a_hat = np.fft.rfft(s * w[a:b, :, None], length, axis=0)  # (F, m, q)
         c = np.full(a_hat.shape[0], 2.0)
         c[0] = 1.0
         if length % 2 == 0:
@@ -150,7 +166,7 @@ def white_noise_levels(x: np.ndarray, segments, band: tuple[float, float] = (0.6
         if n < 16:
             continue
         seg = x[a:b] - np.linspace(x[a], x[b - 1], n)
-        spec = np.abs(_fft.rfft(seg, axis=0)) ** 2 / n
+        spec = np.abs(np.fft.rfft(seg, axis=0)) ** 2 / n
         f = np.arange(spec.shape[0]) / (spec.shape[0] - 1)
         sel = (f >= band[0]) & (f <= band[1])
         frac = np.ones(x.shape[1]) if valid is None else valid[a:b].mean(axis=0)

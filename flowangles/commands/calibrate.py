@@ -104,7 +104,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "it (needs GPS velocities and gps_antenna_m)")
     p.add_argument("--max-iter", type=int, default=50, metavar="N",
                    help="Gauss-Newton iterations at most (default 50)")
-    p.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
+    p.add_argument("--no-figures", action="store_true",
+                   help="do not draw the PNG figures (nor fit the model without delays that "
+                        "the fit figure compares with: a quicker run)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -201,7 +203,9 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
         nodelay = None
     else:
         result = calibrate(maneuvers, config, progress=None if args.quiet else progress)
-        nodelay = fit_without_delays(maneuvers, kinds_of, config) if result.success else None
+        # the fit without delays is drawn beside the fit (Fig. 8); no figures, no second fit
+        nodelay = (fit_without_delays(maneuvers, kinds_of, config)
+                   if result.success and not args.no_figures else None)
     provenance = {
         "campaign": str(campaign.path), "campaign_name": campaign.name,
         "maneuvers": [{"name": m, "kind": kinds_of[m], "file": str(campaign.maneuver(m).file)}

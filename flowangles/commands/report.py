@@ -21,8 +21,6 @@ import argparse
 import shlex
 from pathlib import Path
 
-from flowangles.report import build_report
-
 NAME = "report"
 HELP = "full calibration report -> report.html and report.pdf"
 
@@ -70,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
                     print(f"flowangles report: step {name} failed (exit status {rc}); its "
                           f"section says so")
         inputs: dict = {}
+        from flowangles.report import build_report  # here: other commands need not load it
+
         written = rs.finals(build_report(args.campaign_dir, results, rs.staging, args.flyby,
                                          command_line=shlex.join(argv), inputs=inputs))
         rs.add_inputs(inputs)
