@@ -92,3 +92,21 @@ def test_order_does_not_matter_on_simulated_recordings(vane_campaign, tmp_path):
         a, b = one["parameters"][name], two["parameters"][name]
         assert abs(a["value"] - b["value"]) < 1e-6 * a["std"], name
     assert np.isclose(one["fit"]["cost"], two["fit"]["cost"], rtol=0, atol=1e-6)
+
+
+def test_stuck_radio_altimeter_is_left_out_with_a_note(vane_campaign, tmp_path):
+    """HRADIO of the ATTAS files reads 2517.2 throughout: left out, said on the console and
+    kept in the provenance of estimates.json."""
+    import shutil
+
+    from flyby.flightdata import read_flight_data, write_flight_csv
+
+    folder = tmp_path / "campaign"
+    shutil.copytree(vane_campaign, folder)
+    first = sorted(folder.glob("dyn_*.csv"))[0]
+    fd = read_flight_data(first)
+    write_flight_csv(first, {**fd.channels, "h_rad": np.full(fd.t.size, 2517.2)})
+    proc, doc = _calibrate(folder, tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    assert "h_rad holds 2517.2" in proc.stderr and "left out" in proc.stderr
+    assert any("h_rad" in n for n in doc["provenance"]["notes"])

@@ -176,7 +176,10 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
     )
     from flyby.result_set import check_result_file
 
-    maneuvers, kinds_of = load_maneuvers(campaign, args.kinds)
+    notes: list[str] = []
+    maneuvers, kinds_of = load_maneuvers(campaign, args.kinds, notes)
+    for note in notes:      # channels the data-compatibility checks left out, and why
+        print(f"note: {note}", file=sys.stderr)
     if args.position_error is not None:
         check_result_file(args.position_error, "static")
     pe = None if args.position_error is None else read_position_error(args.position_error)
@@ -207,6 +210,7 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
         nodelay = (fit_without_delays(maneuvers, kinds_of, config)
                    if result.success and not args.no_figures else None)
     provenance = {
+        "notes": notes,
         "campaign": str(campaign.path), "campaign_name": campaign.name,
         "maneuvers": [{"name": m, "kind": kinds_of[m], "file": str(campaign.maneuver(m).file)}
                       for m in maneuvers],

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import shlex
+import sys
 import time
 from pathlib import Path
 
@@ -130,7 +131,10 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
     from flowangles.diagnosis_io import write_diagnosis
     from flyby.result_set import check_result_file
 
-    maneuvers, kinds_of = load_maneuvers(campaign, args.kinds)
+    notes: list[str] = []
+    maneuvers, kinds_of = load_maneuvers(campaign, args.kinds, notes)
+    for note in notes:      # channels the data-compatibility checks left out, and why
+        print(f"note: {note}", file=sys.stderr)
     if args.max_maneuvers is not None and len(maneuvers) > args.max_maneuvers:
         names = list(maneuvers)
         keep = {names[int(i)] for i in np.linspace(0, len(names) - 1, args.max_maneuvers)}
@@ -156,7 +160,7 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
         print(f"diagnosing {len(maneuvers)} maneuvers ({n} samples) from {campaign.path}",
               flush=True)
     result = diagnose(maneuvers, config, lambda e: _progress(e, args.quiet))
-    provenance = {"campaign": str(campaign.path), "campaign_name": campaign.name,
+    provenance = {"notes": notes, "campaign": str(campaign.path), "campaign_name": campaign.name,
                   "maneuvers": [{"name": m, "kind": kinds_of[m],
                                  "file": str(campaign.maneuver(m).file)} for m in maneuvers],
                   "command": shlex.join(_argv(args)), "software": f"flowangles {__version__}",
