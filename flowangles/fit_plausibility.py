@@ -9,7 +9,9 @@ Its symptoms are in the fit itself, and none of them may pass with a small std:
 - Theil's inequality coefficient ``U = rms(z - y) / (rms(z) + rms(y))`` of a channel near 1
   (the model output explains the channel no better than a constant);
 - residuals far above the channel's own noise floor (white-noise level of the residual from
-  its second differences, :func:`flowangles.imu_noise.floor_sigma`).
+  its second differences, :func:`flowangles.imu_noise.floor_sigma`);
+- an estimate no instrument takes (:data:`PHYSICAL_RANGES`: K beyond 0.02-0.2 /deg, delays
+  beyond 0.3 s, ...): a swapped, flat or mis-scaled channel.
 
 The thresholds were set on the ATTAS recordings of FVSysID test cases 33 and 22 (real
 turbulence and model error: largest U 0.14, largest residual RMS / floor 25, on h, whose floor
@@ -26,13 +28,25 @@ import numpy as np
 
 from flowangles.imu_noise import floor_sigma
 
-__all__ = ["FLOOR_RATIO_LIMIT", "THEIL_LIMIT", "FitProblem", "fit_problems"]
+__all__ = ["FLOOR_RATIO_LIMIT", "PHYSICAL_RANGES", "THEIL_LIMIT", "FitProblem", "fit_problems"]
 
 THEIL_LIMIT = 0.5
 """Theil's U above which a channel is not explained by the model [-]."""
 FLOOR_RATIO_LIMIT = 60.0
 """Residual RMS over the residual's white-noise floor above which a channel holds far more
 than noise [-]."""
+
+PHYSICAL_RANGES = {
+    "K_": (0.02, 0.2),          # [1/deg] five-hole probes: 0.05-0.1 (the paper's 0.079)
+    "f_": (0.7, 1.3),           # [-] vane scale factors
+    "tau_": (-0.3, 0.3),        # [s] recording delays
+    "bias_pd": (-2000.0, 2000.0),    # [Pa] zero shifts of difference pressures
+    "bias_a": (-0.2, 0.2),      # [m/s^2] accelerometer biases (and [rad] vane biases: 11 deg)
+    "bias_p": (-0.02, 0.02), "bias_q": (-0.02, 0.02), "bias_r": (-0.02, 0.02),  # [rad/s]
+    "scale_": (-0.05, 0.05),    # [-] IMU scale factors
+}
+"""Values no instrument of a flight-test aircraft takes: a result beyond is a symptom (a
+channel swapped, flat or in the wrong unit), never a calibration. Longest prefix wins."""
 
 _HINT = ("a term the data need is left out of the model (run `flowangles diagnose` to find "
          "it) or a channel's unit or mapping is wrong")
@@ -44,7 +58,7 @@ class FitProblem:
 
     Attributes
     ----------
-    kind : {"at_bound", "theil", "residual_floor"}
+    kind : {"at_bound", "theil", "residual_floor", "implausible"}
     name : str
         The parameter or the output channel.
     value : float
@@ -91,4 +105,22 @@ def fit_problems(result) -> tuple[FitProblem, ...]:
                 f"channel {c}: residual RMS {est.rms[j]:.3g} is {ratio:.0f} times its noise "
                 f"floor (limit {FLOOR_RATIO_LIMIT:g}): the residuals are not noise; likely "
                 f"{_HINT}"))
+    bounded = {p.name for p in out if p.kind == "at_bound"}
+    for i, name in enumerate(est.names):
+        rng = _physical_range(name)
+        if name in result.estimated and name not in bounded and rng is not None and not (
+                rng[0] <= est.params[i] <= rng[1]):
+            out.append(FitProblem(
+                "implausible", name, float(est.params[i]),
+                f"{name} = {est.params[i]:.6g} lies outside what an instrument takes "
+                f"({rng[0]:g} to {rng[1]:g}): a channel swapped, flat or in the wrong unit "
+                "(pda for pdb, pdyn zero, az in g), not a calibration"))
     return tuple(out)
+
+
+def _physical_range(name: str) -> tuple[float, float] | None:
+    best = None
+    for prefix, rng in PHYSICAL_RANGES.items():
+        if name.startswith(prefix) and (best is None or len(prefix) > len(best[0])):
+            best = (prefix, rng)
+    return None if best is None else best[1]

@@ -1,0 +1,61 @@
+"""No "success" with garbage: the plausibility checks of a converged calibration on the 6-DOF
+simulator's small campaign, clean and with the input mistakes of issue 15."""
+
+import numpy as np
+import pytest
+
+from flowangles.calibration import calibrate
+from flowangles.calibration_io import calibration_config, load_maneuvers
+from flowangles.campaign import read_campaign
+from flowangles.fit_plausibility import PHYSICAL_RANGES, fit_problems
+from flowangles.simulation_config import SimulationConfig
+from flowangles.simulation_io import write_simulation
+from flowangles.simulator import build_campaign
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plaus")
+    write_simulation(out, build_campaign(SimulationConfig(seed=17, small=True)), photos=False)
+    camp = read_campaign(out / "campaign")
+    man, _ = load_maneuvers(camp, ["dynamic", "sideslip"])
+    return camp, man
+
+
+def _problems(camp, man):
+    r = calibrate(man, calibration_config(camp, man))
+    return r, {(p.kind, p.name) for p in fit_problems(r)}
+
+
+def test_clean_campaign_has_no_problem(small):
+    r, probs = _problems(*small)
+    assert r.success and probs == set()
+
+
+@pytest.mark.parametrize("mistake, expected", [
+    ("swapped", {("at_bound", "K_alpha"), ("implausible", "K_beta")}),
+    ("pdyn_x100", {("at_bound", "K_alpha"), ("at_bound", "K_beta")}),
+    ("pure_noise", {("theil", "pda"), ("theil", "pdb")}),
+])
+def test_mistakes_are_named(small, mistake, expected):
+    camp, man = small
+    rng = np.random.default_rng(0)
+    change = {"swapped": lambda ch: {**ch, "pda": ch["pdb"], "pdb": ch["pda"]},
+              "pdyn_x100": lambda ch: {**ch, "pdyn": 100 * ch["pdyn"]},
+              "pure_noise": lambda ch: {**ch, "pda": rng.normal(0, 5, ch["t"].size),
+                                        "pdb": rng.normal(0, 5, ch["t"].size)}}[mistake]
+    _, probs = _problems(camp, {k: change(v) for k, v in man.items()})
+    assert expected <= probs, probs
+
+
+def test_physical_ranges_hold_the_paper_and_the_attas_values():
+    """The paper's K (0.079/deg), ATTAS's vane factors (0.976-0.986), delays of 0.13 s and
+    the gyro biases of 3.4e-3 rad/s are plausible."""
+    from flowangles.fit_plausibility import _physical_range
+
+    for name, v in (("K_alpha", 0.079), ("K_beta_mach2", 0.0781), ("f_beta", 0.976),
+                    ("tau_psi", 0.034), ("tau_alpha", 0.13), ("bias_q", 3.4e-3),
+                    ("bias_pdb", 200.0), ("bias_az", 0.09), ("bias_alpha", 6.4e-4)):
+        lo, hi = _physical_range(name)
+        assert lo <= v <= hi, name
+    assert _physical_range("u0[dyn_01]") is None and "K_" in PHYSICAL_RANGES
