@@ -18,6 +18,7 @@ from flowangles.calibration_checks import (
     check_estimate,
     check_maneuver,
     correct_pdyn,
+    default_estimate,
     mach_of,
     select_outputs,
     vector3,
@@ -285,8 +286,8 @@ def calibrate(maneuvers, config: CalibrationConfig,
     gps = None if config.gps_antenna_m is None else vector3("gps_antenna_m", config.gps_antenna_m)
     recorded = set().union(*(set(m) for _, m in items))
     vane, outputs = select_outputs(recorded, config.outputs, gps is not None)
-    estimate = tuple(config.estimate) if config.estimate is not None else (
-        DEFAULT_VANE if vane else DEFAULT_PROBE)
+    estimate = tuple(config.estimate) if config.estimate is not None else default_estimate(
+        DEFAULT_VANE if vane else DEFAULT_PROBE, outputs)
     check_estimate(estimate, outputs, config.mach_bands)
     needed = list(INPUTS) + (["pdyn"] if {"pda", "pdb"} & set(outputs) else [])
     checked = [(n, check_maneuver(n, m, needed, config.min_duration_s)) for n, m in items]

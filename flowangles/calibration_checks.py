@@ -12,8 +12,8 @@ import numpy as np
 
 from flowangles.fpr_layout import INPUT_SCALES, NEEDS, OUTPUTS, band_of, is_model_parameter
 
-__all__ = ["check_estimate", "check_maneuver", "correct_pdyn", "mach_of", "select_outputs",
-           "vector3"]
+__all__ = ["check_estimate", "check_maneuver", "correct_pdyn", "default_estimate", "mach_of",
+           "select_outputs", "uses_vanes", "vector3"]
 
 
 def vector3(name: str, v) -> np.ndarray:
@@ -24,9 +24,26 @@ def vector3(name: str, v) -> np.ndarray:
     return a
 
 
+def uses_vanes(recorded) -> bool:
+    """The vane variant (scale factors and biases of ``alpha``, ``beta``) when no difference
+    pressure is recorded and at least one vane angle is: any subset of the flow-angle sensors
+    (an angle-of-attack vane alone, a sideslip vane alone, both; with ``pda``/``pdb`` the
+    probe model is used and vane angles are not fitted)."""
+    recorded = set(recorded)
+    return not ({"pda", "pdb"} & recorded) and bool({"alpha", "beta"} & recorded)
+
+
+def default_estimate(defaults: Sequence[str], outputs: Sequence[str]) -> tuple[str, ...]:
+    """`defaults` without the parameters whose output channel is not fitted (a campaign with
+    an angle-of-attack vane alone gets no f_beta, bias_beta, tau_beta)."""
+    outs = set(outputs)
+    return tuple(p for p in defaults
+                 if not NEEDS.get(p) or set(NEEDS[p].split("|")) & outs)
+
+
 def select_outputs(recorded: set, outputs, gps: bool) -> tuple[bool, tuple]:
     """(vane variant?, the output channels to fit) from the recorded channels."""
-    vane = not ({"pda", "pdb"} <= recorded) and {"alpha", "beta"} <= recorded
+    vane = uses_vanes(recorded)
     if outputs is None:
         skip = {"pda", "pdb"} if vane else {"alpha", "beta"}
         outputs = tuple(c for c in OUTPUTS if c in recorded and c not in skip)

@@ -31,6 +31,7 @@ from flowangles.calibration import (
     CalibrationResult,
     calibrate,
 )
+from flowangles.calibration_checks import default_estimate, select_outputs, uses_vanes
 from flowangles.fpr_layout import INPUTS
 from flyby.atmosphere import G0
 from flyby.atomic import atomic_write_bytes, write_json
@@ -86,8 +87,11 @@ def load_maneuvers(campaign, kinds: Sequence[str], notes: list | None = None
     out, kind_of = {}, {}
     for m in chosen:
         fd = campaign.load(m)
-        vane = not probe and not fd.has("pda") and fd.has("alpha")
-        needed = list(INPUTS) + (["alpha", "beta"] if vane else ["pda", "pdb", "pdyn"])
+        vane = not probe and uses_vanes(fd.channels)
+        # any subset of the flow-angle sensors: an angle-of-attack vane alone will do
+        angles = ("alpha", "beta") if vane else ("pda", "pdb")
+        have = [c for c in angles if fd.has(c)]
+        needed = list(INPUTS) + (have or list(angles)) + ([] if vane else ["pdyn"])
         fd.require(needed, ANALYSIS)
         if not fd.has("gps_vn", "gps_ve", "gps_vd"):
             fd.require(["vtas"], ANALYSIS)
@@ -168,8 +172,8 @@ def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] 
     from flowangles.campaign import check_parameter_name
 
     recorded = set().union(*(set(m) for m in maneuvers.values()))
-    vane = not ({"pda", "pdb"} <= recorded) and {"alpha", "beta"} <= recorded
-    names = list(DEFAULT_VANE if vane else DEFAULT_PROBE)
+    vane, outputs = select_outputs(recorded, None, campaign.aircraft.gps_antenna_m is not None)
+    names = list(default_estimate(DEFAULT_VANE if vane else DEFAULT_PROBE, outputs))
     if campaign.estimate is not None:
         names = list(campaign.estimate)
     if estimate:

@@ -46,6 +46,7 @@ from flowangles.block_normal import BlockJacobian
 from flowangles.calibration_checks import (
     check_maneuver,
     correct_pdyn,
+    default_estimate,
     mach_of,
     select_outputs,
     vector3,
@@ -232,9 +233,10 @@ class ModelSpec:
 def start_spec(data: EffectData, estimate: Sequence[str] | None = None) -> ModelSpec:
     """The contract's starting model of ``diagnose`` (or the parameters `estimate`)."""
     if estimate is None:
-        estimate = (("f_alpha", "f_beta", "bias_alpha", "bias_beta") if data.vane else
-                    ("K_alpha", "K_beta", "bias_pda", "bias_pdb")) + ("bias_ax", "bias_ay",
-                                                                      "bias_az")
+        estimate = default_estimate(
+            (("f_alpha", "f_beta", "bias_alpha", "bias_beta") if data.vane else
+             ("K_alpha", "K_beta", "bias_pda", "bias_pdb")) + ("bias_ax", "bias_ay", "bias_az"),
+            data.outputs)
     shared, extra = [], []
     for p in estimate:
         (shared if is_model_parameter(p) else extra).append(p)

@@ -189,8 +189,9 @@ class Context:
         fds = [fd for fd in fds if fd is not None]
         if not fds:
             return False
-        recorded = set.intersection(*(set(fd.channels) for fd in fds))
-        return not ({"pda", "pdb"} <= recorded) and {"alpha", "beta"} <= recorded
+        from flowangles.calibration_checks import uses_vanes
+
+        return uses_vanes(set.intersection(*(set(fd.channels) for fd in fds)))
 
     def windbox_applicable(self) -> bool:
         """Whether the wind-box analysis (Eq. 11-12, on ``pda``, ``pdb``) applies: the

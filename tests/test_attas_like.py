@@ -110,3 +110,38 @@ def test_stuck_radio_altimeter_is_left_out_with_a_note(vane_campaign, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "h_rad holds 2517.2" in proc.stderr and "left out" in proc.stderr
     assert any("h_rad" in n for n in doc["provenance"]["notes"])
+
+
+def test_angle_of_attack_vane_alone(vane_campaign, tmp_path):
+    """No sideslip vane (issue 19): calibrate runs on alpha alone, estimates f_alpha,
+    bias_alpha, tau_alpha and no beta term, and recovers the truth."""
+    import shutil
+
+    from flyby.flightdata import read_flight_data, write_flight_csv
+
+    folder = tmp_path / "campaign"
+    shutil.copytree(vane_campaign, folder)
+    for f in folder.glob("*.csv"):
+        fd = read_flight_data(f, max_gap_factor=None)
+        write_flight_csv(f, {k: v for k, v in {**fd.channels, **fd.extra}.items()
+                             if k != "beta"})
+    text = (folder / "campaign.toml").read_text()
+    alpha_only = [p for p in TC33 if "beta" not in p]
+    text = text.replace(", ".join(f'"{p}"' for p in TC33),
+                        ", ".join(f'"{p}"' for p in alpha_only))
+    (folder / "campaign.toml").write_text(text)
+    proc, doc = _calibrate(folder, tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    par = doc["parameters"]
+    assert "f_beta" not in par and "bias_beta" not in par
+    z = {n: (par[n]["value"] - TRUTH[n]) / par[n]["std"]
+         for n in ("f_alpha", "bias_alpha", "tau_alpha", "bias_p", "bias_q", "bias_r")}
+    # alpha alone: bias_alpha comes out 3.6 std off on this seed (the std is about 1.5 times
+    # too small on these simulated recordings, issue 14); 4.5 std is the bound here
+    assert all(abs(v) < 4.5 for v in z.values()), z
+    # without [model] estimate the default follows the sensors too
+    (folder / "campaign.toml").write_text(text.split("[model]")[0] + "[[maneuver]]"
+                                          + text.split("[[maneuver]]", 1)[1])
+    proc, doc = _calibrate(folder, tmp_path / "out2", "--add", "bias_p,bias_q,bias_r")
+    assert set(doc["parameters"]) >= {"f_alpha", "bias_alpha", "tau_alpha"}
+    assert not {"f_beta", "bias_beta", "tau_beta"} & set(doc["parameters"])

@@ -182,7 +182,7 @@ def test_non_convergence_exits_1_and_writes_result(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args,drop,match", [
-    ([], ("pda",), r"channel 'pda' is missing; the analysis 'flow-angle calibration'"),
+    ([], ("pda", "pdb"), r"'pda'.* missing; the analysis 'flow-angle calibration'"),
     (["--kinds", "windbox"], (), "no maneuver of kind windbox"),
     (["--estimate", "K_gamma"], (), "unknown parameter 'K_gamma'"),
     (["--fix", "bias_p"], (), "'bias_p' is not estimated"),
