@@ -31,6 +31,7 @@ maneuver.
     t_end = 60.0
     hold_initial = {u0 = 129.4, phi0 = "first"}   # optional: initial conditions held, not
                                           # estimated, at a value or the first sample
+    rate_hz = 10.0                        # optional: no clock column, t = row number / rate
 
 Parameter names of ``[model] estimate`` are those of :data:`PARAMETER_NAMES` and of
 :data:`OPTIONAL_PARAMETER_UNITS` (the input scale factors ``scale_ax`` ... ``scale_r``), plus
@@ -275,8 +276,8 @@ def _resolve(path_or_dir: str | os.PathLike) -> Path:
 
 def _maneuver(m: dict[str, Any], i: int, folder: Path, path: Path) -> Maneuver:
     label = f"[[maneuver]] {i}" + (f" ({m['file']!r})" if isinstance(m.get("file"), str) else "")
-    check_keys(m, ("file", "kind", "name", "channels", "t_start", "t_end", "hold_initial"),
-               label, path)
+    check_keys(m, ("file", "kind", "name", "channels", "t_start", "t_end", "hold_initial",
+                   "rate_hz"), label, path)
     file = get_str(m, "file", label, path)
     kind = get_str(m, "kind", label, path, choices=MANEUVER_KINDS)
     name = get_str(m, "name", label, path, Path(file).stem)
@@ -284,6 +285,10 @@ def _maneuver(m: dict[str, Any], i: int, folder: Path, path: Path) -> Maneuver:
     if "channels" in m:
         cmap = ChannelMap.from_dict(get_table(m, "channels", label, path),
                                     source=f"{path}: {label} channels")
+    if "rate_hz" in m:   # no clock column: the row number is the time
+        clock = ChannelMap.from_dict({"t": {"rate_hz": m["rate_hz"]}},
+                                     source=f"{path}: {label}")
+        cmap = clock if cmap is None else cmap.merged(clock)
     t0 = get_float(m, "t_start", label, path, None)
     t1 = get_float(m, "t_end", label, path, None)
     if t0 is not None and t1 is not None and not t0 < t1:

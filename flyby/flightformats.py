@@ -164,6 +164,8 @@ def assemble(path: Path, columns: list[tuple[str | None, Any]], n_indexed: int,
     assign: dict[str, int] = {}
     for ch, spec in cmap.entries.items():
         col = spec.column
+        if spec.rate_hz is not None:
+            continue                     # the time is made from the row number below
         if isinstance(col, int):
             if col > n_indexed:
                 raise ValueError(f"file {path}: {cmap.source}: {ch} = column {col}, but the "
@@ -195,6 +197,8 @@ def assemble(path: Path, columns: list[tuple[str | None, Any]], n_indexed: int,
     for ch, j in assign.items():
         x = _numbers(columns[j][1], path, lab(j), lines, strict=True, empty_ok=ch in allow_nan)
         unit = cmap[ch].unit if ch in cmap else None
+        if ch in cmap and (cmap[ch].scale != 1.0 or cmap[ch].offset != 0.0):
+            x = cmap[ch].scale * x + cmap[ch].offset       # recorder convention, in `unit`
         if ch in CANONICAL_CHANNELS:
             q, si, _ = CANONICAL_CHANNELS[ch]
             unit = unit or si
@@ -206,6 +210,13 @@ def assemble(path: Path, columns: list[tuple[str | None, Any]], n_indexed: int,
         x.setflags(write=False)
         channels[ch] = x
         source[ch] = lab(j) + (f" [{unit}]" if unit else "")
+    clock = cmap.entries.get("t")
+    if clock is not None and clock.rate_hz is not None:
+        n_rows = len(columns[0][1]) if columns else 0
+        t = np.arange(n_rows, dtype=float) / clock.rate_hz
+        t.setflags(write=False)
+        channels["t"], units["t"] = t, "s"
+        source["t"] = f"row number / {clock.rate_hz:g} Hz"
     extra = {}
     for j, (nm, cells) in enumerate(columns):
         if j not in used:

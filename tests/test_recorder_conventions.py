@@ -1,0 +1,63 @@
+"""Recorder conventions mapped, not edited (issue 19): a file without a clock column (the row
+number is the time), accelerometers that record the load-factor increment n_z - 1 in g,
+scale and offset of any column; each from campaign.toml to the channels in SI."""
+
+import numpy as np
+import pytest
+
+from flowangles.campaign import read_campaign
+from flyby.channelmap import ChannelMap
+from flyby.flightdata import read_flight_data
+
+G = 9.80665
+
+
+def _ascii(path, rows):
+    path.write_text("\n".join(" ".join(f"{v:.6f}" for v in r) for r in rows) + "\n")
+    return path
+
+
+def test_no_clock_and_load_factor_increment(tmp_path):
+    n = 50
+    dnz = 0.1 * np.sin(np.arange(n) / 5.0)
+    rows = np.c_[np.full(n, 0.02), np.zeros(n), dnz, np.full(n, 1.5)]   # nx, ny, dnz, p [deg/s]
+    f = _ascii(tmp_path / "rec.txt", rows)
+    cmap = ChannelMap.from_dict({"t": {"rate_hz": 10}, "ax": {"column": 1, "convention":
+                                 "load_factor"}, "ay": {"column": 2, "unit": "g"},
+                                 "az": {"column": 3, "convention": "load_factor_increment"},
+                                 "p": {"column": 4, "unit": "deg/s"}})
+    fd = read_flight_data(f, cmap)
+    np.testing.assert_allclose(fd.t, np.arange(n) / 10.0)
+    np.testing.assert_allclose(fd["az"], -(dnz + 1.0) * G, rtol=1e-6)   # level: -g
+    np.testing.assert_allclose(fd["ax"], 0.02 * G, rtol=1e-6)
+    np.testing.assert_allclose(fd["p"], np.radians(1.5), rtol=1e-6)
+    # the explicit form is the same
+    same = ChannelMap.from_dict({"t": {"rate_hz": 10},
+                                 "az": {"column": 3, "unit": "g", "scale": -1, "offset": -1}})
+    np.testing.assert_allclose(read_flight_data(f, same)["az"], fd["az"])
+    assert ChannelMap.from_dict(cmap.to_dict()).to_dict() == cmap.to_dict()
+
+
+def test_rate_hz_of_a_maneuver_entry(tmp_path):
+    _ascii(tmp_path / "rec.txt", np.c_[np.arange(30) * 0.1, np.ones(30)])
+    (tmp_path / "campaign.toml").write_text(
+        '[aircraft]\nprobe_position_m = [8.6, 0.0, 0.5]\n[channels]\npda = 2\n'
+        '[[maneuver]]\nfile = "rec.txt"\nkind = "dynamic"\nrate_hz = 25.0\n')
+    fd = read_campaign(tmp_path).load("rec")
+    np.testing.assert_allclose(fd.t, np.arange(30) / 25.0)
+    assert "column_1" in fd.extra     # the first column, unmapped, is kept
+
+
+@pytest.mark.parametrize("entry, match", [
+    ({"az": {"column": 3, "convention": "nz"}}, r"az: convention must be one of load_factor"),
+    ({"p": {"column": 3, "convention": "load_factor"}}, r"is for ax, ay, az, not 'p'"),
+    ({"az": {"column": 3, "convention": "load_factor", "unit": "g"}}, r"sets unit itself"),
+    ({"az": {"column": 3, "scale": "x"}}, r"az: scale must be a finite number, got 'x'"),
+    ({"az": {"column": 3, "scale": 0}}, r"az: scale must not be 0"),
+    ({"t": {"rate_hz": 0}}, r"t: rate_hz must be a sampling rate"),
+    ({"t": {"rate_hz": 10, "column": 1}}, r"rate_hz stands alone"),
+    ({"h": {"rate_hz": 10}}, r"it belongs to t, not 'h'"),
+])
+def test_convention_errors_name_the_channel(entry, match):
+    with pytest.raises(ValueError, match=match):
+        ChannelMap.from_dict(entry, source="[channels]")
