@@ -73,7 +73,7 @@ from flowangles.diagnosis_steps import (
     start_for,
 )
 from flowangles.effect_models import EffectData, prepare_data, start_spec
-from flowangles.effects import CATALOG, candidates, separating_maneuver
+from flowangles.effects import CATALOG, PLAUSIBLE, candidates, separating_maneuver
 from flowangles.imu_noise import input_noise_outputs, predicted_rms, white_variance
 from flowangles.kinematic_equations import Conventions
 from flowangles.residual_analysis import EXCESS_THRESHOLD, localise
@@ -215,6 +215,7 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
     if rough:
         say({"event": "turbulence", "cost": first.result.cost})
     fit, findings, ambiguous, steps, excluded = first, [], [], [], set()
+    symptoms: list[dict] = []
     dt = float(np.median(np.diff(data.t[: data.segments[0][1]])))
     while len(findings) < config.max_findings:
         present = list(fit.spec.shared) + list(fit.spec.extra) + (["wind"] if fit.spec.wind
@@ -263,6 +264,12 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         if not good:
             break
         best = good[0]
+        symptom = _implausible(best[0], best[1], fit)
+        if symptom is not None:    # beyond what the instrument can have: not physics
+            symptoms.append(symptom)
+            excluded.add(best[0].key)
+            say({"event": "symptom", "symptom": symptom})
+            continue
 
         def gap(t, best=best):  # BIC difference to the best, scaled for colour (larger kappa)
             d = (t[1].result.cost - best[1].result.cost
@@ -288,7 +295,26 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         new_fit = best[1]
         fit = _withdraw(data, new_fit, findings, record, config, n_samples, draws, say)
     return _conclude(data, first, fit, [f for f, _ in findings], ambiguous, steps, config,
-                     say, draws)
+                     say, draws, symptoms)
+
+
+def _implausible(cand, refit: Fit, before: Fit) -> dict | None:
+    """The symptom a refit's new parameter makes when its size is beyond what an instrument
+    has (:data:`flowangles.effects.PLAUSIBLE`), or None."""
+    limit = PLAUSIBLE.get(cand.effect)
+    idx = new_params(refit, before)
+    if limit is None or not len(idx):
+        return None
+    value, std = float(refit.result.params[idx[0]]), float(refit.result.std[idx[0]])
+    if abs(value) <= limit[0]:
+        return None
+    partners = ", ".join(CATALOG[cand.effect].confusable) or "another effect"
+    return {"effect": cand.effect, "channel": cand.channel, "value": value, "std": std,
+            "unit": cand.unit, "plausible": limit[0],
+            "explanation": (f"{cand.effect} on {cand.channel or '-'} would be {value:.4g} "
+                            f"+- {std:.2g} {cand.unit}, beyond what an instrument has "
+                            f"(|value| <= {limit[0]:g}: {limit[1]}): a symptom, not physics; "
+                            f"likely {partners}, or a channel in another unit or mapping")}
 
 
 def _withdraw(data, fit: Fit, findings: list, record: dict, config, n_samples, draws, say):
@@ -369,7 +395,7 @@ def _floor_model(data, fit: Fit, draws) -> np.ndarray | None:
 
 
 def _conclude(data, first, fit, findings, ambiguous, steps, config, say,
-              draws) -> DiagnosisResult:
+              draws, symptoms=()) -> DiagnosisResult:
     inputs = _inputs(data)
     before = localise(data.t, data.z, first.result.outputs, data.outputs, data.segments,
                       data.names, inputs, floor_model=_floor_model(data, first, draws))
@@ -393,7 +419,7 @@ def _conclude(data, first, fit, findings, ambiguous, steps, config, say,
         initial_cost=float(first.result.cost), final_cost=float(fit.result.cost),
         findings=tuple(findings), ambiguous=tuple(ambiguous), unexplained=tuple(unexplained),
         absorbed=tuple(absorbed), localisation_before=before, localisation_after=after,
-        steps=tuple(steps), initial=first.result, final=fit.result,
+        steps=tuple(steps), initial=first.result, final=fit.result, symptoms=tuple(symptoms),
         starting_model=tuple(first.spec.shared + first.spec.extra), outputs=data.outputs,
         maneuvers=data.names, t=data.t, segments=data.segments, z=data.z,
         settings={"alpha": config.alpha, "wald_threshold": config.wald_threshold,

@@ -315,6 +315,9 @@ class DiagnosisResult:
     findings : tuple of Finding
         In the order accepted (turbulence last).
     ambiguous, unexplained : tuple
+    symptoms : tuple of dict
+        Refits the data supported whose size no instrument has (an accelerometer scale
+        factor of 19 %): reported with their likely cause, not accepted as findings.
     absorbed : tuple of dict
         Candidates whose signature the starting model already spans (``by`` the parameter).
     localisation_before, localisation_after : tuple of LocalRow
@@ -346,12 +349,14 @@ class DiagnosisResult:
     segments: tuple
     z: np.ndarray
     settings: dict
+    symptoms: tuple = ()
 
     def summary(self) -> list[str]:
         """Plain-language lines: each finding, ambiguity and unexplained residual."""
         lines = [f"{f.effect} on {f.channel or '-'}: {f.explanation}" for f in self.findings]
         lines += [a.to_json()["explanation"] for a in self.ambiguous]
         lines += [u.explanation for u in self.unexplained]
+        lines += [sym["explanation"] for sym in self.symptoms]
         return lines or ["the starting model explains the data: no finding"]
 
     def to_diagnosis_json(self) -> dict:
@@ -376,6 +381,7 @@ class DiagnosisResult:
                 "findings": [f.to_json() for f in self.findings],
                 "ambiguous": [a.to_json() for a in self.ambiguous],
                 "unexplained": [u.to_json() for u in self.unexplained],
+                "symptoms": [dict(sym) for sym in self.symptoms],
                 "absorbed": list(self.absorbed),
                 "starting_model": list(self.starting_model),
                 "localisation": {"before": [r.as_dict() for r in self.localisation_before],

@@ -18,13 +18,17 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-__all__ = ["CATALOG", "CHANNEL_UNITS", "Candidate", "Effect", "EffectParameter", "candidates",
-           "effect", "separating_maneuver"]
+__all__ = ["CATALOG", "CHANNEL_UNITS", "PLAUSIBLE", "Candidate", "Effect", "EffectParameter",
+           "candidates", "effect", "separating_maneuver"]
 
 
 @dataclass(frozen=True)
 class EffectParameter:
-    """One parameter of an effect: ``name`` is a template with ``{channel}``/``{axis}``."""
+    """One parameter of an effect: ``name`` is a template with ``{channel}``/``{axis}``.
+
+    ``lower``/``upper`` bound the estimator; ``plausible`` is the largest magnitude an
+    instrument of a flight-test aircraft has (None: the bounds): a finding beyond it is a
+    symptom of something else, not physics (see :data:`PLAUSIBLE`)."""
 
     name: str
     unit: str
@@ -32,6 +36,7 @@ class EffectParameter:
     upper: float
     null: float = 0.0
     meaning: str = ""
+    plausible: float | None = None
 
 
 @dataclass(frozen=True)
@@ -72,6 +77,23 @@ class Effect:
     confusable: tuple[str, ...]
     physics: str
     level: str
+
+
+PLAUSIBLE: dict[str, tuple[float, str]] = {
+    "time_delay": (0.3, "recording delays are tens of milliseconds, pneumatic lines a few "
+                        "tenths of a second at most"),
+    "sensor_lag": (0.5, "a transducer's or a line's time constant is below half a second"),
+    "lever_arm": (1.0, "a probe position surveyed to within a metre"),
+    "gyro_bias": (0.01, "rate gyros of flight-test IMUs drift below 0.5 deg/s"),
+    "accel_bias": (0.3, "accelerometer biases are below 0.03 g"),
+    "scale_factor": (0.05, "IMU and air-data scale factors are within a few percent (1 g on "
+                           "the ground bounds the accelerometers' to about 2 %)"),
+    "misalignment": (0.09, "a probe mounted within 5 degrees of its declared axis"),
+    "upwash": (0.3, "upwash ahead of a wing is below 30 % of the angle"),
+    "position_error": (500.0, "noseboom static position errors are below 5 hPa"),
+}
+"""Effect -> (largest plausible magnitude of its parameter, in its unit; the physics that
+bounds it). The diagnosis reports a finding beyond it as a symptom with its likely cause."""
 
 
 def _p(name, unit, lower, upper, meaning, null=0.0) -> EffectParameter:

@@ -190,3 +190,26 @@ def test_command_writes_diagnosis_json(tmp_path, capsys):
     assert (out / "diagnosis_finding_1_time_delay_pdb.png").stat().st_size > 1000
     assert (out / "diagnosis_localisation.png").exists()
     assert main(["diagnose", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
+
+
+def test_a_finding_no_instrument_can_have_is_a_symptom():
+    """An accelerometer scale factor of +19 % (issue 19) is beyond the plausible few %: the
+    diagnosis reports it as a symptom with its likely causes, not as physics; 3 % passes."""
+    from types import SimpleNamespace
+
+    from flowangles.diagnosis import _implausible
+    from flowangles.effects import PLAUSIBLE, Candidate
+
+    cand = Candidate("scale_factor", "az", ("scale_az",), "-")
+
+    def fit(names, params):
+        r = SimpleNamespace(names=tuple(names), params=np.asarray(params, float),
+                            std=np.full(len(names), 0.01), free=np.ones(len(names), bool))
+        return SimpleNamespace(result=r)
+
+    before = fit(["K_alpha"], [0.08])
+    sym = _implausible(cand, fit(["K_alpha", "scale_az"], [0.08, 0.19]), before)
+    assert sym is not None and sym["effect"] == "scale_factor" and sym["value"] == 0.19
+    assert "symptom, not physics" in sym["explanation"] and "accel_bias" in sym["explanation"]
+    assert sym["plausible"] == PLAUSIBLE["scale_factor"][0]
+    assert _implausible(cand, fit(["K_alpha", "scale_az"], [0.08, 0.03]), before) is None

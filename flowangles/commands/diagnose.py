@@ -177,6 +177,8 @@ def _progress(event: dict, quiet: bool) -> None:
               f"{f.unit}; cost {f.cost_before:.8g} -> {f.cost_after:.8g}", flush=True)
     elif kind == "ambiguous":
         print(f"ambiguous: {event['ambiguity'].to_json()['explanation']}", flush=True)
+    elif kind == "symptom":
+        print(f"symptom: {event['symptom']['explanation']}", flush=True)
     elif quiet:
         return
     elif kind == "start":
