@@ -83,7 +83,6 @@ PLAUSIBLE: dict[str, tuple[float, str]] = {
     "time_delay": (0.3, "recording delays are tens of milliseconds, pneumatic lines a few "
                         "tenths of a second at most"),
     "sensor_lag": (0.5, "a transducer's or a line's time constant is below half a second"),
-    "lever_arm": (1.0, "a probe position surveyed to within a metre"),
     "gyro_bias": (0.01, "rate gyros of flight-test IMUs drift below 0.5 deg/s"),
     "accel_bias": (0.3, "accelerometer biases are below 0.03 g"),
     "scale_factor": (0.05, "IMU and air-data scale factors are within a few percent (1 g on "
@@ -93,7 +92,9 @@ PLAUSIBLE: dict[str, tuple[float, str]] = {
     "position_error": (500.0, "noseboom static position errors are below 5 hPa"),
 }
 """Effect -> (largest plausible magnitude of its parameter, in its unit; the physics that
-bounds it). The diagnosis reports a finding beyond it as a symptom with its likely cause."""
+bounds it). The diagnosis reports a finding beyond it as a symptom with its likely cause.
+A lever-arm error is a mistake of the declared position, not of an instrument: only the
+estimator's bounds hold it."""
 
 
 def _p(name, unit, lower, upper, meaning, null=0.0) -> EffectParameter:
