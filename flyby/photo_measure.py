@@ -191,7 +191,9 @@ def _height(cam, det, pose, length_m, ref_m, centreline, ref_picked):
 def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
                   fuselage_diameter_m: float, reference_station_m: float,
                   light_sigma_px: float = 1.6, centreline: bool = False,
-                  picks: PhotoPicks | None = None, light_names=None) -> PhotoMeasurement:
+                  picks: PhotoPicks | None = None, light_names=None,
+                  predicted_m=None, flight_direction: float | None = None
+                  ) -> PhotoMeasurement:
     """Lights -> orientation -> aircraft -> height, for one RGB photograph.
 
     Parameters
@@ -206,6 +208,10 @@ def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
         estimating the lateral offset from the fuselage length.
     picks : PhotoPicks, optional   manual points of this photo (module docstring).
     light_names : sequence of str, optional   names of `lights_m`, needed with light picks.
+    predicted_m : array_like (3,), optional   where the reference point is expected in the
+        runway frame [m] (the other camera of the pass): the aircraft is looked for there.
+    flight_direction : float, optional   sign of the flight along the runway's x (+1, -1):
+        the nose is the end that way (else the fin and the taper of the tail cone say).
     """
     h, w = image.shape[:2]
     size = getattr(camera, "image_size_px", None)
@@ -224,9 +230,19 @@ def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
     cam = pose.camera(cam0)
     manual = tuple(info)
     common = dict(camera=cam, pose=pose, lights_used=n_used)
+    pred_px, nose_dir = None, None
+    if predicted_m is not None:
+        p3 = np.asarray(predicted_m, float)
+        pred_px = cam.project(p3)
+        if flight_direction is not None:
+            a, b = cam.project(np.array([p3, p3 + [np.sign(flight_direction), 0.0, 0.0]]))
+            nose_dir = float(np.sign(b[0] - a[0])) or None
     det = detect_aircraft(image, fuselage_length_m=fuselage_length_m,
                           fuselage_diameter_m=fuselage_diameter_m,
-                          reference_station_m=reference_station_m, camera=cam)
+                          reference_station_m=reference_station_m, camera=cam,
+                          predicted_px=pred_px if pred_px is not None
+                          and np.all(np.isfinite(pred_px)) else None,
+                          nose_direction=nose_dir)
     det = replace(det, mask=np.zeros((0, 0), bool))
     used_det, used = _with_picks(det, picks, cam, fuselage_length_m, reference_station_m)
     manual = tuple(used) + manual
@@ -241,9 +257,11 @@ def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
     except ValueError as exc:
         return PhotoMeasurement(f"no height: {exc}", detection=used_det, method=method,
                                 manual=manual, **common)
-    if not ({"nose", "tail"} & set(used)):
+    if not used:
         status = _credible(cam, used_det, hr if src == "length" else None, fuselage_length_m,
                            fuselage_diameter_m, reference_station_m)
+        if status == "ok" and used_det.nose_evidence.startswith("ambiguous"):
+            status = "nose and tail " + used_det.nose_evidence   # the pass may settle it
         if status != "ok":                 # the measurement is kept for the details only
             return PhotoMeasurement(status, detection=used_det, height=hr,
                                     lateral_source=src, method=method, manual=manual, **common)

@@ -36,7 +36,7 @@ import numpy as np
 from flyby.atomic import atomic_write_bytes, write_json
 from flyby.crosschecks import RADIO_STD_M, heights_agree
 from flyby.flybys_file import FlybyRow, write_flybys_csv
-from flyby.height import triangulate
+from flyby.height import fuselage_from_endpoints, triangulate
 from flyby.overlay import draw_overlay
 from flyby.photo_measure import PhotoMeasurement, measure_photo
 from flyby.picks import read_picks
@@ -74,12 +74,13 @@ def read_image(path: str | os.PathLike) -> np.ndarray | None:
     return None if img is None else cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
-def _task(args):
+def _task(args, **extra):
     path, site_cam, lights, names, dims, opts, picks, overlay_path = args
     image = read_image(path)
     if image is None:
         return PhotoMeasurement("unreadable image", method="manual" if picks else "auto")
-    m = measure_photo(image, site_cam, lights, **dims, **opts, picks=picks, light_names=names)
+    m = measure_photo(image, site_cam, lights, **dims, **opts, picks=picks, light_names=names,
+                      **extra)
     if overlay_path is not None:
         ok, buf = cv2.imencode(".jpg", cv2.cvtColor(draw_overlay(image, m, lights, picks),
                                                     cv2.COLOR_RGB2BGR),
@@ -87,6 +88,64 @@ def _task(args):
         if ok:
             atomic_write_bytes(overlay_path, buf.tobytes())
     return m
+
+
+def flight_direction(m: PhotoMeasurement, length_m: float) -> float | None:
+    """+1 or -1: which way along the runway's x the aircraft of an ``ok`` measurement
+    flies (its nose from its tail, in 3D), or None if the detection could not tell."""
+    det = m.detection
+    if m.status != "ok" or det is None or m.camera is None \
+            or det.nose_evidence.startswith("ambiguous") or m.method != "auto":
+        return None
+    try:
+        n3, t3, _ = fuselage_from_endpoints(m.camera, det.nose_px, det.tail_px, length_m)
+    except ValueError:
+        return None
+    return float(np.sign(n3[0] - t3[0])) or None
+
+
+#: Statuses of a photo worth a second look with the other camera's prediction.
+_RETRY = ("no aircraft found", "no fuselage", "too little of the fuselage",
+          "detection not credible", "nose and tail ambiguous", "aircraft cut by the crop",
+          "the fuselage axis leaves")
+
+
+def _second_look(records, meas, tasks_by_index, window_s, length_m):
+    """Photos without a credible height, or disagreeing with the other camera of their
+    pass, are measured again looking where the other camera puts the aircraft (the two
+    cameras fire together) and with its direction of flight for the nose."""
+    out = list(meas)
+    ok = [i for i, m in enumerate(meas) if m.status == "ok"]
+    for i, m in enumerate(meas):
+        if i not in tasks_by_index or m.camera is None:
+            continue
+        partners = [j for j in ok if j != i and records[j].camera != records[i].camera
+                    and abs(records[j].time - records[i].time) <= window_s
+                    and flight_direction(meas[j], length_m) is not None]
+        if not partners:
+            continue
+        j = min(partners, key=lambda k: abs(records[k].time - records[i].time))
+        p = meas[j]
+        if m.status == "ok":
+            agree, _ = heights_agree(m.height.height_m, m.height.height_std_m,
+                                     p.height.height_m, p.height.height_std_m,
+                                     records[j].time - records[i].time)
+            if agree and flight_direction(m, length_m) == flight_direction(p, length_m):
+                continue
+            if flight_direction(m, length_m) is not None and \
+                    m.detection.nose_evidence == "fin and taper":
+                continue                  # as decisive as the partner: the pair check decides
+        elif not m.status.startswith(_RETRY):
+            continue
+        again = _task(tasks_by_index[i], predicted_m=p.height.position_m,
+                      flight_direction=flight_direction(p, length_m))
+        if again.status == "ok":
+            agree, _ = heights_agree(again.height.height_m, again.height.height_std_m,
+                                     p.height.height_m, p.height.height_std_m,
+                                     records[j].time - records[i].time)
+            if agree or m.status != "ok":
+                out[i] = again
+    return out
 
 
 def _pair_status(recs, ms, radio):
@@ -283,6 +342,9 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
             done += 1
             if progress is not None:
                 progress(done, len(records))
+    if pair_window_s > 0:
+        meas = _second_look(records, meas, dict(zip(index, tasks, strict=True)),
+                            pair_window_s, site.fuselage_length_m)
     final = _pair(records, meas, pair_window_s, radio) if pair_window_s > 0 else meas
     rows = tuple(_row(r, m) for r, m in zip(records, final, strict=True))
     csv_path = write_flybys_csv(out / "flybys.csv", list(rows))

@@ -94,8 +94,8 @@ def set_cameras(rng: np.random.Generator, scale: float, names=("tower", "apron")
     """True cameras and their site entries (first guesses rounded to the degree)."""
     specs = {"tower": ([0.0, -152.0, 31.0], 4400.0, (4000, 2667),
                        [-0.045, 0.012, 0.0, 0.0, 0.0], None, [90.0, -2.0, 0.0]),
-             "apron": ([-110.0, -80.0, 12.0], 2900.0, (3000, 2000),
-                       [-0.085, 0.03, 0.0004, -0.0003, 0.0], [10.0, 0.0, 32.0], None)}
+             "apron": ([-80.0, -115.0, 10.0], 3000.0, (3000, 2000),
+                       [-0.085, 0.03, 0.0004, -0.0003, 0.0], [5.0, 0.0, 36.0], None)}
     out = {}
     for name in names:
         pos, f, size, dist, target, ori = specs[name]

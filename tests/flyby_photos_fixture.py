@@ -7,12 +7,14 @@ the camera had been knocked. Photos:
 
 * ``p0_east.png``, ``p0_west.png``: a pass 9 m right of the centreline at 45 m;
 * ``low_east.png``: a pass at 20 m, below the tower camera, so that the aircraft is seen
-  against the ground and the automatic detection (which looks against the sky) fails;
+  against the ground, and smeared by 30 px of motion blur (the camera did not pan with
+  it): no sharp silhouette, so the automatic detection finds no aircraft;
 * ``bumped.png``: the pass of ``p0`` seen by the bumped camera (lights not matched).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -60,8 +62,10 @@ def make_folder(d: Path) -> dict[str, object]:
              ("bumped.png", "bumped", "east", P0, 10.02)]
     out = {}
     for k, (fname, _, true_name, (pos, att), _) in enumerate(shots):
+        blur = replace(nz, aircraft_motion_px=30.0) if fname == "low_east.png" else nz
         r = render_photo(true_camera(true_name), LIGHTS, aircraft=MESH, aircraft_position_m=pos,
-                         aircraft_attitude_rad=att, nuisances=nz, seed=31 + (k if k != 3 else 0))
+                         aircraft_attitude_rad=att, nuisances=blur,
+                         seed=31 + (k if k != 3 else 0))
         cv2.imwrite(str(d / fname), cv2.cvtColor(r.image, cv2.COLOR_RGB2BGR))
         out[fname] = r
     write_photos(d, [PhotoRecord(f, c, t) for f, c, _, _, t in shots])

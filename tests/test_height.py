@@ -175,11 +175,15 @@ def test_no_aircraft_and_cut_aircraft_are_reported():
     det = detect_aircraft(edge.image, fuselage_length_m=LENGTH, fuselage_diameter_m=DIAM,
                           reference_station_m=REF, camera=EAST)
     assert not det.found and "border" in det.message
+    # below the tower camera the aircraft is seen against the ground: found all the same
+    # (issue 13: a local background, not the sky's), its tips within 2 px
     low = render_photo(EAST, LIGHTS, aircraft=MESH, aircraft_position_m=[0.0, 0.0, 20.0],
                        nuisances=NZ, seed=42)
     det = detect_aircraft(low.image, fuselage_length_m=LENGTH, fuselage_diameter_m=DIAM,
                           reference_station_m=REF, camera=EAST)
-    assert not det.found
+    assert det.found, det.message
+    assert np.linalg.norm(det.nose_px - low.nose_px) < 2.0
+    assert np.linalg.norm(det.tail_px - low.tail_px) < 2.0
 
 
 def test_detection_without_camera_and_with_region():
