@@ -16,7 +16,6 @@ options (default model, then ``[model] estimate`` of campaign.toml, then the com
 from __future__ import annotations
 
 import io
-import json
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
@@ -34,7 +33,7 @@ from flowangles.calibration import (
 from flowangles.calibration_checks import default_estimate, select_outputs, uses_vanes
 from flowangles.fpr_layout import INPUTS
 from flyby.atmosphere import G0
-from flyby.atomic import atomic_write_bytes, write_json
+from flyby.atomic import atomic_write_bytes, read_json, write_json
 
 __all__ = ["ANALYSIS", "FIGURES", "calibration_config", "fit_without_delays", "load_maneuvers",
            "read_position_error", "timehistory_arrays", "write_calibration"]
@@ -130,7 +129,7 @@ def read_position_error(path: str | os.PathLike) -> tuple[float, float, float]:
     """Noseboom coefficients ``c0, c1, c2`` of ``position_error.json`` (dp [Pa] vs CAS [m/s])."""
     path = Path(path)
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = read_json(path, "position_error.json")
     except FileNotFoundError:
         raise FileNotFoundError(f"--position-error: no such file {path}") from None
     except (OSError, ValueError) as exc:

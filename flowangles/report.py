@@ -30,7 +30,6 @@ it; nothing is invented. :func:`collect_report` builds the renderer-neutral mode
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -45,7 +44,7 @@ from flowangles.timehistories import (
     read_timehistories,
     write_timehistories,
 )
-from flyby.atomic import atomic_write_bytes, atomic_write_text
+from flyby.atomic import atomic_write_bytes, atomic_write_text, read_json
 
 __all__ = [
     "OPTIONAL_CHANNELS",
@@ -191,11 +190,7 @@ class ReportInputs:
 
 
 def _read_json(path: Path) -> dict:
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON: {exc.msg} at line {exc.lineno}, column "
-                         f"{exc.colno}") from None
+    doc = read_json(path, "result file")
     if not isinstance(doc, dict):
         raise ValueError(f"{path}: expected a JSON object at the top, got {type(doc).__name__}")
     return doc

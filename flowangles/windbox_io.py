@@ -23,7 +23,6 @@ against ``estimated_vtas`` (Eq. 11).
 from __future__ import annotations
 
 import io
-import json
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -37,7 +36,7 @@ from flowangles.airdata_navigation import gps_fixes
 from flowangles.campaign import Campaign, read_campaign
 from flowangles.windbox import WindboxConfig, WindboxManeuver, calibrate_windbox
 from flowangles.windbox_results import ManeuverResult, WindboxResult
-from flyby.atomic import atomic_write_bytes, write_json
+from flyby.atomic import atomic_write_bytes, read_json, write_json
 
 __all__ = [
     "innovation_findings",
@@ -89,10 +88,7 @@ def load_windboxes(campaign: Campaign) -> list[WindboxManeuver]:
 def read_estimates(path: str | os.PathLike) -> dict:
     """Read an output error result ``estimates.json`` (its ``parameters`` table checked)."""
     path = Path(path)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON ({exc})") from None
+    doc = read_json(path, "estimates.json")
     params = doc.get("parameters") if isinstance(doc, dict) else None
     if not isinstance(params, dict):
         raise ValueError(f"{path}: an estimates.json needs a 'parameters' table, got "

@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "write_json", "to_jsonable"]
+__all__ = ["MAX_JSON_BYTES", "atomic_write_bytes", "atomic_write_text", "read_json", "to_jsonable",
+           "write_json"]
 
 
 def _umask() -> int:
@@ -78,3 +79,32 @@ def write_json(path: str | os.PathLike, obj: Any) -> Path:
     """Write `obj` as indented JSON, atomically. Non-finite numbers become ``null``."""
     text = json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n"
     return atomic_write_text(path, text)
+
+
+MAX_JSON_BYTES = 512 * 2**20
+"""Result and picks files larger than this are refused before they are parsed [bytes]."""
+
+
+def read_json(path: str | os.PathLike, what: str = "JSON file") -> Any:
+    """Parse a JSON file; every way it can be unreadable is a ValueError naming the file
+    (not UTF-8 with the byte's line, malformed with line and column, nested too deeply,
+    too large) or an OSError of the file system (missing, a folder, unreadable)."""
+    p = Path(path)
+    size = p.stat().st_size
+    if size > MAX_JSON_BYTES:
+        raise ValueError(f"{p}: {what} of {size / 2**20:.0f} MiB is larger than the "
+                         f"{MAX_JSON_BYTES / 2**20:.0f} MiB accepted")
+    raw = p.read_bytes()
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ValueError(f"{p}: line {line}: not UTF-8 text ({exc.reason} at byte "
+                         f"{exc.start})") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{p}: malformed JSON at line {exc.lineno}, column {exc.colno}: "
+                         f"{exc.msg}") from None
+    except RecursionError:
+        raise ValueError(f"{p}: {what} nested too deeply to be a result of ours") from None

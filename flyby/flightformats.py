@@ -86,10 +86,20 @@ def _numbers(cells: Any, path: Path, label: str, lines: list[int] | None,
     are NaN if not `strict` or if `empty_ok`."""
     if isinstance(cells, np.ndarray) and cells.dtype.kind in "fiub":
         return cells.astype(np.float64)
-    try:
-        return np.asarray(cells, dtype=np.float64)
-    except (ValueError, TypeError):
-        pass
+    # Python reads "1_230" as 1230: a cell with a digit separator is not a number of ours
+    sep = [i for i, c in enumerate(cells) if isinstance(c, str) and "_" in c]
+    if not sep:
+        try:
+            return np.asarray(cells, dtype=np.float64)
+        except (ValueError, TypeError):
+            pass
+    elif strict:
+        i = sep[0]
+        where = f"line {lines[i]}" if lines is not None else f"sample {i + 1}"
+        raise ValueError(f"file {path}: {where}, {label}: cannot read {cells[i]!r} as a number "
+                         "(digit separators are not read)")
+    else:
+        return np.asarray(cells, dtype=str)
     vals = []
     for i, c in enumerate(cells):
         if (empty_ok or not strict) and c == "":

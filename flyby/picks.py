@@ -38,7 +38,6 @@ top-left pixel, as everywhere in ``flyby``.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
@@ -48,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from flyby.atomic import write_json
+from flyby.atomic import read_json, write_json
 from flyby.tomlfile import did_you_mean
 
 __all__ = ["PICKS_FILE", "PICK_STD_PX", "POINT_KINDS", "PhotoPicks", "picks_path",
@@ -234,13 +233,7 @@ def read_picks(photo_dir: str | os.PathLike, *, light_names: Iterable[str] | Non
         return {}
     if path.is_dir():
         raise IsADirectoryError(f"picks file {path} is a folder, not a file")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not UTF-8 text ({exc.reason})") from None
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: malformed JSON at line {exc.lineno}, column {exc.colno}: "
-                         f"{exc.msg}") from None
+    doc = read_json(path, "picks file")
     if not isinstance(doc, dict):
         raise ValueError(f"{path}: must be a JSON object with \"format\", \"version\" and "
                          f"\"photos\", got {type(doc).__name__}")

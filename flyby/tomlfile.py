@@ -97,6 +97,8 @@ def load_toml(path: str | os.PathLike) -> dict[str, Any]:
         raise ValueError(f"{p}: line {line}: not UTF-8 text ({exc.reason})") from None
     try:
         return tomllib.loads(text)
+    except RecursionError:
+        raise ValueError(f"{p}: tables or arrays nested too deeply to be a file of ours") from None
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         m = re.search(r"\(at line (\d+), column (\d+)\)", msg)

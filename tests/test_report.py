@@ -372,7 +372,7 @@ def test_timehistories_round_trip_and_validation(tmp_path):
 
 
 @pytest.mark.parametrize("name, content, match", [
-    ("estimates.json", "{\"parameters\": {", "estimates.json: not valid JSON"),
+    ("estimates.json", "{\"parameters\": {", "estimates.json: malformed JSON at line 1"),
     ("estimates.json", json.dumps({"parameters": {"K_alpha": {"value": "0.08"}}}),
      r"parameters.K_alpha: 'value' must be a number, got '0.08'"),
     ("estimates.json", json.dumps({"parameters": {"K_alpha": {"value": 0.08, "std": "x"}}}),

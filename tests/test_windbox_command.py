@@ -223,7 +223,7 @@ def test_campaign_problems_are_named(tmp_path, capsys):
 def test_read_estimates_validation(tmp_path):
     p = tmp_path / "e.json"
     p.write_text("{not json")
-    with pytest.raises(ValueError, match="not valid JSON"):
+    with pytest.raises(ValueError, match="e.json: malformed JSON at line 1"):
         read_estimates(p)
     p.write_text(json.dumps({"fit": {}}))
     with pytest.raises(ValueError, match="needs a 'parameters' table"):
