@@ -344,8 +344,10 @@ def _parse(doc: Mapping[str, Any], path: Path, check_files: bool) -> Campaign:
                         get_vec3(ac, "gps_antenna_m", "[aircraft]", path, None))
     pr = get_table(doc, "probe", "", path, {})
     check_keys(pr, ("k_alpha_per_deg", "k_beta_per_deg"), "[probe]", path)
-    probe = Probe(get_float(pr, "k_alpha_per_deg", "[probe]", path, None, positive=True),
-                  get_float(pr, "k_beta_per_deg", "[probe]", path, None, positive=True))
+    probe = Probe(*(get_float(pr, k, "[probe]", path, None, positive=True, lo=0.005, hi=0.5,
+                              expected="a sensitivity in 1/deg in [0.005, 0.5] (five-hole "
+                              "probes: about 0.08)") for k in ("k_alpha_per_deg",
+                                                                "k_beta_per_deg")))
     atmosphere = None
     if "atmosphere" in doc:
         at = get_table(doc, "atmosphere", "", path)

@@ -79,6 +79,8 @@ _ABSOLUTE = {   # channel: (plausible range, what it is, the unit to suggest)
     "pst_nb": (5e3, 1.2e5, _PA, 'unit = "hPa" (or kPa, psi, inHg)'),
     "oat": (150.0, 350.0, "an absolute temperature [K]", 'unit = "degC"'),
 }
+MAX_MACH = 3.0
+"""Mach numbers above this are not recorded by the aircraft of a flight-test campaign."""
 _LIMITS = {"phi": (math.pi, "pi", "deg"), "theta": (math.pi, "pi", "deg"),
            "alpha": (math.pi, "pi", "deg"), "beta": (math.pi, "pi", "deg"),
            "psi": (2 * math.pi, "2 pi", "deg"), "p": (4 * math.pi, "4 pi rad/s", "deg/s"),
@@ -286,6 +288,14 @@ def validate_flight_data(fd: FlightData, max_gap_factor: float | None = MAX_GAP_
             raise ValueError(f"{head}: channel {k!r} = {x[i]:.6g} {fd.units[k]} at {fd.at(i)} "
                              f"is implausible for {what} (expected {lo:g} to {hi:g}); the "
                              f"column may be in another unit: map it with {unit}")
+    if "mach" in fd.channels:
+        m = fd["mach"]
+        off = (m < 0) | (m > MAX_MACH)
+        if off.any():
+            i = int(np.flatnonzero(off)[0])
+            raise ValueError(f"{head}: channel 'mach' = {m[i]:.6g} at {fd.at(i)} is not the "
+                             f"Mach number of an aircraft (0 to {MAX_MACH:g}); the column may "
+                             f"be in percent or another quantity")
     for k, (lim, lim_s, unit) in _LIMITS.items():
         if k in fd.channels and (np.abs(fd[k]) > lim).any():
             i = int(np.flatnonzero(np.abs(fd[k]) > lim)[0])

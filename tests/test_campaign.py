@@ -125,7 +125,7 @@ def test_defaults_without_optional_tables(tmp_path):
      r"\[model\]: estimate must be a list of str items \(not empty\)"),
     ("[model]", "[model]\nfix = []", r"\[model\]: unknown key 'fix'"),
     ("k_alpha_per_deg = 0.079", "k_alpha_per_deg = -0.079",
-     r"\[probe\]: k_alpha_per_deg must be a positive number, got -0.079"),
+     r"\[probe\]: k_alpha_per_deg must be a sensitivity in 1/deg .*, got -0.079"),
     ("qnh_hpa = 1012.0", "qnh_hpa = 29.92", r"qnh_hpa must be a pressure in hPa"),
     ("probe_position_m = [8.6, 0.0, 0.5]", "probe_position_m = 8.6",
      r"\[aircraft\]: probe_position_m must be \[x, y, z\] \(3 numbers\), got 8.6"),

@@ -55,3 +55,18 @@ def test_digit_separator_is_not_a_number(tmp_path):
         read_flight_data(p)
     p.write_text("t,pda\n0.0,1230\n0.1,1230\n0.2,1231\n")
     assert np.allclose(read_flight_data(p)["pda"], [1230, 1230, 1231])
+
+
+def test_mach_and_probe_sensitivity_out_of_any_aircraft(tmp_path):
+    from flowangles.campaign import read_campaign
+
+    p = tmp_path / "m.csv"
+    p.write_text("t,mach\n0.0,0.4\n0.1,5.0\n0.2,0.4\n")
+    with pytest.raises(ValueError, match=r"m.csv: channel 'mach' = 5 at line 3 .* not the Mach"):
+        read_flight_data(p)
+    p.write_text("t,pda\n0.0,1\n0.1,1\n")
+    (tmp_path / "campaign.toml").write_text(
+        '[aircraft]\nprobe_position_m = [8.6, 0, 0.5]\n[probe]\nk_alpha_per_deg = 1e308\n'
+        '[[maneuver]]\nfile = "m.csv"\nkind = "dynamic"\n')
+    with pytest.raises(ValueError, match=r"\[probe\]: k_alpha_per_deg must be a sensitivity"):
+        read_campaign(tmp_path)
