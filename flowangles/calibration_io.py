@@ -147,6 +147,12 @@ def read_position_error(path: str | os.PathLike) -> tuple[float, float, float]:
         raise ValueError(f"{path}: noseboom.coefficients must be up to 3 finite numbers "
                          f"[c0, c1, c2], got {c!r}")
     c = list(map(float, c)) + [0.0] * (3 - len(c))
+    speeds = np.linspace(30.0, 300.0, 28)
+    worst = float(np.max(np.abs(c[0] + c[1] * speeds + c[2] * speeds ** 2)))
+    if worst > 3000.0:
+        raise ValueError(f"{path}: noseboom.coefficients {c} give a position error of "
+                         f"{worst:.3g} Pa within 30-300 m/s; static position errors are "
+                         "below 30 hPa: the file is not a position error fit (or in hPa)")
     return c[0], c[1], c[2]
 
 

@@ -70,3 +70,12 @@ def test_mach_and_probe_sensitivity_out_of_any_aircraft(tmp_path):
         '[[maneuver]]\nfile = "m.csv"\nkind = "dynamic"\n')
     with pytest.raises(ValueError, match=r"\[probe\]: k_alpha_per_deg must be a sensitivity"):
         read_campaign(tmp_path)
+
+
+def test_position_error_no_static_source_has(tmp_path):
+    p = tmp_path / "position_error.json"
+    p.write_text(json.dumps({"noseboom": {"coefficients": [1e5, 0.0, 0.0]}}))
+    with pytest.raises(ValueError, match=r"position_error.json: .* 1e\+05 Pa within 30-300"):
+        read_position_error(p)
+    p.write_text(json.dumps({"noseboom": {"coefficients": [-10.0, 0.25, 0.0085]}}))
+    assert read_position_error(p) == (-10.0, 0.25, 0.0085)
