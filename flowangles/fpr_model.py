@@ -56,6 +56,7 @@ from flowangles.kinematics import (
     specific_force_sensitivities,
 )
 from flowangles.probe import DEG
+from flowangles.rotations import cross
 from flowangles.savitzky_golay import savgol_filter
 
 __all__ = ["FprModel"]
@@ -296,7 +297,7 @@ class FprModel:
         ``theta``, ``psi`` [rad], ``h`` [m].
         """
         path, omega, _ = self._states(np.asarray(theta, dtype=float))
-        alpha, beta, _, _ = flow_angles(path.velocity + np.cross(omega, self.r_nb),
+        alpha, beta, _, _ = flow_angles(path.velocity + cross(omega, self.r_nb),
                                          self.conventions.sideslip)
         return {"alpha": alpha, "beta": beta, "vtas": np.linalg.norm(path.velocity, axis=1),
                 "phi": path.euler[:, 0], "theta": path.euler[:, 1], "psi": path.euler[:, 2],
@@ -407,7 +408,7 @@ class FprModel:
                 dh = np.concatenate([dh[:, :7], dh[:, 7:] * k, -(rh + b_a * dh[:, 7:]) * k**2],
                                     axis=1)
         if need & {"alpha", "beta"}:
-            alpha, beta, _, jf = flow_angles(path.velocity + np.cross(omega, self.r_nb),
+            alpha, beta, _, jf = flow_angles(path.velocity + cross(omega, self.r_nb),
                                              self.conventions.sideslip)
             base["alpha"], base["beta"] = alpha, beta
             if jacobian:
@@ -430,7 +431,7 @@ class FprModel:
                 dbase["h"] = dh
         if need & {"gps_vn", "gps_ve", "gps_vd"}:
             rmat = quat_to_matrix(path.quaternion)
-            vg_body = path.velocity + np.cross(omega, self.r_gps)
+            vg_body = path.velocity + cross(omega, self.r_gps)
             v_gps = np.einsum("nij,nj->ni", rmat, vg_body)
             if jacobian:
                 dgps = rmat @ dv - rmat @ skew(vg_body) @ de

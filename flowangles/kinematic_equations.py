@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flowangles.rotations import cross
 from flowangles.savitzky_golay import savgol_filter
 from flyby.atmosphere import G0
 
@@ -112,7 +113,7 @@ def cg_specific_force(
     ``omega_dot`` [rad/s^2], all with the last axis 3.
     """
     r = np.asarray(r_imu, dtype=float)
-    return a_imu - np.cross(omega_dot, r) - np.cross(omega, np.cross(omega, r))
+    return a_imu - cross(omega_dot, r) - cross(omega, cross(omega, r))
 
 
 def flow_angles(v: np.ndarray, sideslip: str = "asin"

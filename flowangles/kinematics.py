@@ -42,6 +42,7 @@ from flowangles.kinematic_equations import (
     smoothed_derivative,
 )
 from flowangles.rotations import (
+    cross,
     euler_rate_matrix,
     euler_to_quat,
     prefix_product,
@@ -193,8 +194,8 @@ def kinematic_integrals(
     w_mid = input_midpoints(omega, first, last)
     # rotation vectors over the full step and its first half (quadratic rate through the
     # step's ends and midpoint), with the coning term of the linear part
-    rv_full = dtc / 6.0 * (w_prev + 4.0 * w_mid + omega) + dtc**2 / 12.0 * np.cross(w_prev, omega)
-    rv_half = dtc / 24.0 * (5.0 * w_prev + 8.0 * w_mid - omega) + dtc**2 / 48.0 * np.cross(
+    rv_full = dtc / 6.0 * (w_prev + 4.0 * w_mid + omega) + dtc**2 / 12.0 * cross(w_prev, omega)
+    rv_half = dtc / 24.0 * (5.0 * w_prev + 8.0 * w_mid - omega) + dtc**2 / 48.0 * cross(
         w_prev, w_mid)
     p = prefix_product(quat_from_rotvec(rv_full))
     q_rel = quat_multiply(quat_conjugate(p[..., starts, :][..., segment, :]), p)
@@ -332,7 +333,7 @@ def reconstruction_sensitivities(path: FlightPath) -> tuple[np.ndarray, np.ndarr
     r0_down = quat_to_matrix(path.q0)[:, 2, :][seg]  # e_d^T R0
     dh[:, 0:3] = -r0_down * ints.t_rel[:, None]
     # e_d^T R0 [d x] = -(d x R0^T e_d)^T
-    dh[:, 3:6] = -np.einsum("ni,nik->nk", np.cross(path.displacement0, r0_down), l0_inv[seg])
+    dh[:, 3:6] = -np.einsum("ni,nik->nk", cross(path.displacement0, r0_down), l0_inv[seg])
     dh[:, 6] = 1.0
     dh[:, 7:10] = np.einsum("ni,nij->nj", r0_down, ints.int2_q)
     return dv, de, dh

@@ -200,3 +200,12 @@ def test_savitzky_golay_equals_scipy(window, polyorder, deriv):
         assert np.abs(got - want).max() < 1e-12 * np.abs(want).max()
     with pytest.raises(ValueError, match="window must be odd"):
         savgol_filter(x, 6, 2)
+
+
+def test_cross_equals_numpy_with_broadcasting():
+    from flowangles.rotations import cross
+
+    rng = np.random.default_rng(2)
+    a, b = rng.normal(size=(5, 4, 3)), rng.normal(size=(4, 3))
+    np.testing.assert_allclose(cross(a, b), np.cross(a, b), rtol=1e-14)
+    np.testing.assert_allclose(cross(a, b[0]), np.cross(a, b[0]), rtol=1e-14)
