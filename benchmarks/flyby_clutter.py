@@ -48,10 +48,13 @@ def rms(x) -> float:
     return float(np.sqrt(np.mean(x ** 2))) if x.size else float("nan")
 
 
-def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False) -> dict:
-    """Process `folder` as ``flyby process`` and ``flyby static`` do; errors vs truth."""
+def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False,
+             radio: bool = True) -> dict:
+    """Process `folder` as ``flyby process [--flight LOG]`` and ``flyby static`` do; errors
+    against the truth."""
     truth = json.loads((folder / "truth.json").read_text())
-    res = process_folder(folder, out, workers=workers)
+    res = process_folder(folder, out, workers=workers,
+                         flight=folder / "flight_log.csv" if radio else None)
     details = {d["file"]: d for d in json.loads(res.details_json.read_text())["photos"]}
     photos = {p["file"]: p for p in truth["photos"]}
     err2, err1, z2, z1, silent, flagged, missed = [], [], [], [], [], [], []
@@ -95,6 +98,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-clutter", action="store_true")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--verbose", action="store_true")
+    ap.add_argument("--no-radio", action="store_true",
+                    help="flyby process without --flight (no radio altimeter to side with "
+                         "one of two disagreeing cameras)")
     args = ap.parse_args(argv)
     tot = {k: [] for k in ("err2", "err1", "z2", "z1", "silent", "flagged", "missed")}
     dps = {"noseboom": [], "basic": []}
@@ -108,7 +114,7 @@ def main(argv=None) -> int:
                 write_flyby_set(Path(tmp) / "set", cfg, workers=args.workers)
                 t1 = time.perf_counter()
                 r = evaluate(Path(tmp) / "set", Path(tmp) / "out", args.workers,
-                             args.verbose)
+                             args.verbose, radio=not args.no_radio)
                 t2 = time.perf_counter()
             for k in tot:
                 tot[k] += r[k]

@@ -453,6 +453,12 @@ def _candidate(labels, k, stats, f, cam, length_m, diam_m, dsmall, grad, sw, sh)
     return out
 
 
+def _cut_aircraft(c) -> bool:
+    """A candidate at the image border that looks like part of the aircraft: sharp, as
+    thick as the fuselage, not too long."""
+    return bool(c["cut"] and not c["reject"] and c["sharp"] >= 0.18 and c["r_body"] >= 0.7)
+
+
 def _detect_with_geometry(img, small, f, cam, length_m, diam_m, ref_m, nose_direction,
                           min_length_px, predicted_px=None):
     """The aircraft among the candidate silhouettes by shape evidence (issue 13): the size a
@@ -480,7 +486,9 @@ def _detect_with_geometry(img, small, f, cam, length_m, diam_m, ref_m, nose_dire
         region = region & (near < 1.2 * lp)
         if region.sum() < 20:
             return _not_found("no aircraft found where the other camera puts it")
-    bg = _column_median(small, 0.9 * lp / f + 5)
+    half = cv2.resize(small, (max(sw // 2, 1), max(sh // 2, 1)), interpolation=cv2.INTER_AREA)
+    bg = cv2.resize(_column_median(half, 0.45 * lp / f + 3), (sw, sh),
+                    interpolation=cv2.INTER_LINEAR)           # at half size: 8 times faster
     dsmall = _diff(small, bg)
     grey = cv2.cvtColor(small, cv2.COLOR_RGB2GRAY).astype(np.float32)
     grad = np.hypot(cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3),
@@ -506,7 +514,7 @@ def _detect_with_geometry(img, small, f, cam, length_m, diam_m, ref_m, nose_dire
             cands.append(c)
     good = [c for c in cands if not c["reject"] and not c["cut"]]
     if not good:
-        cut = [c for c in cands if c["cut"] and not c["reject"]]
+        cut = [c for c in cands if _cut_aircraft(c)]
         if cut:
             return _not_found("aircraft cut by the image border")
         near = sorted((c for c in cands if "r_len" in c),
@@ -527,6 +535,8 @@ def _detect_with_geometry(img, small, f, cam, length_m, diam_m, ref_m, nose_dire
         if det.found:
             return det
         first = first or det.message
+    if any(_cut_aircraft(c) for c in cands):
+        return _not_found("aircraft cut by the image border")
     return _not_found(f"no aircraft found (the likeliest candidate: {first})")
 
 

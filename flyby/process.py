@@ -104,6 +104,10 @@ def flight_direction(m: PhotoMeasurement, length_m: float) -> float | None:
     return float(np.sign(n3[0] - t3[0])) or None
 
 
+#: Two cameras' fuselage pitch angles (each from its own fuselage tips) may differ by this
+#: much [deg] (tips of a side view to 0.5 px, of an oblique one to 2 px).
+PITCH_TOL_DEG = 2.5
+
 #: Statuses of a photo worth a second look with the other camera's prediction.
 _RETRY = ("no aircraft found", "no fuselage", "too little of the fuselage",
           "detection not credible", "nose and tail ambiguous", "aircraft cut by the crop",
@@ -148,24 +152,40 @@ def _second_look(records, meas, tasks_by_index, window_s, length_m):
     return out
 
 
-def _pair_status(recs, ms, radio):
-    """None if the single-camera heights of the photos `ms` agree, else a status per photo
-    (the radio altimeter sides with one where it can)."""
+def _pitch_deg(m: PhotoMeasurement) -> float:
+    p = m.height.pitch_rad if m.height is not None else math.nan
+    return math.degrees(p) if math.isfinite(p) else math.nan
+
+
+def _pair_status(recs, ms, radio, theta=None):
+    """None if the single-camera heights and fuselage pitches of the photos `ms` agree,
+    else a status per photo (the radio altimeter, and the log's pitch attitude `theta`,
+    side with one where they can)."""
     a, b = ms
     dt = recs[1].time - recs[0].time
     agree, lim = heights_agree(a.height.height_m, a.height.height_std_m, b.height.height_m,
                                b.height.height_std_m, dt)
-    if agree:
+    pa, pb = _pitch_deg(a), _pitch_deg(b)
+    pitch_ok = not (math.isfinite(pa) and math.isfinite(pb)) or abs(pa - pb) <= PITCH_TOL_DEG
+    if agree and pitch_ok:
         return None
-    text = (f"cameras disagree: {recs[0].camera} {a.height.height_m:.2f} m, "
-            f"{recs[1].camera} {b.height.height_m:.2f} m (limit {lim:.2f} m)")
+    if not agree:
+        text = (f"cameras disagree: {recs[0].camera} {a.height.height_m:.2f} m, "
+                f"{recs[1].camera} {b.height.height_m:.2f} m (limit {lim:.2f} m)")
+    else:
+        text = (f"cameras disagree on the fuselage's pitch: {recs[0].camera} {pa:.1f} deg, "
+                f"{recs[1].camera} {pb:.1f} deg (limit {PITCH_TOL_DEG:g} deg)")
     if radio is None:
         return [text + "; no radio altimeter to side with either"] * 2
     sides = []
     for rec, m in zip(recs, ms, strict=True):
         h_r = radio(rec.time - 0.5, rec.time + 0.5)
         lim_r = 3.0 * math.hypot(m.height.height_std_m, RADIO_STD_M)
-        sides.append(math.isfinite(h_r) and abs(m.height.height_m - h_r) <= lim_r)
+        ok_h = math.isfinite(h_r) and abs(m.height.height_m - h_r) <= lim_r
+        th = theta(rec.time - 0.5, rec.time + 0.5) if theta is not None else math.nan
+        ok_p = not (math.isfinite(th) and math.isfinite(_pitch_deg(m))) or \
+            abs(_pitch_deg(m) - math.degrees(th)) <= PITCH_TOL_DEG
+        sides.append(ok_h and ok_p)
     if sides[0] == sides[1]:
         return [text + ("; the radio altimeter sides with neither" if not sides[0] else
                         "; the radio altimeter cannot tell them apart")] * 2
@@ -174,7 +194,7 @@ def _pair_status(recs, ms, radio):
 
 
 def _pair(records: list[PhotoRecord], meas: list[PhotoMeasurement], window_s: float,
-          radio=None):
+          radio=None, theta=None):
     """Cross-check the two cameras of a pass, then replace the lateral position by the
     two-camera one where they fix it better than the photo alone.
 
@@ -194,7 +214,7 @@ def _pair(records: list[PhotoRecord], meas: list[PhotoMeasurement], window_s: fl
     flagged = set()
     for i, j in partner.items():
         lo, hi = min(i, j), max(i, j)
-        st = _pair_status([records[lo], records[hi]], [meas[lo], meas[hi]], radio)
+        st = _pair_status([records[lo], records[hi]], [meas[lo], meas[hi]], radio, theta)
         if st is None:
             continue
         mine = st[0] if i == lo else st[1]
@@ -295,14 +315,18 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
         raise ValueError(f"light_sigma_px must be > 0, got {light_sigma_px}")
     site = read_site(photo_dir)
     records = read_photos(photo_dir)
-    radio = None
+    radio = theta = None
     if flight is not None:
         from flyby.flightdata import read_flight_data
+        from flyby.flyby_passes import reduce_log
         from flyby.static_io import radio_height_function
 
         fd = read_flight_data(flight, max_gap_factor=None)
         fd.require(["h_rad"], "the radio altimeter cross-check of flyby process --flight")
         radio = radio_height_function(fd, site)
+        if "theta" in fd:
+            def theta(t0, t1, _t=fd.t, _th=fd["theta"]):
+                return reduce_log(_t, _th, t0, t1)
     picks = read_picks(photo_dir, light_names=site.light_names,
                        photo_files=[r.file for r in records]) if use_picks else {}
     lights, names = site.light_positions, site.light_names
@@ -345,7 +369,7 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
     if pair_window_s > 0:
         meas = _second_look(records, meas, dict(zip(index, tasks, strict=True)),
                             pair_window_s, site.fuselage_length_m)
-    final = _pair(records, meas, pair_window_s, radio) if pair_window_s > 0 else meas
+    final = _pair(records, meas, pair_window_s, radio, theta) if pair_window_s > 0 else meas
     rows = tuple(_row(r, m) for r, m in zip(records, final, strict=True))
     csv_path = write_flybys_csv(out / "flybys.csv", list(rows))
     details = write_json(out / "flybys_details.json",

@@ -65,6 +65,8 @@ class FlybySetConfig:
     radio_std_m : float   noise of the radio altimeter [m].
     noseboom, basic : tuple of 3 floats   hidden position errors ``c0 + c1 V + c2 V^2`` [Pa].
     nuisances : dict   overrides of the photos' :class:`flyby.scene.Nuisances`.
+    passes : tuple of int or None   render only these passes (0-based indices into Table 1;
+        the flight log and the truth hold them only), e.g. for fast tests.
     """
 
     seed: int = 0
@@ -79,6 +81,7 @@ class FlybySetConfig:
     noseboom: tuple[float, float, float] = (15.0, -0.6, 0.011)
     basic: tuple[float, float, float] = (1.0, 0.0, 1e-4)
     nuisances: dict = field(default_factory=dict)
+    passes: tuple[int, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -201,6 +204,14 @@ def write_flyby_set(folder: str | os.PathLike, config: FlybySetConfig = FlybySet
             h_rad=h + rng.normal(0, cfg.radio_std_m, n),
             theta=np.full(n, pitch), phi=np.full(n, att[0]), flaps=np.full(n, float(flaps))))
         t += 150.0
+    if cfg.passes is not None:
+        keep = set(cfg.passes)
+        sel = [i for i, ph in enumerate(photos) if ph["pass"] in keep]
+        records = [records[i] for i in sel]
+        photos = [photos[i] for i in sel]
+        tasks = [tk for tk in tasks if int(Path(tk[0]).name[4:6]) - 1 in keep]
+        passes = [p for p in passes if p["pass"] in keep]
+        log_chunks = [c for k, c in enumerate(log_chunks) if k in keep]
     write_photos(folder, records)
     log = {name: np.concatenate([c[name] for c in log_chunks]) for name in log_chunks[0]}
     flight = write_flight_csv(folder / FLIGHT_LOG, log)

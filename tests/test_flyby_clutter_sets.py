@@ -1,0 +1,90 @@
+"""`flyby process` and `flyby static` on rendered sets with clutter (issue 13).
+
+Sets of :func:`flyby.synthetic_flybys.write_flyby_set` at a reduced photo scale: two cameras
+firing together on the same side of the runway (the tower and an oblique apron camera), both
+flight directions, cloud streaks, a sky gradient, haze, glare and a treeline, a burnt-out
+light, three bad photos. The seeds here (5, 6) are not those the detector was tuned on
+(1-4) nor those of the benchmark (101-).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from flyby.process import process_folder
+from flyby.site import read_site
+from flyby.static_io import read_flight_log, static_from_files
+from flyby.synthetic_flybys import FlybySetConfig, write_flyby_set
+from flyby.synthetic_passes import KT, quadratic
+
+SETS = {"twin_jet": FlybySetConfig(seed=5, scale=0.3, passes=(0, 1, 3, 9, 12, 14)),
+        "business_jet": FlybySetConfig(seed=7, scale=0.3, shape="business_jet",
+                                       passes=(0, 9, 13)),
+        "turboprop": FlybySetConfig(seed=6, scale=0.3, shape="turboprop",
+                                    passes=(0, 4, 10))}
+#: What does not hold yet, said so (strict: the day it holds, the mark must go).
+KNOWN = {"turboprop": "the high wing on the fuselage shifts the fitted axis up by 3 px in "
+                      "the tower's view: a two-camera height 0.7 m off passes the checks"}
+
+
+@pytest.fixture(scope="module", params=list(SETS))
+def processed(request, tmp_path_factory):
+    d = tmp_path_factory.mktemp(request.param)
+    write_flyby_set(d / "set", SETS[request.param])
+    res = process_folder(d / "set", d / "out", flight=d / "set" / "flight_log.csv")
+    truth = json.loads((d / "set" / "truth.json").read_text())
+    details = {x["file"]: x for x in json.loads(res.details_json.read_text())["photos"]}
+    return request.param, d, res, truth, details
+
+
+def test_nothing_wrong_passes_quietly(processed, request):
+    shape, _, res, truth, details = processed
+    if shape in KNOWN:
+        request.applymarker(pytest.mark.xfail(reason=KNOWN[shape], strict=True))
+    photos = {p["file"]: p for p in truth["photos"]}
+    two, one = [], []
+    for row in res.rows:
+        t = photos[row.file]
+        if t["bad"] is not None:
+            assert row.status != "ok" and np.isnan(row.height_m), row.file
+            continue
+        if row.status != "ok":
+            assert np.isnan(row.height_m)
+            continue
+        err = row.height_m - t["reference_height_m"]
+        assert abs(err) < max(0.5, 4 * row.height_std_m), (row.file, err, row.height_std_m)
+        (two if details[row.file]["lateral_source"] == "two cameras" else one).append(err)
+    good = sum(p["bad"] is None for p in truth["photos"])
+    if shape == "twin_jet":     # the business jet is 10 px thick in the apron's view here
+        assert len(two) + len(one) >= 0.6 * good
+        assert len(two) >= 2
+    if two:
+        assert np.sqrt(np.mean(np.square(two))) < 0.10
+    if one:
+        assert np.sqrt(np.mean(np.square(one))) < 0.3
+    for r in res.rows:
+        kind = photos[r.file]["bad"]
+        if kind == "unreadable":
+            assert r.status == "unreadable image"
+        elif kind == "early":
+            assert r.status.startswith("no aircraft found")
+        elif kind == "border":
+            assert "border" in r.status or r.status.startswith("no aircraft found")
+
+
+def test_static_fit_on_the_cluttered_set(processed):
+    shape, d, res, truth, _ = processed
+    if shape != "twin_jet":
+        pytest.skip("three passes: the static fit is checked on the twin jet's six")
+    cal = static_from_files(read_site(d / "set"), res.flybys_csv,
+                            read_flight_log(d / "set" / "flight_log.csv"))
+    v = np.linspace(120, 240, 41) * KT
+    for src, tol in (("basic", 3.0), ("noseboom", 5.0)):
+        err = np.max(np.abs(cal.speed_fits[src].predict(v) - quadratic(truth[src], v)))
+        assert err < tol, (src, err)
+    doc = cal.to_json()
+    assert {f["pass"] for f in doc["flagged"]} == {p.name for p in cal.points
+                                                   if p.status != "ok"} | {
+        f["pass"] for f in doc["flagged"] if f["left_out_of"] != "all"}
+    assert all(p["status"] for p in doc["points"])
