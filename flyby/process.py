@@ -34,7 +34,7 @@ import cv2
 import numpy as np
 
 from flyby.atomic import atomic_write_bytes, write_json
-from flyby.crosschecks import RADIO_STD_M, heights_agree
+from flyby.crosschecks import RADIO_STD_M, heights_agree, radio_outliers
 from flyby.flybys_file import FlybyRow, write_flybys_csv
 from flyby.height import fuselage_from_endpoints, triangulate
 from flyby.overlay import draw_overlay
@@ -155,6 +155,21 @@ def _second_look(records, meas, tasks_by_index, window_s, length_m):
 def _pitch_deg(m: PhotoMeasurement) -> float:
     p = m.height.pitch_rad if m.height is not None else math.nan
     return math.degrees(p) if math.isfinite(p) else math.nan
+
+
+def _radio_check(records, meas, radio):
+    """Each photo's height against the radio altimeter over a second about its time
+    (:func:`flyby.crosschecks.radio_outliers`: beyond 3 sigma, after the radio's constant
+    offset): the disagreeing ones are flagged."""
+    ok = [i for i, m in enumerate(meas) if m.status == "ok" and m.height is not None]
+    h_r = [radio(records[i].time - 0.5, records[i].time + 0.5) for i in ok]
+    statuses, _ = radio_outliers([meas[i].height.height_m for i in ok],
+                                 [meas[i].height.height_std_m for i in ok], h_r)
+    out = list(meas)
+    for i, st in zip(ok, statuses, strict=True):
+        if st != "ok":
+            out[i] = replace(meas[i], status=st)
+    return out
 
 
 def _pair_status(recs, ms, radio, theta=None):
@@ -296,7 +311,8 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
         picks; False: automatic detection everywhere.
     flight : path-like, optional   a flight log with ``h_rad`` (the radio altimeter): when
         the two cameras of a pass disagree, the photo whose height the radio altimeter
-        confirms is kept (else both are flagged).
+        (and the pitch the log's ``theta``) confirms is kept (else both are flagged); a
+        photo whose height disagrees with the radio altimeter beyond 3 sigma is flagged.
     progress : callable(done, total), optional
 
     Raises
@@ -370,6 +386,8 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
         meas = _second_look(records, meas, dict(zip(index, tasks, strict=True)),
                             pair_window_s, site.fuselage_length_m)
     final = _pair(records, meas, pair_window_s, radio, theta) if pair_window_s > 0 else meas
+    if radio is not None:
+        final = _radio_check(records, final, radio)
     rows = tuple(_row(r, m) for r, m in zip(records, final, strict=True))
     csv_path = write_flybys_csv(out / "flybys.csv", list(rows))
     details = write_json(out / "flybys_details.json",
