@@ -73,10 +73,9 @@ def test_nothing_wrong_passes_quietly(processed, request):
             assert "border" in r.status or r.status.startswith("no aircraft found")
 
 
+@pytest.mark.parametrize("processed", ["twin_jet"], indirect=True)   # six passes; others 3
 def test_static_fit_on_the_cluttered_set(processed):
     shape, d, res, truth, _ = processed
-    if shape != "twin_jet":
-        pytest.skip("three passes: the static fit is checked on the twin jet's six")
     cal = static_from_files(read_site(d / "set"), res.flybys_csv,
                             read_flight_log(d / "set" / "flight_log.csv"))
     v = np.linspace(120, 240, 41) * KT
