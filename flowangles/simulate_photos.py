@@ -19,7 +19,6 @@ from __future__ import annotations
 import os
 import zlib
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -31,7 +30,7 @@ from flowangles.simulator import Campaign, photo_truth
 from flyby.aircraft_mesh import twin_jet_mesh
 from flyby.atomic import atomic_write_bytes, to_jsonable
 from flyby.camera import CameraModel
-from flyby.render import Nuisances, render_photo
+from flyby.render import Nuisances, render_all, render_photo
 from flyby.site import (
     SITE_FILE,
     Camera,
@@ -203,20 +202,9 @@ def render_campaign_photos(campaign: Campaign, flyby_dir: str | os.PathLike, sca
         tasks.append((name, folder / name, cams[t.camera], lights, mesh,
                       np.asarray(t.reference_position_m, float),
                       attitude_from_rotation(t.rotation), nz, seed, jpeg_quality))
-    out: list[RenderedPhoto] = []
     if progress is not None:
         progress(0, len(tasks))
-    if workers > 1 and len(tasks) > 1:
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
-            for r in pool.map(_render_one, tasks):
-                out.append(r)
-                if progress is not None:
-                    progress(len(out), len(tasks))
-    else:
-        for task in tasks:
-            out.append(_render_one(task))
-            if progress is not None:
-                progress(len(out), len(tasks))
+    out: list[RenderedPhoto] = render_all(_render_one, tasks, workers, progress)
     return RenderedCampaign(folder, site_toml, photos_csv, tuple(out),
                             {k: v for k, v in renamed.items() if k != v}, float(scale),
                             {n: c.image_size_px for n, c in cams.items()})

@@ -15,6 +15,9 @@ Images are ``uint8`` arrays of shape (H, W, 3) in **RGB** order (convert before
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+
 import cv2
 import numpy as np
 
@@ -31,7 +34,8 @@ from flyby.scene import (
     transmission,
 )
 
-__all__ = ["RunwayLayout", "Nuisances", "RenderResult", "default_lights", "render_photo"]
+__all__ = ["RunwayLayout", "Nuisances", "RenderResult", "default_lights", "render_all",
+           "render_photo"]
 
 _RUNWAY, _CLEAN = RunwayLayout(), Nuisances()
 
@@ -134,3 +138,25 @@ def render_photo(camera, lights_m, *, aircraft: AircraftMesh | None = None,
     return RenderResult(image=img, light_px=light_px, light_state=tuple(state),
                         spurious_px=spur, reference_px=ref_px, nose_px=nose_px,
                         tail_px=tail_px, silhouette=silhouette, camera=cam)
+
+
+def render_all(job: Callable, tasks: Sequence, workers: int = 1,
+               progress: Callable[[int, int], None] | None = None) -> list:
+    """``[job(t) for t in tasks]``, in `workers` processes when more than one (the photos of
+    a campaign or a set are independent), calling ``progress(done, total)`` after each."""
+    tasks = list(tasks)
+    out: list = []
+
+    def tick(r) -> None:
+        out.append(r)
+        if progress is not None:
+            progress(len(out), len(tasks))
+
+    if workers > 1 and len(tasks) > 1:
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+            for r in pool.map(job, tasks):
+                tick(r)
+    else:
+        for task in tasks:
+            tick(job(task))
+    return out

@@ -23,7 +23,6 @@ from __future__ import annotations
 import os
 import zlib
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -36,7 +35,7 @@ from flyby.atmosphere import height_to_pressure
 from flyby.atomic import atomic_write_bytes, write_json
 from flyby.camera import CameraModel, look_at_orientation
 from flyby.flightdata import write_flight_csv
-from flyby.render import Nuisances, default_lights, render_photo
+from flyby.render import Nuisances, default_lights, render_all, render_photo
 from flyby.scene import CLUTTER
 from flyby.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
 from flyby.synthetic_passes import KT, TABLE1, quadratic
@@ -215,18 +214,7 @@ def write_flyby_set(folder: str | os.PathLike, config: FlybySetConfig = FlybySet
     write_photos(folder, records)
     log = {name: np.concatenate([c[name] for c in log_chunks]) for name in log_chunks[0]}
     flight = write_flight_csv(folder / FLIGHT_LOG, log)
-    done = []
-    if workers > 1 and len(tasks) > 1:
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
-            for r in pool.map(_render, tasks):
-                done.append(r)
-                if progress is not None:
-                    progress(len(done), len(tasks))
-    else:
-        for task in tasks:
-            done.append(_render(task))
-            if progress is not None:
-                progress(len(done), len(tasks))
+    done = render_all(_render, tasks, workers, progress)
     by_file = {Path(task[0]).name: r for task, r in zip(tasks, done, strict=True)}
     for ph in photos:
         ph.update({k: np.asarray(v).tolist() for k, v in by_file.get(ph["file"], {}).items()})
