@@ -29,7 +29,6 @@ it; nothing is invented. :func:`collect_report` builds the renderer-neutral mode
 
 from __future__ import annotations
 
-import hashlib
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -45,6 +44,7 @@ from flowangles.timehistories import (
     write_timehistories,
 )
 from flyby.atomic import atomic_write_bytes, atomic_write_text, read_json
+from flyby.result_set import sha256_file
 
 __all__ = [
     "OPTIONAL_CHANNELS",
@@ -423,13 +423,8 @@ def read_photo(path: str | os.PathLike, max_px: int = 1600) -> np.ndarray:
         raise ValueError(f"{path}: not a readable image ({exc})") from None
 
 
-def sha256_of(path: str | os.PathLike) -> str:
-    """SHA-256 of a file's bytes, hex."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+sha256_of = sha256_file
+"""SHA-256 of a file's bytes, hex (the manifests' own, :func:`flyby.result_set.sha256_file`)."""
 
 
 def _input_files(inp: ReportInputs) -> tuple[InputFile, ...]:
