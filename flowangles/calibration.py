@@ -30,6 +30,7 @@ from flowangles.fpr_layout import (
     NEEDS,
     OUTPUT_BIASES,
     STATE_PARAMETERS,
+    VANE_INSTALLATION,
     band_name,
     band_of,
 )
@@ -50,7 +51,8 @@ DEFAULT_VANE = ("f_alpha", "f_beta", "bias_alpha", "bias_beta", "tau_alpha", "ta
                 "bias_ax", "bias_ay", "bias_az")
 """The default for campaigns that record flow angles from vanes instead of pda, pdb."""
 _DEFAULT_BOUNDS = {"K_": (1e-3, 1.0), "tau_": (-0.5, 0.5), "f_": (0.2, 5.0),
-                   "scale_": (-0.5, 0.5)}
+                   "scale_": (-0.5, 0.5), "lag_": (0.0, 1.0), "c_alpha_beta": (-1.0, 1.0),
+                   "c_beta_alpha": (-1.0, 1.0)}
 
 
 @dataclass(frozen=True)
@@ -247,7 +249,7 @@ def _shared_names(estimate, config, outputs, bands) -> tuple[list, list, list]:
     for p in CORE_PARAMETERS:
         need = NEEDS.get(p)
         if (p not in covered and need and set(need.split("|")) & set(outputs)
-                and not p.startswith("tau_")):
+                and not p.startswith("tau_") and p not in VANE_INSTALLATION):
             shared.append(p)
     return shared, est, per_man
 

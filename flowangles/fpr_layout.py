@@ -21,17 +21,21 @@ from flowangles.probe import DEG
 from flowangles.rotations import euler_to_quat, quat_rotate
 
 __all__ = ["CORE_PARAMETERS", "INPUTS", "INPUT_SCALES", "NEEDS", "OUTPUTS", "OUTPUT_BIASES",
-           "STATE_PARAMETERS", "WIND_PARAMETERS", "band_name", "band_of", "default_start",
-           "initial_guess", "is_model_parameter", "unit_of"]
+           "STATE_PARAMETERS", "VANE_INSTALLATION", "WIND_PARAMETERS", "band_name", "band_of",
+           "default_start", "initial_guess", "is_model_parameter", "unit_of"]
 
 INPUTS = ("ax", "ay", "az", "p", "q", "r")
 OUTPUTS = ("pda", "pdb", "alpha", "beta", "vtas", "phi", "theta", "psi", "h",
            "gps_vn", "gps_ve", "gps_vd")
 STATE_PARAMETERS = ("u0", "v0", "w0", "phi0", "theta0", "psi0", "h0")
 WIND_PARAMETERS = ("wind_n", "wind_e", "wind_d")
+VANE_INSTALLATION = ("c_alpha_beta", "c_beta_alpha", "lag_alpha", "lag_beta")
+"""Installation effects of vanes [-, -, s, s]: the cross-coupling of a vane on the side of the
+fuselage (``alpha_m = f_alpha alpha + c_alpha_beta beta + bias_alpha``, beta the
+reconstruction's where no sideslip is measured) and the vane's own first-order lag."""
 CORE_PARAMETERS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "f_alpha", "f_beta",
                    "bias_alpha", "bias_beta", "tau_alpha", "tau_beta", "tau_q", "bias_ax",
-                   "bias_ay", "bias_az", "bias_p", "bias_q", "bias_r")
+                   "bias_ay", "bias_az", "bias_p", "bias_q", "bias_r", *VANE_INSTALLATION)
 INPUT_SCALES = tuple(f"scale_{c}" for c in INPUTS)
 """Scale factors of the accelerometers and gyros [-]: ``u_measured = (1 + scale) u + bias``."""
 OUTPUT_BIASES = {"bias_pda": "pda", "bias_pdb": "pdb", "bias_alpha": "alpha",
@@ -39,11 +43,14 @@ OUTPUT_BIASES = {"bias_pda": "pda", "bias_pdb": "pdb", "bias_alpha": "alpha",
 """Output biases (zero shifts of Eq. 7) and their channel: those that may be per maneuver."""
 NEEDS = {"K_alpha": "pda", "bias_pda": "pda", "K_beta": "pdb", "bias_pdb": "pdb",
          "f_alpha": "alpha", "bias_alpha": "alpha", "f_beta": "beta", "bias_beta": "beta",
-         "tau_q": "pda|pdb", "tau_alpha": "pda|alpha", "tau_beta": "pdb|beta"}
+         "tau_q": "pda|pdb", "tau_alpha": "pda|alpha", "tau_beta": "pdb|beta",
+         "c_alpha_beta": "alpha", "c_beta_alpha": "beta", "lag_alpha": "alpha",
+         "lag_beta": "beta"}
 """Output channel(s) a shared parameter acts on (``|``: any of them)."""
 
 _DEFAULT_START = {"f_alpha": 1.0, "f_beta": 1.0, "K_alpha": 0.079, "K_beta": 0.079}
-_UNITS = (("bias_alpha", "rad"), ("bias_beta", "rad"), ("bias_pd", "Pa"), ("bias_a", "m/s^2"),
+_UNITS = (("lag_", "s"), ("c_alpha_beta", "-"), ("c_beta_alpha", "-"), ("bias_alpha", "rad"),
+          ("bias_beta", "rad"), ("bias_pd", "Pa"), ("bias_a", "m/s^2"),
           ("K_", "1/deg"), ("tau_", "s"), ("bias_", "rad/s"), ("f_", "-"), ("wind_", "m/s"),
           ("h0", "m"), ("phi0", "rad"), ("theta0", "rad"), ("psi0", "rad"), ("scale_", "-"))
 _BAND = re.compile(r"^(K_alpha|K_beta)_mach(\d+)$")

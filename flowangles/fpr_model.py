@@ -11,7 +11,10 @@ sensitivities touch only the maneuver's samples: the model returns a
 Outputs (each where recorded): ``pda``, ``pdb`` by Eq. 4/5, ``K * pdyn(t - tau_q) *
 alpha_nb_deg(t - tau_alpha) + bias``, with ``pdyn`` the recorded channel and ``K`` either one
 constant or one per Mach band of the sample (``K_alpha_mach1`` ...); vane angles ``alpha``,
-``beta`` as ``f * angle(t - tau) + bias``; ``vtas`` = ``|V|`` at the c.g. (the air data
+``beta`` as ``f * angle(t - tau) + c * cross(t - tau) + bias`` (``c_alpha_beta``: the
+cross-coupling of a side-mounted vane with the reconstructed sideslip, ``c_beta_alpha`` of a
+sideslip vane with alpha), then the vane's own first-order lag ``lag_alpha``, ``lag_beta``
+[s] (:func:`flowangles.probe.vane_lag`); ``vtas`` = ``|V|`` at the c.g. (the air data
 computer's); ``phi, theta, psi, h``; ``gps_vn, gps_ve, gps_vd`` = ``R (V + omega x r_gps) +
 wind``. Any of them may carry a delay ``tau_<channel>``. Inputs: the measured ``ax..az`` and
 ``p..r`` minus their biases and divided by one plus their scale factors (shared parameters
@@ -55,13 +58,14 @@ from flowangles.kinematics import (
     smoothed_derivative,
     specific_force_sensitivities,
 )
-from flowangles.probe import DEG
+from flowangles.probe import DEG, vane_lag
 from flowangles.rotations import cross
 from flowangles.savitzky_golay import savgol_filter
 
 __all__ = ["FprModel"]
 
 _DELAYED = {"pda": ("tau_alpha", "tau_q"), "pdb": ("tau_beta", "tau_q")}
+_CROSS = {"alpha": ("c_alpha_beta", "beta"), "beta": ("c_beta_alpha", "alpha")}
 
 
 def _smooth(x: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
@@ -310,6 +314,7 @@ class FprModel:
         per_axis = jacobian and self._accel_scaled
         path, omega, loc = self._states(theta, per_axis)
         need = {("alpha" if c == "pda" else "beta" if c == "pdb" else c) for c in self.outputs}
+        need |= {x for c, (p, x) in _CROSS.items() if c in self.outputs and p in self._col}
         base, dbase = self._base(path, omega, need, jacobian, theta if per_axis else None)
         n, m, ns = self.t.size, len(self.outputs), len(self.shared)
         y = np.zeros((n, m))
@@ -364,15 +369,26 @@ class FprModel:
             s = o.apply(base[c]) if o else base[c]
             scale = val(theta, f"f_{c}", 1.0) if c in ("alpha", "beta") else 1.0
             y[:, j] = scale * s + (val(theta, f"bias_{c}") if c in ("alpha", "beta") else 0.0)
+            cross = _CROSS.get(c)
+            cc = col(cross[0]) if cross else None
+            if cc is not None:  # a side-mounted vane turns with the cross flow, delayed alike
+                x = o.apply(base[cross[1]]) if o else base[cross[1]]
+                y[:, j] += theta[cc] * x
             if jacobian:
-                put(j, scale * (o.apply(dbase[c]) if o else dbase[c]))
+                ds = scale * (o.apply(dbase[c]) if o else dbase[c])
+                if cc is not None:
+                    ds = ds + theta[cc] * (o.apply(dbase[cross[1]]) if o else dbase[cross[1]])
+                    dshared[:, j, cc] = x
+                put(j, ds)
                 if o is not None:
-                    dshared[:, j, col(f"tau_{c}")] = scale * o.derivative(base[c])
+                    dshared[:, j, col(f"tau_{c}")] = scale * o.derivative(base[c]) + (
+                        theta[cc] * o.derivative(base[cross[1]]) if cc is not None else 0.0)
                 if c in ("alpha", "beta"):
                     for name, v in ((f"f_{c}", s), (f"bias_{c}", 1.0)):
                         if col(name) is not None:
                             dshared[:, j, col(name)] = v
         local = self._local_terms(y, loc, full, jacobian)
+        self._lags(theta, y, full, jacobian)
         if "psi" in self.outputs:  # heading residuals taken the short way round
             j = self.outputs.index("psi")
             ok = np.isfinite(self.z[:, j])
@@ -440,6 +456,21 @@ class FprModel:
                 if jacobian:
                     dbase[f"gps_v{x}"] = dgps[:, i]
         return base, dbase
+
+    def _lags(self, theta, y, full, jacobian) -> None:
+        """The vanes' own first-order lag (``lag_alpha``, ``lag_beta``), last: the recorded
+        angle is the lagged sensor output, biases and all (a constant passes unchanged)."""
+        for c in ("alpha", "beta"):
+            ci = self._col.get(f"lag_{c}")
+            if ci is None or c not in self.outputs:
+                continue
+            j, tc = self.outputs.index(c), float(theta[ci])
+            for a, b in self.segments:
+                dt = float(np.median(np.diff(self.t[a:b])))
+                y[a:b, j], own = vane_lag(y[a:b, j], tc, dt)
+                if jacobian:
+                    full[a:b, j, :] = vane_lag(full[a:b, j, :], tc, dt)[0]
+                    full[a:b, j, ci] = own
 
     def _local_terms(self, y, loc, full, jacobian):
         """Add wind and per-maneuver biases to ``y``; the local sensitivity blocks (views of

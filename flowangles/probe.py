@@ -15,6 +15,7 @@ __all__ = [
     "dynamic_pressure_corrected",
     "flow_angle_from_coefficients",
     "vane_angle",
+    "vane_lag",
 ]
 
 DEG = np.pi / 180.0  # [rad/deg]
@@ -71,9 +72,67 @@ def difference_pressure(angle, pdyn, k: float, bias: float = 0.0):
     return k * np.asarray(pdyn) * (np.asarray(angle) / DEG) + bias
 
 
-def vane_angle(angle, f: float, bias: float = 0.0):
-    """Flow angle read by a vane: ``f * angle + bias`` [rad] (data compatibility check)."""
-    return f * np.asarray(angle) + bias
+def vane_angle(angle, f: float, bias: float = 0.0, cross=None, c: float = 0.0):
+    """Flow angle read by a vane: ``f * angle + c * cross + bias`` [rad].
+
+    `cross` is the other flow angle [rad] (sideslip for an angle-of-attack vane): a vane on
+    the side of the fuselage turns with the cross flow, ``alpha_m = f_alpha alpha +
+    c_alpha_beta beta + bias_alpha`` (cross-coupling; None or ``c = 0``: none).
+    """
+    out = f * np.asarray(angle, dtype=float) + bias
+    return out if cross is None or c == 0.0 else out + c * np.asarray(cross, dtype=float)
+
+
+LAG_MIN = 1e-4
+"""Time constants [s] below which :func:`vane_lag` is the identity (with the limit's slope)."""
+
+
+def vane_lag(u, tc: float, dt: float):
+    """First-order lag ``T dy/dt = u - y`` of a sampled signal and its derivative by ``T``.
+
+    The exact solution for an input linear between samples (first-order hold), started in
+    steady state (``y = u`` before the first sample)::
+
+        a = exp(-dt/T),  c = (T/dt) (1 - a)
+        y_k = a y_(k-1) + (c - a) u_(k-1) + (1 - c) u_k
+
+    Unlike the zero-order-hold recursion ``y_k = a y_(k-1) + (1 - a) u_k`` it has no lead of
+    half a sample (0.05 s at 10 Hz), so a lag and a recording delay stay apart.
+
+    Parameters
+    ----------
+    u : array_like (n, ...)
+        Samples along the first axis.
+    tc : float
+        Time constant T [s] (>= 0); below :data:`LAG_MIN` the lag is the identity and the
+        derivative its limit ``-(u_k - u_(k-1)) / dt``.
+    dt : float
+        Sample interval [s] (> 0).
+
+    Returns
+    -------
+    y, dy_dT : ndarray like `u`
+        [unit of u], [unit of u / s]
+    """
+    u = np.asarray(u, dtype=float)
+    if not (np.isfinite(tc) and tc >= 0):
+        raise ValueError(f"tc must be a time constant >= 0 [s], got {tc!r}")
+    _check_positive("dt", dt)
+    prev = np.concatenate([u[:1], u[:-1]], axis=0)
+    if tc < LAG_MIN:
+        return u.copy(), -(u - prev) / dt
+    from scipy.signal import lfilter  # loaded only when a lag is modelled
+
+    a = np.exp(-dt / tc)
+    c = tc / dt * (1.0 - a)
+    zi = np.expand_dims(a * u[0], 0)
+    y, _ = lfilter([1.0], [1.0, -a], (c - a) * prev + (1.0 - c) * u, axis=0, zi=zi)
+    y_prev = np.concatenate([u[:1], y[:-1]], axis=0)
+    da = a * dt / tc**2
+    dc = (1.0 - a) / dt - a / tc
+    g, _ = lfilter([1.0], [1.0, -a], da * (y_prev - prev) + dc * (prev - u), axis=0,
+                   zi=np.zeros_like(zi))
+    return y, g
 
 
 def dynamic_pressure_corrected(pdyn_measured, c_p0: float, c_p1: float):
