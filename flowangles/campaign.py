@@ -110,9 +110,11 @@ PARAMETER_UNITS: dict[str, str] = {
 PARAMETER_NAMES: tuple[str, ...] = tuple(PARAMETER_UNITS)
 
 OPTIONAL_PARAMETER_UNITS: dict[str, str] = {
-    f"scale_{c}": "-" for c in ("ax", "ay", "az", "p", "q", "r")}
+    **{f"scale_{c}": "-" for c in ("ax", "ay", "az", "p", "q", "r")},
+    "c_alpha_beta": "-", "c_beta_alpha": "-", "lag_alpha": "s", "lag_beta": "s"}
 """Parameters beyond the contract's and their units: the scale factors of the accelerometers
-and gyros (``ax_measured = (1 + scale_ax) ax + bias_ax``)."""
+and gyros (``ax_measured = (1 + scale_ax) ax + bias_ax``), the vanes' cross-coupling
+(``alpha_m = f_alpha alpha + c_alpha_beta beta + bias_alpha``) and first-order lags [s]."""
 
 _KNOWN_UNITS = {**PARAMETER_UNITS, **OPTIONAL_PARAMETER_UNITS}
 
