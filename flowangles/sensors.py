@@ -9,6 +9,10 @@
       pda(t) = K_alpha(M) * pdyn(t - tau_q) * alpha_deg(t - tau_alpha) + bias_pda + noise
 
   with an optional first-order lag and quantization; ``pdb`` likewise with beta.
+* Vanes (instead of or beside the probe, at its position): ``f * angle + c * other angle +
+  bias`` of the local angles (a vane on the side of the fuselage turns with the cross flow),
+  delayed, and through their own first-order lag (integrated on the true flight between the
+  samples, not the calibration model's recursion).
 * Static sources: noseboom ``pst_nb = p + c0 + c1 V + c2 V^2`` (V the calibrated airspeed,
   the paper's quadratic position error) and the basic system ``pst`` with a small error;
   ``pdyn = ptot - pst_nb`` of the probe system; air data computer Mach, true airspeed,
@@ -121,6 +125,13 @@ class SensorEffects:
     tau_vane: float = 0.0               # [s], both vanes
     tau_vane_alpha: float = 0.0         # [s], added to tau_vane for the alpha vane (< 0: leads)
     tau_vane_beta: float = 0.0          # [s], added to tau_vane for the beta vane
+    # installation of vanes on the side of the fuselage (at probe_position): the cross flow
+    # turns them, alpha_m = f_alpha alpha + c_alpha_beta beta + bias (local angles), and each
+    # vane follows the flow with its own first-order lag (time constant [s])
+    vane_c_alpha_beta: float = 0.0
+    vane_c_beta_alpha: float = 0.0
+    lag_vane_alpha: float = 0.0
+    lag_vane_beta: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -322,10 +333,13 @@ def record(truth_at: Callable[[NDArray], TrueSample], t: NDArray, eff: SensorEff
         out[name] = quant(pd + bias + noise(name, sig), eff.lsb_difference)
     if eff.vanes != "none":
         for ang, extra in (("alpha", eff.tau_vane_alpha), ("beta", eff.tau_vane_beta)):
-            sv = at(eff.tau_vane + extra)
-            flow_v = flow0 if sv is s0 else probe_flow(sv, rp, eff)
-            out[ang] = (getattr(eff, f"vane_f_{ang}") * flow_v[ang]
-                        + getattr(eff, f"vane_bias_{ang}") + noise(f"vane_{ang}", eff.noise_vane))
+            tau_v, lag_v = eff.tau_vane + extra, getattr(eff, f"lag_vane_{ang}")
+            if lag_v > 0:
+                vane = _lagged_vane(truth_at, t, tau_v, lag_v, ang, rp, eff)
+            else:
+                sv = at(tau_v)
+                vane = _vane_reading(flow0 if sv is s0 else probe_flow(sv, rp, eff), ang, eff)
+            out[ang] = vane + noise(f"vane_{ang}", eff.noise_vane)
         if eff.vanes == "replace":
             del out["pda"], out["pdb"]
     if radalt:
@@ -336,6 +350,36 @@ def record(truth_at: Callable[[NDArray], TrueSample], t: NDArray, eff: SensorEff
     if gps:
         out.update(_gps(at(eff.tau_gps), t, eff, noise, gps_origin))
     return out
+
+
+def _vane_reading(flow: dict, ang: str, eff: SensorEffects) -> NDArray:
+    """What a vane on the side of the fuselage points to: its scale factor times the local
+    angle, plus the cross-coupling with the other local angle, plus its bias [rad]."""
+    other = "beta" if ang == "alpha" else "alpha"
+    c = eff.vane_c_alpha_beta if ang == "alpha" else eff.vane_c_beta_alpha
+    return (getattr(eff, f"vane_f_{ang}") * flow[ang] + c * flow[other]
+            + getattr(eff, f"vane_bias_{ang}"))
+
+
+def _lagged_vane(truth_at, t: NDArray, tau: float, tc: float, ang: str, rp,
+                 eff: SensorEffects, substeps: int = 10) -> NDArray:
+    """The vane reading through its first-order lag ``tc dy/dt = u - y``: RK4 on the true
+    flight at ``substeps`` steps a sample (the input at every step and midpoint from the
+    flight itself, delayed by `tau`; trimmed before the first sample, in steady state)."""
+    h = float(t[1] - t[0]) / substeps
+    n_steps = (t.size - 1) * substeps
+    grid = t[0] + 0.5 * h * np.arange(2 * n_steps + 1)
+    u = _vane_reading(probe_flow(truth_at(np.maximum(grid - tau, t[0])), rp, eff), ang, eff)
+    y = np.empty(n_steps + 1)
+    y[0] = u[0]
+    for k in range(n_steps):
+        u0, um, u1, yk = u[2 * k], u[2 * k + 1], u[2 * k + 2], y[k]
+        k1 = (u0 - yk) / tc
+        k2 = (um - yk - 0.5 * h * k1) / tc
+        k3 = (um - yk - 0.5 * h * k2) / tc
+        k4 = (u1 - yk - h * k3) / tc
+        y[k + 1] = yk + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return y[::substeps]
 
 
 def _dcm(x: NDArray) -> NDArray:
