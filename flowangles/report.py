@@ -24,27 +24,39 @@ Optional inputs, used when present:
 
 A section whose result file is absent is listed as *not run*, with the command that makes
 it; nothing is invented. :func:`collect_report` builds the renderer-neutral model
-(:class:`Report`), :func:`build_report` writes ``report.html`` and ``report.pdf``.
+(:class:`Report`, in
+:mod:`flowangles.report_document`), :func:`build_report` writes ``report.html`` and ``report.pdf``.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+import shlex
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-
+from flowangles import report_flowangles as rf
+from flowangles import report_sections as rs
+from flowangles import report_summary as rsum
+from flowangles.report_document import FigureSpec, InputFile, Report, Section, Table
+from flowangles.report_html import render_html
+from flowangles.report_inputs import (
+    OPTIONAL_CHANNELS,
+    OPTIONAL_FILES,
+    RESULT_FILES,
+    ReportInputs,
+    read_photo,
+    read_report_inputs,
+    sha256_of,
+)
+from flowangles.report_pdf import render_pdf
 from flowangles.timehistories import (
     TIMEHISTORY_KEYS,
     TimeHistories,
     read_timehistories,
     write_timehistories,
 )
-from flyby.atomic import atomic_write_bytes, atomic_write_text, read_json
-from flyby.result_set import sha256_file
+from flyby.atomic import atomic_write_bytes, atomic_write_text
 
 __all__ = [
     "OPTIONAL_CHANNELS",
@@ -67,372 +79,10 @@ __all__ = [
     "write_timehistories",
 ]
 
-RESULT_FILES = {"flybys": "flybys.csv", "position_error": "position_error.json",
-                "estimates": "estimates.json", "windbox": "windbox.json",
-                "diagnosis": "diagnosis.json"}
-"""The contract's result files the report reads, by role."""
-
-OPTIONAL_FILES = {"fit_timehistories": "fit_timehistories.npz",
-                  "windbox_timehistories": "windbox_timehistories.npz"}
-"""Optional time-history files, each beside its result file (estimates.json, windbox.json)."""
-
-OPTIONAL_CHANNELS = ("gps_n", "gps_e", "gps_d", "gps_vn", "gps_ve", "gps_vd", "h_rad", "alpha",
-                     "beta")
-"""Channels that may hold empty cells (NaN) in the flight data the report reads: sensors
-recorded at a lower rate or with drop-outs."""
-
-@dataclass(frozen=True)
-class Table:
-    """A table of text cells: `title`, column headings, rows of equal length, a note."""
-
-    title: str
-    columns: tuple[str, ...]
-    rows: tuple[tuple[str, ...], ...]
-    note: str = ""
-    key: str = ""
-
-
-@dataclass(frozen=True)
-class FigureSpec:
-    """A figure to draw: ``draw(fig)`` fills a matplotlib Figure (or SubFigure).
-
-    `size` is the figure size in inches for the HTML (the PDF scales it to its page).
-    """
-
-    key: str
-    caption: str
-    draw: Callable[[Any], Any]
-    size: tuple[float, float] = (7.0, 4.2)
-
-
-@dataclass(frozen=True)
-class Section:
-    """One section of the report.
-
-    `status` is ``"complete"``, ``"partial"`` (some inputs missing), ``"not run"`` (its
-    result file is absent) or ``"not applicable"``; `commands` are the command lines that
-    produce the missing inputs.
-    """
-
-    key: str
-    title: str
-    status: str
-    text: tuple[str, ...] = ()
-    tables: tuple[Table, ...] = ()
-    figures: tuple[FigureSpec, ...] = ()
-    commands: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class InputFile:
-    """A file the report read: its role, path, size [bytes] and SHA-256."""
-
-    role: str
-    path: Path
-    size: int
-    sha256: str
-
-
-@dataclass(frozen=True)
-class Report:
-    """The report model: title block and sections, independent of HTML or PDF."""
-
-    title: str
-    campaign: str
-    created: str
-    sections: tuple[Section, ...]
-    inputs: tuple[InputFile, ...] = ()
-
-    @property
-    def figures(self) -> tuple[FigureSpec, ...]:
-        return tuple(f for s in self.sections for f in s.figures)
-
-    @property
-    def tables(self) -> tuple[Table, ...]:
-        return tuple(t for s in self.sections for t in s.tables)
-
-    def section(self, key: str) -> Section:
-        """The section called `key` (``"flyby"``, ``"flow_angles"`` ...)."""
-        for s in self.sections:
-            if s.key == key:
-                return s
-        raise ValueError(f"key: no section {key!r}; sections: "
-                         f"{', '.join(s.key for s in self.sections)}")
-
-
-@dataclass(frozen=True, eq=False)
-class ReportInputs:
-    """Everything the report reads, validated.
-
-    ``files`` maps each role (``"estimates"``, ``"campaign"``, ``"maneuver:dyn_01"`` ...) to
-    the path read; ``results`` each role of :data:`RESULT_FILES` to its content (JSON dict,
-    or the list of flybys.csv rows), absent roles absent; ``flight`` the flight data of each
-    maneuver that could be read, ``problems`` the reason for each that could not; ``photo``
-    the photograph with detections (RGB array), if one was found.
-    """
-
-    campaign: Any
-    campaign_dir: Path
-    results_dir: Path
-    flyby_dir: Path | None
-    site: Any
-    results: dict[str, Any]
-    files: dict[str, Path]
-    flight: dict[str, Any]
-    timehistories: dict[str, TimeHistories]
-    overlay: Path | None
-    command_line: str
-    problems: dict[str, str] = field(default_factory=dict)
-    photo: np.ndarray | None = None
-
-
-# ----------------------------------------------------------------------------- io
-
-
-def _read_json(path: Path) -> dict:
-    doc = read_json(path, "result file")
-    if not isinstance(doc, dict):
-        raise ValueError(f"{path}: expected a JSON object at the top, got {type(doc).__name__}")
-    return doc
-
-
-def _check_estimates(path: Path, doc: Mapping, key: str, required: bool = True) -> None:
-    """Each entry of ``doc[key]`` must be ``{"value": number, "std": number|null, ...}``."""
-    if key not in doc:
-        if required:
-            raise ValueError(f"{path}: key {key!r} missing (the contract's layout: "
-                             f"{{\"{key}\": {{name: {{\"value\", \"std\", \"unit\"}}}}}})")
-        return
-    params = doc[key]
-    if not isinstance(params, dict):
-        raise ValueError(f"{path}: {key!r} must be an object, got {type(params).__name__}")
-    for name, e in params.items():
-        where = f"{path}: {key}.{name}"
-        if not isinstance(e, dict):
-            raise ValueError(f"{where} must be an object with value/std/unit, got {e!r}")
-        v = e.get("value")
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ValueError(f"{where}: 'value' must be a number, got {v!r}")
-        s = e.get("std")
-        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, float))):
-            raise ValueError(f"{where}: 'std' must be a number or null, got {s!r}")
-
-
-def _check_position_error(path: Path, doc: Mapping) -> None:
-    for src in ("noseboom", "basic"):
-        if src not in doc:
-            continue
-        fit = doc[src]
-        c = fit.get("coefficients") if isinstance(fit, dict) else None
-        if not isinstance(c, list) or not c:
-            raise ValueError(f"{path}: {src}.coefficients must be a list of numbers, got {c!r}")
-        cov = np.asarray(fit.get("covariance", []), dtype=float)
-        if cov.shape != (len(c), len(c)):
-            raise ValueError(f"{path}: {src}.covariance must be {len(c)}x{len(c)}, got shape "
-                             f"{cov.shape}")
-    if not isinstance(doc.get("points"), list):
-        raise ValueError(f"{path}: 'points' must be a list of flyby passes, got "
-                         f"{type(doc.get('points')).__name__}")
-
-
-def _check_diagnosis(path: Path, doc: Mapping) -> None:
-    f = doc.get("findings")
-    if not isinstance(f, list):
-        raise ValueError(f"{path}: 'findings' must be a list, got {type(f).__name__}")
-    for i, e in enumerate(f):
-        if not isinstance(e, dict) or not isinstance(e.get("effect"), str):
-            raise ValueError(f"{path}: findings[{i}] must be an object with an 'effect' name, "
-                             f"got {e!r}")
-
-
-WRITTEN_BY = {"flybys": "process", "position_error": "static", "estimates": "calibrate",
-              "windbox": "windbox", "diagnosis": "diagnose", "fit_timehistories": "calibrate",
-              "windbox_timehistories": "windbox"}
-"""The command whose manifest (``manifest_<command>.json``) lists each result file."""
-
-
-def check_result_origin(role: str, path: Path, doc: Any, campaign, site_path: Path | None
-                        ) -> None:
-    """Refuse a result file that is not this campaign's, or was computed from inputs that
-    have changed since.
-
-    With a manifest beside the file (``manifest_<command>.json``): the file must be the one
-    it lists, its campaign this campaign (the same ``campaign.toml``, or a copy with the same
-    SHA-256; for the flyby results the same ``site.toml``), and every input it lists
-    unchanged. Without one: the ``provenance`` of the JSON, if any, must name this campaign.
-
-    Raises
-    ------
-    ValueError
-        Naming the result file, the campaign it belongs to or the input that changed, and
-        the command to run again.
-    """
-    from flyby.result_set import check_result_file, same_campaign, sha256_file
-
-    command = WRITTEN_BY[role]
-    manifest = check_result_file(path, command)
-    flyby = command in ("process", "static")
-    this = site_path if flyby else campaign.path
-    what = "site" if flyby else "campaign"
-    if manifest is None:
-        prov = doc.get("provenance") if isinstance(doc, dict) else None
-        if isinstance(prov, dict) and not flyby and isinstance(prov.get("campaign"), str):
-            other = Path(prov["campaign"])
-            same_path = other.resolve() == campaign.path.resolve()
-            name = prov.get("campaign_name")
-            if not same_path and name is not None and name != campaign.name:
-                raise ValueError(f"{path}: computed for another campaign ({name!r}, "
-                                 f"{other}), not {campaign.name!r} ({campaign.path}); run "
-                                 f"{command} for this campaign, or use another --results")
-        return
-    rec = manifest.get("campaign") or {}
-    if not same_campaign(rec, this):
-        raise ValueError(f"{path}: computed for another {what} ({rec.get('name')!r}, "
-                         f"{rec.get('path')}), not {this.resolve()}; run {command} for "
-                         f"this {what} "
-                         "into this folder, or use another --results")
-    # A campaign moved or copied with its files: its inputs are checked where they are now.
-    here = this.parent if this is not None else None
-    moved = here is not None and rec.get("path") != str(this.resolve())
-    for e in manifest.get("inputs", []):
-        if not e.get("sha256"):
-            continue
-        p = here / e["relative"] if moved and e.get("relative") else Path(e["path"])
-        if not p.is_file() or sha256_file(p) != e["sha256"]:
-            state = "is missing" if not p.is_file() else "has changed since"
-            raise ValueError(f"{path}: was computed from {e.get('role')} {p}, which {state} "
-                             f"(SHA-256 in {path.parent / f'manifest_{command}.json'}); run "
-                             f"{command} again")
-
-
-def _find_overlay(dirs: Sequence[Path]) -> Path | None:
-    for d in dirs:
-        for sub in (d, d / "overlays"):
-            if sub.is_dir():
-                hits = sorted({*sub.glob("*overlay*.png"), *sub.glob("*detections*.png")})
-                if hits:
-                    return hits[0]
-    return None
-
-
-def read_report_inputs(campaign_dir: str | os.PathLike, results_dir: str | os.PathLike,
-                       flyby_dir: str | os.PathLike | None = None,
-                       command_line: str = "") -> ReportInputs:
-    """Read the campaign, its flight data, the site and whatever result files exist.
-
-    Parameters
-    ----------
-    campaign_dir : path-like
-        Folder with ``campaign.toml`` (or the file itself).
-    results_dir : path-like
-        Folder with the result files (absent files are fine: their sections are "not run").
-    flyby_dir : path-like, optional
-        The tower-flyby folder (``site.toml``, photos); default the campaign's sibling folder
-        ``flyby`` when it holds a ``site.toml``. Its ``flybys.csv``/``position_error.json``
-        are used when the results folder has none.
-    command_line : str
-        The command that made the report, for the reproducibility block.
-
-    Raises
-    ------
-    ValueError
-        Naming the file and key of a result file that is not in the contract's layout.
-    """
-    from flowangles.campaign import read_campaign
-    from flyby.flybys_file import read_flybys_csv
-    from flyby.site import read_site
-
-    campaign = read_campaign(campaign_dir)
-    results = Path(results_dir)
-    if results.exists() and not results.is_dir():
-        raise ValueError(f"results_dir: {results} is a file, not a folder")
-    if flyby_dir is None:
-        cand = campaign.folder.parent / "flyby"
-        flyby = cand if (cand / "site.toml").is_file() else None
-    else:
-        flyby = Path(flyby_dir)
-        if not flyby.is_dir():
-            raise ValueError(f"flyby_dir: no such folder {flyby}")
-    files: dict[str, Path] = {"campaign": campaign.path}
-    for m in campaign.maneuvers:
-        files[f"maneuver:{m.name}"] = m.file
-    site = None
-    if flyby is not None and (flyby / "site.toml").is_file():
-        site = read_site(flyby)
-        files["site"] = site.path
-        if (flyby / "photos.csv").is_file():
-            files["photos"] = flyby / "photos.csv"
-    found: dict[str, Any] = {}
-    search = [results] + ([flyby] if flyby is not None else [])
-    for role, name in RESULT_FILES.items():
-        dirs = search if role in ("flybys", "position_error") else [results]
-        path = next((d / name for d in dirs if (d / name).is_file()), None)
-        if path is None:
-            continue
-        files[role] = path
-        if role == "flybys":
-            check_result_origin(role, path, None, campaign, files.get("site"))
-            found[role] = read_flybys_csv(path)
-            continue
-        doc = _read_json(path)
-        check_result_origin(role, path, doc, campaign, files.get("site"))
-        if role == "estimates":
-            _check_estimates(path, doc, "parameters")
-        elif role == "windbox":
-            _check_estimates(path, doc, "parameters")
-        elif role == "position_error":
-            _check_position_error(path, doc)
-        else:
-            _check_diagnosis(path, doc)
-        found[role] = doc
-    th: dict[str, TimeHistories] = {}
-    for role, beside in (("fit_timehistories", "estimates"), ("windbox_timehistories",
-                                                              "windbox")):
-        if beside in files and (files[beside].parent / OPTIONAL_FILES[role]).is_file():
-            check_result_origin(role, files[beside].parent / OPTIONAL_FILES[role], None,
-                                campaign, files.get("site"))
-            th[role] = read_timehistories(files[beside].parent / OPTIONAL_FILES[role])
-            files[role] = th[role].path
-    flight, problems = {}, {}
-    for m in campaign.maneuvers:
-        try:
-            flight[m.name] = campaign.load(m, allow_nan=OPTIONAL_CHANNELS)
-        except ValueError as exc:   # the report lists it; the analyses have said their word
-            problems[m.name] = str(exc)
-    base = files["flybys"].parent if "flybys" in files else (
-        files["position_error"].parent if "position_error" in files else None)
-    overlay = _find_overlay([d for d in (base, results, flyby) if d is not None])
-    photo = None
-    if overlay is not None:
-        files["photo"] = overlay
-        photo = read_photo(overlay)
-    return ReportInputs(campaign, campaign.folder, results, flyby, site, found, files, flight,
-                        th, overlay, command_line, problems, photo)
-
-
-def read_photo(path: str | os.PathLike, max_px: int = 1600) -> np.ndarray:
-    """A photograph as an RGB uint8 array, reduced to at most `max_px` on its long side."""
-    from PIL import Image, UnidentifiedImageError  # Pillow comes with matplotlib
-
-    try:
-        with Image.open(path) as im:
-            im = im.convert("RGB")
-            im.thumbnail((max_px, max_px))
-            return np.asarray(im)
-    except (OSError, UnidentifiedImageError) as exc:
-        raise ValueError(f"{path}: not a readable image ({exc})") from None
-
-
-sha256_of = sha256_file
-"""SHA-256 of a file's bytes, hex (the manifests' own, :func:`flyby.result_set.sha256_file`)."""
-
 
 def _input_files(inp: ReportInputs) -> tuple[InputFile, ...]:
     return tuple(InputFile(role, Path(p), Path(p).stat().st_size, sha256_of(p))
                  for role, p in inp.files.items())
-
-
-# ----------------------------------------------------------------------------- building
 
 
 def collect_report(campaign_dir: str | os.PathLike, results_dir: str | os.PathLike,
@@ -443,12 +93,6 @@ def collect_report(campaign_dir: str | os.PathLike, results_dir: str | os.PathLi
     `created` is the date shown (ISO 8601; default now, UTC). See
     :func:`read_report_inputs` for the other arguments.
     """
-    from datetime import UTC, datetime
-
-    from flowangles import report_flowangles as rf
-    from flowangles import report_sections as rs
-    from flowangles import report_summary as rsum
-
     inp = read_report_inputs(campaign_dir, results_dir, flyby_dir, command_line)
     when = created or datetime.now(UTC).replace(microsecond=0).isoformat()
     inputs = _input_files(inp)
@@ -462,8 +106,6 @@ def collect_report(campaign_dir: str | os.PathLike, results_dir: str | os.PathLi
 
 
 def _default_command(campaign_dir, results_dir, out_dir, flyby_dir) -> str:
-    import shlex
-
     argv = ["flowangles", "report", os.fspath(campaign_dir), "--out", os.fspath(out_dir)]
     if Path(results_dir) != Path(out_dir):
         argv += ["--results", os.fspath(results_dir)]
@@ -486,9 +128,6 @@ def build_report(campaign_dir: str | os.PathLike, results_dir: str | os.PathLike
     dict
         ``{"html": Path, "pdf": Path}``.
     """
-    from flowangles.report_html import render_html
-    from flowangles.report_pdf import render_pdf
-
     cmd = command_line or _default_command(campaign_dir, results_dir, out_dir, flyby_dir)
     report = collect_report(campaign_dir, results_dir, flyby_dir, cmd, created)
     if inputs is not None:

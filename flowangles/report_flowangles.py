@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from flowangles import report_plots as rp
-from flowangles.report import Section, Table
+from flowangles.report_document import Section, Table
 from flowangles.report_sections import (
     PARAM_COLUMNS,
     Context,

@@ -13,7 +13,7 @@ from importlib import metadata
 import numpy as np
 
 from flowangles import report_plots as rp
-from flowangles.report import InputFile, Section, Table
+from flowangles.report_document import InputFile, Section, Table
 from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate, vane_bias, vane_scale
 from flowangles.report_sections import FT, Context, fmt_pm
 
