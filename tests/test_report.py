@@ -240,6 +240,7 @@ def test_test_program_is_computed_from_the_flight_data(full):
 
 
 def test_bands_redrawn_from_json_equal_the_fit_objects(full):
+    """The JSON carries what the figure needs: the bands drawn from it are the fit's."""
     cal = full["cal"]
     pe = json.loads((full["results"] / "position_error.json").read_text())
     v = np.linspace(60.0, 125.0, 7)
@@ -248,6 +249,34 @@ def test_bands_redrawn_from_json_equal_the_fit_objects(full):
         lo, hi = cal.speed_fits[src].confidence_band(v, cal.level)
         np.testing.assert_allclose(y, 0.5 * (lo + hi), rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(half, 0.5 * (hi - lo), rtol=1e-8)
+
+
+def test_drawn_bands_cover_the_true_curve_and_new_passes_at_their_level():
+    """Known truth: over 600 simulated sets of 16 passes, the 95 % confidence band drawn from
+    the JSON holds the true dp(V) curve, and the prediction band a new pass, 95 % of the time
+    at each speed (binomial 3-sigma: +-0.027)."""
+    from flyby.position_error import fit_polynomial
+    from flyby.static_calibration import _fit_json
+
+    rng = np.random.default_rng(20261222)
+    c_true = np.array([-150.0, 4.0, -0.02])                      # dp [Pa], V [m/s]
+    v = np.linspace(62.0, 124.0, 5)
+    truth = np.polynomial.polynomial.polyval(v, c_true)
+    n_sets, sigma = 600, 6.0
+    inside_conf = np.zeros(v.size)
+    inside_pred = np.zeros(v.size)
+    for _ in range(n_sets):
+        x = rng.uniform(60.0, 125.0, 16)
+        y = np.polynomial.polynomial.polyval(x, c_true) + rng.normal(0.0, sigma, x.size)
+        fit = fit_polynomial(x, y, degree=2, outlier_threshold=None)
+        doc = json.loads(json.dumps(_fit_json(fit, "vcas", "m/s", "Pa", 0.95)))
+        yfit, half_conf, half_pred = polynomial_bands(doc, v, y - fit.predict(x))
+        inside_conf += np.abs(yfit - truth) <= half_conf
+        new = truth + rng.normal(0.0, sigma, v.size)
+        inside_pred += np.abs(yfit - new) <= half_pred
+    tol = 3 * np.sqrt(0.95 * 0.05 / n_sets)
+    np.testing.assert_allclose(inside_conf / n_sets, 0.95, atol=tol)
+    np.testing.assert_allclose(inside_pred / n_sets, 0.95, atol=tol)
 
 
 def test_missing_results_are_listed_as_not_run_with_their_command(tmp_path):
