@@ -217,6 +217,23 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
     fit, findings, ambiguous, steps, excluded = first, [], [], [], set()
     symptoms: list[dict] = []
     dt = float(np.median(np.diff(data.t[: data.segments[0][1]])))
+    earlier: list = []          # ambiguities put to the data again once the rest is found
+
+    def retry() -> bool:
+        """Once, after the last finding: the ambiguous candidates tested again without their
+        working member (a partner found later, such as a gyro bias, may tell them apart)."""
+        nonlocal fit
+        if earlier or not ambiguous or config.max_iter <= 0:
+            return False
+        earlier.extend(ambiguous)
+        spec = fit.spec
+        for amb in ambiguous:
+            spec = spec.minus(amb.candidates[0])
+            excluded.difference_update(c.key for c in amb.candidates)
+        ambiguous.clear()
+        fit = fit_spec(data, spec, fit.values, config.max_iter)
+        return fit.result.success
+
     while len(findings) < config.max_findings:
         present = list(fit.spec.shared) + list(fit.spec.extra) + (["wind"] if fit.spec.wind
                                                                   else [])
@@ -226,6 +243,8 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
                  if c.key not in excluded and (config.effects is None
                                                 or c.effect in config.effects)]
         if not cands:
+            if retry():
+                continue
             break
         level = config.alpha / len(cands)
         step = score_step(data, fit, cands, chi2.isf(level, 1), draws, alternative=not rough)
@@ -238,6 +257,8 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         say({"event": "step", "cost": fit.result.cost, "significant": [cands[i] for i in sig],
              "n": len(cands)})
         if not sig:
+            if retry():
+                continue
             break
         top = list(sig[: config.max_refits])
         top += [k for k in sig if k not in top
@@ -262,6 +283,8 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         good = sorted([t for t in trials if t[2]["accepted"]],
                       key=lambda t: t[1].result.cost + 0.5 * t[2]["dof"] * np.log(n_samples))
         if not good:
+            if retry():
+                continue
             break
         best = good[0]
         symptom = _implausible(best[0], best[1], fit)
@@ -294,6 +317,11 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         record["chosen"] = best[0]
         new_fit = best[1]
         fit = _withdraw(data, new_fit, findings, record, config, n_samples, draws, say)
+    decided = {c.key for _, c in findings} | {c.key for a in ambiguous for c in a.candidates}
+    for amb in earlier:   # not decided the second time either: the first verdict stands
+        if not decided & {c.key for c in amb.candidates}:
+            ambiguous.append(amb)
+            fit = fit_spec(data, fit.spec.plus(amb.candidates[0]), fit.values, config.max_iter)
     return _conclude(data, first, fit, [f for f, _ in findings], ambiguous, steps, config,
                      say, draws, symptoms)
 

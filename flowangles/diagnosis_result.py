@@ -171,6 +171,10 @@ def _explain(c: Candidate, v: float, s: float, unit: str, rms: tuple, mach=None)
                 if ch is None else f"the probe is misaligned by {x} in {ch}")
     elif e == "upwash":
         what = f"the local flow angle of {ch} is (1 {v:+.3g}) times the free stream's: upwash"
+    elif e == "cross_coupling":
+        other = "sideslip" if ch == "alpha" else "angle of attack"
+        what = (f"the {ch} vane turns by {v:.3g} (+/-{s:.2g}) rad per rad of {other}: a vane "
+                "on the side of the fuselage feels the cross flow (cross-coupling)")
     elif e == "position_error":
         what = f"the noseboom static pressure reads {x} too much, so pdyn is off by as much"
     elif e == "bias":

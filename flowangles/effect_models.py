@@ -22,7 +22,9 @@ A :class:`ModelSpec` says which parameters the model carries:
   ``bias_<c>``           ``+ b`` (phi, theta, vtas)                              unit
   ``bias_<c>@<m>``       ``+ b`` on the rows of maneuver m                       unit
   ``scale_vtas``         ``+ s vtas``                                            -
-  ``lag_<c>``            first-order lag of the whole channel, last              s
+  ``lag_<c>``            first-order lag of the whole channel, last (vanes:      s
+                         the model's own ``lag_alpha``, ``lag_beta``)
+  ``c_alpha_beta``       vanes: ``+ c beta`` (the model's own cross-coupling)    -
   ``scale_<ax..r>``      input ``/ (1 + s)``; the model is rebuilt               -
   =====================  ======================================================  ======
 
@@ -64,7 +66,8 @@ INPUT_SCALES = tuple(f"scale_{c}" for c in INPUTS)
 _BOUNDS = (("K_", (1e-3, 1.0)), ("f_", (0.2, 5.0)), ("tau_", (-0.4, 0.4)), ("lag_", (0.0, 1.0)),
            ("lever_arm_", (-2.0, 2.0)), ("mach_slope_", (-0.5, 0.5)), ("scale_", (-0.3, 0.3)),
            ("misalignment_", (-0.1, 0.1)), ("upwash_", (-0.5, 0.5)),
-           ("dp_noseboom", (-2000.0, 2000.0)))
+           ("dp_noseboom", (-2000.0, 2000.0)), ("c_alpha_beta", (-1.0, 1.0)),
+           ("c_beta_alpha", (-1.0, 1.0)))
 
 
 def parameter_bounds(name: str) -> tuple[float, float]:

@@ -82,13 +82,17 @@ class Effect:
 PLAUSIBLE: dict[str, tuple[float, str]] = {
     "time_delay": (0.3, "recording delays are tens of milliseconds, pneumatic lines a few "
                         "tenths of a second at most"),
-    "sensor_lag": (0.5, "a transducer's or a line's time constant is below half a second"),
+    "sensor_lag": (0.5, "a transducer's, a line's or a vane's time constant is below half a "
+                        "second"),
     "gyro_bias": (0.01, "rate gyros of flight-test IMUs drift below 0.5 deg/s"),
     "accel_bias": (0.3, "accelerometer biases are below 0.03 g"),
     "scale_factor": (0.05, "IMU and air-data scale factors are within a few percent (1 g on "
                            "the ground bounds the accelerometers' to about 2 %)"),
     "misalignment": (0.09, "a probe mounted within 5 degrees of its declared axis"),
     "upwash": (0.3, "upwash ahead of a wing is below 30 % of the angle"),
+    "cross_coupling": (0.5, "a vane on the side of the fuselage turns with the cross flow by "
+                            "less than half the sideslip (the fuselage's crossflow about a "
+                            "cylinder is at most twice the free stream)"),
     "position_error": (500.0, "noseboom static position errors are below 5 hPa"),
 }
 """Effect -> (largest plausible magnitude of its parameter, in its unit; the physics that
@@ -118,7 +122,8 @@ CATALOG: dict[str, Effect] = {e.name: e for e in (
            "dynamic maneuvers with inputs faster than 1/T",
            ("time_delay",),
            "Pneumatic lines and the transducer's filter smooth the pressure like a first-order "
-           "low-pass, y_k = a y_(k-1) + (1 - a) u_k with a = exp(-dt/T).",
+           "low-pass, y_k = a y_(k-1) + (1 - a) u_k with a = exp(-dt/T); a vane follows the "
+           "flow with its own inertia and damping (T dy/dt = u - y, exact between samples).",
            "output"),
     Effect("lever_arm", (_p("lever_arm_{axis}", "m", -2.0, 2.0,
                             "probe position error, declared minus true"),),
@@ -186,9 +191,21 @@ CATALOG: dict[str, Effect] = {e.name: e for e in (
            _FLOW, "the channel",
            "the pressure part of Eq. 4 itself: collinear with K (vanes: with f)",
            "only an independent flow-angle reference separates it from K",
-           ("mach_dependence", "scale_factor"),
+           ("mach_dependence", "scale_factor", "cross_coupling"),
            "The wing's bound vortex bends the flow ahead of it, so the probe sees a larger "
-           "angle than the free stream, in proportion to the angle.",
+           "angle than the free stream, in proportion to the angle (a vane on the fuselage's "
+           "side also with the sideslip: that part is the cross-coupling).",
+           "output"),
+    Effect("cross_coupling", (_p("c_{channel}_{cross}", "-", -1.0, 1.0,
+                                 "alpha_m = f_alpha alpha + c_alpha_beta beta + bias_alpha"),),
+           ("alpha", "beta"), "the vane's channel",
+           "the other flow angle at the vane (delayed like the channel): the reconstruction's "
+           "sideslip where none is measured",
+           "sideslips to both sides, rudder doublets and Dutch roll",
+           ("upwash", "gyro_bias", "accel_bias"),
+           "A vane on the side of the forward fuselage sits in the crossflow about the nose, so "
+           "sideslip turns it as angle of attack would, in proportion to the sideslip and with "
+           "its sign (a vane on the other side turns the other way).",
            "output"),
     Effect("position_error", (_p("dp_noseboom", "Pa", -2000.0, 2000.0,
                                  "static position error of pst_nb (pst_nb - p)"),),
@@ -233,6 +250,15 @@ _SEPARATE = {
     frozenset(("upwash", "position_error")): "an independent flow-angle reference (vanes)",
     frozenset(("upwash", "scale_factor")): "an independent flow-angle reference (vanes)",
     frozenset(("gyro_bias", "accel_bias")): "turns and bank reversals",
+    frozenset(("cross_coupling", "upwash")):
+        "steady sideslips to both sides at one angle of attack: the cross-coupling changes "
+        "sign with the sideslip, an upwash (even a sideslip-dependent one, even in beta) not",
+    frozenset(("cross_coupling", "gyro_bias")):
+        "a steady sideslip held 20 s with a sideslip vane or a heading reference: without "
+        "them the sideslip is the reconstruction's, which a roll or yaw gyro bias bends",
+    frozenset(("cross_coupling", "accel_bias")):
+        "sideslips to both sides: a lateral accelerometer bias drifts the reconstructed "
+        "sideslip one way in every maneuver",
     frozenset(("gyro_bias", "misalignment")): "a steady sideslip held for 20 s",
     frozenset(("misalignment", "bias")): "maneuvers at several dynamic pressures",
     frozenset(("accel_bias", "wind")): "turns through 180 deg (the wind turns, the bias not)",
@@ -344,6 +370,10 @@ def candidates(outputs: Iterable[str], *, maneuvers: Iterable[str] = (), gps: bo
         add("scale_factor", c, [f"scale_{c}"], "-")
     if gps:
         add("wind", None, ["wind"], "m/s")
+    if vane:   # a vane on the fuselage's side turns with the other angle (the reconstructed)
+        for c in flow:
+            other = "beta" if c == "alpha" else "alpha"
+            add("cross_coupling", c, [f"c_{c}_{other}"], "-")
     if not vane:
         for c in flow:
             add("misalignment", c, [f"misalignment_{c}"], "rad")
