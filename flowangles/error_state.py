@@ -25,7 +25,7 @@ from flowangles.airdata_navigation import (
     antenna_offset,
 )
 
-__all__ = ["ErrorStateSystem", "error_state_system"]
+__all__ = ["ErrorStateSystem", "error_state_system", "gps_residuals"]
 
 _THETA = STATE_NAMES[3:]
 _EUL = slice(_THETA.index("bias_phi"), _THETA.index("bias_psi") + 1)      # within theta
@@ -60,6 +60,41 @@ def _segment_sums(incr: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Sums of per-step increments ``incr`` (N-1, ...) between consecutive indices ``idx``."""
     c = np.concatenate([np.zeros((1,) + incr.shape[1:]), np.cumsum(incr, axis=0)])
     return c[idx[1:]] - c[idx[:-1]]
+
+
+def _navigate(nav: NavInputs, pos_rel: np.ndarray, idx: np.ndarray, r: np.ndarray):
+    """Air-data position of the c.g. at every sample, started at the first fix, and the
+    antenna's at the fixes."""
+    position = nav.gps[idx[0]] - r[0] + pos_rel - pos_rel[idx[0]]
+    return position, position[idx] + r
+
+
+def _fixes(nav: NavInputs) -> np.ndarray:
+    return np.flatnonzero(np.all(np.isfinite(nav.gps), axis=1))
+
+
+def _relative_position(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+    step_v = 0.5 * np.diff(t)[:, None] * (v[:-1] + v[1:])
+    return np.concatenate([np.zeros((1, 3)), np.cumsum(step_v, axis=0)])
+
+
+def gps_residuals(nav: NavInputs, theta_ref: np.ndarray,
+                  with_velocity: bool = False) -> np.ndarray:
+    """The measurements ``z`` (K, 3 or 6) of :func:`error_state_system` about `theta_ref`
+    alone, without the Jacobians: GPS minus the air-data navigation at the fixes (and the
+    velocities with `with_velocity`, when ``nav.gps_vel`` exists)."""
+    theta_ref = np.asarray(theta_ref, dtype=float)
+    v = airdata_solution(nav, theta_ref, jacobians=False).velocity
+    idx = _fixes(nav)
+    lever = nav.gps_antenna + theta_ref[_ANT]
+    vel = with_velocity and nav.gps_vel is not None
+    omega = nav.omega[idx] if vel and nav.omega is not None else None
+    r, _, _, w, _, _ = antenna_offset(nav.euler[idx], theta_ref[_EUL], lever, omega)
+    z = nav.gps[idx] - _navigate(nav, _relative_position(nav.t, v), idx, r)[1]
+    if not vel:
+        return z
+    return np.concatenate([z, nav.gps_vel[idx] - (v[idx] if w is None else v[idx] + w)],
+                          axis=1)
 
 
 def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray,
@@ -113,10 +148,9 @@ def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray
     qu = np.einsum("nik,k,njk->nij", ad.d_inputs, sigma_inputs**2, ad.d_inputs)
     dt = np.diff(t)
     h = 0.5 * dt
-    idx = np.flatnonzero(np.all(np.isfinite(nav.gps), axis=1))
+    idx = _fixes(nav)
     K = idx.size
-    step_v = h[:, None] * (v[:-1] + v[1:])
-    pos_rel = np.concatenate([np.zeros((1, 3)), np.cumsum(step_v, axis=0)])
+    pos_rel = _relative_position(t, v)
     B = _segment_sums(h[:, None, None] * (J[:-1] + J[1:]), idx)            # (K-1, 3, 17)
     q_in = _segment_sums(h[:, None, None] ** 2 * (qu[:-1] + qu[1:]), idx)  # (K-1, 3, 3)
     T = np.diff(t[idx])
@@ -139,9 +173,7 @@ def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray
     omega = nav.omega[idx] if nav.omega is not None else None
     r, dr_db, dr_dd, w, dw_db, dw_dd = antenna_offset(nav.euler[idx], theta_ref[_EUL], lever,
                                                       omega)
-    pos0 = nav.gps[idx[0]] - r[0]
-    position = pos0 + pos_rel - pos_rel[idx[0]]
-    antenna = position[idx] + r
+    position, antenna = _navigate(nav, pos_rel, idx, r)
     eul, ant = slice(_EUL.start + 3, _EUL.stop + 3), slice(_ANT.start + 3, _ANT.stop + 3)
     Hp = np.zeros((K, 3, ns))
     Hp[:, :, :3] = np.eye(3)

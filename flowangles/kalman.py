@@ -28,6 +28,7 @@ from flowangles.residual_analysis import effective_sample_size
 
 __all__ = [
     "FilterResult",
+    "fixed_gain_filter",
     "kalman_filter",
     "nis_statistics",
     "predict",
@@ -247,6 +248,75 @@ def rts_smooth(x_filt: np.ndarray, P_filt: np.ndarray, x_pred: np.ndarray, P_pre
         Pk = P_filt[k] + A @ (Ps[k + 1] - P_pred[k + 1]) @ A.T
         Ps[k] = 0.5 * (Pk + Pk.T)
     return xs, Ps
+
+
+def fixed_gain_filter(result: FilterResult, F: np.ndarray, H: np.ndarray, z: np.ndarray,
+                      smooth_at: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Log-likelihoods of other measurement records through the gains of a filter run.
+
+    A linear filter's covariances and gains do not depend on the measurements, so records
+    that differ from the one of `result` only in their values (a profile over a parameter
+    that moves the measurements: a recording delay) pass through the same gains, all at
+    once: ``x_pred[k+1] = F[k] (x_pred[k] + K[k] nu[k])``, ``nu[k] = z[k] - H[k] x_pred[k]``,
+    ``K[k] = P_pred[k] H[k]' S[k]^-1``, the log-likelihood as in :func:`kalman_filter`. With
+    `smooth_at` the fixed-interval smoothed states at that step follow through the RTS gains
+    of the same run.
+
+    Parameters
+    ----------
+    result : FilterResult
+        The run whose gains are used (every measurement of every step present).
+    F : ndarray, shape (K - 1, n, n)
+        Its transition matrices.
+    H : ndarray, shape (K, m, n)
+        Its measurement matrices.
+    z : ndarray, shape (G, K, m)
+        The records.
+    smooth_at : int, optional
+        Step of the smoothed states to return.
+
+    Returns
+    -------
+    loglik : ndarray, shape (G,)
+    x_smooth : ndarray, shape (G, n), or None without `smooth_at`
+    """
+    z = np.asarray(z, dtype=float)
+    S = result.innovation_cov
+    K, n = result.x_filt.shape
+    if z.ndim != 3 or z.shape[1:] != result.innovations.shape:
+        raise ValueError(f"z must have shape (G, {K}, {result.innovations.shape[1]}), "
+                         f"got {z.shape}")
+    if not (np.all(np.isfinite(S)) and np.all(np.isfinite(z))):
+        raise ValueError("fixed_gain_filter needs every measurement of every step")
+    H = np.asarray(H, dtype=float)
+    Sinv = np.linalg.inv(S)
+    gain = np.einsum("kij,kmj,kml->kil", result.P_pred, H, Sinv)        # (K, n, m)
+    zt = np.ascontiguousarray(z.transpose(1, 2, 0))                     # (K, m, G)
+    nu = np.empty_like(zt)
+    keep = smooth_at is not None
+    xf = np.empty((K, n, z.shape[0])) if keep else None
+    x = np.repeat(result.x_pred[0][:, None], z.shape[0], axis=1)
+    for k in range(K):
+        if k:
+            x = F[k - 1] @ x
+        nu[k] = zt[k] - H[k] @ x
+        x = x + gain[k] @ nu[k]
+        if keep:
+            xf[k] = x
+    quad = np.einsum("kmg,kml,klg->g", nu, Sinv, nu)
+    logdet = float(np.sum(np.linalg.slogdet(S)[1]))
+    m = S.shape[1]
+    loglik = -0.5 * (logdet + quad + K * m * _LOG2PI)
+    if not keep:
+        return loglik, None
+    if not 0 <= smooth_at < K:
+        raise ValueError(f"smooth_at must be a step in [0, {K}), got {smooth_at!r}")
+    # RTS: x_s[k] = x_f[k] + A[k] (x_s[k+1] - F[k] x_f[k]), A = P_f[k] F[k]' P_p[k+1]^-1
+    xs = xf[K - 1]
+    for k in range(K - 2, smooth_at - 1, -1):
+        A = np.linalg.solve(result.P_pred[k + 1], F[k] @ result.P_filt[k]).T
+        xs = xf[k] + A @ (xs - F[k] @ xf[k])
+    return loglik, xs.T
 
 
 def nis_statistics(nis: np.ndarray, dof: np.ndarray, confidence: float = 0.95) -> dict:

@@ -20,9 +20,13 @@ error method's ``bias_pda``; zero by default, the paper's Eq. 12) or estimated
 
 Beyond the paper (which left them out): recording delays of ``pda`` and ``pdb``, either fixed
 (``tau_alpha``, ``tau_beta``) or estimated from a profile of the filter's log-likelihood over a
-grid (``delay_grid``): a parabola through the best three points gives the delay and its
-standard deviation, the profile records how C_A1 (C_B1) changes with the delay, and that
-sensitivity times the delay's standard deviation is added to the coefficients' ones.
+grid (``delay_grid``). A delay is undone in the signal alone, the white noise left in place
+(:func:`flowangles.windbox_delays.advance_signal`), and every delay of the profile passes
+through the gains of the solution without it (:func:`flowangles.kalman.fixed_gain_filter`);
+a parabola fitted to the whole profile gives the delay and its standard deviation, and the
+delay is adopted only when it is significant (:func:`flowangles.windbox_delays.delay_test`).
+The profile records how C_A1 (C_B1) changes with the delay, and that sensitivity times the
+delay's standard deviation is added to the coefficients' ones.
 """
 
 from __future__ import annotations
@@ -44,9 +48,17 @@ from flowangles.airdata_navigation import (
     antenna_offset,
     navigation_inputs,
 )
-from flowangles.error_state import ErrorStateSystem, error_state_system
-from flowangles.kalman import FilterResult, kalman_filter, nis_statistics, rts_smooth, whiteness
-from flowangles.windbox_noise import gps_noise_em, input_noise_from_data, interpolation_gain
+from flowangles.error_state import ErrorStateSystem, error_state_system, gps_residuals
+from flowangles.kalman import (
+    FilterResult,
+    fixed_gain_filter,
+    kalman_filter,
+    nis_statistics,
+    rts_smooth,
+    whiteness,
+)
+from flowangles.windbox_delays import advance_signal, delay_test
+from flowangles.windbox_noise import gps_noise_em, input_noise_from_data
 from flowangles.windbox_results import (
     PARAMETERS,
     DelayProfile,
@@ -99,8 +111,8 @@ class WindboxConfig:
     noise standard deviations of the recorded inputs and of GPS; ``velocity_psd`` [m^2/s] is the
     spectral density of unmodelled velocity errors of the air-data navigation. ``tau_alpha``,
     ``tau_beta`` [s] are fixed delays of ``pda``/``pdb``; ``delay_grid`` [s] asks for the
-    likelihood profile (and adopts its maximum when its likelihood ratio against no delay is
-    significant at ``confidence_delay``; the grid should hold 0). The feedback stops when the
+    likelihood profile (and adopts its peak when significant at ``confidence_delay``; the
+    grid must span 0). The feedback stops when the
     last correction is below ``tolerance`` standard deviations, or after ``max_passes``. With
     ``noise_from_data`` (the default) the ``sigma_*`` values are only start values: the inputs'
     noise is taken from each channel's own white-noise floor and the GPS noise is estimated by
@@ -185,9 +197,14 @@ def _check_config(cfg: WindboxConfig) -> _Model:
         start[k] = float(v)
     if cfg.delay_grid is not None:
         g = np.asarray(cfg.delay_grid, dtype=float)
-        if g.ndim != 1 or g.size < 3 or np.any(np.diff(g) <= 0) or not np.all(np.isfinite(g)):
-            raise ValueError(f"config.delay_grid must be >= 3 increasing delays [s], "
-                             f"got {cfg.delay_grid!r}")
+        if (g.ndim != 1 or g.size < 4 or np.any(np.diff(g) <= 0) or not np.all(np.isfinite(g))
+                or not g[0] <= 0.0 <= g[-1] or np.max(np.abs(g)) > 5.0):
+            raise ValueError(f"config.delay_grid must be >= 4 increasing delays [s] within "
+                             f"+-5 s that span 0, got {cfg.delay_grid!r}")
+    for nm in ("tau_alpha", "tau_beta"):
+        v = getattr(cfg, nm)
+        if not (np.isfinite(v) and abs(v) <= 5.0):
+            raise ValueError(f"config.{nm} must be a finite delay within +-5 s, got {v!r}")
     arr = np.array([noise[n] for n in _NAMES])
     active = np.array([i for i, n in enumerate(STATE_NAMES)
                        if i in PAPER_STATES or cfg.estimate_pressure_biases])
@@ -219,6 +236,8 @@ class _Pass:
     passes: int
     converged: bool
     gps_noise: tuple         # (sigma position [m], sigma velocity [m/s] or None) used
+    F: np.ndarray            # transition matrices of the active states
+    active_index: tuple      # the active states (indices into STATE_NAMES)
 
 
 def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndarray,
@@ -257,69 +276,54 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
             if not done and p < max_passes:
                 gps_noise = new
         if done or p == max_passes:
-            return _Pass(sysm, fr, H, xs, Ps, theta_ref + d, cov, p, done, gps_noise)
+            return _Pass(sysm, fr, H, xs, Ps, theta_ref + d, cov, p, done, gps_noise, F,
+                         tuple(int(i) for i in a))
         theta_ref = theta_ref + d
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def _delayed(model: _Model, taus: Mapping[str, float], t: np.ndarray) -> _Model:
-    """The model with the noise of ``pda``, ``pdb`` as the delayed (interpolated) signals
-    carry it: a fraction of a sample averages two samples' noise, and a filter that did not
-    know it would find a higher likelihood at every half sample -- a delay the data lack."""
-    dt = float(np.median(np.diff(t)))
-    sig = model.sigma_inputs.copy()
-    sig[0] *= interpolation_gain(taus.get("tau_alpha", 0.0), dt)
-    sig[1] *= interpolation_gain(taus.get("tau_beta", 0.0), dt)
-    return replace(model, sigma_inputs=sig)
+def _navigation(ch, cfg: WindboxConfig, name: str, taus: Mapping[str, float]) -> NavInputs:
+    """The navigation inputs with the delays of pda, pdb undone in their signal alone
+    (:func:`flowangles.windbox_delays.advance_signal`: their noise keeps its level and its
+    place, so that likelihoods at different delays compare the delay only)."""
+    ch = dict(ch)
+    t = np.asarray(ch["t"], dtype=float)
+    for c, k in (("pda", "tau_alpha"), ("pdb", "tau_beta")):
+        if taus.get(k, 0.0) and c in ch:
+            ch[c] = advance_signal(t, ch[c], float(taus[k]))
+    return navigation_inputs(ch, gps_antenna_m=cfg.gps_antenna_m,
+                             probe_position_m=cfg.probe_position_m, name=name)
 
 
 def _heading_change(psi: np.ndarray) -> float:
     return float(np.max(np.abs(np.angle(np.exp(1j * (psi - psi[0]))))) / DEG)
 
 
-def _profile(channels, name, cfg, model, theta_ref, which, taus, gps_noise) -> DelayProfile:
+def _profile(channels, name, cfg, base: _Pass, which, taus) -> DelayProfile:
+    """Log-likelihood over the delay of one channel, the other held at `taus`; every shifted
+    record goes through the gains of the `base` solution (a linear filter's gains do not
+    depend on the data; the Jacobians change with the delay only to second order)."""
     grid = np.asarray(cfg.delay_grid, dtype=float)
-    ll, vals, sds = [], [], []
-    for tau in grid:
-        kw = dict(taus, **{which: float(tau)})
-        nav = navigation_inputs(channels, gps_antenna_m=cfg.gps_antenna_m,
-                                probe_position_m=cfg.probe_position_m, name=name, **kw)
-        sol = _solve(nav, cfg, _delayed(model, kw, nav.t), theta_ref, 2, gps_noise)
-        ll.append(sol.filt.loglik)
-        vals.append(sol.theta)
-        sds.append(np.sqrt(np.diag(sol.cov)))
-    ll = np.array(ll)
-    j = int(np.argmax(ll))
-    edge = j in (0, grid.size - 1)
-    best, std, lr, significant = float(grid[j]), float("nan"), 0.0, False
-    # a parabola through the (up to) five points about the maximum: where the delay is
-    # weakly seen the profile is rough (shifting a noisy pressure by a sample re-pairs its
-    # noise with the GPS noise: tens of log-likelihood units), and the scatter of the points
-    # about the parabola is that roughness; a delay counts only when the parabola's rise from
-    # zero delay passes the chi-square test and stands three times above the scatter
-    near = np.arange(max(0, j - 2), min(grid.size, j + 3))
-    if not edge and near.size >= 3:
-        x = grid[near] - grid[j]
-        a, b, c = np.polyfit(x, ll[near], 2)
-        if a < 0:
-            best = float(np.clip(grid[j] - b / (2 * a), grid[near[0]], grid[near[-1]]))
-            fit = np.polyval((a, b, c), x)
-            scatter = float(np.sqrt(np.sum((ll[near] - fit) ** 2) / max(1, near.size - 3)))
-            rise = float(np.polyval((a, b, c), best - grid[j]) - np.interp(0.0, grid, ll))
-            lr = 2.0 * rise
-            std = float(1.0 / np.sqrt(-2.0 * a))
-            significant = bool(lr > stats.chi2.ppf(cfg.confidence_delay, 1)
-                               and rise > 3.0 * scatter)
+    ref = base.system.theta_ref
+    vel = base.gps_noise[1] is not None
+    z = [gps_residuals(_navigation(channels, cfg, name, dict(taus, **{which: float(tau)})),
+                       ref, vel) for tau in grid]
+    a = np.array(base.active_index)
+    mid = base.xs.shape[0] // 2
+    ll, xs = fixed_gain_filter(base.filt, base.F, base.H, np.array(z), smooth_at=mid)
+    vals = np.repeat(ref[None], grid.size, axis=0)
+    vals[:, a[3:] - 3] += xs[:, 3:]
+    sds = np.repeat(np.sqrt(np.diag(base.cov))[None], grid.size, axis=0)
+    test = delay_test(grid, ll, cfg.confidence_delay)
     chan = "pda" if which == "tau_alpha" else "pdb"
-    return DelayProfile(chan, grid, ll, np.array(vals), np.array(sds), best, std, edge, lr,
-                        significant)
+    return DelayProfile(chan, grid, ll, vals, sds, test.tau, test.std, test.on_edge,
+                        test.lr, test.significant)
 
 
 def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> ManeuverResult:
     ch = m.channels
     taus = {"tau_alpha": float(cfg.tau_alpha), "tau_beta": float(cfg.tau_beta)}
-    nav = navigation_inputs(ch, gps_antenna_m=cfg.gps_antenna_m,
-                            probe_position_m=cfg.probe_position_m, name=m.name, **taus)
+    nav = _navigation(ch, cfg, m.name, taus)
     turn = _heading_change(nav.euler[:, 2])
     if turn < cfg.min_heading_change_deg:
         raise ValueError(f"maneuver {m.name!r}: the heading changes by only {turn:.0f} deg; a "
@@ -327,12 +331,12 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
                          "(90-deg legs) to separate the wind from the air-data errors")
     if cfg.noise_from_data:
         model = replace(model, sigma_inputs=input_noise_from_data(ch, model.sigma_inputs))
-    sol = _solve(nav, cfg, _delayed(model, taus, nav.t), model.start.copy(), cfg.max_passes)
+    sol = _solve(nav, cfg, model, model.start.copy(), cfg.max_passes)
     profiles: list[DelayProfile] = []
     extra_var = np.zeros(NP)
     if cfg.delay_grid is not None:
         for which in ("tau_alpha", "tau_beta"):
-            prof = _profile(ch, m.name, cfg, model, sol.theta, which, taus, sol.gps_noise)
+            prof = _profile(ch, m.name, cfg, sol, which, taus)
             profiles.append(prof)
             if not prof.significant:
                 continue       # the data do not support a delay: none is adopted
@@ -340,9 +344,8 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
             if np.isfinite(prof.tau_std):
                 slope = np.polyfit(prof.tau, prof.values, 1)[0]
                 extra_var += (slope * prof.tau_std) ** 2
-        nav = navigation_inputs(ch, gps_antenna_m=cfg.gps_antenna_m,
-                                probe_position_m=cfg.probe_position_m, name=m.name, **taus)
-        sol = _solve(nav, cfg, _delayed(model, taus, nav.t), sol.theta, cfg.max_passes)
+        nav = _navigation(ch, cfg, m.name, taus)
+        sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes)
     s, fr, act = sol.system, sol.filt, model.active
     cov = sol.cov + np.diag(extra_var)
     sd = np.sqrt(np.diag(cov))

@@ -18,19 +18,11 @@ import numpy as np
 
 from flowangles.imu_noise import floor_sigma
 
-__all__ = ["gps_noise_em", "input_noise_from_data", "interpolation_gain"]
+__all__ = ["gps_noise_em", "input_noise_from_data"]
 
 _FLOOR_MIN = 0.05
 """Floors below this fraction of the declared level are taken as that fraction: a channel
 quantized coarsely, or smoothed by its recorder, has second differences below its noise."""
-
-
-def interpolation_gain(tau: float, dt: float) -> float:
-    """Standard deviation of white noise after linear interpolation at ``t - tau`` relative
-    to the raw samples', ``sqrt((1 - u)^2 + u^2)`` with ``u`` the fraction of a sample
-    interval `dt` in `tau` (1 at whole samples, 0.71 at half a sample)."""
-    u = float(np.mod(tau / dt, 1.0))
-    return float(np.sqrt((1.0 - u) ** 2 + u ** 2))
 
 
 def input_noise_from_data(channels, declared: np.ndarray) -> np.ndarray:

@@ -41,11 +41,11 @@ class DelayProfile:
     """Log-likelihood profile over the delay of ``channel`` (``pda`` or ``pdb``).
 
     ``values`` and ``stds`` (n, 17) are the estimates of the 17 non-position states at each
-    delay of ``tau`` (n,) [s]; ``tau_best``/``tau_std`` from a parabola through the best three
-    points (``tau_std`` NaN when the maximum lies on the edge of the grid). ``lr`` is the
-    likelihood-ratio statistic ``2 (loglik(tau_best) - loglik(0))``; the delay is
-    ``significant`` when it exceeds the chi-square(1) quantile of the configured confidence
-    (otherwise the filter keeps the delay at zero and none is reported).
+    delay of ``tau`` (n,) [s]; ``tau_best``/``tau_std`` from a parabola fitted to the whole
+    profile (``tau_std`` NaN without a peak; ``on_edge`` when the peak lies beyond the grid).
+    ``lr`` is the likelihood-ratio statistic of the fitted peak against zero delay; the delay
+    is ``significant`` by :func:`flowangles.windbox_delays.delay_test` (otherwise the filter
+    keeps the delay at zero and none is reported).
     """
 
     channel: str

@@ -206,3 +206,31 @@ def test_validation_messages():
         whiteness(fr.innovations, fr.innovation_cov, 4)
     with pytest.raises(ValueError, match="innovation_cov"):
         whiteness(fr.innovations, fr.innovation_cov[:, :1], 2)
+
+
+def test_fixed_gain_filter_equals_the_filter_on_other_records():
+    """Records through the gains of one run: the same log-likelihoods and smoothed states as
+    running the filter and the smoother on each of them."""
+    from flowangles.kalman import fixed_gain_filter
+
+    rng = np.random.default_rng(8)
+    k, n, m = 300, 3, 2
+    F = np.broadcast_to(np.array([[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.99]]),
+                        (k - 1, n, n)).copy()
+    Q = np.broadcast_to(np.diag([1e-3, 1e-4, 1e-3]), (k - 1, n, n)).copy()
+    H = rng.normal(size=(k, m, n))
+    R = np.broadcast_to(np.diag([0.3, 0.5]), (k, m, m)).copy()
+    zs = rng.normal(size=(3, k, m))
+    base = kalman_filter(np.zeros(n), np.eye(n), F, Q, zs[0], H, R)
+    ll, xs = fixed_gain_filter(base, F, H, zs, smooth_at=k // 2)
+    for g in range(3):
+        fr = kalman_filter(np.zeros(n), np.eye(n), F, Q, zs[g], H, R)
+        sm, _ = rts_smooth(fr.x_filt, fr.P_filt, fr.x_pred, fr.P_pred, F)
+        assert ll[g] == pytest.approx(fr.loglik, rel=1e-10)
+        np.testing.assert_allclose(xs[g], sm[k // 2], rtol=1e-8, atol=1e-10)
+    assert fixed_gain_filter(base, F, H, zs)[1] is None
+    with pytest.raises(ValueError, match="z must have shape"):
+        fixed_gain_filter(base, F, H, zs[0])
+    zs[1, 5, 0] = np.nan
+    with pytest.raises(ValueError, match="every measurement"):
+        fixed_gain_filter(base, F, H, zs)

@@ -71,3 +71,17 @@ def test_em_recovers_a_known_measurement_noise():
         xs, Ps = rts_smooth(fr.x_filt, fr.P_filt, fr.x_pred, fr.P_pred, F)
         sig = gps_noise_em(z, H, xs, Ps, R, sig, n_position=2)
     assert sig[0] == pytest.approx(0.7, rel=0.05) and sig[1] == pytest.approx(0.2, rel=0.05)
+
+
+def test_no_delay_on_a_delay_free_box(box):
+    """The profile on the delay-free 25 Hz box: no delay adopted for either pressure, and the
+    peaks within three std of zero (the profile moved the whole record before: 0.09 s)."""
+    ch, _, cfg = box
+    eff = cfg.effects
+    wcfg = WindboxConfig(gps_antenna_m=eff.declared("gps"), probe_position_m=eff.declared("probe"),
+                         start={"bias_pda": eff.bias_pda, "bias_pdb": eff.bias_pdb},
+                         delay_grid=(-0.1, -0.05, 0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3))
+    r = calibrate_windbox([WindboxManeuver("wb", ch)], wcfg).maneuvers[0]
+    assert (r.tau_alpha, r.tau_beta) == (0.0, 0.0)
+    for p in r.profiles:
+        assert not p.significant and abs(p.tau_best) < 3 * p.tau_std, p

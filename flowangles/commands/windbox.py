@@ -65,8 +65,10 @@ def _grid(text: str) -> tuple[float, ...]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected delays in s separated by commas, got "
                                          f"{text!r}") from None
-    if len(g) < 3 or any(b <= a for a, b in zip(g, g[1:], strict=False)):
-        raise argparse.ArgumentTypeError(f"expected at least 3 increasing delays, got {text!r}")
+    if (len(g) < 4 or any(b <= a for a, b in zip(g, g[1:], strict=False))
+            or not g[0] <= 0.0 <= g[-1] or max(abs(x) for x in g) > 5.0):
+        raise argparse.ArgumentTypeError(f"expected at least 4 increasing delays within +-5 s "
+                                         f"that span 0, got {text!r}")
     return g
 
 
