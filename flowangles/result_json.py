@@ -124,4 +124,5 @@ def estimates_document(res) -> dict:
                         "matrix": [[_num(x) for x in row] for row in corr]},
     }
     return {"parameters": params, "maneuvers": maneuvers, "fit": fit,
-            "manufacturer": dict(res.manufacturer)}
+            "manufacturer": dict(res.manufacturer),
+            "observability": [n.to_dict() for n in getattr(res, "observability", ())]}
