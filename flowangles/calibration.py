@@ -37,6 +37,7 @@ from flowangles.fpr_layout import (
 from flowangles.fpr_model import FprModel
 from flowangles.input_noise import input_noise_levels, input_noise_middle
 from flowangles.kinematic_equations import Conventions
+from flowangles.observability import observability
 from flowangles.output_error import OutputErrorResult, estimate_output_error
 from flowangles.result_json import estimates_document
 from flowangles.synthetic_fpr import synthetic_campaign
@@ -186,6 +187,9 @@ class CalibrationResult:
     imu_noise : dict of str to float or None
         Noise standard deviations of the inputs the standard deviations account for
         (``ax`` ... [m/s^2], ``p`` ... [rad/s]); None without the input-noise model.
+    observability : tuple of ObservabilityNote
+        What the channels leave undetermined (no heading: ``psi0``, the yaw-gyro bias; no
+        sideslip: the initial sideslip, ``bias_ay``), see :mod:`flowangles.observability`.
     """
 
     estimation: OutputErrorResult
@@ -201,6 +205,7 @@ class CalibrationResult:
     per_maneuver: tuple = ()
     mach_bands: tuple | None = None
     imu_noise: dict | None = None
+    observability: tuple = ()
 
     @property
     def success(self) -> bool:
@@ -345,7 +350,9 @@ def calibrate(maneuvers, config: CalibrationConfig,
                                        bounds=(lo, hi), colored=config.colored,
                                        max_iter=config.max_iter, callback=progress,
                                        input_noise=noise_model)
+    std = {p: float(est_result.std[model.names.index(p)]) for p in est}
     return CalibrationResult(
+        observability=observability(outputs, est, std),
         estimation=est_result, estimated=tuple(est), maneuver_names=model.maneuver_names,
         outputs=outputs, t=model.t, segments=model.segments, measured=model.z,
         manufacturer={"K_alpha": config.k_alpha_per_deg, "K_beta": config.k_beta_per_deg},

@@ -8,6 +8,7 @@ import pytest
 
 from flowangles.calibration import CalibrationConfig, calibrate
 from flowangles.fpr_model import FprModel
+from flowangles.observability import observability
 from flowangles.probe import vane_lag
 from flowangles.synthetic_fpr import synthetic_campaign
 
@@ -109,3 +110,19 @@ def test_truth_recovered_on_data_of_the_model():
                 truth[n] = model.theta0[i]
         z = {k: (res.value(k) - v) / res.std(k) for k, v in truth.items()}
         assert all(abs(v) < 3.5 for v in z.values()), z
+
+
+def test_observability_notes_follow_the_channels():
+    full = ("alpha", "beta", "vtas", "phi", "theta", "psi", "h")
+    assert observability(full, ("f_alpha", "bias_r")) == ()
+    assert observability(("pda", "pdb", "vtas", "phi", "theta", "gps_vn", "gps_ve",
+                          "gps_vd"), ("K_alpha",)) == ()
+    notes = {n.term: n for n in observability(("alpha", "vtas", "phi", "theta", "h"),
+                                              ("f_alpha", "bias_ay"), {"bias_ay": 0.01})}
+    assert notes["psi0"].status == "unobservable"
+    assert notes["bias_r"].status == "unobservable" and "add bias_r" in notes["bias_r"].through
+    assert notes["bias_ay"].std == 0.01 and "poorly determined" in notes["v0"].through
+    assert notes["f_alpha"].status == "observable"
+    # a heading but no sideslip: only the sideslip terms
+    assert {n.term for n in observability(("alpha", "phi", "theta", "psi"), ("bias_r",))} == {
+        "v0", "bias_r"}

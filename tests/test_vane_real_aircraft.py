@@ -102,6 +102,12 @@ def test_calibrate_recovers_the_installation_truth(campaign, tmp_path):
     z = {k: (par[k]["value"] - v) / par[k]["std"] for k, v in TRUTH.items()}
     assert all(abs(v) < 3.5 for v in z.values()), z
     assert abs(par["lag_alpha"]["value"] - TRUTH["lag_alpha"]) < 0.01
+    # no heading: said on the console and in estimates.json, with what remains
+    obs = {n["term"]: n for n in doc["observability"]}
+    assert obs["psi0"]["status"] == "unobservable"
+    assert obs["bias_r"]["status"] == "reduced" and obs["bias_r"]["std"] == par["bias_r"]["std"]
+    assert "cross-coupling" in obs["v0"]["through"]
+    assert "observability: psi0: unobservable" in proc.stdout
 
 
 def test_diagnose_names_the_installation_effects(campaign, tmp_path):

@@ -146,6 +146,8 @@ def run(args: argparse.Namespace) -> int:
         i = est.names.index(name)
         print(f"  {name:>14} = {est.params[i]:.6g} +- {est.std[i]:.2g} "
               f"(Cramer-Rao {est.std_cr[i]:.2g})")
+    for note in getattr(result, "observability", ()):   # no heading, no sideslip channel
+        print(f"observability: {note.message}")
     print(f"wrote {written['estimates']} and {len(written) - 1} more files in "
           f"{time.perf_counter() - t0:.1f} s")
     if not result.success:
