@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 DEMO   ?= demo_out
 
-.PHONY: demo test install lint bench clean
+.PHONY: demo test test-quick install lint bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +22,11 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+# The tests of a change at hand: everything but the long end-to-end runs (marker `slow`).
+# Narrow further with ARGS, e.g. `make test-quick ARGS="tests/test_kalman.py -x"`.
+test-quick: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" $(ARGS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check flyby flowangles tests benchmarks

@@ -83,6 +83,7 @@ def test_stored_without_outputs(path):
     assert any(c.cell_type == "markdown" for c in nb.cells)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
 def test_runs_end_to_end(path, tmp_path):
     nb = execute(nbformat.read(path, as_version=4), tmp_path, path.name)
