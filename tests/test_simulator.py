@@ -524,3 +524,39 @@ def test_simulation_plots_validation(base):
         sp.plot_panels(np.arange(3.0), [], fig=Figure())
     with pytest.raises(ValueError, match="curve 'y' has shape"):
         sp.plot_panels(np.arange(3.0), [("y [-]", [("y", np.zeros(4))])], fig=Figure())
+
+
+def test_side_mounted_vane_cross_coupling_and_lag():
+    """A vane on the side of the fuselage (issue 19): its reading is f alpha + c beta + bias
+    of the local angles at its position; with a lag of 0.15 s it is the continuous first-order
+    lag of that reading (within the interpolation error of the calibration model's exact
+    recursion at 10 Hz, and not the half-sample lead of a zero-order hold)."""
+    from flowangles.probe import vane_lag
+
+    side = (4.5, -1.4, 0.3)
+    eff = replace(IDEAL_CG, vanes="replace", probe_position=side, vane_f_alpha=1.06,
+                  vane_bias_alpha=0.008, vane_c_alpha_beta=0.22)
+    (m, truth_at), = fly(eff, rate_hz=10.0)
+    c = m.channels
+    t = c["t"] - c["t"][0]
+    s = truth_at(t)
+    v = s.v_air + np.cross(s.x[:, 3:6], np.array(side))
+    alpha, beta = np.arctan2(v[:, 2], v[:, 0]), np.arcsin(v[:, 1] / np.linalg.norm(v, axis=1))
+    reading = 1.06 * alpha + 0.22 * beta + 0.008
+    assert np.allclose(c["alpha"], reading, rtol=0, atol=1e-12)
+    assert np.ptp(np.degrees(beta)) > 3.0
+    lagged = fly(replace(eff, lag_vane_alpha=0.15), rate_hz=10.0)[0][0].channels["alpha"]
+    model = vane_lag(reading, 0.15, 0.1)[0]
+    err = np.max(np.abs(lagged - model))
+    assert err < 0.05 * np.max(np.abs(lagged - reading)), err      # 0.0004 of 0.017 rad
+    a = np.exp(-0.1 / 0.15)
+    zoh = np.empty_like(reading)
+    zoh[0] = reading[0]
+    for i in range(1, zoh.size):
+        zoh[i] = a * zoh[i - 1] + (1 - a) * reading[i]
+    assert np.max(np.abs(lagged - zoh)) > 5 * err
+    # the lag's response: a lag of T on a slow signal delays it by about T
+    k = int(np.argmax(np.correlate(np.diff(lagged), np.diff(reading), "full"))) - (t.size - 2)
+    assert k in (1, 2)
+    assert "beta" in c and np.array_equal(
+        fly(replace(eff, lag_vane_alpha=0.15), rate_hz=10.0)[0][0].channels["beta"], c["beta"])
