@@ -34,6 +34,7 @@ from flowangles.calibration_checks import default_estimate, select_outputs, uses
 from flowangles.fpr_layout import INPUTS
 from flyby.atmosphere import G0
 from flyby.atomic import atomic_write_bytes, read_json, write_json
+from flyby.input_limits import brief
 
 __all__ = ["ANALYSIS", "FIGURES", "calibration_config", "fit_without_delays", "load_maneuvers",
            "read_position_error", "timehistory_arrays", "write_calibration"]
@@ -140,12 +141,12 @@ def read_position_error(path: str | os.PathLike) -> tuple[float, float, float]:
                          "(the position_error.json of 'flyby static')")
     for key, want in (("speed", "vcas"), ("speed_unit", "m/s"), ("unit", "Pa")):
         if key in nb and nb[key] != want:
-            raise ValueError(f"{path}: noseboom.{key} must be {want!r}, got {nb[key]!r}")
+            raise ValueError(f"{path}: noseboom.{key} must be {want!r}, got {brief(nb[key])}")
     c = nb["coefficients"]
     if not isinstance(c, list) or len(c) > 3 or not c or not all(
             isinstance(x, (int, float)) and np.isfinite(x) for x in c):
         raise ValueError(f"{path}: noseboom.coefficients must be up to 3 finite numbers "
-                         f"[c0, c1, c2], got {c!r}")
+                         f"[c0, c1, c2], got {brief(c)}")
     c = list(map(float, c)) + [0.0] * (3 - len(c))
     speeds = np.linspace(30.0, 300.0, 28)
     worst = float(np.max(np.abs(c[0] + c[1] * speeds + c[2] * speeds ** 2)))

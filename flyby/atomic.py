@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from flyby.input_limits import check_arrays
+
 __all__ = ["MAX_JSON_BYTES", "atomic_write_bytes", "atomic_write_text", "read_json", "to_jsonable",
            "write_json"]
 
@@ -88,7 +90,8 @@ MAX_JSON_BYTES = 512 * 2**20
 def read_json(path: str | os.PathLike, what: str = "JSON file") -> Any:
     """Parse a JSON file; every way it can be unreadable is a ValueError naming the file
     (not UTF-8 with the byte's line, malformed with line and column, nested too deeply,
-    too large) or an OSError of the file system (missing, a folder, unreadable)."""
+    too large, an array longer than :data:`flyby.input_limits.MAX_ARRAY_LEN`) or an
+    OSError of the file system (missing, a folder, unreadable)."""
     p = Path(path)
     size = p.stat().st_size
     if size > MAX_JSON_BYTES:
@@ -102,9 +105,10 @@ def read_json(path: str | os.PathLike, what: str = "JSON file") -> Any:
         raise ValueError(f"{p}: line {line}: not UTF-8 text ({exc.reason} at byte "
                          f"{exc.start})") from None
     try:
-        return json.loads(text)
+        doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{p}: malformed JSON at line {exc.lineno}, column {exc.colno}: "
                          f"{exc.msg}") from None
     except RecursionError:
         raise ValueError(f"{p}: {what} nested too deeply to be a result of ours") from None
+    return check_arrays(doc, p)

@@ -2,7 +2,8 @@
 
 Each subcommand is a module with ``NAME``, ``HELP``, ``add_arguments(parser)`` and
 ``run(args) -> int``. Input errors (:class:`ValueError`, :class:`FileNotFoundError`) are
-printed as one plain line naming what was wrong, and the process exits with status 2;
+printed as one plain line naming what was wrong (cut to
+:data:`flyby.input_limits.MAX_MESSAGE_CHARS` characters), and the process exits with status 2;
 a computation that did not succeed exits with status 1; a problem of the environment (the
 output folder is a file, not writable, full, locked by another run; a full disk or a file
 size limit while writing) exits with status 3.
@@ -53,21 +54,27 @@ def run_cli(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     if getattr(args, "_run", None) is None:
         parser.print_help()
         return 2
+    from flyby.input_limits import clip
     from flyby.result_set import WRITE_ERRNOS, OutputFolderError
+
+    def error(exc: BaseException, status: int) -> int:
+        print(f"{parser.prog} {args.command}: error: {clip(str(exc))}", file=sys.stderr)
+        return status
 
     try:
         return int(args._run(args) or 0)
     except OutputFolderError as exc:
-        print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)
-        return 3
-    except (ValueError, FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return error(exc, 3)
+    except (ValueError, FileNotFoundError, IsADirectoryError, PermissionError,
+            NotADirectoryError) as exc:
+        return error(exc, 2)
+    except MemoryError:
+        return error(MemoryError("out of memory (an input larger than this machine can "
+                                 "hold?)"), 3)
     except OSError as exc:
         if exc.errno not in WRITE_ERRNOS:   # full disk, file size limit, read-only
             raise
-        print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)
-        return 3
+        return error(exc, 3)
     except KeyboardInterrupt:
         print(f"{parser.prog} {args.command}: interrupted", file=sys.stderr)
         return 130

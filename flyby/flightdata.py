@@ -80,6 +80,12 @@ _ABSOLUTE = {   # channel: (plausible range, what it is, the unit to suggest)
     "oat": (150.0, 350.0, "an absolute temperature [K]", 'unit = "degC"'),
 }
 MAX_MACH = 3.0
+#: Largest magnitude of a difference or dynamic pressure of the probe [Pa] (the ``ptot``
+#: bound: Mach 3 at sea level), and of any other channel in SI units (a clock in seconds,
+#: a GPS position in metres): beyond, the cell is a recorder's fill value or garbage.
+MAX_PROBE_PRESSURE_PA = 3e5
+MAX_ANY_SI = 1e12
+_PROBE_PRESSURES = ("pdyn", "pda", "pdb")
 """Mach numbers above this are not recorded by the aircraft of a flight-test campaign."""
 _LIMITS = {"phi": (math.pi, "pi", "deg"), "theta": (math.pi, "pi", "deg"),
            "alpha": (math.pi, "pi", "deg"), "beta": (math.pi, "pi", "deg"),
@@ -288,6 +294,15 @@ def validate_flight_data(fd: FlightData, max_gap_factor: float | None = MAX_GAP_
             raise ValueError(f"{head}: channel {k!r} = {x[i]:.6g} {fd.units[k]} at {fd.at(i)} "
                              f"is implausible for {what} (expected {lo:g} to {hi:g}); the "
                              f"column may be in another unit: map it with {unit}")
+    for k, v in fd.channels.items():
+        lim = MAX_PROBE_PRESSURE_PA if k in _PROBE_PRESSURES else MAX_ANY_SI
+        big = np.abs(v) > lim
+        if big.any():
+            i = int(np.flatnonzero(big)[0])
+            what = "a pressure of the five-hole probe" if k in _PROBE_PRESSURES else "a value"
+            raise ValueError(f"{head}: channel {k!r} = {v[i]:.6g} {fd.units[k]} at {fd.at(i)} "
+                             f"is beyond {lim:g} in magnitude, not {what} of a flight; a "
+                             f"recorder's fill value or a corrupted cell?")
     if "mach" in fd.channels:
         m = fd["mach"]
         off = (m < 0) | (m > MAX_MACH)

@@ -9,7 +9,6 @@ columns to channels, numeric parsing, unit conversion). Validation of the values
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Iterable
 from pathlib import Path
@@ -18,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from flyby.channelmap import CANONICAL_CHANNELS, ChannelMap
+from flyby.input_limits import MAX_CELL_CHARS, MAX_COLUMNS, MAX_ROWS, check_size, csv_rows
 from flyby.tomlfile import did_you_mean
 from flyby.units import check_quantity, quantity_of, si_unit, to_si
 
@@ -34,13 +34,14 @@ def _is_number(s: str) -> bool:
 
 def read_text(path: Path) -> tuple[list[str] | None, list[tuple[str, ...]], list[int]]:
     """Column names (None if headerless), columns of cell strings, and data line numbers."""
+    check_size(path, "flight-data file")
     raw = path.read_bytes()
     if not raw.strip():
         raise ValueError(f"file {path}: is empty")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
-        text = raw.decode("latin-1")
+        text = raw.decode("latin-1")   # recorders' exports: a degree sign in a header
     content = [(i + 1, s) for i, s in enumerate(text.splitlines())
                if s.strip() and not s.lstrip().startswith("#")]
     if not content:
@@ -48,13 +49,25 @@ def read_text(path: Path) -> tuple[list[str] | None, list[tuple[str, ...]], list
     first = content[0][1]
     delim = "," if "," in first else ";" if ";" in first else None
 
-    def split(lines: list[str]) -> list[list[str]]:
-        if delim is None:
-            return [s.split() for s in lines]
-        return [[c.strip() for c in row] for row in csv.reader(lines, delimiter=delim)]
-
-    rows = split([s for _, s in content])
+    if len(content) > MAX_ROWS + 1:
+        raise ValueError(f"file {path}: {len(content) - 1} rows, more than the {MAX_ROWS} "
+                         "accepted")
     numbers = [i for i, _ in content]
+    if delim is None:
+        rows = [s.split() for _, s in content]
+        for (ln, _), r in zip(content, rows, strict=True):
+            if len(r) > MAX_COLUMNS or max(map(len, r)) > MAX_CELL_CHARS:
+                raise ValueError(f"file {path}: line {ln}: {len(r)} fields, the longest of "
+                                 f"{max(map(len, r))} characters (at most {MAX_COLUMNS} "
+                                 f"fields of {MAX_CELL_CHARS} characters are read)")
+    else:
+        # one CSV row per line (a quoted line break is not a recorder's); line numbers kept
+        got = list(csv_rows("\n".join(s for _, s in content), f"file {path}", delim,
+                            lines=numbers))
+        if len(got) != len(content):
+            raise ValueError(f"file {path}: line {numbers[got[-1][0] - 1] if got else 1}: a "
+                             "quoted cell spans lines; not a table of numbers")
+        rows = [r for _, r in got]
     names: list[str] | None = None
     if not all(_is_number(c) for c in rows[0]):
         names, rows, numbers = rows[0], rows[1:], numbers[1:]

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from flyby.atomic import atomic_write_text
 from flyby.flyby_passes import PhotoHeight
+from flyby.input_limits import brief, csv_rows, read_text_file
 
 __all__ = ["FLYBYS_COLUMNS", "FlybyRow", "write_flybys_csv", "read_flybys_csv"]
 
@@ -61,38 +62,83 @@ def write_flybys_csv(path: str | os.PathLike, rows: list[FlybyRow]) -> Path:
     return atomic_write_text(path, buf.getvalue())
 
 
+# Bounds of a row at read: what no photograph of a flyby gives (a height known to a
+# micrometre, inf lights); the plausibility against the site is flyby.flyby_checks'.
+_RANGES = {"time": (-1e12, 1e12), "height_m": (-1e5, 1e5), "height_std_m": (1e-6, 1e4),
+           "x_m": (-1e6, 1e6), "y_m": (-1e6, 1e6), "reprojection_px": (0.0, 1e6)}
+MAX_LIGHTS = 10000
+
+
+def _number(s: str, c: str, where: str) -> float:
+    if not s:
+        return math.nan
+    try:
+        if "_" in s:
+            raise ValueError
+        v = float(s)
+    except ValueError:
+        raise ValueError(f"{where}: {c} must be a number, got {brief(s)}") from None
+    lo, hi = _RANGES[c]
+    if not lo <= v <= hi:
+        raise ValueError(f"{where}, column {c!r}: {s} is outside {lo:g} to {hi:g}"
+                         + (" (a height is not known to better than a micrometre)"
+                            if c == "height_std_m" and v < lo else ""))
+    return v
+
+
+def _count(s: str, c: str, where: str) -> int:
+    if not s:
+        return 0
+    try:
+        v = float(s) if "_" not in s else math.nan
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v == int(v) and 0 <= v <= MAX_LIGHTS):
+        raise ValueError(f"{where}, column {c!r}: must be a whole number of lights from 0 to "
+                         f"{MAX_LIGHTS}, got {brief(s)}")
+    return int(v)
+
+
 def read_flybys_csv(path: str | os.PathLike) -> list[FlybyRow]:
-    """Read ``flybys.csv``; a missing column or a malformed number names the file and line."""
+    """Read ``flybys.csv``; every defect names the file, the line and the column.
+
+    UTF-8 with or without a byte-order mark; the limits of :mod:`flyby.input_limits` on
+    size, cells, columns and rows; numbers within what a photograph can give (``time``
+    finite, ``height_std_m`` from 1e-6 to 1e4 m, ``lights_used`` a whole number from 0
+    to 10000, ...); a row of status ``ok`` has a height and its standard deviation.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such flybys file (run `flyby process` first)")
-    with open(path, newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        fields = [f.strip() for f in (reader.fieldnames or [])]
-        missing = [c for c in ("file", "camera", "time", "height_m", "height_std_m", "status")
-                   if c not in fields]
-        if missing:
-            raise ValueError(f"{path}: missing column(s) {', '.join(missing)} "
-                             f"(expected {','.join(FLYBYS_COLUMNS)})")
-        rows = []
-        for line, raw in enumerate(reader, start=2):
-            rec = {k.strip(): (v or "").strip() for k, v in raw.items() if k is not None}
-            vals = {}
-            for c in FLYBYS_COLUMNS:
-                s = rec.get(c, "")
-                if c in _FLOATS:
-                    try:
-                        vals[c] = float(s) if s else math.nan
-                    except ValueError:
-                        raise ValueError(f"{path}, line {line}: {c} must be a number, "
-                                         f"got {s!r}") from None
-                elif c == "lights_used":
-                    vals[c] = int(float(s)) if s else 0
-                else:
-                    vals[c] = s
-            if not math.isfinite(vals["time"]):
-                raise ValueError(f"{path}, line {line}: time is empty")
-            vals["status"] = vals["status"] or "ok"
-            vals["method"] = vals["method"] or "auto"
-            rows.append(FlybyRow(**vals))
+    text = read_text_file(path, "flybys file")
+    rows_in = [(ln, r) for ln, r in csv_rows(text, path) if any(r)]
+    fields = rows_in[0][1] if rows_in else []
+    missing = [c for c in ("file", "camera", "time", "height_m", "height_std_m", "status")
+               if c not in fields]
+    if missing:
+        raise ValueError(f"{path}: missing column(s) {', '.join(missing)} "
+                         f"(expected {','.join(FLYBYS_COLUMNS)})")
+    col = {c: fields.index(c) for c in FLYBYS_COLUMNS if c in fields}
+    rows = []
+    for line, r in rows_in[1:]:
+        where = f"{path}, line {line}"
+        if len(r) > len(fields):
+            raise ValueError(f"{where}: {len(r)} cells, the header has {len(fields)}")
+        vals: dict = {}
+        for c in FLYBYS_COLUMNS:
+            s = r[col[c]] if c in col and col[c] < len(r) else ""
+            if c in _FLOATS:
+                vals[c] = _number(s, c, where)
+            elif c == "lights_used":
+                vals[c] = _count(s, c, where)
+            else:
+                vals[c] = s
+        if not math.isfinite(vals["time"]):
+            raise ValueError(f"{where}: time is empty")
+        vals["status"] = vals["status"] or "ok"
+        vals["method"] = vals["method"] or "auto"
+        if vals["status"] == "ok" and not (math.isfinite(vals["height_m"])
+                                           and math.isfinite(vals["height_std_m"])):
+            raise ValueError(f"{where}: status ok without a height_m and its height_std_m")
+        rows.append(FlybyRow(**vals))
     return rows

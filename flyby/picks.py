@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from flyby.atomic import read_json, write_json
+from flyby.input_limits import brief
 from flyby.tomlfile import did_you_mean
 
 __all__ = ["PICKS_FILE", "PICK_STD_PX", "POINT_KINDS", "PhotoPicks", "picks_path",
@@ -75,7 +76,8 @@ def _pixel(value: Any, where: str) -> np.ndarray:
                   and not isinstance(v, bool) for v in value))
     uv = np.asarray(value, dtype=float) if ok else None
     if uv is None or not np.all(np.isfinite(uv)):
-        raise ValueError(f"{where} must be a pixel [u, v] of 2 finite numbers, got {value!r}")
+        raise ValueError(f"{where} must be a pixel [u, v] of 2 finite numbers, got "
+                         f"{brief(value)}")
     return uv
 
 
@@ -103,20 +105,20 @@ class PhotoPicks:
 
     def __post_init__(self):
         if not isinstance(self.file, str) or not self.file:
-            raise ValueError(f"file must be a non-empty photo name, got {self.file!r}")
+            raise ValueError(f"file must be a non-empty photo name, got {brief(self.file)}")
         for kind in POINT_KINDS:
             v = getattr(self, f"{kind}_px")
             if v is not None:
                 object.__setattr__(self, f"{kind}_px", _pixel(v, f"{self.file}: {kind}_px"))
         if not isinstance(self.lights, Mapping):
             raise ValueError(f"{self.file}: lights must map light names to pixels, "
-                             f"got {self.lights!r}")
+                             f"got {brief(self.lights)}")
         object.__setattr__(self, "lights", {str(k): _pixel(v, f"{self.file}: light {k!r}")
                                             for k, v in self.lights.items()})
         s = self.pick_std_px
         if isinstance(s, bool) or not isinstance(s, (int, float)) or not 0 < s <= 100:
             raise ValueError(f"{self.file}: pick_std_px must be a pixel standard deviation "
-                             f"in (0, 100], got {s!r}")
+                             f"in (0, 100], got {brief(s)}")
         object.__setattr__(self, "pick_std_px", float(s))
 
     def point(self, kind: str) -> np.ndarray | None:
@@ -174,9 +176,9 @@ def picks_path(photo_dir: str | os.PathLike) -> Path:
 
 
 def _photo(name: str, entry: Any, path: Path, light_names: set[str] | None) -> PhotoPicks:
-    where = f"{path}: photo {name!r}"
+    where = f"{path}: photo {brief(name)}"
     if not isinstance(entry, dict):
-        raise ValueError(f"{where}: must be an object of picks, got {entry!r}")
+        raise ValueError(f"{where}: must be an object of picks, got {brief(entry)}")
     for key in entry:
         if key not in _PHOTO_KEYS:
             raise ValueError(f"{where}: unknown key {key!r}{did_you_mean(key, _PHOTO_KEYS)} "
@@ -185,7 +187,7 @@ def _photo(name: str, entry: Any, path: Path, light_names: set[str] | None) -> P
            if f"{k}_px" in entry}
     lights = entry.get("lights", {})
     if not isinstance(lights, dict):
-        raise ValueError(f"{where}: lights must be an object {{name: [u, v]}}, got {lights!r}")
+        raise ValueError(f"{where}: lights must be an object {{name: [u, v]}}, got {brief(lights)}")
     for lname in lights:
         if light_names is not None and lname not in light_names:
             raise ValueError(f"{where}: light {lname!r} is not a [[light]] of the site"
@@ -194,10 +196,10 @@ def _photo(name: str, entry: Any, path: Path, light_names: set[str] | None) -> P
     std = entry.get("pick_std_px", PICK_STD_PX)
     if isinstance(std, bool) or not isinstance(std, (int, float)) or not 0 < std <= 100:
         raise ValueError(f"{where}: pick_std_px must be a pixel standard deviation in "
-                         f"(0, 100], got {std!r}")
+                         f"(0, 100], got {brief(std)}")
     for key in ("picked_by", "picked_at"):
         if not isinstance(entry.get(key, ""), str):
-            raise ValueError(f"{where}: {key} must be a string, got {entry[key]!r}")
+            raise ValueError(f"{where}: {key} must be a string, got {brief(entry[key])}")
     return PhotoPicks(name, **{f"{k}_px": v for k, v in pts.items()}, lights=uvs,
                       pick_std_px=std, picked_by=entry.get("picked_by", ""),
                       picked_at=entry.get("picked_at", ""))
@@ -238,9 +240,9 @@ def read_picks(photo_dir: str | os.PathLike, *, light_names: Iterable[str] | Non
         raise ValueError(f"{path}: must be a JSON object with \"format\", \"version\" and "
                          f"\"photos\", got {type(doc).__name__}")
     if doc.get("format") != _FORMAT:
-        raise ValueError(f"{path}: format must be {_FORMAT!r}, got {doc.get('format')!r}")
+        raise ValueError(f"{path}: format must be {_FORMAT!r}, got {brief(doc.get('format'))}")
     if doc.get("version") != _VERSION:
-        raise ValueError(f"{path}: version {doc.get('version')!r} is not supported "
+        raise ValueError(f"{path}: version {brief(doc.get('version'))} is not supported "
                          f"(this flyby reads version {_VERSION})")
     extra = set(doc) - {"format", "version", "photos"}
     if extra:
@@ -248,13 +250,13 @@ def read_picks(photo_dir: str | os.PathLike, *, light_names: Iterable[str] | Non
                          f"version, photos)")
     photos = doc.get("photos", {})
     if not isinstance(photos, dict):
-        raise ValueError(f"{path}: photos must be an object {{file: picks}}, got {photos!r}")
+        raise ValueError(f"{path}: photos must be an object {{file: picks}}, got {brief(photos)}")
     names = None if light_names is None else set(light_names)
     files = None if photo_files is None else set(photo_files)
     out = {}
     for name, entry in photos.items():
         if files is not None and name not in files:
-            raise ValueError(f"{path}: photo {name!r} is not listed in photos.csv"
+            raise ValueError(f"{path}: photo {brief(name)} is not listed in photos.csv"
                              f"{did_you_mean(name, files)}; list it there or remove its "
                              f"picks")
         p = _photo(name, entry, path, names)

@@ -53,6 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flyby.atomic import atomic_write_text
+from flyby.input_limits import csv_rows, read_text_file
 from flyby.result_set import inside_folder
 from flyby.tomlfile import (
     check_file,
@@ -389,9 +390,9 @@ def read_photos(path_or_dir: str | os.PathLike, site: Site | None = None) -> lis
     """
     path = _in_folder(path_or_dir, PHOTOS_FILE)
     check_file(path, "photo list")
-    text = path.read_text(encoding="utf-8-sig")
-    rows = [(i + 1, r) for i, r in enumerate(csv.reader(io.StringIO(text)))
-            if any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
+    text = read_text_file(path, "photo list")
+    rows = [(i, r) for i, r in csv_rows(text, path)
+            if any(r) and not r[0].startswith("#")]
     if not rows:
         raise ValueError(f"{path}: is empty; expected the header file,camera,time")
     header = [c.strip() for c in rows[0][1]]

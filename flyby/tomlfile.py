@@ -27,6 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from flyby.input_limits import check_arrays, read_text_file
+
 __all__ = [
     "MISSING",
     "MissingFileError",
@@ -89,14 +91,9 @@ def load_toml(path: str | os.PathLike) -> dict[str, Any]:
         the file, the line and column, and shows the line.
     """
     p = check_file(path, "TOML file")
-    raw = p.read_bytes()
+    text = read_text_file(p, "TOML file")
     try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        raise ValueError(f"{p}: line {line}: not UTF-8 text ({exc.reason})") from None
-    try:
-        return tomllib.loads(text)
+        return check_arrays(tomllib.loads(text), p)
     except RecursionError:
         raise ValueError(f"{p}: tables or arrays nested too deeply to be a file of ours") from None
     except tomllib.TOMLDecodeError as exc:
@@ -108,6 +105,7 @@ def load_toml(path: str | os.PathLike) -> dict[str, Any]:
         reason = msg[: m.start()].strip()
         lines = text.splitlines()
         shown = lines[line - 1] if 0 < line <= len(lines) else ""
+        shown = shown if len(shown) <= 200 else shown[:200] + "..."
         raise ValueError(f"{p}: malformed TOML at line {line}, column {col}: {reason}\n"
                          f"    {shown}") from None
 

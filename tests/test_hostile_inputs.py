@@ -79,3 +79,134 @@ def test_position_error_no_static_source_has(tmp_path):
         read_position_error(p)
     p.write_text(json.dumps({"noseboom": {"coefficients": [-10.0, 0.25, 0.0085]}}))
     assert read_position_error(p) == (-10.0, 0.25, 0.0085)
+
+
+FLYBYS_HEADER = ("file,camera,time,height_m,height_std_m,x_m,y_m,method,lights_used,"
+                 "reprojection_px,status\n")
+
+
+def _flybys(tmp_path, row: str, name: str = "flybys.csv"):
+    from flyby.flybys_file import read_flybys_csv
+
+    p = tmp_path / name
+    p.write_text(FLYBYS_HEADER + row + "\n")
+    return read_flybys_csv(p)
+
+
+@pytest.mark.parametrize("reader", ["flight", "photos", "flybys"])
+def test_a_cell_over_128_kb_names_the_file_and_line(tmp_path, reader):
+    from flyby.flybys_file import read_flybys_csv
+    from flyby.site import read_photos
+
+    big = "1" * 200_000
+    p = tmp_path / "t.csv"
+    text = {"flight": f"t,pda\n0,1\n0.1,{big}\n",
+            "photos": f"file,camera,time\na.jpg,east,{big}\n",
+            "flybys": FLYBYS_HEADER + f"a.jpg,east,1,30,0.1,0,0,auto,8,0.3,{big}\n"}[reader]
+    p.write_text(text)
+    read = {"flight": read_flight_data, "photos": read_photos, "flybys": read_flybys_csv}
+    with pytest.raises(ValueError, match=r"t.csv: line [23]: cannot be read as CSV \(a cell "
+                                         r"of more than 131072 characters\)"):
+        read[reader](p)
+
+
+def test_too_many_columns_and_long_cells_are_refused(tmp_path):
+    p = tmp_path / "wide.csv"
+    p.write_text("t," + ",".join(f"c{i}" for i in range(5000)) + "\n")
+    with pytest.raises(ValueError, match=r"wide.csv: line 1: 5001 cells, more than the 4096"):
+        read_flight_data(p)
+    p.write_text("t,pda\n0,1\n0.1," + "2" * 5000 + "\n")
+    with pytest.raises(ValueError, match=r"wide.csv: line 3, column 2: a cell of 5000 "):
+        read_flight_data(p)
+    p.write_text("0 1\n0.1 " + "2" * 5000 + "\n")
+    with pytest.raises(ValueError, match=r"wide.csv: line 2: 2 fields, the longest of 5000"):
+        read_flight_data(p, {"t": {"column": 1}, "pda": {"column": 2}})
+
+
+def test_values_no_flight_gives_are_refused_at_read(tmp_path):
+    p = tmp_path / "d.csv"
+    p.write_text("t,pda\n0,1\n0.1,1e308\n")
+    with pytest.raises(ValueError, match=r"d.csv: channel 'pda' = 1e\+308 Pa at line 3 .* "
+                                         r"beyond 300000"):
+        read_flight_data(p)
+    p.write_text("t,pdyn,ax\n0,1000,0\n0.1,1000,1e13\n")
+    with pytest.raises(ValueError, match=r"channel 'ax' = 1e\+13 m/s\^2 at line 3"):
+        read_flight_data(p)
+    with pytest.raises(ValueError, match=r"flybys.csv, line 2, column 'height_std_m': 1e-300 "
+                                         r"is outside 1e-06 to 10000"):
+        _flybys(tmp_path, "a.jpg,east,1,30,1e-300,0,0,auto,8,0.3,ok")
+    with pytest.raises(ValueError, match=r"flybys.csv, line 2, column 'lights_used': must be "
+                                         r"a whole number .* got 'inf'"):
+        _flybys(tmp_path, "a.jpg,east,1,30,0.1,0,0,auto,inf,0.3,ok")
+    with pytest.raises(ValueError, match=r"flybys.csv, line 2: time must be a number, got "
+                                         r"'abc'"):
+        _flybys(tmp_path, "a.jpg,east,abc,30,0.1,0,0,auto,8,0.3,ok")
+    with pytest.raises(ValueError, match=r"flybys.csv, line 2: status ok without a height_m"):
+        _flybys(tmp_path, "a.jpg,east,1,,,0,0,auto,8,0.3,ok")
+    assert _flybys(tmp_path, "a.jpg,east,1,30,0.1,0,0,auto,8,0.3,ok")[0].lights_used == 8
+
+
+def test_utf8_bom_is_read_and_latin1_named_the_same_everywhere(tmp_path):
+    from flyby.site import read_photos
+
+    bom = b"\xef\xbb\xbf"
+    (tmp_path / "f.csv").write_bytes(bom + FLYBYS_HEADER.encode()
+                                     + b"a.jpg,east,1,30,0.1,0,0,auto,8,0.3,ok\n")
+    (tmp_path / "photos.csv").write_bytes(bom + b"file,camera,time\na.jpg,east,1\n")
+    (tmp_path / "d.csv").write_bytes(bom + b"t,pda\n0,1\n0.1,2\n")
+    (tmp_path / "a.toml").write_bytes(bom + b"a = 1\n")
+    (tmp_path / "e.json").write_bytes(bom + b'{"a": 1}')
+    from flyby.flybys_file import read_flybys_csv
+
+    assert read_flybys_csv(tmp_path / "f.csv")[0].file == "a.jpg"
+    assert read_photos(tmp_path)[0].file == "a.jpg"
+    assert list(read_flight_data(tmp_path / "d.csv").names) == ["t", "pda"]
+    assert load_toml(tmp_path / "a.toml") == {"a": 1}
+    assert atomic.read_json(tmp_path / "e.json") == {"a": 1}
+    (tmp_path / "f.csv").write_bytes(FLYBYS_HEADER.encode() + b"caf\xe9.jpg,east,1,,,,,,,,x\n")
+    (tmp_path / "photos.csv").write_bytes(b"file,camera,time\ncaf\xe9.jpg,east,1\n")
+    with pytest.raises(ValueError, match=r"f.csv: line 2: not UTF-8 text \(byte 0xe9 at "
+                                         r"column 4"):
+        read_flybys_csv(tmp_path / "f.csv")
+    with pytest.raises(ValueError, match=r"photos.csv: line 2: not UTF-8 text \(byte 0xe9"):
+        read_photos(tmp_path)
+
+
+def test_a_million_element_array_gives_a_short_message(tmp_path, monkeypatch):
+    from flyby import input_limits
+
+    p = tmp_path / "picks.json"
+    p.write_text(json.dumps({"format": "flyby picks", "version": 1,
+                             "photos": {"a.jpg": {"nose_px": list(range(10**6))}}}))
+    with pytest.raises(ValueError, match=r"nose_px must be a pixel .* \(1000000 elements\)"
+                       ) as err:
+        read_picks(p)
+    assert len(str(err.value)) < 300
+    pe = tmp_path / "position_error.json"
+    pe.write_text(json.dumps({"noseboom": {"coefficients": list(range(10**6))}}))
+    with pytest.raises(ValueError, match=r"coefficients must be .* elements\)") as err:
+        read_position_error(pe)
+    assert len(str(err.value)) < 300
+    monkeypatch.setattr(input_limits, "MAX_ARRAY_LEN", 1000)
+    with pytest.raises(ValueError, match=r"photos\.a\.jpg\.nose_px is an array of 1000000 "
+                                         r"elements, more than the 1000 accepted"):
+        read_picks(p)
+    t = tmp_path / "a.toml"
+    t.write_text("[probe]\nx = [" + ",".join(["1"] * 2000) + "]\n")
+    with pytest.raises(ValueError, match=r"a.toml: probe.x is an array of 2000 elements"):
+        load_toml(t)
+    assert input_limits.clip("x" * 5000).endswith("[3000 more characters not shown]")
+
+
+def test_cli_messages_are_cut(tmp_path, capsys, monkeypatch):
+    from flyby.cli import main
+
+    def run(args):
+        raise ValueError("bad: " + "x" * 10**6)
+
+    import flyby.commands.atmosphere as atm
+
+    monkeypatch.setattr(atm, "run", run)
+    assert main(["atmosphere", "--height-m", "10"]) == 2
+    err = capsys.readouterr().err
+    assert "error: bad: xxx" in err and len(err) < 2200 and "more characters not shown" in err
