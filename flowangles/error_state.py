@@ -145,7 +145,7 @@ def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray
         raise ValueError(f"tau must be positive [s], got {tau!r}")
     ad = airdata_solution(nav, theta_ref)
     t, v, J = nav.t, ad.velocity, ad.d_theta
-    qu = np.einsum("nik,k,njk->nij", ad.d_inputs, sigma_inputs**2, ad.d_inputs)
+    qu = (ad.d_inputs * sigma_inputs**2) @ ad.d_inputs.transpose(0, 2, 1)
     dt = np.diff(t)
     h = 0.5 * dt
     idx = _fixes(nav)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import stats
-from scipy.linalg.lapack import dposv, dpotrf, dpotrs
+from scipy.linalg.lapack import dpotrf, dpotrs, dtrtrs
 
 from flowangles.residual_analysis import effective_sample_size
 
@@ -119,6 +119,25 @@ def _update(x, P, z, H, R, h=None):
     return x + K @ nu, 0.5 * (Pn + Pn.T), nu, S, float(nu @ w), logdet
 
 
+def _update_chol(x, P, z, H, R):
+    """The update of :func:`kalman_filter`: with ``S = L L'`` and ``A = L^-1 H P``,
+    ``P - A' A`` and ``x + A' L^-1 nu`` (the optimal gain's covariance, fewer products than
+    the Joseph form)."""
+    HP = H @ P
+    S = HP @ H.T + R
+    c, info = dpotrf(S, lower=1)
+    if info:
+        raise ValueError(f"innovation covariance is not positive definite (LAPACK info {info})")
+    nu = z - H @ x
+    rhs = np.empty((HP.shape[0], HP.shape[1] + 1))
+    rhs[:, :-1] = HP
+    rhs[:, -1] = nu
+    W = dtrtrs(c, rhs, lower=1)[0]
+    A, w = W[:, :-1], W[:, -1]
+    logdet = 2.0 * math.log(math.prod(c.diagonal().tolist()))
+    return x + A.T @ w, P - A.T @ A, nu, S, float(w @ w), logdet
+
+
 @dataclass(frozen=True)
 class FilterResult:
     """Forward pass of :func:`kalman_filter`.
@@ -201,13 +220,14 @@ def kalman_filter(x0: np.ndarray, P0: np.ndarray, F: np.ndarray, Q: np.ndarray, 
             Fk = F[k - 1]
             x = Fk @ x
             P = Fk @ P @ Fk.T + Q[k - 1]
+            P = 0.5 * (P + P.T)
         xp[k], Pp[k] = x, P
         if dof[k] == m:
-            x, P, nu[k], S[k], nis[k], logdet = _update(x, P, z[k], H[k], R[k])
+            x, P, nu[k], S[k], nis[k], logdet = _update_chol(x, P, z[k], H[k], R[k])
         elif dof[k]:
             sel = finite[k]
-            x, P, nuk, sk, nis[k], logdet = _update(x, P, z[k, sel], H[k][sel],
-                                                    R[k][np.ix_(sel, sel)])
+            x, P, nuk, sk, nis[k], logdet = _update_chol(x, P, z[k, sel], H[k][sel],
+                                                         R[k][np.ix_(sel, sel)])
             nu[k, sel] = nuk
             S[k][np.ix_(sel, sel)] = sk
         if dof[k]:
@@ -239,11 +259,18 @@ def rts_smooth(x_filt: np.ndarray, P_filt: np.ndarray, x_pred: np.ndarray, P_pre
         raise ValueError(f"F must have shape {(K - 1, n, n)}, got {np.shape(F)}")
     xs = np.array(x_filt, dtype=float)
     Ps = np.array(P_filt, dtype=float)
+    if K < 2:
+        return xs, Ps
+    # the gains of every step at once: A[k]' = P_pred[k+1]^-1 F[k] P_filt[k]
+    try:
+        np.linalg.cholesky(P_pred[1:])
+    except np.linalg.LinAlgError:
+        bad = next(k for k in range(1, K) if np.any(np.linalg.eigvalsh(P_pred[k]) <= 0))
+        raise ValueError(f"predicted covariance at step {bad} is not positive definite") from None
+    G = np.linalg.solve(P_pred[1:], F @ P_filt[:-1])
+    A_all = np.ascontiguousarray(G.transpose(0, 2, 1))
     for k in range(K - 2, -1, -1):
-        _, G, info = dposv(P_pred[k + 1], F[k] @ P_filt[k], lower=1)
-        if info:
-            raise ValueError(f"predicted covariance at step {k + 1} is not positive definite")
-        A = G.T
+        A = A_all[k]
         xs[k] = x_filt[k] + A @ (xs[k + 1] - x_pred[k + 1])
         Pk = P_filt[k] + A @ (Ps[k + 1] - P_pred[k + 1]) @ A.T
         Ps[k] = 0.5 * (Pk + Pk.T)
@@ -290,7 +317,7 @@ def fixed_gain_filter(result: FilterResult, F: np.ndarray, H: np.ndarray, z: np.
         raise ValueError("fixed_gain_filter needs every measurement of every step")
     H = np.asarray(H, dtype=float)
     Sinv = np.linalg.inv(S)
-    gain = np.einsum("kij,kmj,kml->kil", result.P_pred, H, Sinv)        # (K, n, m)
+    gain = result.P_pred @ H.transpose(0, 2, 1) @ Sinv                 # (K, n, m)
     zt = np.ascontiguousarray(z.transpose(1, 2, 0))                     # (K, m, G)
     nu = np.empty_like(zt)
     keep = smooth_at is not None
@@ -303,7 +330,7 @@ def fixed_gain_filter(result: FilterResult, F: np.ndarray, H: np.ndarray, z: np.
         x = x + gain[k] @ nu[k]
         if keep:
             xf[k] = x
-    quad = np.einsum("kmg,kml,klg->g", nu, Sinv, nu)
+    quad = np.sum(nu * (Sinv @ nu), axis=(0, 1))
     logdet = float(np.sum(np.linalg.slogdet(S)[1]))
     m = S.shape[1]
     loglik = -0.5 * (logdet + quad + K * m * _LOG2PI)
@@ -312,10 +339,12 @@ def fixed_gain_filter(result: FilterResult, F: np.ndarray, H: np.ndarray, z: np.
     if not 0 <= smooth_at < K:
         raise ValueError(f"smooth_at must be a step in [0, {K}), got {smooth_at!r}")
     # RTS: x_s[k] = x_f[k] + A[k] (x_s[k+1] - F[k] x_f[k]), A = P_f[k] F[k]' P_p[k+1]^-1
+    j = slice(smooth_at, K - 1)
+    A_all = np.linalg.solve(result.P_pred[smooth_at + 1:], F[j] @ result.P_filt[j])
+    A_all = np.ascontiguousarray(A_all.transpose(0, 2, 1))
     xs = xf[K - 1]
     for k in range(K - 2, smooth_at - 1, -1):
-        A = np.linalg.solve(result.P_pred[k + 1], F[k] @ result.P_filt[k]).T
-        xs = xf[k] + A @ (xs - F[k] @ xf[k])
+        xs = xf[k] + A_all[k - smooth_at] @ (xs - F[k] @ xf[k])
     return loglik, xs.T
 
 

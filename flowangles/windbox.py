@@ -48,6 +48,7 @@ from flowangles.airdata_navigation import (
     antenna_offset,
     navigation_inputs,
 )
+from flowangles.blas_threads import limited_blas_threads
 from flowangles.error_state import ErrorStateSystem, error_state_system, gps_residuals
 from flowangles.kalman import (
     FilterResult,
@@ -344,8 +345,9 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
             if np.isfinite(prof.tau_std):
                 slope = np.polyfit(prof.tau, prof.values, 1)[0]
                 extra_var += (slope * prof.tau_std) ** 2
-        nav = _navigation(ch, cfg, m.name, taus)
-        sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes)
+        if any(p.significant for p in profiles):
+            nav = _navigation(ch, cfg, m.name, taus)
+            sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes)
     s, fr, act = sol.system, sol.filt, model.active
     cov = sol.cov + np.diag(extra_var)
     sd = np.sqrt(np.diag(cov))
@@ -465,7 +467,8 @@ def calibrate_windbox(maneuvers: Sequence[WindboxManeuver | Mapping[str, np.ndar
             raise ValueError(f"maneuvers[{i}] must be a WindboxManeuver or a mapping of "
                              f"channels, got {type(m).__name__}")
         mans.append(m)
-    results = tuple(_maneuver(m, cfg, model) for m in mans)
+    with limited_blas_threads(1):     # small products: a second thread only waits
+        results = tuple(_maneuver(m, cfg, model) for m in mans)
     coef = PARAMETERS[:6]
     xc, cc, cons_c = _combine(results, coef)
     xw, cw, cons_w = _combine(results, PARAMETERS[6:])

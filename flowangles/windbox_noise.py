@@ -74,8 +74,8 @@ def gps_noise_em(z: np.ndarray, H: np.ndarray, xs: np.ndarray, Ps: np.ndarray,
     -------
     sigma_position [m], sigma_velocity [m/s] (None without velocity components)
     """
-    resid = z - np.einsum("kmn,kn->km", H, xs)
-    spread = np.einsum("kmn,knp,kmp->km", H, Ps, H)
+    resid = z - (H @ xs[:, :, None])[:, :, 0]
+    spread = np.sum((H @ Ps) * H, axis=2)
     gps = np.full(z.shape[1], float(current[0]) ** 2)
     if z.shape[1] > n_position and current[1] is not None:
         gps[n_position:] = float(current[1]) ** 2
