@@ -76,6 +76,7 @@ from flowangles.effect_models import EffectData, prepare_data, start_spec
 from flowangles.effects import CATALOG, PLAUSIBLE, candidates, separating_maneuver
 from flowangles.imu_noise import input_noise_outputs, predicted_rms, white_variance
 from flowangles.kinematic_equations import Conventions
+from flowangles.physical_bounds import ONE_G_TOLERANCE, OneG, steady_one_g
 from flowangles.residual_analysis import EXCESS_THRESHOLD, localise
 
 __all__ = ["ROUGH_AIR_WALD", "DiagnosisConfig", "DiagnosisResult", "diagnose"]
@@ -218,6 +219,7 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
     symptoms: list[dict] = []
     dt = float(np.median(np.diff(data.t[: data.segments[0][1]])))
     earlier: list = []          # ambiguities put to the data again once the rest is found
+    one_g = steady_one_g(data.maneuvers, data.conventions.gravity_m_s2)
 
     def retry() -> bool:
         """Once, after the last finding: the ambiguous candidates tested again without their
@@ -287,7 +289,7 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
                 continue
             break
         best = good[0]
-        symptom = _implausible(best[0], best[1], fit)
+        symptom = _implausible(best[0], best[1], fit, one_g)
         if symptom is not None:    # beyond what the instrument can have: not physics
             symptoms.append(symptom)
             excluded.add(best[0].key)
@@ -326,17 +328,26 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
                      say, draws, symptoms)
 
 
-def _implausible(cand, refit: Fit, before: Fit) -> dict | None:
+def _implausible(cand, refit: Fit, before: Fit, one_g: OneG | None = None) -> dict | None:
     """The symptom a refit's new parameter makes when its size is beyond what an instrument
-    has (:data:`flowangles.effects.PLAUSIBLE`), or None."""
+    has (:data:`flowangles.effects.PLAUSIBLE`), or, for an accelerometer scale factor, beyond
+    what the data show elsewhere (`one_g`: 1 g in the steady stretches), or None."""
     limit = PLAUSIBLE.get(cand.effect)
     idx = new_params(refit, before)
     if limit is None or not len(idx):
         return None
     value, std = float(refit.result.params[idx[0]]), float(refit.result.std[idx[0]])
-    if abs(value) <= limit[0]:
-        return None
     partners = ", ".join(CATALOG[cand.effect].confusable) or "another effect"
+    if abs(value) <= limit[0]:
+        if cand.effect != "scale_factor" or one_g is None or one_g.bounds(cand.channel, value):
+            return None
+        return {"effect": cand.effect, "channel": cand.channel, "value": value, "std": std,
+                "unit": cand.unit, "plausible": limit[0], "observed": one_g.scale,
+                "explanation": (
+                    f"{cand.effect} on {cand.channel} would be {value:.4g} +- {std:.2g}, but "
+                    f"{one_g.text}, a scale factor of {one_g.scale:+.4f} (+-{ONE_G_TOLERANCE:g} "
+                    "for the bias and local gravity): a symptom, not physics; likely "
+                    f"{partners} in the maneuvers, or a channel in another unit or mapping")}
     return {"effect": cand.effect, "channel": cand.channel, "value": value, "std": std,
             "unit": cand.unit, "plausible": limit[0],
             "explanation": (f"{cand.effect} on {cand.channel or '-'} would be {value:.4g} "

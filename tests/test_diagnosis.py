@@ -213,3 +213,37 @@ def test_a_finding_no_instrument_can_have_is_a_symptom():
     assert "symptom, not physics" in sym["explanation"] and "accel_bias" in sym["explanation"]
     assert sym["plausible"] == PLAUSIBLE["scale_factor"][0]
     assert _implausible(cand, fit(["K_alpha", "scale_az"], [0.08, 0.03]), before) is None
+
+
+def test_a_scale_factor_against_1_g_elsewhere_is_a_symptom():
+    """1 g in the steady stretches bounds the accelerometers' scale factor to about 2 %
+    (issue 19): the simulator's az scale factor of 3 % is read from them within 1 %, a refit
+    of 4.5 % (within the instruments' few %) where they show 0 % is a symptom naming 1 g, and
+    the 3 % they show passes."""
+    from types import SimpleNamespace
+
+    from flowangles.diagnosis import _implausible
+    from flowangles.effects import Candidate
+    from flowangles.physical_bounds import steady_one_g
+
+    man, _ = _campaign(seed=8, scale_accel=(0.0, 0.0, 0.03))
+    one_g = steady_one_g(list(man.items()))
+    assert one_g.axes == ("az",) and one_g.seconds > 20
+    assert abs(one_g.scale - 0.03) < 0.01
+    plain = steady_one_g(list(_campaign(seed=9)[0].items()))
+    assert abs(plain.scale) < 0.01
+
+    def fit(names, params):
+        r = SimpleNamespace(names=tuple(names), params=np.asarray(params, float),
+                            std=np.full(len(names), 0.002), free=np.ones(len(names), bool))
+        return SimpleNamespace(result=r)
+
+    cand = Candidate("scale_factor", "az", ("scale_az",), "-")
+    before = fit(["K_alpha"], [0.08])
+    sym = _implausible(cand, fit(["K_alpha", "scale_az"], [0.08, 0.045]), before, plain)
+    assert sym is not None and sym["observed"] == plain.scale
+    assert "read |a| = " in sym["explanation"] and "symptom, not physics" in sym["explanation"]
+    assert _implausible(cand, fit(["K_alpha", "scale_az"], [0.08, 0.03]), before, one_g) is None
+    # an axis that carries no gravity in the steady stretches is not bounded by them
+    cx = Candidate("scale_factor", "ax", ("scale_ax",), "-")
+    assert _implausible(cx, fit(["K_alpha", "scale_ax"], [0.08, 0.045]), before, plain) is None
