@@ -25,6 +25,7 @@ import numpy as np
 
 from flyby.atomic import atomic_write_text
 from flyby.camera import CameraModel
+from flyby.image_header import check_image
 
 __all__ = ["IntrinsicsResult", "parse_pattern", "board_points", "find_corners",
            "calibrate_from_corners", "calibrate_folder", "render_checkerboard",
@@ -194,6 +195,7 @@ def calibrate_folder(folder: str | os.PathLike, pattern, square_mm: float, *,
         raise ValueError(f"{folder}: no photographs ({', '.join(IMAGE_SUFFIXES)})")
     sets, used, rejected, size = [], [], [], None
     for p in files:
+        check_image(p, "checkerboard photograph")     # its size from its header: bounded
         img = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
         if img is None:
             rejected.append((p.name, "unreadable image"))

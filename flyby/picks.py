@@ -48,11 +48,13 @@ from typing import Any
 import numpy as np
 
 from flyby.atomic import read_json, write_json
+from flyby.image_header import image_size
 from flyby.input_limits import brief
+from flyby.result_set import inside_folder
 from flyby.tomlfile import did_you_mean
 
-__all__ = ["PICKS_FILE", "PICK_STD_PX", "POINT_KINDS", "PhotoPicks", "picks_path",
-           "read_picks", "write_picks", "picks_document", "now_iso"]
+__all__ = ["EDGE_PX", "MAX_PICK_PX", "PICKS_FILE", "check_picks", "PICK_STD_PX", "POINT_KINDS",
+           "PhotoPicks", "picks_path", "read_picks", "write_picks", "picks_document", "now_iso"]
 
 PICKS_FILE = "picks.json"
 #: Default standard deviation of a manual pick per image axis [px]: clicking on a zoomed
@@ -205,6 +207,70 @@ def _photo(name: str, entry: Any, path: Path, light_names: set[str] | None) -> P
                       picked_at=entry.get("picked_at", ""))
 
 
+#: No photograph is this wide or high [px]: a pick beyond is refused even without the photo.
+MAX_PICK_PX = 100_000.0
+#: A pick may lie this far outside the photo's pixel centres [px] (a click on the border).
+EDGE_PX = 1.0
+
+
+def _points(p: PhotoPicks) -> list[tuple[str, np.ndarray]]:
+    pts = [(f"{k}_px", p.point(k)) for k in POINT_KINDS if p.point(k) is not None]
+    return pts + [(f"light {k!r}", uv) for k, uv in sorted(p.lights.items())]
+
+
+def check_picks(p: PhotoPicks, where: str, image_size: tuple[int, int] | None = None) -> None:
+    """Refuse picks that cannot be points of the photograph, naming `where` and the point.
+
+    * every point within :data:`MAX_PICK_PX`, and inside the photo (within
+      :data:`EDGE_PX` of its pixel centres) when its `image_size` (width, height) is known;
+    * nose and tail apart (2 px at least);
+    * the reference point, on the fuselage axis between nose and tail, near the segment
+      joining their images (a 3D segment's image is the segment of its ends' images): off
+      it by at most 5 px + 3 pick_std + 5 % of its length, and within 15 % beyond its ends.
+
+    Raises
+    ------
+    ValueError
+    """
+    for name, uv in _points(p):
+        if np.any(np.abs(uv) > MAX_PICK_PX):
+            raise ValueError(f"{where}: {name} [{uv[0]:g}, {uv[1]:g}] is not a pixel of any "
+                             f"photograph (beyond {MAX_PICK_PX:g} px)")
+        if image_size is not None:
+            w, h = image_size
+            if not (-0.5 - EDGE_PX <= uv[0] <= w - 0.5 + EDGE_PX
+                    and -0.5 - EDGE_PX <= uv[1] <= h - 0.5 + EDGE_PX):
+                raise ValueError(f"{where}: {name} [{uv[0]:g}, {uv[1]:g}] lies outside the "
+                                 f"photograph ({w} x {h} px); pick it again")
+    nose, tail, ref = p.nose_px, p.tail_px, p.reference_px
+    if nose is not None and tail is not None:
+        axis = tail - nose
+        length = float(np.hypot(*axis))
+        if length < 2.0:
+            raise ValueError(f"{where}: nose_px and tail_px are {length:.2g} px apart, the same "
+                             "point; pick the two tips of the fuselage")
+        if ref is not None:
+            d = ref - nose
+            along = float(d @ axis) / length**2
+            off = abs(float(d[0] * axis[1] - d[1] * axis[0])) / length
+            tol = 5.0 + 3.0 * p.pick_std_px + 0.05 * length
+            if off > tol or not -0.15 <= along <= 1.15:
+                raise ValueError(
+                    f"{where}: reference_px [{ref[0]:g}, {ref[1]:g}] is not on the fuselage "
+                    f"between nose_px and tail_px ({off:.0f} px off their line, at "
+                    f"{along:.2f} of the way from nose to tail); pick it again")
+
+
+def _photo_size(folder: Path, name: str) -> tuple[int, int] | None:
+    photo = inside_folder(folder, name, f"{folder / PICKS_FILE}: photo")
+    if not photo.is_file():
+        return None
+    try:
+        return image_size(photo)
+    except OSError:
+        return None
+
+
 def read_picks(photo_dir: str | os.PathLike, *, light_names: Iterable[str] | None = None,
                photo_files: Iterable[str] | None = None) -> dict[str, PhotoPicks]:
     """Read and validate the picks file of `photo_dir` (none there: no picks, ``{}``).
@@ -228,7 +294,9 @@ def read_picks(photo_dir: str | os.PathLike, *, light_names: Iterable[str] | Non
     ValueError
         Naming the file, the photo and the key: malformed JSON (with line and column), a
         wrong format or version, unknown keys, pixels that are not two finite numbers, an
-        unknown light or photo, a bad ``pick_std_px``.
+        unknown light or photo, a bad ``pick_std_px``; points that cannot be the photo's
+        (outside it, read from its header; nose on the tail; the reference point off the
+        fuselage: :func:`check_picks`).
     """
     path = picks_path(photo_dir)
     if not path.exists():
@@ -261,6 +329,7 @@ def read_picks(photo_dir: str | os.PathLike, *, light_names: Iterable[str] | Non
                              f"picks")
         p = _photo(name, entry, path, names)
         if not p.empty:
+            check_picks(p, f"{path}: photo {brief(name)}", _photo_size(path.parent, name))
             out[name] = p
     return out
 

@@ -210,3 +210,91 @@ def test_cli_messages_are_cut(tmp_path, capsys, monkeypatch):
     assert main(["atmosphere", "--height-m", "10"]) == 2
     err = capsys.readouterr().err
     assert "error: bad: xxx" in err and len(err) < 2200 and "more characters not shown" in err
+
+
+def _site_folder(d, cams, photos):
+    """A flyby folder: cameras (name, (w, h) declared or None, principal), photos (file,
+    camera, (w, h)) written as small PNG."""
+    import cv2
+
+    from flyby.render import default_lights
+    from flyby.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
+
+    names, lights = default_lights()
+    cameras = tuple(Camera(n, np.array([0.0, -152.0, 31.0]), 100.0, 100.0, *pp, np.zeros(5),
+                           np.array([90.0, 2.0, 0.0]), size) for n, size, pp in cams)
+    write_site(d, Site(None, 83.0, 1012.0, 18.0, 20.6, 2.8, 6.0, cameras,
+                       tuple(Light(n, p) for n, p in zip(names, lights, strict=True))))
+    for file, _, (w, h) in photos:
+        cv2.imwrite(str(d / file), np.zeros((h, w, 3), np.uint8))
+    write_photos(d, [PhotoRecord(f, c, 10.0 + k) for k, (f, c, _) in enumerate(photos)])
+
+
+def _process(d, out, capsys, monkeypatch):
+    import cv2
+
+    from flyby.cli import main
+
+    def no_decoding(*a, **k):
+        raise AssertionError("a photo was decoded before the checks")
+
+    monkeypatch.setattr(cv2, "imdecode", no_decoding)
+    status = main(["process", str(d), "--out", str(out), "--workers", "1"])
+    return status, capsys.readouterr().err
+
+
+def test_camera_names_that_do_not_match_the_photos_are_refused(tmp_path, capsys, monkeypatch):
+    d = tmp_path / "f"
+    d.mkdir()
+    _site_folder(d, [("east", (64, 48), (32, 24)), ("west", (80, 60), (40, 30))],
+                 [("a.png", "east", (64, 48)), ("b.png", "east", (80, 60))])
+    status, err = _process(d, tmp_path / "out", capsys, monkeypatch)
+    assert status == 2
+    assert ("photos.csv: photo 'b.png' (80 x 60 px) is listed as camera 'east''s, but camera "
+            "'east' takes photos of 64 x 48 px; it could be camera 'west''s") in err
+    assert not (tmp_path / "out").exists()
+    _site_folder(d, [("east", None, (32, 24)), ("north", None, (300, 200))],
+                 [("a.png", "east", (64, 48)), ("b.png", "north", (64, 48))])
+    status, err = _process(d, tmp_path / "out", capsys, monkeypatch)
+    assert status == 2 and "photo 'b.png' (64 x 48 px) is listed as camera 'north''s, but the " \
+        "principal point [300, 200] px of camera 'north' is not near its centre [32, 24]; it " \
+        "could be camera 'east''s" in err
+
+
+def test_a_huge_photo_is_refused_from_its_header_before_decoding(tmp_path, capsys, monkeypatch):
+    import struct
+    import zlib
+
+    d = tmp_path / "f"
+    d.mkdir()
+    _site_folder(d, [("east", None, (32, 24))], [("a.png", "east", (64, 48))])
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(
+            ">I", zlib.crc32(kind + data))
+
+    ihdr = struct.pack(">IIBBBBB", 30000, 30000, 8, 2, 0, 0, 0)
+    (d / "a.png").write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr)
+                              + chunk(b"IDAT", zlib.compress(b"\0" * 100000)) +
+                              chunk(b"IEND", b""))
+    (d / "a.png").rename(d / "a.jpg")           # named .jpg: the header decides
+    (d / "photos.csv").write_text("file,camera,time\na.jpg,east,10\n")
+    status, err = _process(d, tmp_path / "out", capsys, monkeypatch)
+    assert status == 2
+    assert "a.jpg: photograph of 30000 x 30000 px (900 Mpx, read from its header) is larger " \
+           "than the 110 Mpx accepted; it was not decoded" in err
+
+
+@pytest.mark.parametrize("fmt", [".png", ".jpg", ".tif", ".bmp"])
+def test_image_size_from_the_header(tmp_path, fmt):
+    import cv2
+
+    from flyby.image_header import image_size
+
+    p = tmp_path / f"a{fmt}"
+    cv2.imwrite(str(p), np.zeros((37, 53, 3), np.uint8))
+    assert image_size(p) == (53, 37)
+    p.write_bytes(p.read_bytes()[:20])
+    assert image_size(p) is None                        # truncated before the size
+    p.write_bytes(b"\xff\xd8\xff\xe1\x00\x02\xff\xc0")   # truncated at the frame header
+    assert image_size(p) is None

@@ -230,3 +230,49 @@ def test_validation_of_measure_and_overlay(folder):
                       picks=PhotoPicks("p0_east.png", lights={"M01": [1.0, 2.0]}))
     with pytest.raises(ValueError, match="image must be \\(H, W, 3\\)"):
         draw_overlay(img[..., 0], PhotoMeasurement("x"), site.light_positions)
+
+
+# --- picks that cannot be points of the photo (issue 15) -------------------------------
+
+@pytest.mark.parametrize("entry, match", [
+    ({"nose_px": [-1e6, 5]}, r"photo 'p0_east.png': nose_px \[-1e\+06, 5\] is not a pixel of "
+                             r"any photograph"),
+    ({"reference_px": [1e7, 400]}, r"photo 'p0_east.png': reference_px \[1e\+07, 400\] is "
+                                   r"not a pixel"),
+    ({"tail_px": [1369.0, 400]}, r"photo 'p0_east.png': tail_px \[1369, 400\] lies outside "
+                                 r"the photograph \(1368 x 912 px\)"),
+    ({"lights": {"M01": [400, -3]}}, r"photo 'p0_east.png': light 'M01' \[400, -3\] lies "
+                                     r"outside"),
+    ({"nose_px": [700, 400], "tail_px": [700.5, 400.5]}, r"nose_px and tail_px are 0.71 px "
+                                                         r"apart"),
+    ({"nose_px": [800, 400], "tail_px": [600, 400], "reference_px": [740, 460]},
+     r"reference_px \[740, 460\] is not on the fuselage between nose_px and tail_px \(60 px "
+     r"off"),
+    ({"nose_px": [800, 400], "tail_px": [600, 400], "reference_px": [500, 400]},
+     r"at 1.50 of the way from nose to tail"),
+])
+def test_picks_outside_the_photo_are_refused_by_name(folder, tmp_path, capsys, entry, match):
+    from flyby.cli import main
+
+    d, _ = folder
+    _write(d, {"format": "flyby picks", "version": 1, "photos": {"p0_east.png": entry}})
+    assert main(["process", str(d), "--out", str(tmp_path / "out"), "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "picks.json: photo 'p0_east.png'" in err
+    with pytest.raises(ValueError, match=match):
+        read_picks(d, light_names=NAMES, photo_files=["p0_east.png"])
+    assert not (tmp_path / "out" / "flybys.csv").exists()
+
+
+def test_picks_on_the_border_and_on_the_fuselage_are_kept(folder):
+    d, _ = folder
+    ok = {"nose_px": [1367.4, 911.2], "tail_px": [1167.0, 905.0],
+          "reference_px": [1309.0, 909.8], "lights": {"M01": [-0.5, 0.0]}}
+    _write(d, {"format": "flyby picks", "version": 1, "photos": {"p0_east.png": ok}})
+    got = read_picks(d, light_names=NAMES, photo_files=["p0_east.png"])["p0_east.png"]
+    assert np.allclose(got.nose_px, [1367.4, 911.2])
+    # without the photo, only the absolute bound applies
+    (d / "p0_east.png").unlink()
+    _write(d, {"format": "flyby picks", "version": 1,
+               "photos": {"p0_east.png": {"nose_px": [5000, 5]}}})
+    assert read_picks(d, photo_files=["p0_east.png"])["p0_east.png"].nose_px[0] == 5000

@@ -58,6 +58,7 @@ def _summary(photo_dir: Path, records, picks) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from flyby.photo_checks import check_photos
     from flyby.picker import HEADLESS_MESSAGE, gui_backend
     from flyby.picks import read_picks
     from flyby.site import read_photos, read_site
@@ -65,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--light-sigma must be > 0 px, got {args.light_sigma}")
     site = read_site(args.photo_dir)
     records = read_photos(args.photo_dir, site)
+    check_photos(args.photo_dir, site, records)
     picks = read_picks(args.photo_dir, light_names=site.light_names,
                        photo_files=[r.file for r in records])
     if args.photo is not None and args.photo not in {r.file for r in records}:

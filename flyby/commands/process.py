@@ -3,7 +3,10 @@
 Reads site.toml and photos.csv in PHOTO_DIR and measures every photograph: marker lights,
 camera orientation, aircraft, height above the runway (lateral offset of the flight path
 from the apparent fuselage length, or from two cameras that photographed the same pass).
-A photograph that gives no height gets a row with the reason in `status`. Manual picks
+A photograph that gives no height gets a row with the reason in `status`. Before any
+photograph is decoded, its size is read from its header: a photo over 110 Mpx, or one whose
+size is not that of the camera photos.csv names (its image_size_px, or a principal point
+near the photo's centre), is refused (exit 2), as are picks outside their photo. Manual picks
 made with `flyby pick` (PHOTO_DIR/picks.json) take precedence over the automatic detection
 for the photos they cover (method "manual").
 
@@ -75,9 +78,12 @@ def process_into(photo_dir: Path, out: Path, argv: list[str], **options):
     """:func:`flyby.process.process_folder` written as one unit into `out` (a result set of
     the command ``process``: lock, staging folder, ``manifest_process.json``)."""
     from flyby import __version__
+    from flyby.photo_checks import check_photos
     from flyby.result_set import ResultSet
-    from flyby.site import PHOTOS_FILE, SITE_FILE, read_photos
+    from flyby.site import PHOTOS_FILE, SITE_FILE, read_photos, read_site
 
+    # the photos against their cameras, from their headers, before anything is decoded
+    check_photos(photo_dir, read_site(photo_dir), read_photos(photo_dir))
     with ResultSet(out, NAME, software=f"flyby {__version__}", argv=argv,
                    campaign=photo_dir / SITE_FILE, campaign_name=photo_dir.name) as rs:
         res = process_folder(photo_dir, rs.staging, **options)
