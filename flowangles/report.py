@@ -38,6 +38,7 @@ from pathlib import Path
 from flowangles import report_flowangles as rf
 from flowangles import report_sections as rs
 from flowangles import report_summary as rsum
+from flowangles.report_answers import answers
 from flowangles.report_document import FigureSpec, InputFile, Report, Section, Table
 from flowangles.report_html import render_html
 from flowangles.report_inputs import (
@@ -100,6 +101,7 @@ def collect_report(campaign_dir: str | os.PathLike, results_dir: str | os.PathLi
     sections = [rs.test_program(ctx), rs.tower_flyby(ctx), rf.flow_angles(ctx),
                 rf.wind_box(ctx), rf.diagnosis(ctx), rs.estimate_tables(ctx)]
     sections.append(rsum.conclusions(ctx, sections))
+    sections.insert(0, answers(ctx, sections))
     sections.append(rsum.reproducibility(ctx, inputs, when))
     return Report("Air data system calibration report", inp.campaign.name, when,
                   tuple(sections), inputs)

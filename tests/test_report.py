@@ -206,7 +206,8 @@ def full(tmp_path_factory):
 
 def test_every_section_complete_and_numbers_come_from_the_files(full):
     rep = collect_report(full["campaign"], full["results"], full["flyby"])
-    assert [s.key for s in rep.sections] == ["test_program", "flyby", "flow_angles", "windbox",
+    assert [s.key for s in rep.sections] == ["summary", "test_program", "flyby", "flow_angles",
+                                             "windbox",
                                              "diagnosis", "estimates", "conclusions",
                                              "reproducibility"]
     assert all(s.status == "complete" for s in rep.sections), [(s.key, s.status)
@@ -224,6 +225,55 @@ def test_every_section_complete_and_numbers_come_from_the_files(full):
             "k_vs_mach", "wb_track", "wb_angles", "dg_cost"} <= figs
     fa = rep.section("flow_angles").tables[0]
     assert ("tau_alpha", "0.130 ± 0.004", "-", "s", "") in fa.rows
+
+
+def test_the_report_opens_with_the_answers_and_the_flags(full):
+    rep = collect_report(full["campaign"], full["results"], full["flyby"])
+    first = rep.sections[0]
+    assert first.key == "summary"
+    rows = {r[0]: r for r in first.tables[0].rows}
+    assert rows["K_alpha"][1:4] == ("0.08190 ± 0.00020", "1/deg", "calibrate (output error)")
+    assert rows["tau_alpha"][1] == "0.130 ± 0.004"
+    assert rows["finding: bias on pdb"][1] == "200.0 ± 3.0"
+    assert rows["1/C_A1 (wind box, Eq. 12)"][4].endswith("std apart")
+    pe = json.loads((full["results"] / "position_error.json").read_text())
+    assert rows["position error dp, noseboom static source"][4] == pe["noseboom"]["verdict"]
+    flagged = [msg for step, msg in first.tables[1].rows if step == "flyby static"]
+    for src in ("noseboom", "basic"):
+        for reason in pe[src]["outliers"]:
+            assert f"{src}: outlier {reason}" in flagged, (reason, flagged)
+
+
+def test_every_flag_a_result_file_carries_reaches_the_summary(tmp_path):
+    rng = np.random.default_rng(5)
+    camp = _campaign(tmp_path / "campaign", rng)
+    res = tmp_path / "results"
+    res.mkdir()
+    _results(res, camp, rng)
+    est = json.loads((res / "estimates.json").read_text())
+    est["parameters"]["K_beta"]["at_bound"] = True
+    est["fit"].update(success=False, problems=[{"kind": "theil", "name": "pdb", "value": 0.7,
+                                                "message": "pdb: Theil's U 0.70 > 0.5"}])
+    est["provenance"] = {"notes": ["dyn_02: channel az left out (saturated)"]}
+    write_json(res / "estimates.json", est)
+    wb = json.loads((res / "windbox.json").read_text())
+    wb["findings"] = [{"effect": "turbulence", "explanation": "wb_01: mean NIS 9.6 above 6.1"}]
+    write_json(res / "windbox.json", wb)
+    dg = json.loads((res / "diagnosis.json").read_text())
+    dg["symptoms"] = [{"explanation": "scale_az +19 % is beyond what an accelerometer has"}]
+    dg["ambiguous"] = [{"explanation": "lag or delay on pda"}]
+    write_json(res / "diagnosis.json", dg)
+    rep = collect_report(camp, res)
+    flags = rep.section("summary").tables[1].rows
+    said = "\n".join(f"{a}: {b}" for a, b in flags)
+    for expected in ("calibrate: not a calibration", "calibrate: K_beta is at a bound",
+                     "calibrate: pdb: Theil's U 0.70 > 0.5",
+                     "calibrate: dyn_02: channel az left out (saturated)",
+                     "windbox: wb_01: mean NIS 9.6", "diagnose: symptom: scale_az +19 %",
+                     "diagnose: ambiguous: lag or delay on pda", "Tower flyby: not run"):
+        assert expected in said, said
+    rows = {r[0]: r for r in rep.section("summary").tables[0].rows}
+    assert rows["K_beta"][4] == "at a bound"
 
 
 def test_test_program_is_computed_from_the_flight_data(full):
