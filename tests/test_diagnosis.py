@@ -143,11 +143,7 @@ def test_config_validation():
         diagnose({}, {"probe_position_m": (8.6, 0, 0.5)})
 
 
-def test_plots_return_artists(delayed):
-    pytest.importorskip("matplotlib")
-    import matplotlib
-
-    matplotlib.use("Agg")
+def test_plots_draw_the_numbers_of_the_result(delayed):
     import matplotlib.pyplot as plt
 
     from flowangles.diagnosis_plots import (
@@ -161,8 +157,17 @@ def test_plots_return_artists(delayed):
     assert main_channel(res.findings[0]) == "pda"
     fig, axes = plt.subplots(1, 2)
     assert len(plot_finding(res, 0, axes)) > 4
-    assert plot_cost_steps(res, axes[0])
-    assert plot_localisation(res, axes[1], after=True)
+    (line,) = plot_cost_steps(res, axes[0])
+    np.testing.assert_allclose(line.get_ydata(), [res.initial_cost, res.findings[0].cost_after])
+    arts = plot_localisation(res, axes[1], after=True)
+    # the numbers written in the cells are the final model's residual RMS over its floor
+    cells = {(round(t.get_position()[1]), round(t.get_position()[0])): float(t.get_text())
+             for t in arts[1:]}
+    chans, mans = list(res.outputs), list(res.maneuvers)
+    for r in res.localisation_after:
+        want = r.excess_model if np.isfinite(r.excess_model) else r.excess
+        got = cells[chans.index(r.channel), mans.index(r.maneuver)]
+        assert got == pytest.approx(want, abs=0.051), (r.channel, r.maneuver)
     with pytest.raises(ValueError, match="k must index one of the 1 findings, got 3"):
         plot_finding(res, 3, axes)
     plt.close(fig)
