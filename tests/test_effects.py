@@ -75,6 +75,15 @@ def test_candidates_of_probe_and_vane_campaigns():
     vane = {c.key for c in candidates(("alpha", "beta", "vtas"), gps=True, mach=False)}
     assert "time_delay:alpha" in vane and "wind:-" in vane
     assert not {"misalignment:alpha", "position_error:pst_nb", "mach_dependence:alpha"} & vane
+    # a vane on the fuselage's side: cross-coupling with the other (reconstructed) angle
+    assert {"cross_coupling:alpha", "cross_coupling:beta"} <= vane
+    assert not any(k.startswith("cross_coupling") for k in keys)   # the probe: roll instead
+    alone = {c.key: c for c in candidates(("alpha", "vtas", "phi", "theta"))}
+    assert alone["cross_coupling:alpha"].parameters == ("c_alpha_beta",)
+    assert alone["sensor_lag:alpha"].parameters == ("lag_alpha",)
+    assert "cross_coupling" in effect("upwash").confusable
+    assert "sign with the sideslip" in separating_maneuver("cross_coupling", "upwash")
+    assert "time_delay" in effect("sensor_lag").confusable
 
 
 def test_spec_plus_minus_and_bounds():
