@@ -67,10 +67,7 @@ def write_diagnosis(out_dir: str | os.PathLike, result, provenance: Mapping | No
 
 
 def _figures(out: Path, result) -> dict[str, Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
     from flowangles.diagnosis_plots import (
         plot_cost_steps,
@@ -79,19 +76,18 @@ def _figures(out: Path, result) -> dict[str, Path]:
     )
 
     paths = {}
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    plot_cost_steps(result, ax)
+    fig = Figure(figsize=(6, 3.5))
+    plot_cost_steps(result, fig.subplots())
     paths["cost"] = atomic_write_bytes(out / "diagnosis_cost.png", _png(fig))
-    plt.close(fig)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig = Figure(figsize=(11, 4))
+    axes = fig.subplots(1, 2)
     plot_localisation(result, axes[0])
     plot_localisation(result, axes[1], after=True)
     paths["localisation"] = atomic_write_bytes(out / "diagnosis_localisation.png", _png(fig))
-    plt.close(fig)
     for k, f in enumerate(result.findings):
-        fig, axes = plt.subplots(1, 2, figsize=(11, 3.5), gridspec_kw={"width_ratios": [3, 1]})
+        fig = Figure(figsize=(11, 3.5))
+        axes = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 1]})
         plot_finding(result, k, axes)
         name = safe_name(f"diagnosis_finding_{k + 1}_{f.effect}_{f.channel or 'none'}") + ".png"
         paths[f"finding_{k + 1}"] = atomic_write_bytes(out / name, _png(fig))
-        plt.close(fig)
     return paths
