@@ -254,7 +254,7 @@ def test_simulated_campaign_truth():
     """The flight simulator's small campaign (2 dynamic + 1 sideslip, realistic sensors):
     K within 0.5 %, delays tau_alpha/tau_beta within 2 ms, pressure biases within 5 Pa or
     3 std (no GPS: the sideslip bias rests on integrated accelerations)."""
-    sim = pytest.importorskip("flowangles.simulator")
+    import flowangles.simulator as sim
     from flowangles.sensors import SensorEffects
 
     eff = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
@@ -277,7 +277,7 @@ def test_simulated_campaign_truth():
 def k_law_flights():
     """Simulated dynamic maneuvers at Mach 0.25, 0.36, 0.44 and 0.60 with the simulator's
     default K law (K_alpha 0.0819 up to Mach 0.5, falling to 0.0781 at 0.6; K_beta 0.0819)."""
-    sim = pytest.importorskip("flowangles.simulator")
+    import flowangles.simulator as sim
     from flowangles.sensors import SensorEffects
 
     eff = SensorEffects()
@@ -325,7 +325,7 @@ def test_vane_variant_recovers_truth():
     0.5 %, angle biases within 3.5 std and 0.02 deg (alpha; 0.05 deg for beta, whose absolute
     value rests on integrated accelerations without GPS), delays within 2 ms (simulated,
     realistic sensors)."""
-    sim = pytest.importorskip("flowangles.simulator")
+    import flowangles.simulator as sim
     from flowangles.sensors import SensorEffects
 
     truth = {"f_alpha": 1.05, "f_beta": 0.97, "bias_alpha": 0.01, "bias_beta": -0.004,
