@@ -116,16 +116,15 @@ def test_gyro_bias():
     assert _within_3_std(f, 0.002)
 
 
-def test_sensor_lag_is_told_from_a_delay_or_reported_ambiguous():
+def test_sensor_lag_is_told_from_a_delay():
+    """A first-order lag of 0.08 s on pda is named as a lag, not as the delay it resembles
+    (the multistep's harmonics tell them apart), and nothing is left ambiguous."""
     man, conf = _campaign(lag_alpha=0.08)
     res = diagnose(man, conf)
-    if res.findings:
-        f = res.findings[0]
-        assert (f.effect, f.channel) == ("sensor_lag", "pda")
-        assert _within_3_std(f, 0.08)
-    else:
-        (amb,) = res.ambiguous
-        assert {c.key for c in amb.candidates} == {"sensor_lag:pda", "time_delay:pda"}
+    assert [(f.effect, f.channel) for f in res.findings] == [("sensor_lag", "pda")], \
+        res.summary()
+    assert _within_3_std(res.findings[0], 0.08)
+    assert not res.ambiguous
 
 
 def test_config_validation():
