@@ -28,13 +28,18 @@ import numpy as np
 
 from flowangles.imu_noise import floor_sigma
 
-__all__ = ["FLOOR_RATIO_LIMIT", "PHYSICAL_RANGES", "THEIL_LIMIT", "FitProblem", "fit_problems"]
+__all__ = ["FLOOR_RATIO_LIMIT", "PHYSICAL_RANGES", "THEIL_LIMIT", "UNDETERMINED_STD", "FitProblem",
+           "fit_problems", "fit_warnings"]
 
 THEIL_LIMIT = 0.5
 """Theil's U above which a channel is not explained by the model [-]."""
 FLOOR_RATIO_LIMIT = 60.0
 """Residual RMS over the residual's white-noise floor above which a channel holds far more
 than noise [-]."""
+
+UNDETERMINED_STD = 3.0
+"""A parameter beyond its physical range by less than this many of its std is undetermined
+(a warning), by more an implausible result (a failure)."""
 
 PHYSICAL_RANGES = {
     "K_": (0.02, 0.2),          # [1/deg] five-hole probes: 0.05-0.1 (the paper's 0.079)
@@ -106,16 +111,46 @@ def fit_problems(result) -> tuple[FitProblem, ...]:
                 f"floor (limit {FLOOR_RATIO_LIMIT:g}): the residuals are not noise; likely "
                 f"{_HINT}"))
     bounded = {p.name for p in out if p.kind == "at_bound"}
+    for name, value, std, rng in _outside_range(result):
+        if name not in bounded and not _within(value, std, rng):
+            out.append(FitProblem(
+                "implausible", name, value,
+                f"{name} = {value:.6g} +- {std:.2g} lies outside what an instrument takes "
+                f"({rng[0]:g} to {rng[1]:g}) by more than {UNDETERMINED_STD:g} std: a channel "
+                "swapped, flat or in the wrong unit (pda for pdb, pdyn zero, az in g), not a "
+                "calibration"))
+    return tuple(out)
+
+
+def fit_warnings(result) -> tuple[FitProblem, ...]:
+    """What a plausible calibration should still say: a parameter outside its physical range
+    by less than :data:`UNDETERMINED_STD` of its std is not a wrong channel but a parameter
+    the maneuvers hardly determine (e.g. ``tau_q`` from short maneuvers at constant dynamic
+    pressure): hold it, or fly a maneuver that excites it."""
+    est = result.estimation
+    bounded = {name for i, name in enumerate(est.names) if est.at_bound[i]}
+    return tuple(FitProblem(
+        "undetermined", name, value,
+        f"{name} = {value:.6g} +- {std:.2g} is outside what an instrument takes "
+        f"({rng[0]:g} to {rng[1]:g}) but within {UNDETERMINED_STD:g} std of it: the maneuvers "
+        f"hardly determine {name}; hold it (--fixed) or fly a maneuver that excites it")
+        for name, value, std, rng in _outside_range(result)
+        if name not in bounded and _within(value, std, rng))
+
+
+def _outside_range(result):
+    est = result.estimation
     for i, name in enumerate(est.names):
         rng = _physical_range(name)
-        if name in result.estimated and name not in bounded and rng is not None and not (
+        if name in result.estimated and rng is not None and not (
                 rng[0] <= est.params[i] <= rng[1]):
-            out.append(FitProblem(
-                "implausible", name, float(est.params[i]),
-                f"{name} = {est.params[i]:.6g} lies outside what an instrument takes "
-                f"({rng[0]:g} to {rng[1]:g}): a channel swapped, flat or in the wrong unit "
-                "(pda for pdb, pdyn zero, az in g), not a calibration"))
-    return tuple(out)
+            yield name, float(est.params[i]), float(est.std[i]), rng
+
+
+def _within(value: float, std: float, rng: tuple[float, float]) -> bool:
+    """Whether `value` is within UNDETERMINED_STD std of the range (a finite std)."""
+    reach = UNDETERMINED_STD * std if np.isfinite(std) else 0.0
+    return rng[0] - reach <= value <= rng[1] + reach
 
 
 def _physical_range(name: str) -> tuple[float, float] | None:

@@ -127,6 +127,7 @@ def flags(ctx: Context, sections: Sequence[Section]) -> list[tuple[str, str]]:
         if fit.get("success") is False:
             out.append(("calibrate", f"not a calibration: {fit.get('message', '')}"))
         out += [("calibrate", m) for m in _messages(fit.get("problems"))]
+        out += [("calibrate", f"warning: {m}") for m in _messages(fit.get("warnings"))]
         out += [("calibrate", f"{n} is at a bound") for n, e in est.get("parameters",
                                                                        {}).items()
                 if isinstance(e, dict) and e.get("at_bound")]

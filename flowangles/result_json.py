@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.fit_plausibility import fit_problems
+from flowangles.fit_plausibility import fit_problems, fit_warnings
 from flowangles.fpr_layout import band_of, unit_of
 
 __all__ = ["estimates_document"]
@@ -112,7 +112,9 @@ def estimates_document(res) -> dict:
         "success": est.success and not problems,
         "message": est.message if not problems else "; ".join(p.message for p in problems),
         "converged": est.success,
-        "problems": [p.to_dict() for p in problems], "samples": int(res.t.size),
+        "problems": [p.to_dict() for p in problems],
+        "warnings": [w.to_dict() for w in (fit_warnings(res) if est.success else ())],
+        "samples": int(res.t.size),
         "residual_rms": {c: float(v) for c, v in zip(res.outputs, est.rms, strict=True)},
         "theil_u": {c: float(v) for c, v in zip(res.outputs, est.theil, strict=True)},
         "residual_variance": {c: float(v) for c, v in zip(res.outputs, est.R, strict=True)},

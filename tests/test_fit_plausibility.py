@@ -7,7 +7,7 @@ import pytest
 from flowangles.calibration import calibrate
 from flowangles.calibration_io import calibration_config, load_maneuvers
 from flowangles.campaign import read_campaign
-from flowangles.fit_plausibility import PHYSICAL_RANGES, fit_problems
+from flowangles.fit_plausibility import PHYSICAL_RANGES, fit_problems, fit_warnings
 from flowangles.simulation_config import SimulationConfig
 from flowangles.simulation_io import write_simulation
 from flowangles.simulator import build_campaign
@@ -24,7 +24,7 @@ def small(tmp_path_factory):
 
 def _problems(camp, man):
     r = calibrate(man, calibration_config(camp, man))
-    return r, {(p.kind, p.name) for p in fit_problems(r)}
+    return r, {(p.kind, p.name) for p in fit_problems(r) + fit_warnings(r)}
 
 
 def test_clean_campaign_has_no_problem(small):
@@ -33,7 +33,7 @@ def test_clean_campaign_has_no_problem(small):
 
 
 @pytest.mark.parametrize("mistake, expected", [
-    ("swapped", {("at_bound", "K_alpha"), ("implausible", "K_beta")}),
+    ("swapped", {("at_bound", "K_alpha"), ("theil", "pda"), ("undetermined", "K_beta")}),
     ("pdyn_x100", {("at_bound", "K_alpha"), ("at_bound", "K_beta")}),
     ("pure_noise", {("theil", "pda"), ("theil", "pdb")}),
 ])
@@ -59,3 +59,23 @@ def test_physical_ranges_hold_the_paper_and_the_attas_values():
         lo, hi = _physical_range(name)
         assert lo <= v <= hi, name
     assert _physical_range("u0[dyn_01]") is None and "K_" in PHYSICAL_RANGES
+
+
+def test_a_barely_determined_parameter_beyond_its_range_is_a_warning_not_a_failure():
+    """tau_q = 0.31 +- 0.45 s (short maneuvers at constant dynamic pressure) is undetermined:
+    a warning; tau_q = 0.9 +- 0.01 s is a result no instrument gives: a failure."""
+    from types import SimpleNamespace
+
+    def result(value, std):
+        est = SimpleNamespace(names=["K_alpha", "tau_q"], params=np.array([0.08, value]),
+                              std=np.array([1e-4, std]), at_bound=np.array([False, False]),
+                              theil=np.array([]), rms=np.array([]))
+        return SimpleNamespace(estimation=est, estimated=("K_alpha", "tau_q"), outputs=(),
+                               segments=())
+
+    loose, tight = result(0.31, 0.45), result(0.9, 0.01)
+    assert [(w.kind, w.name) for w in fit_warnings(loose)] == [("undetermined", "tau_q")]
+    assert fit_problems(loose) == ()
+    assert [(p.kind, p.name) for p in fit_problems(tight)] == [("implausible", "tau_q")]
+    assert fit_warnings(tight) == ()
+    assert "hold it" in fit_warnings(loose)[0].message

@@ -130,7 +130,7 @@ def _argv(args: argparse.Namespace) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
     from flowangles.campaign import read_campaign
-    from flowangles.fit_plausibility import fit_problems
+    from flowangles.fit_plausibility import fit_problems, fit_warnings
     from flyby.result_set import ResultSet
 
     if args.max_iter < 1:
@@ -154,6 +154,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"flowangles calibrate: the estimation did not converge: {result.message}",
               file=sys.stderr)
         return 1
+    for w in fit_warnings(result):
+        print(f"warning: {w.message}")
     problems = fit_problems(result)
     if problems:
         print(f"flowangles calibrate: converged, but the result is not plausible "
