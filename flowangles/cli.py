@@ -14,6 +14,7 @@ COMMANDS = [
     "flowangles.commands.report",
     "flowangles.commands.windbox",
     "flowangles.commands.diagnose",
+    "flowangles.commands.batch",
 ]
 
 
