@@ -103,7 +103,9 @@ class ChannelMap:
     --------
     >>> m = ChannelMap.from_dict({"theta": {"column": 3, "unit": "deg"}, "t": "TIME"})
     >>> m["theta"]
-    ChannelSpec(column=3, unit='deg')
+    ChannelSpec(column=3, unit='deg', scale=1.0, offset=0.0, rate_hz=None, convention=None)
+    >>> ChannelMap.from_dict({"az": {"column": 7, "unit": "g", "scale": -1}})["az"].scale
+    -1.0
     """
 
     entries: Mapping[str, ChannelSpec] = field(default_factory=dict)
