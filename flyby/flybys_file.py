@@ -11,7 +11,7 @@ import csv
 import io
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from flyby.atomic import atomic_write_text
@@ -40,6 +40,8 @@ class FlybyRow:
     lights_used: int = 0
     reprojection_px: float = math.nan
     status: str = "ok"
+    #: Line of the row in the file it was read from (0: not read from a file).
+    line: int = field(default=0, compare=False)
 
     def photo_height(self) -> PhotoHeight:
         return PhotoHeight(self.file, self.camera, self.time, self.height_m,
@@ -140,5 +142,5 @@ def read_flybys_csv(path: str | os.PathLike) -> list[FlybyRow]:
         if vals["status"] == "ok" and not (math.isfinite(vals["height_m"])
                                            and math.isfinite(vals["height_std_m"])):
             raise ValueError(f"{where}: status ok without a height_m and its height_std_m")
-        rows.append(FlybyRow(**vals))
+        rows.append(FlybyRow(**vals, line=line))
     return rows

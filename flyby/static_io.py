@@ -15,6 +15,7 @@ import numpy as np
 
 from flyby.atomic import atomic_write_bytes, write_json
 from flyby.flightdata import FlightData, read_flight_data
+from flyby.flyby_checks import check_flyby_rows
 from flyby.flyby_passes import PhotoHeight, build_pass_points, reduce_log
 from flyby.flybys_file import read_flybys_csv
 from flyby.reference_pressure import reference_point_height_from_radio
@@ -81,7 +82,9 @@ def static_from_files(site: Site, flybys_csv: str | os.PathLike, flight: FlightD
     """Build the passes from `flybys_csv` and `flight`, and fit both static sources.
 
     Photo times outside the flight log give passes flagged with the reason (never a fit on
-    rows without flight data); photos of cameras not in `site` are an error.
+    rows without flight data); photos of cameras not in `site` are an error; heights outside
+    3-300 m and photos of a pass that disagree are flagged, a file whose heights are mostly
+    outside refused (:func:`flyby.flyby_checks.check_flyby_rows`).
     """
     rows = read_flybys_csv(flybys_csv)
     cams = set(site.camera_names)
@@ -89,6 +92,7 @@ def static_from_files(site: Site, flybys_csv: str | os.PathLike, flight: FlightD
         if r.camera not in cams:
             raise ValueError(f"{flybys_csv}: photo {r.file!r} names camera {r.camera!r}, "
                              f"not in {site.path or 'site.toml'} ({', '.join(sorted(cams))})")
+    rows = check_flyby_rows(rows, site, flybys_csv)   # heights credible, passes agree
     _require_attitude(flight, site)
     photos: list[PhotoHeight] = [r.photo_height() for r in rows]
     points = build_pass_points(photos, _log_dict(flight),

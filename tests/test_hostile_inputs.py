@@ -2,6 +2,7 @@
 deep nesting, bytes that are not UTF-8, digit separators read as numbers, oversized files."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -298,3 +299,83 @@ def test_image_size_from_the_header(tmp_path, fmt):
     assert image_size(p) is None                        # truncated before the size
     p.write_bytes(b"\xff\xd8\xff\xe1\x00\x02\xff\xc0")   # truncated at the frame header
     assert image_size(p) is None
+
+
+@pytest.fixture
+def static_folder(tmp_path):
+    from test_static_command import BASIC, NB, SITE
+
+    from flyby.flightdata import write_flight_csv
+    from flyby.synthetic_passes import synthetic_flyby_passes
+
+    photos, log = synthetic_flyby_passes(np.random.default_rng(21), noseboom=NB, basic=BASIC)
+    folder = tmp_path / "flyby"
+    folder.mkdir()
+    (folder / "site.toml").write_text(SITE)
+    write_flight_csv(tmp_path / "log.csv", log)
+    return folder, tmp_path / "log.csv", photos
+
+
+def _static(folder, log, rows, capsys):
+    from flyby.cli import main
+    from flyby.flybys_file import write_flybys_csv
+
+    write_flybys_csv(folder / "flybys.csv", rows)
+    status = main(["static", str(folder), "--flight", str(log), "--out", str(folder / "out")])
+    return status, capsys.readouterr()
+
+
+def _rows(photos, **change):
+    from flyby.flybys_file import FlybyRow
+
+    return [FlybyRow(p.file, p.camera, p.time, change.get("h", lambda p: p.height_m)(p),
+                     p.height_std_m, change.get("x", lambda p: 0.0)(p), 0.0, "auto", 10, 0.3,
+                     "ok") for p in photos]
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"h": lambda p: -46.0}, r"flybys.csv, line 2: \d+ of the \d+ heights are outside the "
+                             r"3-300 m .* height_m = -46 m\); height_m \+ the runway elevation "
+                             r"\(83 m\) would be credible"),
+    ({"h": lambda p: -400.0 + 800.0 * (p.time % 7) / 7, "x": lambda p: p.height_m},
+     r"heights are outside .*\); the columns height_m and x_m look swapped"),
+])
+def test_flybys_whose_heights_cannot_be_are_refused_before_the_fit(static_folder, capsys,
+                                                                   change, match):
+    folder, log, photos = static_folder
+    status, out = _static(folder, log, _rows(photos, **change), capsys)
+    assert status == 2
+    assert re.search(match, out.err), out.err
+    assert not (folder / "out" / "position_error.json").exists()
+
+
+def test_a_pass_whose_photos_disagree_is_flagged_not_averaged(static_folder, capsys):
+    from dataclasses import replace
+
+    from flyby.flyby_passes import group_passes
+
+    folder, log, photos = static_folder
+    rows = _rows(photos)
+    labels = group_passes([r.time for r in rows], 10.0)
+    one = np.flatnonzero(labels == 1)           # pass02: one photo 96 m off the others
+    rows[one[0]] = replace(rows[one[0]], height_m=rows[one[0]].height_m + 96.0)
+    for i in np.flatnonzero(labels == 2):       # pass03: the west camera 96 m above the east
+        if rows[i].camera == "west":
+            rows[i] = replace(rows[i], height_m=rows[i].height_m + 96.0)
+    k = int(np.flatnonzero(labels == 4)[0])     # pass05: one photo beyond 300 m
+    rows[k] = replace(rows[k], height_m=400.0)
+    status, out = _static(folder, log, rows, capsys)
+    assert status == 0, out.err
+    assert "pass03: no height from any photo: disagrees with pass03_" in out.out
+    assert "pass02:" not in out.out and "pass05:" not in out.out, out.out
+    from flyby.flyby_checks import check_flyby_rows
+    from flyby.flybys_file import read_flybys_csv
+    from flyby.site import read_site
+
+    flagged = {r.file: r.status for r in check_flyby_rows(
+        read_flybys_csv(folder / "flybys.csv"), read_site(folder), "f") if r.status != "ok"}
+    assert set(flagged) == {rows[one[0]].file, rows[k].file} | {
+        rows[i].file for i in np.flatnonzero(labels == 2)}
+    assert re.search(r"disagrees with pass02_\S+ of its pass \(9\d\.\d m apart, more than "
+                     r"2\.\d m\)", flagged[rows[one[0]].file])
+    assert flagged[rows[k].file] == "height 400 m is outside the credible 3-300 m"
