@@ -32,13 +32,22 @@ from __future__ import annotations
 
 import getpass
 import os
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from flyby.picker_points import AutoPoints, automatic_points, lights_from_picks
-from flyby.picks import POINT_KINDS, PhotoPicks, now_iso, picks_path, read_picks, write_picks
+from flyby.picks import (
+    POINT_KINDS,
+    PhotoPicks,
+    check_picks,
+    now_iso,
+    picks_path,
+    read_picks,
+    write_picks,
+)
 from flyby.process import read_image
 from flyby.site import read_photos, read_site
 
@@ -200,6 +209,14 @@ class PointPicker:
     # --- changes ----------------------------------------------------------------------
     def _set(self, new: PhotoPicks | None, *, record_undo: bool = True) -> None:
         f = self.record.file
+        if new is not None and record_undo:
+            size = None if self._shape is None else (self._shape[1], self._shape[0])
+            try:     # what the reader would refuse is not placed (flyby.picks.check_picks)
+                check_picks(new, f, size)
+            except ValueError as exc:
+                self.message = f"not placed: {str(exc).removeprefix(f + ': ')}"
+                self.redraw()
+                return
         if record_undo:
             self.undo_stack.append((f, self.picks.get(f)))
         if new is None or new.empty:
@@ -248,9 +265,16 @@ class PointPicker:
         self._set(old, record_undo=False)
         return True
 
-    def save(self) -> Path:
-        """Write the picks file (atomically)."""
-        path = write_picks(self.photo_dir, self.picks)
+    def save(self) -> Path | None:
+        """Write the picks file (atomically: a crash leaves the previous one); None when it
+        could not be written (full disk, read-only): the picks stay in this window, said in
+        its title and on stderr, and the next change saves them all again."""
+        try:
+            path = write_picks(self.photo_dir, self.picks)
+        except OSError as exc:
+            self.message = f"NOT SAVED ({exc.strerror or exc}): free the disk, then change a pick"
+            print(f"flyby pick: {picks_path(self.photo_dir)} not saved: {exc}", file=sys.stderr)
+            return None
         self.message = f"saved {path.name}"
         return path
 

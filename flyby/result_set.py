@@ -42,14 +42,15 @@ import os
 import re
 import shutil
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 __all__ = ["ENVIRONMENT_ERRNOS", "MIN_FREE_BYTES", "WRITE_ERRNOS", "OutputFolderError",
            "ResultMismatchError", "ResultSet", "check_output_folder", "check_result_file",
-           "inside_folder", "manifest_path", "read_manifest", "recover", "safe_name",
+           "exclusive", "inside_folder", "manifest_path", "read_manifest", "recover", "safe_name",
            "same_campaign", "sha256_file", "verify"]
 
 MIN_FREE_BYTES = 32 * 1024 * 1024
@@ -76,6 +77,9 @@ OWNED = {
     "diagnose": ("diagnosis.json", "diagnosis_*.png"),
     "report": ("report.html", "report.pdf"),
     "process": ("flybys.csv", "flybys_details.json", "overlays/*_overlay.jpg"),
+    "simulate": ("truth.json", "campaign/campaign.toml", "campaign/*.csv", "flyby/site.toml",
+                 "flyby/photos.csv", "flyby/*.jpg"),
+    "intrinsics": (),
     "static": ("position_error.json", "heights_by_source.*", "static_pressures.*",
                "position_error_noseboom.*", "position_error_basic.*"),
 }
@@ -326,6 +330,34 @@ def _remove_stale(out: Path, command: str, names: Iterable[str]) -> None:
                 p.unlink(missing_ok=True)
 
 
+@contextmanager
+def exclusive(folder: str | os.PathLike, command: str, min_free: int = MIN_FREE_BYTES
+              ) -> Iterator[Path]:
+    """Hold `command`'s lock on `folder` (checked first, :func:`check_output_folder`) for a
+    session that saves as it goes (``flyby pick``: the picks file after every change), so
+    that a second session cannot overwrite what the first saved.
+
+    Raises
+    ------
+    OutputFolderError
+        When the folder cannot take the results, or another session holds the lock.
+    """
+    out = check_output_folder(folder, min_free)
+    lock = _Lock(out, command)
+    try:
+        got = lock.acquire()
+    except OSError as exc:
+        raise _env_error(out, f"cannot create the lock file {lock.path.name}", exc) from None
+    if not got:
+        raise OutputFolderError(f"output folder {out}: another run of {command!r} is writing "
+                                f"into it ({lock.owner()}); close it first")
+    try:
+        lock.note_owner()
+        yield out
+    finally:
+        lock.release()
+
+
 def recover(folder: str | os.PathLike, command: str, timeout: float = 30.0) -> bool:
     """Complete an interrupted commit of `command` in `folder`, if there is one.
 
@@ -362,6 +394,9 @@ class ResultSet:
             write_calibration(rs.staging, ...)     # every file into the staging folder
         # committed here: the files in `out`, manifest_calibrate.json last
 
+    With `replace_previous` False, the files of the previous run that this one does not
+    write are kept (``flyby intrinsics``: one file per camera in one folder).
+
     Entering checks the folder (:func:`check_output_folder`), takes the lock (refused with
     :class:`OutputFolderError` when another run of the command holds it), completes an
     interrupted commit and removes what a killed run left. Leaving with an exception
@@ -371,7 +406,8 @@ class ResultSet:
 
     def __init__(self, out: str | os.PathLike, command: str, *, software: str = "",
                  argv: Sequence[str] | None = None, campaign: str | os.PathLike | None = None,
-                 campaign_name: str | None = None, min_free: int = MIN_FREE_BYTES):
+                 campaign_name: str | None = None, min_free: int = MIN_FREE_BYTES,
+                 replace_previous: bool = True):
         if not re.fullmatch(r"[a-z][a-z0-9_]*", command):
             raise ValueError(f"command must be a plain lower-case name, got {command!r}")
         self.out = Path(out)
@@ -381,6 +417,7 @@ class ResultSet:
         self.campaign = None if campaign is None else Path(campaign)
         self.campaign_name = campaign_name
         self.min_free = min_free
+        self.replace_previous = replace_previous
         self.inputs: dict[str, Path] = {}
         self.staging = self.out / f".{command}.staging"
         self.manifest: dict | None = None
@@ -455,8 +492,8 @@ class ResultSet:
         files = {rel: {"sha256": sha256_file(self.staging / rel),
                        "size": (self.staging / rel).stat().st_size} for rel in names}
         old = read_manifest(self.out, self.command, complete=False)
-        obsolete = set(old.get("files", {})) if old else set()
-        for pat in OWNED.get(self.command, ()):
+        obsolete = set(old.get("files", {})) if old and self.replace_previous else set()
+        for pat in OWNED.get(self.command, ()) if self.replace_previous else ():
             obsolete.update(p.relative_to(self.out).as_posix() for p in self.out.glob(pat)
                             if p.is_file())
         obsolete -= set(files)

@@ -84,6 +84,17 @@ def test_intrinsics_command_writes_a_site_camera(checker_dir, tmp_path, capsys):
     assert run_cli(parser, ["intrinsics", str(d), "--pattern", "9by6", "--square-mm",
                             "40"]) == 2
     assert "pattern must be inner corners" in capsys.readouterr().err
+    # written as one unit with its manifest; another camera's file in the folder is kept
+    from flyby.result_set import read_manifest, verify
+
+    assert verify(tmp_path, "intrinsics") == []
+    assert run_cli(parser, ["intrinsics", str(d), "--pattern", "9x6", "--square-mm", "40",
+                            "--name", "west", "--out", str(tmp_path / "west.toml")]) == 0
+    assert verify(tmp_path, "intrinsics") == [] and out.read_text() == text
+    man = read_manifest(tmp_path, "intrinsics")
+    assert set(man["files"]) == {"west.toml"} and len(man["inputs"]) == 10
+    assert not [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")
+                or p.name.endswith(".staging")]
 
 
 def test_validation(checker_dir, tmp_path):

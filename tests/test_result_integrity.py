@@ -47,6 +47,8 @@ def sim(tmp_path_factory):
     root = tmp_path_factory.mktemp("sim")
     assert flowangles_main(["simulate", "--out", str(root), "--small", "--no-photos",
                             "--quiet"]) == 0
+    assert verify(root, "simulate") == []          # written as one unit too
+    assert "campaign/campaign.toml" in read_manifest(root, "simulate")["files"]
     return root
 
 
@@ -234,6 +236,9 @@ def _commands(sim: Path, out: Path) -> dict[str, tuple]:
         "static": (flyby_main, ["static", fly, "--flight", str(sim / "campaign" /
                                                                 "flyby_log.csv"),
                                 "--out", str(out)]),
+        "simulate": (flowangles_main, ["simulate", "--out", str(out), "--small", "--quiet"]),
+        "intrinsics": (flyby_main, ["intrinsics", str(sim), "--square-mm", "40", "--out",
+                                    str(out / "cam.toml")]),
     }
 
 
@@ -245,14 +250,17 @@ def no_computation(monkeypatch):
 
     import flowangles.calibration_io as cio
     import flowangles.pipeline as pl
+    import flowangles.simulator as sm
     import flowangles.windbox_io as wio
+    import flyby.commands.intrinsics as ci
     import flyby.commands.process as cp  # imported before its names are patched
     import flyby.commands.static as cs
     import flyby.process as fp
 
     for mod, name in ((cio, "load_maneuvers"), (wio, "load_windboxes"),
                       (fp, "process_folder"), (cp, "process_folder"),
-                      (cs, "static_from_files"), (pl, "run_steps")):
+                      (cs, "static_from_files"), (pl, "run_steps"),
+                      (sm, "build_campaign"), (ci, "calibrate_folder")):
         monkeypatch.setattr(mod, name, boom)
 
 
@@ -471,7 +479,7 @@ def test_lock_refuses_a_second_run_in_process(tmp_path):
 
 @pytest.mark.parametrize("command", sorted(OWNED))
 def test_help_documents_the_exit_statuses(command, capsys):
-    main = flyby_main if command in ("process", "static") else flowangles_main
+    main = flyby_main if command in ("process", "static", "intrinsics") else flowangles_main
     with pytest.raises(SystemExit) as exc:
         main([command, "--help"])
     assert exc.value.code == 0
@@ -479,3 +487,35 @@ def test_help_documents_the_exit_statuses(command, capsys):
     for line in ("exit status:", "1  the computation failed", "2  bad input",
                  "3  environment problem", "manifest_<command>.json"):
         assert line in text
+
+
+def test_one_picker_per_folder_and_a_failed_save_keeps_the_picks(tmp_path, monkeypatch):
+    """flyby pick holds the folder's lock for its session (a second picker would overwrite
+    the picks the first saves); a save that fails (full disk) says so and keeps the picks."""
+    from flyby import picker as pk
+    from flyby.picks import PhotoPicks, read_picks
+    from flyby.result_set import exclusive
+
+    with exclusive(tmp_path, "pick"):
+        with pytest.raises(OutputFolderError, match=r"another run of 'pick' is writing into "
+                                                    r"it \(pid \d+, started .*\); close it"):
+            with exclusive(tmp_path, "pick"):
+                pass
+    with exclusive(tmp_path, "pick"):       # released at the end
+        pass
+    picker = pk.PointPicker.__new__(pk.PointPicker)   # the saving part, without a photo
+    picker.photo_dir = tmp_path
+    picker.picks = {"a.jpg": PhotoPicks("a.jpg", nose_px=[10, 20])}
+    assert picker.save() == tmp_path / "picks.json"
+    picker.picks["b.jpg"] = PhotoPicks("b.jpg", nose_px=[30, 40])
+
+    def full(path, data):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+    monkeypatch.setattr(pk, "write_picks", lambda d, p: full(d, p))
+    assert picker.save() is None
+    assert picker.message.startswith("NOT SAVED (No space left on device)")
+    assert set(picker.picks) == {"a.jpg", "b.jpg"}                  # kept in the window
+    assert set(read_picks(tmp_path)) == {"a.jpg"}                   # the last save, whole
+    monkeypatch.undo()
+    assert picker.save() is not None and set(read_picks(tmp_path)) == {"a.jpg", "b.jpg"}

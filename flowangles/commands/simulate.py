@@ -145,23 +145,32 @@ def build_config(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    from flowangles import __version__
     from flowangles.simulation_io import condition_summary, write_simulation
     from flowangles.simulator import build_campaign
+    from flyby.result_set import ResultSet, check_output_folder
+
+    argv = ["flowangles", NAME] + [f"--{k.replace('_', '-')}={v}" for k, v in
+                                   sorted(vars(args).items())
+                                   if not k.startswith("_") and k != "command"]
     if args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     config = build_config(args)
+    if not 0 < args.photo_scale <= 1:
+        raise ValueError(f"--photo-scale must be in (0, 1], got {args.photo_scale}")
+    check_output_folder(args.out)        # before the simulation, not after it
     t0 = time.perf_counter()
     campaign = build_campaign(config)
     t1 = time.perf_counter()
-    if not 0 < args.photo_scale <= 1:
-        raise ValueError(f"--photo-scale must be in (0, 1], got {args.photo_scale}")
 
     def progress(done: int, total: int) -> None:
         if not args.quiet and (done == total or done % 8 == 0):
             print(f"  rendered {done}/{total} photographs", flush=True)
 
-    paths = write_simulation(args.out, campaign, photos=not args.no_photos,
-                             photo_scale=args.photo_scale, progress=progress)
+    with ResultSet(args.out, NAME, software=f"flowangles {__version__}",
+                   argv=argv) as rs:
+        paths = rs.finals(write_simulation(rs.staging, campaign, photos=not args.no_photos,
+                                           photo_scale=args.photo_scale, progress=progress))
     t2 = time.perf_counter()
     if not args.quiet:
         for line in condition_summary(campaign):

@@ -5,7 +5,9 @@ for the flybys, full resolution), tilted up to 40 degrees and moved so that the 
 cover the whole frame, edges and corners included. PATTERN counts the inner corners
 (a board of 10 x 7 squares is 9x6); SQUARE_MM is the side of one square, measured on the
 printed board. Writes the [[camera]] entry for site.toml (focal length, principal point,
-distortion, image size, with the accuracy in comments); add the surveyed position_m.
+distortion, image size, with the accuracy in comments); add the surveyed position_m. The
+file is written with manifest_intrinsics.json beside it (its SHA-256 and the photos'); the
+output folder is checked before the calibration (exit 3).
 
 Example::
 
@@ -40,8 +42,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="hold the tangential distortion p1, p2 at 0")
 
 
+def _target(out: Path) -> Path:
+    """The file to write: `out`, or ``site_camera.toml`` in it when it is a folder."""
+    return out / "site_camera.toml" if out.is_dir() else out
+
+
 def run(args: argparse.Namespace) -> int:
+    from flyby import __version__
+    from flyby.result_set import ResultSet, check_output_folder
+
     parse_pattern(args.pattern)
+    if '"' in args.name or "\n" in args.name or not args.name:
+        raise ValueError(f"--name must be a non-empty plain string, got {args.name!r}")
+    target = _target(args.out)
+    check_output_folder(target.parent)         # before the calibration, not after it
     res = calibrate_folder(args.checker_dir, args.pattern, args.square_mm, k3=args.k3,
                            tangential=not args.no_tangential)
     s, k = res.std, res.distortion
@@ -57,7 +71,15 @@ def run(args: argparse.Namespace) -> int:
                                          zip(("k1", "k2", "p1", "p2", "k3"), k, strict=True)))
     print(f"  reprojection   RMS {res.rms_px:.3f} px (worst photo "
           f"{res.per_view_rms_px.max():.3f} px)")
-    path = write_camera_toml(args.out, res, args.name, str(args.checker_dir))
+    argv = ["flyby", NAME, str(args.checker_dir), "--pattern", args.pattern, "--square-mm",
+            f"{args.square_mm:g}", "--name", args.name, "--out", str(args.out)]
+    argv += [f for f, on in (("--k3", args.k3), ("--no-tangential", args.no_tangential)) if on]
+    # one unit with its manifest; the cameras' files of earlier runs in the folder are kept
+    with ResultSet(target.parent, NAME, software=f"flyby {__version__}", argv=argv,
+                   replace_previous=False) as rs:
+        rs.add_inputs({f"photo:{f}": args.checker_dir / f for f in res.files_used})
+        path = rs.final(write_camera_toml(rs.staging / target.name, res, args.name,
+                                          str(args.checker_dir)))
     print(f"wrote {path}")
     if not res.success:
         print(f"flyby intrinsics: {res.message}")

@@ -5,7 +5,9 @@ drawn (hollow markers) and lets you place or drag the nose (n), tail (t), refere
 (r) and lights (l, then ] and [ to choose the light); u undoes, x deletes the pick under
 the cursor, the arrow keys go to the next or previous photo, the wheel zooms, a zooms on
 the aircraft, h shows the whole photo, q closes. Every change is saved at once in
-PHOTO_DIR/picks.json; `flyby process` uses the picks in preference to the automatic
+PHOTO_DIR/picks.json (atomically: a crash leaves the previous save; a failed save is said in
+the window's title and the picks are kept there); one picker at a time per folder (a second
+is refused, exit 3); `flyby process` uses the picks in preference to the automatic
 detection for the photos they cover (method "manual" in flybys.csv).
 
 Needs a graphical display. On a machine without one, `--list` still shows what has been
@@ -91,12 +93,16 @@ def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     from flyby.picker import PointPicker
-    fig = plt.figure(figsize=(13, 8.5))
-    picker = PointPicker(args.photo_dir, figure=fig, photo=args.photo, user=args.user,
-                         auto=not args.no_auto, light_sigma_px=args.light_sigma)
-    print(f"flyby pick: {len(records)} photographs, backend {backend}; picks are saved in "
-          f"{picker.picks_file} after every change")
-    plt.show()
+    from flyby.result_set import exclusive
+
+    # one picker per folder: a second one would overwrite the picks the first saves
+    with exclusive(args.photo_dir, NAME):
+        fig = plt.figure(figsize=(13, 8.5))
+        picker = PointPicker(args.photo_dir, figure=fig, photo=args.photo, user=args.user,
+                             auto=not args.no_auto, light_sigma_px=args.light_sigma)
+        print(f"flyby pick: {len(records)} photographs, backend {backend}; picks are saved in "
+              f"{picker.picks_file} after every change")
+        plt.show()
     n = len(picker.picks)
     print(f"flyby pick: {n} photograph{'s' if n != 1 else ''} with picks in {picker.picks_file}")
     return 0
