@@ -90,7 +90,8 @@ def fit_problems(result) -> tuple[FitProblem, ...]:
     est = result.estimation
     out = []
     for i, name in enumerate(est.names):
-        if est.at_bound[i] and name in result.estimated:
+        if est.at_bound[i] and name in result.estimated and not _undetermined_at_bound(
+                name, float(est.params[i]), float(est.std[i])):
             out.append(FitProblem(
                 "at_bound", name, float(est.params[i]),
                 f"{name} = {est.params[i]:.6g} is held at a bound of its range: the data "
@@ -129,13 +130,26 @@ def fit_warnings(result) -> tuple[FitProblem, ...]:
     pressure): hold it, or fly a maneuver that excites it."""
     est = result.estimation
     bounded = {name for i, name in enumerate(est.names) if est.at_bound[i]}
-    return tuple(FitProblem(
+    loose = tuple(FitProblem(
+        "undetermined", name, float(est.params[i]),
+        f"{name} = {est.params[i]:.6g} +- {est.std[i]:.2g} went to a bound of its range, but "
+        f"its std reaches back into what an instrument takes: the maneuvers hardly determine "
+        f"{name}; hold it (--fixed) or fly a maneuver that excites it")
+        for i, name in enumerate(est.names) if est.at_bound[i] and name in result.estimated
+        and _undetermined_at_bound(name, float(est.params[i]), float(est.std[i])))
+    return loose + tuple(FitProblem(
         "undetermined", name, value,
         f"{name} = {value:.6g} +- {std:.2g} is outside what an instrument takes "
         f"({rng[0]:g} to {rng[1]:g}) but within {UNDETERMINED_STD:g} std of it: the maneuvers "
         f"hardly determine {name}; hold it (--fixed) or fly a maneuver that excites it")
         for name, value, std, rng in _outside_range(result)
         if name not in bounded and _within(value, std, rng))
+
+
+def _undetermined_at_bound(name: str, value: float, std: float) -> bool:
+    """A parameter at its bound whose std reaches into its physical range: undetermined."""
+    rng = _physical_range(name)
+    return rng is not None and np.isfinite(std) and _within(value, std, rng)
 
 
 def _outside_range(result):

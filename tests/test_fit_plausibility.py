@@ -33,7 +33,7 @@ def test_clean_campaign_has_no_problem(small):
 
 
 @pytest.mark.parametrize("mistake, expected", [
-    ("swapped", {("at_bound", "K_alpha"), ("theil", "pda"), ("undetermined", "K_beta")}),
+    ("swapped", {("theil", "pda"), ("theil", "pdb"), ("residual_floor", "pda")}),
     ("pdyn_x100", {("at_bound", "K_alpha"), ("at_bound", "K_beta")}),
     ("pure_noise", {("theil", "pda"), ("theil", "pdb")}),
 ])
@@ -44,8 +44,9 @@ def test_mistakes_are_named(small, mistake, expected):
               "pdyn_x100": lambda ch: {**ch, "pdyn": 100 * ch["pdyn"]},
               "pure_noise": lambda ch: {**ch, "pda": rng.normal(0, 5, ch["t"].size),
                                         "pdb": rng.normal(0, 5, ch["t"].size)}}[mistake]
-    _, probs = _problems(camp, {k: change(v) for k, v in man.items()})
+    r, probs = _problems(camp, {k: change(v) for k, v in man.items()})
     assert expected <= probs, probs
+    assert fit_problems(r), "a mistake must fail the calibration, not only warn"
 
 
 def test_physical_ranges_hold_the_paper_and_the_attas_values():
