@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import os
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from flyby.atomic import atomic_write_bytes
+from flyby.atomic import MAX_JSON_BYTES, atomic_write_bytes
+from flyby.input_limits import clip
 
 __all__ = ["TIMEHISTORY_KEYS", "TimeHistories", "read_timehistories", "write_timehistories"]
 
@@ -140,9 +142,16 @@ def _validate_timehistories(path: Path, z: Mapping[str, np.ndarray]) -> TimeHist
 def read_timehistories(path: str | os.PathLike) -> TimeHistories:
     """Read and validate a time-history file (see :data:`TIMEHISTORY_KEYS`)."""
     path = Path(path)
-    try:
+    try:   # the arrays' sizes from the zip directory, before anything is decompressed
+        with zipfile.ZipFile(path) as zf:
+            total = sum(i.file_size for i in zf.infolist())
+        if total > MAX_JSON_BYTES:
+            raise ValueError(f"{total / 2**20:.0f} MiB of arrays, more than the "
+                             f"{MAX_JSON_BYTES / 2**20:.0f} MiB accepted")
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError) as exc:
-        raise ValueError(f"{path}: not a readable .npz time-history file ({exc})") from None
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile,
+            zipfile.LargeZipFile) as exc:
+        raise ValueError(f"{path}: not a readable .npz time-history file "
+                         f"({clip(str(exc), 200)})") from None
     return _validate_timehistories(path, arrays)

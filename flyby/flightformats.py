@@ -17,7 +17,14 @@ from typing import Any
 import numpy as np
 
 from flyby.channelmap import CANONICAL_CHANNELS, ChannelMap
-from flyby.input_limits import MAX_CELL_CHARS, MAX_COLUMNS, MAX_ROWS, check_size, csv_rows
+from flyby.input_limits import (
+    MAX_CELL_CHARS,
+    MAX_COLUMNS,
+    MAX_MAT_ELEMENTS,
+    MAX_ROWS,
+    check_size,
+    csv_rows,
+)
 from flyby.tomlfile import did_you_mean
 from flyby.units import check_quantity, quantity_of, si_unit, to_si
 
@@ -137,7 +144,12 @@ def read_mat(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]]
         if b"MATLAB 7.3" in fh.read(128):
             raise ValueError(f"file {path}: is a MATLAB v7.3 (HDF5) file; save it with "
                              f"save(..., '-v7') or export CSV")
-    try:
+    check_size(path, "MATLAB file")
+    try:      # the variables' sizes from their headers, before the data are read
+        n = sum(math.prod(shape) for _, shape, _ in scipy.io.whosmat(path))
+        if n > MAX_MAT_ELEMENTS:
+            raise ValueError(f"its variables hold {n} numbers, more than the "
+                             f"{MAX_MAT_ELEMENTS} accepted")
         mat = scipy.io.loadmat(path)
     except Exception as exc:  # scipy raises several types for a corrupt file
         raise ValueError(f"file {path}: cannot be read as a MATLAB file ({exc})") from None

@@ -7,6 +7,7 @@ file costs bounded memory and time and gives one short message naming the file:
 * :data:`MAX_TEXT_BYTES` -- a text file (CSV, TOML) larger than this is refused before it is
   read; :data:`MAX_CELL_CHARS`, :data:`MAX_COLUMNS`, :data:`MAX_ROWS` -- one cell, the columns
   and the rows of a table; :data:`MAX_ARRAY_LEN` -- one array of a TOML or JSON file;
+  :data:`MAX_MAT_ELEMENTS` -- the numbers of a MATLAB file (from its headers);
 * :data:`MAX_MESSAGE_CHARS` -- an error message is cut to this length (:func:`clip`), and a
   value shown in a message is :func:`brief` (a 1e6-element array is shown as its first few
   elements and its length, never as 5 MB of text);
@@ -25,9 +26,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["MAX_ARRAY_LEN", "MAX_CELL_CHARS", "MAX_COLUMNS", "MAX_MESSAGE_CHARS", "MAX_ROWS",
-           "MAX_TEXT_BYTES", "brief", "check_arrays", "check_size", "clip", "csv_rows",
-           "decode_text", "read_text_file"]
+__all__ = ["MAX_ARRAY_LEN", "MAX_CELL_CHARS", "MAX_COLUMNS", "MAX_MAT_ELEMENTS",
+           "MAX_MESSAGE_CHARS", "MAX_ROWS", "MAX_TEXT_BYTES", "brief", "check_arrays",
+           "check_size", "clip", "csv_rows", "decode_text", "read_text_file"]
 
 MAX_TEXT_BYTES = 512 * 2**20
 """A text input file (CSV, ASCII, TOML) larger than this is refused unread [bytes]."""
@@ -37,6 +38,8 @@ MAX_COLUMNS = 4096
 """Columns of one table (a flight recorder with thousands of parameters still fits)."""
 MAX_ROWS = 20_000_000
 """Data rows of one table (55 h at 100 Hz)."""
+MAX_MAT_ELEMENTS = 100_000_000
+"""Numbers of all the variables of one MATLAB file (800 MB as float64), from their headers."""
 MAX_ARRAY_LEN = 1_000_000
 """Elements of one array of a TOML or JSON input (the largest of ours: time histories)."""
 MAX_MESSAGE_CHARS = 2000

@@ -53,7 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flyby.atomic import atomic_write_text
-from flyby.input_limits import csv_rows, read_text_file
+from flyby.input_limits import brief, csv_rows, read_text_file
 from flyby.result_set import inside_folder
 from flyby.tomlfile import (
     check_file,
@@ -400,7 +400,7 @@ def read_photos(path_or_dir: str | os.PathLike, site: Site | None = None) -> lis
     if missing:
         raise ValueError(f"{path}: line {rows[0][0]}: the header lacks column(s) "
                          f"{', '.join(missing)}; expected file,camera,time (got "
-                         f"{','.join(header)})")
+                         f"{brief(','.join(header))})")
     idx = {k: header.index(k) for k in ("file", "camera", "time")}
     out: list[PhotoRecord] = []
     first_line: dict[str, int] = {}

@@ -1,0 +1,246 @@
+"""Fuzzing every reader of the suite with malformed and hostile files (issue 15).
+
+Each reader is given (1) files mutated by hypothesis from a valid one (bytes deleted,
+replaced, or hostile tokens inserted: non-UTF-8 bytes, a BOM, NUL, NaN/inf, 1e308, 1e-300,
+digit separators, brackets, quotes, path traversal, very long numbers), and (2) a corpus of
+hostile files generated here (empty, binary noise, a PNG or ZIP header, a 200 KB line, a
+100 000-deep nesting, a million-element array, a truncated copy). Whatever the bytes, a
+reader either returns or raises a :class:`ValueError` (or ``FileNotFoundError``) that names
+the file and is shorter than 2 000 characters: never another exception (a traceback at the
+command line), never a hang. Kept small and fast (a few dozen examples per reader, no
+deadline, < 30 s in all).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.io
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from flowangles.calibration_io import read_position_error
+from flowangles.campaign import read_campaign
+from flowangles.timehistories import read_timehistories
+from flowangles.windbox_io import read_estimates
+from flyby.flightdata import read_flight_data
+from flyby.flybys_file import read_flybys_csv
+from flyby.picks import read_picks
+from flyby.site import read_photos, read_site
+
+SITE = b"""[runway]
+elevation_m = 83.0
+[atmosphere]
+qnh_hpa = 1012.0
+t0_degc = 18.0
+[aircraft]
+fuselage_length_m = 20.6
+fuselage_diameter_m = 2.8
+reference_station_m = 6.0
+[[camera]]
+name = "east"
+position_m = [0.0, -152.0, 31.0]
+focal_px = 6200.0
+principal_px = [2736.0, 1824.0]
+[[light]]
+name = "L01"
+position_m = [-150.0, 22.5, 0.3]
+[[light]]
+name = "L02"
+position_m = [150.0, 22.5, 0.3]
+"""
+CAMPAIGN = b"""[campaign]
+name = "fuzz"
+[aircraft]
+probe_position_m = [8.6, 0.0, 0.5]
+[probe]
+k_alpha_per_deg = 0.079
+k_beta_per_deg = 0.079
+[channels]
+pda = { column = "PDA", unit = "hPa" }
+[[maneuver]]
+file = "dyn_01.csv"
+kind = "dynamic"
+"""
+FLIGHT = b"t,pda,pdb,pdyn,ax,az,theta,mach\n" + b"".join(
+    b"%.2f,%.1f,%.1f,4000,0.1,-9.81,0.05,0.3\n" % (0.1 * i, 100 + i, -3 + i % 2)
+    for i in range(6))
+ASCII = b"".join(b"%.2f %.1f %.1f\n" % (0.1 * i, 100 + i, 4000) for i in range(6))
+PHOTOS = b"file,camera,time\npass01_east.jpg,east,100.0\npass02_east.jpg,east,160.5\n"
+FLYBYS = (b"file,camera,time,height_m,height_std_m,x_m,y_m,method,lights_used,"
+          b"reprojection_px,status\npass01_east.jpg,east,100,31.2,0.3,12,-4,auto,8,0.4,ok\n"
+          b"pass02_east.jpg,east,160.5,,,,,auto,0,,aircraft not found\n")
+PICKS = json.dumps({"format": "flyby picks", "version": 1, "photos": {
+    "pass01_east.jpg": {"nose_px": [812.4, 431.0], "tail_px": [655.1, 447.9],
+                        "reference_px": [766.0, 436.0], "lights": {"L01": [402.7, 701.3]},
+                        "pick_std_px": 0.5, "picked_by": "jdoe"}}}, indent=1).encode()
+ESTIMATES = json.dumps({"parameters": {
+    "K_alpha": {"value": 0.0819, "std": 0.0002, "unit": "1/deg"},
+    "bias_pda": {"value": 131.0, "std": 2.0, "unit": "Pa"}},
+    "fit": {"cost": 1.0, "iterations": 5}}, indent=1).encode()
+POSITION_ERROR = json.dumps({"noseboom": {"speed": "vcas", "speed_unit": "m/s", "unit": "Pa",
+                                          "coefficients": [-10.0, 0.25, 0.0085]}}).encode()
+
+
+def _mat() -> bytes:
+    buf = io.BytesIO()
+    scipy.io.savemat(buf, {"t": np.arange(6) * 0.1, "pda": 100.0 + np.arange(6)})
+    return buf.getvalue()
+
+
+def _npz() -> bytes:
+    buf = io.BytesIO()
+    np.savez(buf, t=np.arange(6) * 0.1, maneuver=np.zeros(6, int),
+             maneuver_names=np.array(["dyn_01"]), measured_pda=np.ones(6),
+             estimated_pda=np.ones(6))
+    return buf.getvalue()
+
+
+def _write(folder: Path, name: str, data: bytes) -> Path:
+    p = folder / name
+    p.write_bytes(data)
+    return p
+
+
+# reader: (file name, valid bytes, read(folder, path)); the other files it needs are valid
+def _campaign(d: Path, p: Path):
+    _write(d, "dyn_01.csv", FLIGHT.replace(b"pda", b"PDA", 1))
+    return read_campaign(d)
+
+
+def _picks(d: Path, p: Path):
+    return read_picks(d, light_names=["L01", "L02"],
+                      photo_files=["pass01_east.jpg", "pass02_east.jpg"])
+
+
+READERS = {
+    "flight_csv": ("dyn_01.csv", FLIGHT, lambda d, p: read_flight_data(p)),
+    "headerless_ascii": ("dyn_01.txt", ASCII, lambda d, p: read_flight_data(
+        p, {"t": {"column": 1}, "pda": {"column": 2}, "pdyn": {"column": 3}})),
+    "matlab": ("dyn_01.mat", _mat(), lambda d, p: read_flight_data(p)),
+    "campaign_toml": ("campaign.toml", CAMPAIGN, _campaign),
+    "site_toml": ("site.toml", SITE, lambda d, p: read_site(d)),
+    "photos_csv": ("photos.csv", PHOTOS, lambda d, p: read_photos(d)),
+    "picks": ("picks.json", PICKS, _picks),
+    "flybys_csv": ("flybys.csv", FLYBYS, lambda d, p: read_flybys_csv(p)),
+    "estimates_json": ("estimates.json", ESTIMATES, lambda d, p: read_estimates(p)),
+    "position_error_json": ("position_error.json", POSITION_ERROR,
+                            lambda d, p: read_position_error(p)),
+    "timehistories_npz": ("fit_timehistories.npz", _npz(), lambda d, p: read_timehistories(p)),
+}
+
+HOSTILE_TOKENS = [b"\xe9", b"\xef\xbb\xbf", b"\x00", b"\xff\xfe", b"nan", b"inf", b"-inf",
+                  b"1e308", b"1e-300", b"-1e6", b"1_230", b"[" * 60, b"{" * 60, b'"', b"'''",
+                  b",", b";", b"=", b"\n", b"\r", b"\t", b"../../", b"/etc/hostname",
+                  b"9" * 400, "caf\u00e9 \u2013 \U0001f600".encode(), b"$x^2$", b"<script>"]
+
+
+def _clean(exc: BaseException, path: Path) -> bool:
+    msg = str(exc)
+    return isinstance(exc, (ValueError, FileNotFoundError)) and path.name in msg \
+        and len(msg) < 2000
+
+
+def _read(reader: str, d: Path, data: bytes) -> None:
+    name, _, read = READERS[reader]
+    p = _write(d, name, data)
+    try:
+        read(d, p)
+    except (ValueError, FileNotFoundError) as exc:
+        assert _clean(exc, p), f"{reader}: {type(exc).__name__}: {str(exc)[:500]}"
+
+
+def test_the_valid_files_are_read(tmp_path):
+    """The seeds of the fuzzing are valid: a mutation is what makes a file bad."""
+    for reader in READERS:
+        d = tmp_path / reader
+        d.mkdir()
+        if reader not in ("site_toml",):
+            _write(d, "site.toml", SITE)
+        _read(reader, d, READERS[reader][1])
+        name, data, read = READERS[reader]
+        assert read(d, d / name) is not None
+
+
+@st.composite
+def mutated(draw, data: bytes):
+    out = bytearray(data)
+    for _ in range(draw(st.integers(1, 4))):
+        at = draw(st.integers(0, len(out)))
+        op = draw(st.sampled_from(["insert", "delete", "replace", "truncate"]))
+        if op == "insert":
+            out[at:at] = draw(st.sampled_from(HOSTILE_TOKENS))
+        elif op == "delete":
+            del out[at:at + draw(st.integers(1, 16))]
+        elif op == "replace" and at < len(out):
+            out[at] = draw(st.integers(0, 255))
+        elif op == "truncate":
+            del out[at:]
+    return bytes(out)
+
+
+@pytest.mark.parametrize("reader", sorted(READERS))
+def test_mutated_files_give_a_clear_error_or_are_read(tmp_path_factory, reader):
+    d = tmp_path_factory.mktemp(reader)
+    _write(d, "site.toml", SITE)
+
+    @settings(max_examples=25, deadline=None, database=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(data=mutated(READERS[reader][1]))
+    def check(data):
+        _read(reader, d, data)
+
+    check()
+
+
+def _zip() -> bytes:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as z:
+        z.writestr("a.npy", b"not an array")
+    return buf.getvalue()
+
+
+CORPUS = {
+    "empty": lambda valid: b"",
+    "bom_only": lambda valid: b"\xef\xbb\xbf",
+    "nul_bytes": lambda valid: b"\x00" * 4096,
+    "binary_noise": lambda valid: np.random.default_rng(15).bytes(4096),
+    "png_header": lambda valid: b"\x89PNG\r\n\x1a\n" + b"\x00" * 64,
+    "zip": lambda valid: _zip(),
+    "latin1": lambda valid: valid.replace(b"e", b"\xe9", 3),
+    "long_line": lambda valid: valid + b"1" * 200_000 + b"\n",
+    "deep_nesting": lambda valid: b"a = " + b"[" * 100_000 + b"]" * 100_000,
+    "million_array": lambda valid: b"[" + b"1," * 1_000_000 + b"1]",
+    "truncated": lambda valid: valid[: len(valid) // 2],
+    "doubled": lambda valid: valid + valid,
+    "crlf": lambda valid: valid.replace(b"\n", b"\r\n"),
+    "bom": lambda valid: b"\xef\xbb\xbf" + valid,
+}
+
+
+@pytest.mark.parametrize("hostile", sorted(CORPUS))
+def test_a_corpus_of_hostile_files_for_every_reader(tmp_path, hostile):
+    for reader, (_, valid, _) in READERS.items():
+        d = tmp_path / reader
+        d.mkdir()
+        _write(d, "site.toml", SITE)
+        _read(reader, d, CORPUS[hostile](valid))
+
+
+@pytest.mark.parametrize("reader", ["flight_csv", "photos_csv", "flybys_csv", "site_toml",
+                                    "campaign_toml", "picks", "estimates_json"])
+def test_a_bom_is_read_as_without(tmp_path, reader):
+    """A UTF-8 byte-order mark is dropped by every text reader alike."""
+    name, valid, read = READERS[reader]
+    d = tmp_path / "plain"
+    d.mkdir()
+    _write(d, "site.toml", SITE)
+    _write(d, name, valid)
+    plain = read(d, d / name)
+    _write(d, name, b"\xef\xbb\xbf" + valid)
+    assert repr(read(d, d / name)) == repr(plain)
