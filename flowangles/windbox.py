@@ -117,7 +117,9 @@ class WindboxConfig:
     last correction is below ``tolerance`` standard deviations, or after ``max_passes``. With
     ``noise_from_data`` (the default) the ``sigma_*`` values are only start values: the inputs'
     noise is taken from each channel's own white-noise floor and the GPS noise is estimated by
-    EM with the smoother (:mod:`flowangles.windbox_noise`); both are reported per wind box.
+    EM with the smoother (:mod:`flowangles.windbox_noise`), and the Gauss-Markov drives of
+    the states are scaled by the factor of :data:`DRIFT_SCALES` with the largest likelihood;
+    all are reported per wind box.
     """
 
     k_alpha_per_deg: float = 0.079
@@ -242,18 +244,20 @@ class _Pass:
 
 
 def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndarray,
-           max_passes: int, gps_noise: tuple | None = None) -> _Pass:
+           max_passes: int, gps_noise: tuple | None = None,
+           gps_start: tuple | None = None) -> _Pass:
     """Iterated filter and smoother. `gps_noise` given: the GPS noise is held at it;
-    otherwise it starts from the config and, with ``noise_from_data``, is re-estimated by EM
-    in every pass (the passes then also wait for it to settle within 2 %)."""
+    otherwise it starts from `gps_start` (default the config's) and, with
+    ``noise_from_data``, is re-estimated by EM in every pass (the passes then also wait for it
+    to settle within 2 %)."""
     a = model.active
     pa = a[3:] - 3
     p0 = np.diag(np.concatenate([np.full(3, cfg.initial_position_std_m),
                                  model.init_std]) ** 2)[np.ix_(a, a)]
     em = gps_noise is None and cfg.noise_from_data
     if gps_noise is None:
-        gps_noise = (cfg.sigma_gps_m,
-                     cfg.sigma_gps_velocity_mps if cfg.use_gps_velocity else None)
+        gps_noise = gps_start or (cfg.sigma_gps_m,
+                                  cfg.sigma_gps_velocity_mps if cfg.use_gps_velocity else None)
     for p in range(1, max_passes + 1):
         sysm = error_state_system(nav, theta_ref, tau=model.tau, sigma_gm=model.gm_std,
                                   sigma_inputs=model.sigma_inputs, velocity_psd=cfg.velocity_psd,
@@ -296,6 +300,33 @@ def _navigation(ch, cfg: WindboxConfig, name: str, taus: Mapping[str, float]) ->
                              probe_position_m=cfg.probe_position_m, name=name)
 
 
+DRIFT_SCALES = (1.0, 0.1, 0.01)
+"""Factors on the Gauss-Markov drives of :data:`DEFAULT_STATE_NOISE` among which the data
+choose (:func:`_drift_scale`): the defaults let the wind wander by about 0.1 m/s over a box,
+as real air does; in calm air the likelihood prefers less, and the default's std would be
+about twice the errors."""
+
+
+def _drift_scale(nav: NavInputs, cfg: WindboxConfig, model: _Model, sol: _Pass
+                 ) -> tuple[float, dict]:
+    """The factor of :data:`DRIFT_SCALES` on the Gauss-Markov drives with the largest
+    log-likelihood, each by one filter pass about the solution `sol` (at its GPS noise), and
+    the log-likelihoods."""
+    a = np.array(sol.active_index)
+    p0 = np.diag(np.concatenate([np.full(3, cfg.initial_position_std_m),
+                                 model.init_std]) ** 2)[np.ix_(a, a)]
+    ll = {DRIFT_SCALES[0]: sol.filt.loglik}
+    for f in DRIFT_SCALES[1:]:
+        sysm = error_state_system(nav, sol.system.theta_ref, tau=model.tau,
+                                  sigma_gm=f * model.gm_std, sigma_inputs=model.sigma_inputs,
+                                  velocity_psd=cfg.velocity_psd, sigma_gps=sol.gps_noise[0],
+                                  sigma_gps_velocity=sol.gps_noise[1])
+        x0 = np.concatenate([np.zeros(3), model.start - sol.system.theta_ref])[a]
+        ll[f] = kalman_filter(x0, p0, sysm.F[:, a][:, :, a],
+                              sysm.Q[:, a][:, :, a], sysm.z, sysm.H[:, :, a], sysm.R).loglik
+    return max(ll, key=ll.get), ll
+
+
 def _heading_change(psi: np.ndarray) -> float:
     return float(np.max(np.abs(np.angle(np.exp(1j * (psi - psi[0]))))) / DEG)
 
@@ -333,6 +364,12 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
     if cfg.noise_from_data:
         model = replace(model, sigma_inputs=input_noise_from_data(ch, model.sigma_inputs))
     sol = _solve(nav, cfg, model, model.start.copy(), cfg.max_passes)
+    drift = (1.0, {})
+    if cfg.noise_from_data:
+        drift = _drift_scale(nav, cfg, model, sol)
+        if drift[0] != 1.0:
+            model = replace(model, gm_std=drift[0] * model.gm_std)
+            sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes, gps_start=sol.gps_noise)
     profiles: list[DelayProfile] = []
     extra_var = np.zeros(NP)
     if cfg.delay_grid is not None:
@@ -402,16 +439,18 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
         nav_antenna=nav_ant, fix_index=s.index,
         tau_alpha=taus["tau_alpha"], tau_beta=taus["tau_beta"], profiles=tuple(profiles),
         heading_change_deg=turn, passes=sol.passes, success=sol.converged, message=msg,
-        noise=_noise_report(model, sol, cfg))
+        noise=_noise_report(model, sol, cfg, drift))
 
 
-def _noise_report(model: _Model, sol: _Pass, cfg: WindboxConfig) -> dict:
+def _noise_report(model: _Model, sol: _Pass, cfg: WindboxConfig, drift) -> dict:
     sig = model.sigma_inputs
     return {"source": "data" if cfg.noise_from_data else "declared",
             "pda": float(sig[0]), "pdb": float(sig[1]), "pdyn": float(sig[2]),
             "vtas": float(sig[3]), "oat": float(sig[4]), "attitude": float(sig[5]),
             "gps_position": float(sol.gps_noise[0]),
-            "gps_velocity": None if sol.gps_noise[1] is None else float(sol.gps_noise[1])}
+            "gps_velocity": None if sol.gps_noise[1] is None else float(sol.gps_noise[1]),
+            "drift_scale": float(drift[0]),
+            "drift_loglik": {f"{k:g}": float(v) for k, v in drift[1].items()}}
 
 
 def _combine(results: Sequence[ManeuverResult], names: tuple[str, ...]):

@@ -82,7 +82,8 @@ class ManeuverResult:
     corrections, which are interpolated between fixes; at the fixes ``gps_reconstructed``).
     ``noise``: the white-noise standard deviations the filter used (``source`` says whether
     from the data or declared): ``pda``, ``pdb``, ``pdyn`` [Pa], ``vtas`` [m/s], ``oat`` [K],
-    ``attitude`` [rad], ``gps_position`` [m], ``gps_velocity`` [m/s].
+    ``attitude`` [rad], ``gps_position`` [m], ``gps_velocity`` [m/s], ``drift_scale`` the factor
+    on the Gauss-Markov drives the likelihood chose (``drift_loglik`` per factor).
     """
 
     name: str
