@@ -105,7 +105,8 @@ def load_toml(path: str | os.PathLike) -> dict[str, Any]:
         reason = msg[: m.start()].strip()
         lines = text.splitlines()
         shown = lines[line - 1] if 0 < line <= len(lines) else ""
-        shown = shown if len(shown) <= 200 else shown[:200] + "..."
+        shown = re.sub(r"[\x00-\x08\x0b-\x1f\x7f]", "\N{REPLACEMENT CHARACTER}",
+                       shown if len(shown) <= 200 else shown[:200] + "...")
         raise ValueError(f"{p}: malformed TOML at line {line}, column {col}: {reason}\n"
                          f"    {shown}") from None
 
@@ -300,7 +301,7 @@ def get_tables(table: Mapping[str, Any], key: str, path: Any = None) -> list[dic
 
 # ------------------------------------------------------------------------------ writer
 
-_BARE = re.compile(r"^[A-Za-z0-9_-]+$")
+_BARE = re.compile(r"[A-Za-z0-9_-]+")   # fullmatch: "$" would let a final newline in
 _ESC = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",
         "\r": "\\r"}
 
@@ -308,7 +309,7 @@ _ESC = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "
 def _key(k: Any) -> str:
     if not isinstance(k, str):
         raise ValueError(f"TOML keys must be strings, got {k!r}")
-    return k if _BARE.match(k) else _string(k)
+    return k if _BARE.fullmatch(k) else _string(k)
 
 
 def _string(s: str) -> str:

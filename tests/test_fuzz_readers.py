@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import zipfile
 from pathlib import Path
 
@@ -244,3 +245,60 @@ def test_a_bom_is_read_as_without(tmp_path, reader):
     plain = read(d, d / name)
     _write(d, name, b"\xef\xbb\xbf" + valid)
     assert repr(read(d, d / name)) == repr(plain)
+
+
+BAD = ["empty", "nul_bytes", "binary_noise", "png_header", "zip", "long_line", "deep_nesting",
+       "million_array"]
+LOG = b"t,pst,pst_nb,ptot,oat\n" + b"".join(
+    b"%.1f,100000,100010,104000,288\n" % (95 + 0.5 * i) for i in range(150))
+
+
+def _commands(d: Path, out: Path) -> dict[str, tuple[str, list[str]]]:
+    """command: (the file made hostile, argv of the command line)."""
+    camp, fly = str(d / "campaign"), str(d / "flyby")
+    return {
+        "calibrate": ("campaign/campaign.toml", ["calibrate", camp, "--out", str(out)]),
+        "windbox": ("campaign/campaign.toml", ["windbox", camp, "--out", str(out)]),
+        "diagnose": ("campaign/campaign.toml", ["diagnose", camp, "--out", str(out)]),
+        "report": ("campaign/campaign.toml", ["report", camp, "--out", str(out)]),
+        "process site": ("flyby/site.toml", ["process", fly, "--out", str(out)]),
+        "process photos": ("flyby/photos.csv", ["process", fly, "--out", str(out)]),
+        "process picks": ("flyby/picks.json", ["process", fly, "--out", str(out)]),
+        "pick --list": ("flyby/picks.json", ["pick", fly, "--list"]),
+        "static flybys": ("flyby/flybys.csv", ["static", fly, "--flight", str(d / "log.csv"),
+                                               "--flybys", str(d / "flyby" / "flybys.csv"),
+                                               "--out", str(out)]),
+        "static log": ("log.csv", ["static", fly, "--flight", str(d / "log.csv"), "--out",
+                                   str(out)]),
+    }
+
+
+@pytest.mark.parametrize("hostile", BAD)
+def test_commands_given_hostile_files_exit_2_with_one_line(tmp_path, capsys, hostile):
+    """Through the command lines: exit status 2 and a one-line message naming the file, no
+    traceback, nothing written into --out."""
+    from flowangles.cli import main as flowangles_main
+    from flyby.cli import main as flyby_main
+
+    for k, (command, (rel, argv)) in enumerate(_commands(tmp_path, tmp_path / "x").items()):
+        d = tmp_path / f"c{k}"
+        for sub, files in (("campaign", {"campaign.toml": CAMPAIGN,
+                                         "dyn_01.csv": FLIGHT.replace(b"pda", b"PDA", 1)}),
+                           ("flyby", {"site.toml": SITE, "photos.csv": PHOTOS, "picks.json": PICKS,
+                                      "flybys.csv": FLYBYS}),
+                           ("", {"log.csv": LOG, "position_error.json": POSITION_ERROR})):
+            (d / sub).mkdir(parents=True, exist_ok=True)
+            for name, data in files.items():
+                _write(d / sub, name, data)
+        target = d / rel
+        target.write_bytes(CORPUS[hostile](target.read_bytes()))
+        out = d / "out"
+        argv = [a.replace(str(tmp_path / "x"), str(out)).replace(str(tmp_path), str(d))
+                for a in _commands(tmp_path, tmp_path / "x")[command][1]]
+        main = flyby_main if argv[0] in ("process", "pick", "static") else flowangles_main
+        assert main(argv) == 2, (command, capsys.readouterr())
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(("flyby ", "flowangles ")) and "Traceback" not in err
+        assert target.name in err and len(err) < 2300 and err.count("\n") <= 1, (command, err)
+        assert not re.search(r"[\x00-\x08\x0b-\x1f\x7f]", err), (command, err)
+        assert not (out.is_dir() and [p for p in out.iterdir() if not p.name.startswith(".")])
