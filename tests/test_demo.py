@@ -1,16 +1,44 @@
 """`flowangles demo` and the chain of commands behind it and behind `flowangles report`."""
 
+import json
+
+import pytest
+
 from flowangles.cli import main
 from flowangles.pipeline import calibration_steps, run_steps
+from flowangles.report import collect_report
+from flowangles.report_sections import fmt_pm
 
 
+@pytest.mark.slow
 def test_demo_small(tmp_path, capsys):
+    """The demo runs the chain and its report says what the results hold, and the results
+    hold the simulator's truth."""
     assert main(["demo", "--small", "--out", str(tmp_path / "d")]) == 0
     out = capsys.readouterr().out
     assert "$ flowangles simulate" in out and "$ flowangles calibrate" in out
     assert "demo finished" in out
-    assert (tmp_path / "d" / "results" / "estimates.json").is_file()
-    assert (tmp_path / "d" / "results" / "report.html").is_file()
+    d = tmp_path / "d"
+    assert (d / "results" / "report.html").is_file() and (d / "results" / "report.pdf").is_file()
+    est = json.loads((d / "results" / "estimates.json").read_text())
+    truth_doc = json.loads((d / "sim" / "truth.json").read_text())
+    truth = truth_doc["parameters"]
+    assert est["fit"]["success"] is True
+    for name in ("K_beta", "tau_alpha", "tau_beta"):
+        e = est["parameters"][name]
+        assert abs(e["value"] - truth[name]) < 4 * e["std"], (name, e, truth[name])
+    # the true K_alpha falls with Mach above 0.5: one K_alpha for all lies within the law
+    law = truth_doc["k_law"]["K_alpha"]["per_deg"]
+    assert min(law) < est["parameters"]["K_alpha"]["value"] < max(law), law
+    report = collect_report(d / "sim" / "campaign", d / "results", d / "sim" / "flyby")
+    status = {s.key: s.status for s in report.sections}
+    assert all(status[k] == "complete" for k in ("test_program", "flyby", "flow_angles",
+                                                 "windbox", "diagnosis")), status
+    said = " ".join(report.section("conclusions").text)
+    k = est["parameters"]["K_alpha"]
+    assert f"K_alpha is {fmt_pm(k['value'], k['std'], '/deg')}" in said, said
+    html = (d / "results" / "report.html").read_text(encoding="utf-8")
+    assert fmt_pm(k["value"], k["std"], "/deg") in html
 
 
 def test_chain_order_and_needs(tmp_path):
@@ -44,6 +72,7 @@ def test_run_steps_skips_what_exists_and_unmet_needs(tmp_path):
     assert done == {} and "skipped (needs calibrate)" in lines[-1]
 
 
+@pytest.mark.slow
 def test_diagnose_subset_of_maneuvers(tmp_path, capsys):
     assert main(["simulate", "--out", str(tmp_path / "s"), "--small", "--quiet",
                  "--no-photos"]) == 0
@@ -52,7 +81,5 @@ def test_diagnose_subset_of_maneuvers(tmp_path, capsys):
     assert "--max-maneuvers must be >= 1" in capsys.readouterr().err
     assert main(["diagnose", camp, "--max-maneuvers", "2", "--no-figures", "--quiet",
                  "--out", str(tmp_path / "d")]) == 0
-    import json
-
     doc = json.loads((tmp_path / "d" / "diagnosis.json").read_text())
     assert doc["provenance"]["command"].count("--max-maneuvers 2") == 1
