@@ -53,6 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flyby.atomic import atomic_write_text
+from flyby.image_header import MAX_IMAGE_PIXELS
 from flyby.input_limits import brief, csv_rows, read_text_file
 from flyby.result_set import inside_folder
 from flyby.tomlfile import (
@@ -214,11 +215,24 @@ def _in_folder(path: str | os.PathLike, name: str) -> Path:
     return p / name if p.is_dir() or not p.suffix else p
 
 
+#: Bounds of what a site file can hold: a camera or light within 100 km of the runway
+#: origin [m], a point of the aircraft within 100 m of its reference point [m], a focal
+#: length of 1 to 1e6 px, a distortion coefficient up to 1000 in magnitude.
+MAX_SITE_M, MAX_AIRCRAFT_M, FOCAL_PX, MAX_DISTORTION = 1e5, 100.0, (1.0, 1e6), 1e3
+
+
+def _within(v, lim: float, what: str, label: str, path) -> Any:
+    if v is not None and np.any(np.abs(v) > lim):
+        raise ValueError(f"{path}: {label}: {what} {brief(np.asarray(v).tolist())} is beyond "
+                         f"{lim:g} in magnitude: not a value of a tower flyby site")
+    return v
+
+
 def _camera(c: dict[str, Any], i: int, path: Path) -> Camera:
     label = f"[[camera]] {i}" + (f" ({c['name']!r})" if isinstance(c.get("name"), str) else "")
     check_keys(c, _CAMERA_KEYS, label, path)
     name = get_str(c, "name", label, path)
-    pos = get_vec3(c, "position_m", label, path)
+    pos = _within(get_vec3(c, "position_m", label, path), MAX_SITE_M, "position_m", label, path)
     f = c.get("focal_px")
     if (isinstance(f, (int, float)) and not isinstance(f, bool)) and math.isfinite(f) and f > 0:
         fx = fy = float(f)
@@ -229,12 +243,16 @@ def _camera(c: dict[str, Any], i: int, path: Path) -> Camera:
             raise ValueError(f"{path}: {label}: focal_px must be a positive number or [fx, fy], "
                              f"got {f!r}")
         fx, fy = float(fxy[0]), float(fxy[-1])
+    if not (FOCAL_PX[0] <= fx <= FOCAL_PX[1] and FOCAL_PX[0] <= fy <= FOCAL_PX[1]):
+        raise ValueError(f"{path}: {label}: focal_px must be {FOCAL_PX[0]:g} to "
+                         f"{FOCAL_PX[1]:g} px (the focal length over the pixel pitch), got "
+                         f"{brief(f)}")
     size = None
     if "image_size_px" in c:
         wh = get_list(c, "image_size_px", label, path, of=int, length=2)
-        if min(wh) < 1:
+        if min(wh) < 1 or wh[0] * wh[1] > MAX_IMAGE_PIXELS:
             raise ValueError(f"{path}: {label}: image_size_px must be [width, height] in "
-                             f"pixels, got {wh!r}")
+                             f"pixels, at most {MAX_IMAGE_PIXELS / 1e6:g} Mpx, got {wh!r}")
         size = (int(wh[0]), int(wh[1]))
     if "principal_px" in c or size is None:
         cx, cy = get_vec(c, "principal_px", label, path, length=2, expected="[cx, cy]")
@@ -245,7 +263,8 @@ def _camera(c: dict[str, Any], i: int, path: Path) -> Camera:
                          f"image of {size[0]} x {size[1]} px")
     dist = get_vec(c, "distortion", label, path, np.zeros(5), length=(4, 5),
                    expected="[k1, k2, p1, p2, k3] (4 or 5 numbers)")
-    dist = np.concatenate([dist, np.zeros(5 - dist.size)])
+    dist = np.concatenate([_within(dist, MAX_DISTORTION, "distortion", label, path),
+                           np.zeros(5 - dist.size)])
     orient = get_vec(c, "orientation_deg", label, path, None, length=3,
                      expected="[yaw, pitch, roll] in degrees")
     return Camera(name, pos, fx, fy, float(cx), float(cy), dist, orient, size)
@@ -306,18 +325,24 @@ def site_from_dict(doc: dict[str, Any], path: str | os.PathLike | None = None) -
                     "radio_antenna_m", "static_port_m", "noseboom_static_m"), "[aircraft]", where)
     length = get_float(ac, "fuselage_length_m", "[aircraft]", where, positive=True)
     diam = get_float(ac, "fuselage_diameter_m", "[aircraft]", where, positive=True)
+    if length > 150.0 or diam > length / 2:
+        raise ValueError(f"{where}: [aircraft]: a fuselage {length:g} m long and {diam:g} m in "
+                         "diameter is not an aircraft's (at most 150 m, and at most half as "
+                         "thick as long)")
     station = get_float(ac, "reference_station_m", "[aircraft]", where, lo=0.0, hi=length,
                         expected=f"a distance aft of the nose within the fuselage [0, {length:g}]")
-    antenna = get_vec3(ac, "radio_antenna_m", "[aircraft]", where, None)
-    port = get_vec3(ac, "static_port_m", "[aircraft]", where, None)
-    nb_port = get_vec3(ac, "noseboom_static_m", "[aircraft]", where, None)
+    antenna, port, nb_port = (_within(get_vec3(ac, k, "[aircraft]", where, None),
+                                      MAX_AIRCRAFT_M, k, "[aircraft]", where)
+                              for k in ("radio_antenna_m", "static_port_m",
+                                        "noseboom_static_m"))
     cams = tuple(_camera(c, i + 1, where) for i, c in enumerate(get_tables(doc, "camera", where)))
     lights = []
     for i, lt in enumerate(get_tables(doc, "light", where)):
         label = f"[[light]] {i + 1}"
         check_keys(lt, ("name", "position_m"), label, where)
         lights.append(Light(get_str(lt, "name", label, where),
-                            get_vec3(lt, "position_m", label, where)))
+                            _within(get_vec3(lt, "position_m", label, where), MAX_SITE_M,
+                                    "position_m", label, where)))
     if not cams:
         raise ValueError(f"{where}: no [[camera]] defined; at least one is needed")
     if len(lights) < 2:

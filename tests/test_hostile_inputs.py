@@ -379,3 +379,25 @@ def test_a_pass_whose_photos_disagree_is_flagged_not_averaged(static_folder, cap
     assert re.search(r"disagrees with pass02_\S+ of its pass \(9\d\.\d m apart, more than "
                      r"2\.\d m\)", flagged[rows[one[0]].file])
     assert flagged[rows[k].file] == "height 400 m is outside the credible 3-300 m"
+
+
+@pytest.mark.parametrize("old, new, match", [
+    ("focal_px = 6200.0", "focal_px = 1e308", r"\[\[camera\]\] 1 \('east'\): focal_px must be "
+                                              r"1 to 1e\+06 px"),
+    ("focal_px = 6200.0", "focal_px = 1e-300", r"focal_px must be 1 to 1e\+06 px"),
+    ("position_m = [0.0, -152.0, 31.0]", "position_m = [0.0, -1e308, 31.0]",
+     r"\[\[camera\]\] 1 \('east'\): position_m \[0.0, -1e\+308, 31.0\] is beyond 100000"),
+    ("principal_px = [2736.0, 1824.0]", "image_size_px = [1000000, 1000000]",
+     r"image_size_px must be \[width, height\] in pixels, at most 110 Mpx"),
+    ("fuselage_length_m = 20.6", "fuselage_length_m = 1e6", r"a fuselage 1e\+06 m long"),
+    ("fuselage_diameter_m = 2.8", "fuselage_diameter_m = 15", r"at most half as thick"),
+])
+def test_site_values_no_site_has_are_refused(tmp_path, old, new, match):
+    from test_static_command import SITE
+
+    from flyby.site import read_site
+
+    assert old in SITE
+    (tmp_path / "site.toml").write_text(SITE.replace(old, new, 1))
+    with pytest.raises(ValueError, match=r"site.toml: .*" + match):
+        read_site(tmp_path)
