@@ -63,6 +63,7 @@ from flyby.channelmap import CANONICAL_CHANNELS, ChannelMap
 from flyby.flightdata import MAX_GAP_FACTOR, FlightData, read_flight_data
 from flyby.result_set import inside_folder
 from flyby.tomlfile import (
+    MISSING,
     MissingFileError,
     check_keys,
     did_you_mean,
@@ -96,6 +97,8 @@ __all__ = [
 ]
 
 CAMPAIGN_FILE = "campaign.toml"
+#: A point of the aircraft (probe, IMU, GPS antenna) lies within this of the c.g. [m].
+MAX_LEVER_ARM_M = 100.0
 MANEUVER_KINDS = ("dynamic", "sideslip", "accel", "windbox", "flyby")
 
 PARAMETER_UNITS: dict[str, str] = {
@@ -341,9 +344,14 @@ def _parse(doc: Mapping[str, Any], path: Path, check_files: bool) -> Campaign:
         raise ValueError(f"{path}: the [aircraft] table is required (probe_position_m)")
     ac = get_table(doc, "aircraft", "", path)
     check_keys(ac, ("probe_position_m", "imu_position_m", "gps_antenna_m"), "[aircraft]", path)
-    aircraft = Aircraft(get_vec3(ac, "probe_position_m", "[aircraft]", path),
-                        get_vec3(ac, "imu_position_m", "[aircraft]", path, np.zeros(3)),
-                        get_vec3(ac, "gps_antenna_m", "[aircraft]", path, None))
+    arms = {k: get_vec3(ac, k, "[aircraft]", path, d) for k, d in (
+        ("probe_position_m", MISSING), ("imu_position_m", np.zeros(3)), ("gps_antenna_m", None))}
+    for k, v in arms.items():
+        if v is not None and np.any(np.abs(v) > MAX_LEVER_ARM_M):
+            raise ValueError(f"{path}: [aircraft]: {k} {v.tolist()} is beyond "
+                             f"{MAX_LEVER_ARM_M:g} m from the centre of gravity: not a point "
+                             "of the aircraft (in mm or ft?)")
+    aircraft = Aircraft(*arms.values())
     pr = get_table(doc, "probe", "", path, {})
     check_keys(pr, ("k_alpha_per_deg", "k_beta_per_deg"), "[probe]", path)
     probe = Probe(*(get_float(pr, k, "[probe]", path, None, positive=True, lo=0.005, hi=0.5,

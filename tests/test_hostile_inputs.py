@@ -401,3 +401,15 @@ def test_site_values_no_site_has_are_refused(tmp_path, old, new, match):
     (tmp_path / "site.toml").write_text(SITE.replace(old, new, 1))
     with pytest.raises(ValueError, match=r"site.toml: .*" + match):
         read_site(tmp_path)
+
+
+def test_a_lever_arm_no_aircraft_has_is_refused(tmp_path):
+    from flowangles.campaign import read_campaign
+
+    (tmp_path / "m.csv").write_text("t,pda\n0.0,1\n0.1,1\n")
+    (tmp_path / "campaign.toml").write_text(
+        '[aircraft]\nprobe_position_m = [8600, 0, 500]\n'
+        '[[maneuver]]\nfile = "m.csv"\nkind = "dynamic"\n')
+    with pytest.raises(ValueError, match=r"campaign.toml: \[aircraft\]: probe_position_m "
+                                         r"\[8600.0, 0.0, 500.0\] is beyond 100 m .* in mm"):
+        read_campaign(tmp_path)
