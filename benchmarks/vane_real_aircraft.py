@@ -8,7 +8,9 @@ seed the z = (estimate - truth) / std of `calibrate` with the installation terms
 and tau_alpha of the default vane model (without them), and the findings of `diagnose`; then
 per parameter the RMS of z and the largest |z|. The test's thresholds were set on seed 41.
 
-Run: ``python benchmarks/vane_real_aircraft.py [--seeds 41,42,43,44,45,46] [--no-diagnose]``
+Run: ``python benchmarks/vane_real_aircraft.py [--seeds 41,42,43,44,45,46] [--no-diagnose]
+[--rate 25] [--right]`` (``--right``: a vane on the right side, cross-coupling -0.30, lag
+0.05 s, f_alpha 0.95, bias -0.01 rad)
 (about 10 s a seed with the diagnosis, 25 s under load).
 """
 
@@ -30,19 +32,28 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="41,42,43,44,45,46")
     ap.add_argument("--no-diagnose", action="store_true")
+    ap.add_argument("--rate", type=float, default=10.0, help="recording rate [Hz]")
+    ap.add_argument("--right", action="store_true",
+                    help="the vane on the right side (cross-coupling -0.30, lag 0.05 s, "
+                         "f_alpha 0.95, bias -0.01 rad): settings away from the test's")
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
-    zs: dict[str, list[float]] = {k: [] for k in TRUTH}
+    truth, vane = dict(TRUTH), (4.5, -1.4, 0.3)
+    if args.right:
+        truth.update(c_alpha_beta=-0.30, lag_alpha=0.05, f_alpha=0.95, bias_alpha=-0.01)
+        vane = (3.8, 1.3, 0.2)
+    zs: dict[str, list[float]] = {k: [] for k in truth}
     for seed in seeds:
         with tempfile.TemporaryDirectory() as tmp:
-            folder = light_aircraft_campaign(Path(tmp), seed)
+            folder = light_aircraft_campaign(Path(tmp), seed, rate_hz=args.rate, truth=truth,
+                                             vane=vane)
             proc, doc = _run("calibrate", folder, Path(tmp) / "est", "--quiet", "--estimate",
                              ",".join(ESTIMATE))
             if proc.returncode != 0:
                 print(f"seed {seed}: calibrate exit {proc.returncode}: {proc.stderr[-300:]}")
                 continue
             par = doc["parameters"]
-            z = {k: (par[k]["value"] - v) / par[k]["std"] for k, v in TRUTH.items()}
+            z = {k: (par[k]["value"] - v) / par[k]["std"] for k, v in truth.items()}
             for k, v in z.items():
                 zs[k].append(v)
             _, plain = _run("calibrate", folder, Path(tmp) / "plain", "--quiet", "--add",
@@ -51,7 +62,7 @@ def main() -> int:
             line = " ".join(f"{k}={v:+.2f}" for k, v in z.items())
             print(f"seed {seed}: z {line}")
             print(f"  without the installation terms: f_alpha {pp['f_alpha']['value']:.4f} "
-                  f"+- {pp['f_alpha']['std']:.4f} (truth {TRUTH['f_alpha']}), tau_alpha "
+                  f"+- {pp['f_alpha']['std']:.4f} (truth {truth['f_alpha']}), tau_alpha "
                   f"{pp['tau_alpha']['value']:.3f} +- {pp['tau_alpha']['std']:.3f} s")
             if not args.no_diagnose:
                 proc, diag = _run("diagnose", folder, Path(tmp) / "diag")

@@ -251,7 +251,9 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         level = config.alpha / len(cands)
         step = score_step(data, fit, cands, chi2.isf(level, 1), draws, alternative=not rough)
         tab = step.table
-        sig = [i for i in np.argsort(tab.p_value) if tab.p_value[i] < level
+        # by p-value, ties (p underflows to 0 beyond chi-square ~1500) by the statistic
+        zlike = (tab.statistic - tab.dof) / np.sqrt(2.0 * tab.dof)
+        sig = [i for i in np.lexsort((-zlike, tab.p_value)) if tab.p_value[i] < level
                and not tab.absorbed[i]]
         record = {"cost": fit.result.cost, "level": level, "candidates": cands, "table": tab,
                   "names": step.names, "chosen": None, "refits": []}
@@ -265,25 +267,30 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         top = list(sig[: config.max_refits])
         top += [k for k in sig if k not in top
                 and tab.correlation[sig[0], k] > config.collinear][:2]
-        trials = []
-        for k in top:
-            c = cands[k]
-            f = fit_spec(data, fit.spec.plus(c), start_for(c, fit, tab.step[k], dt),
-                         config.max_iter)
-            std_f = floor_std(f, data, draws)
-            if rough:  # in rough air also the colour of the null residual, turbulence in it
-                new = new_params(f, fit)
-                std_f[new] = np.fmax(std_f[new], tab.step_std[k][: new.size])
-            acc = acceptance(f, fit, level, config.wald_threshold
-                             * (ROUGH_AIR_WALD if rough else 1.0), n_samples, std_f,
-                             config.min_rms_drop)
-            record["refits"].append((c, acc))
-            trials.append((c, f, acc, k))
-            if not acc["accepted"]:
-                say({"event": "rejected", "candidate": c, **acc})
-        # of the accepted refits the best explanation: lowest cost plus dof ln N / 2 (BIC)
-        good = sorted([t for t in trials if t[2]["accepted"]],
-                      key=lambda t: t[1].result.cost + 0.5 * t[2]["dof"] * np.log(n_samples))
+        trials, batch = [], top
+        while batch:   # the next significant candidates when none of a batch is accepted
+            for k in batch:
+                c = cands[k]
+                f = fit_spec(data, fit.spec.plus(c), start_for(c, fit, tab.step[k], dt),
+                             config.max_iter)
+                std_f = floor_std(f, data, draws)
+                if rough:  # in rough air also the colour of the null residual, turbulence
+                    new = new_params(f, fit)
+                    std_f[new] = np.fmax(std_f[new], tab.step_std[k][: new.size])
+                acc = acceptance(f, fit, level, config.wald_threshold
+                                 * (ROUGH_AIR_WALD if rough else 1.0), n_samples, std_f,
+                                 config.min_rms_drop)
+                record["refits"].append((c, acc))
+                trials.append((c, f, acc, k))
+                if not acc["accepted"]:
+                    say({"event": "rejected", "candidate": c, **acc})
+            # of the accepted refits the best explanation: lowest cost plus dof ln N / 2
+            good = sorted([t for t in trials if t[2]["accepted"]],
+                          key=lambda t: t[1].result.cost + 0.5 * t[2]["dof"]
+                          * np.log(n_samples))
+            tried = {t[3] for t in trials}
+            batch = [] if good or len(tried) >= 3 * config.max_refits else [
+                k for k in sig if k not in tried][: config.max_refits]
         if not good:
             if retry():
                 continue

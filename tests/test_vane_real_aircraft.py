@@ -49,21 +49,25 @@ alpha = { column = "AOA", unit = "deg" }
 '''
 
 
-def light_aircraft_campaign(out, seed: int, n_dynamic: int = 2):
-    """Simulate and write the recorder's files: no t, beta, psi; load factors; kt, ft, deg."""
-    eff = SensorEffects(vanes="replace", probe_position=VANE, vane_f_alpha=TRUTH["f_alpha"],
-                        vane_bias_alpha=TRUTH["bias_alpha"],
-                        vane_c_alpha_beta=TRUTH["c_alpha_beta"],
-                        lag_vane_alpha=TRUTH["lag_alpha"],
-                        bias_gyro=(TRUTH["bias_p"], TRUTH["bias_q"], TRUTH["bias_r"]))
-    cfg = SimulationConfig(seed=seed, effects=eff, rate_hz=10.0, small=True,
+def light_aircraft_campaign(out, seed: int, n_dynamic: int = 2, rate_hz: float = 10.0,
+                            truth=None, vane=VANE):
+    """Simulate and write the recorder's files: no t, beta, psi; load factors; kt, ft, deg
+    (`truth` overrides of :data:`TRUTH`, `vane` the vane's position [m])."""
+    truth = {**TRUTH, **dict(truth or {})}
+    eff = SensorEffects(vanes="replace", probe_position=vane, vane_f_alpha=truth["f_alpha"],
+                        vane_bias_alpha=truth["bias_alpha"],
+                        vane_c_alpha_beta=truth["c_alpha_beta"],
+                        lag_vane_alpha=truth["lag_alpha"],
+                        bias_gyro=(truth["bias_p"], truth["bias_q"], truth["bias_r"]))
+    cfg = SimulationConfig(seed=seed, effects=eff, rate_hz=rate_hz, small=True,
                            n_dynamic=n_dynamic)
     write_simulation(out / "sim", build_campaign(cfg), photos=False)
     folder = out / "campaign"
     folder.mkdir()
     names = [f"dyn_{k + 1:02d}" for k in range(n_dynamic)] + ["ssl_01"]
     toml = (f'[campaign]\nname = "light aircraft, seed {seed}"\n[aircraft]\n'
-            f"probe_position_m = {list(VANE)}\nimu_position_m = [0.3, 0.0, 0.1]\n" + CHANNELS)
+            f"probe_position_m = {list(vane)}\nimu_position_m = [0.3, 0.0, 0.1]\n"
+            + CHANNELS.replace("rate_hz = 10", f"rate_hz = {rate_hz:g}"))
     for n in names:
         ch = read_flight_data(out / "sim" / "campaign" / f"{n}.csv").channels
         data = np.stack([f(ch) for f in COLUMNS.values()], axis=1)
