@@ -411,5 +411,5 @@ def test_a_lever_arm_no_aircraft_has_is_refused(tmp_path):
         '[aircraft]\nprobe_position_m = [8600, 0, 500]\n'
         '[[maneuver]]\nfile = "m.csv"\nkind = "dynamic"\n')
     with pytest.raises(ValueError, match=r"campaign.toml: \[aircraft\]: probe_position_m "
-                                         r"\[8600.0, 0.0, 500.0\] is beyond 100 m .* in mm"):
+                                         r"\[8600.0, 0.0, 500.0\] is beyond 100 m .* \(in mm"):
         read_campaign(tmp_path)
