@@ -78,8 +78,10 @@ def _client(scheduler: str | None, workers: int | None):
     if scheduler:
         return Client(scheduler, timeout="30s"), None
     n = workers or os.cpu_count() or 1
+    # ":0": the scheduler's HTTP server on a free port (None still tries 8787 and fails
+    # when another cluster holds it)
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=":0", silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
 
@@ -100,6 +102,9 @@ def run_parallel(fn: Callable[[Any], Any], items: Sequence[Any], *,
         Worker processes of the LocalCluster (default: the number of cores).
     serial : bool
         Run here, one item after the other, without Dask.
+
+    The workers are new processes that import the caller's main module: a script calling this
+    must do so under ``if __name__ == "__main__":`` (as with :mod:`multiprocessing`).
     progress : callable, optional
         ``progress(outcome, done, total)`` as each item finishes.
 
