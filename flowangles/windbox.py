@@ -4,8 +4,8 @@ Each wind box is analysed alone: the air-data navigation of
 :mod:`flowangles.airdata_navigation` is compared with GPS, the paper's 18-state error filter
 (20 states with the difference-pressure biases) and a Rauch-Tung-Striebel smoother estimate the
 errors, the estimated errors are fed back into the navigation (its linearization point) and the
-pass is repeated until the feedback is below ``tolerance`` standard deviations (an iterated,
-Gauss-Newton-like smoother). Estimates and
+pass is repeated until the feedback is, or at the rate of its decrease the next one would be,
+below ``tolerance`` standard deviations (an iterated, Gauss-Newton-like smoother). Estimates and
 standard deviations are the smoothed values at the middle of the maneuver. Several wind boxes
 are combined by information weighting of their calibration coefficients (and, as an average,
 of their winds), with a chi-square test of their agreement (each box's wide prior on the
@@ -59,7 +59,7 @@ from flowangles.kalman import (
     whiteness,
 )
 from flowangles.windbox_delays import advance_signal, delay_test
-from flowangles.windbox_noise import gps_noise_em, input_noise_from_data
+from flowangles.windbox_noise import gps_noise_em, gps_noise_start, input_noise_from_data
 from flowangles.windbox_results import (
     PARAMETERS,
     DelayProfile,
@@ -114,7 +114,8 @@ class WindboxConfig:
     ``tau_beta`` [s] are fixed delays of ``pda``/``pdb``; ``delay_grid`` [s] asks for the
     likelihood profile (and adopts its peak when significant at ``confidence_delay``; the
     grid must span 0). The feedback stops when the
-    last correction is below ``tolerance`` standard deviations, or after ``max_passes``. With
+    last correction (or the next one, at its rate of decrease) is below ``tolerance`` standard
+    deviations, or after ``max_passes``. With
     ``noise_from_data`` (the default) the ``sigma_*`` values are only start values: the inputs'
     noise is taken from each channel's own white-noise floor and the GPS noise is estimated by
     EM with the smoother (:mod:`flowangles.windbox_noise`), and the Gauss-Markov drives of
@@ -258,10 +259,19 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
     if gps_noise is None:
         gps_noise = gps_start or (cfg.sigma_gps_m,
                                   cfg.sigma_gps_velocity_mps if cfg.use_gps_velocity else None)
+    prev = None
     for p in range(1, max_passes + 1):
         sysm = error_state_system(nav, theta_ref, tau=model.tau, sigma_gm=model.gm_std,
                                   sigma_inputs=model.sigma_inputs, velocity_psd=cfg.velocity_psd,
                                   sigma_gps=gps_noise[0], sigma_gps_velocity=gps_noise[1])
+        if em and p == 1 and gps_start is None:
+            # start the EM at the GPS noise the measurements' second differences show
+            start = gps_noise_start(sysm.z, sysm.R, gps_noise)
+            R = sysm.R.copy()
+            R[:, :3, :3] += (start[0] ** 2 - gps_noise[0] ** 2) * np.eye(3)
+            if start[1] is not None and R.shape[1] == 6:
+                R[:, 3:, 3:] += (start[1] ** 2 - gps_noise[1] ** 2) * np.eye(3)
+            sysm, gps_noise = replace(sysm, R=R), start
         F = sysm.F[:, a][:, :, a]
         H = sysm.H[:, :, a]
         x0 = np.concatenate([np.zeros(3), model.start - theta_ref])[a]
@@ -270,8 +280,12 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
         mid = xs.shape[0] // 2
         d, cov = np.zeros(NP), np.zeros((NP, NP))
         d[pa], cov[np.ix_(pa, pa)] = xs[mid, 3:], Ps[mid, 3:, 3:]
-        done = bool(np.all(np.abs(xs[mid, 3:]) <= cfg.tolerance * np.sqrt(np.diag(
-            Ps[mid, 3:, 3:]))))
+        corr = float(np.max(np.abs(xs[mid, 3:]) / np.sqrt(np.diag(Ps[mid, 3:, 3:]))))
+        # converging linearly at the rate corr / prev, the next correction would be
+        # corr^2 / prev: the estimate with this correction is already that close
+        done = corr <= cfg.tolerance or (prev is not None and corr < prev
+                                         and corr * corr / prev <= cfg.tolerance)
+        prev = corr
         if em:
             new = gps_noise_em(sysm.z, H, xs, Ps, sysm.R, gps_noise)
             new = (new[0], gps_noise[1] if new[1] is None or gps_noise[1] is None else new[1])
@@ -384,7 +398,7 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
                 extra_var += (slope * prof.tau_std) ** 2
         if any(p.significant for p in profiles):
             nav = _navigation(ch, cfg, m.name, taus)
-            sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes)
+            sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes, gps_start=sol.gps_noise)
     s, fr, act = sol.system, sol.filt, model.active
     cov = sol.cov + np.diag(extra_var)
     sd = np.sqrt(np.diag(cov))

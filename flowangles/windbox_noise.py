@@ -6,7 +6,9 @@ Two sources, each estimated where the data hold it:
   angles): their white-noise level from the second differences of each channel
   (:func:`flowangles.imu_noise.floor_sigma`; heading unwrapped first), which the process noise
   carries through the navigation's Jacobians;
-- the GPS position and velocity noise (the measurement covariance R): by expectation
+- the GPS position and velocity noise (the measurement covariance R): started from the
+  second differences of the GPS-minus-navigation measurements at the fixes (the navigation's
+  errors are smooth there), then by expectation
   maximisation with the Rauch-Tung-Striebel smoother, ``sigma^2 = mean((z - H x_s)^2 +
   (H P_s H')_ii)`` over the fixes and the components of each group (Shumway & Stoffer's EM
   step for R), iterated with the filter's feedback passes.
@@ -17,8 +19,9 @@ from __future__ import annotations
 import numpy as np
 
 from flowangles.imu_noise import floor_sigma
+from flowangles.residual_analysis import noise_floor
 
-__all__ = ["gps_noise_em", "input_noise_from_data"]
+__all__ = ["gps_noise_em", "gps_noise_start", "input_noise_from_data"]
 
 _FLOOR_MIN = 0.05
 """Floors below this fraction of the declared level are taken as that fraction: a channel
@@ -91,4 +94,25 @@ def gps_noise_em(z: np.ndarray, H: np.ndarray, xs: np.ndarray, Ps: np.ndarray,
 
     pos = group(slice(0, n_position))
     vel = group(slice(n_position, None)) if z.shape[1] > n_position else None
+    return pos, vel
+
+
+def gps_noise_start(z: np.ndarray, R: np.ndarray, current: tuple, n_position: int = 3
+                    ) -> tuple[float, float | None]:
+    """A start for :func:`gps_noise_em`: the white-noise level of each component of the
+    measurements `z` (K, m) from its second differences, the non-GPS part of `R` (the noise
+    of `current`, as in :func:`gps_noise_em`) subtracted, averaged per group."""
+    gps = np.full(z.shape[1], float(current[0]) ** 2)
+    if z.shape[1] > n_position and current[1] is not None:
+        gps[n_position:] = float(current[1]) ** 2
+    other = np.mean(np.diagonal(R, axis1=1, axis2=2), axis=0) - gps
+    var = np.array([noise_floor(z[:, j]) ** 2 for j in range(z.shape[1])]) - other
+
+    def group(v, fallback):
+        v = v[np.isfinite(v)]
+        return float(np.sqrt(np.mean(v))) if v.size and np.mean(v) > 0 else fallback
+
+    pos = group(var[:n_position], float(current[0]))
+    vel = None if current[1] is None or z.shape[1] <= n_position else group(
+        var[n_position:], float(current[1]))
     return pos, vel
