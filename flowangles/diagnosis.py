@@ -76,6 +76,7 @@ from flowangles.effect_models import EffectData, prepare_data, start_spec
 from flowangles.effects import CATALOG, PLAUSIBLE, candidates, separating_maneuver
 from flowangles.imu_noise import input_noise_outputs, predicted_rms, white_variance
 from flowangles.kinematic_equations import Conventions
+from flowangles.observability import observability
 from flowangles.physical_bounds import ONE_G_TOLERANCE, OneG, steady_one_g
 from flowangles.residual_analysis import EXCESS_THRESHOLD, localise
 
@@ -466,6 +467,9 @@ def _conclude(data, first, fit, findings, ambiguous, steps, config, say,
         findings=tuple(findings), ambiguous=tuple(ambiguous), unexplained=tuple(unexplained),
         absorbed=tuple(absorbed), localisation_before=before, localisation_after=after,
         steps=tuple(steps), initial=first.result, final=fit.result, symptoms=tuple(symptoms),
+        observability=observability(data.outputs, fit.spec.shared, {
+            n: float(fit.result.std[fit.result.names.index(n)]) for n in fit.spec.shared
+            if n in fit.result.names}),
         starting_model=tuple(first.spec.shared + first.spec.extra), outputs=data.outputs,
         maneuvers=data.names, t=data.t, segments=data.segments, z=data.z,
         settings={"alpha": config.alpha, "wald_threshold": config.wald_threshold,

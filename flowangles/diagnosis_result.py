@@ -319,6 +319,9 @@ class DiagnosisResult:
     findings : tuple of Finding
         In the order accepted (turbulence last).
     ambiguous, unexplained : tuple
+    observability : tuple of ObservabilityNote
+        What the channels leave undetermined in the final model (no heading: ``psi0``, the
+        yaw-gyro bias; no sideslip: the initial sideslip), :mod:`flowangles.observability`.
     symptoms : tuple of dict
         Refits the data supported whose size no instrument has (an accelerometer scale
         factor of 19 %): reported with their likely cause, not accepted as findings.
@@ -354,14 +357,17 @@ class DiagnosisResult:
     z: np.ndarray
     settings: dict
     symptoms: tuple = ()
+    observability: tuple = ()
 
     def summary(self) -> list[str]:
-        """Plain-language lines: each finding, ambiguity and unexplained residual."""
+        """Plain-language lines: each finding, ambiguity and unexplained residual (and what
+        the channels leave undetermined: no heading, no sideslip)."""
         lines = [f"{f.effect} on {f.channel or '-'}: {f.explanation}" for f in self.findings]
         lines += [a.to_json()["explanation"] for a in self.ambiguous]
         lines += [u.explanation for u in self.unexplained]
         lines += [sym["explanation"] for sym in self.symptoms]
-        return lines or ["the starting model explains the data: no finding"]
+        lines = lines or ["the starting model explains the data: no finding"]
+        return lines + [f"observability: {n.message}" for n in self.observability]
 
     def to_diagnosis_json(self) -> dict:
         """The contract's ``diagnosis.json`` (plus ambiguous, unexplained, localisation)."""
@@ -386,6 +392,7 @@ class DiagnosisResult:
                 "ambiguous": [a.to_json() for a in self.ambiguous],
                 "unexplained": [u.to_json() for u in self.unexplained],
                 "symptoms": [dict(sym) for sym in self.symptoms],
+                "observability": [n.to_dict() for n in self.observability],
                 "absorbed": list(self.absorbed),
                 "starting_model": list(self.starting_model),
                 "localisation": {"before": [r.as_dict() for r in self.localisation_before],

@@ -124,3 +124,6 @@ def test_diagnose_names_the_installation_effects(campaign, tmp_path):
     assert abs(lag["value"] - TRUTH["lag_alpha"]) < 0.015, lag
     assert ("time_delay", "alpha") not in found
     assert "cross-coupling" in cc["explanation"]
+    obs = {n["term"]: n["status"] for n in doc["observability"]}
+    assert obs["psi0"] == "unobservable" and obs["bias_r"] == "reduced"
+    assert "observability: psi0: unobservable" in proc.stdout
