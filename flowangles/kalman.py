@@ -220,7 +220,8 @@ def kalman_filter(x0: np.ndarray, P0: np.ndarray, F: np.ndarray, Q: np.ndarray, 
             Fk = F[k - 1]
             x = Fk @ x
             P = Fk @ P @ Fk.T + Q[k - 1]
-            P = 0.5 * (P + P.T)
+            if not k % 16:          # rounding makes P drift from symmetry, slowly
+                P = 0.5 * (P + P.T)
         xp[k], Pp[k] = x, P
         if dof[k] == m:
             x, P, nu[k], S[k], nis[k], logdet = _update_chol(x, P, z[k], H[k], R[k])
@@ -273,7 +274,7 @@ def rts_smooth(x_filt: np.ndarray, P_filt: np.ndarray, x_pred: np.ndarray, P_pre
         A = A_all[k]
         xs[k] = x_filt[k] + A @ (xs[k + 1] - x_pred[k + 1])
         Pk = P_filt[k] + A @ (Ps[k + 1] - P_pred[k + 1]) @ A.T
-        Ps[k] = 0.5 * (Pk + Pk.T)
+        Ps[k] = Pk if k % 16 else 0.5 * (Pk + Pk.T)
     return xs, Ps
 
 

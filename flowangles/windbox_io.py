@@ -232,7 +232,7 @@ def innovation_findings(maneuvers: Sequence[Mapping]) -> list[dict]:
     for m in maneuvers:
         inn = m.get("innovations", {})
         w, nis = inn.get("whiteness", {}), inn.get("nis", {})
-        delays = m.get("time_delays") or {}
+        delays = {k: v for k, v in (m.get("time_delays") or {}).items() if v}
         if w and not w.get("white", True):
             effect = "turbulence" if delays else "time_delay"
             out.append({

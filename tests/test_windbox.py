@@ -469,3 +469,21 @@ def test_simulator_wind_box_in_the_papers_form_absorbs_the_pda_bias(simulated_bo
     assert rel < -0.02 and 0.5 < rel / (k * slope) < 2.0
     assert r.estimates["C_A0"].value == pytest.approx(shift, abs=0.05)
     assert r.estimates["C_B0"].value == pytest.approx(np.mean(-eff.bias_pdb / (k * q)), rel=0.15)
+
+
+def test_drift_of_the_states_chosen_by_the_likelihood():
+    """Calm air takes the smallest Gauss-Markov drive; a wind wandering by metres per second
+    (ten times the default drive) keeps the default (issue 14: the std follow the data)."""
+    from flowangles.windbox import DRIFT_SCALES
+
+    calm, _, geo = synthetic_windbox(240.0, 10.0, 2.0, seed=4)
+    windy, _, _ = synthetic_windbox(240.0, 10.0, 2.0, seed=4, wind_drift_std=(2.0, 2.0, 0.5))
+    rc = calibrate_windbox([calm], WindboxConfig(**geo)).maneuvers[0]
+    rw = calibrate_windbox([windy], WindboxConfig(**geo)).maneuvers[0]
+    assert rc.noise["drift_scale"] == min(DRIFT_SCALES)
+    assert rw.noise["drift_scale"] == 1.0
+    ll = rw.noise["drift_loglik"]
+    assert ll["1"] > ll["0.1"] + 100
+    assert rc.estimates["wind_n"].std < 0.5 * rw.estimates["wind_n"].std
+    declared = calibrate_windbox([calm], WindboxConfig(**geo, noise_from_data=False))
+    assert declared.maneuvers[0].noise["drift_scale"] == 1.0

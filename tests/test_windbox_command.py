@@ -294,3 +294,6 @@ def test_innovation_findings_name_what_the_filter_left_out():
     assert "--delays profile" in found[0]["explanation"]
     with_delays = {**coloured, "time_delays": {"tau_alpha": 0.13}}
     assert innovation_findings([with_delays])[0]["effect"] == "turbulence"
+    # delays at zero (none modelled, as windbox.json writes them) still point at a delay
+    zero = {**coloured, "time_delays": {"tau_alpha": 0.0, "tau_beta": 0.0}}
+    assert innovation_findings([zero])[0]["effect"] == "time_delay"
