@@ -48,6 +48,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from flyby.atomic import read_json
+
 __all__ = ["ENVIRONMENT_ERRNOS", "MIN_FREE_BYTES", "WRITE_ERRNOS", "OutputFolderError",
            "ResultMismatchError", "ResultSet", "check_output_folder", "check_result_file",
            "exclusive", "inside_folder", "manifest_path", "read_manifest", "recover", "safe_name",
@@ -571,8 +573,8 @@ def read_manifest(folder: str | os.PathLike, command: str, complete: bool = True
     p = manifest_path(folder, command)
     if not p.is_file():
         return None
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
+    try:      # bounded: size, nesting, arrays (flyby.atomic.read_json)
+        doc = read_json(p, "manifest")
     except (OSError, ValueError):
         return None
     return doc if isinstance(doc, dict) and doc.get("format") == MANIFEST_FORMAT else None

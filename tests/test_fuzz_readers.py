@@ -13,6 +13,7 @@ deadline, < 30 s in all).
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import re
@@ -32,6 +33,7 @@ from flowangles.windbox_io import read_estimates
 from flyby.flightdata import read_flight_data
 from flyby.flybys_file import read_flybys_csv
 from flyby.picks import read_picks
+from flyby.result_set import check_result_file
 from flyby.site import read_photos, read_site
 
 SITE = b"""[runway]
@@ -119,6 +121,18 @@ def _picks(d: Path, p: Path):
                       photo_files=["pass01_east.jpg", "pass02_east.jpg"])
 
 
+MANIFEST = json.dumps({"format": "airdata result manifest", "version": 1,
+                       "command": "calibrate", "campaign": None, "inputs": [],
+                       "files": {"estimates.json": {
+                           "sha256": hashlib.sha256(ESTIMATES).hexdigest(),
+                           "size": len(ESTIMATES)}}}, indent=2).encode()
+
+
+def _manifest(d: Path, p: Path):
+    _write(d, "estimates.json", ESTIMATES)
+    return check_result_file(d / "estimates.json", "calibrate")   # None: unreadable
+
+
 READERS = {
     "flight_csv": ("dyn_01.csv", FLIGHT, lambda d, p: read_flight_data(p)),
     "headerless_ascii": ("dyn_01.txt", ASCII, lambda d, p: read_flight_data(
@@ -133,6 +147,7 @@ READERS = {
     "position_error_json": ("position_error.json", POSITION_ERROR,
                             lambda d, p: read_position_error(p)),
     "timehistories_npz": ("fit_timehistories.npz", _npz(), lambda d, p: read_timehistories(p)),
+    "manifest": ("manifest_calibrate.json", MANIFEST, _manifest),
 }
 
 HOSTILE_TOKENS = [b"\xe9", b"\xef\xbb\xbf", b"\x00", b"\xff\xfe", b"nan", b"inf", b"-inf",
