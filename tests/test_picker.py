@@ -240,3 +240,22 @@ def test_pick_command_without_a_display(folder, capsys):
     assert run_cli(parser, ["pick", str(d), "--list"]) == 0
     out = capsys.readouterr().out
     assert "picks for 1 of 4 photographs" in out and "p0_east.png: nose by tester" in out
+
+
+def test_a_point_the_reader_would_refuse_is_not_placed(folder):
+    """Outside the photo, or a reference point off the fuselage: said in the title, not
+    saved (the picks file always reads back)."""
+    d, _ = folder
+    p = picker(d, auto=False)
+    h, w = p._shape
+    p.place("nose", [w + 5.0, 10.0])
+    assert p.message.startswith(f"not placed: nose_px [{w + 5:g}, 10] lies outside the "
+                                f"photograph ({w} x {h} px)")
+    assert p.current.nose_px is None and not (d / "picks.json").exists()
+    p.place("nose", [300.0, 200.0])
+    p.place("tail", [200.0, 200.0])
+    p.place("reference", [280.0, 260.0])
+    assert p.message.startswith("not placed: reference_px [280, 260] is not on the fuselage")
+    assert p.current.reference_px is None
+    p.place("reference", [280.0, 201.0])
+    assert np.allclose(read_picks(d)[p.record.file].reference_px, [280.0, 201.0])
