@@ -76,7 +76,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--add", nargs="+", default=[], metavar="NAME",
                    help="parameters to estimate in addition, e.g. bias_p,bias_q,bias_r "
                         "(gyro biases), scale_ax..scale_r (IMU scale factors, "
-                        "u_m = (1 + scale) u + bias) or tau_psi")
+                        "u_m = (1 + scale) u + bias), tau_psi, or a vane's installation "
+                        "terms c_alpha_beta (cross-coupling with sideslip) and lag_alpha "
+                        "(its first-order lag, s)")
     p.add_argument("--fix", nargs="+", default=[], metavar="NAME[=VALUE]",
                    help="parameters to hold instead of estimating (at VALUE, SI units, or at "
                         "their start value: 0, the manufacturer's K)")
