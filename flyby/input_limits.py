@@ -114,6 +114,8 @@ def csv_rows(text: str, path: str | os.PathLike, delimiter: str = ",",
         module cannot split (a quote left open, a NUL byte).
     """
     reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter)
+    # no line longer than a cell may be (the usual case): no cell to measure
+    cells = len(text) > MAX_CELL_CHARS and max(map(len, text.splitlines())) > MAX_CELL_CHARS
     n = 0
     while True:
         start = reader.line_num + 1
@@ -133,7 +135,7 @@ def csv_rows(text: str, path: str | os.PathLike, delimiter: str = ",",
         if len(row) > MAX_COLUMNS:
             raise ValueError(f"{path}: line {ln}: {len(row)} cells, more than the "
                              f"{MAX_COLUMNS} columns accepted")
-        if row and max(map(len, row)) > MAX_CELL_CHARS:
+        if cells and row and max(map(len, row)) > MAX_CELL_CHARS:
             j, c = next((j, c) for j, c in enumerate(row) if len(c) > MAX_CELL_CHARS)
             raise ValueError(f"{path}: line {ln}, column {j + 1}: a cell of {len(c)} "
                                  f"characters, more than the {MAX_CELL_CHARS} accepted")
