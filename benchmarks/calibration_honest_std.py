@@ -35,16 +35,17 @@ def _truth(eff) -> dict[str, float]:
             "bias_az": eff.bias_accel[2]}
 
 
-def one_seed(job: tuple[int, bool, bool]) -> dict:
+def one_seed(job: tuple) -> dict:
     """Simulate and calibrate one seed: per parameter the error and the four std."""
     import flowangles.simulator as sim
     from flowangles.sensors import SensorEffects
 
-    seed, full, gps = job
+    seed, full, gps, *rest = job
+    turbulence = rest[0] if rest else "none"
     eff = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
     truth = _truth(eff)
     cfg = sim.SimulationConfig(seed=seed, effects=eff, small=not full,
-                               n_dynamic=32 if full else 2, gps_all=gps)
+                               n_dynamic=32 if full else 2, gps_all=gps, turbulence=turbulence)
     specs = [x for x in sim.default_campaign(cfg) if x.kind in ("dynamic", "sideslip")]
     man = {m.spec.name: m.channels for m, _ in sim.simulate_maneuvers(specs, cfg)}
     res = calibrate(man, CalibrationConfig(

@@ -154,7 +154,9 @@ def test_estimates_json(campaign):
 
 
 def test_gps_and_wind():
-    """With GPS velocities the wind of each maneuver is estimated, and bias_pdb is sharper."""
+    """With GPS velocities the wind of each maneuver is estimated; bias_pdb is then no sharper
+    (a free wind per maneuver and a sideslip bias are one in straight flight: their
+    information is the same within 10 %, Cramer-Rao and stated std alike)."""
     man, tr = synthetic_campaign(np.random.default_rng(2), n_maneuvers=2, duration_s=30.0,
                                  noise=IMU, gps_antenna_m=(1.5, 0.0, -2.0),
                                  wind_ned=(6.0, -4.0, 0.0))
@@ -164,7 +166,9 @@ def test_gps_and_wind():
     assert res.success, res.message
     assert abs(res.value("wind_n[m0]") - 6.0) < 0.05 and abs(res.value("wind_e[m1]") + 4.0) < 0.05
     assert abs(res.value("bias_pdb") - tr["bias_pdb"]) < 3 * res.std("bias_pdb")
-    assert res.std("bias_pdb") < plain.std("bias_pdb")
+    i, j = (r.estimation.names.index("bias_pdb") for r in (res, plain))
+    assert res.estimation.std_cr[i] == pytest.approx(plain.estimation.std_cr[j], rel=0.1)
+    assert res.std("bias_pdb") == pytest.approx(plain.std("bias_pdb"), rel=0.1)
 
 
 def test_position_error_correction_of_pdyn(campaign):
