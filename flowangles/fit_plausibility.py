@@ -137,13 +137,46 @@ def fit_warnings(result) -> tuple[FitProblem, ...]:
         f"{name}; hold it (--fixed) or fly a maneuver that excites it")
         for i, name in enumerate(est.names) if est.at_bound[i] and name in result.estimated
         and _undetermined_at_bound(name, float(est.params[i]), float(est.std[i])))
-    return loose + tuple(FitProblem(
+    excess = colour_excess(result)
+    coloured = () if not excess > TURBULENT_COLOUR else (FitProblem(
+        "coloured_residuals", "std", excess,
+        f"the residuals are {excess:.0f} times more coloured than the IMU noise makes (median "
+        f"Morelli-Klein / IMU-propagated std; calm air gives up to 2): turbulence or "
+        f"unmodelled dynamics. In simulated light turbulence the stated std understated the "
+        f"errors of K_alpha, tau_alpha and K_beta {TURBULENCE_UNDERSTATEMENT} times: read "
+        f"them as lower bounds, and calibrate on maneuvers flown in calm air"),)
+    return coloured + loose + tuple(FitProblem(
         "undetermined", name, value,
         f"{name} = {value:.6g} +- {std:.2g} is outside what an instrument takes "
         f"({rng[0]:g} to {rng[1]:g}) but within {UNDETERMINED_STD:g} std of it: the maneuvers "
         f"hardly determine {name}; hold it (--fixed) or fly a maneuver that excites it")
         for name, value, std, rng in _outside_range(result)
         if name not in bounded and _within(value, std, rng))
+
+
+TURBULENT_COLOUR = 10.0
+"""Median over the parameters of the Morelli-Klein std over the IMU-propagated one above
+which the residuals are far more coloured than the sensors' noise makes: turbulence or
+unmodelled dynamics. Calm air on the 6-DOF simulator: 0.58-1.74 (100 seeds); the ATTAS
+recordings of FVSysID test case 33: 5.7; light Dryden turbulence: 18-46 (30 seeds)."""
+
+TURBULENCE_UNDERSTATEMENT = "3-5"
+"""How much the stated std understated the errors of K_alpha, tau_alpha and K_beta in light
+turbulence (RMS z 4.9, 3.7, 3.2 over seeds 600-629 of the small simulated campaign,
+`benchmarks/calibration_honest_std.py --turbulence light`)."""
+
+
+def colour_excess(result) -> float:
+    """Median over the estimated parameters of ``std_MK / std_IMU`` (NaN without both)."""
+    est = result.estimation
+    parts = getattr(est, "std_parts", None) or {}
+    if "residual_colour" not in parts or "input_noise" not in parts:
+        return float("nan")
+    idx = [est.names.index(n) for n in result.estimated]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.asarray(parts["residual_colour"])[idx] / np.asarray(parts["input_noise"])[idx]
+    r = r[np.isfinite(r)]
+    return float(np.median(r)) if r.size else float("nan")
 
 
 def _undetermined_at_bound(name: str, value: float, std: float) -> bool:

@@ -7,7 +7,12 @@ import pytest
 from flowangles.calibration import calibrate
 from flowangles.calibration_io import calibration_config, load_maneuvers
 from flowangles.campaign import read_campaign
-from flowangles.fit_plausibility import PHYSICAL_RANGES, fit_problems, fit_warnings
+from flowangles.fit_plausibility import (
+    PHYSICAL_RANGES,
+    colour_excess,
+    fit_problems,
+    fit_warnings,
+)
 from flowangles.simulation_config import SimulationConfig
 from flowangles.simulation_io import write_simulation
 from flowangles.simulator import build_campaign
@@ -30,6 +35,20 @@ def _problems(camp, man):
 def test_clean_campaign_has_no_problem(small):
     r, probs = _problems(*small)
     assert r.success and probs == set()
+    assert colour_excess(r) < 2.0
+
+
+def test_turbulence_is_said_not_passed_with_a_small_std(tmp_path):
+    """Light Dryden turbulence: errors 3-5 times the stated std (benchmarks/
+    calibration_honest_std.py --turbulence light), so the calibration must say so."""
+    out = tmp_path / "turb"
+    write_simulation(out, build_campaign(SimulationConfig(seed=18, small=True,
+                                                          turbulence="light")), photos=False)
+    camp = read_campaign(out / "campaign")
+    man, _ = load_maneuvers(camp, ["dynamic", "sideslip"])
+    r, probs = _problems(camp, man)
+    assert ("coloured_residuals", "std") in probs, probs
+    assert colour_excess(r) > 10.0
 
 
 @pytest.mark.parametrize("mistake, expected", [
