@@ -2,14 +2,16 @@
 
 OpenCV decodes whatever a file declares: a PNG of 30000 x 30000 px (876 KB on disk) takes
 5 GB of memory. :func:`image_size` reads the width and height from the PNG ``IHDR`` chunk
-or the JPEG start-of-frame segment (a few hundred bytes, whatever the file's name), and
-from other formats (TIFF, BMP, WebP) through Pillow's lazy :func:`PIL.Image.open` when it
-is installed; :func:`check_image` refuses more than :data:`MAX_IMAGE_PIXELS`.
+or the JPEG start-of-frame segment (a few hundred bytes, whatever the file's name), from the
+text headers of Radiance HDR, PFM and PAM, and from other formats (TIFF, BMP, WebP, PNM,
+Sun raster, JPEG 2000) through Pillow's lazy :func:`PIL.Image.open` when it is installed;
+:func:`check_image` refuses more than :data:`MAX_IMAGE_PIXELS`.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import struct
 import warnings
 from pathlib import Path
@@ -65,6 +67,25 @@ def _jpeg_size(fh) -> tuple[int, int] | None:
         fh.seek(length - 2, os.SEEK_CUR)
 
 
+def _text_size(head: bytes) -> tuple[int, int] | None:
+    """The size in the text headers of the formats OpenCV decodes and Pillow does not:
+    Radiance HDR (``#?RADIANCE``, then ``-Y h +X w``), PFM (``PF``/``Pf``, ``w h``) and
+    PAM (``P7``, ``WIDTH``, ``HEIGHT``)."""
+    if head.startswith(b"#?"):
+        m = re.search(rb"\n\s*\n\s*([-+])([XY])\s+(\d+)\s+([-+])([XY])\s+(\d+)", head)
+        if m is None:
+            return None
+        a, b = int(m.group(3)), int(m.group(6))
+        return (b, a) if m.group(2) == b"Y" else (a, b)
+    if head[:3] in (b"PF\n", b"Pf\n", b"PF\r", b"Pf\r"):
+        m = re.match(rb"P[Ff]\s+(\d+)\s+(\d+)", head)
+        return None if m is None else (int(m.group(1)), int(m.group(2)))
+    if head.startswith(b"P7"):
+        w, h = re.search(rb"\bWIDTH\s+(\d+)", head), re.search(rb"\bHEIGHT\s+(\d+)", head)
+        return None if w is None or h is None else (int(w.group(1)), int(h.group(1)))
+    return None
+
+
 def _pillow_size(path: Path) -> tuple[int, int] | None:
     try:
         from PIL import Image
@@ -100,7 +121,9 @@ def image_size(path: str | os.PathLike) -> tuple[int, int] | None:
             return _png_size(fh)
         if sig[:2] == b"\xff\xd8":
             return _jpeg_size(fh)
-    return _pillow_size(p)
+        fh.seek(0)
+        text = _text_size(fh.read(65536))
+    return text if text is not None else _pillow_size(p)
 
 
 def check_image(path: str | os.PathLike, what: str = "photograph",

@@ -286,15 +286,20 @@ def test_a_huge_photo_is_refused_from_its_header_before_decoding(tmp_path, capsy
            "than the 110 Mpx accepted; it was not decoded" in err
 
 
-@pytest.mark.parametrize("fmt", [".png", ".jpg", ".tif", ".bmp"])
+@pytest.mark.parametrize("fmt", [".png", ".jpg", ".tif", ".bmp", ".webp", ".ppm", ".ras",
+                                 ".hdr", ".pfm", ".pam"])
 def test_image_size_from_the_header(tmp_path, fmt):
+    """Every format OpenCV decodes by default: its size known before it is decoded."""
     import cv2
 
     from flyby.image_header import image_size
 
     p = tmp_path / f"a{fmt}"
-    cv2.imwrite(str(p), np.zeros((37, 53, 3), np.uint8))
+    dtype = np.float32 if fmt in (".hdr", ".pfm") else np.uint8
+    assert cv2.imwrite(str(p), np.zeros((37, 53, 3), dtype))
     assert image_size(p) == (53, 37)
+    if fmt in (".ppm", ".hdr", ".pfm", ".pam"):           # text headers: the size comes first
+        return
     p.write_bytes(p.read_bytes()[:20])
     assert image_size(p) is None                        # truncated before the size
     p.write_bytes(b"\xff\xd8\xff\xe1\x00\x02\xff\xc0")   # truncated at the frame header
