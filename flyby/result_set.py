@@ -615,6 +615,7 @@ def check_result_file(path: str | os.PathLike, command: str,
 
     Returns the manifest when it lists the file and the file is the one it lists; None when
     there is no manifest of `command` beside the file (results from elsewhere: not checked).
+    A manifest that cannot be read (damaged, or not a manifest) is refused.
     With `campaign` (its ``campaign.toml``), the manifest must name that campaign.
 
     Raises
@@ -626,9 +627,12 @@ def check_result_file(path: str | os.PathLike, command: str,
     """
     path = Path(path)
     doc = read_manifest(path.parent, command)
-    if doc is None:
-        return None
     mpath = manifest_path(path.parent, command)
+    if doc is None:
+        if mpath.is_file():     # ours are written whole (renamed): damaged or not ours
+            raise ResultMismatchError(f"{path}: the manifest beside it, {mpath}, cannot be "
+                                      f"read as a manifest of {command}; run {command} again")
+        return None
     entry = doc.get("files", {}).get(path.name)
     if entry is None:
         raise ResultMismatchError(f"{path}: not among the files of {mpath} (written by "

@@ -519,3 +519,15 @@ def test_one_picker_per_folder_and_a_failed_save_keeps_the_picks(tmp_path, monke
     assert set(read_picks(tmp_path)) == {"a.jpg"}                   # the last save, whole
     monkeypatch.undo()
     assert picker.save() is not None and set(read_picks(tmp_path)) == {"a.jpg", "b.jpg"}
+
+
+def test_a_damaged_manifest_refuses_the_results_beside_it(tmp_path):
+    with ResultSet(tmp_path, "calibrate") as rs:
+        (rs.staging / "estimates.json").write_text('{"parameters": {}}')
+    assert check_result_file(tmp_path / "estimates.json", "calibrate")["command"] == "calibrate"
+    for damaged in ("[" * 100_000 + "]" * 100_000, '{"format": "other"}', "\xe9"):
+        (tmp_path / "manifest_calibrate.json").write_text(damaged, encoding="latin-1")
+        with pytest.raises(ResultMismatchError, match=r"estimates.json: the manifest beside "
+                                                      r"it, .*manifest_calibrate.json, cannot be "
+                                                      r"read as a manifest of calibrate"):
+            check_result_file(tmp_path / "estimates.json", "calibrate")
