@@ -268,8 +268,10 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         top = list(sig[: config.max_refits])
         top += [k for k in sig if k not in top
                 and tab.correlation[sig[0], k] > config.collinear][:2]
-        trials, batch = [], top
-        while batch:   # the next significant candidates when none of a batch is accepted
+        trials, batch, partnered = [], top, set()
+        # the next significant candidates when none of a batch is accepted; the collinear
+        # partners of the best one refit too, so that a tie is seen as one
+        while batch:
             for k in batch:
                 c = cands[k]
                 f = fit_spec(data, fit.spec.plus(c), start_for(c, fit, tab.step[k], dt),
@@ -290,8 +292,15 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
                           key=lambda t: t[1].result.cost + 0.5 * t[2]["dof"]
                           * np.log(n_samples))
             tried = {t[3] for t in trials}
-            batch = [] if good or len(tried) >= 3 * config.max_refits else [
-                k for k in sig if k not in tried][: config.max_refits]
+            if good:
+                b = good[0][3]
+                batch = [] if b in partnered else [
+                    k for k in sig if k not in tried
+                    and tab.correlation[b, k] > config.collinear][:2]
+                partnered.add(b)
+            else:
+                batch = [] if len(tried) >= 3 * config.max_refits else [
+                    k for k in sig if k not in tried][: config.max_refits]
         if not good:
             if retry():
                 continue
