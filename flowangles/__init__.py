@@ -3,8 +3,19 @@
 Flight-path reconstruction and the output error method (paper Eq. 4-10), the Kalman filter
 and smoother on wind-box maneuvers (Eq. 11-12), the flight-test simulator that provides data
 with known truth, and the diagnosis of model discrepancies.
+
+The public Python API, importable from here (each loaded on first use, so that the command
+line starts fast)::
+
+    from flowangles import calibrate, CalibrationConfig          # Eq. 4-10 on arrays
+    from flowangles import calibrate_windbox, WindboxConfig      # Eq. 11-12 on arrays
+    from flowangles import diagnose, DiagnosisConfig             # what the model left out
+    from flowangles import read_campaign, load_maneuvers, calibration_config   # from files
+    from flowangles import channels_from_table                   # a DataFrame's columns
+    from flowangles import run_parallel                          # many items on Dask
 """
 
+from importlib import import_module as _import_module
 from importlib import metadata as _metadata
 
 try:                       # the version is written once, in pyproject.toml
@@ -12,4 +23,28 @@ try:                       # the version is written once, in pyproject.toml
 except _metadata.PackageNotFoundError:      # a source tree that was never installed
     __version__ = "0+unknown"
 
-__all__ = ["__version__"]
+_API = {
+    "calibrate": "flowangles.calibration", "CalibrationConfig": "flowangles.calibration",
+    "CalibrationResult": "flowangles.calibration",
+    "calibrate_windbox": "flowangles.windbox", "WindboxConfig": "flowangles.windbox",
+    "diagnose": "flowangles.diagnosis", "DiagnosisConfig": "flowangles.diagnosis",
+    "read_campaign": "flowangles.campaign",
+    "load_maneuvers": "flowangles.calibration_io",
+    "calibration_config": "flowangles.calibration_io",
+    "channels_from_table": "flowangles.frames",
+    "run_parallel": "flowangles.batch",
+}
+
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name: str):
+    if name in _API:
+        value = getattr(_import_module(_API[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'flowangles' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)

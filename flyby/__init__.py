@@ -3,8 +3,15 @@
 From photographs taken at a tower to the height of the aircraft above the runway, to the
 reference static pressure (paper Eq. 1-2), to the position error of the static sources.
 This package is upstream of :mod:`flowangles` and never imports it.
+
+The public Python API, importable from here (each loaded on first use)::
+
+    from flyby import read_site, read_photos, process_folder      # photographs to heights
+    from flyby import read_flight_log, static_from_files           # heights to dp(V)
+    from flyby import calibrate_static, fit_polynomial             # the fits on arrays
 """
 
+from importlib import import_module as _import_module
 from importlib import metadata as _metadata
 
 try:                       # the version is written once, in pyproject.toml
@@ -12,4 +19,25 @@ try:                       # the version is written once, in pyproject.toml
 except _metadata.PackageNotFoundError:      # a source tree that was never installed
     __version__ = "0+unknown"
 
-__all__ = ["__version__"]
+_API = {
+    "read_site": "flyby.site", "read_photos": "flyby.site",
+    "process_folder": "flyby.process",
+    "read_flight_log": "flyby.static_io", "static_from_files": "flyby.static_io",
+    "calibrate_static": "flyby.static_calibration",
+    "fit_polynomial": "flyby.position_error",
+    "read_flybys_csv": "flyby.flybys_file",
+}
+
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name: str):
+    if name in _API:
+        value = getattr(_import_module(_API[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'flyby' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)
