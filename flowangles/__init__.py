@@ -16,12 +16,8 @@ line starts fast)::
 """
 
 from importlib import import_module as _import_module
-from importlib import metadata as _metadata
 
-try:                       # the version is written once, in pyproject.toml
-    __version__ = _metadata.version("airdata-calibration")
-except _metadata.PackageNotFoundError:      # a source tree that was never installed
-    __version__ = "0+unknown"
+from flyby._version import VERSION as __version__  # written once, in flyby/_version.py
 
 _API = {
     "calibrate": "flowangles.calibration", "CalibrationConfig": "flowangles.calibration",
