@@ -97,6 +97,8 @@ def run(args: argparse.Namespace) -> int:
 
     # one picker per folder: a second one would overwrite the picks the first saves
     with exclusive(args.photo_dir, NAME):
+        for stale in args.photo_dir.glob(".picks.json.*.tmp"):   # of a picker killed saving
+            stale.unlink(missing_ok=True)
         fig = plt.figure(figsize=(13, 8.5))
         picker = PointPicker(args.photo_dir, figure=fig, photo=args.photo, user=args.user,
                              auto=not args.no_auto, light_sigma_px=args.light_sigma)
