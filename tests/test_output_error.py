@@ -259,13 +259,19 @@ def test_combined_covariance_is_psd_with_the_larger_variances(seed):
 
 
 def test_blas_threads_are_limited_and_restored():
-    from flowangles.blas_threads import _libraries, limited_blas_threads
+    from threadpoolctl import threadpool_info
 
-    before = [get() for get, _ in _libraries()]
+    from flowangles.blas_threads import limited_blas_threads
+
+    def blas():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    before = blas()
+    assert before, "numpy's BLAS is not seen"
     with limited_blas_threads(1):
-        assert all(get() == 1 for get, _ in _libraries())
+        assert all(n == 1 for n in blas())
         a = np.ones((50, 50))
         assert (a @ a)[0, 0] == 50.0
-    assert [get() for get, _ in _libraries()] == before
+    assert blas() == before
     with pytest.raises(ValueError, match="n must be >= 1"), limited_blas_threads(0):
         pass
