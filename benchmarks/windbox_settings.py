@@ -95,8 +95,8 @@ def run_box(spec: dict, seed: int) -> dict:
             "cpu": cpu, "n": ch["t"].size}
 
 
-def run_setting(name: str, seeds: int) -> dict:
-    boxes = [run_box(SETTINGS[name], s) for s in range(seeds)]
+def run_setting(name: str, seeds: int, first: int = 0) -> dict:
+    boxes = [run_box(SETTINGS[name], s) for s in range(first, first + seeds)]
     z = {p: np.array([b["z"][p] for b in boxes]) for p in PARAMS}
     nis = np.array([b["nis"]["mean"] for b in boxes])
     return {"nis": float(np.median(nis)), "nis_in": sum(b["nis"]["consistent"] for b in boxes),
@@ -113,6 +113,8 @@ def run_setting(name: str, seeds: int) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="seeds first..first+seeds-1 (the std factors were measured on 0-19)")
     ap.add_argument("--settings", default=",".join(SETTINGS),
                     help=f"comma-separated among {', '.join(SETTINGS)}")
     args = ap.parse_args(argv)
@@ -124,14 +126,14 @@ def main(argv=None) -> int:
     print(f"{'setting':>22} | {'mean NIS [bounds]':^22} | NIS in | findings | delays | "
           + " | ".join(f"{p:>6}" for p in PARAMS) + " | CPU/box")
     for n in names:
-        r = run_setting(n, args.seeds)
+        r = run_setting(n, args.seeds, args.first_seed)
         k = f"{r['findings']}/{r['n']}" + (f" {','.join(r['kinds'])}" if r["kinds"] else "")
         print(f"{n:>22} | {r['nis']:6.3f} [{r['bounds'][0]:.2f}, {r['bounds'][1]:.2f}] | "
               f"{r['nis_in']:>2}/{r['n']:<3} | {k:>8} | {r['delays']:>2}/{r['n']:<3} | "
               + " | ".join(f"{r['rms_z'][p]:6.2f}" for p in PARAMS) + f" | {r['cpu']:.1f} s",
               flush=True)
-    print(f"RMS z per parameter over the boxes (max |z| in the data); "
-          f"{time.perf_counter() - t0:.0f} s wall")
+    print(f"RMS z per parameter over the boxes, seeds {args.first_seed}.."
+          f"{args.first_seed + args.seeds - 1}; {time.perf_counter() - t0:.0f} s wall")
     return 0
 
 

@@ -70,6 +70,9 @@ from flowangles.windbox_results import (
 
 __all__ = [
     "DEFAULT_STATE_NOISE",
+    "DRIFT_SCALES",
+    "STD_FACTORS",
+    "std_factors",
     "DelayProfile",
     "Estimate",
     "ManeuverResult",
@@ -321,6 +324,25 @@ as real air does; in calm air the likelihood prefers less, and the default's std
 about twice the errors."""
 
 
+STD_FACTORS = {
+    "gps_slower": {"C_A1": 1.10, "C_B0": 1.15, "wind_d": 1.08},
+    "gps_every_sample": {"C_A0": 1.47, "C_A1": 1.49, "C_B0": 1.30, "C_B1": 1.29, "C_p0": 1.44,
+                         "C_p1": 1.90, "wind_d": 1.47}}
+"""Measured factors on the smoother's standard deviations of the contract's parameters (each
+box's; the combination follows; 1 for those not named): the RMS of (estimate - truth) / std
+over the boxes of ``benchmarks/windbox_settings.py`` (6-DOF simulator), seeds 0-19, where it
+lay beyond 1.05 -- pooled over noise 0.3x-5x, 10-100 Hz, GPS 1-10 Hz (``gps_slower``), and at
+25 Hz with GPS at every sample (``gps_every_sample``, a box whose fixes are at least half its
+samples: the recorded inputs' noise at a fix is then counted twice, in the velocity
+measurement and in the position's process noise, and the filter is over-confident);
+proven on seeds 20-39. ``windbox.json`` states them."""
+
+
+def std_factors(n_fixes: int, n_samples: int) -> dict[str, float]:
+    """The :data:`STD_FACTORS` of a box with `n_fixes` GPS fixes in `n_samples` samples."""
+    return dict(STD_FACTORS["gps_every_sample" if 2 * n_fixes >= n_samples else "gps_slower"])
+
+
 def _drift_scale(nav: NavInputs, cfg: WindboxConfig, model: _Model, sol: _Pass
                  ) -> tuple[float, dict]:
     """The factor of :data:`DRIFT_SCALES` on the Gauss-Markov drives with the largest
@@ -401,6 +423,11 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
             sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes, gps_start=sol.gps_noise)
     s, fr, act = sol.system, sol.filt, model.active
     cov = sol.cov + np.diag(extra_var)
+    factors = std_factors(sol.system.t.size, nav.t.size)
+    f = np.ones(NP)
+    for n, v in factors.items():
+        f[_NAMES.index(n)] = v
+    cov = cov * np.outer(f, f)
     sd = np.sqrt(np.diag(cov))
     est = {_NAMES[i - 3]: Estimate(float(sol.theta[i - 3]), float(sd[i - 3]), _UNITS[
         _NAMES[i - 3]]) for i in act[3:]}
@@ -453,7 +480,7 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
         nav_antenna=nav_ant, fix_index=s.index,
         tau_alpha=taus["tau_alpha"], tau_beta=taus["tau_beta"], profiles=tuple(profiles),
         heading_change_deg=turn, passes=sol.passes, success=sol.converged, message=msg,
-        noise=_noise_report(model, sol, cfg, drift))
+        noise=dict(_noise_report(model, sol, cfg, drift), std_factors=factors))
 
 
 def _noise_report(model: _Model, sol: _Pass, cfg: WindboxConfig, drift) -> dict:

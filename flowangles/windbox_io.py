@@ -34,7 +34,7 @@ import numpy as np
 
 from flowangles.airdata_navigation import gps_fixes
 from flowangles.campaign import Campaign, read_campaign
-from flowangles.windbox import WindboxConfig, WindboxManeuver, calibrate_windbox
+from flowangles.windbox import STD_FACTORS, WindboxConfig, WindboxManeuver, calibrate_windbox
 from flowangles.windbox_results import ManeuverResult, WindboxResult
 from flyby.atomic import atomic_write_bytes, read_json, write_json
 
@@ -218,6 +218,13 @@ def windbox_document(result: WindboxResult, estimates: Mapping | None = None,
                          z=d / sd if sd > 0 and math.isfinite(sd) else math.nan)
         cross[k] = entry
     doc["cross_check"] = cross
+    doc["std_factors"] = {
+        **{k: dict(v) for k, v in STD_FACTORS.items()},
+        "explanation": "each box's std of these parameters is the smoother's times the factor "
+                       "of its GPS (slower than the data, or at every sample; the box's "
+                       "noise.std_factors says which it got), measured as the RMS of "
+                       "(estimate - truth)/std over simulated boxes at other settings "
+                       "(benchmarks/windbox_settings.py); 1 for the parameters not named"}
     doc["inputs"] = dict(inputs or {})
     doc["notes"] = list(notes)
     doc["findings"] = innovation_findings(doc.get("maneuvers", []))

@@ -487,3 +487,19 @@ def test_drift_of_the_states_chosen_by_the_likelihood():
     assert rc.estimates["wind_n"].std < 0.5 * rw.estimates["wind_n"].std
     declared = calibrate_windbox([calm], WindboxConfig(**geo, noise_from_data=False))
     assert declared.maneuvers[0].noise["drift_scale"] == 1.0
+
+
+def test_measured_std_factors_by_gps_rate():
+    """The measured factors of the std (issue 14): by whether GPS is at every sample, stated
+    per box, and applied to its std."""
+    from flowangles.windbox import STD_FACTORS, std_factors
+
+    assert std_factors(10, 20) == STD_FACTORS["gps_every_sample"]
+    assert std_factors(4, 20) == STD_FACTORS["gps_slower"]
+    assert all(v >= 1.0 for t in STD_FACTORS.values() for v in t.values())
+    ch, _, geo = synthetic_windbox(240.0, 5.0, 5.0, seed=6)
+    r = calibrate_windbox([ch], WindboxConfig(**geo)).maneuvers[0]
+    assert r.noise["std_factors"] == STD_FACTORS["gps_every_sample"]
+    i = list(STATE_NAMES[3:]).index("C_p1")
+    smoother = r.smoothed_std[r.t.size // 2, i + 3]
+    assert r.estimates["C_p1"].std == pytest.approx(1.90 * smoother, rel=1e-9)
