@@ -19,6 +19,7 @@ from flowangles.campaign import read_campaign
 from flowangles.timehistories import TimeHistories, read_timehistories
 from flyby.atomic import read_json
 from flyby.flybys_file import read_flybys_csv
+from flyby.image_header import check_image
 from flyby.result_set import check_result_file, same_campaign, sha256_file
 from flyby.site import read_site
 
@@ -285,12 +286,13 @@ def read_photo(path: str | os.PathLike, max_px: int = 1600) -> np.ndarray:
     """A photograph as an RGB uint8 array, reduced to at most `max_px` on its long side."""
     from PIL import Image, UnidentifiedImageError  # Pillow comes with matplotlib
 
+    check_image(path, "overlay photograph")     # its size from the header, before decoding
     try:
         with Image.open(path) as im:
             im = im.convert("RGB")
             im.thumbnail((max_px, max_px))
             return np.asarray(im)
-    except (OSError, UnidentifiedImageError) as exc:
+    except (OSError, UnidentifiedImageError, Image.DecompressionBombError) as exc:
         raise ValueError(f"{path}: not a readable image ({exc})") from None
 
 

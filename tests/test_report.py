@@ -594,3 +594,18 @@ def test_pdf_check_detects_a_blank_page(tmp_path):
         pdf.savefig(Figure(figsize=(8.27, 11.69)))
     pages = pdf_pages(tmp_path / "b.pdf", tmp_path / "bp")
     assert len(pages) == 1 and pages[0].std() < 1.0
+
+
+def test_a_huge_overlay_is_refused_from_its_header_before_decoding(tmp_path):
+    import struct
+    import zlib
+
+    from flowangles.report import read_photo
+
+    ihdr = struct.pack(">IIBBBBB", 30000, 30000, 8, 2, 0, 0, 0)
+    png = (b"\x89PNG\r\n\x1a\n" + struct.pack(">I", len(ihdr)) + b"IHDR" + ihdr
+           + struct.pack(">I", zlib.crc32(b"IHDR" + ihdr)))
+    (tmp_path / "big_overlay.png").write_bytes(png)
+    with pytest.raises(ValueError, match=r"big_overlay.png: overlay photograph of 30000 x "
+                                         r"30000 px .* it was not decoded"):
+        read_photo(tmp_path / "big_overlay.png")
