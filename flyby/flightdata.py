@@ -11,6 +11,8 @@ Formats read by :func:`read_flight_data`:
 * MATLAB ``.mat`` (v4-v7.2, :func:`scipy.io.loadmat`): either named vectors (variables whose
   names are canonical or mapped by name), or one 2-D matrix, samples in rows, whose columns
   the channel map assigns by number (from 1). Named vectors beside the matrix are kept too.
+* MATLAB v7.3 ``.mat`` (HDF5, h5py) the same way, and Parquet tables (``.parquet``,
+  ``.pq``, pyarrow) by column name: :mod:`flyby.columnar_formats` (the ``formats`` extra).
 
 A :class:`ChannelMap` renames and converts columns (``pda = { column = "PDA_ALPHA",
 unit = "hPa" }``); ``column`` defaults to the channel's own name, ``unit`` to its SI unit.
@@ -55,7 +57,8 @@ from numpy.typing import NDArray
 
 from flyby.atomic import atomic_write_text
 from flyby.channelmap import CANONICAL_CHANNELS, ChannelMap, ChannelSpec
-from flyby.flightformats import assemble, read_mat, read_text
+from flyby.columnar_formats import PARQUET_SUFFIXES, read_mat73, read_parquet
+from flyby.flightformats import assemble, is_mat73, read_mat, read_text
 from flyby.tomlfile import check_file
 
 __all__ = [
@@ -327,12 +330,13 @@ def read_flight_data(path: str | os.PathLike, channel_map: ChannelMap | Mapping 
                      max_gap_factor: float | None = MAX_GAP_FACTOR,
                      allow_nan: Iterable[str] = (),
                      window: tuple[float | None, float | None] | None = None) -> FlightData:
-    """Read and validate one flight-data file (CSV, headerless ASCII or .mat).
+    """Read and validate one flight-data file (CSV, headerless ASCII, .mat or Parquet).
 
     Parameters
     ----------
     path : path-like
-        The file; ``.mat`` is read as MATLAB, anything else as text.
+        The file; ``.mat`` is read as MATLAB (v5 or v7.3), ``.parquet`` and ``.pq`` as
+        Parquet, anything else as text.
     channel_map : ChannelMap or dict, optional
         Renames and unit conversions (a ``[channels]`` table); without it, only canonical
         column names become channels.
@@ -361,8 +365,12 @@ def read_flight_data(path: str | os.PathLike, channel_map: ChannelMap | Mapping 
     p = check_file(path, "flight-data file")
     cmap = ChannelMap.from_dict(channel_map)
     lines: list[int] | None
-    if p.suffix.lower() == ".mat":
-        columns, n_indexed = read_mat(p, cmap)
+    suffix = p.suffix.lower()
+    if suffix == ".mat":
+        columns, n_indexed = read_mat73(p, cmap) if is_mat73(p) else read_mat(p, cmap)
+        lines = None
+    elif suffix in PARQUET_SUFFIXES:
+        columns, n_indexed = read_parquet(p, cmap)
         lines = None
     else:
         names, cells, lines = read_text(p)

@@ -1,4 +1,5 @@
-"""Parsing of flight-data files into columns: text (CSV, headerless ASCII) and MATLAB.
+"""Parsing of flight-data files into columns: text (CSV, headerless ASCII) and MATLAB
+(v5; v7.3 and Parquet in :mod:`flyby.columnar_formats`).
 
 The layer under :func:`flyby.flightdata.read_flight_data`: :func:`read_text` and
 :func:`read_mat` give the file's columns as ``(name or None, values)`` pairs, and
@@ -28,7 +29,7 @@ from flyby.input_limits import (
 from flyby.tomlfile import did_you_mean
 from flyby.units import check_quantity, quantity_of, si_unit, to_si
 
-__all__ = ["assemble", "read_mat", "read_text"]
+__all__ = ["assemble", "columns_from_arrays", "is_mat73", "read_mat", "read_text"]
 
 
 def _is_number(s: str) -> bool:
@@ -136,14 +137,19 @@ def _numbers(cells: Any, path: Path, label: str, lines: list[int] | None,
     return np.asarray(vals, dtype=np.float64)
 
 
+def is_mat73(path: Path) -> bool:
+    """Whether `path` is a MATLAB v7.3 file (HDF5 behind a 512-byte MATLAB header)."""
+    with open(path, "rb") as fh:
+        return b"MATLAB 7.3" in fh.read(128)
+
+
 def read_mat(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]], int]:
     """Columns (name or None, values) of a .mat file and how many are addressed by number."""
     import scipy.io
 
-    with open(path, "rb") as fh:
-        if b"MATLAB 7.3" in fh.read(128):
-            raise ValueError(f"file {path}: is a MATLAB v7.3 (HDF5) file; save it with "
-                             f"save(..., '-v7') or export CSV")
+    if is_mat73(path):
+        raise ValueError(f"file {path}: is a MATLAB v7.3 (HDF5) file: read it with "
+                         "flyby.columnar_formats.read_mat73")
     check_size(path, "MATLAB file")
     try:      # the variables' sizes from their headers, before the data are read
         n = sum(math.prod(shape) for _, shape, _ in scipy.io.whosmat(path))
@@ -155,6 +161,13 @@ def read_mat(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]]
         raise ValueError(f"file {path}: cannot be read as a MATLAB file ({exc})") from None
     arrays = {k: v for k, v in mat.items() if not k.startswith("__")
               and isinstance(v, np.ndarray) and v.dtype.kind in "fiub" and v.size > 1}
+    return columns_from_arrays(path, arrays, cmap)
+
+
+def columns_from_arrays(path: Path, arrays: dict[str, np.ndarray], cmap: ChannelMap
+                        ) -> tuple[list[tuple[str | None, Any]], int]:
+    """Columns of a file that holds named numeric arrays (a MATLAB file, v5 or v7.3): one
+    2-D matrix addressed by column number, or named vectors of one length."""
     matrices = {k: v for k, v in arrays.items() if v.ndim == 2 and min(v.shape) > 1}
     vectors = {k: v.ravel() for k, v in arrays.items() if k not in matrices
                and sum(d > 1 for d in v.shape) == 1}

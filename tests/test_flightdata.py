@@ -258,8 +258,7 @@ def test_mat_named_vectors(tmp_path):
     with pytest.raises(ValueError, match=r"junk.mat: cannot be read as a MATLAB file"):
         read_flight_data(tmp_path / "junk.mat")
     (tmp_path / "h5.mat").write_bytes(b"MATLAB 7.3 MAT-file, Platform: GLNXA64".ljust(600))
-    with pytest.raises(ValueError, match=r"h5.mat: is a MATLAB v7.3 \(HDF5\) file; save it "
-                                         r"with save\(..., '-v7'\)"):
+    with pytest.raises(ValueError, match=r"h5.mat: cannot be read as a MATLAB v7.3 file"):
         read_flight_data(tmp_path / "h5.mat")
 
 
