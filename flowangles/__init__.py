@@ -15,8 +15,7 @@ line starts fast)::
     from flowangles import run_parallel                          # many items on Dask
 """
 
-from importlib import import_module as _import_module
-
+from flyby._lazy import lazy_api
 from flyby._version import VERSION as __version__  # written once, in flyby/_version.py
 
 _API = {
@@ -33,14 +32,4 @@ _API = {
 
 __all__ = ["__version__", *_API]
 
-
-def __getattr__(name: str):
-    if name in _API:
-        value = getattr(_import_module(_API[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'flowangles' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_api("flowangles", _API, globals())

@@ -11,8 +11,7 @@ The public Python API, importable from here (each loaded on first use)::
     from flyby import calibrate_static, fit_polynomial             # the fits on arrays
 """
 
-from importlib import import_module as _import_module
-
+from flyby._lazy import lazy_api
 from flyby._version import VERSION as __version__  # written once, in flyby/_version.py
 
 _API = {
@@ -26,14 +25,4 @@ _API = {
 
 __all__ = ["__version__", *_API]
 
-
-def __getattr__(name: str):
-    if name in _API:
-        value = getattr(_import_module(_API[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'flyby' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_api("flyby", _API, globals())
