@@ -25,6 +25,7 @@ import pytest
 import scipy.io
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from site_fixture import site_toml
 
 from flowangles.calibration_io import read_position_error
 from flowangles.campaign import read_campaign
@@ -36,27 +37,7 @@ from flyby.picks import read_picks
 from flyby.result_set import check_result_file
 from flyby.site import read_photos, read_site
 
-SITE = b"""[runway]
-elevation_m = 83.0
-[atmosphere]
-qnh_hpa = 1012.0
-t0_degc = 18.0
-[aircraft]
-fuselage_length_m = 20.6
-fuselage_diameter_m = 2.8
-reference_station_m = 6.0
-[[camera]]
-name = "east"
-position_m = [0.0, -152.0, 31.0]
-focal_px = 6200.0
-principal_px = [2736.0, 1824.0]
-[[light]]
-name = "L01"
-position_m = [-150.0, 22.5, 0.3]
-[[light]]
-name = "L02"
-position_m = [150.0, 22.5, 0.3]
-"""
+SITE = site_toml(cameras=("east",), lights=(("L01", -150.0, 22.5), ("L02", 150.0, 22.5))).encode()
 CAMPAIGN = b"""[campaign]
 name = "fuzz"
 [aircraft]

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from report_browser import dump_dom, pdf_pages, screenshot
+from site_fixture import site_toml
 
 from flowangles.campaign import write_campaign_toml
 from flowangles.report import (
@@ -38,33 +39,7 @@ from flyby.static_calibration import calibrate_static
 from flyby.synthetic_passes import synthetic_flyby_passes
 
 K_TRUE, BIAS_PDA, BIAS_PDB = 0.0819, 131.0, 200.0
-SITE = """
-[runway]
-elevation_m = 83.0
-[atmosphere]
-qnh_hpa = 1012.0
-t0_degc = 18.0
-[aircraft]
-fuselage_length_m = 20.6
-fuselage_diameter_m = 2.8
-reference_station_m = 6.0
-[[camera]]
-name = "east"
-position_m = [0.0, -152.0, 31.0]
-focal_px = 6200.0
-principal_px = [2736.0, 1824.0]
-[[camera]]
-name = "west"
-position_m = [0.0, 152.0, 31.0]
-focal_px = 6200.0
-principal_px = [2736.0, 1824.0]
-[[light]]
-name = "L01"
-position_m = [-120.0, 22.5, 0.3]
-[[light]]
-name = "L02"
-position_m = [120.0, -22.5, 0.3]
-"""
+SITE = site_toml()
 
 
 def _maneuver(rng, kind, t0, duration, rate, alt_m, mach):

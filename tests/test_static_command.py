@@ -4,41 +4,15 @@ import json
 
 import numpy as np
 import pytest
+from site_fixture import site_toml
 
 from flyby.cli import main
 from flyby.flightdata import write_flight_csv
 from flyby.flybys_file import FlybyRow, write_flybys_csv
 from flyby.synthetic_passes import quadratic, synthetic_flyby_passes
 
-SITE = """
-[runway]
-elevation_m = 83.0
-
-[atmosphere]
-qnh_hpa = 1012.0
-t0_degc = 18.0
-
-[aircraft]
-fuselage_length_m = 20.6
-fuselage_diameter_m = 2.8
-reference_station_m = 6.0
-
-[[camera]]
-name = "east"
-position_m = [0.0, -152.0, 31.0]
-focal_px = 6200.0
-principal_px = [2736.0, 1824.0]
-
-[[camera]]
-name = "west"
-position_m = [0.0, 152.0, 31.0]
-focal_px = 6200.0
-principal_px = [2736.0, 1824.0]
-
-"""
-SITE += "".join(f'\n[[light]]\nname = "L{i:02d}"\nposition_m = [{x:.1f}, {y:.1f}, 0.3]\n'
-                for i, (x, y) in enumerate((x, y) for x in (-120, -60, 0, 60, 120)
-                                           for y in (-22.5, 22.5)))
+SITE = site_toml(lights=[(f"L{i:02d}", x, y) for i, (x, y) in enumerate(
+    (x, y) for x in (-120, -60, 0, 60, 120) for y in (-22.5, 22.5))])
 NB, BASIC = (15.0, -0.6, 0.011), (1.0, 0.0, 1e-4)
 KT = 1852 / 3600
 
