@@ -27,6 +27,15 @@ def _axes(ax):
     return plt.figure().add_subplot()
 
 
+_MOST = 4000
+"""Points per drawn line at most (a 700 s box at 25 Hz holds 17500; the figure shows no more
+and draws in a fraction of the time)."""
+
+
+def _thin(n: int) -> slice:
+    return slice(None, None, max(1, -(-n // _MOST)))
+
+
 def _figure(fig):
     if fig is not None:
         return fig
@@ -46,9 +55,10 @@ def plot_track(result: WindboxResult, ax=None):
     ax = _axes(ax)
     art = []
     for m in result.maneuvers:
-        art += ax.plot(m.gps[:, 1] / 1e3, m.gps[:, 0] / 1e3, ".", ms=1.5, alpha=0.5,
+        f, d = _thin(m.t.size), _thin(m.t_data.size)
+        art += ax.plot(m.gps[f, 1] / 1e3, m.gps[f, 0] / 1e3, ".", ms=1.5, alpha=0.5,
                        label=f"{m.name} GPS")
-        art += ax.plot(m.nav_antenna[:, 1] / 1e3, m.nav_antenna[:, 0] / 1e3, "-", lw=0.8,
+        art += ax.plot(m.nav_antenna[d, 1] / 1e3, m.nav_antenna[d, 0] / 1e3, "-", lw=0.8,
                        label=f"{m.name} reconstructed")
         art += ax.plot(m.gps[:1, 1] / 1e3, m.gps[:1, 0] / 1e3, "ko", ms=4)
     p = result.parameters
@@ -81,15 +91,16 @@ def plot_time_histories(m: ManeuverResult, fig=None):
     fig = _figure(fig)
     axes = fig.subplots(6, 1, sharex=True)
     t0 = m.t_data[0]
+    f, d = _thin(m.t.size), _thin(m.t_data.size)
     for j, (ax, x) in enumerate(zip(axes[:3], ("north", "east", "down"), strict=True)):
-        ax.plot(m.t - t0, m.gps[:, j], "k.", ms=1.5, label="GPS")
-        ax.plot(m.t_data - t0, m.nav_antenna[:, j], "r-", lw=0.8, label="reconstructed")
+        ax.plot(m.t[f] - t0, m.gps[f, j], "k.", ms=1.5, label="GPS")
+        ax.plot(m.t_data[d] - t0, m.nav_antenna[d, j], "r-", lw=0.8, label="reconstructed")
         ax.set_ylabel(f"{x} [m]", fontsize=8)
     axes[0].legend(fontsize=7, loc="best")
     for ax, y, lab in ((axes[3], m.alpha, "alpha [deg]"), (axes[4], m.beta, "beta [deg]")):
-        ax.plot(m.t_data - t0, np.degrees(y), "b-", lw=0.8)
+        ax.plot(m.t_data[d] - t0, np.degrees(y[d]), "b-", lw=0.8)
         ax.set_ylabel(lab, fontsize=8)
-    axes[5].plot(m.t_data - t0, m.vtas, "b-", lw=0.8)
+    axes[5].plot(m.t_data[d] - t0, m.vtas[d], "b-", lw=0.8)
     axes[5].set_ylabel("V_TAS [m/s]", fontsize=8)
     axes[5].set_xlabel(f"time from {t0:.1f} s [s]")
     for ax in axes:
@@ -113,10 +124,11 @@ def plot_innovations(m: ManeuverResult, fig=None):
     t = m.t - m.t[0]
     labels = ("north [m]", "east [m]", "down [m]", "v north [m/s]", "v east [m/s]",
               "v down [m/s]")
+    f = _thin(t.size)
     for j, ax in enumerate(axes):
         s = 2.0 * m.innovation_std[:, j]
-        ax.fill_between(t, -s, s, color="0.85", label="+/-2 sigma")
-        ax.plot(t, m.innovations[:, j], "k-", lw=0.5, label="innovation")
+        ax.fill_between(t[f], -s[f], s[f], color="0.85", label="+/-2 sigma")
+        ax.plot(t[f], m.innovations[f, j], "k-", lw=0.5, label="innovation")
         ax.set_ylabel(labels[j], fontsize=8)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=7)
