@@ -87,7 +87,12 @@ def load_maneuvers(campaign, kinds: Sequence[str], notes: list | None = None
     out, kind_of = {}, {}
     for m in chosen:
         fd = campaign.load(m)
-        vane = not probe and uses_vanes(fd.channels)
+        vane = uses_vanes(fd.channels)          # what is recorded decides
+        if vane and probe and notes is not None:
+            notes.append(f"{m.name} ({m.file}): records the vane angles "
+                         f"{', '.join(c for c in ('alpha', 'beta') if fd.has(c))} and no "
+                         "pda/pdb: the vanes are calibrated; the [probe] K of campaign.toml "
+                         "is not used")
         # any subset of the flow-angle sensors: an angle-of-attack vane alone will do
         angles = ("alpha", "beta") if vane else ("pda", "pdb")
         have = [c for c in angles if fd.has(c)]

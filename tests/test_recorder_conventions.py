@@ -61,3 +61,27 @@ def test_rate_hz_of_a_maneuver_entry(tmp_path):
 def test_convention_errors_name_the_channel(entry, match):
     with pytest.raises(ValueError, match=match):
         ChannelMap.from_dict(entry, source="[channels]")
+
+
+def test_a_probe_campaign_whose_files_hold_vanes_calibrates_the_vanes_and_says_so(tmp_path):
+    """campaign.toml declares [probe] K values, the recorder wrote vane angles and no pda/pdb:
+    what is recorded decides (the vanes), with a note naming the maneuver and the file."""
+    from flowangles.calibration_io import load_maneuvers
+    from flowangles.campaign import read_campaign
+    from flowangles.sensors import SensorEffects
+    from flowangles.simulation_config import SimulationConfig
+    from flowangles.simulation_io import write_simulation
+    from flowangles.simulator import build_campaign
+
+    cfg = SimulationConfig(seed=5, small=True, effects=SensorEffects(vanes="replace"))
+    write_simulation(tmp_path, build_campaign(cfg), photos=False)
+    toml = tmp_path / "campaign" / "campaign.toml"
+    if "[probe]" not in toml.read_text():
+        toml.write_text(toml.read_text().replace(
+            "[[maneuver]]", "[probe]\nk_alpha_per_deg = 0.079\nk_beta_per_deg = 0.079\n\n"
+            "[[maneuver]]", 1))
+    notes: list = []
+    man, _ = load_maneuvers(read_campaign(tmp_path / "campaign"), ["dynamic"], notes)
+    assert all("alpha" in ch and "pda" not in ch for ch in man.values())
+    assert notes and "records the vane angles alpha, beta and no pda/pdb" in notes[0]
+    assert "the [probe] K of campaign.toml is not used" in notes[0]
