@@ -10,8 +10,8 @@ times are not lost:
   unwrapped), each from its own sample time (``timestamp_sample`` where the topic has it);
 * the GPS is **not** smeared: each fix is held until the next, and the column ``gps_time``
   gives the log time of the fix each sample holds, as our CSV files do (see
-  :func:`flowangles.airdata_navigation.gps_fixes`). Fixes without a 3-D fix (``fix_type`` < 3)
-  are left out.
+  :func:`flowangles.airdata_navigation.gps_fixes`). Samples without a 3-D fix (``fix_type``
+  < 3) are left out; a log with none has no GPS channels.
 
 Only the span where every topic used has data is kept (the IMU's samples from the first fix,
 and within the first and last samples of the interpolated topics).
@@ -360,9 +360,8 @@ def _gps(log: _Log, topic: str, t: NDArray, spans: list[tuple[float, float, str]
     ok = np.isfinite(lat) & np.isfinite(lon) & np.isfinite(alt)
     if "fix_type" in d:
         ok &= np.asarray(d["fix_type"]) >= 3
-    if not ok.any():
-        raise ValueError(f"file {log.path}: topic {topic!r} holds no 3-D fix (fix_type >= 3 "
-                         f"with a finite lat, lon, alt) in {ts.size} samples")
+    if not ok.any():             # a log on the bench: no GPS channels, as without the topic
+        return {}
     ts, lat, lon, alt = ts[ok], lat[ok], lon[ok], alt[ok]
     n, e, down = local_ned(lat, lon, alt, lat[0], lon[0], alt[0])
     src = {"gps_n": n, "gps_e": e, "gps_d": down, "gps_time": ts, "gps_lat_deg": lat,
