@@ -83,7 +83,8 @@ from numpy.typing import NDArray
 from flyby.channelmap import ChannelMap
 from flyby.input_limits import check_size
 
-__all__ = ["DEFAULT_TOPICS", "ULOG_SUFFIXES", "local_ned", "parse_field", "read_ulog"]
+__all__ = ["DEFAULT_TOPICS", "ULOG_SUFFIXES", "continuous_heading", "hold_onto",
+           "interpolate_onto", "local_ned", "parse_field", "read_ulog"]
 
 ULOG_SUFFIXES = (".ulg",)
 EXTRA = "pip install 'airdata-calibration[ulog]'"
@@ -173,10 +174,18 @@ def _euler(q: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     phi = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     theta = np.arcsin(np.clip(2.0 * (w * y - x * z), -1.0, 1.0))
     psi = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    psi = np.unwrap(psi)      # continuous, as recorders write it; wrapped only if it must be
-    if np.max(np.abs(psi)) > 2.0 * math.pi:
+    return phi, theta, continuous_heading(psi)
+
+
+def continuous_heading(psi: NDArray) -> NDArray:
+    """The heading [rad] unwrapped, as our recorders write it, about the first sample's value
+    in (-pi, pi]; wrapped to (-pi, pi] only where it would leave +/-2 pi (beyond what the
+    flight-data reader accepts)."""
+    psi = np.asarray(psi, dtype=float)
+    psi = np.unwrap(np.mod(psi + math.pi, 2.0 * math.pi) - math.pi)
+    if psi.size and np.max(np.abs(psi)) > 2.0 * math.pi:
         psi = np.mod(psi + math.pi, 2.0 * math.pi) - math.pi
-    return phi, theta, psi
+    return psi
 
 
 class _Log:
@@ -237,12 +246,15 @@ def _increasing(t: NDArray, x: NDArray) -> tuple[NDArray, NDArray]:
     return t[keep], x[keep]
 
 
-def _interp(t: NDArray, ts: NDArray, x: NDArray) -> NDArray:
+def interpolate_onto(t: NDArray, ts: NDArray, x: NDArray) -> NDArray:
+    """Samples `x` taken at `ts` [s], linearly interpolated at the times `t` [s]."""
     ts, x = _increasing(ts, np.asarray(x, dtype=float))
     return np.interp(t, ts, x)
 
 
-def _hold(t: NDArray, ts: NDArray, x: NDArray) -> NDArray:
+def hold_onto(t: NDArray, ts: NDArray, x: NDArray) -> NDArray:
+    """Samples `x` taken at `ts` [s], each held until the next, at the times `t` [s] (NaN
+    before the first)."""
     ts, x = _increasing(ts, np.asarray(x, dtype=float))
     i = np.searchsorted(ts, t, side="right") - 1
     out = x[np.clip(i, 0, None)]
@@ -299,8 +311,8 @@ def read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]
             if ch in cmap:
                 continue
             x = log.field(IMU, fld, why=f" (channel {ch})")
-            raw[ch] = (_interp(t, acc_t, x) if ch.startswith("a") and np.any(acc_t != t)
-                       else np.asarray(x, dtype=float))
+            moved = ch.startswith("a") and np.any(acc_t != t)
+            raw[ch] = interpolate_onto(t, acc_t, x) if moved else np.asarray(x, dtype=float)
 
     if log.has(ATTITUDE, "q[0]") and any(c not in cmap for c in _EULER):
         ts = log.times(ATTITUDE)
@@ -317,7 +329,7 @@ def read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]
         for topic, fld, scale, offset in alts:
             if log.has(topic, fld):
                 ts = log.times(topic)
-                raw[ch] = scale * _interp(t, ts, log.field(topic, fld)) + offset
+                raw[ch] = scale * interpolate_onto(t, ts, log.field(topic, fld)) + offset
                 spans.append((ts.min(), ts.max(), topic))
                 break
 
@@ -330,7 +342,7 @@ def read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]
         x = log.field(topic, fld, inst, why)
         ts = log.times(topic, inst)
         held = topic in GPS_TOPICS or x.dtype.kind != "f"
-        raw[str(cmap[ch].column)] = (_hold if held else _interp)(t, ts, x)
+        raw[str(cmap[ch].column)] = (hold_onto if held else interpolate_onto)(t, ts, x)
         spans.append((ts.min(), np.inf if held else ts.max(), topic))
 
     keep = np.ones(t.size, dtype=bool)
@@ -370,4 +382,4 @@ def _gps(log: _Log, topic: str, t: NDArray, spans: list[tuple[float, float, str]
         if fld in d:
             src[ch] = np.asarray(d[fld], float)[ok]
     spans.append((ts[0], np.inf, topic))
-    return {k: _hold(t, ts, v) for k, v in src.items()}
+    return {k: hold_onto(t, ts, v) for k, v in src.items()}
