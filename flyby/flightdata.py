@@ -16,6 +16,8 @@ Formats read by :func:`read_flight_data`:
 * PX4 ULog (``.ulg``, pyulog): the topics of IMU, attitude, airspeed, barometer and GPS on the
   IMU's time base, the GPS held between fixes with ``gps_time``; other fields mapped as
   ``"topic.field"``: :mod:`flyby.ulog` (the ``ulog`` extra).
+* ArduPilot DataFlash logs (``.bin``, pymavlink) the same way, fields mapped as
+  ``"MESSAGE.Field"``: :mod:`flyby.dataflash` (the ``dataflash`` extra).
 
 A :class:`ChannelMap` renames and converts columns (``pda = { column = "PDA_ALPHA",
 unit = "hPa" }``); ``column`` defaults to the channel's own name, ``unit`` to its SI unit.
@@ -61,6 +63,7 @@ from numpy.typing import NDArray
 from flyby.atomic import atomic_write_text
 from flyby.channelmap import CANONICAL_CHANNELS, ChannelMap, ChannelSpec
 from flyby.columnar_formats import PARQUET_SUFFIXES, read_mat73, read_parquet
+from flyby.dataflash import DATAFLASH_SUFFIXES, read_dataflash
 from flyby.flightformats import assemble, is_mat73, read_mat, read_text
 from flyby.tomlfile import check_file
 from flyby.ulog import ULOG_SUFFIXES, read_ulog
@@ -334,13 +337,15 @@ def read_flight_data(path: str | os.PathLike, channel_map: ChannelMap | Mapping 
                      max_gap_factor: float | None = MAX_GAP_FACTOR,
                      allow_nan: Iterable[str] = (),
                      window: tuple[float | None, float | None] | None = None) -> FlightData:
-    """Read and validate one flight-data file (CSV, headerless ASCII, .mat, Parquet, ULog).
+    """Read and validate one flight-data file (CSV, headerless ASCII, .mat, Parquet, ULog,
+    DataFlash).
 
     Parameters
     ----------
     path : path-like
         The file; ``.mat`` is read as MATLAB (v5 or v7.3), ``.parquet`` and ``.pq`` as
-        Parquet, ``.ulg`` as PX4 ULog, anything else as text.
+        Parquet, ``.ulg`` as PX4 ULog, ``.bin`` as an ArduPilot DataFlash log, anything
+        else as text.
     channel_map : ChannelMap or dict, optional
         Renames and unit conversions (a ``[channels]`` table); without it, only canonical
         column names become channels.
@@ -378,6 +383,9 @@ def read_flight_data(path: str | os.PathLike, channel_map: ChannelMap | Mapping 
         lines = None
     elif suffix in ULOG_SUFFIXES:
         columns, n_indexed = read_ulog(p, cmap)
+        lines = None
+    elif suffix in DATAFLASH_SUFFIXES:
+        columns, n_indexed = read_dataflash(p, cmap)
         lines = None
     else:
         names, cells, lines = read_text(p)

@@ -5,7 +5,6 @@ the sample log pyulog's repository carries (tests/data/ulog/sample_log_small.ulg
 
 from __future__ import annotations
 
-import math
 import struct
 from pathlib import Path
 
@@ -14,13 +13,14 @@ import pytest
 
 pytest.importorskip("pyulog")
 
+from autopilot_logs import ORIGIN, geodetic  # noqa: E402
+
 from flowangles.simulator import ManeuverSpec, SimulationConfig, simulate_maneuvers  # noqa: E402
 from flyby.flightdata import read_flight_data  # noqa: E402
 from flyby.ulog import local_ned  # noqa: E402
 
 SAMPLE = Path(__file__).parent / "data" / "ulog" / "sample_log_small.ulg"
 BOOT_US = 123_456_000          # the simulator's t = 0 on the autopilot's clock [us]
-ORIGIN = (52.3191, 10.5527, 80.0)   # latitude, longitude [deg], altitude [m] of gps n, e, d = 0
 _CODES = {"int8_t": "b", "uint8_t": "B", "int16_t": "h", "uint16_t": "H", "int32_t": "i",
           "uint32_t": "I", "int64_t": "q", "uint64_t": "Q", "float": "f", "double": "d",
           "bool": "?"}
@@ -69,23 +69,6 @@ def quaternion(phi, theta, psi):
     cp, sp = np.cos(psi / 2), np.sin(psi / 2)
     return np.stack([cf * ct * cp + sf * st * sp, sf * ct * cp - cf * st * sp,
                      cf * st * cp + sf * ct * sp, cf * ct * sp - sf * st * cp], axis=1)
-
-
-def geodetic(n, e, d, lat0, lon0, alt0):
-    """Latitude, longitude [deg], altitude [m] whose local_ned about the origin is (n, e, d):
-    Newton steps with the meridian and normal radii of WGS-84."""
-    a, f = 6378137.0, 1 / 298.257223563
-    e2 = f * (2 - f)
-    s2 = math.sin(math.radians(lat0)) ** 2
-    m_rad = a * (1 - e2) / (1 - e2 * s2) ** 1.5 + alt0
-    n_rad = (a / math.sqrt(1 - e2 * s2) + alt0) * math.cos(math.radians(lat0))
-    lat = lat0 + np.degrees(n / m_rad)
-    lon = lon0 + np.degrees(e / n_rad)
-    for _ in range(6):
-        nn, ee, _ = local_ned(lat, lon, alt0 - d, lat0, lon0, alt0)
-        lat = lat + np.degrees((n - nn) / m_rad)
-        lon = lon + np.degrees((e - ee) / n_rad)
-    return lat, lon, alt0 - d
 
 
 def test_local_ned_against_the_published_lengths_of_a_degree():

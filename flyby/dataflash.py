@@ -1,0 +1,256 @@
+"""Flight data from ArduPilot DataFlash logs (``.bin``), read with pymavlink's DFReader (the
+``dataflash`` extra).
+
+As for PX4 ULog (:mod:`flyby.ulog`), the messages become our channels in SI units on **one
+time base: the IMU's** (``IMU`` instance 0, ``t`` = its ``TimeUS`` in seconds since the
+autopilot booted). Slower messages are interpolated linearly from their own ``TimeUS`` onto
+it; the GPS is held from fix to fix with the column ``gps_time`` (the log time of the fix each
+sample holds), samples without a 3-D fix (``Status`` < 3) left out. Only the span where every
+message used has data is kept. pymavlink applies the logged multipliers (centidegrees,
+1e-7 degrees, centimetres), so the fields arrive in the units of ArduPilot's documentation.
+
+Default channels (instance ``I = 0`` of each message; a channel whose message is absent is
+left out, and an analysis that needs it says so):
+
+========================  ======================================================================
+channel                   message.field
+========================  ======================================================================
+``ax``, ``ay``, ``az``    ``IMU.AccX``, ``AccY``, ``AccZ`` [m/s^2]: FRD body axes as ours, a
+                          level aircraft at rest reads ``az = -9.81``
+``p``, ``q``, ``r``       ``IMU.GyrX``, ``GyrY``, ``GyrZ`` [rad/s]
+``phi``, ``theta``,       ``ATT.Roll``, ``ATT.Pitch``, ``ATT.Yaw`` [deg], the heading unwrapped
+``psi``
+``pdyn``                  ``ARSP.DiffPress`` [Pa], the pitot's differential pressure
+``pst``                   ``BARO.Press`` [Pa]
+``oat``                   ``BARO.Temp`` [degC]: a barometer's is the board's temperature; map
+                          a true outside-air sensor (``ARSP.Temp`` for a sensor in the
+                          airflow) where one is fitted
+``gps_n``, ``gps_e``,     ``GPS.Lat``, ``Lng`` [deg], ``Alt`` [m]: north and east in the plane
+``gps_d``                 tangent to the WGS-84 ellipsoid at the first fix, down as the altitude
+                          below the first fix's (:func:`flyby.ulog.local_ned`)
+``gps_vn``, ``gps_ve``,   ``GPS.Spd`` along ``GPS.GCrs`` [deg], and ``GPS.VZ`` (down)
+``gps_vd``
+========================  ======================================================================
+
+Extra columns: ``gps_time`` [s, log clock], ``gps_lat_deg``, ``gps_lon_deg``, ``gps_alt`` [m]
+of the fix held, and ``vias`` (``ARSP.Airspeed``, ArduPilot's equivalent airspeed [m/s]; no
+true airspeed is logged, so ``vtas`` is not a default).
+
+A ``[channels]`` map selects other fields as ``"MESSAGE.Field"`` or ``"MESSAGE[i].Field"``
+for instance ``i`` (the value of the message's ``I`` field), in the units as logged::
+
+    [channels]
+    oat = { column = "ARSP.Temp", unit = "degC" }
+    alpha = { column = "AOA.AOA", unit = "deg" }
+    pst = "BARO[1].Press"
+
+A mapped float field of a message other than GPS is interpolated; an integer field, and every
+field of GPS, is held from its last sample. A mapped message, instance or field that the log
+lacks is a ValueError naming the file, the message and the field.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import difflib
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flyby.channelmap import ChannelMap
+from flyby.input_limits import check_size
+from flyby.ulog import continuous_heading, hold_onto, interpolate_onto, local_ned, parse_field
+
+__all__ = ["DATAFLASH_SUFFIXES", "DEFAULT_MESSAGES", "read_dataflash"]
+
+DATAFLASH_SUFFIXES = (".bin",)
+EXTRA = "pip install 'airdata-calibration[dataflash]'"
+MAX_DATAFLASH_BYTES = 4 * 2**30
+_HEAD = b"\xa3\x95\x80"
+_DEG = math.pi / 180.0
+
+#: channel -> (message, field, scale, offset): value = scale * field + offset in SI units.
+DEFAULT_MESSAGES: dict[str, tuple[str, str, float, float]] = {
+    "ax": ("IMU", "AccX", 1.0, 0.0), "ay": ("IMU", "AccY", 1.0, 0.0),
+    "az": ("IMU", "AccZ", 1.0, 0.0), "p": ("IMU", "GyrX", 1.0, 0.0),
+    "q": ("IMU", "GyrY", 1.0, 0.0), "r": ("IMU", "GyrZ", 1.0, 0.0),
+    "phi": ("ATT", "Roll", _DEG, 0.0), "theta": ("ATT", "Pitch", _DEG, 0.0),
+    "psi": ("ATT", "Yaw", _DEG, 0.0),
+    "pdyn": ("ARSP", "DiffPress", 1.0, 0.0), "vias": ("ARSP", "Airspeed", 1.0, 0.0),
+    "pst": ("BARO", "Press", 1.0, 0.0), "oat": ("BARO", "Temp", 1.0, 273.15),
+}
+_GPS_CHANNELS = ("gps_n", "gps_e", "gps_d", "gps_vn", "gps_ve", "gps_vd", "gps_time",
+                 "gps_lat_deg", "gps_lon_deg", "gps_alt")
+
+
+class _Messages:
+    """The messages of one log by (name, instance): columns of numbers, and their formats."""
+
+    def __init__(self, path: Path, wanted: set[str]) -> None:
+        self.path = path
+        try:
+            from pymavlink import DFReader
+        except ImportError:
+            raise ValueError(f"file {path}: reading a DataFlash log needs pymavlink "
+                             f"({EXTRA})") from None
+        check_size(path, "DataFlash log", MAX_DATAFLASH_BYTES)
+        with open(path, "rb") as fh:
+            if fh.read(3) != _HEAD:
+                raise ValueError(f"file {path}: is not an ArduPilot DataFlash log (it does not "
+                                 f"start with a FMT message, bytes A3 95 80)")
+        rows: dict[tuple[str, int], list[list[Any]]] = {}
+        self.fields: dict[str, list[str]] = {}
+        self.kinds: dict[str, str] = {}
+        chatter = io.StringIO()
+        try:
+            with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter), \
+                    contextlib.ExitStack() as stack:
+                log = DFReader.DFReader_binary(str(path))
+                stack.callback(log.close)
+                for fmt in log.formats.values():
+                    self.fields[fmt.name] = list(fmt.columns)
+                    self.kinds[fmt.name] = fmt.format
+                want = sorted(wanted & set(self.fields))
+                while want:
+                    m = log.recv_match(type=want)
+                    if m is None:
+                        break
+                    name = m.fmt.name
+                    cols = self.fields[name]
+                    inst = int(getattr(m, "I", 0)) if "I" in cols else 0
+                    rows.setdefault((name, inst), []).append([getattr(m, c) for c in cols])
+        except ValueError:
+            raise
+        except Exception as exc:             # struct.error, KeyError ... for a bad file
+            raise ValueError(f"file {path}: cannot be read as a DataFlash log "
+                             f"({type(exc).__name__}: {exc})") from None
+        self.data: dict[tuple[str, int], dict[str, NDArray]] = {}
+        for (name, inst), r in rows.items():
+            cols = self.fields[name]
+            numeric = [j for j, c in enumerate(self.kinds[name]) if c not in "aZnN"]
+            arr = {cols[j]: np.array([row[j] for row in r], dtype=float) for j in numeric
+                   if j < len(cols)}
+            self.data[(name, inst)] = arr
+
+    def names(self) -> list[str]:
+        return sorted({k[0] for k in self.data})
+
+    def has(self, msg: str, field: str, instance: int = 0) -> bool:
+        d = self.data.get((msg, instance))
+        return d is not None and field in d and "TimeUS" in d
+
+    def field(self, msg: str, field: str, instance: int = 0, why: str = "") -> NDArray:
+        d = self.data.get((msg, instance))
+        if d is None:
+            have = sorted(k[1] for k in self.data if k[0] == msg)
+            if have:
+                raise ValueError(f"file {self.path}: message {msg!r} has no instance "
+                                 f"{instance}{why} (instances: {', '.join(map(str, have))})")
+            known = msg in self.fields
+            close = difflib.get_close_matches(msg, list(self.fields), n=1, cutoff=0.6)
+            hint = f"; did you mean {close[0]!r}?" if close and not known else ""
+            raise ValueError(f"file {self.path}: message {msg!r} is "
+                             f"{'defined but never logged' if known else 'not in the log'}"
+                             f"{why}{hint} (messages logged: {', '.join(self.names())})")
+        if "TimeUS" not in d:
+            raise ValueError(f"file {self.path}: message {msg!r} has no field 'TimeUS'{why}; "
+                             f"only logs with microsecond stamps (ArduPilot 3.3 and later) are "
+                             f"read")
+        if field not in d:
+            fields = self.fields.get(msg, list(d))
+            close = difflib.get_close_matches(field, fields, n=1, cutoff=0.6)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(f"file {self.path}: message {msg!r} has no field {field!r}{why}"
+                             f"{hint} (fields: {', '.join(fields)})")
+        return d[field]
+
+    def times(self, msg: str, instance: int = 0) -> NDArray:
+        return self.field(msg, "TimeUS", instance) * 1e-6
+
+    def is_float(self, msg: str, field: str) -> bool:
+        j = self.fields[msg].index(field)
+        return self.kinds[msg][j] in "fdgcCeEL"
+
+
+def read_dataflash(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]], int]:
+    """Columns of a DataFlash log on the IMU's time base (see the module's docstring); none
+    are addressed by number."""
+    mapped: dict[str, tuple[str, int, str]] = {}
+    for ch, spec in cmap.entries.items():
+        where = f"file {path}: {cmap.source}: {ch}"
+        if ch == "t":
+            raise ValueError(f"{where}: the time of a DataFlash log is the IMU's (IMU.TimeUS, "
+                             f"microseconds); t cannot be mapped")
+        if isinstance(spec.column, int):
+            raise ValueError(f"{where}: a DataFlash log has named fields; map it by "
+                             f"\"MESSAGE.Field\", not by column number {spec.column}")
+        try:
+            mapped[ch] = parse_field(spec.column, where)
+        except ValueError:
+            raise ValueError(f"{where}: in a DataFlash log a column is \"MESSAGE.Field\" (or "
+                             f"\"MESSAGE[1].Field\" for instance 1), e.g. \"ARSP.Temp\"; got "
+                             f"{spec.column!r}") from None
+    wanted = {"IMU", "GPS", *(m[0] for m in DEFAULT_MESSAGES.values()),
+              *(m[0] for m in mapped.values())}
+    log = _Messages(path, wanted)
+    t = log.field("IMU", "TimeUS", why=" (the IMU: its samples are the time base)") * 1e-6
+    spans: list[tuple[float, float, str]] = []
+    raw: dict[str, NDArray] = {}
+    for ch, (msg, fld, scale, offset) in DEFAULT_MESSAGES.items():
+        if ch in cmap or not log.has(msg, fld):
+            continue
+        ts = log.times(msg)
+        x = log.field(msg, fld)
+        if ch == "psi":
+            x = continuous_heading(x * _DEG) / _DEG
+        raw[ch] = scale * (x if msg == "IMU" else interpolate_onto(t, ts, x)) + offset
+        if msg != "IMU":
+            spans.append((ts.min(), ts.max(), msg))
+    if log.has("GPS", "Lat") and any(c not in cmap for c in _GPS_CHANNELS):
+        raw.update({k: v for k, v in _gps(log, t, spans).items() if k not in cmap})
+    for ch, (msg, inst, fld) in mapped.items():
+        why = f" ({cmap.source}: {ch} = \"{cmap[ch].column}\")"
+        x = log.field(msg, fld, inst, why)
+        ts = log.times(msg, inst)
+        held = msg == "GPS" or not log.is_float(msg, fld)
+        raw[str(cmap[ch].column)] = (hold_onto if held else interpolate_onto)(t, ts, x)
+        spans.append((ts.min(), np.inf if held else ts.max(), msg))
+    keep = np.ones(t.size, dtype=bool)
+    for lo, hi, _ in spans:
+        keep &= (t >= lo) & (t <= hi)
+    if not keep.any():
+        desc = "; ".join(f"{name}: t = {lo:.6g} to {hi:.6g} s" for lo, hi, name in spans)
+        raise ValueError(f"file {path}: the messages used share no time with the IMU's (IMU: "
+                         f"t = {t[0]:.6g} to {t[-1]:.6g} s; {desc})")
+    columns: list[tuple[str | None, Any]] = [("t", t[keep])]
+    columns += [(k, v[keep]) for k, v in raw.items()]
+    return columns, 0
+
+
+def _gps(log: _Messages, t: NDArray, spans: list[tuple[float, float, str]]
+         ) -> dict[str, NDArray]:
+    """GPS channels held from each 3-D fix (``Status`` >= 3)."""
+    d = log.data[("GPS", 0)]
+    ts = log.times("GPS")
+    lat, lon = log.field("GPS", "Lat"), log.field("GPS", "Lng")
+    alt = log.field("GPS", "Alt")
+    ok = np.isfinite(lat) & np.isfinite(lon) & np.isfinite(alt)
+    if "Status" in d:
+        ok &= d["Status"] >= 3
+    if not ok.any():             # a log on the bench: no GPS channels, as without GPS
+        return {}
+    ts, lat, lon, alt = ts[ok], lat[ok], lon[ok], alt[ok]
+    n, e, down = local_ned(lat, lon, alt, lat[0], lon[0], alt[0])
+    src = {"gps_n": n, "gps_e": e, "gps_d": down, "gps_time": ts, "gps_lat_deg": lat,
+           "gps_lon_deg": lon, "gps_alt": alt}
+    if "Spd" in d and "GCrs" in d:
+        spd, crs = d["Spd"][ok], d["GCrs"][ok] * _DEG
+        src["gps_vn"], src["gps_ve"] = spd * np.cos(crs), spd * np.sin(crs)
+    if "VZ" in d:
+        src["gps_vd"] = d["VZ"][ok]
+    spans.append((ts[0], np.inf, "GPS"))
+    return {k: hold_onto(t, ts, v) for k, v in src.items()}
