@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import stats
-from scipy.linalg.lapack import dpotrf, dpotrs, dtrtrs
+from scipy.linalg.lapack import dpotrf, dpotrs
 
 from flowangles.residual_analysis import effective_sample_size
 
@@ -120,9 +120,10 @@ def _update(x, P, z, H, R, h=None):
 
 
 def _update_chol(x, P, z, H, R):
-    """The update of :func:`kalman_filter`: with ``S = L L'`` and ``A = L^-1 H P``,
-    ``P - A' A`` and ``x + A' L^-1 nu`` (the optimal gain's covariance, fewer products than
-    the Joseph form)."""
+    """The update of :func:`kalman_filter`: with ``S = L L'`` and ``[G | w] = S^-1 [H P | nu]``
+    (one Cholesky solve), ``P - (H P)' G`` and ``x + (H P)' w`` (the optimal gain's covariance,
+    fewer products than the Joseph form; LAPACK's triangular solve alone is slow on a busy
+    machine, its Cholesky solve is not)."""
     HP = H @ P
     S = HP @ H.T + R
     c, info = dpotrf(S, lower=1)
@@ -132,10 +133,9 @@ def _update_chol(x, P, z, H, R):
     rhs = np.empty((HP.shape[0], HP.shape[1] + 1))
     rhs[:, :-1] = HP
     rhs[:, -1] = nu
-    W = dtrtrs(c, rhs, lower=1)[0]
-    A, w = W[:, :-1], W[:, -1]
+    W = dpotrs(c, rhs, lower=1)[0]
     logdet = 2.0 * math.log(math.prod(c.diagonal().tolist()))
-    return x + A.T @ w, P - A.T @ A, nu, S, float(w @ w), logdet
+    return x + HP.T @ W[:, -1], P - HP.T @ W[:, :-1], nu, S, float(nu @ W[:, -1]), logdet
 
 
 @dataclass(frozen=True)
