@@ -13,8 +13,12 @@ of each parameter (honest: 0.8-1.2). Two wrong models close the table: the data 
 recorded 0.13 s late analysed without delays, and the pda/pdb biases left out (held at 0):
 those should be caught (a finding, or a delay found).
 
-Run: ``.venv/bin/python benchmarks/windbox_settings.py [--seeds 20] [--settings a,b]``
-(about 3-10 s CPU a box on this machine).
+The std carry the measured factors of :data:`flowangles.windbox.STD_FACTORS`, which were set
+from this table's seeds 0-19 without them; ``--first-seed 20`` gives the proof on other seeds.
+
+Run: ``.venv/bin/python benchmarks/windbox_settings.py [--seeds 20] [--first-seed 20]
+[--settings a,b]`` (1-6 s CPU a box on this machine; all settings, 20 seeds: about 25 min
+wall on a busy machine).
 """
 
 from __future__ import annotations
