@@ -55,6 +55,10 @@ import contextlib
 import difflib
 import io
 import math
+import os
+import re
+import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +76,8 @@ EXTRA = "pip install 'airdata-calibration[dataflash]'"
 MAX_DATAFLASH_BYTES = 4 * 2**30
 _HEAD = b"\xa3\x95\x80"
 _DEG = math.pi / 180.0
+_NUMPY = {"b": "<i1", "B": "<u1", "h": "<i2", "H": "<u2", "i": "<i4", "I": "<u4", "q": "<i8",
+          "Q": "<u8", "f": "<f4", "d": "<f8", "e": "<f2"}
 
 #: channel -> (message, field, scale, offset): value = scale * field + offset in SI units.
 DEFAULT_MESSAGES: dict[str, tuple[str, str, float, float]] = {
@@ -102,39 +108,54 @@ class _Messages:
             if fh.read(3) != _HEAD:
                 raise ValueError(f"file {path}: is not an ArduPilot DataFlash log (it does not "
                                  f"start with a FMT message, bytes A3 95 80)")
-        rows: dict[tuple[str, int], list[list[Any]]] = {}
         self.fields: dict[str, list[str]] = {}
         self.kinds: dict[str, str] = {}
+        self.data: dict[tuple[str, int], dict[str, NDArray]] = {}
         chatter = io.StringIO()
         try:
             with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter), \
                     contextlib.ExitStack() as stack:
-                log = DFReader.DFReader_binary(str(path))
+                with _quiet_fds():       # its C indexer prints each bad byte of a corrupt log
+                    log = DFReader.DFReader_binary(str(path))
                 stack.callback(log.close)
                 for fmt in log.formats.values():
                     self.fields[fmt.name] = list(fmt.columns)
                     self.kinds[fmt.name] = fmt.format
-                want = sorted(wanted & set(self.fields))
-                while want:
-                    m = log.recv_match(type=want)
-                    if m is None:
-                        break
-                    name = m.fmt.name
-                    cols = self.fields[name]
-                    inst = int(getattr(m, "I", 0)) if "I" in cols else 0
-                    rows.setdefault((name, inst), []).append([getattr(m, c) for c in cols])
+                raw = np.frombuffer(log.data_map, dtype=np.uint8)
+                for tid, fmt in log.formats.items():
+                    if fmt.name in wanted and fmt.name != "FMT" and log.counts[tid]:
+                        self._unpack(fmt, np.asarray(log.offsets[tid], dtype=np.int64), raw)
+                del raw
         except ValueError:
             raise
         except Exception as exc:             # struct.error, KeyError ... for a bad file
             raise ValueError(f"file {path}: cannot be read as a DataFlash log "
                              f"({type(exc).__name__}: {exc})") from None
-        self.data: dict[tuple[str, int], dict[str, NDArray]] = {}
-        for (name, inst), r in rows.items():
-            cols = self.fields[name]
-            numeric = [j for j, c in enumerate(self.kinds[name]) if c not in "aZnN"]
-            arr = {cols[j]: np.array([row[j] for row in r], dtype=float) for j in numeric
-                   if j < len(cols)}
-            self.data[(name, inst)] = arr
+
+    def _unpack(self, fmt: Any, offsets: NDArray, raw: NDArray) -> None:
+        """The messages of one format at `offsets` (DFReader's index), unpacked at once with
+        the multipliers DFReader applies (centi-, 1e-7 units)."""
+        codes = re.findall(r"(\d*)([a-zA-Z?])", fmt.msg_struct.lstrip("<"))
+        dtype = np.dtype([(f"f{j}", f"S{n}") if c == "s" else
+                          (f"f{j}", _NUMPY[c], (int(n),)) if n else (f"f{j}", _NUMPY[c])
+                          for j, (n, c) in enumerate(codes)])
+        size = dtype.itemsize
+        offsets = offsets[offsets + 3 + size <= raw.size]   # a message cut off at the end
+        if size == 0 or offsets.size == 0:
+            return
+        rows = raw[(offsets + 3)[:, None] + np.arange(size)].reshape(-1).view(dtype)
+        cols = list(fmt.columns)
+        arrays: dict[str, NDArray] = {}
+        for j, (col, mult) in enumerate(zip(cols, fmt.msg_mults, strict=False)):
+            if dtype[j].kind == "S" or dtype[j].shape:     # text, and int16[32] arrays
+                continue
+            x = rows[f"f{j}"].astype(np.float64)
+            arrays[col] = x / (1.0 / mult) if mult is not None and 0.0 < mult < 1.0 else (
+                x if mult is None else x * mult)
+        inst = arrays.get("I")
+        for i in np.unique(inst) if inst is not None else [0]:
+            sel = slice(None) if inst is None else inst == i
+            self.data[(fmt.name, int(i))] = {k: v[sel] for k, v in arrays.items()}
 
     def names(self) -> list[str]:
         return sorted({k[0] for k in self.data})
@@ -155,7 +176,7 @@ class _Messages:
             hint = f"; did you mean {close[0]!r}?" if close and not known else ""
             raise ValueError(f"file {self.path}: message {msg!r} is "
                              f"{'defined but never logged' if known else 'not in the log'}"
-                             f"{why}{hint} (messages logged: {', '.join(self.names())})")
+                             f"{why}{hint} (messages logged: {', '.join(self.names()) or 'none'})")
         if "TimeUS" not in d:
             raise ValueError(f"file {self.path}: message {msg!r} has no field 'TimeUS'{why}; "
                              f"only logs with microsecond stamps (ArduPilot 3.3 and later) are "
@@ -174,6 +195,27 @@ class _Messages:
     def is_float(self, msg: str, field: str) -> bool:
         j = self.fields[msg].index(field)
         return self.kinds[msg][j] in "fdgcCeEL"
+
+
+@contextlib.contextmanager
+def _quiet_fds() -> Iterator[None]:
+    """Standard output and error of C code (file descriptors 1, 2) to nowhere meanwhile."""
+    saved = []
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        with open(os.devnull, "wb") as null:
+            for fd in (1, 2):
+                saved.append((fd, os.dup(fd)))
+                os.dup2(null.fileno(), fd)
+    except (OSError, ValueError, AttributeError):     # no such descriptors: nothing to quiet
+        pass
+    try:
+        yield
+    finally:
+        for fd, copy in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
 def read_dataflash(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]], int]:

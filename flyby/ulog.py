@@ -191,9 +191,10 @@ def continuous_heading(psi: NDArray) -> NDArray:
 class _Log:
     """The topics of one ULog file, with messages that name the file, topic and field."""
 
-    def __init__(self, path: Path, data_list: Sequence[Any]) -> None:
+    def __init__(self, path: Path, data_list: Sequence[Any], corrupt: str = "") -> None:
         self.path = path
         self.topics: dict[tuple[str, int], Any] = {(d.name, d.multi_id): d for d in data_list}
+        self.corrupt = corrupt
 
     def names(self) -> list[str]:
         return sorted({k[0] for k in self.topics})
@@ -205,6 +206,11 @@ class _Log:
 
     def topic(self, topic: str, instance: int = 0, why: str = "") -> Any:
         d = self.topics.get((topic, instance))
+        if d is None and not self.topics:
+            why_not = (f"pyulog found it corrupt: {self.corrupt}" if self.corrupt else
+                       "it ends before any data message, or holds none of the topics read")
+            raise ValueError(f"file {self.path}: holds no logged data ({why_not}); topic "
+                             f"{topic!r} is needed{why}")
         if d is None:
             have = sorted(k[1] for k in self.topics if k[0] == topic)
             if have:
@@ -261,7 +267,7 @@ def hold_onto(t: NDArray, ts: NDArray, x: NDArray) -> NDArray:
     return np.where(i >= 0, out, np.nan)
 
 
-def _load(path: Path, topics: Sequence[str]) -> list[Any]:
+def _load(path: Path, topics: Sequence[str]) -> tuple[list[Any], str]:
     try:
         import pyulog
     except ImportError:
@@ -280,7 +286,9 @@ def _load(path: Path, topics: Sequence[str]) -> list[Any]:
     except Exception as exc:                 # ULogException, struct.error ... for a bad file
         raise ValueError(f"file {path}: cannot be read as a ULog file "
                          f"({type(exc).__name__}: {exc})") from None
-    return log.data_list
+    said = [ln.strip() for ln in chatter.getvalue().splitlines() if ln.strip()]
+    corrupt = (said[0] if said else "corruption detected") if log.file_corruption else ""
+    return log.data_list, corrupt
 
 
 def read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]], int]:
@@ -298,7 +306,7 @@ def read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]
         mapped[ch] = parse_field(spec.column, where)
     wanted = {IMU, ATTITUDE, *GPS_TOPICS, *(a[0] for alts in DEFAULT_TOPICS.values()
                                            for a in alts), *(m[0] for m in mapped.values())}
-    log = _Log(path, _load(path, sorted(wanted)))
+    log = _Log(path, *_load(path, sorted(wanted)))
 
     imu = log.topic(IMU, why=" (the IMU: its samples are the time base)")
     t = np.asarray(imu.data["timestamp"], dtype=np.float64) * 1e-6

@@ -23,12 +23,15 @@ BOOT_US = 60_000_000
 _CODES = {"b": ("b", 1), "B": ("B", 1), "h": ("h", 1), "H": ("H", 1), "i": ("i", 1),
           "I": ("I", 1), "f": ("f", 1), "d": ("d", 1), "Q": ("Q", 1), "q": ("q", 1),
           "c": ("h", 100), "C": ("H", 100), "e": ("i", 100), "E": ("I", 100),
-          "L": ("i", 10_000_000), "n": ("4s", None), "N": ("16s", None), "Z": ("64s", None)}
+          "L": ("i", 10_000_000), "n": ("4s", None), "N": ("16s", None), "Z": ("64s", None),
+          "a": ("64s", None)}
 
 IMU = ("IMU", "QBffffffIIfBBHH", "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ,EG,EA,T,GH,AH,GHz,AHz")
 ATT = ("ATT", "QccccCCCCB", "TimeUS,DesRoll,Roll,DesPitch,Pitch,DesYaw,Yaw,ErrRP,ErrYaw,AEKF")
 ARSP = ("ARSP", "QBffcffBBffB", "TimeUS,I,Airspeed,DiffPress,Temp,RawPress,Offset,U,H,Hp,TR,Pri")
 BARO = ("BARO", "QBfffcfIffB", "TimeUS,I,Alt,AltAMSL,Press,Temp,CRt,SMS,Offset,GndTemp,H")
+MSG = ("MSG", "QZ", "TimeUS,Message")
+ISBD = ("ISBD", "QHHa", "TimeUS,N,seqno,x")   # an int16[32] array, as batch samples are
 GPS = ("GPS", "QBBIHBcLLeffffB", "TimeUS,I,Status,GMS,GWk,NSats,HDop,Lat,Lng,Alt,Spd,GCrs,VZ,"
        "Yaw,U")
 
@@ -50,7 +53,7 @@ class DataFlashWriter:
             code, mult = _CODES[c]
             v = values.get(col, 0)
             if mult is None:
-                v = str(v).encode()
+                v = v if isinstance(v, bytes) else str(v).encode()
             elif mult != 1:
                 v = int(round(v * mult))
             elif code in "bBhHiIqQ":
@@ -88,10 +91,12 @@ def write_log(path: Path, ch: dict) -> Path:
     """The simulated channels as ArduPilot messages: IMU at 50 Hz, ATT (centidegrees) and two
     barometers at 25 Hz (ATT on the odd samples), ARSP at 10 Hz, GPS at its 5 Hz fixes."""
     w = DataFlashWriter()
-    for m in (IMU, ATT, ARSP, BARO, GPS):
+    for m in (IMU, ATT, ARSP, BARO, GPS, MSG, ISBD):
         w.define(*m)
     t = ch["t"]
     ts = us(t)
+    w.add("MSG", TimeUS=ts[0], Message="ArduPlane V4.5.7 (simulated)")
+    w.add("ISBD", TimeUS=ts[0], N=1, seqno=2, x=b"\x01\x00" * 32)
     deg = 180 / math.pi
     for i in range(t.size):
         w.add("IMU", TimeUS=ts[i], I=0, GyrX=ch["p"][i], GyrY=ch["q"][i], GyrZ=ch["r"][i],
@@ -157,6 +162,31 @@ def test_simulated_log_reads_back_the_channels(tmp_path, flight):
     assert np.ptp(fd["gps_n"]) > 500.0
 
 
+def test_fields_as_pymavlink_reads_them(tmp_path, flight):
+    """Our unpacking of DFReader's index gives the values of its own message objects."""
+    from pymavlink import DFReader
+
+    path = write_log(tmp_path / "sim.bin", flight)
+    fd = read_flight_data(path, {"lat": "GPS.Lat", "roll_deg": "ATT.Roll", "hdop": "GPS.HDop"})
+    log = DFReader.DFReader_binary(str(path))
+    try:
+        seen = {"IMU": [], "ATT": [], "GPS": []}
+        while (m := log.recv_match(type=list(seen))) is not None:
+            seen[m.get_type()].append(m)
+        assert log.recv_match(type="MSG") is None and len(seen["ATT"]) == 500
+    finally:
+        log.close()
+    t = fd.t
+    imu = {m.TimeUS: m for m in seen["IMU"]}
+    np.testing.assert_array_equal(fd["az"], [imu[round(x * 1e6)].AccZ for x in t])
+    att = [m for m in seen["ATT"] if t[0] <= m.TimeUS * 1e-6 <= t[-1]]
+    np.testing.assert_allclose(fd["roll_deg"][::2], [m.Roll for m in att], rtol=1e-12)
+    gps = {m.TimeUS: m for m in seen["GPS"]}
+    fixes = [gps[round(x * 1e6)] for x in fd["gps_time"]]
+    np.testing.assert_array_equal(fd["lat"], [m.Lat for m in fixes])
+    np.testing.assert_array_equal(fd["hdop"], [m.HDop for m in fixes])
+
+
 def test_channel_map_selects_message_fields(tmp_path, flight):
     path = write_log(tmp_path / "sim.bin", flight)
     fd = read_flight_data(path, {"oat": {"column": "ARSP.Temp", "unit": "degC"},
@@ -192,7 +222,7 @@ def test_missing_messages_and_fields_are_named(tmp_path, flight, cmap, match):
         read_flight_data(path, cmap)
 
 
-def test_bad_logs_are_named(tmp_path):
+def test_bad_logs_are_named(tmp_path, flight):
     w = DataFlashWriter()
     w.define(*ATT)
     for i in range(5):
@@ -200,6 +230,14 @@ def test_bad_logs_are_named(tmp_path):
     with pytest.raises(ValueError, match=r"noimu\.bin: message 'IMU' is not in the log \(the "
                                          r"IMU: its samples are the time base\)"):
         read_flight_data(w.write(tmp_path / "noimu.bin"))
+    whole = write_log(tmp_path / "whole.bin", flight).read_bytes()
+    cut = tmp_path / "cut.bin"
+    cut.write_bytes(whole[:700])                    # the formats, then the log ends
+    with pytest.raises(ValueError, match=r"cut\.bin: message 'IMU' is defined but never logged "
+                                         r".*\(messages logged: none\)"):
+        read_flight_data(cut)
+    cut.write_bytes(whole[: len(whole) // 2 + 5])   # cut in a message: the rest is read
+    assert 400 < read_flight_data(cut).n < 600
     bad = tmp_path / "bad.bin"
     bad.write_bytes(bytes(range(256)) * 4)
     with pytest.raises(ValueError, match=r"bad\.bin: is not an ArduPilot DataFlash log"):

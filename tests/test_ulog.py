@@ -271,6 +271,16 @@ def test_bad_files_are_named(tmp_path):
     with pytest.raises(ValueError, match=r"noimu\.ulg: topic 'sensor_combined' is not in the "
                                          r"log \(the IMU: its samples are the time base\)"):
         read_flight_data(path)
+    if SAMPLE.exists():
+        whole = SAMPLE.read_bytes()
+        cut = tmp_path / "cut.ulg"
+        cut.write_bytes(whole[:3000])                  # in the definitions
+        with pytest.raises(ValueError, match=r"cut\.ulg: holds no logged data \(pyulog found "
+                                             r"it corrupt: .*\); topic 'sensor_combined' is "
+                                             r"needed"):
+            read_flight_data(cut)
+        cut.write_bytes(whole[: len(whole) // 2])     # a log cut in flight: the rest is read
+        assert 300 < read_flight_data(cut, max_gap_factor=None).n < 600
     bad = tmp_path / "bad.ulg"
     bad.write_bytes(b"not a log at all, just text\n" * 3)
     with pytest.raises(ValueError, match=r"bad\.ulg: is not a ULog file"):
