@@ -33,7 +33,9 @@ channel                   message.field
 ========================  ======================================================================
 
 Extra columns: ``gps_time`` [s, log clock], ``gps_lat_deg``, ``gps_lon_deg``, ``gps_alt`` [m]
-of the fix held, and ``vias`` (``ARSP.Airspeed``, ArduPilot's equivalent airspeed [m/s]; no
+and ``gps_utc`` (from ``GWk`` and ``GMS``: seconds since 1970-01-01 UTC, GPS time less the
+18 leap seconds of 2017 onwards; ``gps_utc - gps_time`` is the log clock's offset to UTC) of
+the fix held, and ``vias`` (``ARSP.Airspeed``, ArduPilot's equivalent airspeed [m/s]; no
 true airspeed is logged, so ``vtas`` is not a default).
 
 A ``[channels]`` map selects other fields as ``"MESSAGE.Field"`` or ``"MESSAGE[i].Field"``
@@ -90,7 +92,11 @@ DEFAULT_MESSAGES: dict[str, tuple[str, str, float, float]] = {
     "pst": ("BARO", "Press", 1.0, 0.0), "oat": ("BARO", "Temp", 1.0, 273.15),
 }
 _GPS_CHANNELS = ("gps_n", "gps_e", "gps_d", "gps_vn", "gps_ve", "gps_vd", "gps_time",
-                 "gps_lat_deg", "gps_lon_deg", "gps_alt")
+                 "gps_lat_deg", "gps_lon_deg", "gps_alt", "gps_utc")
+GPS_EPOCH_UNIX = 315964800.0
+"""The GPS epoch, 1980-01-06 00:00 UTC, in seconds since 1970-01-01 UTC."""
+GPS_LEAP_SECONDS = 18.0
+"""GPS time minus UTC [s] since 2017-01-01 (no leap second announced since)."""
 
 
 class _Messages:
@@ -294,5 +300,8 @@ def _gps(log: _Messages, t: NDArray, spans: list[tuple[float, float, str]]
         src["gps_vn"], src["gps_ve"] = spd * np.cos(crs), spd * np.sin(crs)
     if "VZ" in d:
         src["gps_vd"] = d["VZ"][ok]
+    if "GWk" in d and "GMS" in d and np.all(d["GWk"][ok] > 0):
+        src["gps_utc"] = (GPS_EPOCH_UNIX + 604800.0 * d["GWk"][ok] + 1e-3 * d["GMS"][ok]
+                          - GPS_LEAP_SECONDS)
     spans.append((ts[0], np.inf, "GPS"))
     return {k: hold_onto(t, ts, v) for k, v in src.items()}

@@ -46,7 +46,9 @@ channel                   topic.field
 ========================  ======================================================================
 
 Extra columns: ``gps_time`` [s, log clock], ``gps_lat_deg``, ``gps_lon_deg``, ``gps_alt``
-[m above mean sea level] of the fix held, ``vias`` (indicated airspeed [m/s],
+[m above mean sea level] and ``gps_utc`` (the fix's ``time_utc_usec`` as seconds since
+1970-01-01 UTC, where the receiver gives it: ``gps_utc - gps_time`` is the log clock's offset
+to UTC) of the fix held, ``vias`` (indicated airspeed [m/s],
 ``airspeed.indicated_airspeed_m_s`` or ``airspeed_validated.indicated_airspeed_m_s``) and
 ``vcas`` (``airspeed_validated.calibrated_airspeed_m_s``).
 
@@ -116,7 +118,7 @@ _IMU_FIELDS = {"ax": "accelerometer_m_s2[0]", "ay": "accelerometer_m_s2[1]",
                "r": "gyro_rad[2]"}
 _EULER = ("phi", "theta", "psi")
 _GPS_CHANNELS = ("gps_n", "gps_e", "gps_d", "gps_vn", "gps_ve", "gps_vd", "gps_time",
-                 "gps_lat_deg", "gps_lon_deg", "gps_alt")
+                 "gps_lat_deg", "gps_lon_deg", "gps_alt", "gps_utc")
 _FIELD = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?\.(.+)$")
 
 # WGS-84
@@ -389,5 +391,8 @@ def _gps(log: _Log, topic: str, t: NDArray, spans: list[tuple[float, float, str]
     for ch, fld in (("gps_vn", "vel_n_m_s"), ("gps_ve", "vel_e_m_s"), ("gps_vd", "vel_d_m_s")):
         if fld in d:
             src[ch] = np.asarray(d[fld], float)[ok]
+    utc = np.asarray(d.get("time_utc_usec", np.zeros(ok.size)), dtype=float)[ok]
+    if np.all(utc > 0):
+        src["gps_utc"] = utc * 1e-6
     spans.append((ts[0], np.inf, topic))
     return {k: hold_onto(t, ts, v) for k, v in src.items()}

@@ -20,6 +20,7 @@ from flowangles.simulator import ManeuverSpec, SimulationConfig, simulate_maneuv
 from flyby.flightdata import read_flight_data  # noqa: E402
 
 BOOT_US = 60_000_000
+TOW_MS = 123_000_000             # GPS time of week [ms] at the simulator's t = 0
 _CODES = {"b": ("b", 1), "B": ("B", 1), "h": ("h", 1), "H": ("H", 1), "i": ("i", 1),
           "I": ("I", 1), "f": ("f", 1), "d": ("d", 1), "Q": ("Q", 1), "q": ("q", 1),
           "c": ("h", 100), "C": ("H", 100), "e": ("i", 100), "E": ("I", 100),
@@ -117,7 +118,8 @@ def write_log(path: Path, ch: dict) -> Path:
                              ch["gps_d"][fixes] - d0, *ORIGIN)
     for j, i in enumerate(fixes):
         vn, ve = ch["gps_vn"][i], ch["gps_ve"][i]
-        w.add("GPS", TimeUS=us(ch["gps_time"][i]), I=0, Status=3, GMS=1000 * j, GWk=2300,
+        tow_ms = TOW_MS + int(round(1000 * ch["gps_time"][i]))
+        w.add("GPS", TimeUS=us(ch["gps_time"][i]), I=0, Status=3, GMS=tow_ms, GWk=2398,
               NSats=12, HDop=0.8, Lat=lat[j], Lng=lon[j], Alt=alt[j], Spd=math.hypot(vn, ve),
               GCrs=math.degrees(math.atan2(ve, vn)) % 360.0, VZ=ch["gps_vd"][i], U=1)
     return w.write(path)
@@ -160,6 +162,10 @@ def test_simulated_log_reads_back_the_channels(tmp_path, flight):
     for c in ("gps_vn", "gps_ve", "gps_vd"):             # from Spd and GCrs (float32)
         np.testing.assert_allclose(fd[c], flight[c][idx], atol=1e-4, err_msg=c)
     assert np.ptp(fd["gps_n"]) > 500.0
+    # week 2398 began 2025-12-21 (350 weeks after the rollover to week 2048 on 2019-04-07);
+    # 123000 s later is 2025-12-22 10:10:00 GPS time, 10:09:42 UTC
+    np.testing.assert_allclose(fd["gps_utc"] - fd["gps_time"] + BOOT_US * 1e-6,
+                               1766398182.0, atol=1e-6)
 
 
 def test_fields_as_pymavlink_reads_them(tmp_path, flight):

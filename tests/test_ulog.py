@@ -20,6 +20,7 @@ from flyby.flightdata import read_flight_data  # noqa: E402
 from flyby.ulog import local_ned  # noqa: E402
 
 SAMPLE = Path(__file__).parent / "data" / "ulog" / "sample_log_small.ulg"
+UTC_US = 1_766_400_000_000_000   # the log clock's offset to UTC [us]: 2025-12-22 10:40
 BOOT_US = 123_456_000          # the simulator's t = 0 on the autopilot's clock [us]
 _CODES = {"int8_t": "b", "uint8_t": "B", "int16_t": "h", "uint16_t": "H", "int32_t": "i",
           "uint32_t": "I", "int64_t": "q", "uint64_t": "Q", "float": "f", "double": "d",
@@ -56,8 +57,7 @@ class ULogWriter:
             out += msg("F", f"{name}:{spec}".encode())
         for name, (msg_id, _) in self.topics.items():
             out += msg("A", struct.pack("<BH", 0, msg_id) + name.encode())
-        for _, _, payload in sorted(self.samples):
-            out += msg("D", payload)
+        out += b"".join(msg("D", payload) for _, _, payload in sorted(self.samples))
         path.write_bytes(out)
         return path
 
@@ -131,7 +131,8 @@ def write_log(path: Path, ch: dict, old_gps: bool = False) -> Path:
     w.topic(gps, [("uint64_t", "timestamp", 0), ("uint64_t", "timestamp_sample", 0),
                   ("uint32_t", "device_id", 0), *pos, ("float", "vel_n_m_s", 0),
                   ("float", "vel_e_m_s", 0), ("float", "vel_d_m_s", 0),
-                  ("uint8_t", "fix_type", 0), ("bool", "vel_ned_valid", 0)])
+                  ("uint8_t", "fix_type", 0), ("bool", "vel_ned_valid", 0),
+                  ("uint64_t", "time_utc_usec", 0)])
     t = ch["t"]
     ts = us(t)
     for i in range(t.size):
@@ -163,6 +164,7 @@ def write_log(path: Path, ch: dict, old_gps: bool = False) -> Path:
              dict(latitude_deg=lat[j], longitude_deg=lon[j], altitude_msl_m=alt[j]))
         tg = int(us(ch["gps_time"][i]))
         w.add(gps, tg + 50_000, timestamp_sample=tg, fix_type=3, vel_ned_valid=True,
+              time_utc_usec=UTC_US + tg,
               vel_n_m_s=ch["gps_vn"][i], vel_e_m_s=ch["gps_ve"][i], vel_d_m_s=ch["gps_vd"][i],
               **p)
     return w.write(path)
@@ -211,6 +213,7 @@ def test_simulated_log_reads_back_the_channels(tmp_path, flight):
         np.testing.assert_array_equal(fd[c], f32(flight[c][idx]), err_msg=c)
     assert np.ptp(fd["gps_n"]) > 500.0        # 20 s at 100 m/s: the projection matters
     assert abs(fd["gps_lat_deg"][0] - ORIGIN[0]) < 1e-12
+    np.testing.assert_allclose(fd["gps_utc"] - fd["gps_time"], UTC_US * 1e-6, atol=1e-6)
 
 
 def test_older_gps_message_in_integer_degrees_and_millimetres(tmp_path, flight):
