@@ -334,3 +334,43 @@ def test_pyulog_sample_log():
     assert np.all(fd["gps_time"] <= fd.t)
     np.testing.assert_allclose(fd["gps_lat_deg"], np.interp(
         fd["gps_time"], gps["timestamp"] * 1e-6, gps["lat"] * 1e-7), atol=1e-9)
+
+
+def test_campaign_cuts_maneuvers_from_one_log(tmp_path, flight):
+    """Two maneuvers cut from one .ulg by t_start/t_end, its fields mapped in [channels]."""
+    from flowangles.campaign import read_campaign
+
+    write_log(tmp_path / "flight.ulg", flight)
+    t0 = BOOT_US * 1e-6
+    (tmp_path / "campaign.toml").write_text(f"""
+[campaign]
+name = "UAV log"
+
+[aircraft]
+probe_position_m = [0.5, 0.0, 0.0]
+
+[channels]
+h = {{ column = "vehicle_air_data.baro_alt_meter", unit = "m" }}
+
+[[maneuver]]
+file = "flight.ulg"
+kind = "dynamic"
+name = "first"
+t_start = {t0 + 2.0}
+t_end = {t0 + 8.0}
+
+[[maneuver]]
+file = "flight.ulg"
+kind = "windbox"
+name = "second"
+t_start = {t0 + 10.0}
+t_end = {t0 + 19.0}
+""")
+    camp = read_campaign(tmp_path)
+    first, second = camp.load("first"), camp.load("second")
+    assert (first.t[0], first.t[-1]) == pytest.approx((t0 + 2.0, t0 + 8.0), abs=1e-9)
+    assert (second.t[0], second.t[-1]) == pytest.approx((t0 + 10.0, t0 + 19.0), abs=1e-9)
+    i = np.flatnonzero(np.isclose(flight["t"], 12.0))[0]
+    j = np.flatnonzero(np.isclose(second.t, t0 + 12.0))[0]
+    assert second["h"][j] == pytest.approx(f32(flight["h"][i]), rel=1e-12)
+    assert second["gps_time"][0] <= second.t[0] and "gps_n" in second.channels
