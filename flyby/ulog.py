@@ -33,10 +33,11 @@ channel                   topic.field
                           differential_pressure_pa`` (or ``..._filtered_pa``, or
                           ``airspeed.differential_pressure_filtered_pa`` of older PX4)
 ``pst``                   ``vehicle_air_data.baro_pressure_pa``, ``sensor_baro.pressure``
-``oat``                   ``vehicle_air_data.ambient_temp`` (``baro_temp_celcius`` before PX4
-                          1.15), ``sensor_baro.temperature`` [degC]: the temperature PX4 itself
-                          uses for the air density; a barometer's is that of the board, so map
-                          a true outside-air sensor where one is fitted
+``oat``                   ``vehicle_air_data.ambient_temperature`` (``baro_temp_celcius`` of
+                          older PX4), ``sensor_baro.temperature`` [degC]: the temperature PX4
+                          itself uses for the air density; none where PX4 says it is its
+                          default 15 degC (``temperature_source`` 0 throughout); a barometer's
+                          is that of the board, so map a true outside-air sensor where fitted
 ``gps_n``, ``gps_e``,     ``vehicle_gps_position``, else ``sensor_gps``: ``lat``, ``lon``, ``alt``
 ``gps_d``                 (1e-7 deg, mm) or ``latitude_deg``, ``longitude_deg``,
                           ``altitude_msl_m``: north and east in the plane tangent to the WGS-84
@@ -106,7 +107,7 @@ DEFAULT_TOPICS: dict[str, tuple[tuple[str, str, float, float], ...]] = {
              ("airspeed", "differential_pressure_filtered_pa", 1.0, 0.0)),
     "pst": (("vehicle_air_data", "baro_pressure_pa", 1.0, 0.0),
             ("sensor_baro", "pressure", 1.0, 0.0)),
-    "oat": (("vehicle_air_data", "ambient_temp", 1.0, 273.15),
+    "oat": (("vehicle_air_data", "ambient_temperature", 1.0, 273.15),
             ("vehicle_air_data", "baro_temp_celcius", 1.0, 273.15),
             ("sensor_baro", "temperature", 1.0, 273.15)),
     "vias": (("airspeed", "indicated_airspeed_m_s", 1.0, 0.0),
@@ -337,6 +338,9 @@ def read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]
         if ch in cmap:
             continue
         for topic, fld, scale, offset in alts:
+            if ch == "oat" and log.has(topic, "temperature_source") and not np.any(
+                    log.field(topic, "temperature_source")):
+                break            # PX4's default 15 degC, not a measurement: no oat
             if log.has(topic, fld):
                 ts = log.times(topic)
                 raw[ch] = scale * interpolate_onto(t, ts, log.field(topic, fld)) + offset

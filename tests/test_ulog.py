@@ -93,7 +93,8 @@ def us(t):
     return np.round(np.asarray(t) * 1e6).astype(np.int64) + BOOT_US
 
 
-def write_log(path: Path, ch: dict, old_gps: bool = False) -> Path:
+def write_log(path: Path, ch: dict, old_gps: bool = False, temperature_source: int = 2
+              ) -> Path:
     """The simulated channels as PX4 topics at their rates: the IMU at 50 Hz, the attitude at
     25 Hz (odd samples, published 3 ms after the sample), the barometer at 25 Hz, airspeed
     and differential pressure at 10 Hz, the GPS at its 5 Hz fixes."""
@@ -122,7 +123,8 @@ def write_log(path: Path, ch: dict, old_gps: bool = False) -> Path:
                                  ("uint64_t", "timestamp_sample", 0),
                                  ("uint32_t", "baro_device_id", 0),
                                  ("float", "baro_alt_meter", 0), ("float", "baro_pressure_pa", 0),
-                                 ("float", "ambient_temp", 0), ("float", "rho", 0),
+                                 ("float", "ambient_temperature", 0),
+                                 ("uint8_t", "temperature_source", 0), ("float", "rho", 0),
                                  ("uint8_t", "calibration_count", 0)])
     gps = "vehicle_gps_position" if old_gps else "sensor_gps"
     pos = ([("int32_t", "lat", 0), ("int32_t", "lon", 0), ("int32_t", "alt", 0)] if old_gps
@@ -152,7 +154,8 @@ def write_log(path: Path, ch: dict, old_gps: bool = False) -> Path:
               differential_pressure_pa=ch["pdyn"][i], temperature=35.0)
     for i in range(0, t.size, 2):
         w.add("vehicle_air_data", int(ts[i]) + 500, timestamp_sample=int(ts[i]),
-              baro_pressure_pa=ch["pst"][i], ambient_temp=ch["oat"][i] - 273.15,
+              baro_pressure_pa=ch["pst"][i], ambient_temperature=ch["oat"][i] - 273.15,
+              temperature_source=temperature_source,
               baro_alt_meter=ch["h"][i], calibration_count=i % 7)
     fixes = np.flatnonzero(np.r_[True, np.diff(ch["gps_time"]) > 0])
     n0, e0, d0 = (ch[k][0] for k in ("gps_n", "gps_e", "gps_d"))
@@ -222,6 +225,12 @@ def test_older_gps_message_in_integer_degrees_and_millimetres(tmp_path, flight):
     for c in ("gps_n", "gps_e", "gps_d"):      # 1e-7 deg is 1.1 cm, 1 mm in altitude
         np.testing.assert_allclose(fd[c], flight[c][k] - flight[c][0], atol=0.02, err_msg=c)
     assert np.abs(fd["gps_n"] - (flight["gps_n"][k] - flight["gps_n"][0])).max() > 1e-4
+
+
+def test_default_temperature_of_px4_is_no_oat(tmp_path, flight):
+    """temperature_source 0 is PX4's default 15 degC, not a measurement: no oat."""
+    fd = read_flight_data(write_log(tmp_path / "t.ulg", flight, temperature_source=0))
+    assert "oat" not in fd.channels and "pst" in fd.channels
 
 
 def test_channel_map_selects_topic_fields(tmp_path, flight):
