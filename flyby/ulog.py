@@ -23,8 +23,9 @@ all absent is left out, and an analysis that needs it says so):
 channel                   topic.field
 ========================  ======================================================================
 ``ax``, ``ay``, ``az``    ``sensor_combined.accelerometer_m_s2[0..2]`` (at ``timestamp +
-                          accelerometer_timestamp_relative``); FRD body axes as ours, a level
-                          aircraft at rest reads ``az = -9.81``
+                          accelerometer_timestamp_relative``, interpolated onto ``timestamp``
+                          where they differ; samples PX4 marks invalid skipped); FRD body axes
+                          as ours, a level aircraft at rest reads ``az = -9.81``
 ``p``, ``q``, ``r``       ``sensor_combined.gyro_rad[0..2]``
 ``phi``, ``theta``,       ``vehicle_attitude.q`` (Hamilton quaternion w, x, y, z, body FRD to NED),
 ``psi``                   as Z-Y-X Euler angles
@@ -94,6 +95,7 @@ EXTRA = "pip install 'airdata-calibration[ulog]'"
 MAX_ULOG_BYTES = 4 * 2**30
 _MAGIC = b"ULog\x01\x12\x35"
 IMU = "sensor_combined"
+_RELATIVE_TIMESTAMP_INVALID = 2147483647   # sensor_combined: the accelerometer sample is invalid
 ATTITUDE = "vehicle_attitude"
 GPS_TOPICS = ("vehicle_gps_position", "sensor_gps")
 
@@ -316,14 +318,21 @@ def read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]
     spans: list[tuple[float, float, str]] = []   # (first, last) time of each topic used
     raw: dict[str, NDArray] = {}
     if any(c not in cmap for c in _IMU_FIELDS):
-        acc_t = t + 1e-6 * np.asarray(
-            imu.data.get("accelerometer_timestamp_relative", np.zeros(t.size)), dtype=float)
+        rel = np.asarray(imu.data.get("accelerometer_timestamp_relative", np.zeros(t.size)),
+                         dtype=np.int64)
+        ok = rel != _RELATIVE_TIMESTAMP_INVALID      # PX4: the accelerometer sample is invalid
+        if not ok.any():
+            raise ValueError(f"file {path}: topic {IMU!r} field "
+                             f"'accelerometer_timestamp_relative' marks every accelerometer "
+                             f"sample invalid ({_RELATIVE_TIMESTAMP_INVALID})")
+        acc_t = t + 1e-6 * rel
+        moved = not ok.all() or np.any(rel[ok] != 0)
         for ch, fld in _IMU_FIELDS.items():
             if ch in cmap:
                 continue
             x = log.field(IMU, fld, why=f" (channel {ch})")
-            moved = ch.startswith("a") and np.any(acc_t != t)
-            raw[ch] = interpolate_onto(t, acc_t, x) if moved else np.asarray(x, dtype=float)
+            raw[ch] = (interpolate_onto(t, acc_t[ok], x[ok]) if moved and ch.startswith("a")
+                       else np.asarray(x, dtype=float))
 
     if log.has(ATTITUDE, "q[0]") and any(c not in cmap for c in _EULER):
         ts = log.times(ATTITUDE)

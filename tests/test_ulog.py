@@ -227,6 +227,24 @@ def test_older_gps_message_in_integer_degrees_and_millimetres(tmp_path, flight):
     assert np.abs(fd["gps_n"] - (flight["gps_n"][k] - flight["gps_n"][0])).max() > 1e-4
 
 
+def test_accelerometer_at_its_own_time_and_invalid_samples_skipped(tmp_path):
+    """accelerometer_timestamp_relative moves the sample; 0x7fffffff marks it invalid."""
+    w = ULogWriter()
+    w.topic("sensor_combined", [("uint64_t", "timestamp", 0), ("float", "gyro_rad", 3),
+                                ("int32_t", "accelerometer_timestamp_relative", 0),
+                                ("float", "accelerometer_m_s2", 3)])
+    t = np.arange(40) * 0.02
+    for i, ti in enumerate(t):
+        rel = 2147483647 if i == 7 else 5000             # the accel 5 ms after the gyro
+        az = -9.81 + 10.0 * (ti + 0.005) if i != 7 else 1e6   # a ramp, garbage when invalid
+        w.add("sensor_combined", int(BOOT_US + round(ti * 1e6)), gyro_rad=[0.1, 0, 0],
+              accelerometer_timestamp_relative=rel, accelerometer_m_s2=[0, 0, az])
+    fd = read_flight_data(w.write(tmp_path / "acc.ulg"))
+    # the ramp at the gyro's times (extrapolation held at the first accel sample)
+    np.testing.assert_allclose(fd["az"][1:], -9.81 + 10.0 * t[1:], atol=1e-5)
+    np.testing.assert_array_equal(fd["p"], f32(0.1))
+
+
 def test_default_temperature_of_px4_is_no_oat(tmp_path, flight):
     """temperature_source 0 is PX4's default 15 degC, not a measurement: no oat."""
     fd = read_flight_data(write_log(tmp_path / "t.ulg", flight, temperature_source=0))
