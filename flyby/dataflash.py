@@ -121,9 +121,10 @@ class _Messages:
         try:
             with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter), \
                     contextlib.ExitStack() as stack:
+                log = DFReader.DFReader_binary.__new__(DFReader.DFReader_binary)
+                stack.callback(_close, log)          # also when its __init__ fails half-way
                 with _quiet_fds():       # its C indexer prints each bad byte of a corrupt log
-                    log = DFReader.DFReader_binary(str(path))
-                stack.callback(log.close)
+                    log.__init__(str(path))
                 for fmt in log.formats.values():
                     self.fields[fmt.name] = list(fmt.columns)
                     self.kinds[fmt.name] = fmt.format
@@ -203,6 +204,15 @@ class _Messages:
         return self.kinds[msg][j] in "fdgcCeEL"
 
 
+def _close(log: Any) -> None:
+    """Close what a DFReader_binary opened, however far its construction got."""
+    for name in ("data_map", "filehandle"):
+        obj = getattr(log, name, None)
+        if obj is not None:
+            with contextlib.suppress(Exception):
+                obj.close()
+
+
 @contextlib.contextmanager
 def _quiet_fds() -> Iterator[None]:
     """Standard output and error of C code (file descriptors 1, 2) to nowhere meanwhile."""
@@ -226,7 +236,14 @@ def _quiet_fds() -> Iterator[None]:
 
 def read_dataflash(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]], int]:
     """Columns of a DataFlash log on the IMU's time base (see the module's docstring); none
-    are addressed by number."""
+    are addressed by number. Values a damaged file makes non-finite are left for the reader's
+    checks to name."""
+    with np.errstate(all="ignore"):
+        return _read_dataflash(path, cmap)
+
+
+def _read_dataflash(path: Path, cmap: ChannelMap
+                    ) -> tuple[list[tuple[str | None, Any]], int]:
     mapped: dict[str, tuple[str, int, str]] = {}
     for ch, spec in cmap.entries.items():
         where = f"file {path}: {cmap.source}: {ch}"

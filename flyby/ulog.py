@@ -206,8 +206,8 @@ class _Log:
 
     def has(self, topic: str, field: str | None = None, instance: int = 0) -> bool:
         d = self.topics.get((topic, instance))
-        return d is not None and (field is None or field in d.data) and d.data[
-            "timestamp"].size > 0
+        return d is not None and (field is None or field in d.data) and \
+            "timestamp" in d.data and d.data["timestamp"].size > 0
 
     def topic(self, topic: str, instance: int = 0, why: str = "") -> Any:
         d = self.topics.get((topic, instance))
@@ -226,6 +226,9 @@ class _Log:
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ValueError(f"file {self.path}: topic {topic!r} is not in the log{why}"
                              f"{hint} (topics: {', '.join(self.names()) or 'none'})")
+        if "timestamp" not in d.data:
+            raise ValueError(f"file {self.path}: topic {topic!r} has no field 'timestamp'{why} "
+                             f"(its format in the log is damaged, or not PX4's)")
         if d.data["timestamp"].size == 0:
             raise ValueError(f"file {self.path}: topic {topic!r} has no samples{why}")
         return d
@@ -284,9 +287,9 @@ def _load(path: Path, topics: Sequence[str]) -> tuple[list[Any], str]:
         raise ValueError(f"file {path}: is not a ULog file (it does not start with the ULog "
                          f"header bytes 'ULog' 01 12 35)")
     chatter = io.StringIO()
-    try:
-        with contextlib.redirect_stdout(chatter):   # pyulog prints its warnings
-            log = pyulog.ULog(str(path), message_name_filter_list=list(topics),
+    try:   # the file opened here, so that it is closed also when pyulog raises
+        with open(path, "rb") as fh, contextlib.redirect_stdout(chatter):   # pyulog prints
+            log = pyulog.ULog(fh, message_name_filter_list=list(topics),
                               disable_str_exceptions=True)
     except Exception as exc:                 # ULogException, struct.error ... for a bad file
         raise ValueError(f"file {path}: cannot be read as a ULog file "
@@ -298,7 +301,13 @@ def _load(path: Path, topics: Sequence[str]) -> tuple[list[Any], str]:
 
 def read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]], int]:
     """Columns of a ULog file on the IMU's time base (see the module's docstring); none are
-    addressed by number."""
+    addressed by number. Values a damaged file makes non-finite are left for the reader's
+    checks to name."""
+    with np.errstate(all="ignore"):
+        return _read_ulog(path, cmap)
+
+
+def _read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]], int]:
     mapped: dict[str, tuple[str, int, str]] = {}
     for ch, spec in cmap.entries.items():
         where = f"file {path}: {cmap.source}: {ch}"
@@ -319,8 +328,9 @@ def read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any]
     raw: dict[str, NDArray] = {}
     if any(c not in cmap for c in _IMU_FIELDS):
         rel = np.asarray(imu.data.get("accelerometer_timestamp_relative", np.zeros(t.size)),
-                         dtype=np.int64)
-        ok = rel != _RELATIVE_TIMESTAMP_INVALID      # PX4: the accelerometer sample is invalid
+                         dtype=np.float64)
+        ok = np.isfinite(rel) & (rel != _RELATIVE_TIMESTAMP_INVALID)   # PX4: sample invalid
+        rel = np.where(ok, rel, 0.0)
         if not ok.any():
             raise ValueError(f"file {path}: topic {IMU!r} field "
                              f"'accelerometer_timestamp_relative' marks every accelerometer "
@@ -385,7 +395,8 @@ def _gps(log: _Log, topic: str, t: NDArray, spans: list[tuple[float, float, str]
     """GPS channels held from each 3-D fix, with ``gps_time`` and the geodetic position."""
     d = log.topic(topic).data
     if "latitude_deg" in d:
-        lat, lon = np.asarray(d["latitude_deg"], float), np.asarray(d["longitude_deg"], float)
+        lat = np.asarray(d["latitude_deg"], float)
+        lon = np.asarray(log.field(topic, "longitude_deg"), float)
         alt = np.asarray(log.field(topic, "altitude_msl_m"), float)
     else:
         lat = np.asarray(log.field(topic, "lat", why=" (or latitude_deg)"), float) * 1e-7

@@ -248,3 +248,24 @@ def test_bad_logs_are_named(tmp_path, flight):
     bad.write_bytes(bytes(range(256)) * 4)
     with pytest.raises(ValueError, match=r"bad\.bin: is not an ArduPilot DataFlash log"):
         read_flight_data(bad)
+
+
+def test_damaged_logs_are_refused_or_read_never_a_traceback(tmp_path, flight):
+    """Bytes of a log overwritten at random (seeded): a FlightData or a ValueError naming the
+    file, nothing else."""
+    whole = write_log(tmp_path / "sim.bin", flight).read_bytes()
+    rng = np.random.default_rng(18)
+    outcomes = set()
+    for k in range(12):
+        raw = bytearray(whole)
+        for i in rng.integers(3, len(raw), int(rng.integers(1, 200))):
+            raw[i] = int(rng.integers(0, 256))
+        path = tmp_path / f"damaged{k}.bin"
+        path.write_bytes(bytes(raw))
+        try:
+            read_flight_data(path, max_gap_factor=None)
+            outcomes.add("read")
+        except ValueError as exc:
+            assert f"damaged{k}.bin" in str(exc)
+            outcomes.add("refused")
+    assert outcomes            # the loop ran; either outcome is a right one

@@ -401,3 +401,24 @@ t_end = {t0 + 19.0}
     j = np.flatnonzero(np.isclose(second.t, t0 + 12.0))[0]
     assert second["h"][j] == pytest.approx(f32(flight["h"][i]), rel=1e-12)
     assert second["gps_time"][0] <= second.t[0] and "gps_n" in second.channels
+
+
+def test_damaged_logs_are_refused_or_read_never_a_traceback(tmp_path, flight):
+    """Bytes of a log overwritten at random (seeded): a FlightData or a ValueError naming the
+    file, nothing else."""
+    whole = write_log(tmp_path / "sim.ulg", flight).read_bytes()
+    rng = np.random.default_rng(18)
+    outcomes = set()
+    for k in range(12):
+        raw = bytearray(whole)
+        for i in rng.integers(16, len(raw), int(rng.integers(1, 200))):
+            raw[i] = int(rng.integers(0, 256))
+        path = tmp_path / f"damaged{k}.ulg"
+        path.write_bytes(bytes(raw))
+        try:
+            read_flight_data(path, max_gap_factor=None)
+            outcomes.add("read")
+        except ValueError as exc:
+            assert f"damaged{k}.ulg" in str(exc)
+            outcomes.add("refused")
+    assert outcomes            # the loop ran; either outcome is a right one
