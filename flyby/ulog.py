@@ -60,7 +60,7 @@ default); the ``unit`` is that of the field as logged::
 
     [channels]
     vtas = { column = "airspeed_validated.true_airspeed_m_s" }
-    oat = { column = "airspeed.air_temperature_celsius", unit = "degC" }
+    oat = { column = "differential_pressure.temperature", unit = "degC" }
     pst = { column = "sensor_baro[1].pressure", unit = "Pa" }
     throttle = "actuator_controls_0.control[3]"
 
