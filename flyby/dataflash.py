@@ -69,7 +69,14 @@ from numpy.typing import NDArray
 
 from flyby.channelmap import ChannelMap
 from flyby.input_limits import check_size
-from flyby.ulog import continuous_heading, hold_onto, interpolate_onto, local_ned, parse_field
+from flyby.ulog import (
+    common_span,
+    continuous_heading,
+    hold_onto,
+    interpolate_onto,
+    local_ned,
+    parse_field,
+)
 
 __all__ = ["DATAFLASH_SUFFIXES", "DEFAULT_MESSAGES", "read_dataflash"]
 
@@ -284,16 +291,7 @@ def _read_dataflash(path: Path, cmap: ChannelMap
         held = msg == "GPS" or not log.is_float(msg, fld)
         raw[str(cmap[ch].column)] = (hold_onto if held else interpolate_onto)(t, ts, x)
         spans.append((ts.min(), np.inf if held else ts.max(), msg))
-    keep = np.ones(t.size, dtype=bool)
-    for lo, hi, _ in spans:
-        keep &= (t >= lo) & (t <= hi)
-    if not keep.any():
-        desc = "; ".join(f"{name}: t = {lo:.6g} to {hi:.6g} s" for lo, hi, name in spans)
-        raise ValueError(f"file {path}: the messages used share no time with the IMU's (IMU: "
-                         f"t = {t[0]:.6g} to {t[-1]:.6g} s; {desc})")
-    columns: list[tuple[str | None, Any]] = [("t", t[keep])]
-    columns += [(k, v[keep]) for k, v in raw.items()]
-    return columns, 0
+    return common_span(path, t, raw, spans, "messages used share no time with the IMU's (IMU")
 
 
 def _gps(log: _Messages, t: NDArray, spans: list[tuple[float, float, str]]

@@ -87,7 +87,7 @@ from numpy.typing import NDArray
 from flyby.channelmap import ChannelMap
 from flyby.input_limits import check_size
 
-__all__ = ["DEFAULT_TOPICS", "ULOG_SUFFIXES", "continuous_heading", "hold_onto",
+__all__ = ["DEFAULT_TOPICS", "ULOG_SUFFIXES", "common_span", "continuous_heading", "hold_onto",
            "interpolate_onto", "local_ned", "parse_field", "read_ulog"]
 
 ULOG_SUFFIXES = (".ulg",)
@@ -260,6 +260,23 @@ def _increasing(t: NDArray, x: NDArray) -> tuple[NDArray, NDArray]:
     return t[keep], x[keep]
 
 
+def common_span(path, t: NDArray, raw: dict[str, NDArray],
+                spans: list[tuple[float, float, str]], what: str
+                ) -> tuple[list[tuple[str | None, Any]], int]:
+    """The columns (``t`` first) on the part of the IMU's time base that every topic or
+    message used covers (``spans``: first and last time of each, ``inf`` for a held one);
+    none in common is refused naming each span (`what` begins the message)."""
+    keep = np.ones(t.size, dtype=bool)
+    for lo, hi, _ in spans:
+        keep &= (t >= lo) & (t <= hi)
+    if not keep.any():
+        desc = "; ".join(f"{name}: t = {lo:.6g} to {hi:.6g} s" for lo, hi, name in spans)
+        raise ValueError(f"file {path}: the {what}: t = {t[0]:.6g} to {t[-1]:.6g} s; {desc})")
+    columns: list[tuple[str | None, Any]] = [("t", t[keep])]
+    columns += [(k, v[keep]) for k, v in raw.items()]
+    return columns, 0
+
+
 def interpolate_onto(t: NDArray, ts: NDArray, x: NDArray) -> NDArray:
     """Samples `x` taken at `ts` [s], linearly interpolated at the times `t` [s]."""
     ts, x = _increasing(ts, np.asarray(x, dtype=float))
@@ -378,16 +395,7 @@ def _read_ulog(path: Path, cmap: ChannelMap) -> tuple[list[tuple[str | None, Any
         raw[str(cmap[ch].column)] = (hold_onto if held else interpolate_onto)(t, ts, x)
         spans.append((ts.min(), np.inf if held else ts.max(), topic))
 
-    keep = np.ones(t.size, dtype=bool)
-    for lo, hi, _ in spans:
-        keep &= (t >= lo) & (t <= hi)
-    if not keep.any():
-        desc = "; ".join(f"{name}: t = {lo:.6g} to {hi:.6g} s" for lo, hi, name in spans)
-        raise ValueError(f"file {path}: the topics used share no time with the IMU's ({IMU}: "
-                         f"t = {t[0]:.6g} to {t[-1]:.6g} s; {desc})")
-    columns: list[tuple[str | None, Any]] = [("t", t[keep])]
-    columns += [(k, v[keep]) for k, v in raw.items()]
-    return columns, 0
+    return common_span(path, t, raw, spans, f"topics used share no time with the IMU's ({IMU}")
 
 
 def _gps(log: _Log, topic: str, t: NDArray, spans: list[tuple[float, float, str]]
