@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from flowangles.campaign import read_campaign
+from flowangles.estimates_file import check_parameter_table
 from flowangles.timehistories import TimeHistories, read_timehistories
 from flyby.atomic import read_json
 from flyby.flybys_file import read_flybys_csv
@@ -72,28 +73,6 @@ def _read_json(path: Path) -> dict:
     if not isinstance(doc, dict):
         raise ValueError(f"{path}: expected a JSON object at the top, got {type(doc).__name__}")
     return doc
-
-
-def _check_estimates(path: Path, doc: Mapping, key: str, required: bool = True) -> None:
-    """Each entry of ``doc[key]`` must be ``{"value": number, "std": number|null, ...}``."""
-    if key not in doc:
-        if required:
-            raise ValueError(f"{path}: key {key!r} missing (the contract's layout: "
-                             f"{{\"{key}\": {{name: {{\"value\", \"std\", \"unit\"}}}}}})")
-        return
-    params = doc[key]
-    if not isinstance(params, dict):
-        raise ValueError(f"{path}: {key!r} must be an object, got {type(params).__name__}")
-    for name, e in params.items():
-        where = f"{path}: {key}.{name}"
-        if not isinstance(e, dict):
-            raise ValueError(f"{where} must be an object with value/std/unit, got {e!r}")
-        v = e.get("value")
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ValueError(f"{where}: 'value' must be a number, got {v!r}")
-        s = e.get("std")
-        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, float))):
-            raise ValueError(f"{where}: 'std' must be a number or null, got {s!r}")
 
 
 def _check_position_error(path: Path, doc: Mapping) -> None:
@@ -249,9 +228,9 @@ def read_report_inputs(campaign_dir: str | os.PathLike, results_dir: str | os.Pa
         doc = _read_json(path)
         check_result_origin(role, path, doc, campaign, files.get("site"))
         if role == "estimates":
-            _check_estimates(path, doc, "parameters")
+            check_parameter_table(path, doc)
         elif role == "windbox":
-            _check_estimates(path, doc, "parameters")
+            check_parameter_table(path, doc)
         elif role == "position_error":
             _check_position_error(path, doc)
         else:

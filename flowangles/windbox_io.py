@@ -34,9 +34,10 @@ import numpy as np
 
 from flowangles.airdata_navigation import gps_fixes
 from flowangles.campaign import Campaign, read_campaign
+from flowangles.estimates_file import read_estimates
 from flowangles.windbox import STD_FACTORS, WindboxConfig, WindboxManeuver, calibrate_windbox
 from flowangles.windbox_results import ManeuverResult, WindboxResult
-from flyby.atomic import atomic_write_bytes, read_json, write_json
+from flyby.atomic import atomic_write_bytes, write_json
 
 __all__ = [
     "innovation_findings",
@@ -83,21 +84,6 @@ def load_windboxes(campaign: Campaign) -> list[WindboxManeuver]:
         gt = fd["gps_time"] if "gps_time" in fd else None
         out.append(WindboxManeuver(m.name, gps_fixes(ch, gt, m.name)))
     return out
-
-
-def read_estimates(path: str | os.PathLike) -> dict:
-    """Read an output error result ``estimates.json`` (its ``parameters`` table checked)."""
-    path = Path(path)
-    doc = read_json(path, "estimates.json")
-    params = doc.get("parameters") if isinstance(doc, dict) else None
-    if not isinstance(params, dict):
-        raise ValueError(f"{path}: an estimates.json needs a 'parameters' table, got "
-                         f"{type(params).__name__}")
-    for k, v in params.items():
-        if not (isinstance(v, dict) and isinstance(v.get("value"), int | float)):
-            raise ValueError(f"{path}: parameters.{k} must be {{'value': number, ...}}, "
-                             f"got {v!r}")
-    return doc
 
 
 def _value(est: Mapping | None, name: str) -> float | None:

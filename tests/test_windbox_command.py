@@ -226,11 +226,20 @@ def test_read_estimates_validation(tmp_path):
     with pytest.raises(ValueError, match="e.json: malformed JSON at line 1"):
         read_estimates(p)
     p.write_text(json.dumps({"fit": {}}))
-    with pytest.raises(ValueError, match="needs a 'parameters' table"):
+    with pytest.raises(ValueError, match="key 'parameters' missing"):
         read_estimates(p)
     p.write_text(json.dumps({"parameters": {"K_alpha": 0.08}}))
     with pytest.raises(ValueError, match=r"parameters.K_alpha must be"):
         read_estimates(p)
+    # a bool is not a number (the report and the wind box read estimates.json alike), and a
+    # huge bad value is shown briefly
+    p.write_text(json.dumps({"parameters": {"K_alpha": {"value": True}}}))
+    with pytest.raises(ValueError, match=r"'value' must be a number, got True"):
+        read_estimates(p)
+    p.write_text(json.dumps({"parameters": {"K_alpha": {"value": list(range(10**5))}}}))
+    with pytest.raises(ValueError, match=r"100000 elements") as err:
+        read_estimates(p)
+    assert len(str(err.value)) < 400
 
 
 def test_gps_fixes_from_gps_time():
