@@ -37,6 +37,7 @@ from flyby.atomic import atomic_write_bytes, write_json
 from flyby.crosschecks import RADIO_STD_M, heights_agree, radio_outliers
 from flyby.flybys_file import FlybyRow, write_flybys_csv
 from flyby.height import fuselage_from_endpoints, triangulate
+from flyby.image_header import check_image
 from flyby.overlay import draw_overlay
 from flyby.photo_measure import PhotoMeasurement, measure_photo
 from flyby.picks import read_picks
@@ -66,8 +67,23 @@ class ProcessResult:
 
 
 def read_image(path: str | os.PathLike) -> np.ndarray | None:
-    """RGB uint8 image of a PNG/JPEG file, or None if it cannot be read."""
-    data = np.fromfile(str(path), dtype=np.uint8) if Path(path).is_file() else None
+    """RGB uint8 image of a PNG/JPEG file, or None if it cannot be read.
+
+    Raises
+    ------
+    ValueError
+        Naming the file, when its header gives more pixels than
+        :data:`flyby.image_header.MAX_IMAGE_PIXELS`: it is refused before it is decoded, also
+        when :func:`process_folder` is called from Python (the command checks every photo
+        before it starts).
+    """
+    if not Path(path).is_file():
+        return None
+    try:
+        check_image(path)
+    except OSError:
+        return None
+    data = np.fromfile(str(path), dtype=np.uint8)
     if data is None or data.size == 0:
         return None
     img = cv2.imdecode(data, cv2.IMREAD_COLOR)

@@ -284,6 +284,19 @@ def test_a_huge_photo_is_refused_from_its_header_before_decoding(tmp_path, capsy
     assert status == 2
     assert "a.jpg: photograph of 30000 x 30000 px (900 Mpx, read from its header) is larger " \
            "than the 110 Mpx accepted; it was not decoded" in err
+    # through the Python API too: read_image checks the header before it decodes
+    import cv2
+
+    from flyby.process import process_folder
+
+    def no_decoding(*a, **k):
+        raise AssertionError("a photo was decoded before the checks")
+
+    monkeypatch.setattr(cv2, "imdecode", no_decoding)
+    with pytest.raises(ValueError, match=r"a.jpg: photograph of 30000 x 30000 px .* it was "
+                                         r"not decoded"):
+        process_folder(d, tmp_path / "api", workers=1)
+    assert not (tmp_path / "api" / "flybys.csv").exists()
 
 
 @pytest.mark.parametrize("fmt", [".png", ".jpg", ".tif", ".bmp", ".webp", ".ppm", ".ras",
