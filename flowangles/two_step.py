@@ -46,7 +46,8 @@ from flowangles.two_step_filter import (
 )
 from flowangles.two_step_fit import Eq5Model, fit_covariance
 
-__all__ = ["STEP1_PARAMETERS", "STEP2_PARAMETERS", "TwoStepResult", "two_step_calibrate"]
+__all__ = ["STD_FACTORS", "STEP1_PARAMETERS", "STEP2_PARAMETERS", "TwoStepResult",
+           "two_step_calibrate"]
 
 STEP2_PARAMETERS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_beta",
                     "tau_q")
@@ -54,6 +55,16 @@ STEP2_PARAMETERS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "t
 STEP1_PARAMETERS = ("bias_ax", "bias_ay", "bias_az", "bias_p", "bias_q", "bias_r")
 """IMU biases estimated by the flight-path smoother (first step)."""
 _BOUNDS = {"K_": (1e-3, 1.0), "tau_": (-0.5, 0.5)}
+STD_FACTORS = {"K_beta": 1.55, "bias_pdb": 1.24, "tau_q": 2.27, "bias_ax": 1.17,
+               "bias_az": 1.20}
+"""Measured factors on the std of these parameters (the others 1): the RMS of
+(estimate - truth) / std over seeds 0-19 of the simulator's small campaign (GPS in every
+maneuver, still air, noise from the data) pooled over the sensor noise at 0.3x, 1x and 5x
+(``benchmarks/calibration_honest_std.py --method two-step --first-seed 0 --seeds 20 --noise
+N``), where above 1.1: K_beta 2.34 / 0.99 / 0.86 (an error of 0.02 % that does not fall
+with the noise), bias_pdb 1.26 / 1.25 / 1.22, tau_q 1.17 / 1.30 / 3.52 (pdyn's changes
+barely excite it), bias_ax 1.23 / 1.16 / 1.11, bias_az 1.19 / 1.20 / 1.20. Proven on
+seeds 300-349. ``estimates.json`` states them."""
 
 
 @dataclass(frozen=True)
@@ -79,7 +90,8 @@ class TwoStepResult:
         ``std`` of ``estimation`` is the larger of the first two (in its ``std_parts`` as
         ``residual_colour`` and ``input_noise``).
     imu_noise : dict of str to float
-        White noise of ``ax`` ... ``r`` the first step took as process noise [SI].
+        White noise of ``ax`` ... ``r`` the first step took as process noise [SI] (RMS over
+        the maneuvers; from the data unless ``filter_config.noise_from_data`` is off).
     maneuver_names, outputs, t, segments, measured, manufacturer, mach, reconstructed,
     per_maneuver, mach_bands
         As in CalibrationResult (``reconstructed``: the smoothed ``alpha``, ``beta`` [rad],
@@ -137,6 +149,15 @@ class TwoStepResult:
             doc["parameters"][n] = {"value": v, "std": s, "std_cr": s, "unit": unit_of(n),
                                     "from": "flight-path smoother (step 1)"}
         doc["method"] = "two-step"
+        doc["std_factors"] = {
+            **{n: f for n, f in STD_FACTORS.items()
+               if n in self.imu_biases or n in self.estimated},
+            "explanation": "the std of these parameters is the larger of the propagated and "
+                           "the residual one (fit.std_parts, without the factor) times the "
+                           "factor, measured as the RMS of (estimate - truth)/std over "
+                           "simulated campaigns at 0.3x to 5x the sensor noise "
+                           "(benchmarks/calibration_honest_std.py --method two-step); 1 for "
+                           "the parameters not named"}
         doc["fit"]["std_parts"] = {k: [float(x) for x in v] for k, v in self.std_parts.items()}
         doc["flight_path"] = {
             "consistency": dict(self.imu_consistency),
@@ -146,6 +167,8 @@ class TwoStepResult:
                                    "unit": unit_of(n)}
                                for i, (n, v) in enumerate(fp.parameters.items())},
                 "noise_std": dict(fp.noise_std),
+                "process_noise_std": dict(fp.process_noise_std),
+                "noise_source": fp.noise_source,
                 "nis": {k: fp.nis_statistics[k] for k in ("mean", "lower", "upper",
                                                            "expected", "consistent")},
                 "alpha_std_deg": float(np.degrees(np.median(fp.alpha_std))),
@@ -233,7 +256,9 @@ def two_step_calibrate(maneuvers, config: CalibrationConfig,
         ``max_iter``, ``min_duration_s`` as for :func:`flowangles.calibration.calibrate`.
     filter_config : FlightPathFilterConfig, optional
         Noise model of the first step; without it the defaults, with the IMU noise of
-        ``config.imu_noise`` where given (the largest of the three axes).
+        ``config.imu_noise`` where given (the largest of the three axes). With its
+        ``noise_from_data`` (the default) these are only the levels the data's own estimates
+        fall back on (:func:`~flowangles.two_step_filter.reconstruct_flight_path`).
 
     Returns
     -------
@@ -311,6 +336,8 @@ def two_step_calibrate(maneuvers, config: CalibrationConfig,
                                 bounds=(lo, hi), segments=segments, colored=config.colored,
                                 max_iter=config.max_iter)
     cov, parts = fit_covariance(model, est, segments, fps, config.colored)
+    fac = np.array([STD_FACTORS.get(n, 1.0) for n in names])
+    cov = cov * np.outer(fac, fac)
     std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(std, std)
@@ -321,6 +348,7 @@ def two_step_calibrate(maneuvers, config: CalibrationConfig,
     est = replace(est, std=std, covariance=cov, correlation=corr, std_parts=full)
     imu_names = tuple(p for p in STEP1_PARAMETERS if p in estimate)
     imu_b, cons = _combine(fps, imu_names) if imu_names else ({}, {})
+    imu_b = {n: (v, s * STD_FACTORS.get(n, 1.0)) for n, (v, s) in imu_b.items()}
     rec = {k: np.concatenate([getattr(fp, k) for fp in fps]) for k in
            ("alpha", "beta", "alpha_std", "beta_std", "vtas")}
     eul = np.concatenate([fp.euler for fp in fps])
@@ -328,8 +356,8 @@ def two_step_calibrate(maneuvers, config: CalibrationConfig,
     return TwoStepResult(
         estimation=est, estimated=tuple(n for n, f in zip(names, free, strict=True) if f),
         flight_paths=fps, imu_biases=imu_b, imu_consistency=cons, std_parts=parts,
-        imu_noise={**{c: fcfg.sigma_accel for c in ("ax", "ay", "az")},
-                   **{c: fcfg.sigma_gyro for c in ("p", "q", "r")}},
+        imu_noise={c: float(np.sqrt(np.mean([fp.process_noise_std[c] ** 2 for fp in fps])))
+                   for c in ("ax", "ay", "az", "p", "q", "r")},
         maneuver_names=tuple(n for n, _ in items), outputs=("pda", "pdb"), t=t,
         segments=segments, measured=z,
         manufacturer={"K_alpha": config.k_alpha_per_deg, "K_beta": config.k_beta_per_deg},

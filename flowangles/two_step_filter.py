@@ -19,9 +19,16 @@ track observable) and the GPS velocities at the antenna (``v + C (omega x r_gps)
 fixes); a Rauch-Tung-Striebel smoother gives the states over the whole maneuver. The estimated
 errors are fed back into the reference trajectory (initial conditions, biases, wind) and the
 pass repeated; between passes the measurement noise variances may be re-estimated from the
-smoothed residuals (the EM update ``R = mean(e^2 + H P_s H')``). The flow angles at the probe
-follow from ``V_probe = C'(v - w) + (omega_m - b_g) x r_probe`` with their standard deviations
-from the smoothed covariance. Arrays in, arrays out.
+smoothed residuals (the EM update ``R = mean(e^2 + H P_s H')``, Shumway & Stoffer). With
+``noise_from_data`` (the default) the noise comes from the maneuver itself, the configured
+values standing only where the data cannot tell (below 5 % of them): the process noise, per
+body axis, from the mean periodogram of each accelerometer and gyro between 60 % and 100 % of
+the Nyquist frequency (:func:`flowangles.residual_colour.white_noise_levels`; the rigid-body
+motion has no power there, and the integrated IMU noise is too slow for the filter's own
+likelihood to pin it); the measurement noise started from the second differences of each
+measurement against the dead-reckoned reference (smooth there), then EM. The flow angles at
+the probe follow from ``V_probe = C'(v - w) + (omega_m - b_g) x r_probe`` with their
+standard deviations from the smoothed covariance. Arrays in, arrays out.
 """
 
 from __future__ import annotations
@@ -43,6 +50,8 @@ from flowangles.kinematics import (
     skew,
     smoothed_derivative,
 )
+from flowangles.residual_analysis import noise_floor
+from flowangles.residual_colour import white_noise_levels
 
 __all__ = ["FILTER_STATES", "FlightPathEstimate", "FlightPathFilterConfig",
            "reconstruct_flight_path"]
@@ -61,7 +70,9 @@ class FlightPathFilterConfig:
 
     ``sigma_accel`` [m/s^2] and ``sigma_gyro`` [rad/s] are the IMU noise (process noise);
     ``sigma_attitude`` [rad], ``sigma_vtas`` [m/s], ``sigma_gps_velocity`` [m/s] the
-    measurement noise (start values when ``estimate_noise``); ``accel_bias_std``,
+    measurement noise (start values when ``estimate_noise``); with ``noise_from_data`` all
+    five are estimated from the maneuver and these values stand only where the data cannot
+    tell (a level below 5 % of them is taken as 5 %); ``accel_bias_std``,
     ``gyro_bias_std``, ``wind_std`` (north, east, down; 0 holds that component at zero) the
     prior standard deviations of the random constants; ``velocity_std0`` [m/s],
     ``attitude_std0`` [rad] those of the initial state. ``passes`` feedback passes.
@@ -82,6 +93,7 @@ class FlightPathFilterConfig:
     attitude_std0: float = 0.01
     use_vtas: bool = True
     estimate_noise: bool = True
+    noise_from_data: bool = True
     passes: int = 3
     filter_rate_hz: float | None = 10.0
 
@@ -104,7 +116,7 @@ class FlightPathFilterConfig:
         r = self.filter_rate_hz
         if r is not None and not (isinstance(r, int | float) and np.isfinite(r) and r > 0):
             raise ValueError(f"filter config filter_rate_hz must be positive or None, got {r!r}")
-        for nm in ("use_vtas", "estimate_noise"):
+        for nm in ("use_vtas", "estimate_noise", "noise_from_data"):
             if not isinstance(getattr(self, nm), bool):
                 raise ValueError(f"filter config {nm} must be True or False, got "
                                  f"{getattr(self, nm)!r}")
@@ -125,7 +137,9 @@ class FlightPathEstimate:
     error states (:attr:`states`) at the filter's steps; ``innovations``/``innovation_std``
     (K, 7) there, in the order of :data:`MEASUREMENTS` (NaN where not measured; block
     averages, see ``filter_rate_hz``); ``noise_std`` the
-    measurement noise per sample used in the last pass; ``nis_statistics`` of the last pass.
+    measurement noise per sample used in the last pass; ``process_noise_std`` the IMU noise
+    per sample taken as process noise (``ax`` ... ``r``); ``noise_source`` ``"data"`` or
+    ``"configured"``; ``nis_statistics`` of the last pass.
     """
 
     name: str
@@ -152,6 +166,8 @@ class FlightPathEstimate:
     nis_statistics: dict
     loglik: float
     passes: int
+    process_noise_std: dict = None
+    noise_source: str = "configured"
 
 
 def _vee(m: np.ndarray) -> np.ndarray:
@@ -210,15 +226,17 @@ def _system(d: dict, ref: _Reference, C, v, f_n, omega, euler, wcols):
     A[:, 3:6, 9:12] = -Cm
     Adt = A * dt[:, None, None]
     F = np.eye(n_s) + Adt + 0.5 * Adt @ Adt            # exact: A^3 = 0
-    sa2, sg2 = d["sigma_accel"] ** 2, d["sigma_gyro"] ** 2
+    # body-axis IMU noise variances (3,) each, turned into NED: Sigma = C diag(s^2) C'
+    cmt = np.swapaxes(Cm, 1, 2)
+    sa = (Cm * np.asarray(d["sigma_accel"], float) ** 2) @ cmt
+    sg = (Cm * np.asarray(d["sigma_gyro"], float) ** 2) @ cmt
     Q = np.zeros((N - 1, n_s, n_s))
     fx = skew(fm)
     h2 = (dt**2)[:, None, None]
-    Q[:, 0:3, 0:3] = sa2 * h2 * np.eye(3) + sg2 * (dt**4 / 4.0)[:, None, None] * fx @ np.swapaxes(
-        fx, 1, 2)
-    Q[:, 0:3, 3:6] = -sg2 * (dt**3 / 2.0)[:, None, None] * fx
+    Q[:, 0:3, 0:3] = h2 * sa + (dt**4 / 4.0)[:, None, None] * fx @ sg @ np.swapaxes(fx, 1, 2)
+    Q[:, 0:3, 3:6] = -(dt**3 / 2.0)[:, None, None] * fx @ sg
     Q[:, 3:6, 0:3] = np.swapaxes(Q[:, 0:3, 3:6], 1, 2)
-    Q[:, 3:6, 3:6] = sg2 * h2 * np.eye(3)
+    Q[:, 3:6, 3:6] = h2 * sg
     z = np.full((N, 7), np.nan)
     H = np.zeros((N, 7, n_s))
     e = d["euler_m"] - euler
@@ -321,6 +339,22 @@ def _prepare(ch: Mapping[str, np.ndarray], name: str, imu, gps, use_vtas: bool) 
             "gps_v": gps_v, "r_imu": np.asarray(imu, float), "r_gps": np.asarray(gps, float)}
 
 
+def _imu_noise(x: np.ndarray, configured: float) -> np.ndarray:
+    """White-noise level (3,) of each column of an IMU signal from its power between 60 % and
+    100 % of the Nyquist frequency, at least 5 % of the configured level."""
+    s = white_noise_levels(x, [(0, x.shape[0])])
+    return np.where(np.isfinite(s), np.maximum(s, 0.05 * configured), configured)
+
+
+def _measurement_noise_start(z: np.ndarray, r_diag: np.ndarray) -> np.ndarray:
+    """Start variances (7,) of the measurements from the second differences of each one
+    against the dead-reckoned reference (at its own samples), at least 5 % of the configured
+    standard deviation."""
+    s = np.array([noise_floor(z[:, j]) for j in range(z.shape[1])])
+    s0 = np.sqrt(r_diag)
+    return np.where(np.isfinite(s), np.maximum(s, 0.05 * s0), s0) ** 2
+
+
 def _start(d: dict) -> _Reference:
     e = d["euler_m"][:3].mean(axis=0)
     c0 = quat_to_matrix(euler_to_quat(*e))
@@ -353,7 +387,10 @@ def reconstruct_flight_path(channels: Mapping[str, np.ndarray], *, name: str = "
     cfg = config or FlightPathFilterConfig()
     cfg.check()
     d = _prepare(channels, name, imu_position_m, gps_antenna_m, cfg.use_vtas)
-    d.update(sigma_accel=cfg.sigma_accel, sigma_gyro=cfg.sigma_gyro)
+    d.update(sigma_accel=np.full(3, cfg.sigma_accel), sigma_gyro=np.full(3, cfg.sigma_gyro))
+    if cfg.noise_from_data:
+        d.update(sigma_accel=_imu_noise(d["a_imu"], cfg.sigma_accel),
+                 sigma_gyro=_imu_noise(d["omega_m"], cfg.sigma_gyro))
     r_probe = np.asarray(probe_position_m, dtype=float)
     wstd = np.asarray(cfg.wind_std, dtype=float)
     wcols = [int(i) for i in np.flatnonzero(wstd > 0)]
@@ -370,6 +407,8 @@ def reconstruct_flight_path(channels: Mapping[str, np.ndarray], *, name: str = "
     for p in range(1, cfg.passes + 1):
         C, v, f_n, omega, euler = _integrate(d, ref)
         F, Q, z, H = _system(d, ref, C, v, f_n, omega, euler, wcols)
+        if p == 1 and cfg.noise_from_data:
+            r_diag = _measurement_noise_start(z, r_diag)
         g, Fg, Qg, zg, Hg, Rg, cnt = _compress(F, Q, z, H, r_diag, k)
         x0 = np.concatenate([guess.v0 - v[0], _vee(guess.c0 @ C[0].T), -ref.b_a, -ref.b_g,
                              -ref.wind[wcols]])
@@ -432,4 +471,7 @@ def reconstruct_flight_path(channels: Mapping[str, np.ndarray], *, name: str = "
         innovations=fr.innovations,
         innovation_std=np.sqrt(np.diagonal(fr.innovation_cov, axis1=1, axis2=2)),
         noise_std=dict(zip(MEASUREMENTS, np.sqrt(r_diag).tolist(), strict=True)),
-        nis_statistics=nis, loglik=fr.loglik, passes=cfg.passes)
+        nis_statistics=nis, loglik=fr.loglik, passes=cfg.passes,
+        process_noise_std=dict(zip(("ax", "ay", "az", "p", "q", "r"), np.concatenate(
+            [d["sigma_accel"], d["sigma_gyro"]]).tolist(), strict=True)),
+        noise_source="data" if cfg.noise_from_data else "configured")

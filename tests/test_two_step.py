@@ -91,8 +91,12 @@ def test_wind_estimated_makes_the_pdb_bias_honestly_uncertain(simulated):
     man, cc, still = simulated
     noise = {"ax": 0.02, "ay": 0.01, "az": 0.015, "p": 6e-4, "q": 5e-4, "r": 5e-4}
     r = two_step_calibrate(man, dataclasses.replace(cc, still_air=False, imu_noise=noise))
-    assert r.imu_noise == {"ax": 0.02, "ay": 0.02, "az": 0.02, "p": 6e-4, "q": 6e-4,
-                           "r": 6e-4}                 # the filter takes the largest axis
+    # the process noise is the data's (the simulator's 0.015 m/s^2, 5e-4 rad/s), not the
+    # declared 0.02 and 6e-4
+    for c in ("ax", "ay", "az"):
+        assert r.imu_noise[c] == pytest.approx(EFF.noise_accel, rel=0.06), c
+    for c in ("p", "q", "r"):
+        assert r.imu_noise[c] == pytest.approx(EFF.noise_gyro, rel=0.06), c
     assert all("wind_e" in fp.parameters for fp in r.flight_paths)
     assert r.std("bias_pdb") > 10 * still.std("bias_pdb")
     assert abs(r.value("bias_pdb") - TRUTH["bias_pdb"]) < 3 * r.std("bias_pdb")
@@ -291,3 +295,50 @@ def test_argument_and_channel_validation(kinematic):
                        ({"filter_rate_hz": -1.0}, "filter_rate_hz must be positive")]:
         with pytest.raises(ValueError, match=match):
             reconstruct_flight_path(ch, config=FlightPathFilterConfig(**bad))
+
+
+def test_noise_from_the_data_or_as_configured(simulated):
+    """The smoother's noise comes from the maneuver, whatever it is configured with (here
+    4x and 1/4 of the simulator's); with noise_from_data off it takes the configured
+    levels; estimates.json reports the levels and their source."""
+    man, cc, _ = simulated
+    off = FlightPathFilterConfig(sigma_accel=0.06, sigma_gyro=1.25e-4, sigma_attitude=2e-3,
+                                 sigma_gps_velocity=0.0125)
+    r = two_step_calibrate(man, cc, off)
+    fp = r.flight_paths[0]
+    assert fp.noise_source == "data"
+    assert fp.process_noise_std["az"] == pytest.approx(EFF.noise_accel, rel=0.08)
+    assert fp.process_noise_std["q"] == pytest.approx(EFF.noise_gyro, rel=0.08)
+    assert fp.noise_std["theta"] == pytest.approx(EFF.noise_attitude, rel=0.1)
+    assert fp.noise_std["gps_vn"] == pytest.approx(EFF.noise_gps_velocity, rel=0.15)
+    d = r.to_estimates_json()["flight_path"]["maneuvers"][0]
+    assert d["noise_source"] == "data" and set(d["process_noise_std"]) == set("ax ay az p q r"
+                                                                              .split())
+    fixed = two_step_calibrate(man, cc, dataclasses.replace(off, noise_from_data=False))
+    assert fixed.flight_paths[0].noise_source == "configured"
+    assert fixed.imu_noise["ay"] == 0.06 and fixed.imu_noise["r"] == 1.25e-4
+
+
+def test_stated_std_honest_over_seeds():
+    """Small version of ``benchmarks/calibration_honest_std.py --method two-step``: over 4
+    seeds (40-43, used neither for the std factors nor for their proof) of the simulator's
+    small campaign with GPS in every maneuver at twice its sensor noise, the pooled RMS of
+    z = (estimate - truth) / std of the 10 parameters lies within 0.6-1.5: a std twice too
+    small (RMS near 2) or twice too large (near 0.5) fails."""
+    from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+    fields = ("noise_pda", "noise_pdb", "noise_pdyn", "noise_ptot", "noise_pst_nb",
+              "noise_accel", "noise_gyro", "noise_attitude", "noise_qc_adc", "noise_pst",
+              "noise_gps_velocity", "noise_gps_position")
+    eff = dataclasses.replace(EFF, **{f: 2.0 * getattr(EFF, f) for f in fields})
+    z = []
+    for seed in range(40, 44):
+        cfg = SimulationConfig(small=True, gps_all=True, effects=eff, seed=seed)
+        specs = [s for s in default_campaign(cfg) if s.kind in ("dynamic", "sideslip")]
+        man = {m.spec.name: m.channels for m, _ in simulate_maneuvers(specs, cfg)}
+        r = two_step_calibrate(man, CalibrationConfig(
+            probe_position_m=tuple(eff.declared("probe")),
+            imu_position_m=tuple(eff.declared("imu")), gps_antenna_m=tuple(eff.declared("gps")),
+            pst_nb_position_error=tuple(eff.dp_noseboom), still_air=True))
+        z += [(r.value(n) - TRUTH[n]) / r.std(n) for n in DEFAULT_PROBE]
+    rms = float(np.sqrt(np.mean(np.square(z))))
+    assert 0.6 < rms < 1.5, (rms, np.round(z, 2))
