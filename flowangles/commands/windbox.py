@@ -10,9 +10,16 @@ Writes into --out: windbox.json (C_A0, C_A1, C_B0, C_B1 [deg], C_p0 [Pa], C_p1 [
 [m/s], per maneuver, innovation statistics, the cross-check 1/C_A1 against K_alpha),
 windbox_timehistories.npz (measured and reconstructed, for the report) and PNG figures.
 
+Airspeed only (a pitot-static aircraft, no five-hole probe; chosen by itself when no wind-box
+maneuver records pda and pdb): the airspeed scale and offset (Eq. 11 on pdyn with pst and oat,
+else K_V and V_0 on vtas) and the wind from GPS velocity on circles, loiters or boxes, with the
+heading coverage; exit 1 with the result written when the turning was not enough to trust the
+scale (flowangles/pitot_wind.py, pitot_wind_io.py).
+
 Examples::
 
     flowangles windbox sim/campaign --out results
+    flowangles windbox uav/campaign --out results --airspeed-only --sideslip zero
     flowangles windbox sim/campaign --out results --estimates results/estimates.json --delays fixed
     flowangles windbox sim/campaign --out results --paper-form --delays none
 """
@@ -45,6 +52,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--paper-form", action="store_true",
                    help="the paper's Eq. 12: no pda/pdb biases (held at zero)")
     p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
+    a = p.add_argument_group("airspeed only (pitot-static, no five-hole probe)")
+    a.add_argument("--airspeed-only", action="store_true",
+                   help="airspeed scale/offset and wind from GPS velocity (default when no "
+                        "wind-box maneuver records pda and pdb)")
+    a.add_argument("--sideslip", choices=("none", "zero", "measured"), default="none",
+                   help="sideslip assumption: none (the airspeed magnitude alone, default), "
+                        "zero (beta = 0 + an offset: coordinated flight) or measured (the "
+                        "recorded beta + an offset)")
+    a.add_argument("--airspeed-offset", choices=("auto", "estimate", "hold"), default="auto",
+                   help="C_p0 (V_0): estimate, hold at 0, or auto (estimated when the speed "
+                        "varies by 5 %% or more)")
+    a.add_argument("--wind-drift", type=float, default=None, metavar="M/S/SQRT(S)",
+                   help="the wind a random walk of this density (default: constant)")
+    a.add_argument("--wind-knot", type=float, default=60.0, metavar="S",
+                   help="spacing of the random-walk wind's knots [s] (default 60)")
+    a.add_argument("--min-heading-coverage", type=float, default=270.0, metavar="DEG",
+                   help="heading coverage needed to commit the scale (default 270 deg)")
 
 
 def _argv(args: argparse.Namespace) -> list[str]:
@@ -55,7 +79,13 @@ def _argv(args: argparse.Namespace) -> list[str]:
     if args.delay_grid is not None:
         argv += ["--delay-grid", ",".join(f"{d:g}" for d in args.delay_grid)]
     argv += [f for f, on in (("--paper-form", args.paper_form),
-                             ("--no-figures", args.no_figures)) if on]
+                             ("--no-figures", args.no_figures),
+                             ("--airspeed-only", args.airspeed_only)) if on]
+    argv += ["--sideslip", args.sideslip, "--airspeed-offset", args.airspeed_offset,
+             "--wind-knot", f"{args.wind_knot:g}", "--min-heading-coverage",
+             f"{args.min_heading_coverage:g}"]
+    if args.wind_drift is not None:
+        argv += ["--wind-drift", f"{args.wind_drift:g}"]
     return argv
 
 
@@ -79,6 +109,8 @@ def run(args: argparse.Namespace) -> int:
     from flyby.result_set import ResultSet
 
     camp = read_campaign(args.campaign_dir, check_files=False)
+    if args.airspeed_only or _no_probe(args):
+        return _run_airspeed_only(args, camp)
     with ResultSet(args.out, NAME, software=f"flowangles {__version__}", argv=_argv(args),
                    campaign=camp.path, campaign_name=camp.name) as rs:
         r = run_windbox(args.campaign_dir, args.out, args.estimates, args.delays,
@@ -112,5 +144,50 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {n_fig} figures into {args.out}")
     if not r.result.success:
         print(f"flowangles windbox: not successful: {r.result.message}")
+        return 1
+    return 0
+
+
+def _no_probe(args: argparse.Namespace) -> bool:
+    from flowangles.campaign import read_campaign
+    from flowangles.pitot_wind_io import airspeed_only
+
+    return airspeed_only(read_campaign(args.campaign_dir))
+
+
+def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
+    """The airspeed-and-wind calibration (pitot-static, no flow angles) -> windbox.json."""
+    from flowangles import __version__
+    from flowangles.pitot_wind import PitotWindConfig
+    from flowangles.pitot_wind_io import run_pitot_wind
+    from flyby.result_set import ResultSet
+
+    why = ("--airspeed-only" if args.airspeed_only else
+           "no wind-box maneuver records pda and pdb")
+    base = PitotWindConfig(sideslip=args.sideslip, offset=args.airspeed_offset,
+                           wind_drift=args.wind_drift, wind_knot_s=args.wind_knot,
+                           min_heading_coverage_deg=args.min_heading_coverage)
+    with ResultSet(args.out, NAME, software=f"flowangles {__version__}", argv=_argv(args),
+                   campaign=camp.path, campaign_name=camp.name) as rs:
+        result, doc, files, notes = run_pitot_wind(
+            args.campaign_dir, args.out, base, write_dir=rs.staging, result_set=rs,
+            notes=[f"airspeed only ({why}): airspeed scale and offset and the wind from GPS "
+                   "velocity"])
+    files = rs.finals(files)
+    for note in notes:
+        print(f"note: {note}")
+    fits = [(m.maneuvers[0], m) for m in result.maneuvers]
+    if len(fits) > 1:
+        fits.append(("combined", result.combined))
+    for label, m in fits:
+        o = m.observability
+        print(f"{label}: " + ", ".join(f"{k} {e.value:.5g} +- {e.std:.2g} {e.unit}"
+                                       for k, e in m.parameters.items())
+              + f"; heading coverage {o['heading_coverage_deg']:.0f} deg, {m.status}")
+    print(f"wrote {files['windbox']}")
+    print(f"wrote {files['timehistories']}")
+    if not result.success:
+        print(f"flowangles windbox: not successful: {result.combined.status}: "
+              f"{result.combined.message}")
         return 1
     return 0
