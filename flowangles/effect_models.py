@@ -338,12 +338,9 @@ class EffectModel:
         tb, ex = self.split(theta)
         scales = tuple(ex[p] for p in self._inputs)
         base = self._base(scales)
-        y, jb = base(tb)
-        n, m = y.shape
         nb, ne = self._nb, self._ne
-        shared = np.zeros((n, m, nb + ne))
-        shared[:, :, :nb] = jb.shared
-        local = [np.array(blk, dtype=float) for blk in jb.local]
+        y, jb = base.evaluate(tb, True, extra=ne)  # the extra columns zero, in place
+        shared, local = jb.shared, list(jb.local)
         for k, p in enumerate(self._inputs):
             h = 1e-5
             up, dn = list(scales), list(scales)
@@ -356,7 +353,7 @@ class EffectModel:
         values = dict(zip(base.shared, tb[:nb], strict=True))
         values.update(ex)
         apply_terms(self, base, tb, values, y, jac)
-        return y, BlockJacobian(jac.shared, tuple(jac.local), self.segments)
+        return y, BlockJacobian(jac.shared, tuple(jac.local), self.segments, jb.full)
 
     # ------------------------------------------------------------------ helpers for terms
     def column(self, name: str) -> int:

@@ -62,7 +62,11 @@ from flowangles.probe import DEG, vane_lag
 from flowangles.rotations import cross
 from flowangles.savitzky_golay import savgol_filter
 
-__all__ = ["FprModel"]
+__all__ = ["CHUNK_SAMPLES", "FprModel"]
+
+CHUNK_SAMPLES = 32768
+"""Samples of the runs of maneuvers evaluated together: the intermediate arrays of the
+reconstruction (several kB a sample) stay those of a run, the Python overhead is shared."""
 
 _DELAYED = {"pda": ("tau_alpha", "tau_q"), "pdb": ("tau_beta", "tau_q")}
 _CROSS = {"alpha": ("c_alpha_beta", "beta"), "beta": ("c_beta_alpha", "alpha")}
@@ -168,6 +172,41 @@ class FprModel:
         self._bands(mach_bands, n)
         self._layout(maneuvers, shared_start, gps and not still_air, tuple(local_biases))
         self._cache_key = None
+        self._parts = self._chunks()
+
+    def _chunks(self) -> tuple:
+        """Runs of consecutive maneuvers of about :data:`CHUNK_SAMPLES` samples, each a
+        model of its own (none when all fit in one)."""
+        runs, first, size = [], 0, 0
+        for seg, (a, b) in enumerate(self.segments):
+            if size and size + b - a > CHUNK_SAMPLES:
+                runs.append((first, seg))
+                first, size = seg, 0
+            size += b - a
+        runs.append((first, len(self.segments)))
+        return tuple(self._part(s0, s1) for s0, s1 in runs) if len(runs) > 1 else ()
+
+    def _part(self, s0: int, s1: int) -> FprModel:
+        """The model of maneuvers `s0` to `s1 - 1` alone (views of their rows; parameters
+        ``[shared, their locals]``): :meth:`evaluate` runs part by part, so that the
+        intermediate arrays of the reconstruction and the delays stay the size of a part."""
+        a, b = self.segments[s0][0], self.segments[s1 - 1][1]
+        o0, o1 = int(self.offsets[s0]), int(self.offsets[s1])
+        ns = len(self.shared)
+        part = object.__new__(FprModel)
+        part.__dict__.update(self.__dict__)
+        for k in ("t", "a_imu", "omega_m", "omega_dot", "z", "pdyn", "band"):
+            setattr(part, k, getattr(self, k)[a:b])
+        part.maneuver_names = self.maneuver_names[s0:s1]
+        part.starts = self.starts[s0:s1] - a
+        part.segments = tuple((x - a, y - a) for x, y in self.segments[s0:s1])
+        part.local_names = self.local_names[s0:s1]
+        part.names = self.names[:ns] + self.names[o0:o1]
+        part.offsets = self.offsets[s0 : s1 + 1] - o0 + ns
+        part.theta0 = np.concatenate([self.theta0[:ns], self.theta0[o0:o1]])
+        part.free_default = np.concatenate([self.free_default[:ns], self.free_default[o0:o1]])
+        part.span, part._parts = (s0, s1, a, b), ()
+        return part
 
     # ------------------------------------------------------------------ layout
     def _bands(self, mach_bands, n: int) -> None:
@@ -307,9 +346,38 @@ class FprModel:
                 "phi": path.euler[:, 0], "theta": path.euler[:, 1], "psi": path.euler[:, 2],
                 "h": path.height}
 
-    def evaluate(self, theta: np.ndarray, jacobian: bool = True):
-        """Model outputs (N, m), and (if ``jacobian``) their BlockJacobian, at ``theta``."""
+    def evaluate(self, theta: np.ndarray, jacobian: bool = True, extra: int = 0):
+        """Model outputs (N, m), and (if ``jacobian``) their BlockJacobian, at ``theta``.
+
+        `extra` zero columns follow the shared ones in the Jacobian (its ``shared`` block has
+        ``n_shared + extra`` columns): room for terms a wrapping model adds
+        (:class:`~flowangles.effect_models.EffectModel`) without copying the Jacobian.
+        Evaluated maneuver by maneuver, into one Jacobian array.
+        """
         theta = np.asarray(theta, dtype=float)
+        if not self._parts:
+            return self._evaluate(theta, jacobian, extra)
+        ns, n, m = len(self.shared), self.t.size, len(self.outputs)
+        q = ns + extra
+        y = np.empty((n, m))
+        full = np.zeros((n, m, q + max(len(x) for x in self.local_names))) if jacobian else None
+        local = []
+        for part in self._parts:
+            s0, s1, a, b = part.span
+            o0, o1 = self.offsets[s0], self.offsets[s1]
+            th = np.concatenate([theta[:ns], theta[o0:o1]])
+            width = q + max(len(x) for x in part.local_names)
+            out = full[a:b, :, :width] if jacobian else None
+            y[a:b], jp = part._evaluate(th, jacobian, extra, out)
+            if jacobian:
+                local.extend(jp.local)
+        if not jacobian:
+            return y, None
+        return y, BlockJacobian(full[:, :, :q], tuple(local), self.segments, full)
+
+    def _evaluate(self, theta: np.ndarray, jacobian: bool, extra: int = 0, out=None):
+        """:meth:`evaluate` of all segments at once (of one maneuver in a part), the
+        Jacobian into `out` (zeros, (N, m, n_shared + extra + n_local)) when given."""
         val, col = self._value, self._col.get
         per_axis = jacobian and self._accel_scaled
         path, omega, loc = self._states(theta, per_axis)
@@ -318,7 +386,12 @@ class FprModel:
         base, dbase = self._base(path, omega, need, jacobian, theta if per_axis else None)
         n, m, ns = self.t.size, len(self.outputs), len(self.shared)
         y = np.zeros((n, m))
-        full = np.zeros((n, m, ns + max(len(x) for x in self.local_names))) if jacobian else None
+        lo = ns + extra  # the first local column
+        if jacobian:
+            full = out if out is not None else np.zeros(
+                (n, m, lo + max(len(x) for x in self.local_names)))
+        else:
+            full = None
         dshared = full[:, :, :ns] if jacobian else None
         acc_cols = [(k + i, col(f"{p}_a{x}")) for k, p in ((7, "bias"), (10, "scale"))
                     for i, x in enumerate("xyz") if col(f"{p}_a{x}") is not None]
@@ -326,7 +399,7 @@ class FprModel:
         def put(j, sens):
             """State sensitivities (N, 10 or 13) of output j: initial conditions, accel biases
             (and scale factors)."""
-            full[:, j, ns : ns + 7] = sens[:, :7]
+            full[:, j, lo : lo + 7] = sens[:, :7]
             for i, ci in acc_cols:
                 full[:, j, ci] = sens[:, i]
 
@@ -387,7 +460,7 @@ class FprModel:
                     for name, v in ((f"f_{c}", s), (f"bias_{c}", 1.0)):
                         if col(name) is not None:
                             dshared[:, j, col(name)] = v
-        local = self._local_terms(y, loc, full, jacobian)
+        local = self._local_terms(y, loc, full, jacobian, lo)
         self._lags(theta, y, full, jacobian)
         if "psi" in self.outputs:  # heading residuals taken the short way round
             j = self.outputs.index("psi")
@@ -404,8 +477,8 @@ class FprModel:
                 h = 1e-7
                 tp = theta.copy()
                 tp[col(name)] += h
-                dshared[:, :, col(name)] = (self.evaluate(tp, False)[0] - y) / h
-        return y, BlockJacobian(dshared, tuple(local), self.segments, full)
+                dshared[:, :, col(name)] = (self._evaluate(tp, False)[0] - y) / h
+        return y, BlockJacobian(full[:, :, :lo], tuple(local), self.segments, full)
 
     def _base(self, path, omega, need, jacobian, scaled_theta=None):
         """Undelayed model channels and their state sensitivities (N, 10) each; (N, 13) with
@@ -472,14 +545,13 @@ class FprModel:
                     full[a:b, j, :] = vane_lag(full[a:b, j, :], tc, dt)[0]
                     full[a:b, j, ci] = own
 
-    def _local_terms(self, y, loc, full, jacobian):
+    def _local_terms(self, y, loc, full, jacobian, lo):
         """Add wind and per-maneuver biases to ``y``; the local sensitivity blocks (views of
-        `full`, whose initial-condition columns are filled already)."""
-        ns = len(self.shared)
+        `full` from column `lo`, whose initial-condition columns are filled already)."""
         local = []
         for seg, (a, b) in enumerate(self.segments):
             names = self.local_names[seg]
-            blk = full[a:b, :, ns : ns + len(names)] if jacobian else None
+            blk = full[a:b, :, lo : lo + len(names)] if jacobian else None
             for k, name in enumerate(names[7:], start=7):
                 if name in WIND_PARAMETERS:
                     c = f"gps_v{name[-1]}"

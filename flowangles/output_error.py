@@ -295,6 +295,7 @@ def _run(model, z, theta, names, free, lo, hi, r_fixed, segments, colored, max_i
         if problem:
             success, message = False, problem
             break
+        jac = None  # one Jacobian in memory at a time: the trial's replaces it
         step = ne.solve(active, g)
         std_cr = np.sqrt(np.clip(ne.inverse_diagonal(active), 0, None))
         predicted = 0.5 * float(g @ step)
@@ -304,6 +305,7 @@ def _run(model, z, theta, names, free, lo, hi, r_fixed, segments, colored, max_i
         for k in range(int(max_halvings) + 1):
             halvings = k
             trial = np.clip(theta + step, lo, hi)
+            y_t = jac_t = res_t = None
             y_t, jac_t, res_t = evaluate(trial)
             j_t = cost(res_t, rr) if np.all(np.isfinite(res_t)) else np.inf
             if j_t <= j_ref:
@@ -311,6 +313,8 @@ def _run(model, z, theta, names, free, lo, hi, r_fixed, segments, colored, max_i
                 break
             step = 0.5 * step
         if not accepted:
+            y_t = jac_t = res_t = None
+            y, jac, res = evaluate(theta)  # the Jacobian at theta again, for the covariance
             tol = ftol * max(1.0, abs(j_cur))
             success = predicted <= tol
             message = ("converged: no further decrease of the cost" if success else
@@ -324,6 +328,7 @@ def _run(model, z, theta, names, free, lo, hi, r_fixed, segments, colored, max_i
             rel_step = np.where(active, np.abs(trial - theta) / std_cr, 0.0)
         max_step_std = float(np.nanmax(rel_step)) if rel_step.size else 0.0
         theta, y, jac, res = trial, y_t, jac_t, res_t
+        y_t = jac_t = res_t = None
         rr = relax(res)
         j_new = cost(res, rr)
         history.append({"iteration": it, "cost": j_new, "halvings": halvings,
