@@ -15,6 +15,7 @@ COMMANDS = [
     "flowangles.commands.windbox",
     "flowangles.commands.diagnose",
     "flowangles.commands.batch",
+    "flowangles.commands.spans",
 ]
 
 
