@@ -110,10 +110,10 @@ def _turns_and_legs(t, psi, ch, o: SpanOptions) -> list[Span]:
         if t[b] - t[a] < o.min_straight_s:
             continue
         dv = float(np.ptp(v[a:b + 1])) if v is not None else float("nan")
+        hdg = round(float(np.degrees(np.mean(psi[a:b + 1])))) % 360
+        speed = f", airspeed varies by {dv:.1f} m/s" if np.isfinite(dv) else ""
         out.append(Span("accel", "straight", float(t[a]), float(t[b]),
-                        f"straight leg, heading "
-                        f"{round(float(np.degrees(np.mean(psi[a:b + 1])))) % 360} deg" + (f", airspeed varies by {dv:.1f} m/s" if np.isfinite(dv)
-                                  else "")))
+                        f"straight leg, heading {hdg} deg{speed}"))
     return sorted(out, key=lambda s: s.t_start)
 
 
