@@ -17,9 +17,11 @@ import math
 from collections.abc import Sequence
 
 from flowangles import report_plots as rp
+from flowangles.estimates_file import EstimatesFile
 from flowangles.report_document import Section, Table
 from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate
 from flowangles.report_sections import Context, fmt_pm
+from flowangles.windbox_file import WindboxFile
 
 __all__ = ["answers", "flags"]
 
@@ -49,26 +51,25 @@ def _static_rows(pe: dict) -> list[tuple[str, ...]]:
     return rows
 
 
-def _estimate_rows(est: dict) -> list[tuple[str, ...]]:
-    p = est.get("parameters", {})
+def _estimate_rows(est: EstimatesFile) -> list[tuple[str, ...]]:
+    p = est.parameters
     names = [n for n in ANSWER_PARAMETERS if n in p]
     names += sorted(n for n in p if n.startswith("tau_"))
     names += sorted(n for n in p if n.startswith(("K_alpha_mach", "K_beta_mach")))
-    method = "calibrate (two-step)" if (est.get("fit") or {}).get("method") == "two-step" \
+    method = "calibrate (two-step)" if est.fit.method == "two-step" \
         else "calibrate (output error)"
     rows = []
     for n in names:
         e = p[n]
-        unit = str(e.get("unit") or "")
-        check = "at a bound" if e.get("at_bound") else "-"
-        rows.append((n, fmt_pm(e.get("value"), e.get("std")), unit, method, check))
+        check = "at a bound" if e.at_bound else "-"
+        rows.append((n, fmt_pm(e.value, e.std), e.unit, method, check))
     return rows
 
 
-def _windbox_rows(wb: dict, est: dict | None) -> list[tuple[str, ...]]:
+def _windbox_rows(wb: WindboxFile, est: EstimatesFile | None) -> list[tuple[str, ...]]:
     rows = []
-    wp = wb.get("parameters", {})
-    ep = (est or {}).get("parameters", {})
+    wp = wb.parameters
+    ep = {} if est is None else est.parameters
     for k, c in (("K_alpha", "C_A1"), ("K_beta", "C_B1")):
         if c not in wp:
             continue
@@ -76,8 +77,8 @@ def _windbox_rows(wb: dict, est: dict | None) -> list[tuple[str, ...]]:
         check = "-"
         if k in ep:
             e = ep[k]
-            s = math.hypot(s_inv, e.get("std") or 0.0)
-            z = (inv - e["value"]) / s if s > 0 and math.isfinite(s) else math.nan
+            s = math.hypot(s_inv, e.std or 0.0)
+            z = (inv - e.value) / s if s > 0 and math.isfinite(s) else math.nan
             check = f"against {k} of calibrate: {_z_text(z)}"
         rows.append((f"1/{c} (wind box, Eq. 12)", fmt_pm(inv, s_inv), "1/deg", "windbox",
                      check))
@@ -123,21 +124,17 @@ def flags(ctx: Context, sections: Sequence[Section]) -> list[tuple[str, str]]:
                 out.append(("flyby static", f"pass {p.get('pass', '?')}: {p['status']}"))
     est = ctx.res("estimates")
     if est is not None:
-        fit = est.get("fit") or {}
-        if fit.get("success") is False:
-            out.append(("calibrate", f"not a calibration: {fit.get('message', '')}"))
-        out += [("calibrate", m) for m in _messages(fit.get("problems"))]
-        out += [("calibrate", f"warning: {m}") for m in _messages(fit.get("warnings"))]
-        out += [("calibrate", f"{n} is at a bound") for n, e in est.get("parameters",
-                                                                       {}).items()
-                if isinstance(e, dict) and e.get("at_bound")]
-        prov = est.get("provenance") if isinstance(est.get("provenance"), dict) else {}
-        out += [("calibrate", m) for m in _messages(prov.get("notes"))]
+        if not est.fit.success:
+            out.append(("calibrate", f"not a calibration: {est.fit.message}"))
+        out += [("calibrate", p.message) for p in est.fit.problems]
+        out += [("calibrate", f"warning: {w.message}") for w in est.fit.warnings]
+        out += [("calibrate", f"{n} is at a bound") for n in est.at_bound]
+        out += [("calibrate", m) for m in est.notes]
     wb = ctx.res("windbox")
     if wb is not None:
-        if wb.get("success") is False:
-            out.append(("windbox", f"not a calibration: {wb.get('message', '')}"))
-        out += [("windbox", m) for m in _messages(wb.get("findings"))]
+        if not wb.success:
+            out.append(("windbox", f"not a calibration: {wb.message}"))
+        out += [("windbox", f.message) for f in wb.findings]
     dg = ctx.res("diagnosis")
     if dg is not None:
         for key in ("symptoms", "ambiguous", "unexplained"):

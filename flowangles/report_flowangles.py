@@ -8,10 +8,12 @@ Nothing is estimated here: the figures draw the result files and the campaign's 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
 from flowangles import report_plots as rp
+from flowangles.estimates_file import EstimatesFile, ParameterEstimate
 from flowangles.report_document import Section, Table
 from flowangles.report_sections import (
     PARAM_COLUMNS,
@@ -22,6 +24,7 @@ from flowangles.report_sections import (
     fmt_pm,
     param_rows,
 )
+from flowangles.windbox_file import WindboxFile
 
 __all__ = ["VANE_ANGLES", "diagnosis", "flow_angles", "k_points", "ratio_estimate",
            "sensitivity_names", "vane_bias", "vane_scale", "wind_box"]
@@ -44,27 +47,24 @@ def sensitivity_names(ctx: Context) -> tuple[str, str]:
     return ("f_alpha", "f_beta") if ctx.vanes else ("K_alpha", "K_beta")
 
 
-def vane_scale(e: dict) -> str:
+def vane_scale(e: ParameterEstimate) -> str:
     """``"1.0016 ± 0.0010 (+0.16 ± 0.10 % from unity)"`` of a scale factor estimate."""
-    s = e.get("std")
-    pct = 100 * (float(e["value"]) - 1)
+    s = e.std
+    pct = 100 * (e.value - 1)
     sign = "+" if pct >= 0 else ""
-    return (f"{fmt_pm(e['value'], s)} ({sign}{fmt_pm(pct, None if s is None else 100 * s)} % "
+    return (f"{fmt_pm(e.value, s)} ({sign}{fmt_pm(pct, None if s is None else 100 * s)} % "
             "from unity)")
 
 
-def vane_bias(e: dict) -> str:
+def vane_bias(e: ParameterEstimate) -> str:
     """``"0.0036 ± 0.0010 deg"`` of a flow-angle bias estimate [rad]."""
-    s = e.get("std")
-    return fmt_pm(math.degrees(float(e["value"])), None if s is None else math.degrees(s),
-                  "deg")
+    s = e.std
+    return fmt_pm(math.degrees(e.value), None if s is None else math.degrees(s), "deg")
 
 
-def ratio_estimate(c: dict) -> tuple[float, float]:
-    """``1/C`` and its standard deviation ``std(C)/C^2`` (first order) of an estimate dict."""
-    v = float(c["value"])
-    s = c.get("std")
-    return 1.0 / v, (math.nan if s is None else float(s) / v**2)
+def ratio_estimate(c: ParameterEstimate) -> tuple[float, float]:
+    """``1/C`` and its standard deviation ``std(C)/C^2`` (first order) of an estimate."""
+    return 1.0 / c.value, (math.nan if c.std is None else c.std / c.value**2)
 
 
 def _mach_of(ctx: Context, names) -> tuple[float, float, float] | None:
@@ -81,11 +81,11 @@ def k_points(ctx: Context, which: str) -> list[dict]:
     estimates by Mach (``by_mach`` list, or extension parameters ``K_alpha_<suffix>`` with a
     ``mach`` or ``mach_range``), per-maneuver K, and the wind box's 1/C_A1 (1/C_B1)."""
     pts: list[dict] = []
-    est, wb = ctx.res("estimates") or {}, ctx.res("windbox") or {}
+    est, wb = ctx.res("estimates"), ctx.res("windbox")
 
-    def add(label, e, mr):
-        m = e.get("mach")
-        lo, hi = (e.get("mach_range") or [None, None])[:2]
+    def add(label, value, std, mr, mach=None, mach_range=None):
+        m = mach
+        lo, hi = (mach_range or [None, None])[:2]
         if m is None and lo is not None:
             m = 0.5 * (lo + hi)
         if m is None and mr is not None:
@@ -94,31 +94,30 @@ def k_points(ctx: Context, which: str) -> list[dict]:
             return
         pts.append({"label": label, "mach": float(m), "mach_lo": float(lo if lo is not None
                                                                        else m),
-                    "mach_hi": float(hi if hi is not None else m), "value": float(e["value"]),
-                    "std": e.get("std")})
+                    "mach_hi": float(hi if hi is not None else m), "value": float(value),
+                    "std": std})
 
-    params = est.get("parameters", {})
+    params = {} if est is None else est.parameters
     if which in params:
-        add("output error, all maneuvers", params[which], _mach_of(ctx,
-                                                                 ctx.calibration_maneuvers()))
+        add("output error, all maneuvers", params[which].value, params[which].std,
+            _mach_of(ctx, ctx.calibration_maneuvers()))
     for n, e in params.items():
-        if n.startswith(which + "_") and ("mach" in e or "mach_range" in e):
-            add("output error by Mach", e, None)
-    for g in est.get("by_mach", []) or []:
-        e = (g.get("parameters") or {}).get(which)
+        if n.startswith(which + "_") and ("mach" in e.details or "mach_range" in e.details):
+            add("output error by Mach", e.value, e.std, None, e.details.get("mach"),
+                e.details.get("mach_range"))
+    for g in ([] if est is None else est.details.get("by_mach") or []):
+        e = (g.get("parameters") or {}).get(which) if isinstance(g, dict) else None
+        if isinstance(e, dict) and isinstance(e.get("value"), (int, float)):
+            add("output error by Mach", e["value"], e.get("std"),
+                _mach_of(ctx, g.get("maneuvers") or []), g.get("mach"), g.get("mach_range"))
+    for m in ([] if est is None else est.maneuvers):
+        e = m.parameters.get(which)
         if e is not None:
-            add("output error by Mach", {**e, "mach": g.get("mach"),
-                                         "mach_range": g.get("mach_range")},
-                _mach_of(ctx, g.get("maneuvers") or []))
-    for m in est.get("maneuvers", []) or []:
-        e = (m.get("parameters") or {}).get(which)
-        if e is not None:
-            add("output error per maneuver", e, _mach_of(ctx, [m.get("name")]))
-    c = (wb.get("parameters") or {}).get(WINDBOX_OF.get(which, ""))
-    if c is not None and c["value"]:
+            add("output error per maneuver", e.value, e.std, _mach_of(ctx, [m.name]))
+    c = None if wb is None else wb.parameters.get(WINDBOX_OF.get(which, ""))
+    if c is not None and c.value:
         k, s = ratio_estimate(c)
-        add(f"wind box 1/{WINDBOX_OF[which]}",
-            {"value": k, "std": s if math.isfinite(s) else None},
+        add(f"wind box 1/{WINDBOX_OF[which]}", k, s if math.isfinite(s) else None,
             _mach_of(ctx, [m.name for m in ctx.inp.campaign.maneuvers_of("windbox")]))
     return pts
 
@@ -172,7 +171,7 @@ def _flight_segments(ctx: Context, names, channels):
     return segs
 
 
-def _timehistory_figures(ctx: Context, est: dict) -> list:
+def _timehistory_figures(ctx: Context, est: EstimatesFile) -> list:
     th = ctx.inp.timehistories.get("fit_timehistories")
     kind = {n: s.kind for n, s in ctx.summaries.items()}
     figs = []
@@ -207,14 +206,14 @@ def _timehistory_figures(ctx: Context, est: dict) -> list:
         figs.append(_overview("overview", "Recorded signals of the maneuvers analysed (no "
                               "fit_timehistories.npz beside estimates.json: model outputs are "
                               "not drawn).", _flight_segments(ctx, names, chans), chans))
-    params = est["parameters"]
+    params = est.parameters
     side = [m.name for m in ctx.inp.campaign.maneuvers_of("sideslip") if ctx.flight(m.name)]
     if side and "K_beta" in params:
         fd = ctx.flight(side[0])
         if fd.has("pdb", "pdyn"):
-            b = params.get("bias_pdb", {"value": 0.0})["value"]
+            b = est.value("bias_pdb") or 0.0
             curves = {"five-hole probe, Eq. 4 with the estimates":
-                      (fd["pdb"] - b) / (params["K_beta"]["value"] * fd["pdyn"])}
+                      (fd["pdb"] - b) / (params["K_beta"].value * fd["pdyn"])}
             if "beta" in fd.channels:
                 curves["reference (flight data beta)"] = np.degrees(fd["beta"])
             figs.append(_fig("sideslips", f"Steady-heading sideslip {side[0]}: sideslip from "
@@ -232,25 +231,25 @@ def flow_angles(ctx: Context) -> Section:
         return Section("flow_angles", title, "not run", (
             "estimates.json is missing: the flow-angle calibration was not run.",),
             commands=(ctx.command("estimates"),))
-    params, fit = est["parameters"], est.get("fit") or {}
+    params, fit = est.parameters, est.fit
     names = ctx.calibration_maneuvers()
     text = [f"{len(names)} maneuvers analysed simultaneously: {', '.join(names[:12])}"
             + (" …" if len(names) > 12 else "") + "."]
-    if fit:
-        ok = fit.get("success")
-        msg = fit.get("message") or ""
-        text.append(f"Fit: cost {_g(fit.get('cost'), '.6g')} after {fit.get('iterations', '?')}"
-                    f" iterations on {fit.get('samples', '?')} samples"
-                    + ("" if ok is None else (f"; {msg or 'converged'}" if ok else
-                                              f"; converged but NOT plausible: {msg}"
-                                              if fit.get("converged") else
-                                              f"; NOT converged: {msg}")) + ".")
+    info = fit.details
+    if info or fit.message:
+        ok, msg = fit.success, fit.message
+        text.append(f"Fit: cost {_g(info.get('cost'), '.6g')} after "
+                    f"{info.get('iterations', '?')} iterations on {info.get('samples', '?')} "
+                    "samples" + (f"; {msg or 'converged'}" if ok else
+                                 f"; converged but NOT plausible: {msg}"
+                                 if info.get("converged") else f"; NOT converged: {msg}")
+                    + ".")
     for w in ("K_alpha", "K_beta"):
         man = ctx.manufacturer(w)
         if w in params and man:
             e = params[w]
-            text.append(f"{w} = {fmt_pm(e['value'], e.get('std'), '/deg')}, "
-                        f"{100 * (e['value'] / man - 1):+.1f} % against the manufacturer's "
+            text.append(f"{w} = {fmt_pm(e.value, e.std, '/deg')}, "
+                        f"{100 * (e.value / man - 1):+.1f} % against the manufacturer's "
                         f"{man:g} /deg.")
     for ang in VANE_ANGLES:
         f, b = params.get(f"f_{ang}"), params.get(f"bias_{ang}")
@@ -260,9 +259,9 @@ def flow_angles(ctx: Context) -> Section:
                                      else [])) + f" ({ang} vane).")
     for n, e in params.items():
         if n.startswith("tau_"):
-            s = None if e.get("std") is None else 1000 * e["std"]
-            text.append(f"{n} = {fmt_pm(1000 * e['value'], s, 'ms')}.")
-    corr = fit.get("high_correlations") or []
+            s = None if e.std is None else 1000 * e.std
+            text.append(f"{n} = {fmt_pm(1000 * e.value, s, 'ms')}.")
+    corr = info.get("high_correlations") or []
     if corr:
         text.append("High correlations: " + "; ".join(f"{c.get('a')}–{c.get('b')} "
                                                       f"{_g(c.get('rho'), '+.2f')}"
@@ -271,9 +270,9 @@ def flow_angles(ctx: Context) -> Section:
                     "beta_m = f_beta · beta + bias_beta)" if ctx.vanes else
                     "Calibration parameters (Eq. 5)", PARAM_COLUMNS, param_rows(params),
                     key="fa_parameters")]
-    rms = fit.get("residual_rms") or {}
+    rms = fit.residual_rms
     if rms:
-        theil = fit.get("theil_u") or {}
+        theil = info.get("theil_u") or {}
         tables.append(Table("Fit quality per output", ("output", "residual RMS", "unit",
                                                        "Theil U"),
                             tuple((c, _g(v, ".4g"), UNITS.get(c, ""), _g(theil.get(c), ".3f"))
@@ -297,19 +296,20 @@ def _scalars(d) -> str:
                      if isinstance(v, (int, float)) and not isinstance(v, bool))
 
 
-def _cross_rows(ctx: Context, wb: dict) -> list[tuple[str, ...]]:
-    est = (ctx.res("estimates") or {}).get("parameters", {})
+def _cross_rows(ctx: Context, wb: WindboxFile) -> list[tuple[str, ...]]:
+    oe = ctx.res("estimates")
+    est = {} if oe is None else oe.parameters
     rows = []
     for k, c in (("K_alpha", "C_A1"), ("K_beta", "C_B1")):
-        if c not in wb["parameters"]:
+        if c not in wb.parameters:
             continue
-        inv, s_inv = ratio_estimate(wb["parameters"][c])
+        inv, s_inv = ratio_estimate(wb.parameters[c])
         if k in est:
             e = est[k]
-            d = inv - e["value"]
-            s = math.hypot(s_inv, e.get("std") or 0.0)
+            d = inv - e.value
+            s = math.hypot(s_inv, e.std or 0.0)
             z = d / s if s > 0 and math.isfinite(s) else math.nan
-            rows.append((k, fmt_pm(e["value"], e.get("std")), f"1/{c}",
+            rows.append((k, fmt_pm(e.value, e.std), f"1/{c}",
                          fmt_pm(inv, s_inv), fmt_pm(d, s), _g(z, "+.1f")))
         else:
             rows.append((k, "not estimated", f"1/{c}", fmt_pm(inv, s_inv), "-", "-"))
@@ -333,13 +333,13 @@ def wind_box(ctx: Context) -> Section:
         return Section("windbox", title, "not run", (
             f"windbox.json is missing: the {len(boxes)} wind-box maneuver(s) were not "
             "analysed.",), commands=(ctx.command("windbox"),))
-    p = wb["parameters"]
-    mans = [m for m in wb.get("maneuvers", []) if isinstance(m, dict)]
+    p = wb.parameters
+    mans = wb.boxes
     text = [f"Combined estimate of {len(mans) or len(boxes)} wind box(es)"
-            + ("" if wb.get("success", True) else "; NOT successful") + "."]
-    if wb.get("message"):
-        text.append(f"Kalman filter: {wb['message']}")
-    for g, d in (wb.get("consistency") or {}).items():
+            + ("" if wb.success else "; NOT successful") + "."]
+    if wb.message:
+        text.append(f"Kalman filter: {wb.message}")
+    for g, d in wb.consistency.items():
         if isinstance(d, dict) and _scalars(d) and d.get("dof", 1):   # dof 0: a single box
             text.append(f"Consistency of the boxes ({g}): {_scalars(d)}.")
     rows = _cross_rows(ctx, wb)
@@ -352,26 +352,24 @@ def wind_box(ctx: Context) -> Section:
                             "1/C with std(C)/C²; the difference's std combines both "
                             "(independent maneuvers).", "wb_crosscheck"))
     if mans:
-        def inn(m, k):
-            v = ((m.get("innovations") or {}).get(k[0]) or {}).get(k[1])
+        def yes(v):
             return "-" if v is None else ("yes" if v else "no")
+
+        def pm(e):
+            return "-" if e is None else fmt_pm(e.value, e.std)
         tables.append(Table("Per wind box", ("maneuver", "C_A1 [deg]", "C_B1 [deg]",
                                              "heading change [deg]", "NIS consistent",
                                              "innovations white", "success"),
-                            tuple((str(m.get("name")),
-                                   fmt_pm(*(lambda e: (e.get("value"), e.get("std")))(
-                                       (m.get("parameters") or {}).get("C_A1", {}))),
-                                   fmt_pm(*(lambda e: (e.get("value"), e.get("std")))(
-                                       (m.get("parameters") or {}).get("C_B1", {}))),
-                                   _g(m.get("heading_change_deg"), ".0f"),
-                                   inn(m, ("nis", "consistent")), inn(m, ("whiteness", "white")),
-                                   str(m.get("success", "-"))) for m in mans),
+                            tuple((m.name, pm(m.parameters.get("C_A1")),
+                                   pm(m.parameters.get("C_B1")),
+                                   _g(m.heading_change_deg, ".0f"), yes(m.nis_consistent),
+                                   yes(m.white), str(m.success)) for m in mans),
                             key="wb_maneuvers"))
     figs = []
     fds = {n: ctx.flight(n) for n in boxes if ctx.flight(n) is not None}
     tracks = [(n, fd["gps_n"], fd["gps_e"]) for n, fd in fds.items() if fd.has("gps_n", "gps_e")]
     if tracks:
-        wind = tuple(p[k]["value"] for k in ("wind_n", "wind_e")) if "wind_n" in p and \
+        wind = tuple(p[k].value for k in ("wind_n", "wind_e")) if "wind_n" in p and \
             "wind_e" in p else None
         figs.append(_fig("wb_track", "Horizontal flight track of the wind box(es) (paper "
                          "Fig. 13); the arrow points where the estimated wind carries the air.",
@@ -390,14 +388,15 @@ def wind_box(ctx: Context) -> Section:
     return Section("windbox", title, "complete", tuple(text), tuple(tables), tuple(figs))
 
 
-def _windbox_angles(ctx: Context, p: dict, boxes):
+def _windbox_angles(ctx: Context, p: Mapping[str, ParameterEstimate], boxes):
     fd = next((ctx.flight(n) for n in boxes if ctx.flight(n) is not None
                and ctx.flight(n).has("pda", "pdyn")), None)
     if fd is None or "C_A1" not in p:
         return None
-    v = {k: p[k]["value"] for k in p}
+    v = {k: e.value for k, e in p.items()}
     pdyn = v.get("C_p0", 0.0) + (1.0 + v.get("C_p1", 0.0)) * fd["pdyn"]          # Eq. 11
-    oe = (ctx.res("estimates") or {}).get("parameters", {})
+    est = ctx.res("estimates")
+    oe = {} if est is None else est.parameters
     curves = {}
     for ang, ch, c0, c1, k, b in (("alpha", "pda", "C_A0", "C_A1", "K_alpha", "bias_pda"),
                                   ("beta", "pdb", "C_B0", "C_B1", "K_beta", "bias_pdb")):
@@ -405,8 +404,8 @@ def _windbox_angles(ctx: Context, p: dict, boxes):
             continue
         cur = {"wind box, Eq. 12": v.get(c0, 0.0) + v[c1] * fd[ch] / pdyn}         # Eq. 12
         if k in oe:
-            cur["output error, Eq. 4"] = (fd[ch] - oe.get(b, {"value": 0.0})["value"]) / (
-                oe[k]["value"] * fd["pdyn"])
+            cur["output error, Eq. 4"] = (fd[ch] - (est.value(b) or 0.0)) / (
+                oe[k].value * fd["pdyn"])
         if ang in fd.channels:
             cur["reference (flight data)"] = np.degrees(fd[ang])
         curves[ang] = cur

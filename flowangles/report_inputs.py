@@ -16,8 +16,9 @@ from typing import Any
 import numpy as np
 
 from flowangles.campaign import read_campaign
-from flowangles.estimates_file import check_parameter_table
+from flowangles.estimates_file import EstimatesFile
 from flowangles.timehistories import TimeHistories, read_timehistories
+from flowangles.windbox_file import WindboxFile
 from flyby.atomic import read_json
 from flyby.flybys_file import read_flybys_csv
 from flyby.image_header import check_image
@@ -47,8 +48,10 @@ class ReportInputs:
     """Everything the report reads, validated.
 
     ``files`` maps each role (``"estimates"``, ``"campaign"``, ``"maneuver:dyn_01"`` ...) to
-    the path read; ``results`` each role of :data:`RESULT_FILES` to its content (JSON dict,
-    or the list of flybys.csv rows), absent roles absent; ``flight`` the flight data of each
+    the path read; ``results`` each role of :data:`RESULT_FILES` to its content (an
+    :class:`~flowangles.estimates_file.EstimatesFile`, a
+    :class:`~flowangles.windbox_file.WindboxFile`, the JSON dict of the others, or the list
+    of flybys.csv rows), absent roles absent; ``flight`` the flight data of each
     maneuver that could be read, ``problems`` the reason for each that could not; ``photo``
     the photograph with detections (RGB array), if one was found.
     """
@@ -228,14 +231,15 @@ def read_report_inputs(campaign_dir: str | os.PathLike, results_dir: str | os.Pa
         doc = _read_json(path)
         check_result_origin(role, path, doc, campaign, files.get("site"))
         if role == "estimates":
-            check_parameter_table(path, doc)
+            found[role] = EstimatesFile.from_document(doc, path)
         elif role == "windbox":
-            check_parameter_table(path, doc)
+            found[role] = WindboxFile.from_document(doc, path)
         elif role == "position_error":
             _check_position_error(path, doc)
+            found[role] = doc
         else:
             _check_diagnosis(path, doc)
-        found[role] = doc
+            found[role] = doc
     th: dict[str, TimeHistories] = {}
     for role, beside in (("fit_timehistories", "estimates"), ("windbox_timehistories",
                                                               "windbox")):

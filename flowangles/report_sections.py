@@ -14,12 +14,14 @@ from __future__ import annotations
 import math
 import shlex
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from flowangles import report_plots as rp
+from flowangles.estimates_file import ParameterEstimate
 from flowangles.report_document import FigureSpec, Section, Table
 from flowangles.report_inputs import ReportInputs
 
@@ -160,8 +162,8 @@ class Context:
                 "diagnosis": f"flowangles diagnose {c} --out {r}"}[role]
 
     def calibration_maneuvers(self) -> list[str]:
-        est = self.res("estimates") or {}
-        names = [m.get("name") for m in est.get("maneuvers", []) if isinstance(m, dict)]
+        est = self.res("estimates")
+        names = [] if est is None else [m.name for m in est.maneuvers]
         names = [n for n in names if n in self.summaries]
         return names or [n for n, s in self.summaries.items() if s.kind in CAL_KINDS]
 
@@ -181,7 +183,8 @@ class Context:
         ``f_alpha``, ``f_beta``, ``bias_alpha``, ``bias_beta``) rather than from the five-hole
         probe's ``pda``, ``pdb``: by the parameters of estimates.json, else by the channels
         of the calibration maneuvers (as ``flowangles calibrate`` chooses)."""
-        params = (self.res("estimates") or {}).get("parameters") or {}
+        est = self.res("estimates")
+        params = {} if est is None else est.parameters
         if any(n in params or any(k.startswith(n + "_") for k in params) for n in PROBE_PARAMS):
             return False
         if any(n in params for n in VANE_PARAMS):
@@ -397,11 +400,11 @@ def tower_flyby(ctx: Context) -> Section:
 # ----------------------------------------------------------------------------- parameters
 
 
-def param_rows(params: dict, prefix: str = "") -> tuple[tuple[str, ...], ...]:
-    """Rows ``name, value ± std, std_cr, unit`` of a contract parameters dict."""
-    return tuple((prefix + n, fmt_pm(e["value"], e.get("std")),
-                  _g(e.get("std_cr"), ".3g"), str(e.get("unit", "")),
-                  "at bound" if e.get("at_bound") else "")
+def param_rows(params: Mapping[str, ParameterEstimate], prefix: str = ""
+               ) -> tuple[tuple[str, ...], ...]:
+    """Rows ``name, value ± std, std_cr, unit, note`` of a parameter table."""
+    return tuple((prefix + n, fmt_pm(e.value, e.std), _g(e.std_cr, ".3g"), e.unit,
+                  "at bound" if e.at_bound else "")
                  for n, e in params.items())
 
 
@@ -416,17 +419,15 @@ def estimate_tables(ctx: Context) -> Section:
                                             "diagnosis"))
     if est is not None:
         tables.append(Table("Output error method (estimates.json)", PARAM_COLUMNS,
-                            param_rows(est["parameters"]), key="est_oem"))
-        rows = tuple(r for m in est.get("maneuvers", []) if isinstance(m, dict)
-                     for r in param_rows(m.get("parameters") or {}, f"{m.get('name')}: "))
+                            param_rows(est.parameters), key="est_oem"))
+        rows = tuple(r for m in est.maneuvers for r in param_rows(m.parameters, f"{m.name}: "))
         if rows:
             tables.append(Table("Per-maneuver estimates (initial conditions, own biases)",
                                 PARAM_COLUMNS, rows, key="est_maneuvers"))
     if wb is not None:
         tables.append(Table("Kalman filter and smoother, combined (windbox.json)",
-                            PARAM_COLUMNS, param_rows(wb["parameters"]), key="est_windbox"))
-        rows = tuple(r for m in wb.get("maneuvers", []) if isinstance(m, dict)
-                     for r in param_rows(m.get("parameters") or {}, f"{m.get('name')}: "))
+                            PARAM_COLUMNS, param_rows(wb.parameters), key="est_windbox"))
+        rows = tuple(r for m in wb.boxes for r in param_rows(m.parameters, f"{m.name}: "))
         if rows:
             tables.append(Table("Kalman filter per wind box", PARAM_COLUMNS, rows,
                                 key="est_windbox_maneuvers"))

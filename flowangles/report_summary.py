@@ -7,12 +7,13 @@ from __future__ import annotations
 import math
 import platform
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from importlib import metadata
 
 import numpy as np
 
 from flowangles import report_plots as rp
+from flowangles.estimates_file import ParameterEstimate
 from flowangles.report_document import InputFile, Section, Table
 from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate, vane_bias, vane_scale
 from flowangles.report_sections import FT, Context, fmt_pm
@@ -73,7 +74,7 @@ def _agreement(z: float) -> str:
     return f"differ significantly ({abs(z):.1f} std apart)"
 
 
-def _vane_sentences(p: dict) -> list[str]:
+def _vane_sentences(p: Mapping[str, ParameterEstimate]) -> list[str]:
     """Scale factor and bias of each vane estimated (``alpha_m = f_alpha * alpha +
     bias_alpha``)."""
     out = []
@@ -86,7 +87,7 @@ def _vane_sentences(p: dict) -> list[str]:
     return out
 
 
-def _imu_sentences(p: dict) -> list[str]:
+def _imu_sentences(p: Mapping[str, ParameterEstimate]) -> list[str]:
     """The biases of the accelerometers and gyros estimated, then any other calibration
     parameter not concluded on by a sentence of its own (IMU scale factors, K by Mach ...)."""
     out = []
@@ -94,17 +95,18 @@ def _imu_sentences(p: dict) -> list[str]:
         es = [(a, p[f"bias_{a}"]) for a in axes if f"bias_{a}" in p]
         if es:
             out.append(f"The {group} biases are " + ", ".join(
-                f"bias_{a} = " + fmt_pm(c * e["value"], None if e.get("std") is None
-                                        else c * e["std"], unit) for a, e in es) + ".")
+                f"bias_{a} = " + fmt_pm(c * e.value, None if e.std is None else c * e.std,
+                                        unit) for a, e in es) + ".")
     rest = [(k, e) for k, e in p.items() if k not in SKIP_OTHERS and not k.startswith("tau_")]
     if rest:
         out.append("Also estimated: " + ", ".join(
-            f"{k} = {fmt_pm(e['value'], e.get('std'), str(e.get('unit') or ''))}"
+            f"{k} = {fmt_pm(e.value, e.std, e.unit)}"
             for k, e in rest) + ".")
     return out
 
 
-def _findings_against_estimates(findings: Sequence[dict], params: dict) -> list[str]:
+def _findings_against_estimates(findings: Sequence[dict],
+                                params: Mapping[str, ParameterEstimate]) -> list[str]:
     """Which parameters of the diagnosis' findings (their ``parameters`` names) the output
     error calibration already estimates, and which it lacks."""
     names = [n for e in findings if isinstance(e.get("parameters"), dict)
@@ -137,42 +139,43 @@ def conclusions(ctx: Context, sections: Sequence[Section]) -> Section:
     if pe is not None:
         text += _static_sentences(pe)
     if est is not None:
-        p, fit = est["parameters"], est.get("fit") or {}
-        if fit.get("success") is False:
+        p, fit = est.parameters, est.fit
+        if not fit.success:
             text.append(("The output error fit converged but its result is not plausible "
-                         if fit.get("converged") else "The output error fit did not converge ")
-                        + f"({fit.get('message', '')}); its estimates are not a calibration.")
+                         if fit.details.get("converged") else
+                         "The output error fit did not converge ")
+                        + f"({fit.message}); its estimates are not a calibration.")
         for k in ("K_alpha", "K_beta"):
             man = ctx.manufacturer(k)
             if k in p:
                 e = p[k]
-                s = e.get("std")
-                pct = f", {100 * (e['value'] / man - 1):+.1f} % against the manufacturer's " \
+                s = e.std
+                pct = f", {100 * (e.value / man - 1):+.1f} % against the manufacturer's " \
                       f"{man:g} /deg" if man else ""
-                zz = f" ({abs(e['value'] - man) / s:.1f} std)" if man and s else ""
-                text.append(f"The sensitivity {k} is {fmt_pm(e['value'], s, '/deg')}{pct}{zz}.")
+                zz = f" ({abs(e.value - man) / s:.1f} std)" if man and s else ""
+                text.append(f"The sensitivity {k} is {fmt_pm(e.value, s, '/deg')}{pct}{zz}.")
         text += _vane_sentences(p)
         delayed = DELAYED_VANES if ctx.vanes else DELAYED
         for k, e in p.items():
             if k.startswith("tau_"):
-                ms, s = 1000 * e["value"], None if e.get("std") is None else 1000 * e["std"]
+                ms, s = 1000 * e.value, None if e.std is None else 1000 * e.std
                 ch = delayed.get(k[4:], RECORDED.get(k[4:], k[4:]))
                 text.append(f"The recorded {ch} signal {'lags' if ms > 0 else 'leads'} by "
                             f"{fmt_pm(abs(ms), s, 'ms')}.")
         for k in ("bias_pda", "bias_pdb"):
             if k in p:
                 text.append(f"The {k[5:]} difference pressure has a bias of "
-                            f"{fmt_pm(p[k]['value'], p[k].get('std'), 'Pa')}.")
+                            f"{fmt_pm(p[k].value, p[k].std, 'Pa')}.")
         text += _imu_sentences(p)
     if wb is not None and est is not None:
         for k, c in (("K_alpha", "C_A1"), ("K_beta", "C_B1")):
-            if k in est["parameters"] and c in wb["parameters"]:
-                inv, s_inv = ratio_estimate(wb["parameters"][c])
-                e = est["parameters"][k]
-                s = math.hypot(s_inv, e.get("std") or 0.0)
-                z = (inv - e["value"]) / s if s > 0 and math.isfinite(s) else math.nan
+            if k in est.parameters and c in wb.parameters:
+                inv, s_inv = ratio_estimate(wb.parameters[c])
+                e = est.parameters[k]
+                s = math.hypot(s_inv, e.std or 0.0)
+                z = (inv - e.value) / s if s > 0 and math.isfinite(s) else math.nan
                 text.append(f"The wind box gives 1/{c} = {fmt_pm(inv, s_inv, '/deg')}; with "
-                            f"{k} = {fmt_pm(e['value'], e.get('std'), '/deg')} from the output "
+                            f"{k} = {fmt_pm(e.value, e.std, '/deg')} from the output "
                             f"error method the two {_agreement(z)}.")
     if dg is not None:
         f = dg["findings"]
@@ -186,7 +189,7 @@ def conclusions(ctx: Context, sections: Sequence[Section]) -> Section:
                 + (f" ({fmt_pm(e.get('value'), e.get('std'), e.get('unit') or '')})"
                    if e.get("value") is not None else "") for e in f) + ".")
             if est is not None:
-                text += _findings_against_estimates(f, est["parameters"])
+                text += _findings_against_estimates(f, est.parameters)
     missing = [s.title for s in sections if s.status == "not run"]
     if missing:
         text.append("Not run, hence not concluded on: " + ", ".join(missing) + ".")
@@ -205,10 +208,11 @@ def versions() -> list[tuple[str, str]]:
 
 
 def _provenance(doc) -> str:
-    prov = doc.get("provenance") if isinstance(doc, dict) else None
+    prov = doc.get("provenance") if isinstance(doc, dict) else getattr(doc, "provenance",
+                                                                       None)
     if prov is None:
         return ""
-    if isinstance(prov, dict):
+    if isinstance(prov, Mapping):
         if prov.get("command"):
             return str(prov["command"])
         return "; ".join(f"{k}={v}" for k, v in prov.items())

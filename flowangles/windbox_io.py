@@ -34,7 +34,7 @@ import numpy as np
 
 from flowangles.airdata_navigation import gps_fixes
 from flowangles.campaign import Campaign, read_campaign
-from flowangles.estimates_file import read_estimates
+from flowangles.estimates_file import EstimatesFile, read_estimates
 from flowangles.windbox import STD_FACTORS, WindboxConfig, WindboxManeuver, calibrate_windbox
 from flowangles.windbox_results import ManeuverResult, WindboxResult
 from flyby.atomic import atomic_write_bytes, write_json
@@ -86,13 +86,11 @@ def load_windboxes(campaign: Campaign) -> list[WindboxManeuver]:
     return out
 
 
-def _value(est: Mapping | None, name: str) -> float | None:
-    if est is None or name not in est.get("parameters", {}):
-        return None
-    return float(est["parameters"][name]["value"])
+def _value(est: EstimatesFile | None, name: str) -> float | None:
+    return None if est is None else est.value(name)
 
 
-def windbox_config(campaign: Campaign, estimates: Mapping | None = None,
+def windbox_config(campaign: Campaign, estimates: EstimatesFile | None = None,
                    delays: str = "auto", paper_form: bool = False,
                    delay_grid: Sequence[float] = DEFAULT_DELAY_GRID,
                    base: WindboxConfig | None = None) -> tuple[WindboxConfig, list[str]]:
@@ -102,8 +100,9 @@ def windbox_config(campaign: Campaign, estimates: Mapping | None = None,
     ----------
     campaign : Campaign
         Gives the GPS antenna and probe positions and the manufacturer's K.
-    estimates : dict, optional
-        An ``estimates.json`` document: its ``bias_pda``, ``bias_pdb`` [Pa] are held in Eq. 12
+    estimates : EstimatesFile, optional
+        The output error result (:func:`read_estimates`): its ``bias_pda``, ``bias_pdb``
+        [Pa] are held in Eq. 12
         (unless `paper_form`), its ``tau_alpha``, ``tau_beta`` [s] are the delays of
         ``delays="fixed"``.
     delays : {"auto", "profile", "none", "fixed"}
@@ -177,7 +176,7 @@ def _ratio(value: float, std: float) -> tuple[float, float]:
     return 1.0 / value, std / value**2
 
 
-def windbox_document(result: WindboxResult, estimates: Mapping | None = None,
+def windbox_document(result: WindboxResult, estimates: EstimatesFile | None = None,
                      notes: Sequence[str] = (), inputs: Mapping | None = None) -> dict:
     """``windbox.json``: the contract's document, the inputs used and the cross-check.
 
@@ -193,13 +192,11 @@ def windbox_document(result: WindboxResult, estimates: Mapping | None = None,
         v, s = _ratio(e.value, e.std)
         entry: dict[str, Any] = {"windbox": {"value": v, "std": s, "unit": "1/deg",
                                              "from": f"1/{c}"}}
-        oe = (estimates or {}).get("parameters", {}).get(k)
+        oe = None if estimates is None else estimates.parameters.get(k)
         if oe is not None:
-            so = oe.get("std")
-            so = float(so) if isinstance(so, int | float) else math.nan
-            d, sd = v - float(oe["value"]), math.hypot(s, so)
-            entry.update(output_error={"value": float(oe["value"]), "std": so,
-                                       "unit": "1/deg"},
+            so = math.nan if oe.std is None else oe.std
+            d, sd = v - oe.value, math.hypot(s, so)
+            entry.update(output_error={"value": oe.value, "std": so, "unit": "1/deg"},
                          difference=d, difference_std=sd,
                          z=d / sd if sd > 0 and math.isfinite(sd) else math.nan)
         cross[k] = entry

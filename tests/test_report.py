@@ -14,6 +14,7 @@ from report_browser import dump_dom, pdf_pages, screenshot
 from site_fixture import site_toml
 
 from flowangles.campaign import write_campaign_toml
+from flowangles.estimates_file import ParameterEstimate
 from flowangles.report import (
     FigureSpec,
     Report,
@@ -481,7 +482,7 @@ def test_format_and_ratio():
     assert fmt_pm(12.5, None, "-") == "12.5"
     assert fmt_pm(0.13, 0.004, "s") == "0.130 ± 0.004 s"      # 400: one digit
     assert fmt_pm(1234.0, 360.0) == "1200 ± 400"
-    c = {"value": 12.03, "std": 0.02}
+    c = ParameterEstimate("C_A1", 12.03, 0.02, "deg")
     inv, s = ratio_estimate(c)
     h = 1e-6
     deriv = (1 / (12.03 + h) - 1 / (12.03 - h)) / (2 * h)

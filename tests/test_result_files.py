@@ -1,0 +1,178 @@
+"""The result files read back into objects: estimates.json, windbox.json, findings.
+
+Each reader is checked on a document of the layout its writer gives (the entries the report
+and the wind box use), on what it keeps unchanged (``details``: the writer's keys it does
+not know), and on every branch of its validation: the file and the key are named.
+"""
+
+import json
+import math
+
+import pytest
+
+from flowangles.estimates_file import EstimatesFile, ParameterEstimate, read_estimates
+from flowangles.windbox_file import WindboxFile, read_windbox
+from flyby.findings import Finding, read_findings
+
+ESTIMATES = {
+    "parameters": {
+        "K_alpha": {"value": 0.0819, "std": 4e-5, "std_cr": 1e-5, "unit": "1/deg",
+                    "std_residual": 3e-5, "std_input_noise": 4e-5},
+        "tau_q": {"value": 0.5, "std": 0.3, "unit": "s", "at_bound": True},
+        "K_alpha_mach1": {"value": 0.078, "std": 1e-4, "unit": "1/deg", "mach": 0.55,
+                          "mach_range": [0.5, 0.6], "band": [0.5, None], "samples": 300},
+        "bias_pda": {"value": 131.0, "std": None, "unit": "Pa", "per_maneuver": True,
+                     "note": "mean of the 2 per-maneuver values"}},
+    "maneuvers": [{"name": "dyn_01", "samples": 1501, "mach": 0.36,
+                   "parameters": {"u0": {"value": 150.0, "std": 0.1, "unit": "m/s"}}},
+                  {"name": "dyn_02", "samples": 900, "mach": None, "parameters": {}}],
+    "fit": {"cost": -1e5, "iterations": 6, "success": False, "converged": True,
+            "message": "tau_q is at its bound",
+            "problems": [{"kind": "at_bound", "name": "tau_q", "value": 0.5,
+                          "message": "tau_q is at its bound 0.5 s"}],
+            "warnings": [{"kind": "coloured_residuals", "name": "pda", "value": 18.0,
+                          "message": "the residuals are coloured"}],
+            "residual_rms": {"pda": 7.7, "pdb": 9.1}, "theil_u": {"pda": 0.01}},
+    "manufacturer": {"K_alpha": 0.079},
+    "observability": [{"term": "bias_r", "status": "reduced", "through": "theta and phi",
+                       "std": 1.9e-4},
+                      {"term": "psi0", "status": "unobservable", "through": "nothing",
+                       "std": None}],
+    "provenance": {"campaign": "/c/campaign.toml", "notes": ["pdb held"], "seconds": 1.2},
+}
+
+
+def test_estimates_are_read_into_objects():
+    est = EstimatesFile.from_document(ESTIMATES, "x/estimates.json")
+    k = est.parameters["K_alpha"]
+    assert isinstance(k, ParameterEstimate)
+    assert (k.value, k.std, k.std_cr, k.unit) == (0.0819, 4e-5, 1e-5, "1/deg")
+    assert k.details == {"std_residual": 3e-5, "std_input_noise": 4e-5}
+    assert est.at_bound == ("tau_q",) and est.value("K_beta") is None
+    assert est.parameters["bias_pda"].std is None and est.parameters["bias_pda"].per_maneuver
+    assert [m.name for m in est.maneuvers] == ["dyn_01", "dyn_02"]
+    assert est.maneuvers[0].parameters["u0"].value == 150.0 and est.maneuvers[1].mach is None
+    assert not est.fit.success and est.fit.message == "tau_q is at its bound"
+    assert [p.name for p in est.fit.problems] == ["tau_q"]
+    assert est.fit.warnings[0].kind == "coloured_residuals"
+    assert est.fit.residual_rms == {"pda": 7.7, "pdb": 9.1}
+    assert est.fit.details["theil_u"] == {"pda": 0.01} and est.fit.details["converged"]
+    assert [o.term for o in est.observability] == ["bias_r", "psi0"]
+    assert est.observability[1].std is None
+    assert est.notes == ("pdb held",) and est.details == {"manufacturer": {"K_alpha": 0.079}}
+    # what the writer wrote comes back unchanged from the objects
+    for n, e in est.parameters.items():
+        assert e.to_dict() == ESTIMATES["parameters"][n]
+    with pytest.raises(TypeError):
+        est.parameters["K_beta"] = k                     # frozen
+
+
+def test_estimates_read_from_the_file(tmp_path):
+    p = tmp_path / "estimates.json"
+    p.write_text(json.dumps(ESTIMATES))
+    est = read_estimates(p)
+    assert est.path == p and est.parameters["K_alpha"].value == 0.0819
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda d: d["parameters"]["K_alpha"].update(value=True), r"parameters.K_alpha: 'value' "
+                                                              r"must be a number, got True"),
+    (lambda d: d["parameters"]["K_alpha"].update(std="0.1"), r"'std' must be a number or "
+                                                             r"null"),
+    (lambda d: d.update(maneuvers={"a": 1}), r"'maneuvers' must be a list"),
+    (lambda d: d["maneuvers"].append({"samples": 3}), r"maneuvers\[2\] must be an object "
+                                                      r"with a 'name'"),
+    (lambda d: d["maneuvers"][0]["parameters"].update(u0=5), r"maneuvers\[0\]: "
+                                                             r"parameters.u0 must be an object"),
+    (lambda d: d["fit"].update(problems=[{"kind": "x"}]), r"fit.problems\[0\] must be an "
+                                                          r"object with a 'message'"),
+    (lambda d: d["fit"].update(residual_rms={"pda": "big"}), r"fit.residual_rms must map"),
+    (lambda d: d.update(fit=[]), r"'fit' must be an object"),
+    (lambda d: d.update(observability=[{"status": "x"}]), r"'observability' must be a list"),
+    (lambda d: d.update(provenance="me"), r"'provenance' must be an object"),
+    (lambda d: d.pop("parameters"), r"key 'parameters' missing"),
+])
+def test_estimates_validation_names_the_file_and_key(change, match):
+    doc = json.loads(json.dumps(ESTIMATES))
+    change(doc)
+    with pytest.raises(ValueError, match=r"x/estimates.json: .*" + match):
+        EstimatesFile.from_document(doc, "x/estimates.json")
+
+
+WINDBOX = {
+    "parameters": {"C_A1": {"value": 12.2, "std": 0.04, "unit": "deg"},
+                   "wind_n": {"value": 4.0, "std": 0.01, "unit": "m/s"}},
+    "maneuvers": [{"name": "wbx_01", "parameters": {"C_A1": {"value": 12.1, "std": 0.05,
+                                                             "unit": "deg"}},
+                   "heading_change_deg": 540.0, "success": True, "message": "ok",
+                   "innovations": {"nis": {"mean": 6.0, "consistent": True},
+                                   "whiteness": {"white": False}}, "passes": 2}],
+    "cross_check": {"K_alpha": {"windbox": {"value": 0.08196, "std": 3e-4, "unit": "1/deg"},
+                                "output_error": {"value": 0.0819, "std": 4e-5,
+                                                 "unit": "1/deg"},
+                                "difference": 6e-5, "difference_std": 3.03e-4, "z": 0.2},
+                    "K_beta": {"windbox": {"value": 0.0819, "std": float("nan"),
+                                           "unit": "1/deg"}}},
+    "findings": [{"effect": "time_delay", "channel": None, "maneuver": "wbx_01",
+                  "value": 0.3, "std": None, "unit": "-", "explanation": "not white"}],
+    "success": True, "message": "", "notes": ["bias_pda held"],
+    "consistency": {"wind": {"chi2": 1.0, "dof": 3}}, "std_factors": {"x": 1},
+}
+
+
+def test_windbox_is_read_into_objects(tmp_path):
+    p = tmp_path / "windbox.json"
+    p.write_text(json.dumps(WINDBOX).replace("NaN", "null"))
+    wb = read_windbox(p)
+    assert wb.parameters["C_A1"].value == 12.2 and wb.path == p
+    box = wb.boxes[0]
+    assert (box.name, box.heading_change_deg, box.nis_consistent, box.white) == \
+        ("wbx_01", 540.0, True, False)
+    assert box.parameters["C_A1"].std == 0.05 and box.details["passes"] == 2
+    cc = wb.cross_check["K_alpha"]
+    assert cc.output_error.value == 0.0819 and cc.z == 0.2
+    assert wb.cross_check["K_beta"].output_error is None
+    assert wb.cross_check["K_beta"].windbox.std is None
+    assert wb.findings == (Finding("time_delay", None, 0.3, None, "-", "not white",
+                                   "wbx_01"),)
+    assert wb.notes == ("bias_pda held",) and wb.details["std_factors"] == {"x": 1}
+    assert wb.consistency["wind"]["dof"] == 3
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda d: d.update(maneuvers={"a": 1}), r"'maneuvers' must be a list"),
+    (lambda d: d["maneuvers"][0].update(innovations=[]), r"maneuvers\[0\].innovations must "
+                                                         r"be an object"),
+    (lambda d: d["cross_check"]["K_alpha"]["windbox"].update(value="x"),
+     r"cross_check.K_alpha.windbox.value must be a number"),
+    (lambda d: d.update(findings={}), r"findings must be a list of findings"),
+    (lambda d: d["findings"].append({"value": 1}), r"findings\[1\] must have an 'effect'"),
+    (lambda d: d.update(notes="n"), r"'notes' must be a list"),
+])
+def test_windbox_validation_names_the_file_and_key(change, match):
+    doc = json.loads(json.dumps(WINDBOX).replace("NaN", "null"))
+    change(doc)
+    with pytest.raises(ValueError, match=r"w/windbox.json: .*" + match):
+        WindboxFile.from_document(doc, "w/windbox.json")
+
+
+def test_one_finding_type_for_every_analysis():
+    diag = {"effect": "time_delay", "channel": "pdb", "value": 0.13, "std": 5.6e-4,
+            "unit": "s", "explanation": "pdb lags the model by 0.13 s",
+            "tests": {"lr": 1810.8}, "preferred_over": ["sensor_lag:pdb"]}
+    static = {"effect": "flap_dependence", "channel": "pst_nb", "value": -4.2, "std": 1.1,
+              "unit": "Pa", "explanation": "depends on the flaps",
+              "offsets_by_flaps": {"5": -4.2}}
+    a, b = read_findings([diag, static], "f.json: findings")
+    assert a.name == "time delay on pdb" and a.size_text == "0.13 +- 0.00056 s"
+    assert a.details["tests"] == {"lr": 1810.8} and a.to_dict() == diag
+    assert b.to_dict() == static and b.message == "depends on the flaps"
+    bare = Finding("turbulence", value=math.nan)
+    assert bare.message == "turbulence" and bare.size_text == ""
+    for bad, match in ((["x"], r"f\[0\] must be an object"),
+                       ([{"effect": "a", "value": "1"}], r"f\[0\]: 'value' must be a number"),
+                       ([{"effect": "a", "channel": 3}], r"'channel' must be a string"),
+                       ([{"effect": ""}], r"must have an 'effect' name")):
+        with pytest.raises(ValueError, match=match):
+            read_findings(bad, "f")
+    assert read_findings(None, "f") == ()
