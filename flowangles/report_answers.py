@@ -17,6 +17,7 @@ import math
 from collections.abc import Sequence
 
 from flowangles import report_plots as rp
+from flowangles.diagnosis_file import DiagnosisFile
 from flowangles.estimates_file import EstimatesFile
 from flowangles.report_document import Section, Table
 from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate
@@ -85,27 +86,14 @@ def _windbox_rows(wb: WindboxFile, est: EstimatesFile | None) -> list[tuple[str,
     return rows
 
 
-def _diagnosis_rows(dg: dict) -> list[tuple[str, ...]]:
+def _diagnosis_rows(dg: DiagnosisFile) -> list[tuple[str, ...]]:
     rows = []
-    for e in dg.get("findings", []):
-        what = e["effect"].replace("_", " ") + (f" on {e['channel']}" if e.get("channel")
-                                                else "")
-        rows.append((f"finding: {what}", fmt_pm(e.get("value"), e.get("std")),
-                     str(e.get("unit") or ""), "diagnose", "-"))
-    if not dg.get("findings"):
+    for e in dg.findings:
+        rows.append((f"finding: {e.name}", fmt_pm(e.value, e.std), e.unit, "diagnose", "-"))
+    if not dg.findings:
         rows.append(("findings", "none: the starting model explains the data", "-",
                      "diagnose", "-"))
     return rows
-
-
-def _messages(items) -> list[str]:
-    out = []
-    for u in items or []:
-        msg = u if isinstance(u, str) else (u.get("explanation") or u.get("message")
-                                             if isinstance(u, dict) else None)
-        if msg:
-            out.append(str(msg))
-    return out
 
 
 def flags(ctx: Context, sections: Sequence[Section]) -> list[tuple[str, str]]:
@@ -138,8 +126,8 @@ def flags(ctx: Context, sections: Sequence[Section]) -> list[tuple[str, str]]:
     dg = ctx.res("diagnosis")
     if dg is not None:
         for key in ("symptoms", "ambiguous", "unexplained"):
-            out += [("diagnose", f"{key[:-1] if key == 'symptoms' else key}: {m}")
-                    for m in _messages(dg.get(key))]
+            out += [("diagnose", f"{key[:-1] if key == 'symptoms' else key}: {u.explanation}")
+                    for u in dg.notes(key) if u.explanation]
     out += [(s.title, "not run: " + "; ".join(s.commands) if s.commands else "not run")
             for s in sections if s.status == "not run"]
     return out

@@ -423,37 +423,33 @@ def diagnosis(ctx: Context) -> Section:
         return Section("diagnosis", title, "not run", (
             "diagnosis.json is missing: the diagnosis was not run.",),
             commands=(ctx.command("diagnosis"),))
-    f = dg["findings"]
-    j0, j1 = dg.get("initial_cost"), dg.get("final_cost")
+    f = dg.findings
+    j0, j1 = dg.initial_cost, dg.final_cost
     start = "Eq. 4"
-    names = dg.get("starting_model")
-    if isinstance(names, list) and names and all(isinstance(n, str) for n in names):
+    names = dg.starting_model
+    if names:
         start = ("" if ctx.vanes else "Eq. 4: ") + ", ".join(names)
     elif ctx.vanes:
         start = "scale factors and biases of the vanes"
     text = [f"Cost of the starting model ({start}): {_g(j0, '.6g')}; with the effects found: "
-            f"{_g(j1, '.6g')}" + (f" (lower by {_g(j0 - j1, '.4g')})" if isinstance(j0, (int,
-                                  float)) and isinstance(j1, (int, float)) else "") + "."]
+            f"{_g(j1, '.6g')}" + (f" (lower by {_g(j0 - j1, '.4g')})" if j0 is not None
+                                  and j1 is not None else "") + "."]
     if not f:
         text.append("No finding: the starting model explains the data.")
     for i, e in enumerate(f, 1):
-        text.append(f"{i}. {e['effect']}" + (f" on {e['channel']}" if e.get("channel") else "")
-                    + (f": {fmt_pm(e.get('value'), e.get('std'), e.get('unit') or '')}"
-                       if e.get("value") is not None else "")
-                    + (f". {e['explanation']}" if e.get("explanation") else ""))
-    for key in ("unexplained", "ambiguous", "notes"):
-        for u in dg.get(key) or []:
-            msg = u if isinstance(u, str) else (u.get("explanation") or u.get("message")
-                                                 if isinstance(u, dict) else None)
-            if msg:
-                text.append(f"{key.capitalize()}: {msg}")
+        text.append(f"{i}. {e.effect}" + (f" on {e.channel}" if e.channel else "")
+                    + (f": {fmt_pm(e.value, e.std, e.unit)}" if e.value is not None else "")
+                    + (f". {e.explanation}" if e.explanation else ""))
+    for key in ("unexplained", "ambiguous"):
+        text += [f"{key.capitalize()}: {u.explanation}" for u in dg.notes(key)
+                 if u.explanation]
     tables = [Table("Findings, in the order accepted", ("#", "effect", "channel",
                                                         "value ± std", "unit", "cost before",
                                                         "cost after", "explanation"),
-                    tuple((str(i), e["effect"], str(e.get("channel") or "-"),
-                           fmt_pm(e.get("value"), e.get("std")), str(e.get("unit") or ""),
-                           _g(e.get("cost_before"), ".6g"), _g(e.get("cost_after"), ".6g"),
-                           str(e.get("explanation") or "")) for i, e in enumerate(f, 1)),
+                    tuple((str(i), e.effect, e.channel or "-", fmt_pm(e.value, e.std), e.unit,
+                           _g(e.details.get("cost_before"), ".6g"),
+                           _g(e.details.get("cost_after"), ".6g"), e.explanation)
+                          for i, e in enumerate(f, 1)),
                     "" if f else "No finding.", "dg_findings")]
     figs = (_fig("dg_cost", "Cost of the starting model and after each accepted finding.",
                  _one(rp.plot_cost_history, dg)),) if f else ()

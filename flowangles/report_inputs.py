@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from flowangles.campaign import read_campaign
+from flowangles.diagnosis_file import DiagnosisFile
 from flowangles.estimates_file import EstimatesFile
 from flowangles.timehistories import TimeHistories, read_timehistories
 from flowangles.windbox_file import WindboxFile
@@ -93,16 +94,6 @@ def _check_position_error(path: Path, doc: Mapping) -> None:
     if not isinstance(doc.get("points"), list):
         raise ValueError(f"{path}: 'points' must be a list of flyby passes, got "
                          f"{type(doc.get('points')).__name__}")
-
-
-def _check_diagnosis(path: Path, doc: Mapping) -> None:
-    f = doc.get("findings")
-    if not isinstance(f, list):
-        raise ValueError(f"{path}: 'findings' must be a list, got {type(f).__name__}")
-    for i, e in enumerate(f):
-        if not isinstance(e, dict) or not isinstance(e.get("effect"), str):
-            raise ValueError(f"{path}: findings[{i}] must be an object with an 'effect' name, "
-                             f"got {e!r}")
 
 
 WRITTEN_BY = {"flybys": "process", "position_error": "static", "estimates": "calibrate",
@@ -238,8 +229,7 @@ def read_report_inputs(campaign_dir: str | os.PathLike, results_dir: str | os.Pa
             _check_position_error(path, doc)
             found[role] = doc
         else:
-            _check_diagnosis(path, doc)
-            found[role] = doc
+            found[role] = DiagnosisFile.from_document(doc, path)
     th: dict[str, TimeHistories] = {}
     for role, beside in (("fit_timehistories", "estimates"), ("windbox_timehistories",
                                                               "windbox")):

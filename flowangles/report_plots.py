@@ -375,17 +375,18 @@ def plot_flow_angles(t: np.ndarray, curves: Mapping[str, Mapping[str, np.ndarray
     return axes
 
 
-def plot_cost_history(diagnosis: Mapping, ax=None):
-    """Cost of the starting model and after each accepted finding (diagnosis.json)."""
+def plot_cost_history(diagnosis, ax=None):
+    """Cost of the starting model and after each accepted finding (a
+    :class:`~flowangles.diagnosis_file.DiagnosisFile`)."""
     ax = _axes(ax)
     labels = ["starting model"]
-    costs = [_f(diagnosis.get("initial_cost"))]
-    for f in diagnosis.get("findings", []):
-        labels.append(f"+ {f['effect']}" + (f" ({f['channel']})" if f.get("channel") else ""))
-        costs.append(_f(f.get("cost_after")))
+    costs = [_f(diagnosis.initial_cost)]
+    for f in diagnosis.findings:
+        labels.append(f"+ {f.effect}" + (f" ({f.channel})" if f.channel else ""))
+        costs.append(_f(f.details.get("cost_after")))
     if len(costs) == 1 or not np.isfinite(costs[-1]):
         labels.append("final")
-        costs.append(_f(diagnosis.get("final_cost")))
+        costs.append(_f(diagnosis.final_cost))
     x = np.arange(len(costs))
     art = [ax.bar(x, costs, color=["0.6"] + ["tab:blue"] * (len(costs) - 1))]
     ax.set_xticks(x, labels, rotation=20, ha="right", fontsize=8)

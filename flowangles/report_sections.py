@@ -442,13 +442,11 @@ def estimate_tables(ctx: Context) -> Section:
                                                         strict=True))]
         tables.append(Table("Static position error (position_error.json)", PARAM_COLUMNS,
                             tuple(rows), key="est_static"))
-    if dg is not None and dg["findings"]:
+    if dg is not None and dg.findings:
         tables.append(Table("Effects found by the diagnosis (diagnosis.json)", PARAM_COLUMNS,
-                            tuple((f"{f['effect']}" + (f" ({f['channel']})" if f.get("channel")
-                                                       else ""),
-                                   fmt_pm(f.get("value"), f.get("std")), "-",
-                                   str(f.get("unit") or ""), "")
-                                  for f in dg["findings"]), key="est_diagnosis"))
+                            tuple((f.effect + (f" ({f.channel})" if f.channel else ""),
+                                   fmt_pm(f.value, f.std), "-", f.unit, "")
+                                  for f in dg.findings), key="est_diagnosis"))
     if not tables:
         return Section("estimates", "Tables of estimates", "not run",
                        ("No result file with estimates was found.",),

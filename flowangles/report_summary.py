@@ -17,6 +17,7 @@ from flowangles.estimates_file import ParameterEstimate
 from flowangles.report_document import InputFile, Section, Table
 from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate, vane_bias, vane_scale
 from flowangles.report_sections import FT, Context, fmt_pm
+from flyby.findings import Finding
 
 __all__ = ["PACKAGES", "conclusions", "reproducibility", "versions"]
 
@@ -105,12 +106,12 @@ def _imu_sentences(p: Mapping[str, ParameterEstimate]) -> list[str]:
     return out
 
 
-def _findings_against_estimates(findings: Sequence[dict],
+def _findings_against_estimates(findings: Sequence[Finding],
                                 params: Mapping[str, ParameterEstimate]) -> list[str]:
     """Which parameters of the diagnosis' findings (their ``parameters`` names) the output
     error calibration already estimates, and which it lacks."""
-    names = [n for e in findings if isinstance(e.get("parameters"), dict)
-             for n in e["parameters"]]
+    names = [n for e in findings if isinstance(e.details.get("parameters"), Mapping)
+             for n in e.details["parameters"]]
     names = list(dict.fromkeys(names))
     have = [n for n in names if n in params]
     lack = [n for n in names if n not in params]
@@ -178,16 +179,14 @@ def conclusions(ctx: Context, sections: Sequence[Section]) -> Section:
                             f"{k} = {fmt_pm(e.value, e.std, '/deg')} from the output "
                             f"error method the two {_agreement(z)}.")
     if dg is not None:
-        f = dg["findings"]
+        f = dg.findings
         if not f:
             text.append("The diagnosis found no missing effect: the starting model explains "
                         "the data.")
         else:
             text.append(f"The diagnosis found {len(f)} missing effect(s): " + "; ".join(
-                e["effect"].replace("_", " ") + (f" on {e['channel']}" if e.get("channel")
-                                                 else "")
-                + (f" ({fmt_pm(e.get('value'), e.get('std'), e.get('unit') or '')})"
-                   if e.get("value") is not None else "") for e in f) + ".")
+                e.name + (f" ({fmt_pm(e.value, e.std, e.unit)})" if e.value is not None
+                          else "") for e in f) + ".")
             if est is not None:
                 text += _findings_against_estimates(f, est.parameters)
     missing = [s.title for s in sections if s.status == "not run"]

@@ -176,3 +176,59 @@ def test_one_finding_type_for_every_analysis():
         with pytest.raises(ValueError, match=match):
             read_findings(bad, "f")
     assert read_findings(None, "f") == ()
+
+
+DIAGNOSIS = {
+    "initial_cost": -3.6e5, "final_cost": -4.3e5,
+    "findings": [{"effect": "time_delay", "channel": "pdb", "value": 0.13, "std": 5.6e-4,
+                  "unit": "s", "cost_before": -3.6e5, "cost_after": -4.3e5,
+                  "explanation": "pdb lags", "parameters": {"tau_beta": {"value": 0.13}}}],
+    "ambiguous": [{"candidates": ["a", "b"], "separating_maneuver": "dyn_03",
+                   "explanation": "a or b explain the residual equally well"}],
+    "unexplained": [{"channel": "pda", "maneuver": "dyn_01", "explanation": "pda above"}],
+    "symptoms": ["bias_az outside its range"],
+    "observability": [{"term": "bias_r", "status": "reduced", "through": "theta",
+                       "std": None}],
+    "starting_model": ["K_alpha", "K_beta"], "absorbed": [{"effect": "upwash"}],
+    "provenance": {"campaign": "c.toml"}, "steps": [],
+}
+
+
+def test_diagnosis_is_read_into_objects(tmp_path):
+    from flowangles.diagnosis_file import read_diagnosis
+
+    p = tmp_path / "diagnosis.json"
+    p.write_text(json.dumps(DIAGNOSIS))
+    dg = read_diagnosis(p)
+    (f,) = dg.findings
+    assert isinstance(f, Finding) and f.name == "time delay on pdb"
+    assert f.details["cost_after"] == -4.3e5 and "tau_beta" in f.details["parameters"]
+    assert (dg.initial_cost, dg.final_cost, dg.starting_model) == (-3.6e5, -4.3e5,
+                                                                  ("K_alpha", "K_beta"))
+    assert dg.notes("ambiguous")[0].details["separating_maneuver"] == "dyn_03"
+    assert dg.unexplained[0].explanation == "pda above"
+    assert dg.symptoms[0].explanation == "bias_az outside its range"
+    assert dg.observability[0].term == "bias_r" and dg.provenance == {"campaign": "c.toml"}
+    assert dg.details == {"absorbed": [{"effect": "upwash"}], "steps": []}
+    with pytest.raises(ValueError, match="kind must be one of"):
+        dg.notes("findings")
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda d: d.update(findings={}), r"'findings' must be a list"),
+    (lambda d: d["findings"].append({"effect": 3}), r"findings\[1\] must have an 'effect'"),
+    (lambda d: d.update(ambiguous="x"), r"'ambiguous' must be a list"),
+    (lambda d: d["unexplained"].append({"channel": "pda"}), r"unexplained\[1\] must have "
+                                                            r"an 'explanation'"),
+    (lambda d: d["symptoms"].append(4), r"symptoms\[1\] must be an object"),
+    (lambda d: d.update(starting_model=[1]), r"'starting_model' must be a list of parameter"),
+    (lambda d: d.update(observability=[{}]), r"'observability' must be a list"),
+    (lambda d: d.update(provenance=[1]), r"'provenance' must be an object"),
+])
+def test_diagnosis_validation_names_the_file_and_key(change, match):
+    from flowangles.diagnosis_file import DiagnosisFile
+
+    doc = json.loads(json.dumps(DIAGNOSIS))
+    change(doc)
+    with pytest.raises(ValueError, match=r"d/diagnosis.json: .*" + match):
+        DiagnosisFile.from_document(doc, "d/diagnosis.json")
