@@ -13,6 +13,8 @@ line starts fast)::
     from flowangles import read_campaign, load_maneuvers, calibration_config   # from files
     from flowangles import channels_from_table                   # a DataFrame's columns
     from flowangles import run_parallel                          # many items on Dask
+    from flowangles import read_estimates, read_windbox, read_diagnosis   # result files,
+                                                   # read back into frozen objects
 """
 
 from flyby._lazy import lazy_api
@@ -28,6 +30,10 @@ _API = {
     "calibration_config": "flowangles.calibration_io",
     "channels_from_table": "flowangles.frames",
     "run_parallel": "flowangles.batch",
+    "read_estimates": "flowangles.estimates_file", "EstimatesFile": "flowangles.estimates_file",
+    "ParameterEstimate": "flowangles.estimates_file",
+    "read_windbox": "flowangles.windbox_file", "WindboxFile": "flowangles.windbox_file",
+    "read_diagnosis": "flowangles.diagnosis_file", "DiagnosisFile": "flowangles.diagnosis_file",
 }
 
 __all__ = ["__version__", *_API]

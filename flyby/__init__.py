@@ -21,6 +21,7 @@ _API = {
     "calibrate_static": "flyby.static_calibration",
     "fit_polynomial": "flyby.position_error",
     "read_flybys_csv": "flyby.flybys_file",
+    "Finding": "flyby.findings",
 }
 
 __all__ = ["__version__", *_API]
