@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.block_normal import BlockJacobian, BlockNormal
+from flowangles.block_normal import BlockJacobian, BlockNormal, segment_jacobian
 from flowangles.fpr_layout import INPUTS
 from flowangles.fpr_model import FprModel
 from flowangles.residual_analysis import noise_floor
@@ -94,14 +94,22 @@ def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws
     return out
 
 
-def _jt(jac, v: np.ndarray) -> np.ndarray:
-    """``S^T v`` for v of shape (K, N, m): (K, p)."""
+def _jt(jac, draws: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``S^T (W e_k)`` for the draws ``e_k`` (K, N, m), NaN taken as 0: (K, p); segment by
+    segment, one matrix product each (no copy of the draws)."""
+    k = draws.shape[0]
     if not isinstance(jac, BlockJacobian):
-        return np.einsum("nmp,knm->kp", jac, v)
-    parts = [np.einsum("nmp,knm->kp", jac.shared, v)]
-    for (a, b), blk in zip(jac.segments, jac.local, strict=True):
-        parts.append(np.einsum("nmp,knm->kp", blk, v[:, a:b]))
-    return np.concatenate(parts, axis=1)
+        v = np.nan_to_num(draws) * w[None]
+        return v.reshape(k, -1) @ jac.reshape(-1, jac.shape[2])
+    ns = jac.shared.shape[2]
+    shared, local = np.zeros((k, ns)), []
+    for seg, (a, b) in enumerate(jac.segments):
+        s = segment_jacobian(jac, seg)
+        v = np.nan_to_num(draws[:, a:b]) * w[None, a:b]
+        prod = v.reshape(k, -1) @ s.reshape(-1, s.shape[2])
+        shared += prod[:, :ns]
+        local.append(prod[:, ns:])
+    return np.concatenate([shared, *local], axis=1)
 
 
 def noise_middle(jac, w: np.ndarray, white: np.ndarray, draws: np.ndarray | None) -> np.ndarray:
@@ -119,7 +127,7 @@ def noise_middle(jac, w: np.ndarray, white: np.ndarray, draws: np.ndarray | None
     """
     mid = BlockNormal(jac, w * w * white, np.zeros_like(w)).dense()
     if draws is not None and len(draws):
-        b = _jt(jac, np.nan_to_num(draws) * w[None])
+        b = _jt(jac, draws, w)
         b = b - b.mean(axis=0)
         mid = mid + b.T @ b / (len(draws) - 1)
     return mid
@@ -145,7 +153,7 @@ def predicted_rms(jac, w: np.ndarray, cov: np.ndarray, white: np.ndarray,
     segments : sequence of (int, int)
     """
     e = np.nan_to_num(draws)
-    d = _jt(jac, e * w[None]) @ cov.T  # (K, p): the fitted parameter change of each draw
+    d = _jt(jac, e, w) @ cov.T  # (K, p): the fitted parameter change of each draw
     res = np.empty_like(e)
     for k in range(e.shape[0]):
         res[k] = e[k] - jacobian_vector(jac, d[k])
