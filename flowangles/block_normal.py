@@ -92,9 +92,10 @@ class BlockNormal:
             s = segment_jacobian(jac, seg)
             q = s.shape[2]
             s2 = s.reshape(-1, q)
-            sw = s2 * w[a:b].reshape(-1, 1)
-            m = sw.T @ s2
-            g = sw.T @ r[a:b].reshape(-1)
+            ws = w[a:b].reshape(-1)
+            sq = s2 * np.sqrt(ws)[:, None]
+            m = sq.T @ sq  # symmetric rank-k update (BLAS syrk): half the products
+            g = s2.T @ (ws * r[a:b].reshape(-1))
             self.mss += m[:ns, :ns]
             self.gs += g[:ns]
             if isinstance(jac, BlockJacobian):

@@ -55,6 +55,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from flowangles.blas_threads import limited_blas_threads
+from flowangles.diagnosis_pool import RefitPool
 from flowangles.diagnosis_result import (
     Ambiguity,
     DiagnosisResult,
@@ -131,6 +132,10 @@ class DiagnosisConfig:
         Seed of those draws.
     conventions : Conventions
         Gravity and the sideslip definition of the reconstruction.
+    workers : int
+        Processes that refit the candidates of a step side by side
+        (:class:`~flowangles.diagnosis_pool.RefitPool`; 1: in this process). The result is
+        the same: each refit is the same computation wherever it runs.
     """
 
     probe_position_m: tuple
@@ -153,6 +158,7 @@ class DiagnosisConfig:
     noise_draws: int = 48
     seed: int = 0
     conventions: Conventions = field(default_factory=Conventions)
+    workers: int = 1
 
     def __post_init__(self) -> None:
         if not 0.0 < self.alpha < 0.5:
@@ -163,7 +169,7 @@ class DiagnosisConfig:
             raise ValueError(f"min_rms_drop must be within [0, 1), got {self.min_rms_drop!r}")
         if not 0.0 < self.collinear < 1.0:
             raise ValueError(f"collinear must be within (0, 1), got {self.collinear!r}")
-        for name in ("max_findings", "max_refits", "max_iter"):
+        for name in ("max_findings", "max_refits", "max_iter", "workers"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)!r}")
         if self.effects is not None:
@@ -196,6 +202,11 @@ def diagnose(maneuvers: Mapping, config: DiagnosisConfig,
 
 
 def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
+    with RefitPool(config.workers) as pool:
+        return _search(maneuvers, config, say, pool)
+
+
+def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> DiagnosisResult:
     data = prepare_data(maneuvers, config.probe_position_m, config.imu_position_m,
                         config.gps_antenna_m, config.k_alpha_per_deg, config.k_beta_per_deg,
                         config.margin_s, pst_nb_position_error=config.pst_nb_position_error,
@@ -211,6 +222,7 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         draws = input_noise_outputs(data, first.spec, tb, {
             **data.k_start, **{k: v for k, v in first.values.items()
                                if k in first.spec.shared}}, config.noise_draws, config.seed)
+    pool.start(data, draws, config.max_iter)
     rough = turbulence_pattern(
         localise(data.t, data.z, first.result.outputs, data.outputs, data.segments,
                  data.names), data.outputs, len(data.names), config.turbulence_excess)
@@ -272,11 +284,10 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
         # the next significant candidates when none of a batch is accepted; the collinear
         # partners of the best one refit too, so that a tie is seen as one
         while batch:
-            for k in batch:
+            refits = pool.refits(fit, [(cands[k], start_for(cands[k], fit, tab.step[k], dt))
+                                       for k in batch])
+            for k, (f, std_f) in zip(batch, refits, strict=True):
                 c = cands[k]
-                f = fit_spec(data, fit.spec.plus(c), start_for(c, fit, tab.step[k], dt),
-                             config.max_iter)
-                std_f = floor_std(f, data, draws)
                 if rough:  # in rough air also the colour of the null residual, turbulence
                     new = new_params(f, fit)
                     std_f[new] = np.fmax(std_f[new], tab.step_std[k][: new.size])

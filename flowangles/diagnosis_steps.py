@@ -85,6 +85,18 @@ def _inv_sqrt(a: np.ndarray) -> np.ndarray:
     return v @ np.diag(1.0 / np.sqrt(w)) @ v.T
 
 
+def _orthogonalized(jac, x: np.ndarray, th: np.ndarray, cols, p: int) -> np.ndarray:
+    """The signatures of candidate columns `cols` off the current columns `th`,
+    ``S_c - S_t x`` (N, m, k), ``x = M_tt^-1 M_tc`` (rows `th`, a column per candidate)."""
+    out = []
+    for j, c in enumerate(cols):
+        e = np.zeros(p)
+        e[th] = -x[:, j]
+        e[c] = 1.0
+        out.append(jacobian_vector(jac, e))
+    return np.stack(out, axis=2)
+
+
 def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
                 groups: Sequence[np.ndarray], segments, screen: float = 0.0,
                 noise: np.ndarray | None = None, alternative: bool = True) -> ScoreTable:
@@ -134,10 +146,10 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
     free = current.copy()
     free[cand] = True
     if noise is None or not alternative:
-        mid = morelli_klein_middle(jac, w, r, segments, p, free)
-        order = np.concatenate([th, cand])
-        a_mat = np.hstack([-x.T, np.eye(cand.size)])
-        v = a_mat @ mid[np.ix_(order, order)] @ a_mat.T
+        # A Mid A^T as the middle matrix of the orthogonalized signatures S A^T (the same
+        # by linearity; the Fourier transforms of a column per candidate parameter only)
+        proj = _orthogonalized(jac, x, th, cand, p)
+        v = morelli_klein_middle(proj, w, r, segments, cand.size, np.ones(cand.size, bool))
     else:
         v = c  # placeholder: replaced per candidate below
     rwr = float(np.sum(w * r * r))
@@ -181,11 +193,9 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
             d = np.zeros(p)
             d[sub] = np.linalg.solve(m_full[np.ix_(sub, sub)], g_full[sub])
             r_alt = np.where(w > 0, r - jacobian_vector(jac, d), 0.0)
-            f_sub = np.zeros(p, bool)
-            f_sub[sub] = True
-            mid_k = morelli_klein_middle(jac, w, r_alt, segments, p, f_sub)
-            a_k = np.hstack([-x[:, sl].T, np.eye(len(grp))])
-            ve = a_k @ mid_k[np.ix_(sub, sub)] @ a_k.T
+            proj = _orthogonalized(jac, x[:, sl], th, grp, p)
+            ve = morelli_klein_middle(proj, w, r_alt, segments, len(grp),
+                                      np.ones(len(grp), bool))
             stat_e = float(gk @ np.linalg.pinv(ve, rcond=1e-12, hermitian=True) @ gk)
             if stat_e < stat_n:
                 stat_n, vk = stat_e, ve

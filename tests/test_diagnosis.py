@@ -268,3 +268,31 @@ def test_a_scale_factor_against_1_g_elsewhere_is_a_symptom():
     # an axis that carries no gravity in the steady stretches is not bounded by them
     cx = Candidate("scale_factor", "ax", ("scale_ax",), "-")
     assert _implausible(cx, fit(["K_alpha", "scale_ax"], [0.08, 0.045]), before, plain) is None
+
+
+def test_refits_in_two_worker_processes_equal_the_serial_ones(delayed, monkeypatch):
+    """The refits of each step forked into 2 processes (flowangles.diagnosis_pool): the same
+    findings, estimates, standard deviations, refit verdicts and events as in one process."""
+    from flowangles import diagnosis_pool
+
+    serial, events = delayed
+    man, conf = _campaign(tau_alpha=0.1)
+    par_events, forked = [], []
+    refits = diagnosis_pool.RefitPool.refits
+
+    def counted(self, fit, jobs):
+        forked.append(self._pool is not None and len(jobs) > 1)
+        return refits(self, fit, jobs)
+
+    monkeypatch.setattr(diagnosis_pool.RefitPool, "refits", counted)
+    par = diagnose(man, replace(conf, workers=2), par_events.append)
+    assert any(forked)
+    assert [(f.effect, f.channel, f.value, f.std) for f in par.findings] == [
+        (f.effect, f.channel, f.value, f.std) for f in serial.findings]
+    np.testing.assert_array_equal(par.final.params, serial.final.params)
+    np.testing.assert_array_equal(par.final.std, serial.final.std)
+    assert [[(c.key, a["accepted"], a["wald"]) for c, a in s["refits"]] for s in par.steps] == [
+        [(c.key, a["accepted"], a["wald"]) for c, a in s["refits"]] for s in serial.steps]
+    assert [e["event"] for e in par_events] == [e["event"] for e in events]
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        replace(conf, workers=0)

@@ -1,0 +1,91 @@
+"""The refits of a diagnosis step side by side, in worker processes.
+
+A step of :func:`flowangles.diagnosis.diagnose` refits the whole model once with each of its
+most significant candidates (and their collinear partners); the refits are independent of
+each other, each an output error fit from the current estimates (a warm start) and the
+standard deviations under the noise floor. :class:`RefitPool` runs them in ``workers``
+processes forked from the diagnosing one once the data and the noise draws exist: the workers
+inherit them (nothing of the data is sent), a refit sends back its
+:class:`~flowangles.output_error.OutputErrorResult` and its noise-floor standard deviations,
+and this process rebuilds the refit's model (cheap). Each refit is the same computation,
+with single-threaded BLAS, in a worker as here: the results equal those of serial refits
+(tested). With ``workers=1``, a batch of one, or without the ``fork`` start method (Windows;
+macOS, where forking a process that has used the system's frameworks is unsafe): here, one
+after another.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import sys
+from concurrent.futures import ProcessPoolExecutor
+
+from flowangles.blas_threads import limited_blas_threads
+from flowangles.diagnosis_steps import Fit, fit_spec, floor_std
+from flowangles.effect_models import EffectModel
+
+__all__ = ["RefitPool"]
+
+_STATE: dict = {}   # what the forked workers inherit: data, draws, max_iter
+
+
+def _refit(job):
+    """In a worker: the fit of `spec` from `start`, its result and noise-floor std."""
+    spec, start = job
+    with limited_blas_threads(1):
+        f = fit_spec(_STATE["data"], spec, start, _STATE["max_iter"])
+        return f.result, floor_std(f, _STATE["data"], _STATE["draws"])
+
+
+class RefitPool:
+    """Refits of candidates at a fit, in `workers` processes (context manager).
+
+    Parameters
+    ----------
+    workers : int
+        Processes (1: refits in this process).
+    """
+
+    def __init__(self, workers: int = 1) -> None:
+        if int(workers) < 1:
+            raise ValueError(f"workers must be >= 1, got {workers!r}")
+        self.workers = int(workers)
+        self._pool: ProcessPoolExecutor | None = None
+        self._state = None
+
+    def __enter__(self) -> RefitPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def start(self, data, draws, max_iter: int) -> None:
+        """The data, noise draws (or None) and iteration limit of every refit; the workers
+        are forked at the first batch of two or more."""
+        self._state = (data, draws, int(max_iter))
+        if self.workers > 1 and sys.platform.startswith("linux"):
+            _STATE.update(data=data, draws=draws, max_iter=int(max_iter))
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+            self._pool = None
+        _STATE.clear()
+
+    def refits(self, fit: Fit, jobs) -> list[tuple[Fit, object]]:
+        """For each ``(candidate, start values)`` of `jobs`, in order: the :class:`Fit` of
+        `fit`'s model plus the candidate and its noise-floor standard deviations."""
+        if self._state is None:
+            raise ValueError("RefitPool.start must give the data before refits")
+        data, draws, max_iter = self._state
+        specs = [(fit.spec.plus(c), start) for c, start in jobs]
+        if self._pool is None or len(specs) < 2:
+            out = []
+            for spec, start in specs:
+                f = fit_spec(data, spec, start, max_iter)
+                out.append((f, floor_std(f, data, draws)))
+            return out
+        done = list(self._pool.map(_refit, specs))
+        return [(Fit(spec, EffectModel(data, spec, start), res), std)
+                for (spec, start), (res, std) in zip(specs, done, strict=True)]
