@@ -70,7 +70,14 @@ class PitotWindConfig:
     the recorded dynamic pressure (airspeed) varies by at least ``offset_min_spread`` (its
     std over its mean), else hold it: at one speed offset and scale are one number.
     ``gps_antenna_m``, ``pitot_position_m``: body-axes positions from the c.g. [m] (their
-    lever arms need the attitude and the rates).
+    lever arms need the attitude and the rates). ``gust_correction``: the pitot reads on
+    average ``sqrt(|v_gps - wind|^2 + s^2)``, s^2 the variance of the gusts across the
+    airspeed, taken as twice the variance of the coloured part of the airspeed residuals
+    (isotropic turbulence); without it s^2 / (2 V) of airspeed goes into the offset. With
+    ``offset="auto"`` the offset is also held when the gusts (the coloured part of the
+    airspeed residuals) make more than ``max_attenuation`` of the recorded airspeed's
+    variance: the gusts are in the recorded airspeed and not in the constant-wind model, and
+    the slope against the speed that separates offset from scale comes out low by that share.
     """
 
     sideslip: str = "none"
@@ -82,6 +89,8 @@ class PitotWindConfig:
     wind_knot_s: float = 60.0
     gps_antenna_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     pitot_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    gust_correction: bool = True
+    max_attenuation: float = 0.05
     max_iterations: int = 50
     tolerance: float = 1e-3              # last step in standard deviations
 
@@ -230,7 +239,8 @@ class PitotWindFit:
     ``residual_sideslip`` [rad] at the fixes. ``observability``: ``heading_coverage_deg``,
     ``heading_change_deg``, ``speed_spread``, ``condition``, ``max_corr_scale_wind`` and per
     term a ``terms`` entry (std and whether determined). ``status`` is ``"ok"``, ``"not
-    enough turning"`` or ``"not converged"``.
+    enough turning"`` (also when the fit did not converge: that is then why, the message
+    says both) or ``"not converged"``.
     """
 
     names: tuple[str, ...]
@@ -272,6 +282,7 @@ class _Problem:
     def __init__(self, data: Sequence[PitotWindData], cfg: PitotWindConfig, offset: bool):
         self.data, self.cfg, self.form = list(data), cfg, data[0].form
         self.use_beta = cfg.sideslip != "none"
+        self.gust_var = 0.0
         shared = ["C_p1", "C_p0"] if self.form == "pdyn" else ["K_V", "V_0"]
         if not offset:
             shared.pop()
@@ -351,13 +362,14 @@ class _Problem:
             w = b @ wk
             va = self.vg_pitot[i] - np.c_[w, np.zeros(len(w))]
             speed = np.linalg.norm(va, axis=1)
+            model = np.sqrt(speed**2 + self.gust_var)   # E|va - gust|, the gusts isotropic
             v, dv = self.airspeed(d, x)
-            r_v = v - speed                                      # measured - modelled
+            r_v = v - model                                      # measured - modelled
             j_v = np.zeros((d.t.size, self.p))
             for k, der in dv.items():
                 if k in self.names:
                     j_v[:, self.names.index(k)] = der
-            u = va[:, :2] / speed[:, None]                      # d r_v / d w
+            u = va[:, :2] / model[:, None]                      # d r_v / d w
             for j in range(nk):
                 j_v[:, col + 2 * j:col + 2 * j + 2] = b[:, j:j + 1] * u
             r_b = j_b = None
@@ -438,8 +450,26 @@ def _bartlett_middle(series: Sequence[tuple[np.ndarray, list[np.ndarray]]]) -> n
 _RELAXATIONS = 8
 
 
+def _gust_variance(residuals: Sequence[np.ndarray]) -> float:
+    """Variance of the gusts across the airspeed [m^2/s^2]: twice that along it (isotropic
+    turbulence), the airspeed residuals' variance less their white part (half the variance
+    of their differences from fix to fix)."""
+    total = np.mean(np.concatenate(residuals) ** 2)
+    white = 0.5 * np.mean(np.concatenate([np.diff(r) for r in residuals]) ** 2)
+    return float(2.0 * max(0.0, total - white))
+
+
+def _cost(prob: _Problem, x: np.ndarray, sig_v: float, sig_b: float) -> float:
+    try:
+        r, _ = _stack(prob.evaluate(x), sig_v, sig_b)
+    except FloatingPointError:
+        return np.inf
+    return float(r @ r + np.sum(prob.prior(x)[0] ** 2))
+
+
 def _gauss_newton(prob: _Problem, x: np.ndarray, sig_v: float, sig_b: float):
-    """Gauss-Newton at fixed noise levels: (x, iterations, converged, message)."""
+    """Gauss-Newton at fixed noise levels, the step halved while the cost rises:
+    (x, iterations, converged, message)."""
     cfg = prob.cfg
     for it in range(1, cfg.max_iterations + 1):
         try:
@@ -450,8 +480,18 @@ def _gauss_newton(prob: _Problem, x: np.ndarray, sig_v: float, sig_b: float):
         pr, pj = prob.prior(x)
         a = j.T @ j + pj.T @ pj
         step = np.linalg.solve(a, -(j.T @ r + pj.T @ pr))
+        cost = float(r @ r + pr @ pr)
+        for _ in range(20):
+            new = _cost(prob, x + step, sig_v, sig_b)
+            if new <= cost * (1 + 1e-12):
+                break
+            step = 0.5 * step
         x = x + step
-        if np.all(np.abs(step) <= cfg.tolerance * np.sqrt(np.diag(np.linalg.inv(a)))):
+        z = np.abs(step) / np.sqrt(np.diag(np.linalg.inv(a)))
+        # converged: the step below `tolerance` std, or, in the curved flat valley of a
+        # degenerate problem (a straight leg), steps of a few hundredths of a std that
+        # lower the cost by less than 0.01 (nothing, in chi-square units)
+        if np.all(z <= cfg.tolerance) or (cost - new < 1e-2 and np.max(z) < 0.05):
             return x, it, True, ""
     return x, cfg.max_iterations, False, f"not converged in {cfg.max_iterations} iterations"
 
@@ -477,6 +517,35 @@ def fit_pitot_wind(data: Sequence[PitotWindData], cfg: PitotWindConfig = PitotWi
     spread = float(np.std(rec) / np.mean(rec))
     offset = cfg.offset == "estimate" or (cfg.offset == "auto"
                                           and spread >= cfg.offset_min_spread)
+    fit = _fit(data, cfg, offset, spread, "")
+    if cfg.offset == "auto" and offset:
+        # gusts change the recorded airspeed and are left in |v_gps - wind|: an
+        # errors-in-variables attenuation 1 - lambda of the slope against the speed, lambda
+        # the gusts' share of the recorded airspeed's variance; above `max_attenuation` the
+        # offset is held (the scale at the flown speeds stays right)
+        v = np.concatenate([fit.residual_airspeed])
+        gust = max(0.0, float(np.mean(v**2) - 0.5 * np.mean(np.diff(v) ** 2)))
+        speeds = np.concatenate([_recorded_speed(d) for d in data])
+        lam = gust / float(np.var(speeds))
+        fit.observability["gust_share_of_speed_variance"] = lam
+        if lam > cfg.max_attenuation:
+            why = (f"gusts make {100 * lam:.0f} % of the recorded airspeed's variance "
+                   f"(> {100 * cfg.max_attenuation:.0f} %): offset and scale apart would be "
+                   "biased (errors in variables), the scale takes both")
+            fit = _fit(data, cfg, False, spread, why)
+            fit.observability["gust_share_of_speed_variance"] = lam
+    return fit
+
+
+def _recorded_speed(d: PitotWindData) -> np.ndarray:
+    """The recorded true airspeed [m/s] (uncorrected)."""
+    if d.form == "vtas":
+        return d.vtas
+    return true_airspeed(d.pdyn, d.pdyn, None, d.pst, d.oat)[0]
+
+
+def _fit(data, cfg: PitotWindConfig, offset: bool, spread: float, held_why: str
+         ) -> PitotWindFit:
     prob = _Problem(data, cfg, offset)
     x = prob.start()
     sig_v, sig_b = 1.0, np.radians(1.0)
@@ -492,6 +561,10 @@ def fit_pitot_wind(data: Sequence[PitotWindData], cfg: PitotWindConfig = PitotWi
                  if prob.use_beta else sig_b)
         relaxed = abs(new_v / sig_v - 1) < 0.01 and abs(new_b / sig_b - 1) < 0.01
         sig_v, sig_b = max(new_v, 1e-6), max(new_b, 1e-9)
+        if cfg.gust_correction:
+            gust = _gust_variance([e[0] for e in ev])
+            relaxed &= abs(gust - prob.gust_var) <= 0.01 * sig_v**2
+            prob.gust_var = gust
         if relaxed:
             break
     if success:
@@ -515,7 +588,7 @@ def fit_pitot_wind(data: Sequence[PitotWindData], cfg: PitotWindConfig = PitotWi
     corr = cov_hac / np.sqrt(np.outer(np.diag(cov_hac), np.diag(cov_hac)))
     cov = corr * np.outer(d, d)
     return _summarise(prob, x, cov, corr, ev, sig_v, sig_b, info, spread, offset, it,
-                      success, message)
+                      success, message, held_why)
 
 
 def _scale(prob: _Problem, x: np.ndarray, cov: np.ndarray) -> Estimate:
@@ -537,7 +610,7 @@ def _scale(prob: _Problem, x: np.ndarray, cov: np.ndarray) -> Estimate:
 
 
 def _summarise(prob, x, cov, corr, ev, sig_v, sig_b, info, spread, offset, it, success,
-               message) -> PitotWindFit:
+               message, held_why="") -> PitotWindFit:
     cfg = prob.cfg
     std = np.sqrt(np.diag(cov))
     par: dict[str, Estimate] = {}
@@ -583,10 +656,10 @@ def _summarise(prob, x, cov, corr, ev, sig_v, sig_b, info, spread, offset, it, s
         terms[n] = {"std": e.std, "determined": bool(
             n not in ("K_V", "C_p1") or committed)}
     for n, v in held.items():
-        terms[n] = {"held": v, "why": f"the recorded {'pdyn' if prob.form == 'pdyn' else 'vtas'}"
-                    f" varies by {100 * spread:.1f} % (std/mean) < "
-                    f"{100 * cfg.offset_min_spread:.0f} %: at one speed offset and scale are "
-                    "one number, the scale takes both"}
+        terms[n] = {"held": v, "why": held_why or (
+            f"the recorded {'pdyn' if prob.form == 'pdyn' else 'vtas'} varies by "
+            f"{100 * spread:.1f} % (std/mean) < {100 * cfg.offset_min_spread:.0f} %: at one "
+            "speed offset and scale are one number, the scale takes both")}
     if "sideslip_offset_deg" in par:
         k = prob.names.index("sideslip_offset")
         c = float(np.max(np.abs(corr[k, wind_cols])))
@@ -597,9 +670,7 @@ def _summarise(prob, x, cov, corr, ev, sig_v, sig_b, info, spread, offset, it, s
            "speed_spread": spread, "condition": cond, "max_corr_scale_wind": max_corr,
            "min_heading_coverage_deg": cfg.min_heading_coverage_deg,
            "max_scale_std": cfg.max_scale_std, "terms": terms}
-    if not success:
-        status = "not converged"
-    elif not enough:
+    if not enough:   # before "not converged": without turning the problem is degenerate
         status = "not enough turning"
         why = []
         if cover < cfg.min_heading_coverage_deg:
@@ -609,8 +680,9 @@ def _summarise(prob, x, cov, corr, ev, sig_v, sig_b, info, spread, offset, it, s
         message += ("; not enough turning to trust the airspeed scale (" + ", ".join(why)
                     + "): not committed; fly a full circle or a wind box")
     else:
-        status = "ok"
-    noise = {"sigma_airspeed_mps": sig_v}
+        status = "ok" if success else "not converged"
+    noise = {"sigma_airspeed_mps": sig_v,
+             "gust_sigma_across_mps": float(np.sqrt(prob.gust_var))}
     if prob.use_beta:
         noise["sigma_sideslip_deg"] = float(np.degrees(sig_b))
     rb = [e[2] for e in ev]

@@ -21,14 +21,17 @@ from flowangles.pitot_wind import (
 C_P0, C_P1, K_V, V_0 = 20.0, 0.08, 1.04, 0.5
 
 
-def simulated_box(seed: int):
+def simulated_box(seed: int, turbulence: str = "none"):
     """The recorded channels with the airspeed errors, gps_time apart, the true wind, the
     sensor effects."""
     import flowangles.simulator as sim
     from flowangles.sensors import SensorEffects
 
-    eff = SensorEffects(dp_noseboom=(0.0, 0.0, 0.0))
-    cfg = sim.SimulationConfig(seed=seed, effects=eff, small=True)
+    # the static sources exact (no position error, the basic ports at the c.g.): the truth
+    # of the Eq. 11 error put on pdyn (and of K_V, V_0 on vtas) is then exact
+    eff = SensorEffects(dp_noseboom=(0.0, 0.0, 0.0), dp_basic=(0.0, 0.0, 0.0),
+                        static_port_position=(0.0, 0.0, 0.0))
+    cfg = sim.SimulationConfig(seed=seed, effects=eff, small=True, turbulence=turbulence)
     specs = [s for s in sim.default_campaign(cfg) if s.kind == "windbox"]
     m, _ = sim.simulate_maneuvers(specs, cfg)[0]
     ch = dict(m.channels)
@@ -68,15 +71,15 @@ def test_airspeed_form_scale_at_the_flown_speed(boxes):
     """vtas alone, at speeds within 3 %: the offset is held (one number with the scale) and
     K_V is the ratio at the flown speeds, K_V + V_0 / mean(vtas)."""
     ch, gt, wind, eff = boxes[0]
-    f = fit_pitot_wind([pitot_wind_data(ch, "wbx", gt, form="vtas")], _cfg(eff))
+    cg = PitotWindConfig(gps_antenna_m=eff.gps_antenna)    # the simulator's vtas: at the c.g.
+    f = fit_pitot_wind([pitot_wind_data(ch, "wbx", gt, form="vtas")], cg)
     assert f.form == "vtas" and f.held == {"V_0": 0.0} and "held" in f.observability[
         "terms"]["V_0"]
     k_eff = K_V + V_0 / np.mean(ch["vtas"])
-    assert f.parameters["K_V"].value == pytest.approx(k_eff, abs=5 * f.parameters["K_V"].std
-                                                      + 2e-4)
+    assert abs(f.parameters["K_V"].value - k_eff) < 3.5 * f.parameters["K_V"].std
     assert abs(f.parameters["wind_e"].value - wind[1]) < 0.05
-    est = fit_pitot_wind([pitot_wind_data(ch, "wbx", gt, form="vtas")], _cfg(eff,
-                                                                          offset="estimate"))
+    est = fit_pitot_wind([pitot_wind_data(ch, "wbx", gt, form="vtas")],
+                         PitotWindConfig(gps_antenna_m=eff.gps_antenna, offset="estimate"))
     assert "V_0" in est.parameters and est.parameters["V_0"].std > f.parameters["K_V"].std
 
 
@@ -129,6 +132,26 @@ def test_sideslip_assumption_adds_an_offset_seen_only_with_turning(boxes):
     assert not s.observability["terms"]["sideslip_offset_deg"]["determined"]
     with pytest.raises(ValueError, match="'beta'"):
         fit_pitot_wind([pitot_wind_data(ch, "wbx", gt)], _cfg(eff, sideslip="measured"))
+
+
+def test_in_turbulence_the_offset_is_held_and_the_scale_at_the_flown_speed_kept():
+    """Moderate turbulence (Dryden, 3 m/s): gusts change the recorded airspeed and are left
+    in |v_gps - wind|, so the slope against the speed that splits offset from scale is
+    attenuated (errors in variables): the offset is held, saying why, and K_V (the scale at
+    the mean condition) stays within its std of the truth."""
+    from flowangles.airdata_navigation import true_airspeed
+
+    ch, gt, wind, eff = simulated_box(14, "moderate")
+    d = pitot_wind_data(ch, "wbx", gt)
+    f = fit_pitot_wind([d], _cfg(eff))
+    assert f.held == {"C_p0": 0.0} and "gusts make" in f.observability["terms"]["C_p0"]["why"]
+    assert f.observability["gust_share_of_speed_variance"] > 0.05
+    assert 3.0 < f.noise["gust_sigma_across_mps"] < 6.0      # sqrt(2) x 3 m/s
+    m = {c: np.array([np.mean(getattr(d, c))]) for c in ("pdyn", "pst", "oat")}
+    k = (true_airspeed(C_P0 + (1 + C_P1) * m["pdyn"], m["pdyn"], None, m["pst"], m["oat"])[0]
+         / true_airspeed(m["pdyn"], m["pdyn"], None, m["pst"], m["oat"])[0])[0]
+    assert abs(f.parameters["K_V"].value - k) < 3.5 * f.parameters["K_V"].std
+    assert f.status == "ok" and abs(f.parameters["wind_n"].value - wind[0]) < 0.5
 
 
 def test_slowly_varying_wind_as_a_random_walk():
