@@ -1,7 +1,9 @@
 """Maneuver spans proposed from a long log (issue 18): a log of the 6-DOF simulator flown on
 one clock, with known spans: a dynamic maneuver (elevator 3-2-1-1 at 4 s, rudder doublet at
 26 s, aileron doublet at 40 s), a level acceleration run (110 s) and a wind box (414 s, four
-90-deg turns), all at 8000 ft and 200 KIAS, heading north, wind 8 m/s from 240 deg, 20 Hz."""
+90-deg turns), all at 8000 ft and 200 KIAS, heading north, wind 8 m/s from 240 deg, 20 Hz,
+GPS 5 Hz; and the whole chain of a UAV user: a .ulg of it, the spans proposed, pasted into
+campaign.toml, ``flowangles windbox`` in its airspeed-only mode."""
 
 import tomllib
 
@@ -20,14 +22,15 @@ def log():
     import flowangles.simulator as sim
     from flowangles.simulation_config import ManeuverSpec
 
-    cfg = sim.SimulationConfig(seed=3, rate_hz=20.0, windbox_rate_hz=20.0,
-                               maneuver_wind=(8.0, 240.0), windbox_wind=(8.0, 240.0))
-    specs = [ManeuverSpec("dyn", "dynamic", 8000.0, 200.0, duration=55.0, start_time=T_DYN),
+    cfg = sim.SimulationConfig(seed=3, rate_hz=20.0, windbox_rate_hz=20.0, gps_all=True)
+    wind = {"wind_speed": 8.0, "wind_from_deg": 240.0}
+    specs = [ManeuverSpec("dyn", "dynamic", 8000.0, 200.0, duration=55.0, start_time=T_DYN,
+                          **wind),
              ManeuverSpec("acc", "accel", 8000.0, 200.0, duration=110.0, start_time=T_ACC,
-                          params={"dv": 15.0}),
+                          params={"dv": 15.0}, **wind),
              ManeuverSpec("wbx", "windbox", 8000.0, 200.0, duration=414.0, start_time=T_WBX,
                           params={"turn_rate": 2.5, "dv": 15.0, "beta_deg": 6.0,
-                                  "leg_s": 40.0})]
+                                  "leg_s": 40.0}, **wind)]
     chs = [m.channels for m, _ in sim.simulate_maneuvers(specs, cfg)]
     keys = set.intersection(*(set(c) for c in chs))
     return {k: np.concatenate([c[k] for c in chs]) for k in keys}
@@ -114,3 +117,36 @@ def test_bad_input_is_named(tmp_path, capsys):
     with pytest.raises(SystemExit, match="2"):
         main(["spans", str(tmp_path / "none.csv"), "--what", "circle"])
     assert "expected some of turn" in capsys.readouterr().err
+
+
+def test_from_a_ulog_to_the_airspeed_and_wind(tmp_path, log, capsys):
+    """The long log as a PX4 ULog (tests/test_ulog.py's writer: no control surfaces, so the
+    inputs come from the rates): the wind box proposed, pasted into campaign.toml, and the
+    airspeed-only wind box run on it: the scale committed, the wind within 0.1 m/s, C_p1 the
+    simulator's noseboom position error linearized over the box (as tests/test_windbox.py)."""
+    import json
+
+    import test_ulog
+
+    from flowangles.sensors import SensorEffects, position_error
+    from flyby.airdata import cas_from_impact_pressure
+
+    test_ulog.write_log(tmp_path / "flight.ulg", log)
+    assert main(["spans", str(tmp_path / "flight.ulg"), "--what", "windbox"]) == 0
+    entries = capsys.readouterr().out
+    man, = tomllib.loads(entries)["maneuver"]
+    assert man["kind"] == "windbox" and man["file"].endswith("flight.ulg")
+    (tmp_path / "campaign.toml").write_text(
+        '[campaign]\nname = "UAV"\n[aircraft]\nprobe_position_m = [8.6, 0.0, 0.5]\n'
+        'gps_antenna_m = [1.5, 0.0, -2.0]\n' + entries.replace(man["file"], "flight.ulg"))
+    code = main(["windbox", str(tmp_path), "--out", str(tmp_path / "out"), "--no-figures"])
+    doc = json.loads((tmp_path / "out" / "windbox.json").read_text())
+    assert code == 0 and doc["mode"] == "airspeed_only" and doc["scale_committed"]
+    p = doc["parameters"]
+    w = 8.0 * np.array([-np.cos(np.radians(240.0)), -np.sin(np.radians(240.0))])
+    assert abs(p["wind_n"]["value"] - w[0]) < 0.1 and abs(p["wind_e"]["value"] - w[1]) < 0.1
+    box = (log["t"] >= man["t_start"]) & (log["t"] <= man["t_end"])
+    pm = log["pdyn"][box]
+    c1, _ = np.polyfit(pm, pm + position_error(SensorEffects().dp_noseboom,
+                                               cas_from_impact_pressure(pm)), 1)
+    assert abs(p["C_p1"]["value"] - (c1 - 1)) < 4 * p["C_p1"]["std"] + 0.002
