@@ -23,6 +23,7 @@ from flowangles.report_document import Section, Table
 from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate
 from flowangles.report_sections import Context, fmt_pm
 from flowangles.windbox_file import WindboxFile
+from flyby.position_error_file import PositionErrorFile
 
 __all__ = ["answers", "flags"]
 
@@ -35,20 +36,18 @@ def _z_text(z: float) -> str:
     return "-" if not math.isfinite(z) else f"{abs(z):.1f} std apart"
 
 
-def _static_rows(pe: dict) -> list[tuple[str, ...]]:
+def _static_rows(pe: PositionErrorFile) -> list[tuple[str, ...]]:
     rows = []
-    pts = [p for p in pe.get("points", []) if p.get("status", "ok") == "ok" and p.get("vcas")]
+    pts = [p for p in pe.used_points if math.isfinite(p.vcas) and p.vcas]
     if not pts:
         return rows
-    lo, hi = min(p["vcas"] for p in pts), max(p["vcas"] for p in pts)
-    for src in ("noseboom", "basic"):
-        if src not in pe:
-            continue
-        y, half, _ = rp.polynomial_bands(pe[src], [lo, hi])
+    lo, hi = min(p.vcas for p in pts), max(p.vcas for p in pts)
+    for src in pe.sources:
+        y, half, _ = rp.polynomial_bands(pe.fits[src], [lo, hi])
         rows.append((f"position error dp, {src} static source",
                      f"{y[0]:+.1f} ± {half[0]:.1f} at {lo / rp.KT:.0f} kt; {y[1]:+.1f} ± "
                      f"{half[1]:.1f} at {hi / rp.KT:.0f} kt", "Pa", "flyby static",
-                     str(pe[src].get("verdict") or "-")))
+                     pe.fits[src].verdict or "-"))
     return rows
 
 
@@ -104,12 +103,12 @@ def flags(ctx: Context, sections: Sequence[Section]) -> list[tuple[str, str]]:
             out.append(("flyby process", f"{r.file} ({r.camera}): {r.status}"))
     pe = ctx.res("position_error")
     if pe is not None:
-        for src in ("noseboom", "basic"):
-            for reason in (pe.get(src) or {}).get("outliers") or []:
-                out.append(("flyby static", f"{src}: outlier {reason}"))
-        for p in pe.get("points", []):
-            if p.get("status", "ok") != "ok":
-                out.append(("flyby static", f"pass {p.get('pass', '?')}: {p['status']}"))
+        for src in pe.sources:
+            out += [("flyby static", f"{src}: outlier {reason}")
+                    for reason in pe.fits[src].outliers]
+        out += [("flyby static", f"pass {p.pass_name or '?'}: {p.status}")
+                for p in pe.points if not p.ok]
+        out += [("flyby static", f.message) for f in pe.findings]
     est = ctx.res("estimates")
     if est is not None:
         if not est.fit.success:

@@ -8,7 +8,7 @@ campaign's results, or results computed from inputs that have changed since.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,7 @@ from flowangles.windbox_file import WindboxFile
 from flyby.atomic import read_json
 from flyby.flybys_file import read_flybys_csv
 from flyby.image_header import check_image
+from flyby.position_error_file import PositionErrorFile
 from flyby.result_set import check_result_file, same_campaign, sha256_file
 from flyby.site import read_site
 
@@ -77,23 +78,6 @@ def _read_json(path: Path) -> dict:
     if not isinstance(doc, dict):
         raise ValueError(f"{path}: expected a JSON object at the top, got {type(doc).__name__}")
     return doc
-
-
-def _check_position_error(path: Path, doc: Mapping) -> None:
-    for src in ("noseboom", "basic"):
-        if src not in doc:
-            continue
-        fit = doc[src]
-        c = fit.get("coefficients") if isinstance(fit, dict) else None
-        if not isinstance(c, list) or not c:
-            raise ValueError(f"{path}: {src}.coefficients must be a list of numbers, got {c!r}")
-        cov = np.asarray(fit.get("covariance", []), dtype=float)
-        if cov.shape != (len(c), len(c)):
-            raise ValueError(f"{path}: {src}.covariance must be {len(c)}x{len(c)}, got shape "
-                             f"{cov.shape}")
-    if not isinstance(doc.get("points"), list):
-        raise ValueError(f"{path}: 'points' must be a list of flyby passes, got "
-                         f"{type(doc.get('points')).__name__}")
 
 
 WRITTEN_BY = {"flybys": "process", "position_error": "static", "estimates": "calibrate",
@@ -226,8 +210,7 @@ def read_report_inputs(campaign_dir: str | os.PathLike, results_dir: str | os.Pa
         elif role == "windbox":
             found[role] = WindboxFile.from_document(doc, path)
         elif role == "position_error":
-            _check_position_error(path, doc)
-            found[role] = doc
+            found[role] = PositionErrorFile.from_document(doc, path)
         else:
             found[role] = DiagnosisFile.from_document(doc, path)
     th: dict[str, TimeHistories] = {}

@@ -90,21 +90,22 @@ def plot_photo(image: np.ndarray, title: str = "", ax=None):
     return art
 
 
-def plot_heights_by_source(pe: Mapping, ax=None):
-    """Height of the reference point per pass by camera, fused and radio (paper Fig. 4)."""
+def plot_heights_by_source(pe, ax=None):
+    """Height of the reference point per pass by camera, fused and radio (paper Fig. 4), of
+    a :class:`~flyby.position_error_file.PositionErrorFile`."""
     ax = _axes(ax)
-    pts = pe["points"]
+    pts = pe.points
     idx = np.arange(1, len(pts) + 1)
-    cams = sorted({c for p in pts for c in (p.get("heights_by_camera") or {})})
+    cams = sorted({c for p in pts for c in p.heights_by_camera})
     art = []
     for j, cam in enumerate(cams):
-        h = [_f((p.get("heights_by_camera") or {}).get(cam)) for p in pts]
+        h = [_f(p.heights_by_camera.get(cam)) for p in pts]
         art += ax.plot(idx, h, "os^vD"[j % 5], mfc="none", label=f"camera {cam}")
-    fused = np.array([_f(p.get("height_m")) for p in pts])
-    err = np.array([_f(p.get("height_std_m")) for p in pts])
+    fused = np.array([p.height_m for p in pts])
+    err = np.array([p.height_std_m for p in pts])
     art.append(ax.errorbar(idx, fused, yerr=1.96 * np.nan_to_num(err), fmt="k.", capsize=3,
                            label="fused (95 %)"))
-    radio = np.array([_f(p.get("height_radio_m")) for p in pts])
+    radio = np.array([p.height_radio_m for p in pts])
     if np.any(np.isfinite(radio)):
         art += ax.plot(idx, radio, "x", color="tab:red", label="radio altimeter")
     ax.set_xlabel("flyby pass")
@@ -136,18 +137,18 @@ def plot_photo_heights(rows: Sequence, ax=None):
     return art
 
 
-def plot_static_pressures(pe: Mapping, ax=None):
+def plot_static_pressures(pe, ax=None):
     """Static pressure per pass: reference and both sources against speed (paper Fig. 5)."""
     ax = _axes(ax)
-    pts = [p for p in pe["points"] if p.get("status", "ok") == "ok"]
-    v = np.array([_f(p.get("vcas")) for p in pts]) / KT
+    pts = pe.used_points
+    v = np.array([p.vcas for p in pts]) / KT
     order = np.argsort(v)
     art = []
     for key, style, label in (("p_ref", "ko", "reference (photographs, Eq. 1)"),
                               ("p_ref_radio", "rx", "reference (radio altimeter)"),
                               ("pst", "bs", "basic system pst"),
                               ("pst_nb", "g^", "noseboom pst_nb")):
-        y = np.array([_f(p.get(key)) for p in pts]) / 100.0
+        y = np.array([getattr(p, key) for p in pts]) / 100.0
         if np.any(np.isfinite(y)):
             art += ax.plot(v[order], y[order], style, mfc="none", label=label)
     ax.set_xlabel("calibrated airspeed [kt]")
@@ -159,20 +160,19 @@ def plot_static_pressures(pe: Mapping, ax=None):
     return art
 
 
-def polynomial_bands(fit: Mapping, v: np.ndarray, residuals: np.ndarray | None = None):
+def polynomial_bands(fit, v: np.ndarray, residuals: np.ndarray | None = None):
     """Fit value and the half-widths of its confidence and prediction bands at speeds `v`.
 
-    From ``coefficients``, ``covariance``, ``dof`` and ``level`` of a fit of
-    ``position_error.json``; the prediction band adds the scatter of `residuals` (the used
-    passes about the fit) [Pa]. Returns ``(y, half_conf, half_pred)``.
+    From the ``coefficients``, ``covariance``, ``dof`` and ``level`` of a
+    :class:`~flyby.position_error_file.SourceFit`; the prediction band adds the scatter of
+    `residuals` (the used passes about the fit) [Pa]. Returns ``(y, half_conf, half_pred)``.
     """
     from scipy import stats
 
-    c = np.asarray(fit["coefficients"], dtype=float)
-    cov = np.asarray(fit["covariance"], dtype=float)
+    c = np.asarray(fit.coefficients, dtype=float)
+    cov = fit.covariance
     a = np.vander(np.asarray(v, dtype=float), c.size, increasing=True)
-    dof = fit.get("dof") or 0
-    level = float(fit.get("level") or 0.95)
+    dof, level = fit.dof, fit.level
     q = stats.t.ppf(0.5 + level / 2, dof) if dof > 0 else stats.norm.ppf(0.5 + level / 2)
     var = np.einsum("ij,jk,ik->i", a, cov, a)
     s2 = 0.0
@@ -181,21 +181,21 @@ def polynomial_bands(fit: Mapping, v: np.ndarray, residuals: np.ndarray | None =
     return a @ c, q * np.sqrt(var), q * np.sqrt(var + s2)
 
 
-def plot_position_error(pe: Mapping, source: str = "noseboom", ax=None):
+def plot_position_error(pe, source: str = "noseboom", ax=None):
     """Position error dp against calibrated airspeed with fit and bands (paper Fig. 6)."""
     ax = _axes(ax)
-    fit = pe[source]
-    pts = [p for p in pe["points"] if p.get("status", "ok") == "ok"]
-    v = np.array([_f(p.get("vcas")) for p in pts])
-    dp = np.array([_f(p.get(f"dp_{source}")) for p in pts])
-    out = np.array([source in (p.get("outlier_in") or []) for p in pts], dtype=bool)
+    fit = pe.fits[source]
+    pts = pe.used_points
+    v = np.array([p.vcas for p in pts])
+    dp = np.array([p.dp(source) for p in pts])
+    out = np.array([source in p.outlier_in for p in pts], dtype=bool)
     ok = np.isfinite(v) & np.isfinite(dp)
     used = ok & ~out
-    c = np.asarray(fit["coefficients"], dtype=float)
+    c = np.asarray(fit.coefficients, dtype=float)
     resid = dp[used] - np.vander(v[used], c.size, increasing=True) @ c
     vv = np.linspace(np.min(v[ok]), np.max(v[ok]), 100) if ok.any() else np.linspace(50, 130)
     y, hc, hp = polynomial_bands(fit, vv, resid)
-    pct = f"{100 * float(fit.get('level') or 0.95):.0f} %"
+    pct = f"{100 * fit.level:.0f} %"
     art = [ax.fill_between(vv / KT, y - hp, y + hp, color="tab:blue", alpha=0.12,
                            label=f"prediction band {pct}"),
            ax.fill_between(vv / KT, y - hc, y + hc, color="tab:blue", alpha=0.3,

@@ -264,13 +264,13 @@ def test_program(ctx: Context) -> Section:
                             "program_unreadable"))
     pe = ctx.res("position_error")
     if pe is not None:
-        pts = [p for p in pe["points"] if p.get("vcas") is not None]
+        pts = [p for p in pe.points if math.isfinite(p.vcas)]
         if pts:
-            kts = sorted({5 * round(p["vcas"] / rp.KT / 5) for p in pts})
-            flaps = sorted({p.get("flaps") for p in pts}, key=lambda f: -1e9 if f is None else
+            kts = sorted({5 * round(p.vcas / rp.KT / 5) for p in pts})
+            flaps = sorted({p.flaps for p in pts}, key=lambda f: -1e9 if f is None else
                            -float(f))
             body = tuple((("-" if f is None else f"{f:g}"),) + tuple(
-                "×" if any(p.get("flaps") == f and 5 * round(p["vcas"] / rp.KT / 5) == k
+                "×" if any(p.flaps == f and 5 * round(p.vcas / rp.KT / 5) == k
                            for p in pts) else "" for k in kts) for f in flaps)
             tables.append(Table("Tower flybys as flown (the paper's Table 1)",
                                 ("flaps [deg]",) + tuple(f"{k}" for k in kts), body,
@@ -353,27 +353,23 @@ def tower_flyby(ctx: Context) -> Section:
         return Section("flyby", "Tower flyby", "partial", tuple(text + [
             "position_error.json is missing: the static calibration was not run."]),
             tuple(tables), tuple(figs), (ctx.command("position_error"),))
-    pts = pe["points"]
-    good = [p for p in pts if p.get("status", "ok") == "ok"]
+    pts = pe.points
+    good = pe.used_points
     text.append(f"{len(pts)} flyby passes, {len(good)} usable"
-                + ("; " + "; ".join(f"{p.get('pass', p.get('file'))}: {p.get('status')}"
-                                    for p in pts if p not in good) if len(good) < len(pts)
-                   else "") + ".")
+                + ("; " + "; ".join(f"{p.label}: {p.status}" for p in pts if not p.ok)
+                   if len(good) < len(pts) else "") + ".")
     figs += [_fig("heights", "Height above the runway by source (paper Fig. 4).",
                   _one(rp.plot_heights_by_source, pe)),
              _fig("static_pressures", "Static pressures by source (paper Fig. 5).",
                   _one(rp.plot_static_pressures, pe))]
     fit_rows = []
-    for src in ("noseboom", "basic"):
-        if src not in pe:
-            continue
-        fit = pe[src]
-        std = np.sqrt(np.diag(np.asarray(fit["covariance"], dtype=float)))
+    for src in pe.sources:
+        fit = pe.fits[src]
         units = ["Pa", "Pa/(m/s)", "Pa/(m/s)^2", "Pa/(m/s)^3"]
-        for k, (c, s) in enumerate(zip(fit["coefficients"], std, strict=True)):
+        for k, (c, s) in enumerate(zip(fit.coefficients, fit.std, strict=True)):
             fit_rows.append((src, f"c{k}", fmt_pm(c, s), units[min(k, 3)]))
-        if fit.get("verdict"):
-            text.append(f"{src}: {fit['verdict']}")
+        if fit.verdict:
+            text.append(f"{src}: {fit.verdict}")
         figs.append(_fig(f"position_error_{src}", f"Position error of the {src} source "
                          "against calibrated airspeed with the fit and its bands (paper Fig. 6).",
                          _one(rp.plot_position_error, pe, src)))
@@ -383,14 +379,11 @@ def tower_flyby(ctx: Context) -> Section:
     tables.append(Table("Flyby passes", ("pass", "time [s]", "CAS [kt]", "height [m]",
                                          "p_ref [hPa]", "dp noseboom [Pa]", "dp basic [Pa]",
                                          "status"),
-                        tuple((str(p.get("pass") or p.get("file")), _g(p.get("time"), ".1f"),
-                               _g((p.get("vcas") or np.nan) / rp.KT, ".1f"),
-                               fmt_pm(p.get("height_m"), p.get("height_std_m")),
-                               _g((p.get("p_ref") or np.nan) / 100, ".2f"),
-                               _g(p.get("dp_noseboom"), ".1f"), _g(p.get("dp_basic"), ".1f"),
-                               str(p.get("status", "ok"))
-                               + (" (outlier: " + ", ".join(p["outlier_in"]) + ")"
-                                  if p.get("outlier_in") else "")) for p in pts),
+                        tuple((p.label, _g(p.time, ".1f"), _g(p.vcas / rp.KT, ".1f"),
+                               fmt_pm(p.height_m, p.height_std_m), _g(p.p_ref / 100, ".2f"),
+                               _g(p.dp_noseboom, ".1f"), _g(p.dp_basic, ".1f"),
+                               p.status + (" (outlier: " + ", ".join(p.outlier_in) + ")"
+                                           if p.outlier_in else "")) for p in pts),
                         key="flyby_passes"))
     status = "complete" if fb is not None else "partial"
     return Section("flyby", "Tower flyby", status, tuple(text), tuple(tables), tuple(figs),
@@ -433,13 +426,11 @@ def estimate_tables(ctx: Context) -> Section:
                                 key="est_windbox_maneuvers"))
     if pe is not None:
         rows = []
-        for src in ("noseboom", "basic"):
-            if src in pe:
-                std = np.sqrt(np.diag(np.asarray(pe[src]["covariance"], dtype=float)))
-                rows += [(f"{src} c{k}", fmt_pm(c, s), "-",
-                          ["Pa", "Pa/(m/s)", "Pa/(m/s)^2", "Pa/(m/s)^3"][min(k, 3)], "")
-                         for k, (c, s) in enumerate(zip(pe[src]["coefficients"], std,
-                                                        strict=True))]
+        for src in pe.sources:
+            fit = pe.fits[src]
+            rows += [(f"{src} c{k}", fmt_pm(c, s), "-",
+                      ["Pa", "Pa/(m/s)", "Pa/(m/s)^2", "Pa/(m/s)^3"][min(k, 3)], "")
+                     for k, (c, s) in enumerate(zip(fit.coefficients, fit.std, strict=True))]
         tables.append(Table("Static position error (position_error.json)", PARAM_COLUMNS,
                             tuple(rows), key="est_static"))
     if dg is not None and dg.findings:

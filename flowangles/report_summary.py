@@ -18,6 +18,7 @@ from flowangles.report_document import InputFile, Section, Table
 from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate, vane_bias, vane_scale
 from flowangles.report_sections import FT, Context, fmt_pm
 from flyby.findings import Finding
+from flyby.position_error_file import PositionErrorFile
 
 __all__ = ["PACKAGES", "conclusions", "reproducibility", "versions"]
 
@@ -46,22 +47,20 @@ SKIP_OTHERS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "f_alpha", "f_beta",
 """Parameters concluded on by their own sentences (with the delays ``tau_*``)."""
 
 
-def _static_sentences(pe: dict) -> list[str]:
+def _static_sentences(pe: PositionErrorFile) -> list[str]:
     out = []
-    pts = [p for p in pe["points"] if p.get("status", "ok") == "ok" and p.get("vcas")]
+    pts = [p for p in pe.used_points if math.isfinite(p.vcas) and p.vcas]
     if not pts:
         return out
-    v = np.array([[min(p["vcas"] for p in pts)], [max(p["vcas"] for p in pts)]]).ravel()
-    for src in ("noseboom", "basic"):
-        if src not in pe:
-            continue
-        y, hc, _ = rp.polynomial_bands(pe[src], v)
-        lvl = 100 * float(pe[src].get("level") or 0.95)
+    v = np.array([min(p.vcas for p in pts), max(p.vcas for p in pts)])
+    for src in pe.sources:
+        y, hc, _ = rp.polynomial_bands(pe.fits[src], v)
+        lvl = 100 * pe.fits[src].level
         out.append(f"The {src} static source reads {y[0]:+.1f} Pa (± {hc[0]:.1f} Pa, {lvl:.0f} %)"
                    f" at {v[0] / rp.KT:.0f} kt and {y[1]:+.1f} Pa (± {hc[1]:.1f} Pa) at "
                    f"{v[1] / rp.KT:.0f} kt against the photographic reference.")
-        if pe[src].get("verdict"):
-            out.append(str(pe[src]["verdict"]))
+        if pe.fits[src].verdict:
+            out.append(pe.fits[src].verdict)
     return out
 
 

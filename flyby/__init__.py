@@ -9,6 +9,7 @@ The public Python API, importable from here (each loaded on first use)::
     from flyby import read_site, read_photos, process_folder      # photographs to heights
     from flyby import read_flight_log, static_from_files           # heights to dp(V)
     from flyby import calibrate_static, fit_polynomial             # the fits on arrays
+    from flyby import read_position_error_file, read_flybys_csv    # result files, read back
 """
 
 from flyby._lazy import lazy_api
@@ -22,6 +23,8 @@ _API = {
     "fit_polynomial": "flyby.position_error",
     "read_flybys_csv": "flyby.flybys_file",
     "Finding": "flyby.findings",
+    "read_position_error_file": "flyby.position_error_file",
+    "PositionErrorFile": "flyby.position_error_file",
 }
 
 __all__ = ["__version__", *_API]

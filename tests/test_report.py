@@ -36,6 +36,7 @@ from flyby.atomic import write_json
 from flyby.flightdata import write_flight_csv
 from flyby.flyby_passes import build_pass_points
 from flyby.flybys_file import FlybyRow, write_flybys_csv
+from flyby.position_error_file import SourceFit, read_position_error_file
 from flyby.static_calibration import calibrate_static
 from flyby.synthetic_passes import synthetic_flyby_passes
 
@@ -268,10 +269,10 @@ def test_test_program_is_computed_from_the_flight_data(full):
 def test_bands_redrawn_from_json_equal_the_fit_objects(full):
     """The JSON carries what the figure needs: the bands drawn from it are the fit's."""
     cal = full["cal"]
-    pe = json.loads((full["results"] / "position_error.json").read_text())
+    pe = read_position_error_file(full["results"] / "position_error.json")
     v = np.linspace(60.0, 125.0, 7)
     for src in ("noseboom", "basic"):
-        y, half, _ = polynomial_bands(pe[src], v)
+        y, half, _ = polynomial_bands(pe.fits[src], v)
         lo, hi = cal.speed_fits[src].confidence_band(v, cal.level)
         np.testing.assert_allclose(y, 0.5 * (lo + hi), rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(half, 0.5 * (hi - lo), rtol=1e-8)
@@ -296,7 +297,8 @@ def test_drawn_bands_cover_the_true_curve_and_new_passes_at_their_level():
         y = np.polynomial.polynomial.polyval(x, c_true) + rng.normal(0.0, sigma, x.size)
         fit = fit_polynomial(x, y, degree=2, outlier_threshold=None)
         doc = json.loads(json.dumps(_fit_json(fit, "vcas", "m/s", "Pa", 0.95)))
-        yfit, half_conf, half_pred = polynomial_bands(doc, v, y - fit.predict(x))
+        yfit, half_conf, half_pred = polynomial_bands(SourceFit.from_dict("noseboom", doc, "t"),
+                                                      v, y - fit.predict(x))
         inside_conf += np.abs(yfit - truth) <= half_conf
         new = truth + rng.normal(0.0, sigma, v.size)
         inside_pred += np.abs(yfit - new) <= half_pred

@@ -232,3 +232,85 @@ def test_diagnosis_validation_names_the_file_and_key(change, match):
     change(doc)
     with pytest.raises(ValueError, match=r"d/diagnosis.json: .*" + match):
         DiagnosisFile.from_document(doc, "d/diagnosis.json")
+
+
+def _fit(**kw):
+    return {"speed": "vcas", "speed_unit": "m/s", "unit": "Pa", "model": "quadratic",
+            "coefficients": [-150.0, 4.0, -0.02], "std": [3.0, 0.1, 0.001],
+            "covariance": [[9.0, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 1e-6]],
+            "sigma": 2.0, "dof": 13, "level": 0.95, "outliers": [], **kw}
+
+
+POSITION_ERROR = {
+    "noseboom": _fit(verdict="needs its correction", within_tolerance=True,
+                     needs_correction=True, outliers=["pass 7: 5.1 sigma"]),
+    "basic": _fit(verdict="no correction needed", within_tolerance=True,
+                  needs_correction=False),
+    "noseboom_mach": {**{k: v for k, v in _fit().items() if k != "speed"}, "x": "mach",
+                      "unit": "dp/qc"},
+    "by_flaps": {"5": {"noseboom": _fit(), "basic": _fit()}},
+    "findings": [{"effect": "flap_dependence", "channel": "pst_nb", "value": -4.2, "std": 1.1,
+                  "unit": "Pa", "explanation": "depends on the flaps"}],
+    "points": [{"file": "a.jpg", "files": ["a.jpg", "b.jpg"], "pass": "p01", "time": 10.0,
+                "vcas": 70.0, "height_m": 45.0, "height_std_m": 0.05,
+                "heights_by_camera": {"tower": 45.01, "apron": None}, "p_ref": 100100.0,
+                "dp_noseboom": 120.0, "dp_basic": 2.0, "flaps": 5, "extra": 1},
+               {"file": "c.jpg", "pass": "p02", "status": "cameras disagree", "vcas": None,
+                "outlier_in": ["noseboom"]}],
+    "flagged": [], "provenance": {"site": "s.toml"},
+}
+
+
+def test_position_error_is_read_into_objects(tmp_path):
+    import numpy as np
+
+    from flyby.position_error_file import read_position_error_file
+
+    p = tmp_path / "position_error.json"
+    p.write_text(json.dumps(POSITION_ERROR))
+    pe = read_position_error_file(p)
+    assert pe.sources == ("noseboom", "basic") and set(pe.fits) == {"noseboom", "basic",
+                                                                   "noseboom_mach"}
+    nb = pe.fits["noseboom"]
+    assert nb.coefficients == (-150.0, 4.0, -0.02) and nb.dof == 13 and nb.needs_correction
+    np.testing.assert_allclose(nb.std, [3.0, 0.1, 0.001])
+    assert nb(np.array([0.0, 10.0]))[1] == pytest.approx(-150 + 40 - 2)
+    assert nb.outliers == ("pass 7: 5.1 sigma",)
+    assert pe.fits["noseboom_mach"].x == "mach" and pe.fits["noseboom_mach"].verdict is None
+    assert set(pe.by_flaps["5"]) == {"noseboom", "basic"}
+    assert pe.findings[0].effect == "flap_dependence"
+    a, b = pe.points
+    assert (a.label, a.files, a.flaps, a.dp("noseboom"), a.ok) == ("p01", ("a.jpg", "b.jpg"),
+                                                                   5.0, 120.0, True)
+    assert a.heights_by_camera["tower"] == 45.01 and math.isnan(a.heights_by_camera["apron"])
+    assert math.isnan(a.mach) and a.details == {"extra": 1}
+    assert not b.ok and math.isnan(b.vcas) and b.outlier_in == ("noseboom",)
+    assert pe.used_points == (a,) and pe.details == {"flagged": []}
+    with pytest.raises(ValueError, match="source must be one of"):
+        a.dp("pitot")
+    with pytest.raises(ValueError):
+        nb.covariance[0, 0] = 1.0                       # read-only
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda d: d.update(points={}), r"'points' must be a list of flyby passes"),
+    (lambda d: d["points"].append(3), r"points\[2\] must be an object"),
+    (lambda d: d["points"][0].update(vcas="fast"), r"points\[0\]: 'vcas' must be a number"),
+    (lambda d: d["points"][0].update(heights_by_camera=[1]), r"'heights_by_camera' must be"),
+    (lambda d: d["points"][0].update(status=0), r"'status' must be a string"),
+    (lambda d: d["noseboom"].update(coefficients=[]), r"noseboom.coefficients must be a "
+                                                      r"list of numbers"),
+    (lambda d: d["basic"].update(covariance=[[1.0]]), r"basic.covariance must be 3x3"),
+    (lambda d: d["basic"].update(covariance="x"), r"basic.covariance must be 3x3"),
+    (lambda d: d["noseboom"].update(outliers="p7"), r"noseboom.outliers must be a list"),
+    (lambda d: d.update(by_flaps=[1]), r"'by_flaps' must be an object"),
+    (lambda d: d["by_flaps"]["5"].update(basic=[]), r"by_flaps.5: basic must be an object"),
+    (lambda d: d.update(findings=[{"value": 1}]), r"findings\[0\] must have an 'effect'"),
+])
+def test_position_error_validation_names_the_file_and_key(change, match):
+    from flyby.position_error_file import PositionErrorFile
+
+    doc = json.loads(json.dumps(POSITION_ERROR))
+    change(doc)
+    with pytest.raises(ValueError, match=r"s/position_error.json: .*" + match):
+        PositionErrorFile.from_document(doc, "s/position_error.json")
