@@ -24,8 +24,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("log", type=Path, metavar="LOG",
                    help="flight data: .ulg, .bin, .csv, .mat, .parquet")
     p.add_argument("--campaign", type=Path, default=None, metavar="DIR_OR_TOML",
-                   help="campaign.toml whose [channels] map applies to the log (and whose "
-                        "folder the file name is made relative to)")
+                   help="campaign.toml (or its folder) whose [channels] map applies to the "
+                        "log and whose folder the file name is made relative to; one not yet "
+                        "written gives the folder only")
     p.add_argument("--what", type=_whats, default=None, metavar="W1,W2,...",
                    help=f"only these ({', '.join(WHATS)}; default all)")
     p.add_argument("--out", type=Path, default=None, metavar="FILE",
@@ -52,8 +53,13 @@ def run(args: argparse.Namespace) -> int:
 
     cmap, folder = None, Path.cwd()
     if args.campaign is not None:
-        camp = read_campaign(args.campaign, check_files=False)
-        cmap, folder = camp.channels, camp.path.parent
+        toml = args.campaign / "campaign.toml" if args.campaign.is_dir() or \
+            args.campaign.suffix != ".toml" else args.campaign
+        if toml.is_file():
+            camp = read_campaign(toml, check_files=False)
+            cmap, folder = camp.channels, camp.path.parent
+        else:                         # a campaign to be written: its folder names the file
+            folder = toml.parent
     opt = ("gps_n", "gps_e", "gps_d", "gps_vn", "gps_ve", "gps_vd", "gps_time", "gps_utc",
            "vtas", "vias", "pdyn", "pst", "oat", "h")
     fd = read_flight_data(args.log, cmap, allow_nan=opt, max_gap_factor=None)
