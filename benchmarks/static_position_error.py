@@ -1,21 +1,40 @@
-"""Static position error from 16 synthetic flybys: accuracy and band coverage over seeds.
+"""Static position error from tower flybys: accuracy, band coverage and honesty of the std.
 
-Prints the worst error of the fitted noseboom and basic-system dp(V) over 120-240 kt against
-the hidden truth, and how often the 95 % confidence and prediction bands hold the truth.
-Run: .venv/bin/python benchmarks/static_position_error.py [n_seeds]
+Default mode (``flyby``'s own generator of 16 passes): prints the worst error of the fitted
+noseboom and basic-system dp(V) over 120-240 kt against the hidden truth, and how often the
+95 % confidence and prediction bands hold the truth.
+
+``--simulator`` (issue 14: an independent path): the 16 tower passes of the paper's Table 1
+flown by the 6-DOF simulator of ``flowangles`` (its static sources with their position
+errors, transducer noise and quantization, the flight log at 50 Hz, the static sources at
+their own heights), each photo's height the true height of the reference point plus
+realistic errors: per photo a stated standard deviation drawn from 0.1-0.4 m (the pixel
+uncertainty propagated by ``flyby process``, which differs with range and pose) and an
+error of that size, and per pass an error of 0.15 m common to its photos that no stated std
+holds (the point picked on the fuselage, the flight-path plane); ``flyby static``'s fit
+(``calibrate_static`` with its defaults: robust start, outliers flagged) on each seed. Per
+source it prints the RMS and the largest |z| of ``z = (estimate - truth) / std`` of the
+coefficients c0, c1, c2 and of dp(V) at 120, 180 and 240 kt over the seeds (honest: RMS z
+0.8-1.2; the fit's std rest on 13 degrees of freedom, so their RMS z is sqrt(13/11) = 1.09
+for Student's t).
+
+Run: ``.venv/bin/python benchmarks/static_position_error.py [n_seeds]`` or
+``.venv/bin/python benchmarks/static_position_error.py --simulator --seeds 50
+[--first-seed 0]`` (about 5 s a seed).
 """
 
-import sys
+import argparse
 import time
 
 import numpy as np
 
-from flyby.flyby_passes import build_pass_points
+from flyby.flyby_passes import PhotoHeight, build_pass_points
 from flyby.static_calibration import calibrate_static
 from flyby.synthetic_passes import quadratic, synthetic_flyby_passes
 
 KT = 1852 / 3600
 NB, BASIC = (15.0, -0.6, 0.011), (1.0, 0.0, 1e-4)
+SPEEDS_KT = (120.0, 180.0, 240.0)
 
 
 def main(n_seeds: int = 500) -> None:
@@ -56,5 +75,68 @@ def main(n_seeds: int = 500) -> None:
           f"{16 * n_seeds} new passes")
 
 
+def simulated_seed(seed: int, common_m: float = 0.15, stated_m=(0.1, 0.4)) -> dict:
+    """One seed of the 6-DOF simulator's 16 flybys through ``calibrate_static``: per source
+    the z of c0, c1, c2 and of dp(V) at :data:`SPEEDS_KT`."""
+    import flowangles.simulator as sim
+
+    cfg = sim.SimulationConfig(seed=seed)
+    camp = sim.build_campaign(cfg, [s for s in sim.default_campaign(cfg) if s.kind == "flyby"])
+    rng = np.random.default_rng(10**5 + seed)
+    photos, common = [], {}
+    for p in camp.photos:
+        key = p.file.rsplit("_", 1)[0]                       # the pass
+        common.setdefault(key, rng.normal(0.0, common_m))
+        s = float(rng.uniform(*stated_m))
+        photos.append(PhotoHeight(p.file, p.camera, p.time,
+                                  p.reference_height_m + common[key] + rng.normal(0.0, s), s))
+    site = camp.site
+    atm = site["atmosphere"]
+    ac = site["aircraft"]
+    points = build_pass_points(photos, camp.flyby_log, runway_elevation=cfg.runway_elevation,
+                               qnh=100.0 * atm["qnh_hpa"], t0=273.15 + atm["t0_degc"],
+                               static_port_m=ac["static_port_m"],
+                               noseboom_static_m=ac["noseboom_static_m"])
+    cal = calibrate_static(points)
+    eff = cfg.effects
+    v = np.asarray(SPEEDS_KT) * KT
+    out = {}
+    for src, truth in (("noseboom", eff.dp_noseboom), ("basic", eff.dp_basic)):
+        fit = cal.speed_fits[src]
+        a = np.vander(v, 3, increasing=True)
+        se = np.sqrt(np.einsum("ij,jk,ik->i", a, fit.covariance, a))
+        out[src] = np.concatenate([(fit.coefficients - np.asarray(truth)) / fit.std,
+                                   (fit.predict(v) - quadratic(truth, v)) / se])
+        out[f"{src}_flagged"] = int(np.sum(~fit.used))
+    return out
+
+
+def honesty(n_seeds: int, first_seed: int = 0) -> None:
+    t0 = time.perf_counter()
+    rows = [simulated_seed(first_seed + s) for s in range(n_seeds)]
+    names = ["c0", "c1", "c2"] + [f"dp({v:g} kt)" for v in SPEEDS_KT]
+    print(f"flyby static on the 6-DOF simulator's 16 tower flybys, {n_seeds} seeds "
+          f"({first_seed}-{first_seed + n_seeds - 1}), {time.perf_counter() - t0:.0f} s wall: "
+          "RMS z (max |z|)")
+    print(f"{'':>12} " + " ".join(f"{n:>14}" for n in names) + "  passes flagged")
+    for src in ("noseboom", "basic"):
+        z = np.array([r[src] for r in rows])
+        cells = [f"{np.sqrt(np.mean(z[:, j] ** 2)):6.2f} ({np.max(np.abs(z[:, j])):4.1f})"
+                 for j in range(z.shape[1])]
+        flagged = sum(r[f"{src}_flagged"] for r in rows)
+        print(f"{src:>12} " + " ".join(f"{c:>14}" for c in cells) + f"  {flagged}")
+
+
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 500)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("n_seeds", nargs="?", type=int, default=500,
+                    help="seeds of the default mode")
+    ap.add_argument("--simulator", action="store_true",
+                    help="honesty of the std on the 6-DOF simulator's flybys")
+    ap.add_argument("--seeds", type=int, default=50, help="seeds of --simulator")
+    ap.add_argument("--first-seed", type=int, default=0)
+    args = ap.parse_args()
+    if args.simulator:
+        honesty(args.seeds, args.first_seed)
+    else:
+        main(args.n_seeds)

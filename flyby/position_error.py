@@ -126,7 +126,8 @@ def _solve(a, y, w):
 
 def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool = False,
                    outlier_threshold: float | None = 3.5,
-                   max_outlier_fraction: float = 0.25, robust: bool = True) -> PolynomialFit:
+                   max_outlier_fraction: float = 0.25, robust: bool = True,
+                   scale_floor: float = 0.0) -> PolynomialFit:
     """Weighted least-squares polynomial fit with outlier flagging.
 
     Parameters
@@ -158,6 +159,10 @@ def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool 
         against that fit (studentized with its leverage) is within the threshold. Then the
         one-at-a-time flagging goes on as without. On clean data the result is the plain
         fit's.
+    scale_floor : float
+        Without `absolute_sigma`, the covariance is scaled by the residual variance of unit
+        weight but by at least this (1: the stated `sigma_y` are a floor that a small
+        scatter of few points does not lower; ``sigma`` is then the scale used).
     """
     x = np.asarray(x, dtype=float).ravel()
     y = np.asarray(y, dtype=float).ravel()
@@ -209,6 +214,7 @@ def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool 
         studentized[worst] = t[worst]
         reasons.append(f"point {worst} (x = {x[worst]:.4g}): studentized residual "
                        f"{t[worst]:+.1f} exceeds {limit:.2f}")
+    s2 = max(s2, scale_floor) if np.isfinite(s2) else s2
     cov = cov_unit if absolute_sigma else cov_unit * s2
     return PolynomialFit(coefficients=coef, covariance=cov, sigma=float(np.sqrt(s2)), dof=dof,
                          x=x, y=y, sigma_y=sy, used=used, studentized=studentized,

@@ -4,6 +4,18 @@ Fits ``dp = c0 + c1 V + c2 V^2`` (V calibrated airspeed [m/s]) for the noseboom 
 and the basic system (`pst`), and ``dp / qc`` against Mach, by weighted least squares with
 covariance and outliers flagged; per flap setting when the passes span several; and the
 plain verdict per source.
+
+The stated uncertainty of a pass (its photos' height std, propagated from the pixels, and the
+transducers') leaves out what is common to its photos (the point picked on the fuselage, the
+flight-path plane): passes that state a small std would weigh more than their errors allow,
+and at the ends of the speed range, where two passes carry the fit, the std of dp(V) came out
+1.5 times too small on the 6-DOF simulator's flybys (``benchmarks/static_position_error.py
+--simulator``). So the pass-to-pass scatter beyond the stated std is estimated from the data
+(:func:`extra_std`, the Paule-Mandel estimator: the extra variance that makes the weighted
+residuals' chi-square equal to its degrees of freedom) and added to every pass of that
+source's fits in quadrature. And a scatter smaller than the stated std does not shrink the
+covariance (``scale_floor=1``): over 50 seeds two fits of 16 passes each had a residual
+variance of unit weight near 0.3 (p ~ 0.01 each) and errors of 5 of their std.
 """
 
 from __future__ import annotations
@@ -16,7 +28,7 @@ from scipy import stats
 from flyby.flyby_passes import PassPoint
 from flyby.position_error import PolynomialFit, SourceVerdict, assess_source, fit_polynomial
 
-__all__ = ["StaticCalibration", "calibrate_static", "SOURCES"]
+__all__ = ["StaticCalibration", "calibrate_static", "extra_std", "SOURCES"]
 
 SOURCES = {"noseboom": "dp_noseboom", "basic": "dp_basic"}
 
@@ -33,6 +45,7 @@ class StaticCalibration:
     by_flaps: dict[float, dict[str, PolynomialFit]] = field(default_factory=dict)
     level: float = 0.95
     findings: tuple[dict, ...] = ()
+    extra_std_pa: dict[str, float] = field(default_factory=dict)
 
     @property
     def used_points(self) -> list[PassPoint]:
@@ -46,6 +59,8 @@ class StaticCalibration:
             out[src]["verdict"] = self.verdicts[src].text
             out[src]["within_tolerance"] = self.verdicts[src].within_tolerance
             out[src]["needs_correction"] = self.verdicts[src].needs_correction
+            if src in self.extra_std_pa:
+                out[src]["extra_std_pa"] = self.extra_std_pa[src]
         for src, fit in self.mach_fits.items():
             out[f"{src}_mach"] = _fit_json(fit, "mach", "-", "dp/qc", self.level)
         out["findings"] = list(self.findings)
@@ -111,9 +126,10 @@ def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float =
     """Fit the position error of both sources from the usable passes.
 
     Each point's weight comes from its reference-pressure uncertainty (the height's) and
-    `measurement_std_pa` of the transducers in quadrature; the covariance is scaled by the
-    scatter of the residuals. Points flagged as outliers keep their row in the output, with
-    the sources whose fit left them out (``outlier_in``) and the fits' reasons.
+    `measurement_std_pa` of the transducers in quadrature, and the pass-to-pass scatter
+    beyond these (:func:`extra_std`, per source: ``extra_std_pa``); the covariance is scaled
+    by the scatter of the residuals. Points flagged as outliers keep their row in the output,
+    with the sources whose fit left them out (``outlier_in``) and the fits' reasons.
     """
     good = [p for p in points if p.status == "ok"]
     if len(good) < degree + 2:
@@ -125,15 +141,21 @@ def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float =
     mach = np.array([p.mach for p in good])
     qc = np.array([p.qc for p in good])
     sig = np.sqrt(np.array([p.p_ref_std for p in good]) ** 2 + measurement_std_pa**2)
-    speed_fits, mach_fits, verdicts = {}, {}, {}
+    speed_fits, mach_fits, verdicts, extra, sigs = {}, {}, {}, {}, {}
     pressure = float(np.mean([p.p_ref for p in good]))
     temperature = float(np.mean([p.oat for p in good]))
     for src, attr in SOURCES.items():
         dp = np.array([getattr(p, attr) for p in good])
-        fit = fit_polynomial(v, dp, degree, sigma_y=sig, outlier_threshold=outlier_threshold)
+        fit = fit_polynomial(v, dp, degree, sigma_y=sig, outlier_threshold=outlier_threshold,
+                             scale_floor=1.0)
+        extra[src] = extra_std(v[fit.used], dp[fit.used], sig[fit.used], degree)
+        sigs[src] = np.sqrt(sig**2 + extra[src] ** 2)
+        if extra[src] > 0:
+            fit = fit_polynomial(v, dp, degree, sigma_y=sigs[src],
+                                 outlier_threshold=outlier_threshold, scale_floor=1.0)
         speed_fits[src] = fit
-        mach_fits[src] = fit_polynomial(mach, dp / qc, degree, sigma_y=sig / qc,
-                                        outlier_threshold=outlier_threshold)
+        mach_fits[src] = fit_polynomial(mach, dp / qc, degree, sigma_y=sigs[src] / qc,
+                                        outlier_threshold=outlier_threshold, scale_floor=1.0)
         verdicts[src] = assess_source(fit, src, v, pressure, temperature, level=level)
     by_flaps: dict[float, dict[str, PolynomialFit]] = {}
     flap_values = sorted({p.flaps for p in good if p.flaps is not None})
@@ -144,18 +166,50 @@ def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float =
                 continue
             by_flaps[fl] = {src: fit_polynomial(v[sel], np.array([getattr(good[i], attr)
                                                                   for i in sel]), degree,
-                                                sigma_y=sig[sel], outlier_threshold=None)
+                                                sigma_y=sigs[src][sel],
+                                                outlier_threshold=None)
                             for src, attr in SOURCES.items()}
     # The flap test on the plain fit: a robust start would set a flap setting's passes
     # aside as outliers when they are a flap-dependent error, which the test is to find.
     plain = {src: fit_polynomial(v, np.array([getattr(p, attr) for p in good]), degree,
-                                 sigma_y=sig, outlier_threshold=outlier_threshold,
+                                 sigma_y=sigs[src], outlier_threshold=outlier_threshold,
                                  robust=False) for src, attr in SOURCES.items()}
     findings = tuple(f for src, fit in plain.items()
                      if (f := flap_dependence(fit, [p.flaps for p in good], src)) is not None)
     return StaticCalibration(points=points, fit_points=good, speed_fits=speed_fits,
                              mach_fits=mach_fits, verdicts=verdicts, by_flaps=by_flaps,
-                             level=level, findings=findings)
+                             level=level, findings=findings, extra_std_pa=extra)
+
+
+def extra_std(x, y, sigma, degree: int = 2) -> float:
+    """Scatter [unit of y] of the points beyond their stated `sigma`, from the data.
+
+    The Paule-Mandel estimator: the ``tau >= 0`` for which the weighted least-squares
+    polynomial fit with weights ``1 / (sigma^2 + tau^2)`` has a chi-square equal to its
+    degrees of freedom (bisection; the chi-square falls as tau grows); 0 when the stated
+    `sigma` already account for the scatter, or with too few points to tell.
+    """
+    x, y, sigma = (np.asarray(a, dtype=float) for a in (x, y, sigma))
+    dof = x.size - (degree + 1)
+    if dof < 2:
+        return 0.0
+    a = np.vander(x, degree + 1, increasing=True)
+
+    def chi2(tau2: float) -> float:
+        w = 1.0 / (sigma**2 + tau2)
+        sw = np.sqrt(w)
+        coef = np.linalg.lstsq(a * sw[:, None], y * sw, rcond=None)[0]
+        return float(np.sum(w * (y - a @ coef) ** 2))
+
+    if chi2(0.0) <= dof:
+        return 0.0
+    lo, hi = 0.0, float(np.var(y)) + float(np.max(sigma)) ** 2
+    while chi2(hi) > dof:
+        hi *= 4.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if chi2(mid) > dof else (lo, mid)
+    return float(np.sqrt(0.5 * (lo + hi)))
 
 
 def flap_dependence(fit: PolynomialFit, flaps, source: str, alpha: float = 0.01) -> dict | None:

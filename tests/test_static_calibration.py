@@ -137,3 +137,48 @@ def test_flap_dependent_error_is_a_finding():
     assert f["effect"] == "flap_dependence" and f["flaps_deg"] == 14.0
     assert f["p_value"] < 0.01 and abs(f["value"]) > 10.0
     assert "flap" in f["explanation"]
+
+
+def test_extra_std_recovers_a_known_scatter_and_none_where_the_stated_std_hold():
+    from flyby.static_calibration import extra_std
+
+    rng = np.random.default_rng(4)
+    v = rng.uniform(60, 125, 400)
+    sigma = rng.uniform(1.0, 3.0, v.size)
+    clean = dp(NB, v) + rng.normal(0, sigma)
+    assert extra_std(v, clean, sigma) < 1.0
+    noisy = clean + rng.normal(0, 2.0, v.size)            # 2 Pa beyond the stated
+    assert extra_std(v, noisy, sigma) == pytest.approx(2.0, rel=0.15)
+    assert extra_std(v[:4], noisy[:4], sigma[:4]) == 0.0  # one degree of freedom: none
+
+
+def test_stated_std_honest_over_seeds_with_errors_common_to_a_pass():
+    """Small version of ``benchmarks/static_position_error.py --simulator``: photo heights
+    whose stated std differ (0.1-0.4 m) and an error of 0.15 m common to a pass that no
+    stated std holds; over 30 seeds the pooled RMS z of c0, c1, c2 and dp(V) at 120, 180,
+    240 kt of both sources lies within 0.7-1.3 (a std twice too small or too large fails),
+    and no fit's scale falls below the stated std's (the floor)."""
+    v = np.array([120.0, 180.0, 240.0]) * KT
+    a = np.vander(v, 3, increasing=True)
+    z = []
+    for seed in range(30):
+        rng = np.random.default_rng(700 + seed)
+        exact, log = synthetic_flyby_passes(rng, noseboom=NB, basic=BASIC,
+                                            runway_elevation=ELEV, qnh=QNH, t0=T0,
+                                            height_std=1e-9)
+        common = {k: rng.normal(0.0, 0.15) for k in {p.file.split("_")[0] for p in exact}}
+        photos = []
+        for p in exact:
+            s = float(rng.uniform(0.1, 0.4))
+            photos.append(PhotoHeight(p.file, p.camera, p.time, p.height_m + common[
+                p.file.split("_")[0]] + rng.normal(0.0, s), s))
+        cal = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH,
+                                                 t0=T0))
+        for src, truth in (("noseboom", NB), ("basic", BASIC)):
+            f = cal.speed_fits[src]
+            assert f.sigma >= 1.0
+            se = np.sqrt(np.einsum("ij,jk,ik->i", a, f.covariance, a))
+            z += list((f.coefficients - truth) / f.std) + list((f.predict(v) - dp(truth, v))
+                                                               / se)
+    rms = float(np.sqrt(np.mean(np.square(z))))
+    assert 0.7 < rms < 1.3, rms
