@@ -262,7 +262,8 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
                 continue
             break
         level = config.alpha / len(cands)
-        step = score_step(data, fit, cands, chi2.isf(level, 1), draws, alternative=not rough)
+        step = score_step(data, fit, cands, chi2.isf(level, 1), draws, alternative=not rough,
+                          scaled_outputs=pool.scaled_outputs if pool.parallel else None)
         tab = step.table
         # by p-value, ties (p underflows to 0 beyond chi-square ~1500) by the statistic
         zlike = (tab.statistic - tab.dof) / np.sqrt(2.0 * tab.dof)

@@ -7,11 +7,12 @@ standard deviations under the noise floor. :class:`RefitPool` runs them in ``wor
 processes forked from the diagnosing one once the data and the noise draws exist: the workers
 inherit them (nothing of the data is sent), a refit sends back its
 :class:`~flowangles.output_error.OutputErrorResult` and its noise-floor standard deviations,
-and this process rebuilds the refit's model (cheap). Each refit is the same computation,
-with single-threaded BLAS, in a worker as here: the results equal those of serial refits
-(tested). With ``workers=1``, a batch of one, or without the ``fork`` start method (Windows;
-macOS, where forking a process that has used the system's frameworks is unsafe): here, one
-after another.
+and this process rebuilds the refit's model (cheap). The score tests' central differences of
+the input scale factors (two evaluations of a rebuilt model each) are shared among the
+workers alike. Each computation is the same, with single-threaded BLAS, in a worker as here:
+the results equal those of serial runs (tested). With ``workers=1``, a batch of one, or off
+Linux (no ``fork`` on Windows; on macOS forking a process that has used the system's
+frameworks is unsafe): here, one after another.
 """
 
 from __future__ import annotations
@@ -35,6 +36,13 @@ def _refit(job):
     with limited_blas_threads(1):
         f = fit_spec(_STATE["data"], spec, start, _STATE["max_iter"])
         return f.result, floor_std(f, _STATE["data"], _STATE["draws"])
+
+
+def _scaled(job):
+    """In a worker: :meth:`EffectModel.outputs_at_scales` of the model of `spec`."""
+    spec, start, tb, points = job
+    with limited_blas_threads(1):
+        return EffectModel(_STATE["data"], spec, start).outputs_at_scales(tb, points)
 
 
 class RefitPool:
@@ -67,11 +75,25 @@ class RefitPool:
             _STATE.update(data=data, draws=draws, max_iter=int(max_iter))
             self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
 
+    @property
+    def parallel(self) -> bool:
+        """Whether the work goes to worker processes."""
+        return self._pool is not None
+
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(cancel_futures=True)
             self._pool = None
         _STATE.clear()
+
+    def scaled_outputs(self, spec, start, tb, points) -> list:
+        """:meth:`EffectModel.outputs_at_scales` of the model of `spec` from `start` at the
+        FprModel parameters `tb`, the `points` shared among the workers."""
+        if self._pool is None or len(points) < 2:
+            return EffectModel(self._state[0], spec, start).outputs_at_scales(tb, points)
+        k = -(-len(points) // self.workers)
+        jobs = [(spec, start, tb, points[i:i + k]) for i in range(0, len(points), k)]
+        return [y for ys in self._pool.map(_scaled, jobs) for y in ys]
 
     def refits(self, fit: Fit, jobs) -> list[tuple[Fit, object]]:
         """For each ``(candidate, start values)`` of `jobs`, in order: the :class:`Fit` of

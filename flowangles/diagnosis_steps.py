@@ -254,15 +254,20 @@ class ScoreStep:
 
 def score_step(data: EffectData, fit: Fit, cands: Sequence[Candidate],
                screen: float = 0.0, draws: np.ndarray | None = None,
-               alternative: bool = True) -> ScoreStep:
+               alternative: bool = True, scaled_outputs=None) -> ScoreStep:
     """Score tests of `cands` at `fit` (all candidates added at their null values); `screen`
     as for :func:`~flowangles.residual_analysis.score_tests`, `draws` the input-noise
     output perturbations of :func:`~flowangles.imu_noise.input_noise_outputs` (None: no
-    noise-floor model)."""
+    noise-floor model); `scaled_outputs(spec, start, tb, points)`, optional, evaluates
+    :meth:`EffectModel.outputs_at_scales` of the model of all candidates elsewhere (in
+    worker processes)."""
     spec = fit.spec
     for c in cands:
         spec = spec.plus(c)
-    sup = EffectModel(data, spec, fit.values)
+    start = fit.values
+    sup = EffectModel(data, spec, start)
+    if scaled_outputs is not None:
+        sup.scaled_outputs = lambda tb, points: scaled_outputs(spec, start, tb, points)
     y, jac = sup(sup.theta0)
     ok = np.isfinite(data.z)
     res = np.where(ok, data.z - y, 0.0)

@@ -280,6 +280,7 @@ class EffectModel:
         self._shared_start = {**data.k_start, **{k: v for k, v in start.items()
                                                  if k in spec.shared}}
         self._cache: dict = {}
+        self.scaled_outputs = None  # or a callable as outputs_at_scales (e.g. in processes)
         base = self._base(tuple(start.get(p, 0.0) for p in self._inputs))
         self.outputs = base.outputs
         self.segments = base.segments
@@ -341,19 +342,25 @@ class EffectModel:
         nb, ne = self._nb, self._ne
         y, jb = base.evaluate(tb, True, extra=ne)  # the extra columns zero, in place
         shared, local = jb.shared, list(jb.local)
-        for k, p in enumerate(self._inputs):
-            h = 1e-5
+        h, points = 1e-5, []
+        for k in range(len(self._inputs)):
             up, dn = list(scales), list(scales)
             up[k] += h
             dn[k] -= h
-            yp = self._base(tuple(up)).evaluate(tb, False)[0]
-            ym = self._base(tuple(dn)).evaluate(tb, False)[0]
-            shared[:, :, nb + self.spec.extra.index(p)] = (yp - ym) / (2 * h)
+            points += [tuple(up), tuple(dn)]
+        ys = (self.scaled_outputs or self.outputs_at_scales)(tb, points) if points else []
+        for k, p in enumerate(self._inputs):
+            shared[:, :, nb + self.spec.extra.index(p)] = (ys[2 * k] - ys[2 * k + 1]) / (2 * h)
         jac = Jac(shared, local, self.segments)
         values = dict(zip(base.shared, tb[:nb], strict=True))
         values.update(ex)
         apply_terms(self, base, tb, values, y, jac)
         return y, BlockJacobian(jac.shared, tuple(jac.local), self.segments, jb.full)
+
+    def outputs_at_scales(self, tb: np.ndarray, points) -> list[np.ndarray]:
+        """Outputs (N, m) of the FprModel parameters `tb` with the input scale factors of
+        each of `points` (the central differences of the scale factors' sensitivities)."""
+        return [self._base(sc).evaluate(tb, False)[0] for sc in points]
 
     # ------------------------------------------------------------------ helpers for terms
     def column(self, name: str) -> int:

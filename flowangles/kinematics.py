@@ -325,17 +325,24 @@ def reconstruction_sensitivities(path: FlightPath) -> tuple[np.ndarray, np.ndarr
     dv = np.empty((n, 3, 10))
     de = np.zeros((n, 3, 10))
     dh = np.empty((n, 10))
+    r0 = quat_to_matrix(path.q0)[:, 2, :]  # e_d^T R0 of each segment
+    r0_down = r0[seg]
     dv[:, :, 0:3] = qt
-    dv[:, :, 3:6] = np.matmul(qt, g_l[seg]) * t
     dv[:, :, 6] = 0.0
     dv[:, :, 7:10] = -np.matmul(qt, ints.int_q)
-    de[:, :, 3:6] = np.matmul(qt, l0_inv[seg])
-    r0_down = quat_to_matrix(path.q0)[:, 2, :][seg]  # e_d^T R0
     dh[:, 0:3] = -r0_down * ints.t_rel[:, None]
     # e_d^T R0 [d x] = -(d x R0^T e_d)^T
-    dh[:, 3:6] = -np.einsum("ni,nik->nk", cross(path.displacement0, r0_down), l0_inv[seg])
+    d_cross = cross(path.displacement0, r0_down)
     dh[:, 6] = 1.0
-    dh[:, 7:10] = np.einsum("ni,nij->nj", r0_down, ints.int2_q)
+    # the products with a segment's constant matrices, one BLAS product per segment
+    edges = np.flatnonzero(np.diff(seg)) + 1
+    for a, b in zip(np.r_[0, edges], np.r_[edges, n], strict=True):
+        s = seg[a]
+        rot = ints.rot_rel[a:b]  # qt[i] @ c = sum_j rot[i, j, :, None] c[j, :]
+        dv[a:b, :, 3:6] = np.tensordot(rot, g_l[s], axes=([1], [0])) * t[a:b]
+        de[a:b, :, 3:6] = np.tensordot(rot, l0_inv[s], axes=([1], [0]))
+        dh[a:b, 3:6] = -(d_cross[a:b] @ l0_inv[s])
+        dh[a:b, 7:10] = np.tensordot(ints.int2_q[a:b], r0[s], axes=([1], [0]))
     return dv, de, dh
 
 

@@ -26,6 +26,7 @@ Examples::
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import sys
 import time
@@ -81,6 +82,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="a parameter must exceed K standard deviations (default 4)")
     p.add_argument("--max-findings", type=int, default=6, metavar="N",
                    help="findings at most (default 6)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="processes refitting a step's candidates side by side (default 2, "
+                        "1 on a one-core machine; the result is the same)")
     p.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
     p.add_argument("--quiet", action="store_true", help="print only the findings and a summary")
 
@@ -109,6 +113,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--max-findings must be >= 1, got {args.max_findings}")
     if args.max_maneuvers is not None and args.max_maneuvers < 1:
         raise ValueError(f"--max-maneuvers must be >= 1, got {args.max_maneuvers}")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
     t0 = time.perf_counter()
     campaign = read_campaign(args.campaign_dir)
     out = args.out if args.out is not None else campaign.folder
@@ -153,6 +159,7 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
         k_beta_per_deg=campaign.probe.k_beta_per_deg or 0.079, start_estimate=args.start,
         effects=args.effects, alpha=args.alpha, wald_threshold=args.wald,
         max_findings=args.max_findings, pst_nb_position_error=pe,
+        workers=args.workers or min(2, os.cpu_count() or 1),
         conventions=campaign.conventions,
         **({} if campaign.delay_margin_s is None else {"margin_s": campaign.delay_margin_s}))
     n = sum(len(m["t"]) for m in maneuvers.values())
