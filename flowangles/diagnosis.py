@@ -78,7 +78,12 @@ from flowangles.effects import CATALOG, PLAUSIBLE, candidates, separating_maneuv
 from flowangles.imu_noise import input_noise_outputs, predicted_rms, white_variance
 from flowangles.kinematic_equations import Conventions
 from flowangles.observability import observability
-from flowangles.physical_bounds import ONE_G_TOLERANCE, OneG, steady_one_g
+from flowangles.physical_bounds import (
+    ALONG_PATH_TOLERANCE,
+    ONE_G_TOLERANCE,
+    OneG,
+    steady_one_g,
+)
 from flowangles.residual_analysis import EXCESS_THRESHOLD, localise
 
 __all__ = ["ROUGH_AIR_WALD", "DiagnosisConfig", "DiagnosisResult", "diagnose"]
@@ -360,7 +365,8 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
 def _implausible(cand, refit: Fit, before: Fit, one_g: OneG | None = None) -> dict | None:
     """The symptom a refit's new parameter makes when its size is beyond what an instrument
     has (:data:`flowangles.effects.PLAUSIBLE`), or, for an accelerometer scale factor, beyond
-    what the data show elsewhere (`one_g`: 1 g in the steady stretches), or None."""
+    what the data show elsewhere (`one_g`: 1 g in the steady stretches, the take-off roll and
+    acceleration runs for ``ax``), or None."""
     limit = PLAUSIBLE.get(cand.effect)
     idx = new_params(refit, before)
     if limit is None or not len(idx):
@@ -370,13 +376,17 @@ def _implausible(cand, refit: Fit, before: Fit, one_g: OneG | None = None) -> di
     if abs(value) <= limit[0]:
         if cand.effect != "scale_factor" or one_g is None or one_g.bounds(cand.channel, value):
             return None
+        seen = one_g.observed(cand.channel)
+        why = (f"{one_g.text}, a scale factor of {seen:+.4f} (+-{ONE_G_TOLERANCE:g} for the "
+               "bias and local gravity)" if cand.channel in one_g.axes else
+               f"{one_g.describe(cand.channel)} (+-{ALONG_PATH_TOLERANCE:g} for the airspeed's "
+               "own error)")
         return {"effect": cand.effect, "channel": cand.channel, "value": value, "std": std,
-                "unit": cand.unit, "plausible": limit[0], "observed": one_g.scale,
+                "unit": cand.unit, "plausible": limit[0], "observed": seen,
                 "explanation": (
                     f"{cand.effect} on {cand.channel} would be {value:.4g} +- {std:.2g}, but "
-                    f"{one_g.text}, a scale factor of {one_g.scale:+.4f} (+-{ONE_G_TOLERANCE:g} "
-                    "for the bias and local gravity): a symptom, not physics; likely "
-                    f"{partners} in the maneuvers, or a channel in another unit or mapping")}
+                    f"{why}: a symptom, not physics; likely {partners} in the maneuvers, or a "
+                    "channel in another unit or mapping")}
     return {"effect": cand.effect, "channel": cand.channel, "value": value, "std": std,
             "unit": cand.unit, "plausible": limit[0],
             "explanation": (f"{cand.effect} on {cand.channel or '-'} would be {value:.4g} "

@@ -99,3 +99,28 @@ def test_acceleration_runs_of_the_simulator_bound_ax(seed, scale_x):
     assert ev is not None and ev.span > 1.0
     assert abs(ev.scale - scale_x) < ALONG_PATH_TOLERANCE
     assert one_g.bounds("ax", scale_x) and not one_g.bounds("ax", 0.19)
+
+
+def test_the_diagnosis_names_the_roll_when_it_refuses_an_ax_scale_factor():
+    from types import SimpleNamespace
+
+    from flowangles.diagnosis import _implausible
+    from flowangles.effects import Candidate
+
+    one_g = steady_one_g(_takeoff_roll(0.0, 0.02, 4))
+
+    def fit(names, params):
+        r = SimpleNamespace(names=tuple(names), params=np.asarray(params, float),
+                            std=np.full(len(names), 0.002), free=np.ones(len(names), bool))
+        return SimpleNamespace(result=r)
+
+    cand = Candidate("scale_factor", "ax", ("scale_ax",), "-")
+    before = fit(["K_alpha"], [0.08])
+    sym = _implausible(cand, fit(["K_alpha", "scale_ax"], [0.08, 0.06]), before, one_g)
+    assert sym is not None and sym["observed"] == one_g.along.scale
+    assert "changing airspeed" in sym["explanation"] and "symptom, not physics" in \
+        sym["explanation"]
+    assert _implausible(cand, fit(["K_alpha", "scale_ax"], [0.08, 0.01]), before, one_g) is None
+    caz = Candidate("scale_factor", "az", ("scale_az",), "-")
+    sz = _implausible(caz, fit(["K_alpha", "scale_az"], [0.08, 0.045]), before, one_g)
+    assert sz is not None and "read |a| = " in sz["explanation"]
