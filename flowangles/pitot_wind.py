@@ -236,8 +236,10 @@ class PitotWindFit:
     assumption, ``wind_n``, ``wind_e`` at the middle of the data); ``held`` the terms held and
     at what. ``names``/``covariance``/``correlation`` of the estimated vector (winds at their
     knots). ``wind`` (K, 2) at the fixes ``t``, ``residual_airspeed`` [m/s] and
-    ``residual_sideslip`` [rad] at the fixes. ``observability``: ``heading_coverage_deg``,
-    ``heading_change_deg``, ``speed_spread``, ``condition``, ``max_corr_scale_wind`` and per
+    ``residual_sideslip`` [rad] at the fixes, ``airspeed`` the corrected pitot airspeed
+    [m/s] and ``azimuth`` the direction of the air-relative velocity [rad] there.
+    ``observability``: ``heading_coverage_deg``, ``heading_change_deg``, ``speed_spread``,
+    ``condition``, ``max_corr_scale_wind`` and per
     term a ``terms`` entry (std and whether determined). ``status`` is ``"ok"``, ``"not
     enough turning"`` (also when the fit did not converge: that is then why, the message
     says both) or ``"not converged"``.
@@ -262,6 +264,8 @@ class PitotWindFit:
     status: str
     message: str
     maneuvers: tuple[str, ...] = field(default=())
+    airspeed: np.ndarray | None = None
+    azimuth: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -690,7 +694,8 @@ def _summarise(prob, x, cov, corr, ev, sig_v, sig_b, info, spread, offset, it, s
         tuple(prob.names), prob.form, cfg.sideslip, par, held, cov, corr, noise, obs, t_all,
         w_all, np.concatenate([e[0] for e in ev]),
         np.concatenate(rb) if prob.use_beta else None, it, success, committed, status,
-        message, tuple(d.name for d in prob.data))
+        message, tuple(d.name for d in prob.data),
+        np.concatenate([prob.airspeed(d, x)[0] for d in prob.data]), az)
 
 
 def calibrate_pitot_wind(data: Sequence[PitotWindData],

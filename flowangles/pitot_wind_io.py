@@ -22,7 +22,7 @@ term std and whether determined), ``noise``, ``correlation`` (names and matrix),
 
 ``pitot_wind_timehistories.npz`` holds per maneuver ``m``: ``m/t`` [s] (GPS fixes),
 ``m/wind_n``, ``m/wind_e`` [m/s] and ``m/residual_airspeed`` [m/s] (and
-``m/residual_sideslip`` [rad]) of the combined fit.
+``m/residual_sideslip`` [rad]) of the combined fit. Figures: ``windbox_airspeed_<m>.png``.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ from flowangles.pitot_wind import (
 from flyby.atomic import atomic_write_bytes, write_json
 
 __all__ = ["airspeed_only", "fit_document", "load_pitot_wind", "pitot_wind_config",
-           "pitot_wind_document", "run_pitot_wind", "write_pitot_wind"]
+           "pitot_wind_document", "run_pitot_wind", "write_figures", "write_pitot_wind"]
 
 _OPTIONAL = ("gps_n", "gps_e", "gps_d", "gps_vn", "gps_ve", "gps_vd", "gps_time", "pdyn", "pst",
              "oat", "vtas", "beta")
@@ -170,14 +170,38 @@ def write_pitot_wind(out_dir: str | os.PathLike, document: Mapping, result: Pito
                                                 buf.getvalue())}
 
 
+def write_figures(out_dir: str | os.PathLike, result: PitotWindResult, dpi: int = 110
+                  ) -> list[Path]:
+    """``windbox_airspeed_<m>.png`` per maneuver (fitted alone) and, with several,
+    ``windbox_airspeed_combined.png`` (:func:`~flowangles.pitot_wind_plots.plot_airspeed_fit`)."""
+    from matplotlib.figure import Figure
+
+    from flowangles.pitot_wind_plots import plot_airspeed_fit
+    from flyby.result_set import safe_name
+
+    used: set[str] = set()
+    fits = [(m.maneuvers[0], m) for m in result.maneuvers]
+    if len(fits) > 1:
+        fits.append(("combined", result.combined))
+    written = []
+    for name, f in fits:
+        fig = Figure(figsize=(8.0, 6.5), layout="constrained")
+        plot_airspeed_fit(f, fig=fig)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi)
+        written.append(atomic_write_bytes(
+            Path(out_dir) / f"windbox_airspeed_{safe_name(name, used)}.png", buf.getvalue()))
+    return written
+
+
 def run_pitot_wind(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
                    base: PitotWindConfig | None = None, form: str | None = None,
                    write_dir: str | os.PathLike | None = None, result_set=None,
-                   notes: Sequence[str] = ()):
+                   notes: Sequence[str] = (), figures: bool = True):
     """Campaign -> circles/loiters/boxes -> airspeed correction and wind -> files.
 
     Returns ``(result, document, files, notes)``; `write_dir` and `result_set` as for
-    :func:`flowangles.windbox_io.run_windbox`.
+    :func:`flowangles.windbox_io.run_windbox`; `figures`: also :func:`write_figures`.
     """
     camp = read_campaign(campaign_dir)
     cfg, more = pitot_wind_config(camp, base)
@@ -193,6 +217,9 @@ def run_pitot_wind(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
     if result_set is not None:
         result_set.add_inputs({"campaign": camp.path, **{
             f"maneuver:{d.name}": camp.maneuver(d.name).file for d in data}})
-    files = write_pitot_wind(Path(write_dir) if write_dir is not None else Path(out_dir), doc,
-                             result)
+    target = Path(write_dir) if write_dir is not None else Path(out_dir)
+    files = write_pitot_wind(target, doc, result)
+    if figures:
+        for p in write_figures(target, result):
+            files[p.stem] = p
     return result, doc, files, tuple(notes)

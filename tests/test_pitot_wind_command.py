@@ -128,3 +128,19 @@ def test_airspeed_only_asked_for_on_a_probe_campaign_and_missing_channels(tmp_pa
                  "--no-figures"]) == 2
     err = capsys.readouterr().err
     assert "loiter.csv" in err and "'loiter'" in err and "vtas" in err
+
+
+def test_figures(tmp_path, box, capsys):
+    """Without --no-figures: the airspeeds against time and the residual against the heading
+    flown, one PNG per maneuver."""
+    ch, _ = box
+    folder = tmp_path / "fig"
+    folder.mkdir()
+    write_flight_csv(folder / "loiter.csv", ch)
+    assert main(["windbox", str(_toml(folder, "loiter.csv")), "--out", str(tmp_path / "o")]) \
+        == 0
+    png = tmp_path / "o" / "windbox_airspeed_loiter.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "wrote 1 figures" in \
+        capsys.readouterr().out
+    manifest = json.loads((tmp_path / "o" / "manifest_windbox.json").read_text())
+    assert "windbox_airspeed_loiter.png" in json.dumps(manifest)

@@ -172,7 +172,7 @@ def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
         result, doc, files, notes = run_pitot_wind(
             args.campaign_dir, args.out, base, write_dir=rs.staging, result_set=rs,
             notes=[f"airspeed only ({why}): airspeed scale and offset and the wind from GPS "
-                   "velocity"])
+                   "velocity"], figures=not args.no_figures)
     files = rs.finals(files)
     for note in notes:
         print(f"note: {note}")
@@ -186,6 +186,8 @@ def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
               + f"; heading coverage {o['heading_coverage_deg']:.0f} deg, {m.status}")
     print(f"wrote {files['windbox']}")
     print(f"wrote {files['timehistories']}")
+    if len(files) > 2:
+        print(f"wrote {len(files) - 2} figures into {args.out}")
     if not result.success:
         print(f"flowangles windbox: not successful: {result.combined.status}: "
               f"{result.combined.message}")
