@@ -116,7 +116,7 @@ def test_the_diagnosis_names_the_roll_when_it_refuses_an_ax_scale_factor():
 
     cand = Candidate("scale_factor", "ax", ("scale_ax",), "-")
     before = fit(["K_alpha"], [0.08])
-    sym = _implausible(cand, fit(["K_alpha", "scale_ax"], [0.08, 0.06]), before, one_g)
+    sym = _implausible(cand, fit(["K_alpha", "scale_ax"], [0.08, 0.045]), before, one_g)
     assert sym is not None and sym["observed"] == one_g.along.scale
     assert "changing airspeed" in sym["explanation"] and "symptom, not physics" in \
         sym["explanation"]
