@@ -443,11 +443,19 @@ def _bartlett_middle(series: Sequence[tuple[np.ndarray, list[np.ndarray]]]) -> n
         n = g.shape[0]
         first = max(_first_zero(r) for r in resid)
         span = int(np.clip(2 * first, 2, max(2, n // 2)))
-        m = g.T @ g
-        for lag in range(1, span + 1):
-            c = g[lag:].T @ g[:-lag]
-            m = m + (1.0 - lag / (span + 1.0)) * (c + c.T)
-        mid = mid + m
+        # sum_l w_l (C_l + C_l^T), C_l = sum_k g_{k+l} g_k^T, all lags at once by FFT
+        f = np.fft.rfft(g, 2 * n, axis=0)
+        lag = np.arange(1, span + 1)
+        w = 1.0 - lag / (span + 1.0)
+        # C_l[a, b] = (1/N) sum over the full spectrum of F_a conj(F_b) e^{2 pi i f l / N}
+        # (N = 2n, zero-padded: no wrap), so sum_l w_l C_l is the spectrum against the
+        # conjugate transform of the window; the half spectrum counts twice but at 0 and N/2
+        kern = np.zeros(2 * n)
+        kern[lag] = w
+        ker = np.conj(np.fft.rfft(kern))
+        ker[1:-1] *= 2.0
+        c = np.einsum("fa,fb,f->ab", f, np.conj(f), ker).real / (2 * n)
+        mid = mid + g.T @ g + c + c.T
     return mid
 
 

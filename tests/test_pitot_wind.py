@@ -208,3 +208,19 @@ def test_bad_input_is_named():
             PitotWindConfig(**kw)
     with pytest.raises(ValueError, match="no maneuver"):
         fit_pitot_wind([])
+
+
+def test_bartlett_sandwich_by_fft_equals_the_sum_over_lags():
+    from flowangles.pitot_wind import _bartlett_middle, _first_zero
+
+    rng = np.random.default_rng(1)
+    g = np.cumsum(rng.standard_normal((300, 4)), axis=0) * 0.1 + rng.standard_normal((300, 4))
+    r = np.cumsum(rng.standard_normal(300))
+    span = int(np.clip(2 * _first_zero(r), 2, 150))
+    ref = g.T @ g
+    for lag in range(1, span + 1):
+        c = g[lag:].T @ g[:-lag]
+        ref = ref + (1 - lag / (span + 1)) * (c + c.T)
+    assert span > 10
+    np.testing.assert_allclose(_bartlett_middle([(g, [r])]), ref, rtol=1e-12,
+                               atol=1e-12 * np.abs(ref).max())
