@@ -68,10 +68,34 @@ def _windboxes(campaign: Campaign):
     return boxes
 
 
+def _header_has_probe(path: Path) -> bool:
+    """Whether the first row of names of a text flight-data file holds ``pda`` and ``pdb``
+    (a cheap look before reading the file; False when in doubt)."""
+    try:
+        with open(path, encoding="utf-8-sig", errors="replace") as f:
+            for line in f:
+                if line.strip() and not line.lstrip().startswith("#"):
+                    names = {c.strip().strip('"').strip("'")
+                             for c in line.replace(";", ",").replace("\t", ",").split(",")}
+                    names |= set(line.split())
+                    return {"pda", "pdb"} <= names
+    except OSError:
+        return False
+    return False
+
+
 def airspeed_only(campaign: Campaign) -> bool:
     """True when no wind-box maneuver of `campaign` records both ``pda`` and ``pdb``: the
-    Kalman filter of Eq. 11-12 has nothing to calibrate, the airspeed-and-wind mode applies."""
+    Kalman filter of Eq. 11-12 has nothing to calibrate, the airspeed-and-wind mode applies.
+    A maneuver whose channel map names both, or a text file whose header does, records them
+    (the file is not read); otherwise the file is read to be sure."""
     for m in _windboxes(campaign):
+        cmap = campaign.channel_map(m)
+        if "pda" in cmap.entries and "pdb" in cmap.entries:
+            return False
+        text = Path(m.file).suffix.lower() not in (".mat", ".parquet", ".pq", ".ulg", ".bin")
+        if text and _header_has_probe(Path(m.file)):
+            return False
         if campaign.load(m, allow_nan=_OPTIONAL).has("pda", "pdb"):
             return False
     return True

@@ -144,3 +144,21 @@ def test_figures(tmp_path, box, capsys):
         capsys.readouterr().out
     manifest = json.loads((tmp_path / "o" / "manifest_windbox.json").read_text())
     assert "windbox_airspeed_loiter.png" in json.dumps(manifest)
+
+
+def test_probe_campaigns_found_without_reading_their_files(tmp_path, box):
+    """A wind box whose header (or channel map) names pda and pdb goes to the Kalman filter
+    without the file being read for the choice; one without them is read to be sure."""
+    from flowangles.campaign import read_campaign
+    from flowangles.pitot_wind_io import airspeed_only
+
+    ch, _ = box
+    folder = tmp_path / "hdr"
+    folder.mkdir()
+    (folder / "loiter.csv").write_text("# a recorder's comment\nt;pda;pdb;vtas\n1;2;3;4\n")
+    camp = read_campaign(_toml(folder, "loiter.csv"))
+    assert not airspeed_only(camp)          # the file (one row, unreadable) was never read
+    write_flight_csv(folder / "loiter.csv", ch)
+    assert airspeed_only(read_campaign(folder))
+    _toml(folder, "loiter.csv", extra='[channels]\npda = "pdyn"\npdb = "pst"\n')
+    assert not airspeed_only(read_campaign(folder))
