@@ -88,12 +88,16 @@ def airspeed_only(campaign: Campaign) -> bool:
     """True when no wind-box maneuver of `campaign` records both ``pda`` and ``pdb``: the
     Kalman filter of Eq. 11-12 has nothing to calibrate, the airspeed-and-wind mode applies.
     A maneuver whose channel map names both, or a text file whose header does, records them
-    (the file is not read); otherwise the file is read to be sure."""
+    (the file is not read); a PX4 or ArduPilot log without them in the map does not (their
+    default topics carry no pda, pdb); otherwise the file is read to be sure."""
     for m in _windboxes(campaign):
         cmap = campaign.channel_map(m)
         if "pda" in cmap.entries and "pdb" in cmap.entries:
             return False
-        text = Path(m.file).suffix.lower() not in (".mat", ".parquet", ".pq", ".ulg", ".bin")
+        suffix = Path(m.file).suffix.lower()
+        if suffix in (".ulg", ".bin"):     # autopilot logs: pda, pdb only where mapped
+            continue
+        text = suffix not in (".mat", ".parquet", ".pq")
         if text and _header_has_probe(Path(m.file)):
             return False
         if campaign.load(m, allow_nan=_OPTIONAL).has("pda", "pdb"):
