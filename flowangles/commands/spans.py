@@ -17,6 +17,11 @@ from pathlib import Path
 
 NAME = "spans"
 HELP = "propose maneuver time spans of a long log -> [[maneuver]] TOML entries"
+EPILOG = """\
+exit status:
+  0  success (the entries printed, or written to --out FILE)
+  2  bad input: the message names the file, channel or argument
+  3  environment problem: --out FILE cannot be written"""
 WHATS = ("turn", "loiter", "windbox", "straight", "pulse", "doublet", "multistep", "inputs")
 
 
