@@ -42,8 +42,8 @@ from flowangles.output_error import OutputErrorResult, estimate_output_error
 from flowangles.result_json import estimates_document
 from flowangles.synthetic_fpr import synthetic_campaign
 
-__all__ = ["DEFAULT_PROBE", "DEFAULT_VANE", "CalibrationConfig", "CalibrationResult",
-           "calibrate", "synthetic_campaign"]
+__all__ = ["DEFAULT_JOINT_VANE", "DEFAULT_PROBE", "DEFAULT_VANE", "CalibrationConfig",
+           "CalibrationResult", "calibrate", "default_model", "synthetic_campaign"]
 
 DEFAULT_PROBE = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_beta", "tau_q",
                  "bias_ax", "bias_ay", "bias_az")
@@ -51,6 +51,17 @@ DEFAULT_PROBE = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_
 DEFAULT_VANE = ("f_alpha", "f_beta", "bias_alpha", "bias_beta", "tau_alpha", "tau_beta",
                 "bias_ax", "bias_ay", "bias_az")
 """The default for campaigns that record flow angles from vanes instead of pda, pdb."""
+DEFAULT_JOINT_VANE = ("f_alpha", "f_beta", "bias_alpha", "bias_beta", "tau_vane_alpha",
+                      "tau_vane_beta")
+"""Added to :data:`DEFAULT_PROBE` for the vanes recorded beside the five-hole probe (their
+own delays: :func:`flowangles.fpr_layout.delay_name`)."""
+
+
+def default_model(vane: bool, outputs) -> tuple[str, ...]:
+    """The default parameters for the fitted `outputs`: the vanes' (`vane`), the probe's, or
+    both, each only where its channel is fitted."""
+    return default_estimate(DEFAULT_VANE if vane else DEFAULT_PROBE + DEFAULT_JOINT_VANE,
+                            outputs)
 _DEFAULT_BOUNDS = {"K_": (1e-3, 1.0), "tau_": (-0.5, 0.5), "f_": (0.2, 5.0),
                    "scale_": (-0.5, 0.5), "lag_": (0.0, 1.0), "c_alpha_beta": (-1.0, 1.0),
                    "c_beta_alpha": (-1.0, 1.0)}
@@ -293,8 +304,8 @@ def calibrate(maneuvers, config: CalibrationConfig,
     gps = None if config.gps_antenna_m is None else vector3("gps_antenna_m", config.gps_antenna_m)
     recorded = set().union(*(set(m) for _, m in items))
     vane, outputs = select_outputs(recorded, config.outputs, gps is not None)
-    estimate = tuple(config.estimate) if config.estimate is not None else default_estimate(
-        DEFAULT_VANE if vane else DEFAULT_PROBE, outputs)
+    estimate = tuple(config.estimate) if config.estimate is not None else default_model(
+        vane, outputs)
     check_estimate(estimate, outputs, config.mach_bands)
     needed = list(INPUTS) + (["pdyn"] if {"pda", "pdb"} & set(outputs) else [])
     checked = [(n, check_maneuver(n, m, needed, config.min_duration_s)) for n, m in items]

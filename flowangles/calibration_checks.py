@@ -27,8 +27,9 @@ def vector3(name: str, v) -> np.ndarray:
 def uses_vanes(recorded) -> bool:
     """The vane variant (scale factors and biases of ``alpha``, ``beta``) when no difference
     pressure is recorded and at least one vane angle is: any subset of the flow-angle sensors
-    (an angle-of-attack vane alone, a sideslip vane alone, both; with ``pda``/``pdb`` the
-    probe model is used and vane angles are not fitted)."""
+    (an angle-of-attack vane alone, a sideslip vane alone, both). With ``pda``/``pdb`` the
+    probe model is used, and vane angles recorded beside them are fitted with it
+    (:func:`select_outputs`: one delay per sensor, ``tau_vane_alpha``)."""
     recorded = set(recorded)
     return not ({"pda", "pdb"} & recorded) and bool({"alpha", "beta"} & recorded)
 
@@ -42,11 +43,12 @@ def default_estimate(defaults: Sequence[str], outputs: Sequence[str]) -> tuple[s
 
 
 def select_outputs(recorded: set, outputs, gps: bool) -> tuple[bool, tuple]:
-    """(vane variant?, the output channels to fit) from the recorded channels."""
+    """(vane variant?, the output channels to fit) from the recorded channels: every flow-angle
+    sensor recorded (the probe's ``pda``, ``pdb`` and the vanes' ``alpha``, ``beta`` together
+    when both are: a joint fit, the vanes at the probe's position)."""
     vane = uses_vanes(recorded)
     if outputs is None:
-        skip = {"pda", "pdb"} if vane else {"alpha", "beta"}
-        outputs = tuple(c for c in OUTPUTS if c in recorded and c not in skip)
+        outputs = tuple(c for c in OUTPUTS if c in recorded)
         if not gps:
             outputs = tuple(c for c in outputs if not c.startswith("gps_"))
     else:

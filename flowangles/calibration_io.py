@@ -24,13 +24,12 @@ from pathlib import Path
 import numpy as np
 
 from flowangles.calibration import (
-    DEFAULT_PROBE,
-    DEFAULT_VANE,
     CalibrationConfig,
     CalibrationResult,
     calibrate,
+    default_model,
 )
-from flowangles.calibration_checks import default_estimate, select_outputs, uses_vanes
+from flowangles.calibration_checks import select_outputs, uses_vanes
 from flowangles.fpr_layout import INPUTS
 from flyby.atmosphere import G0
 from flyby.atomic import atomic_write_bytes, read_json, write_json
@@ -184,7 +183,7 @@ def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] 
 
     recorded = set().union(*(set(m) for m in maneuvers.values()))
     vane, outputs = select_outputs(recorded, None, campaign.aircraft.gps_antenna_m is not None)
-    names = list(default_estimate(DEFAULT_VANE if vane else DEFAULT_PROBE, outputs))
+    names = list(default_model(vane, outputs))
     if campaign.estimate is not None:
         names = list(campaign.estimate)
     if estimate:

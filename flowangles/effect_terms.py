@@ -17,6 +17,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from flowangles.delays import DelayOperator
+from flowangles.fpr_layout import delay_name
 from flowangles.probe import DEG
 
 __all__ = ["EXTRA_CHANNELS", "EXTRA_PREFIXES", "GAIN", "BIAS", "Jac", "apply_terms",
@@ -234,7 +235,7 @@ def _lever_terms(model, base, tb, v, levers, flow, G, dy, owncols, kcols, pdyn,
 
     for c in flow:
         j = model.outputs.index(c)
-        tau = f"tau_{ANGLE[c]}"
+        tau = delay_name(c, model.outputs)
         op = DelayOperator(base.t, v[tau], base.starts) if tau in base.shared else None
         per_rate = np.zeros((3, len(u)))   # d(angle change) / d omega_i, summed over axes
         total, raw = np.zeros(len(u)), np.zeros(len(u))

@@ -18,6 +18,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from flowangles.fpr_layout import delay_name
+
 __all__ = ["CATALOG", "CHANNEL_UNITS", "PLAUSIBLE", "Candidate", "Effect", "EffectParameter",
            "candidates", "effect", "separating_maneuver"]
 
@@ -312,8 +314,6 @@ class Candidate:
         return f"{self.effect}:{self.channel or '-'}"
 
 
-_TAU = {"pda": "tau_alpha", "pdb": "tau_beta", "alpha": "tau_alpha", "beta": "tau_beta",
-        "pdyn": "tau_q"}
 CHANNEL_UNITS = {"pda": "Pa", "pdb": "Pa", "pdyn": "Pa", "vtas": "m/s", "phi": "rad",
                  "theta": "rad", "psi": "rad", "h": "m", "alpha": "rad", "beta": "rad",
                  "gps_vn": "m/s", "gps_ve": "m/s", "gps_vd": "m/s"}
@@ -354,7 +354,7 @@ def candidates(outputs: Iterable[str], *, maneuvers: Iterable[str] = (), gps: bo
 
     for c in flow + (["pdyn"] if not vane else []) + [
             c for c in out if c not in _FLOW]:
-        add("time_delay", c, [_TAU.get(c, f"tau_{c}")], "s")
+        add("time_delay", c, ["tau_q" if c == "pdyn" else delay_name(c, out)], "s")
     for c in flow + (["vtas"] if "vtas" in out else []):
         add("sensor_lag", c, [f"lag_{c}"], "s")
     for ax in "xyz":

@@ -21,8 +21,9 @@ from flowangles.probe import DEG
 from flowangles.rotations import euler_to_quat, quat_rotate
 
 __all__ = ["CORE_PARAMETERS", "INPUTS", "INPUT_SCALES", "NEEDS", "OUTPUTS", "OUTPUT_BIASES",
-           "STATE_PARAMETERS", "VANE_INSTALLATION", "WIND_PARAMETERS", "band_name", "band_of",
-           "default_start", "initial_guess", "is_model_parameter", "unit_of"]
+           "STATE_PARAMETERS", "VANE_DELAYS", "VANE_INSTALLATION", "WIND_PARAMETERS",
+           "band_name", "band_of", "default_start", "delay_name", "initial_guess",
+           "is_model_parameter", "unit_of"]
 
 INPUTS = ("ax", "ay", "az", "p", "q", "r")
 OUTPUTS = ("pda", "pdb", "alpha", "beta", "vtas", "phi", "theta", "psi", "h",
@@ -33,9 +34,13 @@ VANE_INSTALLATION = ("c_alpha_beta", "c_beta_alpha", "lag_alpha", "lag_beta")
 """Installation effects of vanes [-, -, s, s]: the cross-coupling of a vane on the side of the
 fuselage (``alpha_m = f_alpha alpha + c_alpha_beta beta + bias_alpha``, beta the
 reconstruction's where no sideslip is measured) and the vane's own first-order lag."""
+VANE_DELAYS = ("tau_vane_alpha", "tau_vane_beta")
+"""Recording delays [s] of the vanes when the five-hole probe is fitted beside them: the
+probe's ``pda``/``pdb`` keep the contract's ``tau_alpha``/``tau_beta`` (:func:`delay_name`)."""
 CORE_PARAMETERS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "f_alpha", "f_beta",
                    "bias_alpha", "bias_beta", "tau_alpha", "tau_beta", "tau_q", "bias_ax",
-                   "bias_ay", "bias_az", "bias_p", "bias_q", "bias_r", *VANE_INSTALLATION)
+                   "bias_ay", "bias_az", "bias_p", "bias_q", "bias_r", *VANE_INSTALLATION,
+                   *VANE_DELAYS)
 INPUT_SCALES = tuple(f"scale_{c}" for c in INPUTS)
 """Scale factors of the accelerometers and gyros [-]: ``u_measured = (1 + scale) u + bias``."""
 OUTPUT_BIASES = {"bias_pda": "pda", "bias_pdb": "pdb", "bias_alpha": "alpha",
@@ -45,7 +50,7 @@ NEEDS = {"K_alpha": "pda", "bias_pda": "pda", "K_beta": "pdb", "bias_pdb": "pdb"
          "f_alpha": "alpha", "bias_alpha": "alpha", "f_beta": "beta", "bias_beta": "beta",
          "tau_q": "pda|pdb", "tau_alpha": "pda|alpha", "tau_beta": "pdb|beta",
          "c_alpha_beta": "alpha", "c_beta_alpha": "beta", "lag_alpha": "alpha",
-         "lag_beta": "beta"}
+         "lag_beta": "beta", "tau_vane_alpha": "alpha", "tau_vane_beta": "beta"}
 """Output channel(s) a shared parameter acts on (``|``: any of them)."""
 
 _DEFAULT_START = {"f_alpha": 1.0, "f_beta": 1.0, "K_alpha": 0.079, "K_beta": 0.079}
@@ -63,6 +68,17 @@ def unit_of(name: str) -> str:
         if base.startswith(prefix):
             return unit
     return "m/s"
+
+
+def delay_name(channel: str, outputs) -> str:
+    """The recording delay of output `channel`: ``tau_alpha``/``tau_beta`` for ``pda``/``pdb``
+    (the paper's), ``tau_<channel>`` for any other, except a vane angle fitted beside the
+    probe (``alpha`` with ``pda``, ``beta`` with ``pdb`` among `outputs`): ``tau_vane_alpha``,
+    ``tau_vane_beta``, one delay per sensor."""
+    probe = {"alpha": "pda", "beta": "pdb"}
+    if channel in probe and probe[channel] in outputs:
+        return f"tau_vane_{channel}"
+    return {"pda": "tau_alpha", "pdb": "tau_beta"}.get(channel, f"tau_{channel}")
 
 
 def band_name(base: str, band: int) -> str:

@@ -43,6 +43,7 @@ from flowangles.fpr_layout import (
     band_name,
     band_of,
     default_start,
+    delay_name,
     initial_guess,
 )
 from flowangles.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
@@ -131,6 +132,7 @@ class FprModel:
                              f"{type(conventions).__name__}")
         self.conventions = conventions
         self.outputs = tuple(outputs)
+        self.delay_names = {c: delay_name(c, self.outputs) for c in self.outputs}
         self.shared = tuple(shared)
         self._col = {n: i for i, n in enumerate(self.shared)}
         self._accel_scaled = any(n in self._col for n in INPUT_SCALES[:3])
@@ -160,7 +162,7 @@ class FprModel:
                 if c in ch:
                     self.z[a:b, j] = np.asarray(ch[c], float)
         for j, c in enumerate(self.outputs):
-            if set(_DELAYED.get(c, (f"tau_{c}",))) & set(self.shared):
+            if set(_DELAYED.get(c, (self.delay_names[c],))) & set(self.shared):
                 for a, b in self.segments:
                     edge = (self.t[a:b] < self.t[a] + delay_margin_s) | (
                         self.t[a:b] > self.t[b - 1] - delay_margin_s)
@@ -438,7 +440,8 @@ class FprModel:
                     if oq is not None:
                         dshared[:, j, col("tau_q")] += k * a_d * oq.derivative(self.pdyn)
                 continue
-            o = op(f"tau_{c}")
+            tau_c = self.delay_names[c]
+            o = op(tau_c)
             s = o.apply(base[c]) if o else base[c]
             scale = val(theta, f"f_{c}", 1.0) if c in ("alpha", "beta") else 1.0
             y[:, j] = scale * s + (val(theta, f"bias_{c}") if c in ("alpha", "beta") else 0.0)
@@ -454,7 +457,7 @@ class FprModel:
                     dshared[:, j, cc] = x
                 put(j, ds)
                 if o is not None:
-                    dshared[:, j, col(f"tau_{c}")] = scale * o.derivative(base[c]) + (
+                    dshared[:, j, col(tau_c)] = scale * o.derivative(base[c]) + (
                         theta[cc] * o.derivative(base[cross[1]]) if cc is not None else 0.0)
                 if c in ("alpha", "beta"):
                     for name, v in ((f"f_{c}", s), (f"bias_{c}", 1.0)):
