@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BlockJacobian", "BlockNormal", "segment_jacobian"]
+__all__ = ["BlockJacobian", "BlockNormal", "jacobian_product", "segment_jacobian"]
 
 _SINGULAR = 1e-12
 
@@ -62,6 +62,35 @@ def segment_jacobian(jac, seg: int | None = None) -> np.ndarray:
     if jac.full is not None:
         return jac.full[a:b, :, : jac.shared.shape[2] + jac.local[seg].shape[2]]
     return np.concatenate([jac.shared[a:b], jac.local[seg]], axis=2)
+
+
+def jacobian_product(jac, d: np.ndarray) -> np.ndarray:
+    """``S d``: (N, m) for a parameter vector `d` (p,), (N, m, k) for a matrix (p, k); `jac` a
+    BlockJacobian or dense (N, m, p). Segment by segment, one BLAS product on the
+    contiguous rows of ``full`` where there is one."""
+    d = np.asarray(d, dtype=float)
+    vec = d.ndim == 1
+    d2 = d[:, None] if vec else d
+    if not isinstance(jac, BlockJacobian):
+        n, m, p = jac.shape
+        out = (jac.reshape(-1, p) @ d2).reshape(n, m, -1)
+        return out[:, :, 0] if vec else out
+    ns = jac.shared.shape[2]
+    n, m = jac.shared.shape[:2]
+    out = np.empty((n, m, d2.shape[1]))
+    o = ns
+    for seg, (a, b) in enumerate(jac.segments):
+        nl = jac.local[seg].shape[2]
+        if jac.full is not None:
+            s = jac.full[a:b]
+            e = np.zeros((s.shape[2], d2.shape[1]))
+            e[:ns], e[ns:ns + nl] = d2[:ns], d2[o:o + nl]
+        else:
+            s = segment_jacobian(jac, seg)
+            e = np.concatenate([d2[:ns], d2[o:o + nl]])
+        out[a:b] = (s.reshape(-1, s.shape[2]) @ e).reshape(b - a, m, -1)
+        o += nl
+    return out[:, :, 0] if vec else out
 
 
 class BlockNormal:

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2, norm
 
-from flowangles.block_normal import BlockNormal
+from flowangles.block_normal import BlockNormal, jacobian_product
 from flowangles.effect_models import EffectData, EffectModel, ModelSpec
 from flowangles.effects import Candidate
-from flowangles.imu_noise import jacobian_vector, noise_middle, white_variance
+from flowangles.imu_noise import noise_middle, white_variance
 from flowangles.output_error import OutputErrorResult, estimate_output_error
 from flowangles.residual_colour import morelli_klein_middle
 
@@ -88,13 +88,10 @@ def _inv_sqrt(a: np.ndarray) -> np.ndarray:
 def _orthogonalized(jac, x: np.ndarray, th: np.ndarray, cols, p: int) -> np.ndarray:
     """The signatures of candidate columns `cols` off the current columns `th`,
     ``S_c - S_t x`` (N, m, k), ``x = M_tt^-1 M_tc`` (rows `th`, a column per candidate)."""
-    out = []
-    for j, c in enumerate(cols):
-        e = np.zeros(p)
-        e[th] = -x[:, j]
-        e[c] = 1.0
-        out.append(jacobian_vector(jac, e))
-    return np.stack(out, axis=2)
+    e = np.zeros((p, len(cols)))
+    e[th] = -x
+    e[np.asarray(cols, int), np.arange(len(cols))] = 1.0
+    return jacobian_product(jac, e)
 
 
 def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
@@ -192,7 +189,7 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
             sub = np.concatenate([th, grp])
             d = np.zeros(p)
             d[sub] = np.linalg.solve(m_full[np.ix_(sub, sub)], g_full[sub])
-            r_alt = np.where(w > 0, r - jacobian_vector(jac, d), 0.0)
+            r_alt = np.where(w > 0, r - jacobian_product(jac, d), 0.0)
             proj = _orthogonalized(jac, x[:, sl], th, grp, p)
             ve = morelli_klein_middle(proj, w, r_alt, segments, len(grp),
                                       np.ones(len(grp), bool))
