@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.block_normal import BlockJacobian, BlockNormal, segment_jacobian
+from flowangles.block_normal import BlockJacobian, BlockNormal, jacobian_product, segment_jacobian
 from flowangles.fpr_layout import INPUTS
 from flowangles.fpr_model import FprModel
 from flowangles.residual_analysis import noise_floor
@@ -154,9 +154,7 @@ def predicted_rms(jac, w: np.ndarray, cov: np.ndarray, white: np.ndarray,
     """
     e = np.nan_to_num(draws)
     d = _jt(jac, e, w) @ cov.T  # (K, p): the fitted parameter change of each draw
-    res = np.empty_like(e)
-    for k in range(e.shape[0]):
-        res[k] = e[k] - jacobian_vector(jac, d[k])
+    res = e - np.moveaxis(jacobian_product(jac, d.T), 2, 0)  # all draws in one product
     ok = w > 0
     out = np.zeros((len(segments), w.shape[1]))
     for s, (a, b) in enumerate(segments):
@@ -169,13 +167,5 @@ def predicted_rms(jac, w: np.ndarray, cov: np.ndarray, white: np.ndarray,
 
 def jacobian_vector(jac, d: np.ndarray) -> np.ndarray:
     """``S d`` (N, m) for a BlockJacobian or a dense (N, m, p) Jacobian and a parameter
-    vector `d` (p,)."""
-    if not isinstance(jac, BlockJacobian):
-        return jac @ d
-    ns = jac.shared.shape[2]
-    out = jac.shared @ d[:ns]
-    o = ns
-    for (a, b), blk in zip(jac.segments, jac.local, strict=True):
-        out[a:b] += blk @ d[o:o + blk.shape[2]]
-        o += blk.shape[2]
-    return out
+    vector `d` (p,) (:func:`flowangles.block_normal.jacobian_product`)."""
+    return jacobian_product(jac, d)
