@@ -6,7 +6,10 @@ times the errors of the 17 non-position states (wind, C_A0 ... C_p1, the differe
 biases, the Euler angle biases, the antenna offset errors), which are first-order Gauss-Markov
 processes; the GPS antenna position (and velocity) measures it through the lever arm. The
 system is linearized about a reference ``theta_ref``; the estimator feeds the estimated errors
-back into the reference and repeats. Arrays in, arrays out.
+back into the reference and repeats. With GPS at (nearly) every sample the system may step
+at every ``block``-th fix instead (:func:`average_blocks`): transitions multiplied over the
+fixes between, each fix's measurement averaged into its nearest step with the noise variance
+divided by the count -- five times fewer filter steps at 25 Hz. Arrays in, arrays out.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from flowangles.airdata_navigation import (
     antenna_offset,
 )
 
-__all__ = ["ErrorStateSystem", "error_state_system", "gps_residuals"]
+__all__ = ["ErrorStateSystem", "average_blocks", "error_state_system", "gps_residuals"]
 
 _THETA = STATE_NAMES[3:]
 _EUL = slice(_THETA.index("bias_phi"), _THETA.index("bias_psi") + 1)      # within theta
@@ -40,7 +43,9 @@ class ErrorStateSystem:
     :data:`~flowangles.airdata_navigation.STATE_UNITS`; ``F``, ``Q`` (K-1, 20, 20) propagate
     it from fix to fix, ``z`` (K, m) are the GPS measurements minus their prediction by the
     air-data navigation (``m = 3``, or 6 with GPS velocity), ``H`` (K, m, 20), ``R`` (K, m, m).
-    ``position`` (N, 3) is the air-data navigation of the c.g. at all samples [m].
+    ``position`` (N, 3) is the air-data navigation of the c.g. at all samples [m]. With a
+    ``block`` > 1 the ``K`` steps are every block-th fix, ``z``, ``H`` the averages over the
+    fixes nearest each step, ``count`` (K,) their number (``R`` the per-fix noise / count).
     """
 
     t: np.ndarray
@@ -54,6 +59,7 @@ class ErrorStateSystem:
     antenna: np.ndarray
     airdata: AirData
     theta_ref: np.ndarray
+    count: np.ndarray | None = None
 
 
 def _segment_sums(incr: np.ndarray, idx: np.ndarray) -> np.ndarray:
@@ -78,11 +84,51 @@ def _relative_position(t: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.concatenate([np.zeros((1, 3)), np.cumsum(step_v, axis=0)])
 
 
+def _blocks(k_fix: int, block: int) -> tuple[np.ndarray, np.ndarray]:
+    """Steps (every `block`-th of `k_fix` fixes) and the first fix averaged into each."""
+    g = np.arange(0, k_fix, block)
+    nearest = np.minimum(np.rint(np.arange(k_fix) / block).astype(int), g.size - 1)
+    return g, np.searchsorted(nearest, np.arange(g.size))
+
+
+def average_blocks(z: np.ndarray, block: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each fix's rows of `z` (K, ...) averaged into its nearest step of every `block`-th
+    fix (NaN ignored); returns the averages and the counts (per step and component)."""
+    if block == 1:
+        return z, np.isfinite(z).astype(float)
+    _, first = _blocks(z.shape[0], block)
+    ok = np.isfinite(z)
+    cnt = np.add.reduceat(ok.astype(float), first, axis=0)
+    tot = np.add.reduceat(np.where(ok, z, 0.0), first, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(cnt > 0, tot / cnt, np.nan), cnt
+
+
+def _thin(F, Q, z, H, R, block: int):
+    """The system on every `block`-th fix (see :func:`average_blocks`)."""
+    g, first = _blocks(z.shape[0], block)
+    J = g.size
+    Fg = np.broadcast_to(np.eye(F.shape[1]), (J - 1,) + F.shape[1:]).copy()
+    Qg = np.zeros_like(Fg)
+    for i in range(block):
+        rows = np.minimum(g[:-1] + i, F.shape[0] - 1)
+        live = (g[:-1] + i < g[1:])[:, None, None]      # the last block may be shorter
+        Fi = np.where(live, F[rows], np.eye(F.shape[1]))
+        Fg = Fi @ Fg
+        Qg = Fi @ Qg @ np.swapaxes(Fi, 1, 2) + np.where(live, Q[rows], 0.0)
+    zg, cnt = average_blocks(z, block)
+    n = cnt[:, 0]
+    Hg = np.add.reduceat(H, first, axis=0) / n[:, None, None]
+    Rg = np.add.reduceat(R, first, axis=0) / (n * n)[:, None, None]
+    return g, Fg, Qg, zg, Hg, Rg, n
+
+
 def gps_residuals(nav: NavInputs, theta_ref: np.ndarray,
-                  with_velocity: bool = False) -> np.ndarray:
+                  with_velocity: bool = False, block: int = 1) -> np.ndarray:
     """The measurements ``z`` (K, 3 or 6) of :func:`error_state_system` about `theta_ref`
     alone, without the Jacobians: GPS minus the air-data navigation at the fixes (and the
-    velocities with `with_velocity`, when ``nav.gps_vel`` exists)."""
+    velocities with `with_velocity`, when ``nav.gps_vel`` exists), averaged over blocks of
+    fixes as the system's with the same `block`."""
     theta_ref = np.asarray(theta_ref, dtype=float)
     v = airdata_solution(nav, theta_ref, jacobians=False).velocity
     idx = _fixes(nav)
@@ -91,16 +137,16 @@ def gps_residuals(nav: NavInputs, theta_ref: np.ndarray,
     omega = nav.omega[idx] if vel and nav.omega is not None else None
     r, _, _, w, _, _ = antenna_offset(nav.euler[idx], theta_ref[_EUL], lever, omega)
     z = nav.gps[idx] - _navigate(nav, _relative_position(nav.t, v), idx, r)[1]
-    if not vel:
-        return z
-    return np.concatenate([z, nav.gps_vel[idx] - (v[idx] if w is None else v[idx] + w)],
-                          axis=1)
+    if vel:
+        z = np.concatenate([z, nav.gps_vel[idx] - (v[idx] if w is None else v[idx] + w)],
+                           axis=1)
+    return average_blocks(z, block)[0]
 
 
 def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray,
                        sigma_gm: np.ndarray, sigma_inputs: np.ndarray, velocity_psd: float,
-                       sigma_gps: float, sigma_gps_velocity: float | None = None
-                       ) -> ErrorStateSystem:
+                       sigma_gps: float, sigma_gps_velocity: float | None = None,
+                       block: int = 1) -> ErrorStateSystem:
     """Discrete error-state system of the air-data navigation about ``theta_ref``.
 
     Between fixes ``i`` and ``i + 1`` (interval ``T``): ``dp <- dp + B dtheta``, with ``B`` the
@@ -127,6 +173,8 @@ def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray
         GPS position noise per axis [m].
     sigma_gps_velocity : float, optional
         GPS velocity noise per axis [m/s]; used when given and ``nav.gps_vel`` exists.
+    block : int
+        Step at every block-th fix, the measurements averaged (:func:`average_blocks`).
 
     Returns
     -------
@@ -195,5 +243,9 @@ def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray
         R = np.zeros((K, 6, 6))
         R[:, :3, :3] = sigma_gps**2 * np.eye(3)
         R[:, 3:, 3:] = Rv
-    return ErrorStateSystem(t[idx], idx, F, Q, z, H, np.ascontiguousarray(R), position, antenna,
-                            ad, theta_ref)
+    if block == 1:
+        return ErrorStateSystem(t[idx], idx, F, Q, z, H, np.ascontiguousarray(R), position,
+                                antenna, ad, theta_ref)
+    g, F, Q, z, H, R, cnt = _thin(F, Q, z, H, np.asarray(R), block)
+    return ErrorStateSystem(t[idx[g]], idx[g], F, Q, z, H, np.ascontiguousarray(R), position,
+                            antenna[g], ad, theta_ref, cnt)

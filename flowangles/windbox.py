@@ -123,7 +123,9 @@ class WindboxConfig:
     noise is taken from each channel's own white-noise floor and the GPS noise is estimated by
     EM with the smoother (:mod:`flowangles.windbox_noise`), and the Gauss-Markov drives of
     the states are scaled by the factor of :data:`DRIFT_SCALES` with the largest likelihood;
-    all are reported per wind box.
+    all are reported per wind box. ``gps_step_hz``: with GPS at (nearly) every sample the
+    filter steps at about this rate, each step's GPS measurement the average of its fixes
+    (:func:`flowangles.error_state.average_blocks`; None: a step at every fix).
     """
 
     k_alpha_per_deg: float = 0.079
@@ -154,6 +156,7 @@ class WindboxConfig:
     confidence_delay: float = 0.999
     whiteness_lags: int = 20
     noise_from_data: bool = True
+    gps_step_hz: float | None = 5.0
 
 
 @dataclass(frozen=True)
@@ -183,6 +186,10 @@ def _check_config(cfg: WindboxConfig) -> _Model:
     for nm in ("use_gps_velocity", "estimate_pressure_biases", "noise_from_data"):
         if not isinstance(getattr(cfg, nm), bool):
             raise ValueError(f"config.{nm} must be True or False, got {getattr(cfg, nm)!r}")
+    g = cfg.gps_step_hz
+    if g is not None and not (isinstance(g, int | float) and not isinstance(g, bool)
+                              and np.isfinite(g) and g > 0):
+        raise ValueError(f"config.gps_step_hz must be a positive rate [Hz] or None, got {g!r}")
     for nm in ("confidence", "confidence_delay"):
         if not 0 < getattr(cfg, nm) < 1:
             raise ValueError(f"config.{nm} must be in (0, 1), got {getattr(cfg, nm)!r}")
@@ -229,6 +236,7 @@ class _Model:
     tau: np.ndarray          # (17,)
     active: np.ndarray       # indices into STATE_NAMES of the filter's states
     sigma_inputs: np.ndarray  # (8,)
+    block: int = 1           # the filter steps at every block-th GPS fix
 
 
 @dataclass(frozen=True)
@@ -266,14 +274,17 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
     for p in range(1, max_passes + 1):
         sysm = error_state_system(nav, theta_ref, tau=model.tau, sigma_gm=model.gm_std,
                                   sigma_inputs=model.sigma_inputs, velocity_psd=cfg.velocity_psd,
-                                  sigma_gps=gps_noise[0], sigma_gps_velocity=gps_noise[1])
+                                  sigma_gps=gps_noise[0], sigma_gps_velocity=gps_noise[1],
+                                  block=model.block)
+        cnt = np.ones(sysm.z.shape[0]) if sysm.count is None else sysm.count
         if em and p == 1 and gps_start is None:
             # start the EM at the GPS noise the measurements' second differences show
-            start = gps_noise_start(sysm.z, sysm.R, gps_noise)
+            start = gps_noise_start(sysm.z, sysm.R, gps_noise, count=cnt)
             R = sysm.R.copy()
-            R[:, :3, :3] += (start[0] ** 2 - gps_noise[0] ** 2) * np.eye(3)
+            R[:, :3, :3] += ((start[0] ** 2 - gps_noise[0] ** 2) / cnt)[:, None, None] * np.eye(3)
             if start[1] is not None and R.shape[1] == 6:
-                R[:, 3:, 3:] += (start[1] ** 2 - gps_noise[1] ** 2) * np.eye(3)
+                R[:, 3:, 3:] += ((start[1] ** 2 - gps_noise[1] ** 2) / cnt)[:, None, None] * (
+                    np.eye(3))
             sysm, gps_noise = replace(sysm, R=R), start
         F = sysm.F[:, a][:, :, a]
         H = sysm.H[:, :, a]
@@ -290,7 +301,7 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
                                          and corr * corr / prev <= cfg.tolerance)
         prev = corr
         if em:
-            new = gps_noise_em(sysm.z, H, xs, Ps, sysm.R, gps_noise)
+            new = gps_noise_em(sysm.z, H, xs, Ps, sysm.R, gps_noise, count=cnt)
             new = (new[0], gps_noise[1] if new[1] is None or gps_noise[1] is None else new[1])
             change = max(abs(n / o - 1.0) for n, o in zip(new, gps_noise, strict=True)
                          if o is not None and n is not None)
@@ -327,7 +338,9 @@ about twice the errors."""
 STD_FACTORS = {
     "gps_slower": {"C_A1": 1.10, "C_B0": 1.15, "wind_d": 1.08},
     "gps_every_sample": {"C_A0": 1.47, "C_A1": 1.49, "C_B0": 1.30, "C_B1": 1.29, "C_p0": 1.44,
-                         "C_p1": 1.90, "wind_d": 1.47}}
+                         "C_p1": 1.90, "wind_d": 1.47},
+    "gps_averaged": {"C_A0": 1.24, "C_A1": 1.36, "C_B0": 1.19, "C_B1": 1.23, "C_p0": 1.44,
+                     "C_p1": 1.92, "wind_d": 1.31}}
 """Measured factors on the smoother's standard deviations of the contract's parameters (each
 box's; the combination follows; 1 for those not named): the RMS of (estimate - truth) / std
 over the boxes of ``benchmarks/windbox_settings.py`` (6-DOF simulator), seeds 0-19, where it
@@ -335,12 +348,28 @@ lay beyond 1.05 -- pooled over noise 0.3x-5x, 10-100 Hz, GPS 1-10 Hz (``gps_slow
 25 Hz with GPS at every sample (``gps_every_sample``, a box whose fixes are at least half its
 samples: the recorded inputs' noise at a fix is then counted twice, in the velocity
 measurement and in the position's process noise, and the filter is over-confident);
-proven on seeds 20-39. ``windbox.json`` states them."""
+proven on seeds 20-39. ``gps_averaged``: the filter stepping on block averages of the fixes
+(GPS at every sample, :func:`gps_block`; the per-fix filter's factors without it), measured
+on seeds 0-19 of the 25 Hz setting (``benchmarks/windbox_settings.py --settings gps_every25
+--seeds 20``). ``windbox.json`` states them."""
 
 
-def std_factors(n_fixes: int, n_samples: int) -> dict[str, float]:
-    """The :data:`STD_FACTORS` of a box with `n_fixes` GPS fixes in `n_samples` samples."""
+def std_factors(n_fixes: int, n_samples: int, block: int = 1) -> dict[str, float]:
+    """The :data:`STD_FACTORS` of a box with `n_fixes` GPS fixes in `n_samples` samples whose
+    filter steps at every `block`-th fix."""
+    if block > 1:
+        return dict(STD_FACTORS["gps_averaged"])
     return dict(STD_FACTORS["gps_every_sample" if 2 * n_fixes >= n_samples else "gps_slower"])
+
+
+def gps_block(nav: NavInputs, step_hz: float | None) -> int:
+    """Fixes per filter step: with GPS at (nearly) every sample (fixes at least 90 % of the
+    samples) ``round(fix rate / step_hz)``, else 1."""
+    n_fix = int(np.sum(np.all(np.isfinite(nav.gps), axis=1)))
+    if step_hz is None or n_fix < 0.9 * nav.t.size or n_fix < 2:
+        return 1
+    rate = (n_fix - 1) / float(nav.t[-1] - nav.t[0])
+    return max(1, int(round(rate / step_hz)))
 
 
 def _drift_scale(nav: NavInputs, cfg: WindboxConfig, model: _Model, sol: _Pass
@@ -356,7 +385,7 @@ def _drift_scale(nav: NavInputs, cfg: WindboxConfig, model: _Model, sol: _Pass
         sysm = error_state_system(nav, sol.system.theta_ref, tau=model.tau,
                                   sigma_gm=f * model.gm_std, sigma_inputs=model.sigma_inputs,
                                   velocity_psd=cfg.velocity_psd, sigma_gps=sol.gps_noise[0],
-                                  sigma_gps_velocity=sol.gps_noise[1])
+                                  sigma_gps_velocity=sol.gps_noise[1], block=model.block)
         x0 = np.concatenate([np.zeros(3), model.start - sol.system.theta_ref])[a]
         ll[f] = kalman_filter(x0, p0, sysm.F[:, a][:, :, a],
                               sysm.Q[:, a][:, :, a], sysm.z, sysm.H[:, :, a], sysm.R).loglik
@@ -367,7 +396,7 @@ def _heading_change(psi: np.ndarray) -> float:
     return float(np.max(np.abs(np.angle(np.exp(1j * (psi - psi[0]))))) / DEG)
 
 
-def _profile(channels, name, cfg, base: _Pass, which, taus) -> DelayProfile:
+def _profile(channels, name, cfg, base: _Pass, which, taus, block: int = 1) -> DelayProfile:
     """Log-likelihood over the delay of one channel, the other held at `taus`; every shifted
     record goes through the gains of the `base` solution (a linear filter's gains do not
     depend on the data; the Jacobians change with the delay only to second order)."""
@@ -375,7 +404,7 @@ def _profile(channels, name, cfg, base: _Pass, which, taus) -> DelayProfile:
     ref = base.system.theta_ref
     vel = base.gps_noise[1] is not None
     z = [gps_residuals(_navigation(channels, cfg, name, dict(taus, **{which: float(tau)})),
-                       ref, vel) for tau in grid]
+                       ref, vel, block) for tau in grid]
     a = np.array(base.active_index)
     mid = base.xs.shape[0] // 2
     ll, xs = fixed_gain_filter(base.filt, base.F, base.H, np.array(z), smooth_at=mid)
@@ -399,6 +428,7 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
                          "(90-deg legs) to separate the wind from the air-data errors")
     if cfg.noise_from_data:
         model = replace(model, sigma_inputs=input_noise_from_data(ch, model.sigma_inputs))
+    model = replace(model, block=gps_block(nav, cfg.gps_step_hz))
     sol = _solve(nav, cfg, model, model.start.copy(), cfg.max_passes)
     drift = (1.0, {})
     if cfg.noise_from_data:
@@ -410,7 +440,7 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
     extra_var = np.zeros(NP)
     if cfg.delay_grid is not None:
         for which in ("tau_alpha", "tau_beta"):
-            prof = _profile(ch, m.name, cfg, sol, which, taus)
+            prof = _profile(ch, m.name, cfg, sol, which, taus, model.block)
             profiles.append(prof)
             if not prof.significant:
                 continue       # the data do not support a delay: none is adopted
@@ -423,7 +453,8 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
             sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes, gps_start=sol.gps_noise)
     s, fr, act = sol.system, sol.filt, model.active
     cov = sol.cov + np.diag(extra_var)
-    factors = std_factors(sol.system.t.size, nav.t.size)
+    factors = std_factors(int(np.sum(np.all(np.isfinite(nav.gps), axis=1))), nav.t.size,
+                          model.block)
     f = np.ones(NP)
     for n, v in factors.items():
         f[_NAMES.index(n)] = v

@@ -53,8 +53,8 @@ def input_noise_from_data(channels, declared: np.ndarray) -> np.ndarray:
 
 
 def gps_noise_em(z: np.ndarray, H: np.ndarray, xs: np.ndarray, Ps: np.ndarray,
-                 R: np.ndarray, current: tuple, n_position: int = 3
-                 ) -> tuple[float, float | None]:
+                 R: np.ndarray, current: tuple, n_position: int = 3,
+                 count: np.ndarray | None = None) -> tuple[float, float | None]:
     """EM estimate of the GPS position and velocity noise from smoothed errors.
 
     Parameters
@@ -72,13 +72,18 @@ def gps_noise_em(z: np.ndarray, H: np.ndarray, xs: np.ndarray, Ps: np.ndarray,
         The GPS position and velocity noise [m, m/s] in `R`.
     n_position : int
         The first `n_position` components are positions, the rest velocities.
+    count : ndarray, shape (K,), optional
+        Fixes averaged into each measurement (their noise variance divided by it; the
+        per-fix levels are estimated).
 
     Returns
     -------
     sigma_position [m], sigma_velocity [m/s] (None without velocity components)
     """
-    resid = z - (H @ xs[:, :, None])[:, :, 0]
-    spread = np.sum((H @ Ps) * H, axis=2)
+    c = np.ones(z.shape[0]) if count is None else np.asarray(count, dtype=float)
+    resid = (z - (H @ xs[:, :, None])[:, :, 0]) * np.sqrt(c)[:, None]
+    spread = np.sum((H @ Ps) * H, axis=2) * c[:, None]
+    R = R * c[:, None, None]
     gps = np.full(z.shape[1], float(current[0]) ** 2)
     if z.shape[1] > n_position and current[1] is not None:
         gps[n_position:] = float(current[1]) ** 2
@@ -97,16 +102,20 @@ def gps_noise_em(z: np.ndarray, H: np.ndarray, xs: np.ndarray, Ps: np.ndarray,
     return pos, vel
 
 
-def gps_noise_start(z: np.ndarray, R: np.ndarray, current: tuple, n_position: int = 3
-                    ) -> tuple[float, float | None]:
+def gps_noise_start(z: np.ndarray, R: np.ndarray, current: tuple, n_position: int = 3,
+                    count: np.ndarray | None = None) -> tuple[float, float | None]:
     """A start for :func:`gps_noise_em`: the white-noise level of each component of the
     measurements `z` (K, m) from its second differences, the non-GPS part of `R` (the noise
-    of `current`, as in :func:`gps_noise_em`) subtracted, averaged per group."""
+    of `current`, as in :func:`gps_noise_em`) subtracted, averaged per group; per fix when
+    `count` fixes are averaged into each measurement."""
+    c = np.ones(z.shape[0]) if count is None else np.asarray(count, dtype=float)
+    R = R * c[:, None, None]
+    cm = float(np.median(c))                # the steady count (the last block may be short)
     gps = np.full(z.shape[1], float(current[0]) ** 2)
     if z.shape[1] > n_position and current[1] is not None:
         gps[n_position:] = float(current[1]) ** 2
     other = np.mean(np.diagonal(R, axis1=1, axis2=2), axis=0) - gps
-    var = np.array([noise_floor(z[:, j]) ** 2 for j in range(z.shape[1])]) - other
+    var = cm * np.array([noise_floor(z[:, j]) ** 2 for j in range(z.shape[1])]) - other
 
     def group(v, fallback):
         v = v[np.isfinite(v)]

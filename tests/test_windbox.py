@@ -503,3 +503,33 @@ def test_measured_std_factors_by_gps_rate():
     i = list(STATE_NAMES[3:]).index("C_p1")
     smoother = r.smoothed_std[r.t.size // 2, i + 3]
     assert r.estimates["C_p1"].std == pytest.approx(1.90 * smoother, rel=1e-9)
+
+
+def test_gps_at_every_sample_filtered_on_averaged_blocks():
+    """GPS at every sample of a 25 Hz box: the filter steps at 5 Hz on block averages of the
+    fixes (five times fewer steps) and agrees with the filter at every fix within a fifth of
+    the std; the GPS noise per fix comes out as the truth's either way; the std carry the
+    factors of their own regime."""
+    from flowangles.error_state import average_blocks
+    from flowangles.windbox import STD_FACTORS
+
+    z = np.arange(12.0)[:, None] * np.ones((1, 2))
+    z[3, 1] = np.nan
+    avg, cnt = average_blocks(z, 5)            # fixes 0-2 -> step 0, 3-7 -> 5, 8-11 -> 10
+    assert cnt[:, 0].tolist() == [3, 5, 4] and cnt[:, 1].tolist() == [3, 4, 4]
+    assert avg[:, 0] == pytest.approx([1.0, 5.0, 9.5]) and avg[1, 1] == pytest.approx(5.5)
+    ch, tr, geo = synthetic_windbox(240.0, 25.0, 25.0, seed=8)
+    thin = calibrate_windbox([ch], WindboxConfig(**geo)).maneuvers[0]
+    full = calibrate_windbox([ch], WindboxConfig(**geo, gps_step_hz=None)).maneuvers[0]
+    assert thin.t.size * 5 == pytest.approx(full.t.size, abs=5)
+    assert thin.noise["std_factors"] == STD_FACTORS["gps_averaged"]
+    assert full.noise["std_factors"] == STD_FACTORS["gps_every_sample"]
+    for n in ("C_A0", "C_A1", "C_B0", "C_B1", "C_p0", "C_p1", "wind_n", "wind_e"):
+        a, b = thin.estimates[n], full.estimates[n]
+        sa = a.std / STD_FACTORS["gps_averaged"].get(n, 1.0)
+        sb = b.std / STD_FACTORS["gps_every_sample"].get(n, 1.0)
+        assert abs(a.value - b.value) < 0.2 * sb and sa == pytest.approx(sb, rel=0.15), n
+        assert abs(a.value - tr[n]) < 3.5 * a.std, (n, a, tr[n])
+    for r in (thin, full):
+        assert r.noise["gps_position"] == pytest.approx(0.5, rel=0.1)
+        assert r.nis_statistics["consistent"], r.nis_statistics
