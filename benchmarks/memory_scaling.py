@@ -2,15 +2,17 @@
 growing size, each command in its own process, its peak resident set size read from the
 kernel's accounting of that process (``os.wait4``).
 
-The target (issue 17): a campaign four times the default size (128 dynamic maneuvers
-instead of 32, with the sideslips, accelerations and wind boxes of the default programme)
-calibrates and diagnoses in under 2 GB.
+The target (issue 17): a campaign four times the default size (160 maneuvers instead of 40:
+152 dynamic ones with the 6 sideslips and 2 accelerations of the default programme)
+calibrates and diagnoses in under 2 GB. With ``--baseline-src DIR`` each command also runs
+with an older tree, for the figure it replaces.
 
     python benchmarks/memory_scaling.py                       # 8, 32 and 128 dynamic maneuvers
     python benchmarks/memory_scaling.py --dynamic 32 128 --steps calibrate diagnose
+    python benchmarks/memory_scaling.py --dynamic 152 --baseline-src /tmp/old   # 160 maneuvers
 
 Prints, per size and command: maneuvers, samples, peak RSS [MB], MB per 1000 samples, and the
-wall time [s] of the command (whole process).
+wall and CPU time [s] of the command (whole process; the machine is shared: compare the CPU).
 """
 
 from __future__ import annotations
@@ -26,15 +28,21 @@ from pathlib import Path
 LIMIT_MB = 2048.0
 
 
-def _run(argv: list[str]) -> tuple[int, float, float]:
-    """Exit status, peak RSS [MB] and wall time [s] of one command in its own process."""
+def _run(argv: list[str], src: Path | None = None) -> tuple[int, float, float, float]:
+    """Exit status, peak RSS [MB], wall and CPU time [s] of one command in its own process
+    (with `src`, the code of that tree)."""
+    env = dict(os.environ)
+    if src is not None:
+        env["PYTHONPATH"] = str(src)
     t0 = time.perf_counter()
-    p = subprocess.Popen([sys.executable, "-m", "flowangles", *argv],
+    p = subprocess.Popen([sys.executable, "-m", "flowangles", *argv], env=env,
+                         cwd=None if src is None else str(src),
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, usage = os.wait4(p.pid, 0)
     p.returncode = os.waitstatus_to_exitcode(status)
     p.stderr.close()
-    return p.returncode, usage.ru_maxrss / 1024.0, time.perf_counter() - t0   # kB on Linux
+    return (p.returncode, usage.ru_maxrss / 1024.0,   # kB on Linux
+            time.perf_counter() - t0, usage.ru_utime + usage.ru_stime)
 
 
 def _samples(campaign: Path) -> tuple[int, int]:
@@ -53,28 +61,42 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", nargs="+", default=["calibrate"],
                     choices=("calibrate", "diagnose"))
     ap.add_argument("--seed", type=int, default=41)
+    ap.add_argument("--baseline-src", type=Path, default=None, metavar="DIR",
+                    help="also run each command with an older tree (flowangles, flyby), e.g. "
+                         "made by `git archive COMMIT flowangles flyby | tar -x -C DIR`")
     args = ap.parse_args(argv)
+    codes = [("this", None)] + ([("baseline", args.baseline_src.resolve())]
+                                if args.baseline_src is not None else [])
     rows, worst = [], 0.0
     with tempfile.TemporaryDirectory(prefix="memory_scaling_") as tmp:
         for n in args.dynamic:
             sim = Path(tmp) / f"n{n}"
-            rc, _, t_sim = _run(["simulate", "--maneuvers", str(n), "--no-photos", "--quiet",
+            rc, *_ = _run(["simulate", "--maneuvers", str(n), "--no-photos", "--quiet",
                                  "--seed", str(args.seed), "--out", str(sim)])
             if rc != 0:
                 print(f"simulate --maneuvers {n} failed (exit {rc})")
                 return 1
             mans, samples = _samples(sim / "campaign")
             for step in args.steps:
-                extra = ["--no-figures", "--quiet"]
-                rc, mb, wall = _run([step, str(sim / "campaign"), "--out",
-                                     str(Path(tmp) / f"r{n}_{step}"), *extra])
-                worst = max(worst, mb)
-                rows.append((n, mans, samples, step, rc, mb, 1000.0 * mb / samples, wall))
-    print(f"{'dynamic':>7} {'maneuvers':>9} {'samples':>8} {'command':>9} {'exit':>4} "
-          f"{'peak RSS MB':>11} {'MB/1000 samples':>15} {'wall s':>7}")
-    for n, mans, samples, step, rc, mb, per, wall in rows:
-        print(f"{n:>7} {mans:>9} {samples:>8} {step:>9} {rc:>4} {mb:>11.0f} {per:>15.2f} "
-              f"{wall:>7.1f}")
+                for code, src in codes:
+                    extra = ["--no-figures", "--quiet"]
+                    rc, mb, wall, cpu = _run([step, str(sim.resolve() / "campaign"), "--out",
+                                         str(Path(tmp).resolve() / f"r{n}_{step}_{code}"),
+                                         *extra], src)
+                    if src is None:
+                        worst = max(worst, mb)
+                    rows.append((n, mans, samples, step, code, rc, mb, 1000.0 * mb / samples,
+                                 wall, cpu))
+    print(f"{'dynamic':>7} {'maneuvers':>9} {'samples':>8} {'command':>9} {'code':>8} "
+          f"{'exit':>4} {'peak RSS MB':>11} {'MB/1000 samples':>15} {'wall s':>7} {'cpu s':>7}")
+    for n, mans, samples, step, code, rc, mb, per, wall, cpu in rows:
+        print(f"{n:>7} {mans:>9} {samples:>8} {step:>9} {code:>8} {rc:>4} {mb:>11.0f} "
+              f"{per:>15.2f} {wall:>7.1f} {cpu:>7.1f}")
+    for n, *_, step, code, _rc, mb, _per, _wall, _cpu in rows:
+        if code == "baseline":
+            new = next(r[6] for r in rows if r[0] == n and r[3] == step and r[4] == "this")
+            print(f"{n} dynamic, {step}: {new:.0f} MB against the baseline's {mb:.0f} MB "
+                  f"({mb / new:.2f}x less)")
     print(f"largest peak {worst:.0f} MB (target < {LIMIT_MB:.0f} MB): "
           f"{'met' if worst < LIMIT_MB else 'NOT met'}")
     return 0 if worst < LIMIT_MB else 1
