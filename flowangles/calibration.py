@@ -140,6 +140,9 @@ class CalibrationConfig:
         Initial conditions to hold instead of estimating, per maneuver name: ``u0`` ...
         ``h0`` [m/s, rad, m] at a value, or None for the first recorded sample (``phi``,
         ``theta``, ``psi``, ``h``; the start guess for the velocities).
+    vane_position_m : tuple of 3 float, optional
+        The vanes recorded beside the probe, where they sit elsewhere [m] (None: at the
+        probe's position).
     """
 
     probe_position_m: tuple
@@ -165,6 +168,7 @@ class CalibrationConfig:
     min_duration_s: float = 5.0
     conventions: Conventions = field(default_factory=Conventions)
     hold_initial: Mapping = field(default_factory=dict)
+    vane_position_m: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -329,7 +333,9 @@ def calibrate(maneuvers, config: CalibrationConfig,
             start[p] = start[b[0]]
     model = FprModel(checked, outputs, shared, start, probe, imu, gps, config.still_air,
                      config.delay_method, config.delay_margin_s, config.pdyn_smoothing_s,
-                     mach_bands=bands, local_biases=per_man, conventions=config.conventions)
+                     mach_bands=bands, local_biases=per_man, conventions=config.conventions,
+                     vane_position_m=None if config.vane_position_m is None else
+                     vector3("vane_position_m", config.vane_position_m))
     free = model.free_default.copy()
     lo, hi = np.full(len(model.names), -np.inf), np.full(len(model.names), np.inf)
     for i, p in enumerate(shared):

@@ -213,6 +213,7 @@ def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] 
     return CalibrationConfig(
         probe_position_m=tuple(a.probe_position_m), imu_position_m=tuple(a.imu_position_m),
         gps_antenna_m=None if a.gps_antenna_m is None else tuple(a.gps_antenna_m),
+        vane_position_m=None if a.vane_position_m is None else tuple(a.vane_position_m),
         k_alpha_per_deg=k_a, k_beta_per_deg=k_b, estimate=tuple(names), start=held,
         still_air=still_air, mach_bands=None if mach_bands is None else tuple(mach_bands),
         biases_per_maneuver=biases_per_maneuver, colored=colored,

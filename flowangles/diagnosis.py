@@ -141,6 +141,8 @@ class DiagnosisConfig:
         Processes that refit the candidates of a step side by side
         (:class:`~flowangles.diagnosis_pool.RefitPool`; 1: in this process). The result is
         the same: each refit is the same computation wherever it runs.
+    vane_position_m : tuple of 3 float, optional
+        The vanes recorded beside the probe, where they sit elsewhere [m].
     """
 
     probe_position_m: tuple
@@ -164,6 +166,7 @@ class DiagnosisConfig:
     seed: int = 0
     conventions: Conventions = field(default_factory=Conventions)
     workers: int = 1
+    vane_position_m: tuple | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 < self.alpha < 0.5:
@@ -215,7 +218,7 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
     data = prepare_data(maneuvers, config.probe_position_m, config.imu_position_m,
                         config.gps_antenna_m, config.k_alpha_per_deg, config.k_beta_per_deg,
                         config.margin_s, pst_nb_position_error=config.pst_nb_position_error,
-                        conventions=config.conventions)
+                        conventions=config.conventions, vane_position_m=config.vane_position_m)
     n_samples = int(np.isfinite(data.z).sum())
     first = fit_spec(data, start_spec(data, config.start_estimate), None, config.max_iter)
     if not first.result.success:
@@ -444,7 +447,7 @@ def _separating_maneuver(data, fit: Fit, pair) -> str | None:
         try:
             d = prepare_data(sub, data.probe_position_m, data.imu_position_m,
                              data.gps_antenna_m, data.k_start["K_alpha"],
-                             data.k_start["K_beta"])
+                             data.k_start["K_beta"], vane_position_m=data.vane_position_m)
             f = fit_spec(d, fit.spec, fit.values, 10)
             tab = score_step(d, f, pair).table
         except (ValueError, np.linalg.LinAlgError):

@@ -107,6 +107,8 @@ class EffectData:
         Mach number (NaN where unknown).
     conventions : Conventions
         Gravity and the sideslip definition of the reconstruction.
+    vane_position_m : ndarray (3,) or None
+        The vanes beside the probe, where they sit elsewhere (None: at the probe's).
     """
 
     maneuvers: tuple
@@ -121,6 +123,7 @@ class EffectData:
     segments: tuple
     mach: np.ndarray
     conventions: Conventions = DEFAULT_CONVENTIONS
+    vane_position_m: np.ndarray | None = None
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -138,7 +141,8 @@ def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
                  k_beta_per_deg: float = 0.079, margin_s: float = 0.5,
                  outputs: Sequence[str] | None = None,
                  pst_nb_position_error: Sequence[float] | None = None,
-                 conventions: Conventions = DEFAULT_CONVENTIONS) -> EffectData:
+                 conventions: Conventions = DEFAULT_CONVENTIONS,
+                 vane_position_m=None) -> EffectData:
     """Check the maneuvers and build the common sample set of the diagnosis.
 
     Parameters
@@ -159,6 +163,8 @@ def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
         ``pdyn`` is corrected before Eq. 4.
     conventions : Conventions
         Gravity and the sideslip definition of the reconstruction.
+    vane_position_m : array_like (3,), optional
+        The vanes recorded beside the probe, where they sit elsewhere [m].
     """
     if not isinstance(maneuvers, Mapping) or not maneuvers:
         raise ValueError(f"maneuvers must be a non-empty mapping of name to channels, got "
@@ -197,7 +203,8 @@ def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
     return EffectData(tuple(checked), outs, vane, probe, imu, gps,
                       {"K_alpha": float(k_alpha_per_deg), "K_beta": float(k_beta_per_deg)},
                       z, np.concatenate([m["t"] for _, m in checked]), tuple(segs), mach,
-                      conventions)
+                      conventions, None if vane_position_m is None else
+                      vector3("vane_position_m", vane_position_m))
 
 
 @dataclass(frozen=True)
@@ -319,7 +326,8 @@ class EffectModel:
             self._cache[key] = FprModel(mans, d.outputs, self.spec.shared, self._shared_start,
                                         d.probe_position_m, d.imu_position_m, d.gps_antenna_m,
                                         still_air=not self.spec.wind,
-                                        conventions=d.conventions)
+                                        conventions=d.conventions,
+                                        vane_position_m=d.vane_position_m)
         return self._cache[key]
 
     def split(self, theta: np.ndarray) -> tuple[np.ndarray, dict]:

@@ -119,6 +119,9 @@ class FprModel:
         per maneuver, as local parameters, instead of shared.
     conventions : Conventions
         Gravity and the sideslip definition of the reconstruction.
+    vane_position_m : array_like (3,), optional
+        The vanes fitted beside the probe, where they sit elsewhere [m]: their angles (outputs
+        ``alpha``, ``beta`` with ``pda``/``pdb``) from the velocity at that point.
     """
 
     def __init__(self, maneuvers, outputs: Sequence[str], shared: Sequence[str],
@@ -126,7 +129,8 @@ class FprModel:
                  gps_antenna_m=None, still_air: bool = False, delay_method: str = "cubic",
                  delay_margin_s: float = 0.5, pdyn_smoothing_s: float = 1.0,
                  mach_bands: Sequence[np.ndarray] | None = None,
-                 local_biases: Sequence[str] = (), conventions: Conventions = DEFAULT_CONVENTIONS):
+                 local_biases: Sequence[str] = (), conventions: Conventions = DEFAULT_CONVENTIONS,
+                 vane_position_m=None):
         if not isinstance(conventions, Conventions):
             raise ValueError(f"conventions must be a Conventions, got "
                              f"{type(conventions).__name__}")
@@ -138,6 +142,12 @@ class FprModel:
         self._accel_scaled = any(n in self._col for n in INPUT_SCALES[:3])
         self.maneuver_names = tuple(name for name, _ in maneuvers)
         self.r_nb = np.asarray(probe_position_m, dtype=float)
+        # vanes beside the probe at a place of their own: their angles from the velocity there
+        self.r_vane = self.r_nb if vane_position_m is None else np.asarray(vane_position_m,
+                                                                            dtype=float)
+        own = bool({"pda", "pdb"} & set(self.outputs)) and not np.array_equal(self.r_vane,
+                                                                               self.r_nb)
+        self._src = {c: (f"vane_{c}" if own else c) for c in ("alpha", "beta")}
         self.r_imu = np.asarray(imu_position_m, dtype=float)
         gps = any(c.startswith("gps_") for c in self.outputs)
         if gps and gps_antenna_m is None:
@@ -383,8 +393,10 @@ class FprModel:
         val, col = self._value, self._col.get
         per_axis = jacobian and self._accel_scaled
         path, omega, loc = self._states(theta, per_axis)
-        need = {("alpha" if c == "pda" else "beta" if c == "pdb" else c) for c in self.outputs}
-        need |= {x for c, (p, x) in _CROSS.items() if c in self.outputs and p in self._col}
+        src = self._src
+        need = {("alpha" if c == "pda" else "beta" if c == "pdb" else src.get(c, c))
+                for c in self.outputs}
+        need |= {src[x] for c, (p, x) in _CROSS.items() if c in self.outputs and p in self._col}
         base, dbase = self._base(path, omega, need, jacobian, theta if per_axis else None)
         n, m, ns = self.t.size, len(self.outputs), len(self.shared)
         y = np.zeros((n, m))
@@ -440,25 +452,26 @@ class FprModel:
                     if oq is not None:
                         dshared[:, j, col("tau_q")] += k * a_d * oq.derivative(self.pdyn)
                 continue
-            tau_c = self.delay_names[c]
+            tau_c, sc = self.delay_names[c], src.get(c, c)
             o = op(tau_c)
-            s = o.apply(base[c]) if o else base[c]
+            s = o.apply(base[sc]) if o else base[sc]
             scale = val(theta, f"f_{c}", 1.0) if c in ("alpha", "beta") else 1.0
             y[:, j] = scale * s + (val(theta, f"bias_{c}") if c in ("alpha", "beta") else 0.0)
             cross = _CROSS.get(c)
             cc = col(cross[0]) if cross else None
+            xc = src[cross[1]] if cross else None
             if cc is not None:  # a side-mounted vane turns with the cross flow, delayed alike
-                x = o.apply(base[cross[1]]) if o else base[cross[1]]
+                x = o.apply(base[xc]) if o else base[xc]
                 y[:, j] += theta[cc] * x
             if jacobian:
-                ds = scale * (o.apply(dbase[c]) if o else dbase[c])
+                ds = scale * (o.apply(dbase[sc]) if o else dbase[sc])
                 if cc is not None:
-                    ds = ds + theta[cc] * (o.apply(dbase[cross[1]]) if o else dbase[cross[1]])
+                    ds = ds + theta[cc] * (o.apply(dbase[xc]) if o else dbase[xc])
                     dshared[:, j, cc] = x
                 put(j, ds)
                 if o is not None:
-                    dshared[:, j, col(tau_c)] = scale * o.derivative(base[c]) + (
-                        theta[cc] * o.derivative(base[cross[1]]) if cc is not None else 0.0)
+                    dshared[:, j, col(tau_c)] = scale * o.derivative(base[sc]) + (
+                        theta[cc] * o.derivative(base[xc]) if cc is not None else 0.0)
                 if c in ("alpha", "beta"):
                     for name, v in ((f"f_{c}", s), (f"bias_{c}", 1.0)):
                         if col(name) is not None:
@@ -499,13 +512,15 @@ class FprModel:
                 de = np.concatenate([de, np.zeros(de.shape[:2] + (3,))], axis=2)
                 dh = np.concatenate([dh[:, :7], dh[:, 7:] * k, -(rh + b_a * dh[:, 7:]) * k**2],
                                     axis=1)
-        if need & {"alpha", "beta"}:
-            alpha, beta, _, jf = flow_angles(path.velocity + cross(omega, self.r_nb),
+        for pre, r in (("", self.r_nb), ("vane_", self.r_vane)):
+            if not need & {f"{pre}alpha", f"{pre}beta"}:
+                continue
+            alpha, beta, _, jf = flow_angles(path.velocity + cross(omega, r),
                                              self.conventions.sideslip)
-            base["alpha"], base["beta"] = alpha, beta
+            base[f"{pre}alpha"], base[f"{pre}beta"] = alpha, beta
             if jacobian:
                 dflow = np.matmul(jf[:, :2], dv)
-                dbase["alpha"], dbase["beta"] = dflow[:, 0], dflow[:, 1]
+                dbase[f"{pre}alpha"], dbase[f"{pre}beta"] = dflow[:, 0], dflow[:, 1]
         if "vtas" in need:
             speed = np.linalg.norm(path.velocity, axis=1)
             base["vtas"] = speed

@@ -132,6 +132,7 @@ class SensorEffects:
     vane_c_beta_alpha: float = 0.0
     lag_vane_alpha: float = 0.0
     lag_vane_beta: float = 0.0
+    vane_position: Vec3 | None = None   # true, from the c.g. [m]; None: at probe_position
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -143,6 +144,11 @@ class SensorEffects:
             if f.name == "vanes":
                 if v not in VANE_MODES:
                     raise ValueError(f"SensorEffects.vanes must be one of {VANE_MODES}, got {v!r}")
+                continue
+            if f.name == "vane_position":
+                if v is not None and (np.shape(v) != (3,) or not np.all(np.isfinite(v))):
+                    raise ValueError(f"SensorEffects.vane_position must be None or 3 finite "
+                                     f"values, got {v!r}")
                 continue
             arr = np.atleast_1d(np.asarray(v, dtype=float))
             if not np.all(np.isfinite(arr)):
@@ -182,8 +188,11 @@ class SensorEffects:
         return replace(base, **changes)
 
     def declared(self, name: str) -> NDArray:
-        """Declared position (what campaign.toml states) of ``probe``, ``imu`` or ``gps``."""
+        """Declared position (what campaign.toml states) of ``probe``, ``imu``, ``gps`` or
+        ``vane`` (the vanes': the probe's where they sit at it)."""
+        vane = self.probe_position if self.vane_position is None else self.vane_position
         true, err = {"probe": (self.probe_position, self.probe_position_error),
+                     "vane": (vane, (0.0, 0.0, 0.0)),
                      "imu": (self.imu_position, self.imu_position_error),
                      "gps": (self.gps_antenna, self.gps_antenna_error)}[name]
         return np.asarray(true, dtype=float) + np.asarray(err, dtype=float)
@@ -332,13 +341,15 @@ def record(truth_at: Callable[[NDArray], TrueSample], t: NDArray, eff: SensorEff
         name = "pda" if ang == "alpha" else "pdb"
         out[name] = quant(pd + bias + noise(name, sig), eff.lsb_difference)
     if eff.vanes != "none":
+        rv = rp if eff.vane_position is None else np.asarray(eff.vane_position, dtype=float)
         for ang, extra in (("alpha", eff.tau_vane_alpha), ("beta", eff.tau_vane_beta)):
             tau_v, lag_v = eff.tau_vane + extra, getattr(eff, f"lag_vane_{ang}")
             if lag_v > 0:
-                vane = _lagged_vane(truth_at, t, tau_v, lag_v, ang, rp, eff)
+                vane = _lagged_vane(truth_at, t, tau_v, lag_v, ang, rv, eff)
             else:
                 sv = at(tau_v)
-                vane = _vane_reading(flow0 if sv is s0 else probe_flow(sv, rp, eff), ang, eff)
+                same = sv is s0 and rv is rp
+                vane = _vane_reading(flow0 if same else probe_flow(sv, rv, eff), ang, eff)
             out[ang] = vane + noise(f"vane_{ang}", eff.noise_vane)
         if eff.vanes == "replace":
             del out["pda"], out["pdb"]

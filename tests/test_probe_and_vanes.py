@@ -67,3 +67,51 @@ def test_probe_and_vanes_are_calibrated_together(joint):
     doc = res.to_estimates_json()
     assert doc["parameters"]["tau_vane_beta"]["unit"] == "s"
     assert np.isfinite(doc["parameters"]["f_beta"]["std"])
+
+
+def test_vanes_at_a_place_of_their_own():
+    """Vanes on the forward fuselage, the probe on the noseboom: with `vane_position_m` the
+    vanes' angles come from the velocity at the vanes (V + omega x r_vane) and the truth is
+    recovered; taken at the probe's position instead, the rate terms are wrong and the vanes'
+    delays absorb them (lever arm and delay are confusable partners): 15-25 std off."""
+    vane_at = (4.5, -1.3, 0.4)
+    eff = replace(SensorEffects(), vanes="add", vane_position=vane_at,
+                  vane_f_alpha=TRUTH["f_alpha"], vane_bias_alpha=TRUTH["bias_alpha"],
+                  vane_f_beta=TRUTH["f_beta"], vane_bias_beta=TRUTH["bias_beta"],
+                  tau_vane=0.04, tau_vane_beta=0.03, k_alpha_per_deg=(0.0819,),
+                  k_alpha_mach=(0.0,))
+    np.testing.assert_allclose(eff.declared("vane"), vane_at)
+    sim = SimulationConfig(seed=29, effects=eff, small=True)
+    specs = [s for s in default_campaign(sim) if s.kind in ("dynamic", "sideslip")]
+    man = {m.spec.name: m.channels for m, _ in simulate_maneuvers(specs, sim)}
+    base = CalibrationConfig(probe_position_m=tuple(eff.declared("probe")),
+                             imu_position_m=tuple(eff.declared("imu")),
+                             pst_nb_position_error=eff.dp_noseboom)
+    res = calibrate(man, replace(base, vane_position_m=vane_at))
+    assert res.success, res.message
+    z = {n: (res.value(n) - v) / res.std(n) for n, v in TRUTH.items()}
+    assert all(abs(v) < 4 for v in z.values()), z
+    wrong = calibrate(man, base)
+    for n in ("tau_vane_alpha", "tau_vane_beta"):
+        assert abs(wrong.value(n) - TRUTH[n]) > 8 * wrong.std(n)
+    j = [res.outputs.index(c) for c in ("alpha", "beta")]
+    assert np.all(wrong.estimation.rms[j] > res.estimation.rms[j])
+    with pytest.raises(ValueError, match="vane_position_m must be 3 finite numbers"):
+        calibrate(man, replace(base, vane_position_m=(1.0, 2.0)))
+
+
+def test_the_campaign_declares_where_the_vanes_are(tmp_path):
+    from flowangles.campaign import read_campaign, write_campaign_toml
+
+    def campaign(folder, **aircraft):
+        folder.mkdir()
+        (folder / "dyn_01.csv").write_text("t,ax\n0,0\n")
+        return write_campaign_toml(folder, "c", {"probe_position_m": [8.6, 0.0, 0.5],
+                                                 **aircraft}, None,
+                                   [{"file": "dyn_01.csv", "kind": "dynamic"}])
+
+    camp = read_campaign(campaign(tmp_path / "a", vane_position_m=[4.5, -1.3, 0.4]))
+    np.testing.assert_allclose(camp.aircraft.vane_position_m, [4.5, -1.3, 0.4])
+    assert read_campaign(campaign(tmp_path / "b")).aircraft.vane_position_m is None
+    with pytest.raises(ValueError, match=r"\[aircraft\]: vane_position_m .* beyond"):
+        read_campaign(campaign(tmp_path / "c", vane_position_m=[4500.0, 0.0, 0.0]))

@@ -155,6 +155,7 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
     config = DiagnosisConfig(
         probe_position_m=tuple(a.probe_position_m), imu_position_m=tuple(a.imu_position_m),
         gps_antenna_m=None if a.gps_antenna_m is None else tuple(a.gps_antenna_m),
+        vane_position_m=None if a.vane_position_m is None else tuple(a.vane_position_m),
         k_alpha_per_deg=campaign.probe.k_alpha_per_deg or 0.079,
         k_beta_per_deg=campaign.probe.k_beta_per_deg or 0.079, start_estimate=args.start,
         effects=args.effects, alpha=args.alpha, wald_threshold=args.wald,
