@@ -339,8 +339,8 @@ STD_FACTORS = {
     "gps_slower": {"C_A1": 1.10, "C_B0": 1.15, "wind_d": 1.08},
     "gps_every_sample": {"C_A0": 1.47, "C_A1": 1.49, "C_B0": 1.30, "C_B1": 1.29, "C_p0": 1.44,
                          "C_p1": 1.90, "wind_d": 1.47},
-    "gps_averaged": {"C_A0": 1.24, "C_A1": 1.36, "C_B0": 1.19, "C_B1": 1.23, "C_p0": 1.44,
-                     "C_p1": 1.92, "wind_d": 1.31}}
+    "gps_averaged": {"C_A0": 1.11, "C_A1": 1.20, "C_B0": 1.12, "C_B1": 1.10, "C_p0": 1.24,
+                     "C_p1": 1.66, "wind_d": 1.24}}
 """Measured factors on the smoother's standard deviations of the contract's parameters (each
 box's; the combination follows; 1 for those not named): the RMS of (estimate - truth) / std
 over the boxes of ``benchmarks/windbox_settings.py`` (6-DOF simulator), seeds 0-19, where it
@@ -350,8 +350,9 @@ samples: the recorded inputs' noise at a fix is then counted twice, in the veloc
 measurement and in the position's process noise, and the filter is over-confident);
 proven on seeds 20-39. ``gps_averaged``: the filter stepping on block averages of the fixes
 (GPS at every sample, :func:`gps_block`; the per-fix filter's factors without it), measured
-on seeds 0-19 of the 25 Hz setting (``benchmarks/windbox_settings.py --settings gps_every25
---seeds 20``). ``windbox.json`` states them."""
+on seeds 0-39 of the 25 Hz setting (``benchmarks/windbox_settings.py --settings gps_every25
+--seeds 40``; seeds 0-19 alone gave 1.19-1.92, 20-39 0.96-1.34: twenty boxes are too few),
+proven on seeds 40-89. ``windbox.json`` states them."""
 
 
 def std_factors(n_fixes: int, n_samples: int, block: int = 1) -> dict[str, float]:
