@@ -13,11 +13,19 @@ baseline (its dense Jacobian of 64 000 samples x 7 outputs x 234 parameters woul
 The machine is shared: the CPU time of this process is the figure to compare; the wall-clock
 time is the larger when other processes hold the cores.
 
-Run: ``python benchmarks/output_error_many_maneuvers.py [--no-baseline]``
+With ``--baseline-src DIR`` (a tree holding an older ``flowangles`` and ``flyby``, e.g. made
+by ``git archive COMMIT flowangles flyby | tar -x -C DIR``) the 32-maneuver calibration is
+also timed with that code, in a process of its own, median of 3 CPU times each, and the
+largest difference of the estimates printed in standard deviations.
+
+Run: ``python benchmarks/output_error_many_maneuvers.py [--no-baseline] [--baseline-src DIR]``
 """
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
 import sys
 import time
 
@@ -38,6 +46,45 @@ def run(n_maneuvers: int, duration: float = 40.0):
     t0, c0 = time.perf_counter(), time.process_time()
     res = calibrate(man, CFG)
     return man, truth, res, time.perf_counter() - t0, time.process_time() - c0
+
+
+_TIMED = """
+import json, sys, time
+import numpy as np
+from flowangles.calibration import CalibrationConfig, calibrate
+from flowangles.synthetic_fpr import synthetic_campaign
+IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}
+man, _ = synthetic_campaign(np.random.default_rng(2024), 32, 40.0, noise=IMU)
+cfg = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5))
+cpu = []
+for _ in range(3):
+    c0 = time.process_time()
+    res = calibrate(man, cfg)
+    cpu.append(time.process_time() - c0)
+e = res.estimation
+print(json.dumps({"cpu": sorted(cpu)[1], "params": e.params.tolist(), "std": e.std.tolist()}))
+"""
+
+
+def timed(src: str | None) -> dict:
+    """Median CPU time [s] of 3 calibrations of the 32 maneuvers, estimates and std, in a
+    process of its own with the code of `src` (None: this tree)."""
+    env = dict(os.environ)
+    if src is not None:
+        env["PYTHONPATH"] = os.path.abspath(src)
+    out = subprocess.run([sys.executable, "-c", _TIMED], env=env, capture_output=True,
+                         text=True, check=True, cwd=src)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def compare(src: str) -> None:
+    """The 32-maneuver calibration with this code and with the tree `src`."""
+    new, old = timed(None), timed(src)
+    std = np.array(new["std"])
+    diff = np.nanmax(np.abs(np.array(new["params"]) - np.array(old["params"])) / std)
+    print(f"\n32 maneuvers, median of 3 CPU times: {new['cpu']:.2f} s against "
+          f"{old['cpu']:.2f} s with {src} ({old['cpu'] / new['cpu']:.2f}x); estimates "
+          f"differ by at most {diff:.2g} std")
 
 
 def main(baseline: bool = True) -> None:
@@ -91,4 +138,7 @@ def main(baseline: bool = True) -> None:
 
 
 if __name__ == "__main__":
-    main(baseline="--no-baseline" not in sys.argv)
+    if "--baseline-src" in sys.argv:
+        compare(sys.argv[sys.argv.index("--baseline-src") + 1])
+    else:
+        main(baseline="--no-baseline" not in sys.argv)
