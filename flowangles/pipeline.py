@@ -39,19 +39,26 @@ def _flyby_log(campaign_dir: Path) -> Path | None:
     return logs[0].file if logs else None
 
 
-def _has_windbox(campaign_dir: Path) -> bool:
+def _has_kinds(campaign_dir: Path, *kinds: str) -> bool:
     from flowangles.campaign import read_campaign
 
-    return bool(read_campaign(campaign_dir, check_files=False).maneuvers_of("windbox"))
+    camp = read_campaign(campaign_dir, check_files=False)
+    return any(camp.maneuvers_of(k) for k in kinds)
+
+
+def _has_windbox(campaign_dir: Path) -> bool:
+    return _has_kinds(campaign_dir, "windbox")
 
 
 def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
                       report_out: Path | None = None) -> list[Step]:
     """The chain after the data exist: photographs to report, in order.
 
-    Steps that do not apply to the campaign (no flyby folder or flyby log, no wind box) are
-    left out. `report_out` None leaves out the report itself.
+    Steps that do not apply to the campaign (no flyby folder or flyby log, no wind box; no
+    dynamic, sideslip or acceleration maneuver: no calibrate and no diagnose, as for a UAV
+    with wind boxes only) are left out. `report_out` None leaves out the report itself.
     """
+    flights = _has_kinds(campaign_dir, "dynamic", "sideslip", "accel")
     campaign_dir, results = Path(campaign_dir), Path(results)
     steps: list[Step] = []
     pe = results / "position_error.json"
@@ -67,19 +74,23 @@ def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
     calibrate = ["calibrate", str(campaign_dir), "--out", str(results)]
     if any(s.name == "static" for s in steps):
         calibrate[2:2] = ["--position-error", str(pe)]
-    steps.append(Step("calibrate", "flow-angle calibration (output error)", "flowangles",
-                      calibrate, results / "estimates.json",
-                      frozenset({"static"}) if "--position-error" in calibrate else frozenset()))
+    if flights:
+        steps.append(Step("calibrate", "flow-angle calibration (output error)", "flowangles",
+                          calibrate, results / "estimates.json",
+                          frozenset({"static"}) if "--position-error" in calibrate
+                          else frozenset()))
     if _has_windbox(campaign_dir):
         steps.append(Step("windbox", "wind-box calibration (Kalman filter and smoother)",
-                          "flowangles", ["windbox", str(campaign_dir), "--out", str(results),
-                                         "--delays", "fixed"],
-                          results / "windbox.json", frozenset({"calibrate"})))
+                          "flowangles", ["windbox", str(campaign_dir), "--out", str(results)]
+                          + (["--delays", "fixed"] if flights else []),
+                          results / "windbox.json",
+                          frozenset({"calibrate"}) if flights else frozenset()))
     # The diagnosis refits the model for each candidate effect: on a large campaign it looks
     # at 8 maneuvers spread over it (a diagnosis of all of them takes minutes).
-    steps.append(Step("diagnose", "model discrepancy diagnosis", "flowangles",
-                      ["diagnose", str(campaign_dir), "--out", str(results),
-                       "--max-maneuvers", "8"], results / "diagnosis.json"))
+    if flights:
+        steps.append(Step("diagnose", "model discrepancy diagnosis", "flowangles",
+                          ["diagnose", str(campaign_dir), "--out", str(results),
+                           "--max-maneuvers", "8"], results / "diagnosis.json"))
     if report_out is not None:
         argv = ["report", str(campaign_dir), "--results", str(results), "--out",
                 str(report_out), "--no-compute"]

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from flowangles import report_plots as rp
 from flowangles.diagnosis_file import DiagnosisFile
 from flowangles.estimates_file import EstimatesFile
+from flowangles.report_airspeed import airspeed_flags, airspeed_rows
 from flowangles.report_document import Section, Table
 from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate
 from flowangles.report_sections import Context, fmt_pm
@@ -118,7 +119,9 @@ def flags(ctx: Context, sections: Sequence[Section]) -> list[tuple[str, str]]:
         out += [("calibrate", f"{n} is at a bound") for n in est.at_bound]
         out += [("calibrate", m) for m in est.notes]
     wb = ctx.res("windbox")
-    if wb is not None:
+    if wb is not None and wb.airspeed_only:
+        out += airspeed_flags(wb)
+    elif wb is not None:
         if not wb.success:
             out.append(("windbox", f"not a calibration: {wb.message}"))
         out += [("windbox", f.message) for f in wb.findings]
@@ -142,7 +145,7 @@ def answers(ctx: Context, sections: Sequence[Section]) -> Section:
     if est is not None:
         rows += _estimate_rows(est)
     if wb is not None:
-        rows += _windbox_rows(wb, est)
+        rows += airspeed_rows(wb) if wb.airspeed_only else _windbox_rows(wb, est)
     if dg is not None:
         rows += _diagnosis_rows(dg)
     raised = flags(ctx, sections)

@@ -14,8 +14,10 @@ import numpy as np
 
 from flowangles import report_plots as rp
 from flowangles.estimates_file import EstimatesFile, ParameterEstimate
+from flowangles.report_airspeed import TITLE, airspeed_and_wind
 from flowangles.report_document import Section, Table
 from flowangles.report_sections import (
+    CAL_KINDS,
     PARAM_COLUMNS,
     Context,
     _fig,
@@ -227,6 +229,10 @@ def flow_angles(ctx: Context) -> Section:
     """Output error calibration of the five-hole probe (Eq. 4-10), or of the vanes."""
     title = "Flow angles (output error method)"
     est = ctx.res("estimates")
+    if est is None and not any(ctx.inp.campaign.maneuvers_of(k) for k in CAL_KINDS):
+        return Section("flow_angles", title, "not applicable", (
+            "The campaign has no dynamic, sideslip or acceleration maneuver to calibrate flow "
+            "angles from.",))
     if est is None:
         return Section("flow_angles", title, "not run", (
             "estimates.json is missing: the flow-angle calibration was not run.",),
@@ -321,10 +327,17 @@ def wind_box(ctx: Context) -> Section:
     title = "Wind box (Kalman filter and smoother)"
     wb = ctx.res("windbox")
     boxes = [m.name for m in ctx.inp.campaign.maneuvers_of("windbox")]
+    if wb is not None and wb.airspeed_only:
+        return airspeed_and_wind(ctx, wb)
     if wb is None:
         if not boxes:
             return Section("windbox", title, "not applicable",
                            ("The campaign has no wind-box maneuver.",))
+        if not ctx.windbox_applicable() and not ctx.vanes:
+            return Section("windbox", TITLE, "not run", (
+                f"windbox.json is missing: the {len(boxes)} wind-box maneuver(s) record no "
+                "pda/pdb; the airspeed-only mode of flowangles windbox calibrates the airspeed "
+                "and the wind from them.",), commands=(ctx.command("windbox"),))
         if not ctx.windbox_applicable():
             return Section("windbox", title, "not applicable", (
                 "The wind-box analysis (Kalman filter, Eq. 11-12) calibrates the difference "
@@ -419,6 +432,10 @@ def diagnosis(ctx: Context) -> Section:
     """Model discrepancy diagnosis: the effects found, cost before and after."""
     title = "Diagnosis of model discrepancies"
     dg = ctx.res("diagnosis")
+    if dg is None and not any(ctx.inp.campaign.maneuvers_of(k) for k in CAL_KINDS):
+        return Section("diagnosis", title, "not applicable", (
+            "The campaign has no dynamic, sideslip or acceleration maneuver whose flight-path "
+            "reconstruction could be diagnosed.",))
     if dg is None:
         return Section("diagnosis", title, "not run", (
             "diagnosis.json is missing: the diagnosis was not run.",),

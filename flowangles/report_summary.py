@@ -167,6 +167,16 @@ def conclusions(ctx: Context, sections: Sequence[Section]) -> Section:
                 text.append(f"The {k[5:]} difference pressure has a bias of "
                             f"{fmt_pm(p[k].value, p[k].std, 'Pa')}.")
         text += _imu_sentences(p)
+    if wb is not None and wb.airspeed_only:
+        p = wb.parameters
+        scale = next((f"{n} = {fmt_pm(p[n].value, p[n].std)}" for n in ("C_p1", "K_V")
+                      if n in p), None)
+        if scale is not None:
+            text.append(f"From GPS velocity and the recorded airspeed: {scale}"
+                        + (f", offset C_p0 = {fmt_pm(p['C_p0'].value, p['C_p0'].std, 'Pa')}"
+                           if "C_p0" in p else "")
+                        + ("; the scale is determined (enough turning)." if wb.scale_committed
+                           else f"; {wb.status}: the scale is not to be used."))
     if wb is not None and est is not None:
         for k, c in (("K_alpha", "C_A1"), ("K_beta", "C_B1")):
             if k in est.parameters and c in wb.parameters:

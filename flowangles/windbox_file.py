@@ -136,6 +136,16 @@ class WindboxFile:
         What the run held or assumed.
     consistency : mapping
         The chi-square of the boxes against each other (coefficients, wind).
+    mode : str
+        ``"kalman"`` (Eq. 11-12 on a five-hole probe's wind boxes) or ``"airspeed_only"``
+        (a pitot-static aircraft: the airspeed's scale and offset and the wind from GPS).
+    status : str
+        The airspeed-only fit's verdict (``"ok"``, ``"not enough turning"`` ...); ``"ok"`` in
+        the Kalman mode, whose verdict is `success` and the findings.
+    scale_committed : bool or None
+        Whether the airspeed scale is to be used (airspeed-only mode; None otherwise).
+    observability : mapping
+        The airspeed-only fit's heading coverage, condition and per-term determination.
     details : mapping
         Every other key (innovations, std_factors, inputs).
     """
@@ -149,10 +159,19 @@ class WindboxFile:
     findings: tuple[Finding, ...] = ()
     notes: tuple[str, ...] = ()
     consistency: Mapping[str, Any] = field(default_factory=dict)
+    mode: str = "kalman"
+    status: str = "ok"
+    scale_committed: bool | None = None
+    observability: Mapping[str, Any] = field(default_factory=dict)
     details: Mapping[str, Any] = field(default_factory=dict)
 
+    @property
+    def airspeed_only(self) -> bool:
+        """The pitot-static mode (no flow angles; the airspeed and the wind)."""
+        return self.mode == "airspeed_only"
+
     def __post_init__(self):
-        for name in ("parameters", "cross_check", "consistency", "details"):
+        for name in ("parameters", "cross_check", "consistency", "observability", "details"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
     @classmethod
@@ -172,15 +191,26 @@ class WindboxFile:
         notes = doc.get("notes") or []
         if not isinstance(notes, list):
             raise ValueError(f"{where}: 'notes' must be a list, got {brief(notes)}")
+        mode = doc.get("mode", "kalman")
+        if mode not in ("kalman", "airspeed_only"):
+            raise ValueError(f"{where}: 'mode' must be 'kalman' or 'airspeed_only', got "
+                             f"{brief(mode)}")
+        status = doc.get("status", "ok")
+        committed = doc.get("scale_committed")
+        if not isinstance(status, str) or (committed is not None
+                                           and not isinstance(committed, bool)):
+            raise ValueError(f"{where}: 'status' must be a string and 'scale_committed' true "
+                             f"or false, got {brief(status)} and {brief(committed)}")
         known = ("parameters", "success", "message", "maneuvers", "cross_check", "findings",
-                 "notes", "consistency")
+                 "notes", "consistency", "mode", "status", "scale_committed", "observability")
         return cls(None if path is None else Path(path), params,
                    doc.get("success") is not False, str(doc.get("message") or ""),
                    tuple(WindBox.from_dict(where, i, m) for i, m in enumerate(boxes)),
                    _cross_checks(where, doc.get("cross_check")),
                    read_findings(doc.get("findings"), f"{where}: findings"),
                    tuple(str(n) for n in notes),
-                   _mapping(where, doc.get("consistency"), "consistency"),
+                   _mapping(where, doc.get("consistency"), "consistency"), mode, status,
+                   committed, _mapping(where, doc.get("observability"), "observability"),
                    {k: v for k, v in doc.items() if k not in known})
 
 
