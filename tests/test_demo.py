@@ -7,7 +7,7 @@ import pytest
 from flowangles.cli import main
 from flowangles.pipeline import calibration_steps, run_steps
 from flowangles.report import collect_report
-from flowangles.report_sections import fmt_pm
+from flowangles.report.sections import fmt_pm
 
 
 @pytest.mark.slow

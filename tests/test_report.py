@@ -26,10 +26,10 @@ from flowangles.report import (
     read_timehistories,
     write_timehistories,
 )
-from flowangles.report_flowangles import ratio_estimate
-from flowangles.report_html import render_html
-from flowangles.report_plots import polynomial_bands
-from flowangles.report_sections import fmt_pm
+from flowangles.report.flow_sections import ratio_estimate
+from flowangles.report.plots import polynomial_bands
+from flowangles.report.render_html import render_html
+from flowangles.report.sections import fmt_pm
 from flyby.airdata import impact_pressure_from_mach
 from flyby.atmosphere import isa_pressure, isa_temperature
 from flyby.atomic import write_json

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from flowangles.report import Report, build_report, collect_report
-from flowangles.report_sections import fmt_pm
+from flowangles.report.sections import fmt_pm
 from flyby.atomic import write_json
 from flyby.flightdata import write_flight_csv
 

@@ -9,9 +9,9 @@ the verdict, and the track of the maneuvers.
 
 from __future__ import annotations
 
-from flowangles import report_plots as rp
-from flowangles.report_document import Section, Table
-from flowangles.report_sections import (
+import flowangles.report.plots as rp
+from flowangles.report.document import Section, Table
+from flowangles.report.sections import (
     PARAM_COLUMNS,
     Context,
     _fig,

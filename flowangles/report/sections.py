@@ -1,12 +1,12 @@
 """The sections of the calibration report, built from the files read by
-:func:`flowangles.report_inputs.read_report_inputs` (no estimator is run here).
+:func:`flowangles.report.inputs.read_report_inputs` (no estimator is run here).
 
-Each builder returns a :class:`~flowangles.report_document.Section` of text, tables and figure
+Each builder returns a :class:`~flowangles.report.document.Section` of text, tables and figure
 specifications; figures are drawn later, by the HTML or PDF renderer, through
-:mod:`flowangles.report_plots`. Here: the shared context, the test program, the tower
+:mod:`flowangles.report.plots`. Here: the shared context, the test program, the tower
 flyby and the tables of estimates; flow angles, wind box and diagnosis are in
-:mod:`flowangles.report_flowangles`, conclusions and reproducibility in
-:mod:`flowangles.report_summary`.
+:mod:`flowangles.report.flow_sections`, conclusions and reproducibility in
+:mod:`flowangles.report.summary`.
 """
 
 from __future__ import annotations
@@ -20,10 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from flowangles import report_plots as rp
+import flowangles.report.plots as rp
 from flowangles.estimates_file import ParameterEstimate
-from flowangles.report_document import FigureSpec, Section, Table
-from flowangles.report_inputs import ReportInputs
+from flowangles.report.document import FigureSpec, Section, Table
+from flowangles.report.inputs import ReportInputs
 
 __all__ = ["PARAM_COLUMNS", "PROBE_PARAMS", "VANE_PARAMS", "Context", "ManeuverSummary",
            "estimate_tables", "fmt_pm", "param_rows", "summarize", "test_program",

@@ -7,7 +7,7 @@ from __future__ import annotations
 import io
 import textwrap
 
-from flowangles.report_document import FigureSpec, Report, Section, Table
+from flowangles.report.document import FigureSpec, Report, Section, Table
 
 __all__ = ["A4", "render_pdf"]
 

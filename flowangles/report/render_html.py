@@ -14,7 +14,7 @@ import html
 import io
 from string import Template
 
-from flowangles.report_document import FigureSpec, Report, Section, Table
+from flowangles.report.document import FigureSpec, Report, Section, Table
 
 __all__ = ["CSS", "figure_png", "render_html"]
 

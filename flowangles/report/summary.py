@@ -12,11 +12,11 @@ from importlib import metadata
 
 import numpy as np
 
-from flowangles import report_plots as rp
+import flowangles.report.plots as rp
 from flowangles.estimates_file import ParameterEstimate
-from flowangles.report_document import InputFile, Section, Table
-from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate, vane_bias, vane_scale
-from flowangles.report_sections import FT, Context, fmt_pm
+from flowangles.report.document import InputFile, Section, Table
+from flowangles.report.flow_sections import VANE_ANGLES, ratio_estimate, vane_bias, vane_scale
+from flowangles.report.sections import FT, Context, fmt_pm
 from flyby.findings import Finding
 from flyby.position_error_file import PositionErrorFile
 

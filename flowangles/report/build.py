@@ -1,31 +1,6 @@
-"""The full calibration report: the result files of a campaign gathered into one document.
-
-The report reads **only files** (design.md): the results of the contract, found in the
-results folder (and, for the tower flyby, in the flyby folder),
-
-=========================  =========================  ===============
-file                       written by                 section
-=========================  =========================  ===============
-``flybys.csv``             ``flyby process``          tower flyby
-``position_error.json``    ``flyby static``           tower flyby
-``estimates.json``         ``flowangles calibrate``   flow angles
-``windbox.json``           ``flowangles windbox``     wind box
-``diagnosis.json``         ``flowangles diagnose``    diagnosis
-=========================  =========================  ===============
-
-plus the campaign (``campaign.toml`` and its flight data) and the site (``site.toml``).
-Optional inputs, used when present:
-
-* ``fit_timehistories.npz`` beside ``estimates.json`` and ``windbox_timehistories.npz``
-  beside ``windbox.json``: measured and model time histories (see :data:`TIMEHISTORY_KEYS`
-  and :func:`write_timehistories`), for the figures of measured against estimated signals;
-* a photograph with its detections drawn in: the first (sorted) ``*overlay*.png`` or
-  ``*detections*.png`` in the flyby results folder or its ``overlays/`` subfolder.
-
-A section whose result file is absent is listed as *not run*, with the command that makes
-it; nothing is invented. :func:`collect_report` builds the renderer-neutral model
-(:class:`Report`, in
-:mod:`flowangles.report_document`), :func:`build_report` writes ``report.html`` and ``report.pdf``.
+"""The report built: :func:`collect_report` gathers the result files of a campaign into the
+renderer-neutral model (:class:`~flowangles.report.document.Report`), :func:`build_report`
+writes it as ``report.html`` and ``report.pdf`` (:mod:`flowangles.report` says what is read).
 """
 
 from __future__ import annotations
@@ -35,50 +10,21 @@ import shlex
 from datetime import UTC, datetime
 from pathlib import Path
 
-from flowangles import report_flowangles as rf
-from flowangles import report_sections as rs
-from flowangles import report_summary as rsum
-from flowangles.report_answers import answers
-from flowangles.report_document import FigureSpec, InputFile, Report, Section, Table
-from flowangles.report_html import render_html
-from flowangles.report_inputs import (
-    OPTIONAL_CHANNELS,
-    OPTIONAL_FILES,
-    RESULT_FILES,
+import flowangles.report.flow_sections as rf
+import flowangles.report.sections as rs
+import flowangles.report.summary as rsum
+from flowangles.report.answers import answers
+from flowangles.report.document import InputFile, Report
+from flowangles.report.inputs import (
     ReportInputs,
-    read_photo,
     read_report_inputs,
     sha256_of,
 )
-from flowangles.report_pdf import render_pdf
-from flowangles.timehistories import (
-    TIMEHISTORY_KEYS,
-    TimeHistories,
-    read_timehistories,
-    write_timehistories,
-)
+from flowangles.report.render_html import render_html
+from flowangles.report.render_pdf import render_pdf
 from flyby.atomic import atomic_write_bytes, atomic_write_text
 
-__all__ = [
-    "OPTIONAL_CHANNELS",
-    "OPTIONAL_FILES",
-    "RESULT_FILES",
-    "TIMEHISTORY_KEYS",
-    "FigureSpec",
-    "InputFile",
-    "Report",
-    "ReportInputs",
-    "Section",
-    "Table",
-    "TimeHistories",
-    "build_report",
-    "collect_report",
-    "read_photo",
-    "read_report_inputs",
-    "read_timehistories",
-    "sha256_of",
-    "write_timehistories",
-]
+__all__ = ["build_report", "collect_report"]
 
 
 def _input_files(inp: ReportInputs) -> tuple[InputFile, ...]:

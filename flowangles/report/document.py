@@ -1,9 +1,10 @@
 """The report's document model: sections, tables, figures and the files read.
 
-Renderer-neutral (design.md): :mod:`flowangles.report_html` and :mod:`flowangles.report_pdf`
-write these objects out; the section builders (:mod:`flowangles.report_sections`,
-:mod:`flowangles.report_flowangles`, :mod:`flowangles.report_summary`) make them from the
-result files. Nothing here reads or writes a file.
+Renderer-neutral (design.md): :mod:`flowangles.report.render_html` and
+:mod:`flowangles.report.render_pdf` write these objects out; the section builders
+(:mod:`flowangles.report.sections`, :mod:`flowangles.report.flow_sections`,
+:mod:`flowangles.report.summary`) make them from the result files. Nothing here reads or
+writes a file.
 """
 
 from __future__ import annotations

@@ -16,13 +16,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from flowangles import report_plots as rp
+import flowangles.report.plots as rp
 from flowangles.diagnosis_file import DiagnosisFile
 from flowangles.estimates_file import EstimatesFile
-from flowangles.report_airspeed import airspeed_flags, airspeed_rows
-from flowangles.report_document import Section, Table
-from flowangles.report_flowangles import VANE_ANGLES, ratio_estimate
-from flowangles.report_sections import Context, fmt_pm
+from flowangles.report.airspeed import airspeed_flags, airspeed_rows
+from flowangles.report.document import Section, Table
+from flowangles.report.flow_sections import VANE_ANGLES, ratio_estimate
+from flowangles.report.sections import Context, fmt_pm
 from flowangles.windbox_file import WindboxFile
 from flyby.position_error_file import PositionErrorFile
 

@@ -12,11 +12,11 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from flowangles import report_plots as rp
+import flowangles.report.plots as rp
 from flowangles.estimates_file import EstimatesFile, ParameterEstimate
-from flowangles.report_airspeed import TITLE, airspeed_and_wind
-from flowangles.report_document import Section, Table
-from flowangles.report_sections import (
+from flowangles.report.airspeed import TITLE, airspeed_and_wind
+from flowangles.report.document import Section, Table
+from flowangles.report.sections import (
     CAL_KINDS,
     PARAM_COLUMNS,
     Context,
