@@ -15,6 +15,7 @@ from flowangles.effects import CATALOG, CHANNEL_UNITS, Candidate
 from flowangles.output_error import OutputErrorResult
 from flowangles.probe import DEG
 from flowangles.residual_analysis import EXCESS_THRESHOLD, LocalRow
+from flyby.findings import Finding as ResultFinding
 
 __all__ = ["Ambiguity", "DiagnosisResult", "Finding", "Unexplained", "make_finding",
            "turbulence_finding", "turbulence_pattern"]
@@ -50,15 +51,22 @@ class Finding:
     residuals_after: np.ndarray | None = None
     evidence: dict = field(default_factory=dict)
 
+    def finding(self) -> ResultFinding:
+        """The one finding type of the result files (:class:`flyby.findings.Finding`): the
+        effect, its size and explanation, and as details the costs, ``parameters``,
+        ``tests``, the RMS before and after, the candidates it was preferred over."""
+        return ResultFinding(self.effect, self.channel, self.value, self.std, self.unit,
+                             self.explanation, details={
+                                 "cost_before": self.cost_before,
+                                 "cost_after": self.cost_after, "parameters": self.parameters,
+                                 "tests": self.tests, "residual_rms_before": self.rms_before,
+                                 "residual_rms_after": self.rms_after,
+                                 "preferred_over": list(self.preferred_over),
+                                 "acts_on": CATALOG[self.effect].acts_on})
+
     def to_json(self) -> dict:
         """The contract's finding entry plus ``parameters``, ``tests``, RMS before/after."""
-        return {"effect": self.effect, "channel": self.channel, "value": self.value,
-                "std": self.std, "unit": self.unit, "cost_before": self.cost_before,
-                "cost_after": self.cost_after, "explanation": self.explanation,
-                "parameters": self.parameters, "tests": self.tests,
-                "residual_rms_before": self.rms_before, "residual_rms_after": self.rms_after,
-                "preferred_over": list(self.preferred_over),
-                "acts_on": CATALOG[self.effect].acts_on}
+        return self.finding().to_dict()
 
 
 @dataclass(frozen=True)

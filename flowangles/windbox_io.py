@@ -38,6 +38,7 @@ from flowangles.estimates_file import EstimatesFile, read_estimates
 from flowangles.windbox import STD_FACTORS, WindboxConfig, WindboxManeuver, calibrate_windbox
 from flowangles.windbox_results import ManeuverResult, WindboxResult
 from flyby.atomic import atomic_write_bytes, write_json
+from flyby.findings import Finding
 
 __all__ = [
     "innovation_findings",
@@ -217,7 +218,8 @@ def windbox_document(result: WindboxResult, estimates: EstimatesFile | None = No
 def innovation_findings(maneuvers: Sequence[Mapping]) -> list[dict]:
     """Findings of the filter's own discipline: innovations that are not white, or whose
     normalized squared value (NIS) is outside its chi-square bounds, name what the filter
-    left out (as ``diagnosis.json`` names effects): a time delay or turbulence."""
+    left out (as ``diagnosis.json`` names effects): a time delay or turbulence, each a
+    :class:`~flyby.findings.Finding` in its JSON form."""
     out = []
     for m in maneuvers:
         inn = m.get("innovations", {})
@@ -225,23 +227,23 @@ def innovation_findings(maneuvers: Sequence[Mapping]) -> list[dict]:
         delays = {k: v for k, v in (m.get("time_delays") or {}).items() if v}
         if w and not w.get("white", True):
             effect = "turbulence" if delays else "time_delay"
-            out.append({
-                "effect": effect, "channel": None, "maneuver": m.get("name"),
-                "value": w.get("fraction_outside"), "std": None, "unit": "-",
-                "explanation": (f"{m.get('name')}: the innovations are not white "
-                                f"({100 * w.get('fraction_outside', 0):.0f} % of the "
-                                f"autocorrelations beyond +-{w.get('bound', 0):.3f}): "
-                                + ("turbulence or an unmodelled dynamic remains; the filter "
-                                   "error method or more process noise would account for it"
-                                   if delays else "time delays of pda/pdb are probably left "
-                                   "out: try --delays profile or --delays fixed"))})
+            out.append(Finding(
+                effect, None, w.get("fraction_outside"), None, "-",
+                (f"{m.get('name')}: the innovations are not white "
+                 f"({100 * w.get('fraction_outside', 0):.0f} % of the "
+                 f"autocorrelations beyond +-{w.get('bound', 0):.3f}): "
+                 + ("turbulence or an unmodelled dynamic remains; the filter "
+                    "error method or more process noise would account for it"
+                    if delays else "time delays of pda/pdb are probably left "
+                    "out: try --delays profile or --delays fixed")),
+                m.get("name")).to_dict())
         if nis and not nis.get("consistent", True) and nis.get("mean", 0) > nis.get("upper", 0):
-            out.append({
-                "effect": "turbulence", "channel": None, "maneuver": m.get("name"),
-                "value": nis.get("mean"), "std": None, "unit": "-",
-                "explanation": (f"{m.get('name')}: mean NIS {nis.get('mean'):.3f} above its "
-                                f"bound {nis.get('upper'):.3f}: the data vary more than the "
-                                "filter's noise model allows (turbulence, or a term left out)")})
+            out.append(Finding(
+                "turbulence", None, nis.get("mean"), None, "-",
+                (f"{m.get('name')}: mean NIS {nis.get('mean'):.3f} above its "
+                 f"bound {nis.get('upper'):.3f}: the data vary more than the "
+                 "filter's noise model allows (turbulence, or a term left out)"),
+                m.get("name")).to_dict())
     return out
 
 

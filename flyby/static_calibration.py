@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
+from flyby.findings import Finding
 from flyby.flyby_passes import PassPoint
 from flyby.position_error import PolynomialFit, SourceVerdict, assess_source, fit_polynomial
 
@@ -44,7 +45,7 @@ class StaticCalibration:
     verdicts: dict[str, SourceVerdict]
     by_flaps: dict[float, dict[str, PolynomialFit]] = field(default_factory=dict)
     level: float = 0.95
-    findings: tuple[dict, ...] = ()
+    findings: tuple[Finding, ...] = ()
     extra_std_pa: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -63,7 +64,7 @@ class StaticCalibration:
                 out[src]["extra_std_pa"] = self.extra_std_pa[src]
         for src, fit in self.mach_fits.items():
             out[f"{src}_mach"] = _fit_json(fit, "mach", "-", "dp/qc", self.level)
-        out["findings"] = list(self.findings)
+        out["findings"] = [f.to_dict() for f in self.findings]
         if self.by_flaps:
             out["by_flaps"] = {f"{flaps:g}": {src: _fit_json(f, "vcas", "m/s", "Pa", self.level)
                                               for src, f in fits.items()}
@@ -212,7 +213,8 @@ def extra_std(x, y, sigma, degree: int = 2) -> float:
     return float(np.sqrt(0.5 * (lo + hi)))
 
 
-def flap_dependence(fit: PolynomialFit, flaps, source: str, alpha: float = 0.01) -> dict | None:
+def flap_dependence(fit: PolynomialFit, flaps, source: str, alpha: float = 0.01
+                    ) -> Finding | None:
     """A finding when the residuals of the pooled fit depend on the flap setting.
 
     F-test of an offset per flap setting on the weighted residuals of the used points against
@@ -247,10 +249,11 @@ def flap_dependence(fit: PolynomialFit, flaps, source: str, alpha: float = 0.01)
     sel = flaps == groups[j]
     std = float(np.sqrt(s2 / np.sum(w[sel])))
     channel = {"noseboom": "pst_nb", "basic": "pst"}.get(source, source)
-    return {"effect": "flap_dependence", "channel": channel, "value": offsets[j], "std": std,
-            "unit": "Pa", "flaps_deg": float(groups[j]), "p_value": p_value,
-            "offsets_by_flaps": {f"{g:g}": o for g, o in zip(groups, offsets, strict=True)},
-            "explanation": (f"the {source} residuals depend on the flap setting (F-test "
-                            f"p = {p_value:.1g}): at flaps {groups[j]:g} deg they sit "
-                            f"{offsets[j]:+.1f} Pa off the pooled dp(V); a flap-dependent "
-                            f"position error is left out: see the per-flap fits (by_flaps)")}
+    return Finding("flap_dependence", channel, float(offsets[j]), float(std), "Pa",
+                   (f"the {source} residuals depend on the flap setting (F-test "
+                    f"p = {p_value:.1g}): at flaps {groups[j]:g} deg they sit "
+                    f"{offsets[j]:+.1f} Pa off the pooled dp(V); a flap-dependent "
+                    f"position error is left out: see the per-flap fits (by_flaps)"),
+                   details={"flaps_deg": float(groups[j]), "p_value": p_value,
+                            "offsets_by_flaps": {f"{g:g}": o for g, o in
+                                                 zip(groups, offsets, strict=True)}})

@@ -133,10 +133,12 @@ def test_flap_dependent_error_is_a_finding():
     log = dict(log)
     log["pst_nb"] = log["pst_nb"] + np.where(log["flaps"] == 14.0, 25.0, 0.0)
     cal = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0))
-    (f,) = [f for f in cal.findings if f["channel"] == "pst_nb"]
-    assert f["effect"] == "flap_dependence" and f["flaps_deg"] == 14.0
-    assert f["p_value"] < 0.01 and abs(f["value"]) > 10.0
-    assert "flap" in f["explanation"]
+    (f,) = [f for f in cal.findings if f.channel == "pst_nb"]
+    assert f.effect == "flap_dependence" and f.details["flaps_deg"] == 14.0
+    assert f.details["p_value"] < 0.01 and abs(f.value) > 10.0
+    assert "flap" in f.explanation
+    (g,) = [g for g in cal.to_json()["findings"] if g["channel"] == "pst_nb"]
+    assert g["offsets_by_flaps"] == f.details["offsets_by_flaps"] and g["unit"] == "Pa"
 
 
 def test_extra_std_recovers_a_known_scatter_and_none_where_the_stated_std_hold():
