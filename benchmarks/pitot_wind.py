@@ -13,7 +13,9 @@ mean recorded condition, its truth from the Eq. 11 truth there. Per setting: RMS
 |z| and mean of z = (estimate - truth)/std per parameter, the scale committed, the offset
 held; then the box cut to its first 38 s (a straight leg), 160 s (half), 230 s (three
 quarters) and whole: how many seeds each gives "not enough turning". The thresholds (270
-deg, std(K_V) 0.005) were set on seeds 0-5; the default seeds here are 100-119.
+deg, std(K_V) 0.005) were set on seeds 0-5, the AR(1) factor of the std chosen on seeds
+100-115 (light turbulence: RMS z 1.3 with the Bartlett sandwich alone) and proven on
+200-219; the default seeds here are 100-119.
 
 Run: .venv/bin/python benchmarks/pitot_wind.py [--seeds 20] [--first-seed 100]
 """

@@ -27,9 +27,11 @@ The fit is a Gauss-Newton weighted least squares over the GPS fixes (the other c
 interpolated onto the fix times) with the noise of each measurement estimated from its
 residuals (relaxation, as in the output error method), weak priors that keep a degenerate
 problem solvable (:data:`PRIORS`), and standard deviations that are the larger of the
-white-noise Cramer-Rao bound and a Bartlett-windowed sandwich over the residual
-autocorrelation (Morelli & Klein): coloured residuals (turbulence, a drifting wind) widen
-them. Observability: the heading coverage of the air-relative velocity (360 deg less the
+Cramer-Rao bound with the airspeed's information scaled by the AR(1) long-run factor ``(1 +
+phi) / (1 - phi)`` of its residuals (phi their correlation from fix to fix; at least the
+white-noise bound) and a Bartlett-windowed sandwich over the
+residual autocorrelation (Morelli & Klein): coloured residuals (turbulence, a drifting wind)
+widen them. Observability: the heading coverage of the air-relative velocity (360 deg less the
 largest gap between the directions flown), the heading change turned, the correlations of
 the estimates and the condition of the scaled information matrix. The airspeed scale is
 committed (``scale_committed``) only when the fit converged, the coverage reaches
@@ -425,6 +427,15 @@ def _stack(ev, sig_v: float, sig_b: float):
     return np.concatenate(r), np.concatenate(j)
 
 
+def _lag1(r: np.ndarray) -> float:
+    """Autocorrelation of `r` at one sample (0 for fewer than 3)."""
+    if r.size < 3:
+        return 0.0
+    x = r - r.mean()
+    den = float(x @ x)
+    return float(np.clip((x[1:] @ x[:-1]) / den, -0.99, 0.99)) if den > 0 else 0.0
+
+
 def _first_zero(r: np.ndarray) -> int:
     """The first lag at which the autocorrelation of `r` is not positive."""
     n = r.size
@@ -595,7 +606,20 @@ def _fit(data, cfg: PitotWindConfig, offset: bool, spread: float, held_why: str
             g = g + (e[3] / sig_b) * (e[2] / sig_b)[:, None]
         series.append((g, [e[0]] + ([e[2]] if e[2] is not None else [])))
     cov_hac = cov_white @ (_bartlett_middle(series) + pj.T @ pj) @ cov_white
-    var = np.maximum(np.diag(cov_white), np.diag(cov_hac))
+    # the Bartlett taper and the residuals' zero sum against the regressors understate a
+    # long correlation (gusts: RMS z 1.3): also the airspeed information times the AR(1)
+    # long-run factor (1 + phi) / (1 - phi) of each maneuver's airspeed residuals (phi from
+    # fix to fix; the sideslip pseudo-measurement's information left white)
+    mid_ar = pj.T @ pj
+    for e in ev:
+        jv, jb = e[1] / sig_v, None if e[3] is None else e[3] / sig_b
+        phi = _lag1(e[0])
+        mid_ar = mid_ar + (1.0 + phi) / (1.0 - phi) * (jv.T @ jv) if phi > 0 else \
+            mid_ar + jv.T @ jv
+        if jb is not None:
+            mid_ar = mid_ar + jb.T @ jb
+    cov_ar = cov_white @ mid_ar @ cov_white
+    var = np.maximum(np.diag(cov_ar), np.diag(cov_hac))
     d = np.sqrt(var)
     corr = cov_hac / np.sqrt(np.outer(np.diag(cov_hac), np.diag(cov_hac)))
     cov = corr * np.outer(d, d)
