@@ -40,10 +40,9 @@ from flowangles.kinematic_equations import Conventions
 from flowangles.observability import observability
 from flowangles.output_error import OutputErrorResult, estimate_output_error
 from flowangles.result_json import estimates_document
-from flowangles.synthetic_fpr import synthetic_campaign
 
 __all__ = ["DEFAULT_JOINT_VANE", "DEFAULT_PROBE", "DEFAULT_VANE", "CalibrationConfig",
-           "CalibrationResult", "calibrate", "default_model", "synthetic_campaign"]
+           "CalibrationResult", "calibrate", "default_model"]
 
 DEFAULT_PROBE = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_beta", "tau_q",
                  "bias_ax", "bias_ay", "bias_az")

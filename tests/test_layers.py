@@ -32,8 +32,6 @@ KNOWN_UPWARD = {
     ("flowangles.windbox_io", "flowangles.windbox_plots"),
     ("flyby.process", "flyby.overlay"),
     ("flyby.static_io", "flyby.plotting"),
-    # the synthetic campaign re-exported by the estimator module for the Python API
-    ("flowangles.calibration", "flowangles.synthetic_fpr"),
     # unit conversion factors (io) used by the checks' unit hypotheses
     ("flowangles.data_compatibility", "flyby.units"),
     # `brief` (bounded message text) lives with the bounded readers
