@@ -37,195 +37,37 @@ the estimates and the condition of the scaled information matrix. The airspeed s
 committed (``scale_committed``) only when the fit converged, the coverage reaches
 ``min_heading_coverage_deg`` and the std of ``K_V`` is below ``max_scale_std``; otherwise the
 status is ``"not enough turning"``.
+
+The options and the data at the fixes are in :mod:`flowangles.pitot_wind_data`, the
+residuals and Jacobians in :mod:`flowangles.pitot_wind_model`; this module fits them.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from flowangles.airdata_navigation import dcm_body_to_ned, true_airspeed
+from flowangles.airdata_navigation import true_airspeed
+from flowangles.pitot_wind_data import (
+    FORMS,
+    OFFSET_MODES,
+    SIDESLIP_MODES,
+    PitotWindConfig,
+    PitotWindData,
+    heading_coverage,
+    pitot_wind_data,
+)
+from flowangles.pitot_wind_model import PRIORS, PitotWindProblem, stack_residuals
 from flowangles.windbox_results import Estimate
 
 __all__ = ["FORMS", "OFFSET_MODES", "PRIORS", "SIDESLIP_MODES", "PitotWindConfig",
            "PitotWindData", "PitotWindFit", "PitotWindResult", "calibrate_pitot_wind",
            "fit_pitot_wind", "heading_coverage", "pitot_wind_data"]
 
-FORMS = ("pdyn", "vtas")
-SIDESLIP_MODES = ("none", "zero", "measured")
-OFFSET_MODES = ("auto", "estimate", "hold")
-#: Prior (mean, std) of each parameter: wide against what any log determines, there only to
-#: keep a straight leg's degenerate problem solvable (its std then shows the degeneracy).
-PRIORS = {"C_p0": (0.0, 500.0), "C_p1": (0.0, 0.5), "K_V": (1.0, 0.5), "V_0": (0.0, 10.0),
-          "sideslip_offset": (0.0, np.radians(10.0)), "wind": (0.0, 30.0)}
 _UNITS = {"C_p0": "Pa", "C_p1": "-", "K_V": "-", "V_0": "m/s", "sideslip_offset_deg": "deg",
           "wind_n": "m/s", "wind_e": "m/s"}
-
-
-@dataclass(frozen=True)
-class PitotWindConfig:
-    """Options of :func:`calibrate_pitot_wind` (SI units unless the name says otherwise).
-
-    ``offset``: ``"estimate"`` C_p0 (V_0), ``"hold"`` it at 0, ``"auto"`` estimate it when
-    the recorded dynamic pressure (airspeed) varies by at least ``offset_min_spread`` (its
-    std over its mean), else hold it: at one speed offset and scale are one number.
-    ``gps_antenna_m``, ``pitot_position_m``: body-axes positions from the c.g. [m] (their
-    lever arms need the attitude and the rates). ``gust_correction``: the pitot reads on
-    average ``sqrt(|v_gps - wind|^2 + s^2)``, s^2 the variance of the gusts across the
-    airspeed, taken as twice the variance of the coloured part of the airspeed residuals
-    (isotropic turbulence); without it s^2 / (2 V) of airspeed goes into the offset. With
-    ``offset="auto"`` the offset is also held when the gusts (the coloured part of the
-    airspeed residuals) make more than ``max_attenuation`` of the recorded airspeed's
-    variance: the gusts are in the recorded airspeed and not in the constant-wind model, and
-    the slope against the speed that separates offset from scale comes out low by that share.
-    """
-
-    sideslip: str = "none"
-    offset: str = "auto"
-    offset_min_spread: float = 0.05
-    min_heading_coverage_deg: float = 270.0
-    max_scale_std: float = 0.005
-    wind_drift: float | None = None      # random-walk density [m/s/sqrt(s)]
-    wind_knot_s: float = 60.0
-    gps_antenna_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    pitot_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    gust_correction: bool = True
-    max_attenuation: float = 0.05
-    max_iterations: int = 50
-    tolerance: float = 1e-3              # last step in standard deviations
-
-    def __post_init__(self) -> None:
-        if self.sideslip not in SIDESLIP_MODES:
-            raise ValueError(f"sideslip must be one of {SIDESLIP_MODES}, got {self.sideslip!r}")
-        if self.offset not in OFFSET_MODES:
-            raise ValueError(f"offset must be one of {OFFSET_MODES}, got {self.offset!r}")
-        if not 0.0 < self.min_heading_coverage_deg <= 360.0:
-            raise ValueError(f"min_heading_coverage_deg must be in (0, 360], got "
-                             f"{self.min_heading_coverage_deg!r}")
-        if not self.max_scale_std > 0:
-            raise ValueError(f"max_scale_std must be > 0, got {self.max_scale_std!r}")
-        if self.wind_drift is not None and not self.wind_drift > 0:
-            raise ValueError(f"wind_drift must be > 0 m/s/sqrt(s) or None, got "
-                             f"{self.wind_drift!r}")
-        if not self.wind_knot_s >= 1.0:
-            raise ValueError(f"wind_knot_s must be >= 1 s, got {self.wind_knot_s!r}")
-
-
-@dataclass(frozen=True)
-class PitotWindData:
-    """One maneuver at its GPS fixes: time ``t`` (K,) [s], GPS velocity ``vg`` (K, 3) NED
-    [m/s], the airspeed inputs of ``form`` (``pdyn``, ``pst``, ``oat`` or ``vtas``), and where
-    recorded ``euler`` (K, 3), ``rates`` (K, 3) [rad, rad/s] and ``beta`` (K,) [rad]."""
-
-    name: str
-    form: str
-    t: np.ndarray
-    vg: np.ndarray
-    pdyn: np.ndarray | None = None
-    pst: np.ndarray | None = None
-    oat: np.ndarray | None = None
-    vtas: np.ndarray | None = None
-    euler: np.ndarray | None = None
-    rates: np.ndarray | None = None
-    beta: np.ndarray | None = None
-
-    @property
-    def recorded(self) -> np.ndarray:
-        """The recorded quantity the scale multiplies: pdyn [Pa] or vtas [m/s]."""
-        return self.pdyn if self.form == "pdyn" else self.vtas
-
-
-def _fix_rows(ch: Mapping[str, np.ndarray], gps_time) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of each new GPS fix and the fix times (``gps_time``, else the row's ``t``)."""
-    t = np.asarray(ch["t"], dtype=float)
-    if gps_time is not None:
-        gt = np.asarray(gps_time, dtype=float)
-        new = np.isfinite(gt)
-        new[1:] &= gt[1:] != gt[:-1]
-        rows = np.flatnonzero(new)
-        return rows, gt[rows]
-    v = np.stack([np.asarray(ch[c], dtype=float) for c in ("gps_vn", "gps_ve")], axis=1)
-    new = np.all(np.isfinite(v), axis=1)
-    new[1:] &= np.any(v[1:] != v[:-1], axis=1)
-    rows = np.flatnonzero(new)
-    return rows, t[rows]
-
-
-def pitot_wind_data(channels: Mapping[str, np.ndarray], name: str = "maneuver",
-                    gps_time: np.ndarray | None = None, form: str | None = None
-                    ) -> PitotWindData:
-    """The GPS fixes of one maneuver with the airspeed inputs interpolated onto their times.
-
-    Parameters
-    ----------
-    channels : mapping of str to ndarray
-        Contract channels (SI): ``t``, ``gps_vn``, ``gps_ve`` (``gps_vd`` optional, else
-        level flight), and ``pdyn``, ``pst``, ``oat`` or ``vtas``; ``phi``, ``theta``,
-        ``psi``, ``p``, ``q``, ``r`` and ``beta`` where recorded.
-    gps_time : ndarray, optional
-        Time of the fix each row holds [s] (GPS held between fixes); without it a row whose
-        GPS velocity repeats the previous one is taken as held.
-    form : {"pdyn", "vtas"}, optional
-        Default: ``pdyn`` when ``pdyn``, ``pst`` and ``oat`` are recorded, else ``vtas``.
-
-    Raises
-    ------
-    ValueError
-        Naming the maneuver and the channel missing, or too few fixes.
-    """
-    have = {k for k, v in channels.items() if np.any(np.isfinite(np.asarray(v, float)))}
-    for c in ("t", "gps_vn", "gps_ve"):
-        if c not in have:
-            raise ValueError(f"maneuver {name!r}: channel {c!r} is missing; the airspeed-and-"
-                             "wind calibration needs t, gps_vn, gps_ve and an airspeed")
-    if form is None:
-        form = "pdyn" if {"pdyn", "pst", "oat"} <= have else "vtas"
-    if form not in FORMS:
-        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
-    need = ("pdyn", "pst", "oat") if form == "pdyn" else ("vtas",)
-    missing = [c for c in need if c not in have]
-    if missing:
-        raise ValueError(f"maneuver {name!r}: channel(s) {', '.join(missing)} missing for the "
-                         f"airspeed form {form!r} (pdyn with pst and oat: Eq. 11; or vtas)")
-    t = np.asarray(channels["t"], dtype=float)
-    rows, tf = _fix_rows(channels, gps_time)
-    keep = (tf >= t[0]) & (tf <= t[-1])
-    rows, tf = rows[keep], tf[keep]
-    if rows.size < 10:
-        raise ValueError(f"maneuver {name!r}: {rows.size} GPS fixes; at least 10 needed")
-
-    def at(c):
-        y = np.asarray(channels[c], dtype=float)
-        ok = np.isfinite(y)
-        if c == "psi":
-            y = np.unwrap(np.where(ok, y, 0.0))
-        return np.interp(tf, t[ok], y[ok])
-
-    vd = (np.asarray(channels["gps_vd"], dtype=float)[rows] if "gps_vd" in have
-          else np.zeros(rows.size))
-    vg = np.stack([np.asarray(channels["gps_vn"], dtype=float)[rows],
-                   np.asarray(channels["gps_ve"], dtype=float)[rows], vd], axis=1)
-    kw: dict = {c: at(c) for c in need}
-    if {"phi", "theta", "psi"} <= have:
-        kw["euler"] = np.stack([at(c) for c in ("phi", "theta", "psi")], axis=1)
-        if {"p", "q", "r"} <= have:
-            kw["rates"] = np.stack([at(c) for c in ("p", "q", "r")], axis=1)
-    if "beta" in have:
-        kw["beta"] = at("beta")
-    ok = np.all(np.isfinite(vg), axis=1)
-    return PitotWindData(name, form, tf[ok], vg[ok], **{k: v[ok] for k, v in kw.items()})
-
-
-def heading_coverage(azimuth: np.ndarray) -> float:
-    """Degrees of the circle covered by the directions `azimuth` [rad]: 360 less the largest
-    gap between neighbouring directions (a full circle 360, a straight leg 0)."""
-    a = np.sort(np.mod(np.asarray(azimuth, dtype=float), 2 * np.pi))
-    if a.size < 2:
-        return 0.0
-    gaps = np.diff(np.r_[a, a[0] + 2 * np.pi])
-    return float(np.degrees(2 * np.pi - gaps.max()))
 
 
 @dataclass(frozen=True)
@@ -280,151 +122,6 @@ class PitotWindResult:
     @property
     def success(self) -> bool:
         return self.combined.success and self.combined.scale_committed
-
-
-class _Problem:
-    """Residuals and Jacobian of a set of maneuvers for a parameter vector."""
-
-    def __init__(self, data: Sequence[PitotWindData], cfg: PitotWindConfig, offset: bool):
-        self.data, self.cfg, self.form = list(data), cfg, data[0].form
-        self.use_beta = cfg.sideslip != "none"
-        self.gust_var = 0.0
-        shared = ["C_p1", "C_p0"] if self.form == "pdyn" else ["K_V", "V_0"]
-        if not offset:
-            shared.pop()
-        if self.use_beta:
-            shared.append("sideslip_offset")
-        self.names = list(shared)
-        self.knots, self.basis = [], []
-        for d in data:
-            if cfg.wind_drift is None:
-                kn = np.array([0.5 * (d.t[0] + d.t[-1])])
-                b = np.ones((d.t.size, 1))
-            else:
-                n = max(2, int(np.ceil((d.t[-1] - d.t[0]) / cfg.wind_knot_s)) + 1)
-                kn = np.linspace(d.t[0], d.t[-1], n)
-                b = np.stack([np.interp(d.t, kn, np.eye(n)[j]) for j in range(n)], axis=1)
-            self.knots.append(kn)
-            self.basis.append(b)
-            self.names += [f"{d.name}:wind_{x}@{k:.1f}" for k in kn for x in "ne"]
-        self.p = len(self.names)
-        self.n_shared = len(shared)
-        for d in data:
-            if d.euler is None and (self.use_beta or any(cfg.gps_antenna_m)
-                                    or any(cfg.pitot_position_m)):
-                if self.use_beta:
-                    raise ValueError(f"maneuver {d.name!r}: sideslip {cfg.sideslip!r} needs "
-                                     "phi, theta, psi")
-            if cfg.sideslip == "measured" and d.beta is None:
-                raise ValueError(f"maneuver {d.name!r}: sideslip 'measured' needs the "
-                                 "channel 'beta'")
-        self._geometry()
-
-    def _geometry(self) -> None:
-        """Per maneuver the body-to-NED matrices and the lever-arm velocity terms."""
-        ra = np.asarray(self.cfg.gps_antenna_m, dtype=float)
-        rp = np.asarray(self.cfg.pitot_position_m, dtype=float)
-        self.dcm, self.vg_pitot = [], []
-        for d in self.data:
-            if d.euler is None:
-                self.dcm.append(None)
-                self.vg_pitot.append(d.vg)
-                continue
-            c = dcm_body_to_ned(d.euler[:, 0], d.euler[:, 1], d.euler[:, 2])
-            v = d.vg
-            if d.rates is not None:   # GPS at the antenna -> c.g. -> air velocity at the pitot
-                v = v + np.einsum("nij,nj->ni", c, np.cross(d.rates, rp - ra))
-            self.dcm.append(c)
-            self.vg_pitot.append(v)
-
-    def start(self) -> np.ndarray:
-        x = np.zeros(self.p)
-        if self.form == "vtas":
-            x[self.names.index("K_V")] = 1.0
-        return x
-
-    def shared(self, x: np.ndarray, name: str, default: float = 0.0) -> float:
-        return float(x[self.names.index(name)]) if name in self.names else default
-
-    def airspeed(self, d: PitotWindData, x: np.ndarray):
-        """Corrected airspeed [m/s] and its derivatives by the shared parameters."""
-        if self.form == "pdyn":
-            c0, c1 = self.shared(x, "C_p0"), self.shared(x, "C_p1")
-            qc = c0 + (1.0 + c1) * d.pdyn
-            if np.any(qc <= 0):
-                raise FloatingPointError("corrected dynamic pressure not positive")
-            v, dq, *_ = true_airspeed(qc, d.pdyn, None, d.pst, d.oat)
-            return v, {"C_p0": dq, "C_p1": dq * d.pdyn}
-        kv, v0 = self.shared(x, "K_V", 1.0), self.shared(x, "V_0")
-        return kv * d.vtas + v0, {"K_V": d.vtas, "V_0": np.ones_like(d.vtas)}
-
-    def evaluate(self, x: np.ndarray):
-        """Residuals (airspeed, sideslip) per maneuver and their Jacobians."""
-        out, col = [], self.n_shared
-        for i, d in enumerate(self.data):
-            b = self.basis[i]
-            nk = b.shape[1]
-            wk = x[col:col + 2 * nk].reshape(nk, 2)
-            w = b @ wk
-            va = self.vg_pitot[i] - np.c_[w, np.zeros(len(w))]
-            speed = np.linalg.norm(va, axis=1)
-            model = np.sqrt(speed**2 + self.gust_var)   # E|va - gust|, the gusts isotropic
-            v, dv = self.airspeed(d, x)
-            r_v = v - model                                      # measured - modelled
-            j_v = np.zeros((d.t.size, self.p))
-            for k, der in dv.items():
-                if k in self.names:
-                    j_v[:, self.names.index(k)] = der
-            u = va[:, :2] / model[:, None]                      # d r_v / d w
-            for j in range(nk):
-                j_v[:, col + 2 * j:col + 2 * j + 2] = b[:, j:j + 1] * u
-            r_b = j_b = None
-            if self.use_beta:
-                cy = self.dcm[i][:, :, 1]                        # body y axis in NED
-                vy = np.einsum("ni,ni->n", cy, va)
-                s = np.clip(vy / speed, -0.99, 0.99)
-                ref = d.beta if self.cfg.sideslip == "measured" else 0.0
-                b0 = self.shared(x, "sideslip_offset")
-                r_b = np.arcsin(s) - ref - b0
-                g = (-cy[:, :2] / speed[:, None] + (vy / speed**3)[:, None] * va[:, :2]) \
-                    / np.sqrt(1 - s**2)[:, None]
-                j_b = np.zeros((d.t.size, self.p))
-                j_b[:, self.names.index("sideslip_offset")] = -1.0
-                for j in range(nk):
-                    j_b[:, col + 2 * j:col + 2 * j + 2] = b[:, j:j + 1] * g
-            out.append((r_v, j_v, r_b, j_b, w))
-            col += 2 * nk
-        return out
-
-    def prior(self, x: np.ndarray):
-        """Prior pseudo-residuals (and Jacobian) in units of their std: the PRIORS and,
-        with wind_drift, the random walk between knots."""
-        rows, res = [], []
-        for k, name in enumerate(self.names):
-            key = name if k < self.n_shared else "wind"
-            mean, std = PRIORS[key]
-            e = np.zeros(self.p)
-            e[k] = 1.0 / std
-            rows.append(e)
-            res.append((x[k] - mean) / std)
-        if self.cfg.wind_drift is not None:
-            col = self.n_shared
-            for kn in self.knots:
-                for j in range(kn.size - 1):
-                    s = self.cfg.wind_drift * np.sqrt(kn[j + 1] - kn[j])
-                    for a in range(2):
-                        e = np.zeros(self.p)
-                        e[col + 2 * (j + 1) + a], e[col + 2 * j + a] = 1.0 / s, -1.0 / s
-                        rows.append(e)
-                        res.append(e @ x)
-                col += 2 * kn.size
-        return np.array(res), np.array(rows)
-
-
-def _stack(ev, sig_v: float, sig_b: float):
-    r = [e[0] / sig_v for e in ev] + [e[2] / sig_b for e in ev if e[2] is not None]
-    j = [e[1] / sig_v for e in ev] + [e[3] / sig_b for e in ev if e[3] is not None]
-    return np.concatenate(r), np.concatenate(j)
 
 
 def _lag1(r: np.ndarray) -> float:
@@ -482,15 +179,15 @@ def _gust_variance(residuals: Sequence[np.ndarray]) -> float:
     return float(2.0 * max(0.0, total - white))
 
 
-def _cost(prob: _Problem, x: np.ndarray, sig_v: float, sig_b: float) -> float:
+def _cost(prob: PitotWindProblem, x: np.ndarray, sig_v: float, sig_b: float) -> float:
     try:
-        r, _ = _stack(prob.evaluate(x), sig_v, sig_b)
+        r, _ = stack_residuals(prob.evaluate(x), sig_v, sig_b)
     except FloatingPointError:
         return np.inf
     return float(r @ r + np.sum(prob.prior(x)[0] ** 2))
 
 
-def _gauss_newton(prob: _Problem, x: np.ndarray, sig_v: float, sig_b: float):
+def _gauss_newton(prob: PitotWindProblem, x: np.ndarray, sig_v: float, sig_b: float):
     """Gauss-Newton at fixed noise levels, the step halved while the cost rises:
     (x, iterations, converged, message)."""
     cfg = prob.cfg
@@ -499,7 +196,7 @@ def _gauss_newton(prob: _Problem, x: np.ndarray, sig_v: float, sig_b: float):
             ev = prob.evaluate(x)
         except FloatingPointError as exc:
             return x, it, False, f"the iteration left the physical range ({exc})"
-        r, j = _stack(ev, sig_v, sig_b)
+        r, j = stack_residuals(ev, sig_v, sig_b)
         pr, pj = prob.prior(x)
         a = j.T @ j + pj.T @ pj
         step = np.linalg.solve(a, -(j.T @ r + pj.T @ pr))
@@ -519,7 +216,7 @@ def _gauss_newton(prob: _Problem, x: np.ndarray, sig_v: float, sig_b: float):
     return x, cfg.max_iterations, False, f"not converged in {cfg.max_iterations} iterations"
 
 
-def fit_pitot_wind(data: Sequence[PitotWindData], cfg: PitotWindConfig = PitotWindConfig()
+def fit_pitot_wind(data: Sequence[PitotWindData], cfg: PitotWindConfig | None = None
                    ) -> PitotWindFit:
     """Fit the airspeed correction and the wind to one or several maneuvers together.
 
@@ -530,6 +227,7 @@ def fit_pitot_wind(data: Sequence[PitotWindData], cfg: PitotWindConfig = PitotWi
         channels are missing (named).
     """
     data = list(data)
+    cfg = cfg or PitotWindConfig()
     if not data:
         raise ValueError("fit_pitot_wind: no maneuver given")
     forms = {d.form for d in data}
@@ -569,7 +267,7 @@ def _recorded_speed(d: PitotWindData) -> np.ndarray:
 
 def _fit(data, cfg: PitotWindConfig, offset: bool, spread: float, held_why: str
          ) -> PitotWindFit:
-    prob = _Problem(data, cfg, offset)
+    prob = PitotWindProblem(data, cfg, offset)
     x = prob.start()
     sig_v, sig_b = 1.0, np.radians(1.0)
     success, it, message, relaxed = False, 0, "", False
@@ -595,7 +293,7 @@ def _fit(data, cfg: PitotWindConfig, offset: bool, spread: float, held_why: str
             "" if relaxed else f"; the noise levels still changing after {_RELAXATIONS} "
             "relaxations (the residuals are being fitted: too few data for the terms)")
     ev = prob.evaluate(x)
-    r, j = _stack(ev, sig_v, sig_b)
+    r, j = stack_residuals(ev, sig_v, sig_b)
     pr, pj = prob.prior(x)
     info = j.T @ j + pj.T @ pj
     cov_white = np.linalg.inv(info)
@@ -627,7 +325,7 @@ def _fit(data, cfg: PitotWindConfig, offset: bool, spread: float, held_why: str
                       success, message, held_why)
 
 
-def _scale(prob: _Problem, x: np.ndarray, cov: np.ndarray) -> Estimate:
+def _scale(prob: PitotWindProblem, x: np.ndarray, cov: np.ndarray) -> Estimate:
     """K_V: corrected over recorded true airspeed at the mean recorded condition."""
     if prob.form == "vtas":
         k = prob.names.index("K_V")
@@ -731,10 +429,12 @@ def _summarise(prob, x, cov, corr, ev, sig_v, sig_b, info, spread, offset, it, s
 
 
 def calibrate_pitot_wind(data: Sequence[PitotWindData],
-                         cfg: PitotWindConfig = PitotWindConfig()) -> PitotWindResult:
+                         cfg: PitotWindConfig | None = None) -> PitotWindResult:
     """Each maneuver alone (its own status: enough turning or not) and all of them together
     (the combined scale; committed when its own coverage and std pass)."""
     data = list(data)
+    cfg = cfg or PitotWindConfig()
     alone = tuple(fit_pitot_wind([d], cfg) for d in data)
     combined = alone[0] if len(data) == 1 else fit_pitot_wind(data, cfg)
     return PitotWindResult(combined, alone)
+
