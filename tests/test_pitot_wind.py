@@ -224,3 +224,26 @@ def test_bartlett_sandwich_by_fft_equals_the_sum_over_lags():
     assert span > 10
     np.testing.assert_allclose(_bartlett_middle([(g, [r])]), ref, rtol=1e-12,
                                atol=1e-12 * np.abs(ref).max())
+
+
+def test_measured_sideslip_gives_the_vane_offset():
+    """A sideslip vane (the simulator's, 0.8 deg bias) as the reference: the offset is the
+    vane's bias, the sideslip residuals the vane's noise; with beta = 0 assumed instead the
+    box's +-6 deg sideslip legs stay in the residuals."""
+    import flowangles.simulator as sim
+    from flowangles.sensors import SensorEffects
+
+    eff = SensorEffects(dp_noseboom=(0.0, 0.0, 0.0), dp_basic=(0.0, 0.0, 0.0),
+                        static_port_position=(0.0, 0.0, 0.0), vanes="add",
+                        vane_bias_beta=np.radians(0.8))
+    cfg = sim.SimulationConfig(seed=15, effects=eff, small=True)
+    m, _ = sim.simulate_maneuvers([s for s in sim.default_campaign(cfg)
+                                   if s.kind == "windbox"], cfg)[0]
+    ch = dict(m.channels)
+    d = pitot_wind_data(ch, "wbx", ch.pop("gps_time"))
+    meas = fit_pitot_wind([d], _cfg(eff, sideslip="measured"))
+    zero = fit_pitot_wind([d], _cfg(eff, sideslip="zero"))
+    b = meas.parameters["sideslip_offset_deg"]
+    assert abs(b.value + 0.8) < 3.5 * b.std + 0.003 and b.std < 0.01
+    assert meas.noise["sigma_sideslip_deg"] < 0.1 < 1.0 < zero.noise["sigma_sideslip_deg"]
+    assert abs(meas.parameters["wind_e"].value - m.truth["wind_ned"][1]) < 0.02
