@@ -10,10 +10,17 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from flowangles.fpr_layout import INPUT_SCALES, NEEDS, OUTPUTS, band_of, is_model_parameter
+from flowangles.fpr_layout import (
+    INPUT_SCALES,
+    NEEDS,
+    OUTPUTS,
+    band_of,
+    is_model_parameter,
+    uses_vanes,
+)
 
 __all__ = ["check_estimate", "check_maneuver", "correct_pdyn", "default_estimate", "mach_of",
-           "select_outputs", "uses_vanes", "vector3"]
+           "select_outputs", "vector3"]
 
 
 def vector3(name: str, v) -> np.ndarray:
@@ -22,16 +29,6 @@ def vector3(name: str, v) -> np.ndarray:
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be 3 finite numbers [m], got {v!r}")
     return a
-
-
-def uses_vanes(recorded) -> bool:
-    """The vane variant (scale factors and biases of ``alpha``, ``beta``) when no difference
-    pressure is recorded and at least one vane angle is: any subset of the flow-angle sensors
-    (an angle-of-attack vane alone, a sideslip vane alone, both). With ``pda``/``pdb`` the
-    probe model is used, and vane angles recorded beside them are fitted with it
-    (:func:`select_outputs`: one delay per sensor, ``tau_vane_alpha``)."""
-    recorded = set(recorded)
-    return not ({"pda", "pdb"} & recorded) and bool({"alpha", "beta"} & recorded)
 
 
 def default_estimate(defaults: Sequence[str], outputs: Sequence[str]) -> tuple[str, ...]:

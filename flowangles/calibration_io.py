@@ -29,8 +29,8 @@ from flowangles.calibration import (
     calibrate,
     default_model,
 )
-from flowangles.calibration_checks import select_outputs, uses_vanes
-from flowangles.fpr_layout import INPUTS
+from flowangles.calibration_checks import select_outputs
+from flowangles.fpr_layout import INPUTS, uses_vanes
 from flyby.atmosphere import G0
 from flyby.atomic import atomic_write_bytes, read_json, write_json
 from flyby.input_limits import brief

@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from flowangles.fpr_layout import delay_name
+from flowangles.fpr_layout import delay_name, uses_vanes
 
 __all__ = ["CATALOG", "CHANNEL_UNITS", "PLAUSIBLE", "Candidate", "Effect", "EffectParameter",
            "candidates", "effect", "separating_maneuver"]
@@ -344,7 +344,7 @@ def candidates(outputs: Iterable[str], *, maneuvers: Iterable[str] = (), gps: bo
     out = tuple(outputs)
     man = tuple(maneuvers)
     have = set(present)
-    vane = "alpha" in out and "pda" not in out
+    vane = uses_vanes(out)
     flow = [c for c in ("pda", "pdb", "alpha", "beta") if c in out]
     res: list[Candidate] = []
 

@@ -23,7 +23,7 @@ from flowangles.rotations import euler_to_quat, quat_rotate
 __all__ = ["CORE_PARAMETERS", "INPUTS", "INPUT_SCALES", "NEEDS", "OUTPUTS", "OUTPUT_BIASES",
            "STATE_PARAMETERS", "VANE_DELAYS", "VANE_INSTALLATION", "WIND_PARAMETERS",
            "band_name", "band_of", "default_start", "delay_name", "initial_guess",
-           "is_model_parameter", "unit_of"]
+           "is_model_parameter", "unit_of", "uses_vanes"]
 
 INPUTS = ("ax", "ay", "az", "p", "q", "r")
 OUTPUTS = ("pda", "pdb", "alpha", "beta", "vtas", "phi", "theta", "psi", "h",
@@ -79,6 +79,17 @@ def delay_name(channel: str, outputs) -> str:
     if channel in probe and probe[channel] in outputs:
         return f"tau_vane_{channel}"
     return {"pda": "tau_alpha", "pdb": "tau_beta"}.get(channel, f"tau_{channel}")
+
+
+def uses_vanes(recorded) -> bool:
+    """The vane variant (scale factors and biases of ``alpha``, ``beta``) when no difference
+    pressure is recorded and at least one vane angle is: any subset of the flow-angle sensors
+    (an angle-of-attack vane alone, a sideslip vane alone, both). With ``pda``/``pdb`` the
+    probe model is used, and vane angles recorded beside them are fitted with it
+    (:func:`flowangles.calibration_checks.select_outputs`: one delay per sensor,
+    :func:`delay_name`)."""
+    recorded = set(recorded)
+    return not ({"pda", "pdb"} & recorded) and bool({"alpha", "beta"} & recorded)
 
 
 def band_name(base: str, band: int) -> str:

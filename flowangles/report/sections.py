@@ -193,7 +193,7 @@ class Context:
         fds = [fd for fd in fds if fd is not None]
         if not fds:
             return False
-        from flowangles.calibration_checks import uses_vanes
+        from flowangles.fpr_layout import uses_vanes
 
         return uses_vanes(set.intersection(*(set(fd.channels) for fd in fds)))
 
