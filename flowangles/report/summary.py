@@ -27,7 +27,8 @@ PACKAGES = ("airdata-calibration", "numpy", "scipy", "matplotlib", "opencv-pytho
 
 
 DELAYED = {"alpha": "angle-of-attack (pda)", "beta": "sideslip (pdb)",
-           "q": "dynamic pressure (pdyn)"}
+           "q": "dynamic pressure (pdyn)", "vane_alpha": "angle-of-attack vane (alpha)",
+           "vane_beta": "sideslip vane (beta)"}
 """What the delay ``tau_<name>`` of Eq. 5 acts on."""
 
 DELAYED_VANES = {"alpha": "angle-of-attack vane (alpha)", "beta": "sideslip vane (beta)"}
