@@ -11,12 +11,17 @@ at twice its IMU noise (more strongly coloured residuals). Prints, per effect:
   partner; wrong: another effect named first; missed: nothing named;
 - the confusion matrix (true effect against the first thing named);
 - the detection rate against effect size (lower and upper half of the drawn range);
-- the false-alarm rate of the null runs (any finding).
+- the false-alarm rate of the null runs (any finding);
+- the honesty of the finding sizes: per effect, over the runs whose first finding names it,
+  the RMS and the largest |z| of ``z = (size - truth) / std`` (honest: RMS z 0.8-1.2).
 
 Usage::
 
-    python benchmarks/diagnosis_concealed_effects.py [SEEDS_PER_EFFECT [NULL_SEEDS]]
+    python benchmarks/diagnosis_concealed_effects.py [SEEDS_PER_EFFECT [NULL_SEEDS [FIRST]]]
     python benchmarks/diagnosis_concealed_effects.py --limits [SEEDS]
+
+(FIRST: the index of the first seed per effect, 0 by default: the seeds ``1000 + 97 s +
+crc32(effect) % 89`` for s = FIRST, FIRST + 1, ...)
 
 (default 4 and 16; about 9 s per run on one core). ``--limits`` runs sizes below the drawn
 ranges (time delay, lever arm, gyro bias, misalignment) to show where detection starts.
@@ -184,13 +189,13 @@ def _classify(res, expected, truth, channel, man, eff):
         f"{first.value:.4g} +- {first.std:.2g} vs {truth:.4g}")
 
 
-def main(n_seeds: int = 4, n_null: int = 16) -> None:
+def main(n_seeds: int = 4, n_null: int = 16, first: int = 0) -> None:
     cases = _cases()
-    rows, confusion, by_size = [], {}, {}
+    rows, confusion, by_size, zs = [], {}, {}, {}
     t0 = time.perf_counter()
     for name, (draw, expected) in cases.items():
         counts = {}
-        for s in range(n_seeds):
+        for s in range(first, first + n_seeds):
             seed = 1000 + 97 * s + zlib.crc32(name.encode()) % 89
             rng = np.random.default_rng(seed)
             out = draw(rng)
@@ -201,6 +206,13 @@ def main(n_seeds: int = 4, n_null: int = 16) -> None:
                 base = {"_base": {"bias_accel": (0.0, 0.0, 0.0)}, **effects}
             res, man, eff = _run(seed, base, dict(sim_opts), dict(diag_opts))
             verdict, named, note = _classify(res, expected, truth, channel, man, eff)
+            if verdict.startswith("detected") and not isinstance(truth, str) and np.isfinite(
+                    res.findings[0].std) and expected[0] != "turbulence":
+                zs.setdefault(name, []).append((res.findings[0].value - truth)
+                                               / res.findings[0].std)
+            elif verdict.startswith("detected") and truth == "K(M)":
+                f = res.findings[0]
+                zs.setdefault(name, []).append((f.value - _mach_slope(man, eff, res)) / f.std)
             counts[verdict] = counts.get(verdict, 0) + 1
             confusion.setdefault(name, {}).setdefault(named, 0)
             confusion[name][named] += 1
@@ -242,6 +254,14 @@ def main(n_seeds: int = 4, n_null: int = 16) -> None:
         print(f"  {name:30s} {rate[0]:>5s} (size {lo[0][0] if lo else 0:.3g}-"
               f"{lo[-1][0] if lo else 0:.3g})   {rate[1]:>5s} (size {hi[0][0]:.3g}-"
               f"{hi[-1][0]:.3g})")
+    print("\nhonesty of the finding sizes (runs whose first finding names the effect): "
+          "RMS z (max |z|, runs)")
+    for name, z in zs.items():
+        z = np.asarray(z)
+        print(f"  {name:30s} {np.sqrt(np.mean(z**2)):5.2f} ({np.max(np.abs(z)):4.1f}, {z.size})")
+    if zs:
+        z = np.concatenate([np.asarray(v) for v in zs.values()])
+        print(f"  {'all':30s} {np.sqrt(np.mean(z**2)):5.2f} ({np.max(np.abs(z)):4.1f}, {z.size})")
     fa = sum(1 for _, _, n, _ in nulls if n)
     print(f"\nfalse alarms: {fa} of {len(nulls)} null runs named an effect "
           f"({100 * fa / max(1, len(nulls)):.0f} %); ambiguous reports in "
@@ -279,4 +299,4 @@ if __name__ == "__main__":
     if sys.argv[1:2] == ["--limits"]:
         detection_limits(*[int(a) for a in sys.argv[2:3]])
     else:
-        main(*[int(a) for a in sys.argv[1:3]])
+        main(*[int(a) for a in sys.argv[1:4]])

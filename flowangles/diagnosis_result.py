@@ -21,6 +21,11 @@ __all__ = ["Ambiguity", "DiagnosisResult", "Finding", "Unexplained", "make_findi
            "turbulence_finding", "turbulence_pattern"]
 
 _FLOW = ("pda", "pdb", "alpha", "beta")
+SIZE_STD_FACTOR = 1.29
+"""Measured factor on the std of a finding's size (and of its parameters): the RMS of
+(size - truth) / std over 76 runs of ``benchmarks/diagnosis_concealed_effects.py 6 0`` (13
+concealed effects of the 6-DOF simulator, seeds index 0-5, the first finding naming the
+effect; per effect 0.94-1.70, few runs each); stated in each finding (``tests.std_factor``)."""
 
 
 @dataclass(frozen=True)
@@ -232,6 +237,7 @@ def make_finding(c: Candidate, fit, before, acc: dict, tab, k: int, data, partne
     idx = np.array([i for i, n in enumerate(r.names) if n not in r0.names and r.free[i]])
     std = np.asarray(acc["std"], dtype=float)
     names = [r.names[i] for i in idx]
+    std = std * SIZE_STD_FACTOR
     value, vstd = _summary_value(c, names, r.params[idx], std)
     params = {r.names[i]: {"value": float(r.params[i]), "std": float(std[k]),
                            "std_colour": float(r.std[i]), "std_floor": float(
@@ -248,7 +254,8 @@ def make_finding(c: Candidate, fit, before, acc: dict, tab, k: int, data, partne
     text = _explain(c, value, vstd, c.unit, (rc, rms0[rc], rms1[rc]), mach)
     tests = {"score": float(tab.statistic[k]), "score_p": float(tab.p_value[k]),
              "residual_correlation": float(tab.residual_correlation[k]),
-             **{key: _plain(v) for key, v in acc.items() if key not in ("std", "std_floor")}}
+             **{key: _plain(v) for key, v in acc.items() if key not in ("std", "std_floor")},
+             "std_factor": SIZE_STD_FACTOR}
     evidence = {}
     if c.effect in ("time_delay", "sensor_lag", "lever_arm") and c.channel in outs + ("pdyn",):
         ch = "pda" if c.channel == "pdyn" else c.channel
