@@ -68,3 +68,14 @@ def test_not_enough_turning_is_flagged_on_the_summary_page(tmp_path, box, capsys
     flags = lines[lines.index("Flags raised"):]
     assert any("airspeed only: not enough turning: the scale is NOT to be used" in s
                for s in flags[:20])
+
+
+def test_options_of_the_probe_are_said_to_be_unused(tmp_path, box, capsys):
+    camp = _campaign(tmp_path, box)
+    out = tmp_path / "out"
+    assert main(["windbox", str(camp), "--out", str(out), "--no-figures", "--delays",
+                 "fixed", "--paper-form"]) == 0
+    said = capsys.readouterr().out
+    assert "note: --delays, --paper-form: not used by the airspeed-only mode" in said
+    assert main(["windbox", str(camp), "--out", str(tmp_path / "o2"), "--no-figures"]) == 0
+    assert "not used by the airspeed-only mode" not in capsys.readouterr().out

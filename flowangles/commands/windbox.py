@@ -164,6 +164,12 @@ def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
 
     why = ("--airspeed-only" if args.airspeed_only else
            "no wind-box maneuver records pda and pdb")
+    unused = [flag for flag, given in (("--estimates", args.estimates is not None),
+                                       ("--delays", args.delays != "auto"),
+                                       ("--delay-grid", args.delay_grid is not None),
+                                       ("--paper-form", args.paper_form)) if given]
+    ignored = ([f"{', '.join(unused)}: not used by the airspeed-only mode (they are options "
+                "of the five-hole probe's Eq. 12)"] if unused else [])
     base = PitotWindConfig(sideslip=args.sideslip, offset=args.airspeed_offset,
                            wind_drift=args.wind_drift, wind_knot_s=args.wind_knot,
                            min_heading_coverage_deg=args.min_heading_coverage)
@@ -172,7 +178,7 @@ def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
         result, doc, files, notes = run_pitot_wind(
             args.campaign_dir, args.out, base, write_dir=rs.staging, result_set=rs,
             notes=[f"airspeed only ({why}): airspeed scale and offset and the wind from GPS "
-                   "velocity"], figures=not args.no_figures)
+                   "velocity", *ignored], figures=not args.no_figures)
     files = rs.finals(files)
     for note in notes:
         print(f"note: {note}")
