@@ -53,7 +53,7 @@ def white_variance(residuals: np.ndarray, segments) -> np.ndarray:
 
 
 def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws: int = 48,
-                        seed: int = 0) -> np.ndarray:
+                        seed: int = 0, keep: range | None = None) -> np.ndarray:
     """Output perturbations (n_draws, N, m) from white noise on the inputs.
 
     Parameters
@@ -68,6 +68,9 @@ def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws
         Start values of the FprModel's shared parameters (K ...).
     n_draws : int
     seed : int
+    keep : range, optional
+        Only these draws (len(keep), N, m), the same as the whole set's (every draw's noise
+        is drawn in turn, the others' not propagated): parts of one set in several processes.
     """
     if int(n_draws) < 2:
         raise ValueError(f"n_draws must be >= 2, got {n_draws!r}")
@@ -81,8 +84,9 @@ def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws
                         conventions=data.conventions)
 
     y0 = model(list(data.maneuvers)).evaluate(theta_base, False)[0]
-    out = np.empty((int(n_draws),) + y0.shape)
-    for k in range(int(n_draws)):
+    keep = range(int(n_draws)) if keep is None else keep
+    out = np.empty((len(keep),) + y0.shape)
+    for k in range(max(keep, default=-1) + 1):
         mans = []
         for name, ch in data.maneuvers:
             ch = dict(ch)
@@ -90,7 +94,8 @@ def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws
                 if c in ch:
                     ch[c] = ch[c] + rng.normal(0.0, sig[(name, c)], ch[c].shape)
             mans.append((name, ch))
-        out[k] = model(mans).evaluate(theta_base, False)[0] - y0
+        if k in keep:
+            out[keep.index(k)] = model(mans).evaluate(theta_base, False)[0] - y0
     return out
 
 
