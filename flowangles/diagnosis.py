@@ -75,7 +75,7 @@ from flowangles.diagnosis_steps import (
 )
 from flowangles.effect_models import EffectData, prepare_data, start_spec
 from flowangles.effects import CATALOG, PLAUSIBLE, candidates, separating_maneuver
-from flowangles.imu_noise import input_noise_outputs, predicted_rms, white_variance
+from flowangles.imu_noise import predicted_rms, white_variance
 from flowangles.kinematic_equations import Conventions
 from flowangles.observability import observability
 from flowangles.physical_bounds import (
@@ -227,7 +227,7 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
     draws = None
     if config.noise_draws:
         tb = first.model.split(first.result.params)[0]
-        draws = input_noise_outputs(data, first.spec, tb, {
+        draws = pool.noise_outputs(data, first.spec, tb, {
             **data.k_start, **{k: v for k, v in first.values.items()
                                if k in first.spec.shared}}, config.noise_draws, config.seed)
     pool.start(data, draws, config.max_iter)

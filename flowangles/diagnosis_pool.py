@@ -8,7 +8,8 @@ processes forked from the diagnosing one once the data and the noise draws exist
 inherit them (nothing of the data is sent), a refit sends back its
 :class:`~flowangles.output_error.OutputErrorResult` and its noise-floor standard deviations,
 and this process rebuilds the refit's model (cheap). The score tests' central differences of
-the input scale factors (two evaluations of a rebuilt model each) are shared among the
+the input scale factors (two evaluations of a rebuilt model each) and the Monte Carlo draws
+of the input noise (:func:`~flowangles.imu_noise.input_noise_outputs`) are shared among the
 workers alike. Each computation is the same, with single-threaded BLAS, in a worker as here:
 the results equal those of serial runs (tested). With ``workers=1``, a batch of one, or off
 Linux (no ``fork`` on Windows; on macOS forking a process that has used the system's
@@ -21,9 +22,12 @@ import multiprocessing as mp
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
+import numpy as np
+
 from flowangles.blas_threads import limited_blas_threads
 from flowangles.diagnosis_steps import Fit, fit_spec, floor_std
 from flowangles.effect_models import EffectModel
+from flowangles.imu_noise import input_noise_outputs
 
 __all__ = ["RefitPool"]
 
@@ -36,6 +40,14 @@ def _refit(job):
     with limited_blas_threads(1):
         f = fit_spec(_STATE["data"], spec, start, _STATE["max_iter"])
         return f.result, floor_std(f, _STATE["data"], _STATE["draws"])
+
+
+def _noise(job):
+    """In a worker: the draws `keep` of the input-noise output perturbations."""
+    spec, theta_base, start, n_draws, seed, keep = job
+    with limited_blas_threads(1):
+        return input_noise_outputs(_STATE["data"], spec, theta_base, start, n_draws, seed,
+                                   keep)
 
 
 def _scaled(job):
@@ -70,10 +82,24 @@ class RefitPool:
     def start(self, data, draws, max_iter: int) -> None:
         """The data, noise draws (or None) and iteration limit of every refit; the workers
         are forked at the first batch of two or more."""
+        self.close()
         self._state = (data, draws, int(max_iter))
         if self.workers > 1 and sys.platform.startswith("linux"):
             _STATE.update(data=data, draws=draws, max_iter=int(max_iter))
             self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+
+    def noise_outputs(self, data, spec, theta_base, start: dict, n_draws: int,
+                      seed: int) -> np.ndarray:
+        """:func:`~flowangles.imu_noise.input_noise_outputs` of `data`, the draws shared
+        among the workers (forked for it; :meth:`start` forks them again with the draws)."""
+        self.start(data, None, 1)
+        if self._pool is None:
+            return input_noise_outputs(data, spec, theta_base, start, n_draws, seed)
+        k = -(-int(n_draws) // self.workers)
+        keeps = [range(i, min(i + k, int(n_draws))) for i in range(0, int(n_draws), k)]
+        parts = self._pool.map(_noise, [(spec, theta_base, start, n_draws, seed, keep)
+                                        for keep in keeps])
+        return np.concatenate(list(parts), axis=0)
 
     @property
     def parallel(self) -> bool:
