@@ -157,15 +157,15 @@ def predicted_rms(jac, w: np.ndarray, cov: np.ndarray, white: np.ndarray,
     draws : ndarray (K, N, m)
     segments : sequence of (int, int)
     """
-    e = np.nan_to_num(draws)
-    d = _jt(jac, e, w) @ cov.T  # (K, p): the fitted parameter change of each draw
-    res = e - np.moveaxis(jacobian_product(jac, d.T), 2, 0)  # all draws in one product
+    d = _jt(jac, draws, w) @ cov.T  # (K, p): the fitted parameter change of each draw
+    fitted = jacobian_product(jac, d.T)  # (N, m, K): all draws in one product
     ok = w > 0
     out = np.zeros((len(segments), w.shape[1]))
     for s, (a, b) in enumerate(segments):
         n = np.maximum(ok[a:b].sum(axis=0), 1)
-        var = (np.where(ok[a:b][None], res[:, a:b], 0.0) ** 2).sum(axis=(0, 1)) / (
-            n * e.shape[0])
+        res = np.nan_to_num(draws[:, a:b]) - np.moveaxis(fitted[a:b], 2, 0)
+        var = (np.where(ok[a:b][None], res, 0.0) ** 2).sum(axis=(0, 1)) / (
+            n * draws.shape[0])
         out[s] = np.sqrt(var + (np.where(ok[a:b], white[a:b], 0.0)).sum(axis=0) / n)
     return out
 
