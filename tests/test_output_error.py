@@ -275,3 +275,28 @@ def test_blas_threads_are_limited_and_restored():
     assert blas() == before
     with pytest.raises(ValueError, match="n must be >= 1"), limited_blas_threads(0):
         pass
+
+
+def test_jacobian_product_equals_the_dense_product_with_and_without_the_full_array():
+    """block_normal.jacobian_product (S d, S D) against the dense Jacobian it stands for, for a
+    BlockJacobian whose blocks are views of one array (segments of different local widths)
+    and one of separate blocks."""
+    from flowangles.block_normal import jacobian_product
+
+    rng = np.random.default_rng(5)
+    n, m, ns, segs, widths = 90, 3, 4, ((0, 30), (30, 90)), (3, 2)
+    full = rng.normal(size=(n, m, ns + max(widths)))
+    local = tuple(full[a:b, :, ns:ns + k] for (a, b), k in zip(segs, widths, strict=True))
+    p = ns + sum(widths)
+    dense = np.zeros((n, m, p))
+    dense[:, :, :ns] = full[:, :, :ns]
+    o = ns
+    for (a, b), blk in zip(segs, local, strict=True):
+        dense[a:b, :, o:o + blk.shape[2]] = blk
+        o += blk.shape[2]
+    views = BlockJacobian(full[:, :, :ns], local, segs, full)
+    copies = BlockJacobian(full[:, :, :ns].copy(), tuple(b.copy() for b in local), segs)
+    d, dd = rng.normal(size=p), rng.normal(size=(p, 4))
+    for jac in (views, copies, dense):
+        np.testing.assert_allclose(jacobian_product(jac, d), dense @ d, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(jacobian_product(jac, dd), dense @ dd, rtol=0, atol=1e-12)
