@@ -225,18 +225,23 @@ def _timehistory_figures(ctx: Context, est: EstimatesFile) -> list:
     return figs
 
 
+def _absent(ctx: Context, key: str, title: str, role: str, what: str, missing: str
+            ) -> Section:
+    """The section of a result file that is absent: not applicable to a campaign without
+    dynamic, sideslip or acceleration maneuvers, else not run (with its command)."""
+    if not any(ctx.inp.campaign.maneuvers_of(k) for k in CAL_KINDS):
+        return Section(key, title, "not applicable", (
+            f"The campaign has no dynamic, sideslip or acceleration maneuver {what}.",))
+    return Section(key, title, "not run", (missing,), commands=(ctx.command(role),))
+
+
 def flow_angles(ctx: Context) -> Section:
     """Output error calibration of the five-hole probe (Eq. 4-10), or of the vanes."""
     title = "Flow angles (output error method)"
     est = ctx.res("estimates")
-    if est is None and not any(ctx.inp.campaign.maneuvers_of(k) for k in CAL_KINDS):
-        return Section("flow_angles", title, "not applicable", (
-            "The campaign has no dynamic, sideslip or acceleration maneuver to calibrate flow "
-            "angles from.",))
     if est is None:
-        return Section("flow_angles", title, "not run", (
-            "estimates.json is missing: the flow-angle calibration was not run.",),
-            commands=(ctx.command("estimates"),))
+        return _absent(ctx, "flow_angles", title, "estimates", "to calibrate flow angles from",
+                       "estimates.json is missing: the flow-angle calibration was not run.")
     params, fit = est.parameters, est.fit
     names = ctx.calibration_maneuvers()
     text = [f"{len(names)} maneuvers analysed simultaneously: {', '.join(names[:12])}"
@@ -432,14 +437,10 @@ def diagnosis(ctx: Context) -> Section:
     """Model discrepancy diagnosis: the effects found, cost before and after."""
     title = "Diagnosis of model discrepancies"
     dg = ctx.res("diagnosis")
-    if dg is None and not any(ctx.inp.campaign.maneuvers_of(k) for k in CAL_KINDS):
-        return Section("diagnosis", title, "not applicable", (
-            "The campaign has no dynamic, sideslip or acceleration maneuver whose flight-path "
-            "reconstruction could be diagnosed.",))
     if dg is None:
-        return Section("diagnosis", title, "not run", (
-            "diagnosis.json is missing: the diagnosis was not run.",),
-            commands=(ctx.command("diagnosis"),))
+        return _absent(ctx, "diagnosis", title, "diagnosis", "whose flight-path reconstruction "
+                       "could be diagnosed", "diagnosis.json is missing: the diagnosis was not "
+                       "run.")
     f = dg.findings
     j0, j1 = dg.initial_cost, dg.final_cost
     start = "Eq. 4"
