@@ -5,16 +5,15 @@ import numpy as np
 import pytest
 
 from flyby.camera import CameraModel
+from flyby.checkerboard import random_board_poses, render_checkerboard
 from flyby.clikit import build_parser, run_cli
 from flyby.intrinsics import (
     board_points,
-    calibrate_folder,
     calibrate_from_corners,
     find_corners,
     parse_pattern,
-    random_board_poses,
-    render_checkerboard,
 )
+from flyby.intrinsics_io import calibrate_folder
 from flyby.site import read_site
 
 TRUE = CameraModel([0, 0, 0], [0, 0, 0], 1120.0, 1122.5, 483.4, 357.9,
@@ -116,7 +115,7 @@ def test_validation(checker_dir, tmp_path):
         calibrate_folder(tmp_path, PATTERN, 40.0)
     with pytest.raises(ValueError, match="at least 3 photographs"):
         calibrate_from_corners(truth[:2], PATTERN, SQUARE, (960, 720))
-    from flyby.intrinsics import write_camera_toml
+    from flyby.intrinsics_io import write_camera_toml
     res = calibrate_from_corners(truth[:3], PATTERN, SQUARE, (960, 720))
     with pytest.raises(ValueError, match="camera name must be"):
         write_camera_toml(tmp_path / "c.toml", res, 'a"b')

@@ -36,10 +36,7 @@ KNOWN_UPWARD = {
     ("flowangles.data_compatibility", "flyby.units"),
     # `brief` (bounded message text) lives with the bounded readers
     ("flyby.findings", "flyby.input_limits"),
-    # estimators that read their images or write their result (camera intrinsics), and the
-    # picks' type that lives with its reader
-    ("flyby.intrinsics", "flyby.atomic"),
-    ("flyby.intrinsics", "flyby.image_header"),
+    # the picks' type lives with its reader
     ("flyby.photo_measure", "flyby.picks"),
     # the model's block Jacobian type and the output selection live with the estimators
     ("flowangles.fpr_model", "flowangles.block_normal"),

@@ -19,7 +19,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from flyby.intrinsics import calibrate_folder, parse_pattern, write_camera_toml
+from flyby.intrinsics import parse_pattern
+from flyby.intrinsics_io import calibrate_folder, write_camera_toml
 
 NAME = "intrinsics"
 HELP = "camera intrinsics and distortion from checkerboard photos -> site_camera.toml"
