@@ -21,11 +21,16 @@ __all__ = ["Ambiguity", "DiagnosisResult", "Finding", "Unexplained", "make_findi
            "turbulence_finding", "turbulence_pattern"]
 
 _FLOW = ("pda", "pdb", "alpha", "beta")
-SIZE_STD_FACTOR = 1.29
-"""Measured factor on the std of a finding's size (and of its parameters): the RMS of
-(size - truth) / std over 76 runs of ``benchmarks/diagnosis_concealed_effects.py 6 0`` (13
-concealed effects of the 6-DOF simulator, seeds index 0-5, the first finding naming the
-effect; per effect 0.94-1.70, few runs each); stated in each finding (``tests.std_factor``)."""
+SIZE_STD_FACTORS = {"mach_dependence": 1.41, "gyro_bias": 1.51, "accel_bias": 1.59,
+                    "scale_factor": 1.38, "misalignment": 2.30, "position_error": 1.38,
+                    "bias": 2.13, "wind": 1.73}
+"""Measured factors on the std of a finding's size (and of its parameters), per effect: the
+RMS of (size - truth) / std over the runs of ``benchmarks/diagnosis_concealed_effects.py 6 0
+0`` and ``6 0 6`` (the 6-DOF simulator, 12 seeds per concealed effect, the first finding
+naming it; 149 runs, pooled 1.43), where above 1.1 (``bias`` measured on theta). 1 for
+time_delay (0.94-1.00), sensor_lag (0.69), lever_arm (0.84) and the effects not measured.
+One factor of 1.29 set on the first 76 runs left 0.15-2.38 per effect on the next 73: the
+effects differ. Stated in each finding (``tests.std_factor``)."""
 
 
 @dataclass(frozen=True)
@@ -237,7 +242,8 @@ def make_finding(c: Candidate, fit, before, acc: dict, tab, k: int, data, partne
     idx = np.array([i for i, n in enumerate(r.names) if n not in r0.names and r.free[i]])
     std = np.asarray(acc["std"], dtype=float)
     names = [r.names[i] for i in idx]
-    std = std * SIZE_STD_FACTOR
+    factor = SIZE_STD_FACTORS.get(c.effect, 1.0)
+    std = std * factor
     value, vstd = _summary_value(c, names, r.params[idx], std)
     params = {r.names[i]: {"value": float(r.params[i]), "std": float(std[k]),
                            "std_colour": float(r.std[i]), "std_floor": float(
@@ -255,7 +261,7 @@ def make_finding(c: Candidate, fit, before, acc: dict, tab, k: int, data, partne
     tests = {"score": float(tab.statistic[k]), "score_p": float(tab.p_value[k]),
              "residual_correlation": float(tab.residual_correlation[k]),
              **{key: _plain(v) for key, v in acc.items() if key not in ("std", "std_floor")},
-             "std_factor": SIZE_STD_FACTOR}
+             "std_factor": factor}
     evidence = {}
     if c.effect in ("time_delay", "sensor_lag", "lever_arm") and c.channel in outs + ("pdyn",):
         ch = "pda" if c.channel == "pdyn" else c.channel
