@@ -30,7 +30,8 @@ RMS of (size - truth) / std over the runs of ``benchmarks/diagnosis_concealed_ef
 naming it; 149 runs, pooled 1.43), where above 1.1 (``bias`` measured on theta). 1 for
 time_delay (0.94-1.00), sensor_lag (0.69), lever_arm (0.84) and the effects not measured.
 One factor of 1.29 set on the first 76 runs left 0.15-2.38 per effect on the next 73: the
-effects differ. Stated in each finding (``tests.std_factor``)."""
+effects differ. On the held-out ``6 0 12`` (73 runs): RMS z 0.75 pooled, 0.48-1.16 per effect,
+max |z| 1.9. Stated in each finding (``tests.std_factor``)."""
 
 
 @dataclass(frozen=True)
