@@ -27,8 +27,8 @@ import numpy as np
 from flyby.camera import as_camera
 
 __all__ = ["MAX_LATERAL_M", "MIN_HEIGHT_M", "MAX_HEIGHT_M", "DIAMETER_RATIO", "MAX_AXIS_DEG",
-           "PAIR_SIGMA", "CLIMB_RATE_MPS", "RADIO_STD_M", "detection_credibility",
-           "heights_agree", "radio_outliers"]
+           "PAIR_SIGMA", "CLIMB_RATE_MPS", "RADIO_STD_M", "PHOTO_RADIO_STD_M",
+           "detection_credibility", "heights_agree", "radio_offset", "radio_outliers"]
 
 #: A flyby passes over the runway: its lateral offset stays within this [m] of the centreline.
 MAX_LATERAL_M = 60.0
@@ -44,8 +44,13 @@ MAX_AXIS_DEG = 14.0
 PAIR_SIGMA = 3.0
 #: Vertical speed allowed between the exposures of a pair [m/s].
 CLIMB_RATE_MPS = 1.5
-#: Floor of the radio altimeter's standard deviation over a pass [m].
+#: Floor of the radio altimeter's standard deviation over a pass [m] (``flyby static``).
 RADIO_STD_M = 0.3
+#: Floor of the scatter of camera - radio altimeter per photo in ``flyby process`` [m]: the
+#: scatter itself is measured on the photos (:func:`radio_offset`); the floor only keeps a
+#: robust scatter that came out small by chance from flagging good photos. On the rendered
+#: sets (radio noise 0.15 m at 20 Hz, averaged over 1 s) the measured scatter is 0.04-0.06 m.
+PHOTO_RADIO_STD_M = 0.1
 
 
 def detection_credibility(camera, nose_px, tail_px, diameter_px: float, position_m, *,
@@ -101,15 +106,50 @@ def heights_agree(h1: float, s1: float, h2: float, s2: float, dt_s: float = 0.0,
     return abs(h1 - h2) <= lim, lim
 
 
+def radio_offset(camera_m, radio_m, camera_std_m=None, *, radio_std_m: float = RADIO_STD_M
+                 ) -> tuple[float, float]:
+    """The radio altimeter's constant offset from the cameras and its scatter about them
+    [m], from 4 finite pairs or more (else 0 and `radio_std_m`).
+
+    The offset is the median of camera - radio (weighted by ``1 / (std^2 + radio_std_m^2)``
+    with `camera_std_m`); the scatter ``s_r`` the larger of `radio_std_m` and the robust
+    scale of the differences: their 1.4826 MAD, or with `camera_std_m` the ``s_r`` at which
+    the median of ``|d - offset| / sqrt(std^2 + s_r^2)`` is 0.6745 (the normal's), so that
+    photos of a camera that measures heights less precisely do not count as radio noise.
+    """
+    d = np.asarray(camera_m, float) - np.asarray(radio_m, float)
+    std = np.zeros_like(d) if camera_std_m is None else np.asarray(camera_std_m, float)
+    ok = np.isfinite(d) & np.isfinite(std)
+    d, std = d[ok], std[ok]
+    if d.size < 4:
+        return 0.0, float(radio_std_m)
+    w = 1.0 / (std ** 2 + radio_std_m ** 2)
+    order = np.argsort(d)
+    cw = np.cumsum(w[order])
+    centre = float(d[order][np.searchsorted(cw, 0.5 * cw[-1])])
+    r = np.abs(d - centre)
+
+    def med(s_r):
+        return float(np.median(r / np.sqrt(std ** 2 + s_r ** 2)))
+
+    lo, hi = float(radio_std_m), max(float(radio_std_m), 2.0 * float(r.max()))
+    if med(lo) <= 0.6745:
+        return centre, lo
+    for _ in range(60):                        # med decreases as s_r grows
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if med(mid) > 0.6745 else (lo, mid)
+    return centre, hi
+
+
 def radio_outliers(camera_m, camera_std_m, radio_m, *, radio_std_m: float = RADIO_STD_M,
                    k: float = 3.0):
     """Per pass, ``"ok"`` or why the camera height disagrees with the radio altimeter.
 
-    The differences camera - radio are centred on their median when there are 4 passes or
-    more (a constant offset is the radio's lever arm, not the cameras' error), and compared
-    with `k` times ``sqrt(camera_std^2 + s_r^2)``, ``s_r`` the larger of `radio_std_m` and
-    the differences' robust scatter (1.4826 MAD). NaN inputs give ``"ok"`` (nothing to
-    compare).
+    The differences camera - radio are centred on their (weighted) median when there are 4
+    passes or more (a constant offset is the radio's lever arm, not the cameras' error), and
+    compared with `k` times ``sqrt(camera_std^2 + s_r^2)``, ``s_r`` the larger of
+    `radio_std_m` and the differences' robust scatter beyond the cameras' stds
+    (:func:`radio_offset`). NaN inputs give ``"ok"`` (nothing to compare).
 
     Returns
     -------
@@ -121,9 +161,7 @@ def radio_outliers(camera_m, camera_std_m, radio_m, *, radio_std_m: float = RADI
     rad = np.asarray(radio_m, float)
     d = cam - rad
     ok = np.isfinite(d) & np.isfinite(std)
-    centre = float(np.median(d[ok])) if ok.sum() >= 4 else 0.0
-    scatter = 1.4826 * float(np.median(np.abs(d[ok] - centre))) if ok.sum() >= 4 else 0.0
-    s_r = max(radio_std_m, scatter)
+    centre, s_r = radio_offset(cam[ok], rad[ok], std[ok], radio_std_m=radio_std_m)
     out = []
     for i in range(d.size):
         if not ok[i]:

@@ -34,7 +34,7 @@ import cv2
 import numpy as np
 
 from flyby.atomic import atomic_write_bytes, write_json
-from flyby.crosschecks import RADIO_STD_M, heights_agree, radio_outliers
+from flyby.crosschecks import PHOTO_RADIO_STD_M, heights_agree, radio_offset, radio_outliers
 from flyby.flybys_file import FlybyRow, write_flybys_csv
 from flyby.height import fuselage_from_endpoints, triangulate
 from flyby.overlay import draw_overlay
@@ -164,7 +164,8 @@ def _radio_check(records, meas, radio):
     ok = [i for i, m in enumerate(meas) if m.status == "ok" and m.height is not None]
     h_r = [radio(records[i].time - 0.5, records[i].time + 0.5) for i in ok]
     statuses, _ = radio_outliers([meas[i].height.height_m for i in ok],
-                                 [meas[i].height.height_std_m for i in ok], h_r)
+                                 [meas[i].height.height_std_m for i in ok], h_r,
+                                 radio_std_m=PHOTO_RADIO_STD_M)
     out = list(meas)
     for i, st in zip(ok, statuses, strict=True):
         if st != "ok":
@@ -172,30 +173,126 @@ def _radio_check(records, meas, radio):
     return out
 
 
-def _pair_status(recs, ms, radio, theta=None):
-    """None if the single-camera heights and fuselage pitches of the photos `ms` agree,
-    else a status per photo (the radio altimeter, and the log's pitch attitude `theta`,
-    side with one where they can)."""
+def _radio_model(records, meas, radio):
+    """The radio altimeter as the cameras see it: ``(radio(t0, t1) + offset, scatter)``,
+    its constant offset from the single-camera heights of the ``ok`` photos and its
+    scatter about them (:func:`flyby.crosschecks.radio_offset`, floor
+    :data:`flyby.crosschecks.PHOTO_RADIO_STD_M`) [m]."""
+    cam, std, rad = [], [], []
+    for rec, m in zip(records, meas, strict=True):
+        if m.status == "ok" and m.height is not None:
+            cam.append(m.height.height_m)
+            std.append(m.height.height_std_m)
+            rad.append(radio(rec.time - 0.5, rec.time + 0.5))
+    offset, scatter = radio_offset(cam, rad, std, radio_std_m=PHOTO_RADIO_STD_M)
+
+    def shifted(t0, t1):
+        return radio(t0, t1) + offset
+
+    return shifted, scatter
+
+
+#: The lateral position of the two cameras' reference points (triangulated) and the one a
+#: photo's fuselage length gives must agree within this many combined std.
+LATERAL_SIGMA = 3.0
+
+
+#: The reference point's standard deviation across the fuselage axis in a triangulation
+#: [px]: ``hypot(TRI_CROSS_STD_PX, axis_rms / sqrt(n_eff))``, the axis fit's own scatter of
+#: midpoints with ``n_eff = n_columns / (TRI_AXIS_CORR_D * diameter)`` independent columns
+#: (neighbouring columns share the outline: one independent in about a diameter). It
+#: replaces the detector's single-photo ``AXIS_STD`` floor (0.13 px, calibrated on the tips
+#: of other renders), which overstated the cross-axis error of the reference point 3 times
+#: in the tower's side view (0.045 px RMS) and understated it in the oblique apron view
+#: where wing roots stand on the outline (axis scatter 0.3-0.5 px, errors 0.35 px).
+#: Measured on the cluttered sets of seeds 101-103 (twin jet, scale 0.3): the normalized
+#: RMS of the two-camera heights 0.82 / 0.27 / 0.61 per set with the detector's cross-axis
+#: std, 0.90 / 0.50 / 1.17 with this; the held-out seeds are in the README.
+TRI_CROSS_STD_PX = 0.03
+TRI_AXIS_CORR_D = 1.0
+
+
+def _pair_pixel_cov(m: PhotoMeasurement) -> np.ndarray:
+    """The reference point's pixel covariance for a triangulation: the detector's along the
+    axis, :data:`TRI_CROSS_STD_PX` and the axis fit's scatter across it (a picked nose, tail
+    or reference point keeps its own)."""
+    det = m.detection
+    cov = np.asarray(det.reference_cov_px2, float)
+    ax = np.asarray(det.axis_direction, float)
+    if any(not k.startswith("light") for k in m.manual):
+        return cov
+    if not (np.all(np.isfinite(cov)) and np.all(np.isfinite(ax))
+            and math.isfinite(det.axis_rms_px) and det.n_axis_columns > 0
+            and math.isfinite(det.diameter_px) and det.diameter_px > 0):
+        return cov                      # picked points: their own covariance
+    perp = np.array([-ax[1], ax[0]])
+    n_eff = max(1.0, det.n_axis_columns / (TRI_AXIS_CORR_D * det.diameter_px))
+    cross = math.hypot(TRI_CROSS_STD_PX, det.axis_rms_px / math.sqrt(n_eff))
+    return float(ax @ cov @ ax) * np.outer(ax, ax) + cross ** 2 * np.outer(perp, perp)
+
+
+def _triangulate(a: PhotoMeasurement, b: PhotoMeasurement):
+    """The cross-runway triangulation of the reference points of `a` and `b` (on `a`'s
+    ray, :func:`flyby.height.triangulate`), or None where the cameras cannot triangulate."""
+    if any(m.camera is None or m.detection is None or m.pose is None for m in (a, b)):
+        return None
+    try:
+        return triangulate([a.camera, b.camera],
+                           [a.detection.reference_px, b.detection.reference_px],
+                           pixel_covs=[_pair_pixel_cov(a), _pair_pixel_cov(b)],
+                           orientation_covs=[a.pose.covariance, b.pose.covariance],
+                           cross_plane=True)
+    except ValueError:
+        return None
+
+
+def _lateral_disagreement(recs, ms, tri) -> str | None:
+    """Why the triangulated lateral position `tri` disagrees with the one a photo's fuselage
+    length gives (beyond :data:`LATERAL_SIGMA` combined std), or None: the reference point
+    of one photo is then not where its tips put it (an axis shifted or tilted by clutter),
+    although the two heights may agree."""
+    if tri is None or not math.isfinite(tri.y_plane_std_m):
+        return None
+    for rec, m in zip(recs, ms, strict=True):
+        if m.lateral_source != "length" or not math.isfinite(m.height.y_plane_std_m):
+            continue
+        lim = LATERAL_SIGMA * math.hypot(tri.y_plane_std_m, m.height.y_plane_std_m)
+        if not abs(tri.y_plane_m - m.height.y_plane_m) <= lim:
+            return (f"cameras disagree on the lateral position: {rec.camera}'s fuselage "
+                    f"length gives {m.height.y_plane_m:+.2f} m, the two cameras "
+                    f"{tri.y_plane_m:+.2f} m (limit {lim:.2f} m)")
+    return None
+
+
+def _pair_status(recs, ms, radio, theta=None, radio_std_m=PHOTO_RADIO_STD_M, tri=None):
+    """None if the single-camera heights, fuselage pitches and lateral positions (each
+    photo's from its fuselage length, and `tri`'s from both reference points) of the photos
+    `ms` agree, else a status per photo (the radio altimeter, its offset taken out, with
+    scatter `radio_std_m`, and the log's pitch attitude `theta`, side with one where they
+    can)."""
     a, b = ms
     dt = recs[1].time - recs[0].time
     agree, lim = heights_agree(a.height.height_m, a.height.height_std_m, b.height.height_m,
                                b.height.height_std_m, dt)
     pa, pb = _pitch_deg(a), _pitch_deg(b)
     pitch_ok = not (math.isfinite(pa) and math.isfinite(pb)) or abs(pa - pb) <= PITCH_TOL_DEG
-    if agree and pitch_ok:
+    lateral = _lateral_disagreement(recs, ms, tri)
+    if agree and pitch_ok and lateral is None:
         return None
     if not agree:
         text = (f"cameras disagree: {recs[0].camera} {a.height.height_m:.2f} m, "
                 f"{recs[1].camera} {b.height.height_m:.2f} m (limit {lim:.2f} m)")
-    else:
+    elif not pitch_ok:
         text = (f"cameras disagree on the fuselage's pitch: {recs[0].camera} {pa:.1f} deg, "
                 f"{recs[1].camera} {pb:.1f} deg (limit {PITCH_TOL_DEG:g} deg)")
+    else:
+        text = lateral
     if radio is None:
         return [text + "; no radio altimeter to side with either"] * 2
     sides = []
     for rec, m in zip(recs, ms, strict=True):
         h_r = radio(rec.time - 0.5, rec.time + 0.5)
-        lim_r = 3.0 * math.hypot(m.height.height_std_m, RADIO_STD_M)
+        lim_r = 3.0 * math.hypot(m.height.height_std_m, radio_std_m)
         ok_h = math.isfinite(h_r) and abs(m.height.height_m - h_r) <= lim_r
         th = theta(rec.time - 0.5, rec.time + 0.5) if theta is not None else math.nan
         ok_p = not (math.isfinite(th) and math.isfinite(_pitch_deg(m))) or \
@@ -214,12 +311,17 @@ def _pair(records: list[PhotoRecord], meas: list[PhotoMeasurement], window_s: fl
     two-camera one where they fix it better than the photo alone.
 
     Two photos of different cameras within `window_s` whose single-camera heights disagree
-    (:func:`flyby.crosschecks.heights_agree`) are both flagged (their heights stay in the
-    details, not in ``flybys.csv``), unless the radio altimeter (``radio(t0, t1)``, the
-    reference point's height [m]) agrees with one of them: that one is kept alone.
+    (:func:`flyby.crosschecks.heights_agree`), or fuselage pitches, or whose triangulated
+    lateral position disagrees with one's fuselage length (:func:`_lateral_disagreement`)
+    are both flagged (their heights stay in the details, not in ``flybys.csv``), unless the
+    radio altimeter (``radio(t0, t1)``, the reference point's height [m]) agrees with one of
+    them: that one is kept alone.
     """
     out = list(meas)
     ok = [i for i, m in enumerate(meas) if m.status == "ok"]
+    radio_std = PHOTO_RADIO_STD_M
+    if radio is not None:
+        radio, radio_std = _radio_model(records, meas, radio)
     partner = {}
     for i in ok:
         partners = [j for j in ok if records[j].camera != records[i].camera
@@ -229,7 +331,8 @@ def _pair(records: list[PhotoRecord], meas: list[PhotoMeasurement], window_s: fl
     flagged = set()
     for i, j in partner.items():
         lo, hi = min(i, j), max(i, j)
-        st = _pair_status([records[lo], records[hi]], [meas[lo], meas[hi]], radio, theta)
+        st = _pair_status([records[lo], records[hi]], [meas[lo], meas[hi]], radio, theta,
+                          radio_std, _triangulate(meas[lo], meas[hi]))
         if st is None:
             continue
         mine = st[0] if i == lo else st[1]
@@ -241,14 +344,8 @@ def _pair(records: list[PhotoRecord], meas: list[PhotoMeasurement], window_s: fl
         if i in flagged or j in flagged:
             continue
         a, b = meas[i], meas[j]
-        try:
-            tri = triangulate([a.camera, b.camera],
-                              [a.detection.reference_px, b.detection.reference_px],
-                              pixel_covs=[a.detection.reference_cov_px2,
-                                          b.detection.reference_cov_px2],
-                              orientation_covs=[a.pose.covariance, b.pose.covariance],
-                              cross_plane=True)
-        except ValueError:
+        tri = _triangulate(a, b)
+        if tri is None:
             continue                                  # cameras that cannot triangulate
         alone = a.height.y_plane_std_m if a.lateral_source == "length" else CENTRELINE_Y_STD_M
         if math.isfinite(tri.y_plane_std_m) and tri.y_plane_std_m < alone:

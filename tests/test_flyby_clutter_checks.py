@@ -4,12 +4,18 @@ import numpy as np
 import pytest
 
 from flyby.camera import CameraModel
-from flyby.crosschecks import detection_credibility, heights_agree, radio_outliers
+from flyby.crosschecks import (
+    PHOTO_RADIO_STD_M,
+    detection_credibility,
+    heights_agree,
+    radio_offset,
+    radio_outliers,
+)
 from flyby.flyby_passes import PhotoHeight
 from flyby.height import HeightResult
 from flyby.photo_measure import PhotoMeasurement
 from flyby.position_error import fit_polynomial
-from flyby.process import _pair
+from flyby.process import _lateral_disagreement, _pair
 from flyby.site import PhotoRecord
 from flyby.synthetic_passes import KT, TABLE1, quadratic
 
@@ -66,6 +72,40 @@ def test_radio_outliers_beyond_3_sigma_after_its_offset():
     st, _ = radio_outliers(cams, np.full(16, 0.05), radio)
     assert [i for i, s in enumerate(st) if s != "ok"] == [3, 11]
     assert "disagrees with the radio altimeter" in st[3] and "3 sigma" in st[3]
+
+
+def test_radio_scatter_beyond_what_the_cameras_state():
+    # a precise camera (0.02 m) and a vague one (0.5 m) over 16 passes, the radio 0.05 m:
+    # the vague camera's errors are not the radio's noise
+    rng = np.random.default_rng(3)
+    h = np.repeat(rng.uniform(27, 59, 16), 2)
+    std = np.tile([0.02, 0.5], 16)
+    cams = h + rng.normal(0, 1, 32) * std
+    radio = h - 0.7 + rng.normal(0, 0.05, 32)
+    off, s_r = radio_offset(cams, radio, std, radio_std_m=0.01)
+    assert off == pytest.approx(0.7, abs=0.05) and 0.03 < s_r < 0.09
+    assert radio_offset(cams, radio, radio_std_m=0.01)[1] > 1.5 * s_r    # the MAD alone
+    cams[[4, 5]] += 0.45                      # both cameras 0.45 m off in one pass
+    st, _ = radio_outliers(cams, std, radio, radio_std_m=PHOTO_RADIO_STD_M)
+    assert [i for i, s_ in enumerate(st) if s_ != "ok"] == [4]      # the vague one cannot tell
+    assert radio_offset(cams[:3], radio[:3], std[:3], radio_std_m=0.3) == (0.0, 0.3)
+
+
+def test_lateral_position_of_two_cameras_against_each_fuselage_length():
+    recs = [PhotoRecord("a.jpg", "tower", 10.0), PhotoRecord("b.jpg", "apron", 10.0)]
+
+    def photo(y, y_std):
+        hr = HeightResult(np.array([0.0, y, 40.0]), np.eye(3) * 1e-4, 40.0, 0.01, "length",
+                          y, y_std)
+        return PhotoMeasurement("ok", height=hr, lateral_source="length")
+
+    tri = HeightResult(np.array([0.0, -7.0, 40.0]), np.eye(3) * 1e-4, 40.0, 0.02,
+                       "triangulation", -7.0, 0.14)
+    assert _lateral_disagreement(recs, [photo(-7.5, 0.45), photo(-9.5, 2.1)], tri) is None
+    why = _lateral_disagreement(recs, [photo(-12.4, 0.56), photo(-6.5, 1.75)], tri)
+    assert why.startswith("cameras disagree on the lateral position: tower's fuselage")
+    assert "-12.40 m" in why and "-7.00 m" in why
+    assert _lateral_disagreement(recs, [photo(-12.4, 0.56), photo(-6.5, 1.75)], None) is None
 
 
 def _photo(h, std, cam="tower"):

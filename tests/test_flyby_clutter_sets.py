@@ -23,9 +23,10 @@ SETS = {"twin_jet": FlybySetConfig(seed=5, scale=0.3, passes=(0, 1, 3, 9, 12, 14
                                        passes=(0, 9, 13)),
         "turboprop": FlybySetConfig(seed=6, scale=0.3, shape="turboprop",
                                     passes=(0, 4, 10))}
-#: What does not hold yet, said so (strict: the day it holds, the mark must go).
-KNOWN = {"turboprop": "the high wing on the fuselage shifts the fitted axis up by 3 px in "
-                      "the tower's view: a two-camera height 0.7 m off passes the checks"}
+#: What does not hold yet, said so (strict: the day it holds, the mark must go). The
+#: turboprop's two-camera height 0.7 m off (its high wing shifts the fitted axis in the
+#: tower's view) is now caught by the radio altimeter's measured scatter.
+KNOWN: dict[str, str] = {}
 
 
 @pytest.fixture(scope="module", params=list(SETS))
