@@ -11,8 +11,9 @@ of ``flybys.csv`` are compared with the truth:
 
 * height RMS of the photos with a height, two cameras (lateral position from both) and one
   camera (``--cameras tower``), and the normalized RMS (error / ``height_std_m``);
-* wrong detections: a photo whose height is off by more than 0.5 m (or 5 stated std) with
-  status ``ok`` is a silent failure; flagged ones are counted apart;
+* wrong detections: a photo whose height is off by more than 0.5 m (and 5 stated std) with
+  status ``ok`` is a silent failure; flagged ones are counted apart; photos off by more than
+  5 stated std (whatever the size) are counted too (``beyond 5 std``);
 * dp(V) of both sources against the hidden truth over 120-240 kt.
 
     python benchmarks/flyby_clutter.py [--seeds 101 102 103] [--shapes twin_jet ...]
@@ -57,7 +58,7 @@ def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False,
                          flight=folder / "flight_log.csv" if radio else None)
     details = {d["file"]: d for d in json.loads(res.details_json.read_text())["photos"]}
     photos = {p["file"]: p for p in truth["photos"]}
-    err2, err1, z2, z1, silent, flagged, missed = [], [], [], [], [], [], []
+    err2, err1, z2, z1, silent, flagged, missed, far = [], [], [], [], [], [], [], []
     for row in res.rows:
         t = photos[row.file]
         d = details[row.file]
@@ -75,6 +76,8 @@ def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False,
         (z2 if two else z1).append(e / row.height_std_m)
         if abs(e) > max(0.5, 5 * row.height_std_m) or t["bad"] is not None:
             silent.append(f"{row.file}: {e:+.2f} m (std {row.height_std_m:.2f} m)")
+        elif abs(e) > 5 * row.height_std_m:
+            far.append(f"{row.file}: {e:+.3f} m (std {row.height_std_m:.3f} m)")
     cal = static_from_files(read_site(folder), res.flybys_csv,
                             read_flight_log(folder / "flight_log.csv"))
     v = np.linspace(120, 240, 61) * KT
@@ -84,7 +87,7 @@ def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False,
     used = sum(p.status == "ok" for p in cal.points)
     flagged_passes = [f"{p.name}: {p.status}" for p in cal.points if p.status != "ok"]
     return dict(err2=err2, err1=err1, z2=z2, z1=z1, silent=silent, flagged=flagged,
-                missed=missed, dp=dp_err, n_rows=len(res.rows), n_ok=res.n_ok,
+                missed=missed, far=far, dp=dp_err, n_rows=len(res.rows), n_ok=res.n_ok,
                 passes_used=used, passes=len(cal.points), flagged_passes=flagged_passes,
                 outliers={s: list(f.outlier_reasons) for s, f in cal.speed_fits.items()})
 
@@ -102,7 +105,7 @@ def main(argv=None) -> int:
                     help="flyby process without --flight (no radio altimeter to side with "
                          "one of two disagreeing cameras)")
     args = ap.parse_args(argv)
-    tot = {k: [] for k in ("err2", "err1", "z2", "z1", "silent", "flagged", "missed")}
+    tot = {k: [] for k in ("err2", "err1", "z2", "z1", "silent", "flagged", "missed", "far")}
     dps = {"noseboom": [], "basic": []}
     for seed in args.seeds:
         for shape in args.shapes:
@@ -124,12 +127,15 @@ def main(argv=None) -> int:
                   f"two cameras {rms(r['err2']):.3f} m (n={len(r['err2'])}), one camera "
                   f"{rms(r['err1']):.3f} m (n={len(r['err1'])}); normalized RMS "
                   f"{rms(r['z2']):.2f} / {rms(r['z1']):.2f}; silent wrong {len(r['silent'])},"
-                  f" flagged {len(r['flagged'])}, good photos refused {len(r['missed'])}; "
+                  f" beyond 5 std {len(r['far'])}, flagged {len(r['flagged'])}, good photos "
+                  f"refused {len(r['missed'])}; "
                   f"passes used {r['passes_used']}/{r['passes']}; dp(V) worst error "
                   f"noseboom {r['dp']['noseboom']:.2f} Pa, basic {r['dp']['basic']:.2f} Pa "
                   f"(render {t1 - t0:.0f} s, process+static {t2 - t1:.0f} s)")
             for s in r["silent"]:
                 print(f"    SILENT {s}")
+            for s in r["far"]:
+                print(f"    beyond 5 std {s}")
             for s in r["missed"]:
                 print(f"    refused {s}")
             for s in r["flagged_passes"]:
@@ -141,7 +147,8 @@ def main(argv=None) -> int:
           f"{np.max(np.abs(tot['err2']), initial=0):.3f} m, n={len(tot['err2'])}), one camera "
           f"{rms(tot['err1']):.3f} m (n={len(tot['err1'])}); normalized RMS two cameras "
           f"{rms(tot['z2']):.2f}, one camera {rms(tot['z1']):.2f}; silent wrong "
-          f"{len(tot['silent'])}, flagged {len(tot['flagged'])}, good photos refused "
+          f"{len(tot['silent'])}, beyond 5 std {len(tot['far'])}, flagged "
+          f"{len(tot['flagged'])}, good photos refused "
           f"{len(tot['missed'])}; dp(V) worst error over 120-240 kt: noseboom max "
           f"{max(dps['noseboom']):.2f} Pa, basic max {max(dps['basic']):.2f} Pa")
     return 0

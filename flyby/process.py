@@ -157,19 +157,30 @@ def _pitch_deg(m: PhotoMeasurement) -> float:
     return math.degrees(p) if math.isfinite(p) else math.nan
 
 
-def _radio_check(records, meas, radio):
+def _radio_check(records, meas, radio, single=None):
     """Each photo's height against the radio altimeter over a second about its time
     (:func:`flyby.crosschecks.radio_outliers`: beyond 3 sigma, after the radio's constant
-    offset): the disagreeing ones are flagged."""
+    offset): the disagreeing ones are flagged. A two-camera height that disagrees is one
+    of the two photos' fault: a photo whose own single-camera height (`single`, the
+    measurements before the pairing) agrees with the radio altimeter keeps that one."""
     ok = [i for i, m in enumerate(meas) if m.status == "ok" and m.height is not None]
     h_r = [radio(records[i].time - 0.5, records[i].time + 0.5) for i in ok]
-    statuses, _ = radio_outliers([meas[i].height.height_m for i in ok],
-                                 [meas[i].height.height_std_m for i in ok], h_r,
-                                 radio_std_m=PHOTO_RADIO_STD_M)
+    cam = [meas[i].height.height_m for i in ok]
+    std = [meas[i].height.height_std_m for i in ok]
+    statuses, _ = radio_outliers(cam, std, h_r, radio_std_m=PHOTO_RADIO_STD_M)
+    offset, scatter = radio_offset(cam, h_r, std, radio_std_m=PHOTO_RADIO_STD_M)
     out = list(meas)
-    for i, st in zip(ok, statuses, strict=True):
-        if st != "ok":
-            out[i] = replace(meas[i], status=st)
+    for i, st, hr in zip(ok, statuses, h_r, strict=True):
+        if st == "ok":
+            continue
+        alone = single[i] if single is not None else None
+        if meas[i].lateral_source == "two cameras" and alone is not None \
+                and alone.status == "ok" and alone.height is not None and math.isfinite(hr) \
+                and abs(alone.height.height_m - hr - offset) <= 3.0 * math.hypot(
+                    alone.height.height_std_m, scatter):
+            out[i] = alone              # its own height, not the pair's
+            continue
+        out[i] = replace(meas[i], status=st)
     return out
 
 
@@ -484,7 +495,7 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
                             pair_window_s, site.fuselage_length_m)
     final = _pair(records, meas, pair_window_s, radio, theta) if pair_window_s > 0 else meas
     if radio is not None:
-        final = _radio_check(records, final, radio)
+        final = _radio_check(records, final, radio, meas)
     rows = tuple(_row(r, m) for r, m in zip(records, final, strict=True))
     csv_path = write_flybys_csv(out / "flybys.csv", list(rows))
     details = write_json(out / "flybys_details.json",

@@ -1,5 +1,7 @@
 """Cross-checks of the flyby heights and the robust static fit (issue 13)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -15,7 +17,7 @@ from flyby.flyby_passes import PhotoHeight
 from flyby.height import HeightResult
 from flyby.photo_measure import PhotoMeasurement
 from flyby.position_error import fit_polynomial
-from flyby.process import _lateral_disagreement, _pair
+from flyby.process import _lateral_disagreement, _pair, _radio_check
 from flyby.site import PhotoRecord
 from flyby.synthetic_passes import KT, TABLE1, quadratic
 
@@ -126,6 +128,30 @@ def test_cameras_that_disagree_are_flagged_or_resolved_by_the_radio():
     assert "sides with the other camera" in out[1].status
     out = _pair(recs, meas, 0.5, radio=lambda t0, t1: 48.0)
     assert all("sides with neither" in m.status for m in out)
+
+
+def test_a_two_camera_height_the_radio_refuses_falls_back_to_the_photo_that_agrees():
+    rng = np.random.default_rng(5)
+    h = rng.uniform(27, 59, 8)
+    recs = [PhotoRecord(f"p{k}_{c}.jpg", c, 100.0 * k) for k in range(8)
+            for c in ("tower", "apron")]
+    single = [_photo(h[k] + (0.4 if k == 2 and c == "tower" else 0.01), 0.02 if c == "tower"
+                     else 0.4) for k in range(8) for c in ("tower", "apron")]
+    fused = [replace(_photo(h[k] + (0.4 if k == 2 else 0.01), 0.02),
+                     lateral_source="two cameras") for k in range(8) for _ in range(2)]
+
+    def radio(t0, t1):
+        return h[int(round(0.5 * (t0 + t1) / 100.0))]
+
+    out = _radio_check(recs, fused, radio, single)
+    bad = [r.file for r, m in zip(recs, out, strict=True) if m.status != "ok"]
+    assert bad == ["p2_tower.jpg"]
+    kept = out[recs.index(recs[5])]
+    assert kept.lateral_source == "length" and kept.height.height_std_m == 0.4
+    assert all(m.lateral_source == "two cameras" for k, m in enumerate(out) if k // 2 != 2)
+    out = _radio_check(recs, fused, radio)           # nothing to fall back to
+    assert [r.file for r, m in zip(recs, out, strict=True)
+            if m.status != "ok"] == ["p2_tower.jpg", "p2_apron.jpg"]
 
 
 def test_robust_fit_is_not_moved_by_a_few_bad_passes():
