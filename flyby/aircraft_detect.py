@@ -26,6 +26,7 @@ import numpy as np
 from scipy import ndimage
 
 from flyby.camera import as_camera
+from flyby.crosschecks import DIAMETER_RATIO
 from flyby.height import fuselage_from_endpoints
 
 __all__ = ["AircraftDetection", "detect_aircraft", "sky_model"]
@@ -268,10 +269,11 @@ def detect_aircraft(image, *, fuselage_length_m: float, fuselage_diameter_m: flo
 
 
 def _fine(img, blob_small, f, box, cam, length_m, diam_m, ref_m, nose_direction, axis0,
-          local: bool = False, diam_px: float = np.nan):
+          local: bool = False, diam_px: float = np.nan, rows: bool = False):
     """Silhouette in the full-resolution crop about the coarse blob, then :func:`_measure`.
     `local`: the background is a median of the crop (clutter: treeline, clouds) instead of
-    the smooth sky model."""
+    the smooth sky model; where that is not smooth, inpainted under the aircraft from
+    around it (Telea's), or with `rows` carried along the rows (:func:`_row_background`)."""
     h, w = img.shape[:2]
     x, y, bw, bh = box
     pad = max(10, int(0.15 * max(bw, bh) * f))
@@ -300,7 +302,8 @@ def _fine(img, blob_small, f, box, cam, length_m, diam_m, ref_m, nose_direction,
             if np.isfinite(diam_px):          # the whole fuselage, even a dark belly
                 kv = int(1.2 * diam_px) | 1
                 hole = cv2.dilate(blob.astype(np.uint8), np.ones((kv, 5), np.uint8)) > 0
-            dcrop = _diff(crop, _inpainted_background(crop_u8, hole))
+            dcrop = _diff(crop, _row_background(crop_u8, hole) if rows
+                          else _inpainted_background(crop_u8, hole))
             clutter = True
     ring = dcrop[~blob]
     noise = 1.4826 * float(np.median(np.abs(ring - np.median(ring)))) + 0.5
@@ -352,6 +355,47 @@ def _inpainted_background(crop_u8, blob):
     hole = cv2.dilate(blob.astype(np.uint8), np.ones((7, 7), np.uint8))
     return cv2.inpaint(np.ascontiguousarray(crop_u8), hole, 5,
                        cv2.INPAINT_TELEA).astype(np.float32)
+
+
+def _row_background(crop_u8, blob, side_px: int = 6):
+    """Background of a crop where `blob` (dilated a little more) hides it, elsewhere the
+    crop itself [DN]: along each row, the straight line between the medians of `side_px`
+    pixels left and right of the hole (each a median over 5 rows). The scene behind a
+    flyby is layered along the horizon (sky gradient, haze over the treeline, the
+    treeline, the ground), so a row carries it across; an inpainting from all around
+    (Telea's) brings the haze band under the fuselage up into its belly, which then stands
+    out as part of the aircraft."""
+    hole = cv2.dilate(blob.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    out = crop_u8.astype(np.float32)
+    h, w = hole.shape
+    rows = np.nonzero(hole.any(axis=1))[0]
+    if rows.size == 0:
+        return out
+    ends = np.zeros((rows.size, 2), int)
+    sides = np.full((rows.size, 2, out.shape[2]), np.nan, np.float32)
+    for k, r in enumerate(rows):
+        cols = np.nonzero(hole[r])[0]
+        a, b = int(cols[0]), int(cols[-1])
+        ends[k] = a, b
+        if a > 0:
+            sides[k, 0] = np.median(out[r, max(a - side_px, 0):a], axis=0)
+        if b < w - 1:
+            sides[k, 1] = np.median(out[r, b + 1:min(b + 1 + side_px, w)], axis=0)
+    # each side's value a median over 5 rows: one noisy row would stand out as a streak
+    pad = np.pad(sides, ((2, 2), (0, 0), (0, 0)), mode="edge")
+    sides = np.nanmedian(np.stack([pad[i:i + rows.size] for i in range(5)]), axis=0)
+    for k, r in enumerate(rows):
+        a, b = ends[k]
+        lv, rv = sides[k]
+        if not np.all(np.isfinite(lv)):
+            lv = rv
+        if not np.all(np.isfinite(rv)):
+            rv = lv
+        if not np.all(np.isfinite(lv)):
+            continue
+        t = (np.arange(a, b + 1) - (a - 0.5)) / (b - a + 2.0)
+        out[r, a:b + 1] = lv[None, :] + t[:, None] * (rv - lv)[None, :]
+    return out
 
 
 def _median_background(crop_u8, size_px):
@@ -530,14 +574,35 @@ def _detect_with_geometry(img, small, f, cam, length_m, diam_m, ref_m, nose_dire
 
     first = None
     for best in sorted(good, key=score)[:3]:     # the best candidate that measures
-        det = _fine(img, best["labels"] == best["k"], f, best["box"], cam, length_m, diam_m,
-                    ref_m, nose_direction, best["axis"], local=True, diam_px=best["dp"])
+        args = (img, best["labels"] == best["k"], f, best["box"], cam, length_m, diam_m,
+                ref_m, nose_direction, best["axis"])
+        det = _fine(*args, local=True, diam_px=best["dp"])
+        if det.found and _too_thick(cam, det, length_m, diam_m):
+            # the haze over a treeline brought under the belly by the inpainting: the
+            # background carried along the rows instead, kept if it gives a fuselage as
+            # thick as declared
+            again = _fine(*args, local=True, diam_px=best["dp"], rows=True)
+            if again.found and not _too_thick(cam, again, length_m, diam_m):
+                det = again
         if det.found:
             return det
         first = first or det.message
     if any(_cut_aircraft(c) for c in cands):
         return _not_found("aircraft cut by the image border")
     return _not_found(f"no aircraft found (the likeliest candidate: {first})")
+
+
+def _too_thick(cam, det, length_m, diam_m) -> bool:
+    """Whether the fuselage of `det` is thicker than a credible detection's
+    (:data:`flyby.crosschecks.DIAMETER_RATIO`) at the range its length gives."""
+    try:
+        n3, t3, _ = fuselage_from_endpoints(cam, det.nose_px, det.tail_px, length_m)
+    except ValueError:
+        return False
+    rng = float(np.linalg.norm(0.5 * (n3 + t3) - cam.position_m))
+    if not (rng > 0 and np.isfinite(det.diameter_px)):
+        return False
+    return det.diameter_px > DIAMETER_RATIO[1] * 0.5 * (cam.fx + cam.fy) * diam_m / rng
 
 
 def _measure(dcrop, mask, thr, bbox, cam, length_m, diam_m, ref_m, nose_direction,
