@@ -49,8 +49,9 @@ RADIO_STD_M = 0.3
 #: Floor of the scatter of camera - radio altimeter per photo in ``flyby process`` [m]: the
 #: scatter itself is measured on the photos (:func:`radio_offset`); the floor only keeps a
 #: robust scatter that came out small by chance from flagging good photos. On the rendered
-#: sets (radio noise 0.15 m at 20 Hz, averaged over 1 s) the measured scatter is 0.04-0.06 m.
-PHOTO_RADIO_STD_M = 0.1
+#: sets (radio noise 0.15 m at 20 Hz, averaged over 1 s: 0.034 m) the scatter is measured
+#: below it; with 0.1 m a two-camera height 0.30 m off (std 0.012 m) passed on seed 201.
+PHOTO_RADIO_STD_M = 0.05
 
 
 def detection_credibility(camera, nose_px, tail_px, diameter_px: float, position_m, *,
