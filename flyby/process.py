@@ -216,9 +216,10 @@ LATERAL_SIGMA = 3.0
 #: of other renders), which overstated the cross-axis error of the reference point 3 times
 #: in the tower's side view (0.045 px RMS) and understated it in the oblique apron view
 #: where wing roots stand on the outline (axis scatter 0.3-0.5 px, errors 0.35 px).
-#: Measured on the cluttered sets of seeds 101-103 (twin jet, scale 0.3): the normalized
-#: RMS of the two-camera heights 0.82 / 0.27 / 0.61 per set with the detector's cross-axis
-#: std, 0.90 / 0.50 / 1.17 with this; the held-out seeds are in the README.
+#: Set on the cluttered sets of seeds 101-103 (twin jet, scale 0.3): the normalized RMS of
+#: the two-camera heights was 0.82 / 0.27 / 0.61 per set with the detector's cross-axis
+#: std, 0.90 / 0.50 / 1.17 with this (``benchmarks/flyby_clutter.py``; the held-out seeds
+#: are in the README).
 TRI_CROSS_STD_PX = 0.03
 TRI_AXIS_CORR_D = 1.0
 
