@@ -1,15 +1,23 @@
 """Cross-checks of the flyby heights and the robust static fit (issue 13)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from flyby.camera import CameraModel
-from flyby.crosschecks import detection_credibility, heights_agree, radio_outliers
+from flyby.crosschecks import (
+    PHOTO_RADIO_STD_M,
+    detection_credibility,
+    heights_agree,
+    radio_offset,
+    radio_outliers,
+)
 from flyby.flyby_passes import PhotoHeight
 from flyby.height import HeightResult
 from flyby.photo_measure import PhotoMeasurement
 from flyby.position_error import fit_polynomial
-from flyby.process import _pair
+from flyby.process import _lateral_disagreement, _pair, _radio_check
 from flyby.site import PhotoRecord
 from flyby.synthetic_passes import KT, TABLE1, quadratic
 
@@ -68,6 +76,40 @@ def test_radio_outliers_beyond_3_sigma_after_its_offset():
     assert "disagrees with the radio altimeter" in st[3] and "3 sigma" in st[3]
 
 
+def test_radio_scatter_beyond_what_the_cameras_state():
+    # a precise camera (0.02 m) and a vague one (0.5 m) over 16 passes, the radio 0.05 m:
+    # the vague camera's errors are not the radio's noise
+    rng = np.random.default_rng(3)
+    h = np.repeat(rng.uniform(27, 59, 16), 2)
+    std = np.tile([0.02, 0.5], 16)
+    cams = h + rng.normal(0, 1, 32) * std
+    radio = h - 0.7 + rng.normal(0, 0.05, 32)
+    off, s_r = radio_offset(cams, radio, std, radio_std_m=0.01)
+    assert off == pytest.approx(0.7, abs=0.05) and 0.03 < s_r < 0.09
+    assert radio_offset(cams, radio, radio_std_m=0.01)[1] > 1.5 * s_r    # the MAD alone
+    cams[[4, 5]] += 0.45                      # both cameras 0.45 m off in one pass
+    st, _ = radio_outliers(cams, std, radio, radio_std_m=PHOTO_RADIO_STD_M)
+    assert [i for i, s_ in enumerate(st) if s_ != "ok"] == [4]      # the vague one cannot tell
+    assert radio_offset(cams[:3], radio[:3], std[:3], radio_std_m=0.3) == (0.0, 0.3)
+
+
+def test_lateral_position_of_two_cameras_against_each_fuselage_length():
+    recs = [PhotoRecord("a.jpg", "tower", 10.0), PhotoRecord("b.jpg", "apron", 10.0)]
+
+    def photo(y, y_std):
+        hr = HeightResult(np.array([0.0, y, 40.0]), np.eye(3) * 1e-4, 40.0, 0.01, "length",
+                          y, y_std)
+        return PhotoMeasurement("ok", height=hr, lateral_source="length")
+
+    tri = HeightResult(np.array([0.0, -7.0, 40.0]), np.eye(3) * 1e-4, 40.0, 0.02,
+                       "triangulation", -7.0, 0.14)
+    assert _lateral_disagreement(recs, [photo(-7.5, 0.45), photo(-9.5, 2.1)], tri) is None
+    why = _lateral_disagreement(recs, [photo(-12.4, 0.56), photo(-6.5, 1.75)], tri)
+    assert why.startswith("cameras disagree on the lateral position: tower's fuselage")
+    assert "-12.40 m" in why and "-7.00 m" in why
+    assert _lateral_disagreement(recs, [photo(-12.4, 0.56), photo(-6.5, 1.75)], None) is None
+
+
 def _photo(h, std, cam="tower"):
     hr = HeightResult(np.array([0.0, 0.0, h]), np.diag([1.0, 1.0, std ** 2]), h, std,
                       "length", 0.0, 1.0)
@@ -86,6 +128,30 @@ def test_cameras_that_disagree_are_flagged_or_resolved_by_the_radio():
     assert "sides with the other camera" in out[1].status
     out = _pair(recs, meas, 0.5, radio=lambda t0, t1: 48.0)
     assert all("sides with neither" in m.status for m in out)
+
+
+def test_a_two_camera_height_the_radio_refuses_falls_back_to_the_photo_that_agrees():
+    rng = np.random.default_rng(5)
+    h = rng.uniform(27, 59, 8)
+    recs = [PhotoRecord(f"p{k}_{c}.jpg", c, 100.0 * k) for k in range(8)
+            for c in ("tower", "apron")]
+    single = [_photo(h[k] + (0.4 if k == 2 and c == "tower" else 0.01), 0.02 if c == "tower"
+                     else 0.4) for k in range(8) for c in ("tower", "apron")]
+    fused = [replace(_photo(h[k] + (0.4 if k == 2 else 0.01), 0.02),
+                     lateral_source="two cameras") for k in range(8) for _ in range(2)]
+
+    def radio(t0, t1):
+        return h[int(round(0.5 * (t0 + t1) / 100.0))]
+
+    out = _radio_check(recs, fused, radio, single)
+    bad = [r.file for r, m in zip(recs, out, strict=True) if m.status != "ok"]
+    assert bad == ["p2_tower.jpg"]
+    kept = out[recs.index(recs[5])]
+    assert kept.lateral_source == "length" and kept.height.height_std_m == 0.4
+    assert all(m.lateral_source == "two cameras" for k, m in enumerate(out) if k // 2 != 2)
+    out = _radio_check(recs, fused, radio)           # nothing to fall back to
+    assert [r.file for r, m in zip(recs, out, strict=True)
+            if m.status != "ok"] == ["p2_tower.jpg", "p2_apron.jpg"]
 
 
 def test_robust_fit_is_not_moved_by_a_few_bad_passes():
