@@ -48,8 +48,8 @@ def _truth(eff) -> dict[str, float]:
 
 def one_seed(job: tuple) -> dict:
     """Simulate and calibrate one seed: per parameter the error and the four std."""
-    import flowangles.simulator as sim
-    from flowangles.sensors import SensorEffects
+    import flowangles.simulation.simulator as sim
+    from flowangles.simulation.sensors import SensorEffects
 
     seed, full, gps, *rest = job
     turbulence = rest[0] if rest else "none"

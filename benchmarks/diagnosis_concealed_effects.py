@@ -37,8 +37,8 @@ from dataclasses import replace
 import numpy as np
 
 from flowangles.diagnosis import DiagnosisConfig, diagnose
-from flowangles.sensors import SensorEffects, k_of_mach
-from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+from flowangles.simulation.sensors import SensorEffects, k_of_mach
+from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
 
 CLEAN = dict(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,), tau_alpha=0.0, tau_beta=0.0,
              tau_q=0.0, dp_noseboom=(0.0, 0.0, 0.0))

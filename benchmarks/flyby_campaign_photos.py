@@ -1,8 +1,8 @@
 """Benchmark of the whole flyby chain on the simulated campaign: photos -> heights -> sources.
 
 Simulates the tower passes of the campaign (the paper's 16 flybys of Table 1 at 150 ft,
-``flowangles.simulator``), renders each photograph at its true pose
-(:func:`flowangles.simulate_photos.render_campaign_photos`), measures them with
+``flowangles.simulation.simulator``), renders each photograph at its true pose
+(:func:`flowangles.simulation.photos.render_campaign_photos`), measures them with
 ``flyby process`` (:func:`flyby.process.process_folder`) and compares the heights with the
 truth; then reduces the passes with the flight log as ``flyby static`` does and compares
 the two height sources, cameras and radio altimeter (antenna lever arm corrected, as in the
@@ -28,9 +28,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from flowangles.simulate_photos import render_campaign_photos  # noqa: E402
-from flowangles.simulation_io import write_simulation  # noqa: E402
-from flowangles.simulator import (  # noqa: E402
+from flowangles.simulation.io import write_simulation  # noqa: E402
+from flowangles.simulation.photos import render_campaign_photos  # noqa: E402
+from flowangles.simulation.simulator import (  # noqa: E402
     NOSE_TIP,
     REFERENCE_STATION,
     SimulationConfig,

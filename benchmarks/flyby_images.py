@@ -21,9 +21,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from flowangles.simulate_photos import render_campaign_photos
-from flowangles.simulation_io import write_simulation
-from flowangles.simulator import SimulationConfig, build_campaign, default_campaign
+from flowangles.simulation.io import write_simulation
+from flowangles.simulation.photos import render_campaign_photos
+from flowangles.simulation.simulator import SimulationConfig, build_campaign, default_campaign
 from flyby.aircraft_mesh import twin_jet_mesh
 from flyby.atomic import atomic_write_bytes
 from flyby.camera import CameraModel

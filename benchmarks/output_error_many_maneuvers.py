@@ -1,7 +1,8 @@
 """Benchmark: the output error calibration of many maneuvers at once (issue 6).
 
 32 maneuvers of 40 s at 50 Hz (64 000 samples) with delays, realistic sensor and IMU noise,
-from :func:`flowangles.synthetic_fpr.synthetic_campaign`, the default model (K, biases, three
+from :func:`~flowangles.simulation.synthetic_fpr.synthetic_campaign`, the default model (K,
+biases, three
 delays, accelerometer biases, 7 initial conditions per maneuver: 234 parameters). Prints the
 wall-clock and CPU time in total and per Gauss-Newton iteration (standard deviations with
 both corrections included), the scaling with the number of samples (8, 16, 32 maneuvers),
@@ -35,7 +36,7 @@ from scipy.optimize import least_squares
 from flowangles.blas_threads import limited_blas_threads
 from flowangles.calibration import CalibrationConfig, calibrate
 from flowangles.fpr_model import FprModel
-from flowangles.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}
 CFG = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5))
@@ -52,7 +53,7 @@ _TIMED = """
 import json, sys, time
 import numpy as np
 from flowangles.calibration import CalibrationConfig, calibrate
-from flowangles.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import synthetic_campaign
 IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}
 man, _ = synthetic_campaign(np.random.default_rng(2024), 32, 40.0, noise=IMU)
 cfg = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5))

@@ -38,8 +38,8 @@ CUTS = {"straight 38 s": 38.0, "half 160 s": 160.0, "3/4 230 s": 230.0, "whole":
 
 
 def box(seed: int, turbulence: str = "none"):
-    import flowangles.simulator as sim
-    from flowangles.sensors import SensorEffects
+    import flowangles.simulation.simulator as sim
+    from flowangles.simulation.sensors import SensorEffects
 
     # the static sources exact (no position error, the basic ports at the c.g.): the truth
     # of the Eq. 11 error put on pdyn (and of K_V, V_0 on vtas) is then exact

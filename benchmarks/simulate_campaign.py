@@ -28,8 +28,12 @@ BUDGET_S = 30.0
 
 def consistency(seed: int) -> None:
     from flowangles.kinematics import reconstruct
-    from flowangles.sensors import SensorEffects
-    from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+    from flowangles.simulation.sensors import SensorEffects
+    from flowangles.simulation.simulator import (
+        SimulationConfig,
+        default_campaign,
+        simulate_maneuvers,
+    )
     cfg = SimulationConfig(seed=seed, effects=SensorEffects.ideal(imu_position=(0.0, 0.0, 0.0)))
     specs = [s for s in default_campaign(cfg) if s.kind != "flyby"]
     worst: dict[str, np.ndarray] = {}
@@ -59,9 +63,9 @@ def figure(path: Path, seed: int) -> None:
 
     from matplotlib.figure import Figure
 
-    from flowangles.simulation_io import MANUFACTURER_K
-    from flowangles.simulation_plots import plot_elevator_multistep
-    from flowangles.simulator import SimulationConfig, build_campaign
+    from flowangles.simulation.io import MANUFACTURER_K
+    from flowangles.simulation.plots import plot_elevator_multistep
+    from flowangles.simulation.simulator import SimulationConfig, build_campaign
     from flyby.atomic import atomic_write_bytes
     campaign = build_campaign(SimulationConfig(seed=seed, small=True))
     m = campaign.maneuvers[0]
@@ -84,8 +88,8 @@ def main(argv=None) -> int:
     ap.add_argument("--consistency", action="store_true")
     ap.add_argument("--figure", type=Path, metavar="PNG", help="also draw the README figure")
     args = ap.parse_args(argv)
-    from flowangles.simulation_io import write_simulation
-    from flowangles.simulator import SimulationConfig, build_campaign
+    from flowangles.simulation.io import write_simulation
+    from flowangles.simulation.simulator import SimulationConfig, build_campaign
 
     t0 = time.perf_counter()
     campaign = build_campaign(SimulationConfig(seed=args.seed))

@@ -78,7 +78,7 @@ def main(n_seeds: int = 500) -> None:
 def simulated_seed(seed: int, common_m: float = 0.15, stated_m=(0.1, 0.4)) -> dict:
     """One seed of the 6-DOF simulator's 16 flybys through ``calibrate_static``: per source
     the z of c0, c1, c2 and of dp(V) at :data:`SPEEDS_KT`."""
-    import flowangles.simulator as sim
+    import flowangles.simulation.simulator as sim
 
     cfg = sim.SimulationConfig(seed=seed)
     camp = sim.build_campaign(cfg, [s for s in sim.default_campaign(cfg) if s.kind == "flyby"])

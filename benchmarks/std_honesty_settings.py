@@ -31,14 +31,14 @@ SETTINGS = {
 
 
 def _effects(scale: float):
-    from flowangles.sensors import SensorEffects
+    from flowangles.simulation.sensors import SensorEffects
 
     eff = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
     return dataclasses.replace(eff, **{f: getattr(eff, f) * scale for f in NOISE_FIELDS})
 
 
 def run_setting(name: str, seeds: int) -> dict[str, np.ndarray]:
-    import flowangles.simulator as sim
+    import flowangles.simulation.simulator as sim
 
     spec = SETTINGS[name]
     eff = _effects(spec.get("noise", 1.0))

@@ -23,8 +23,8 @@ import time
 import numpy as np
 
 from flowangles.calibration import CalibrationConfig, calibrate
-from flowangles.sensors import SensorEffects
-from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
 from flowangles.two_step import two_step_calibrate
 from flowangles.two_step_filter import FlightPathFilterConfig
 

@@ -35,9 +35,9 @@ C_P0, C_P1 = 20.0, 0.08
 
 
 def long_log() -> dict:
-    import flowangles.simulator as sim
-    from flowangles.sensors import SensorEffects
-    from flowangles.simulation_config import ManeuverSpec
+    import flowangles.simulation.simulator as sim
+    from flowangles.simulation.config import ManeuverSpec
+    from flowangles.simulation.sensors import SensorEffects
 
     eff = SensorEffects(dp_noseboom=(0.0, 0.0, 0.0), dp_basic=(0.0, 0.0, 0.0),
                         static_port_position=(0.0, 0.0, 0.0))

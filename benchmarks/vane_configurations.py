@@ -24,10 +24,10 @@ import sys
 import tempfile
 from pathlib import Path
 
-from flowangles.sensors import SensorEffects
-from flowangles.simulation_config import SimulationConfig
-from flowangles.simulation_io import write_simulation
-from flowangles.simulator import build_campaign
+from flowangles.simulation.config import SimulationConfig
+from flowangles.simulation.io import write_simulation
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.simulator import build_campaign
 from flyby.flightdata import read_flight_data, write_flight_csv
 
 TRUTH = {"K_alpha": 0.0819, "K_beta": 0.0819, "tau_alpha": 0.13, "tau_q": 0.05,

@@ -156,7 +156,11 @@ def delays() -> None:
 
 
 def simulator() -> None:
-    from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+    from flowangles.simulation.simulator import (
+        SimulationConfig,
+        default_campaign,
+        simulate_maneuvers,
+    )
     cfg = SimulationConfig()
     eff = cfg.effects
     flown = simulate_maneuvers([s for s in default_campaign(cfg) if s.kind == "windbox"], cfg)

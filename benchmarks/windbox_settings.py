@@ -51,7 +51,7 @@ def _effects(spec, seed: int = 0):
     """The setting's sensor effects; the attitude biases and the GPS antenna's declaration
     error drawn from the filter's prior (its std are posterior std: honest for errors the
     prior describes; with those errors exactly at the prior's mean the z would be small)."""
-    from flowangles.sensors import SensorEffects
+    from flowangles.simulation.sensors import SensorEffects
     from flowangles.windbox import DEFAULT_STATE_NOISE as SN
 
     rng = np.random.default_rng(9000 + seed)
@@ -67,7 +67,7 @@ def _effects(spec, seed: int = 0):
 
 def run_box(spec: dict, seed: int) -> dict:
     """One seed of one setting: the box's statistics and z per parameter."""
-    import flowangles.simulator as sim
+    import flowangles.simulation.simulator as sim
 
     eff = _effects(spec, seed)
     cfg = sim.SimulationConfig(seed=700 + seed, effects=eff, small=True,

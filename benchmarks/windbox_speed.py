@@ -28,9 +28,9 @@ import numpy as np
 
 def write_boxes(folder: Path, rate: float, gps: float, gps_time: bool):
     """The two wind boxes of the full simulated campaign as a campaign folder."""
-    import flowangles.simulator as sim
+    import flowangles.simulation.simulator as sim
     from flowangles.campaign import write_campaign_toml
-    from flowangles.sensors import SensorEffects
+    from flowangles.simulation.sensors import SensorEffects
     from flyby.flightdata import write_flight_csv
 
     eff = dataclasses.replace(SensorEffects(), gps_rate=gps)

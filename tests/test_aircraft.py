@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flowangles.aircraft import (
+from flowangles.simulation.aircraft import (
     SCALAR_MATH,
     AircraftParams,
     Atmosphere,

@@ -11,10 +11,10 @@ import sys
 import numpy as np
 import pytest
 
-from flowangles.sensors import SensorEffects
-from flowangles.simulation_config import SimulationConfig
-from flowangles.simulation_io import write_simulation
-from flowangles.simulator import build_campaign
+from flowangles.simulation.config import SimulationConfig
+from flowangles.simulation.io import write_simulation
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.simulator import build_campaign
 
 TC33 = ["bias_ax", "bias_ay", "bias_az", "bias_p", "bias_q", "bias_r", "f_alpha", "bias_alpha",
         "f_beta", "bias_beta", "tau_alpha", "tau_beta", "tau_psi"]

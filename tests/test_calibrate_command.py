@@ -7,7 +7,7 @@ import pytest
 
 from flowangles.campaign import write_campaign_toml
 from flowangles.cli import main
-from flowangles.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import synthetic_campaign
 from flyby.flightdata import write_flight_csv
 
 IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}

@@ -8,7 +8,7 @@ import pytest
 
 from flowangles.calibration import DEFAULT_PROBE, CalibrationConfig, calibrate
 from flowangles.fpr_model import FprModel
-from flowangles.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 CFG = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5))
 QUIET = {"ax": 0.0, "ay": 0.0, "az": 0.0, "p": 0.0, "q": 0.0, "r": 0.0}
@@ -258,8 +258,8 @@ def test_simulated_campaign_truth():
     """The flight simulator's small campaign (2 dynamic + 1 sideslip, realistic sensors):
     K within 0.5 %, delays tau_alpha/tau_beta within 2 ms, pressure biases within 5 Pa or
     3 std (no GPS: the sideslip bias rests on integrated accelerations)."""
-    import flowangles.simulator as sim
-    from flowangles.sensors import SensorEffects
+    import flowangles.simulation.simulator as sim
+    from flowangles.simulation.sensors import SensorEffects
 
     eff = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
     cfg = sim.SimulationConfig(seed=7, effects=eff, small=True)
@@ -281,8 +281,8 @@ def test_simulated_campaign_truth():
 def k_law_flights():
     """Simulated dynamic maneuvers at Mach 0.25, 0.36, 0.44 and 0.60 with the simulator's
     default K law (K_alpha 0.0819 up to Mach 0.5, falling to 0.0781 at 0.6; K_beta 0.0819)."""
-    import flowangles.simulator as sim
-    from flowangles.sensors import SensorEffects
+    import flowangles.simulation.simulator as sim
+    from flowangles.simulation.sensors import SensorEffects
 
     eff = SensorEffects()
     cfg = sim.SimulationConfig(seed=7, effects=eff, n_dynamic=4)
@@ -329,8 +329,8 @@ def test_vane_variant_recovers_truth():
     0.5 %, angle biases within 3.5 std and 0.02 deg (alpha; 0.05 deg for beta, whose absolute
     value rests on integrated accelerations without GPS), delays within 2 ms (simulated,
     realistic sensors)."""
-    import flowangles.simulator as sim
-    from flowangles.sensors import SensorEffects
+    import flowangles.simulation.simulator as sim
+    from flowangles.simulation.sensors import SensorEffects
 
     truth = {"f_alpha": 1.05, "f_beta": 0.97, "bias_alpha": 0.01, "bias_beta": -0.004,
              "tau_alpha": 0.05, "tau_beta": 0.05}

@@ -9,7 +9,7 @@ import pytest
 from flowangles.calibration import CalibrationConfig, calibrate
 from flowangles.campaign import read_campaign, write_campaign
 from flowangles.kinematic_equations import Conventions, flow_angles
-from flowangles.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import synthetic_campaign
 from tests.test_campaign import TOML, make_campaign
 
 

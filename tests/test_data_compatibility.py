@@ -25,8 +25,8 @@ from flowangles.data_compatibility import (
     check_compatibility,
     euler_rates,
 )
-from flowangles.sensors import SensorEffects
-from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
 from flyby.flightdata import read_flight_data, write_flight_csv
 
 DEG = math.pi / 180

@@ -16,7 +16,7 @@ pytest.importorskip("pymavlink")
 
 from autopilot_logs import ORIGIN, geodetic  # noqa: E402
 
-from flowangles.simulator import ManeuverSpec, SimulationConfig, simulate_maneuvers  # noqa: E402
+from flowangles.simulation.simulator import ManeuverSpec, SimulationConfig, simulate_maneuvers  # noqa: E402
 from flyby.flightdata import read_flight_data  # noqa: E402
 
 BOOT_US = 60_000_000

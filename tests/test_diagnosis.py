@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from flowangles.diagnosis import DiagnosisConfig, diagnose
-from flowangles.sensors import SensorEffects
-from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
 from flyby.atomic import to_jsonable
 
 CLEAN = dict(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,), tau_alpha=0.0, tau_beta=0.0,
@@ -191,8 +191,8 @@ def test_figures_are_written_without_touching_the_callers_backend(delayed, tmp_p
 
 def test_command_writes_diagnosis_json(tmp_path, capsys):
     from flowangles.cli import main
-    from flowangles.simulation_io import write_simulation
-    from flowangles.simulator import build_campaign
+    from flowangles.simulation.io import write_simulation
+    from flowangles.simulation.simulator import build_campaign
 
     eff = replace(SensorEffects(**CLEAN), tau_beta=0.08)
     cfg = SimulationConfig(seed=3, effects=eff, small=True)

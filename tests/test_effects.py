@@ -27,7 +27,7 @@ from flowangles.residual_analysis import (
     noise_floor,
     theil_split,
 )
-from flowangles.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 CONTRACT_EFFECTS = ("time_delay", "bias", "scale_factor", "lever_arm", "mach_dependence",
                     "wind", "sensor_lag", "accel_bias", "gyro_bias", "position_error",

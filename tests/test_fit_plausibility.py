@@ -13,9 +13,9 @@ from flowangles.fit_plausibility import (
     fit_problems,
     fit_warnings,
 )
-from flowangles.simulation_config import SimulationConfig
-from flowangles.simulation_io import write_simulation
-from flowangles.simulator import build_campaign
+from flowangles.simulation.config import SimulationConfig
+from flowangles.simulation.io import write_simulation
+from flowangles.simulation.simulator import build_campaign
 
 
 @pytest.fixture(scope="module")

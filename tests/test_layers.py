@@ -6,7 +6,8 @@ room and the rooms below it, never one above (an estimator that writes files, io
 
     models < estimators < simulation = io < plotting < report < commands
 
-The test reads the table (so a module not in it fails: the table is the map a newcomer reads)
+The test reads the table (so a module not in it fails: the table is the map a newcomer reads;
+a subpackage stands as ``name/``, one of its modules elsewhere as ``name.module``)
 and the import graph of tests/test_import_graph.py (imports inside functions count). The
 upward imports that stand today are listed in :data:`KNOWN_UPWARD`, each with why it is there
 and what removes it; a new one fails, and so does an entry once it is gone (strike it off).
@@ -54,7 +55,7 @@ def layout() -> dict[str, str]:
     for row in rows:
         room, *cells = (c.strip() for c in row.strip().strip("|").split("|"))
         for pkg, cell in zip(("flyby", "flowangles"), cells, strict=True):
-            for name in re.findall(r"`([a-z_]+)/?`", re.sub(r"\([^()]*\)", "", cell)):
+            for name in re.findall(r"`([a-z_][a-z_.]*)/?`", re.sub(r"\([^()]*\)", "", cell)):
                 rooms[f"{pkg}.{name}"] = room
     return rooms
 

@@ -10,7 +10,7 @@ from flowangles import kinematics as km
 from flowangles.calibration import CalibrationConfig, calibrate
 from flowangles.delays import DelayOperator
 from flowangles.kinematic_equations import input_midpoints
-from flowangles.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 
 def _smooth_inputs(rng, n):

@@ -86,9 +86,9 @@ def test_acceleration_runs_of_the_simulator_bound_ax(seed, scale_x):
     """The 6-DOF simulator's acceleration runs and sideslips with its sensor models (airspeed
     with its position error, noise): the scale factor read within the tolerance, the +19 %
     refused."""
-    from flowangles.sensors import SensorEffects
-    from flowangles.simulation_config import SimulationConfig
-    from flowangles.simulator import default_campaign, simulate_maneuvers
+    from flowangles.simulation.config import SimulationConfig
+    from flowangles.simulation.sensors import SensorEffects
+    from flowangles.simulation.simulator import default_campaign, simulate_maneuvers
 
     eff = replace(SensorEffects(), scale_accel=(scale_x, 0.0, 0.0))
     cfg = SimulationConfig(seed=seed, effects=eff, small=False)

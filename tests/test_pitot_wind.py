@@ -24,8 +24,8 @@ C_P0, C_P1, K_V, V_0 = 20.0, 0.08, 1.04, 0.5
 def simulated_box(seed: int, turbulence: str = "none"):
     """The recorded channels with the airspeed errors, gps_time apart, the true wind, the
     sensor effects."""
-    import flowangles.simulator as sim
-    from flowangles.sensors import SensorEffects
+    import flowangles.simulation.simulator as sim
+    from flowangles.simulation.sensors import SensorEffects
 
     # the static sources exact (no position error, the basic ports at the c.g.): the truth
     # of the Eq. 11 error put on pdyn (and of K_V, V_0 on vtas) is then exact
@@ -230,8 +230,8 @@ def test_measured_sideslip_gives_the_vane_offset():
     """A sideslip vane (the simulator's, 0.8 deg bias) as the reference: the offset is the
     vane's bias, the sideslip residuals the vane's noise; with beta = 0 assumed instead the
     box's +-6 deg sideslip legs stay in the residuals."""
-    import flowangles.simulator as sim
-    from flowangles.sensors import SensorEffects
+    import flowangles.simulation.simulator as sim
+    from flowangles.simulation.sensors import SensorEffects
 
     eff = SensorEffects(dp_noseboom=(0.0, 0.0, 0.0), dp_basic=(0.0, 0.0, 0.0),
                         static_port_position=(0.0, 0.0, 0.0), vanes="add",

@@ -16,9 +16,9 @@ import pytest
 from flowangles.calibration import CalibrationConfig, calibrate, default_model
 from flowangles.calibration_checks import select_outputs
 from flowangles.fpr_layout import delay_name
-from flowangles.sensors import SensorEffects
-from flowangles.simulation_config import SimulationConfig
-from flowangles.simulator import default_campaign, simulate_maneuvers
+from flowangles.simulation.config import SimulationConfig
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.simulator import default_campaign, simulate_maneuvers
 
 TRUTH = {"f_alpha": 1.04, "bias_alpha": 0.008, "f_beta": 0.97, "bias_beta": -0.004,
          "tau_vane_alpha": 0.04, "tau_vane_beta": 0.07}

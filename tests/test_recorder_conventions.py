@@ -68,10 +68,10 @@ def test_a_probe_campaign_whose_files_hold_vanes_calibrates_the_vanes_and_says_s
     what is recorded decides (the vanes), with a note naming the maneuver and the file."""
     from flowangles.calibration_io import load_maneuvers
     from flowangles.campaign import read_campaign
-    from flowangles.sensors import SensorEffects
-    from flowangles.simulation_config import SimulationConfig
-    from flowangles.simulation_io import write_simulation
-    from flowangles.simulator import build_campaign
+    from flowangles.simulation.config import SimulationConfig
+    from flowangles.simulation.io import write_simulation
+    from flowangles.simulation.sensors import SensorEffects
+    from flowangles.simulation.simulator import build_campaign
 
     cfg = SimulationConfig(seed=5, small=True, effects=SensorEffects(vanes="replace"))
     write_simulation(tmp_path, build_campaign(cfg), photos=False)

@@ -10,14 +10,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flowangles.simulate_photos import (
+from flowangles.simulation.io import write_simulation
+from flowangles.simulation.photos import (
     attitude_from_rotation,
     render_campaign_photos,
     scale_site_camera,
     site_from_document,
 )
-from flowangles.simulation_io import write_simulation
-from flowangles.simulator import SimulationConfig, build_campaign, default_campaign
+from flowangles.simulation.simulator import SimulationConfig, build_campaign, default_campaign
 from flyby.aircraft_mesh import body_to_runway_matrix
 from flyby.camera import CameraModel
 from flyby.process import process_folder

@@ -9,10 +9,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flowangles import pilot_inputs as pi
-from flowangles.aircraft import dcm_body_from_ned
-from flowangles.sensors import SensorEffects, k_of_mach
-from flowangles.simulator import (
+import flowangles.simulation.pilot_inputs as pi
+from flowangles.simulation.aircraft import dcm_body_from_ned
+from flowangles.simulation.sensors import SensorEffects, k_of_mach
+from flowangles.simulation.simulator import (
     DYNAMIC_TABLE,
     FLYBY_TABLE,
     ManeuverSpec,
@@ -21,7 +21,7 @@ from flowangles.simulator import (
     flight_condition,
     simulate_maneuvers,
 )
-from flowangles.turbulence import dryden_gusts, turbulence_sigma
+from flowangles.simulation.turbulence import dryden_gusts, turbulence_sigma
 from flyby.airdata import cas_from_impact_pressure, impact_pressure_from_mach
 from flyby.atmosphere import GAMMA, R_AIR
 
@@ -189,8 +189,8 @@ def test_each_effect_changes_exactly_its_channels(base, change, expected):
 
 
 def test_lever_arm_error_is_declared_not_recorded(base):
-    from flowangles.simulation_io import campaign_tables
-    from flowangles.simulator import build_campaign
+    from flowangles.simulation.io import campaign_tables
+    from flowangles.simulation.simulator import build_campaign
     eff = replace(SensorEffects(), probe_position_error=(0.4, 0.0, -0.1))
     camp = build_campaign(SimulationConfig(effects=eff), specs=[DYN])
     assert np.allclose(campaign_tables(camp)["aircraft"]["probe_position_m"], [9.0, 0.0, 0.4])
@@ -440,7 +440,7 @@ def test_number_of_dynamic_maneuvers():
 
 
 def test_radio_altimeter_and_photo_truth():
-    from flowangles.simulator import NOSE_TIP, REFERENCE_STATION, build_campaign
+    from flowangles.simulation.simulator import NOSE_TIP, REFERENCE_STATION, build_campaign
     cfg = SimulationConfig(small=True, effects=IDEAL_CG)
     spec = [s for s in default_campaign(cfg) if s.kind == "flyby"][0]
     camp = build_campaign(cfg, specs=[spec])
@@ -469,7 +469,7 @@ def test_simulation_plots_draw_the_recorded_channels(base):
     indicated angles are pd / (K pdyn) in degrees (Eq. 3)."""
     from matplotlib.figure import Figure
 
-    from flowangles import simulation_plots as sp
+    import flowangles.simulation.plots as sp
     from flyby.atmosphere import G0
     t = base["t"] - base["t"][0]
     keep = (t >= 1.0) & (t <= 9.0)
@@ -505,7 +505,7 @@ def test_simulation_plots_draw_the_recorded_channels(base):
 def test_simulation_plots_validation(base):
     from matplotlib.figure import Figure
 
-    from flowangles import simulation_plots as sp
+    import flowangles.simulation.plots as sp
     from flyby.flightdata import FlightData
     with pytest.raises(ValueError, match=r"window must be \(t_start, t_end\)"):
         sp.plot_difference_pressures(base, window=(1.0,), fig=Figure())

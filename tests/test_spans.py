@@ -19,8 +19,8 @@ T_DYN, T_ACC, T_WBX, T_END = 1000.0, 1055.05, 1165.1, 1579.1
 
 @pytest.fixture(scope="module")
 def log():
-    import flowangles.simulator as sim
-    from flowangles.simulation_config import ManeuverSpec
+    import flowangles.simulation.simulator as sim
+    from flowangles.simulation.config import ManeuverSpec
 
     cfg = sim.SimulationConfig(seed=3, rate_hz=20.0, windbox_rate_hz=20.0, gps_all=True)
     wind = {"wind_speed": 8.0, "wind_from_deg": 240.0}
@@ -128,7 +128,7 @@ def test_from_a_ulog_to_the_airspeed_and_wind(tmp_path, log, capsys):
 
     import test_ulog
 
-    from flowangles.sensors import SensorEffects, position_error
+    from flowangles.simulation.sensors import SensorEffects, position_error
     from flyby.airdata import cas_from_impact_pressure
 
     test_ulog.write_log(tmp_path / "flight.ulg", log)

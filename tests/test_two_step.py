@@ -2,7 +2,7 @@
 
 Data: the flight-test simulator's two short dynamic maneuvers with GPS in every maneuver
 (``--gps-all``), a constant K (0.0819/deg), the simulator's probe biases (131, 200 Pa), delays
-(0.13, 0.13, 0.05 s) and IMU noise; and the kinematic fixture of flowangles.synthetic_fpr
+(0.13, 0.13, 0.05 s) and IMU noise; and the kinematic fixture of flowangles.simulation.synthetic_fpr
 where the true flow angles are known exactly. Targets of issue 7 on them: biases of pda and
 pdb within 2 Pa, K within 0.5 %, errors within 3 std.
 """
@@ -15,8 +15,8 @@ import pytest
 
 from flowangles import two_step_filter as tsf
 from flowangles.calibration import DEFAULT_PROBE, CalibrationConfig
-from flowangles.sensors import SensorEffects
-from flowangles.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.synthetic_fpr import synthetic_campaign
 from flowangles.two_step import STEP1_PARAMETERS, two_step_calibrate
 from flowangles.two_step_filter import FlightPathFilterConfig, reconstruct_flight_path
 from flowangles.two_step_fit import Eq5Model, propagated_covariance
@@ -30,7 +30,11 @@ GPS = (1.5, 0.0, -2.0)
 
 @pytest.fixture(scope="module")
 def simulated():
-    from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+    from flowangles.simulation.simulator import (
+        SimulationConfig,
+        default_campaign,
+        simulate_maneuvers,
+    )
     cfg = SimulationConfig(small=True, gps_all=True, effects=EFF, seed=5)
     specs = [s for s in default_campaign(cfg) if s.kind == "dynamic"]
     man = {m.spec.name: m.channels for m, _ in simulate_maneuvers(specs, cfg)}
@@ -325,7 +329,11 @@ def test_stated_std_honest_over_seeds():
     small campaign with GPS in every maneuver at twice its sensor noise, the pooled RMS of
     z = (estimate - truth) / std of the 10 parameters lies within 0.6-1.5: a std twice too
     small (RMS near 2) or twice too large (near 0.5) fails."""
-    from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+    from flowangles.simulation.simulator import (
+        SimulationConfig,
+        default_campaign,
+        simulate_maneuvers,
+    )
     fields = ("noise_pda", "noise_pdb", "noise_pdyn", "noise_ptot", "noise_pst_nb",
               "noise_accel", "noise_gyro", "noise_attitude", "noise_qc_adc", "noise_pst",
               "noise_gps_velocity", "noise_gps_position")

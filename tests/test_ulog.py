@@ -15,7 +15,7 @@ pytest.importorskip("pyulog")
 
 from autopilot_logs import ORIGIN, geodetic  # noqa: E402
 
-from flowangles.simulator import ManeuverSpec, SimulationConfig, simulate_maneuvers  # noqa: E402
+from flowangles.simulation.simulator import ManeuverSpec, SimulationConfig, simulate_maneuvers  # noqa: E402
 from flyby.flightdata import read_flight_data  # noqa: E402
 from flyby.ulog import local_ned  # noqa: E402
 

@@ -10,7 +10,7 @@ from flowangles.calibration import CalibrationConfig, calibrate
 from flowangles.fpr_model import FprModel
 from flowangles.observability import observability
 from flowangles.probe import vane_lag
-from flowangles.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 
 def test_lag_is_the_continuous_first_order_lag():

@@ -13,10 +13,10 @@ import sys
 import numpy as np
 import pytest
 
-from flowangles.sensors import SensorEffects
-from flowangles.simulation_config import SimulationConfig
-from flowangles.simulation_io import write_simulation
-from flowangles.simulator import build_campaign
+from flowangles.simulation.config import SimulationConfig
+from flowangles.simulation.io import write_simulation
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.simulator import build_campaign
 from flyby.flightdata import read_flight_data
 
 G = 9.80665

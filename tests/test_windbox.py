@@ -416,7 +416,11 @@ def test_argument_and_channel_validation():
 
 @pytest.fixture(scope="module")
 def simulated_box():
-    from flowangles.simulator import SimulationConfig, default_campaign, simulate_maneuvers
+    from flowangles.simulation.simulator import (
+        SimulationConfig,
+        default_campaign,
+        simulate_maneuvers,
+    )
     cfg = SimulationConfig(small=True)
     specs = [s for s in default_campaign(cfg) if s.kind == "windbox"]
     (m, _), = simulate_maneuvers(specs, cfg)
@@ -432,7 +436,7 @@ def simulated_box():
 def test_simulator_wind_box_with_the_output_error_biases_and_delays(simulated_box):
     """The simulator's probe follows Eq. 5 (K = 0.0819/deg, pda/pdb biases, 0.13 s delays);
     with the biases and delays of the output error method held fixed, Eq. 12 recovers 1/K."""
-    from flowangles.sensors import position_error
+    from flowangles.simulation.sensors import position_error
     from flyby.airdata import cas_from_impact_pressure
     m, eff, wb = simulated_box
     cfg = dataclasses.replace(wb, start={"bias_pda": eff.bias_pda, "bias_pdb": eff.bias_pdb},

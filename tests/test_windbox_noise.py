@@ -5,10 +5,10 @@ pressure noise 2-2.4 times ours, attitude noise 2 times), read with the defaults
 import numpy as np
 import pytest
 
-from flowangles.campaign_program import default_campaign
-from flowangles.sensors import SensorEffects
-from flowangles.simulation_config import SimulationConfig
-from flowangles.simulator import build_campaign
+from flowangles.simulation.campaign_program import default_campaign
+from flowangles.simulation.config import SimulationConfig
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.simulator import build_campaign
 from flowangles.windbox import WindboxConfig, WindboxManeuver, calibrate_windbox
 from flowangles.windbox_noise import gps_noise_em
 

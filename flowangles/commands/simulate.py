@@ -58,7 +58,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "[m/s, deg] (default still air)")
     p.add_argument("--gps-all", action="store_true", help="record GPS in every maneuver")
     p.add_argument("--effect", action="append", default=[], metavar="NAME=VALUE",
-                   help="set any sensor effect (see flowangles.sensors.SensorEffects), e.g. "
+                   help="set any sensor effect (see flowangles.simulation.sensors."
+                        "SensorEffects), e.g. "
                         "bias_pda=150 or imu_position_error=0.1,0,0; repeatable")
     p.add_argument("--no-photos", action="store_true",
                    help="do not render the tower photographs (flight data only)")
@@ -108,8 +109,8 @@ def parse_effect(text: str, effects) -> Any:
 
 def build_config(args: argparse.Namespace):
     """The SimulationConfig of the command-line options."""
-    from flowangles.sensors import SensorEffects
-    from flowangles.simulator import SimulationConfig
+    from flowangles.simulation.sensors import SensorEffects
+    from flowangles.simulation.simulator import SimulationConfig
     eff = SensorEffects.ideal() if args.ideal else SensorEffects()
     if args.no_noise:
         eff = replace(eff, noise=False)
@@ -146,8 +147,8 @@ def build_config(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
-    from flowangles.simulation_io import condition_summary, write_simulation
-    from flowangles.simulator import build_campaign
+    from flowangles.simulation.io import condition_summary, write_simulation
+    from flowangles.simulation.simulator import build_campaign
     from flyby.result_set import ResultSet, check_output_folder
 
     argv = ["flowangles", NAME] + [f"--{k.replace('_', '-')}={v}" for k, v in

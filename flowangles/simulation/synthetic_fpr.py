@@ -1,6 +1,7 @@
 """Synthetic maneuvers with known truth from the kinematic equations alone (a test fixture).
 
-Unlike :mod:`flowangles.simulator` (a flight simulator with aerodynamics, autopilot and the
+Unlike :mod:`flowangles.simulation.simulator` (a flight simulator with aerodynamics, autopilot
+and the
 full sensor suite), :func:`synthetic_campaign` draws smooth random flow angles, bank, climb and
 heading and derives the body rates and specific forces from them exactly (complex-step
 derivatives), so the flight-path reconstruction of :mod:`flowangles.kinematics` must recover

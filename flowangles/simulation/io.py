@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from flowangles.simulator import (
+from flowangles.simulation.simulator import (
     NOSE_TIP,
     REFERENCE_STATION,
     Campaign,
@@ -71,7 +71,7 @@ def truth_document(campaign: Campaign) -> dict[str, Any]:
     """Every true value of the simulation, for ``truth.json``.
 
     ``parameters`` uses the names and units of ``estimates.json`` (K at Mach <= 0.5). Each
-    maneuver has ``x0`` (the 12 states of :mod:`flowangles.aircraft` at its first sample,
+    maneuver has ``x0`` (the 12 states of :mod:`flowangles.simulation.aircraft` at its first sample,
     velocity over ground), ``v_air0`` and ``x0_fpr`` = [u, v, w, phi, theta, psi, h] with the
     air-relative body velocity, the initial state of the flight-path reconstruction.
     """
@@ -137,7 +137,7 @@ def _write_csv(path: Path, channels: dict[str, np.ndarray]) -> None:
 
 
 def _write_site(folder: Path, campaign: Campaign) -> None:
-    from flowangles.simulate_photos import site_from_document
+    from flowangles.simulation.photos import site_from_document
     from flyby.site import PhotoRecord, write_photos, write_site
 
     write_site(folder / "site.toml", site_from_document(campaign.site))
@@ -175,7 +175,7 @@ def write_simulation(out: str | os.PathLike, campaign: Campaign, *, photos: bool
         flyby.mkdir(parents=True, exist_ok=True)
         _write_site(flyby, campaign)
         if photos:
-            from flowangles.simulate_photos import render_campaign_photos
+            from flowangles.simulation.photos import render_campaign_photos
 
             render_campaign_photos(campaign, flyby, scale=photo_scale, progress=progress)
     truth = write_json(out / "truth.json", truth_document(campaign))

@@ -1,9 +1,9 @@
 """Flying a batch of maneuvers: trim, pilot programs, fixed-step RK4 and the true flight at
 any time.
 
-:func:`prepare_batch` trims the aircraft of :mod:`flowangles.aircraft` at each maneuver's
+:func:`prepare_batch` trims the aircraft of :mod:`flowangles.simulation.aircraft` at each maneuver's
 condition (flybys crab into the wind and start 20 s before abeam the tower), builds the pilot
-programs of :mod:`flowangles.pilot_inputs` and, with turbulence, the Dryden gusts.
+programs of :mod:`flowangles.simulation.pilot_inputs` and, with turbulence, the Dryden gusts.
 :func:`integrate_batch` integrates all maneuvers of the batch together by fixed-step RK4 on
 arrays of shape (n_maneuvers, 12), or, for batches of at most :data:`SCALAR_BATCH` maneuvers,
 the same model on Python floats row by row (faster for a few long maneuvers).
@@ -21,18 +21,18 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from flowangles import pilot_inputs as pi
-from flowangles.aircraft import SCALAR_MATH, Atmosphere, evaluate, rigid_body, trim
-from flowangles.flyby_passes_sim import runway_from_ned
-from flowangles.sensors import TrueSample
-from flowangles.simulation_config import (
+import flowangles.simulation.pilot_inputs as pi
+from flowangles.simulation.aircraft import SCALAR_MATH, Atmosphere, evaluate, rigid_body, trim
+from flowangles.simulation.config import (
     ManeuverSpec,
     SimulationConfig,
     flight_condition,
     rng_stream,
     wrap_deg,
 )
-from flowangles.turbulence import dryden_gusts, turbulence_sigma
+from flowangles.simulation.flyby_passes import runway_from_ned
+from flowangles.simulation.sensors import TrueSample
+from flowangles.simulation.turbulence import dryden_gusts, turbulence_sigma
 from flyby.atmosphere import G0, R_AIR
 
 __all__ = ["SCALAR_BATCH", "ManeuverBatch", "maneuver_program", "prepare_batch",
@@ -46,9 +46,11 @@ SCALAR_BATCH = 12
 class ManeuverBatch:
     """Maneuvers integrated together: per-maneuver constants (n, ...) and the state grid.
 
-    `base` holds the :data:`flowangles.pilot_inputs.BASE` columns (trim controls, trim pitch
+    `base` holds the :data:`~flowangles.simulation.pilot_inputs.BASE` columns (trim controls,
+    trim pitch
     angle, turn compensation, steady-sideslip feedforward, track heading), `gains` the
-    :data:`~flowangles.pilot_inputs.GAINS`, `trim_refs` the trim ``v [m/s], h [m], psi [rad],
+    :data:`~flowangles.simulation.pilot_inputs.GAINS`, `trim_refs` the trim ``v [m/s], h [m],
+    psi [rad],
     0``, `wind` the constant wind NED [m/s]; :func:`integrate_batch` fills `X` (states) and
     `XD` (their derivatives) on the grid of `n_steps` steps of `dt` [s].
     """
@@ -74,7 +76,7 @@ def maneuver_program(spec: ManeuverSpec, vtas: float, h: float, psi: float, atm:
     heading `psi` [rad], from ``spec.params``:
 
     * dynamic: ``de_deg``, ``dr_deg``, ``da_deg``, ``dt_unit``, ``t_elevator``, ``t_rudder``,
-      ``t_aileron`` (:func:`flowangles.pilot_inputs.dynamic_program`);
+      ``t_aileron`` (:func:`flowangles.simulation.pilot_inputs.dynamic_program`);
     * sideslip: ``beta_deg``, ``build``, ``hold``; accel: ``kias_to``, ``t_up``, ``t_down``;
     * windbox: ``dv``, ``beta_deg``, ``turn_rate``, ``leg_s``;
     * flyby: ``y_offset``, ``dh``, ``y_wander``, ``h_wander``, ``phase`` (`elevation` [m] is
@@ -147,7 +149,7 @@ def prepare_batch(specs: list[ManeuverSpec], config: SimulationConfig, dt: float
 
 
 def _controller(sched, gains, base, thrust_max):
-    """The pilot model as a controller for :func:`flowangles.aircraft.rigid_body`."""
+    """The pilot model as a controller for :func:`flowangles.simulation.aircraft.rigid_body`."""
     def controller(m, x, vtas, beta, hdot):
         return pi.pilot_controls(m, x, vtas, beta, hdot, sched, gains, base, thrust_max)
     return controller

@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flowangles.aircraft import dcm_body_from_ned
-from flowangles.sensors import TrueSample
-from flowangles.simulation_config import ManeuverSpec, SimulationConfig, wrap_deg
+from flowangles.simulation.aircraft import dcm_body_from_ned
+from flowangles.simulation.config import ManeuverSpec, SimulationConfig, wrap_deg
+from flowangles.simulation.sensors import TrueSample
 
 __all__ = ["NOSE_TIP", "REFERENCE_STATION", "PhotoTruth", "runway_from_ned", "tower_cameras",
            "site_document", "pass_photos", "flyby_log_channels"]

@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from flowangles.aircraft import AircraftParams, Atmosphere
-from flowangles.sensors import SensorEffects
-from flowangles.turbulence import turbulence_sigma
+from flowangles.simulation.aircraft import AircraftParams, Atmosphere
+from flowangles.simulation.sensors import SensorEffects
+from flowangles.simulation.turbulence import turbulence_sigma
 from flyby.airdata import impact_pressure_from_cas, mach_from_impact_pressure, tas_from_mach
 from flyby.atmosphere import isa_pressure
 
@@ -33,7 +33,7 @@ KT = 1852.0 / 3600.0        # [(m/s)/kt]
 class ManeuverSpec:
     """One maneuver to fly: `kind` (:data:`KINDS`), condition, duration [s], heading [deg],
     constant wind (speed [m/s], from [deg]), start on the flight-data clock [s], and program
-    parameters (`params`, see :func:`flowangles.simulation_flight.maneuver_program`)."""
+    parameters (`params`, see :func:`flowangles.simulation.flight.maneuver_program`)."""
 
     name: str
     kind: str
@@ -81,7 +81,8 @@ class SimulationConfig:
     qnh_hpa, t0_degc : float
         Sea-level pressure [hPa] and temperature [degC] of the test day.
     turbulence : str or float
-        Dryden turbulence level or sigma_w [m/s] (:func:`flowangles.turbulence.turbulence_sigma`).
+        Dryden turbulence level or sigma_w [m/s]
+        (:func:`~flowangles.simulation.turbulence.turbulence_sigma`).
     rate_hz, windbox_rate_hz : float
         Recording rates of the maneuvers and of the wind boxes [Hz].
     dt_integration, windbox_dt_integration : float
@@ -98,7 +99,7 @@ class SimulationConfig:
     n_dynamic : int or None
         Number of dynamic maneuvers (None: 32, or 2 if `small`).
     small : bool
-        A tiny quick campaign (see :func:`flowangles.campaign_program.default_campaign`).
+        A tiny quick campaign (see :func:`flowangles.simulation.campaign_program.default_campaign`).
     clock_start : float
         Flight-data clock at the start of the first maneuver [s].
     """

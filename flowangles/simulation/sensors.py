@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.signal import lfilter
 
-from flowangles.aircraft import dcm_body_from_ned
+from flowangles.simulation.aircraft import dcm_body_from_ned
 from flyby.airdata import (
     cas_from_impact_pressure,
     impact_pressure_from_mach,
@@ -216,7 +216,7 @@ class TrueSample:
     """The true flight condition at a set of times (arrays of leading size n)."""
 
     t: NDArray            # local time [s]
-    x: NDArray            # (n, 12) states (see flowangles.aircraft)
+    x: NDArray            # (n, 12) states (see flowangles.simulation.aircraft)
     v_air: NDArray        # (n, 3) air-relative velocity at the c.g., body axes [m/s]
     specific_force: NDArray   # (n, 3) at the c.g. [m/s^2]
     omega_dot: NDArray    # (n, 3) [rad/s^2]

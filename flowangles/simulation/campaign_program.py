@@ -9,7 +9,7 @@ are flown, where, in which order on the flight-data clock, with which pilot inpu
 * the 16 tower flybys of the paper's Table 1 (flaps, KIAS) at about 150 ft, with small random
   lateral and height deviations.
 
-:func:`default_campaign` returns the list of :class:`~flowangles.simulation_config.ManeuverSpec`;
+:func:`default_campaign` returns the list of :class:`~flowangles.simulation.config.ManeuverSpec`;
 ``SimulationConfig(small=True)`` gives a tiny quick version of it.
 """
 
@@ -19,8 +19,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from flowangles import pilot_inputs as pi
-from flowangles.simulation_config import (
+import flowangles.simulation.pilot_inputs as pi
+from flowangles.simulation.config import (
     ManeuverSpec,
     SimulationConfig,
     flight_condition,

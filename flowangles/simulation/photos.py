@@ -5,7 +5,7 @@
 projection centre, intrinsics, distortion, true orientation), the surveyed lights of the
 site, and the aircraft (:func:`flyby.aircraft_mesh.twin_jet_mesh` of the site's fuselage)
 with its reference point at the true position and the true body-to-runway rotation of
-:func:`flowangles.simulator.photo_truth`. The photos are written as JPEG, atomically.
+:func:`flowangles.simulation.simulator.photo_truth`. The photos are written as JPEG, atomically.
 
 ``scale`` shrinks the images (the full size is the cameras' 5472 x 3648 px): focal lengths,
 principal point and size scale together (:meth:`flyby.camera.CameraModel.scaled`), and the
@@ -26,7 +26,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from flowangles.simulator import Campaign, photo_truth
+from flowangles.simulation.simulator import Campaign, photo_truth
 from flyby.aircraft_mesh import twin_jet_mesh
 from flyby.atomic import atomic_write_bytes, to_jsonable
 from flyby.camera import CameraModel
@@ -149,7 +149,7 @@ def render_campaign_photos(campaign: Campaign, flyby_dir: str | os.PathLike, sca
 
     Parameters
     ----------
-    campaign : Campaign   from :func:`flowangles.simulator.build_campaign`.
+    campaign : Campaign   from :func:`flowangles.simulation.simulator.build_campaign`.
     flyby_dir : path-like   the flyby folder (``site.toml`` there is used and rewritten with
         intrinsics scaled to the images; without one, the campaign's site is written).
     scale : float   image size relative to the cameras' full size, in (0, 1].

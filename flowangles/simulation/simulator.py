@@ -2,22 +2,22 @@
 
 :func:`build_campaign` assembles the campaign from its parts:
 
-* :mod:`flowangles.simulation_config` -- what a maneuver is (:class:`ManeuverSpec`) and what
+* :mod:`flowangles.simulation.config` -- what a maneuver is (:class:`ManeuverSpec`) and what
   the simulation depends on (:class:`SimulationConfig`, seeded random streams);
-* :mod:`flowangles.campaign_program` -- the paper's program (:func:`default_campaign`):
+* :mod:`flowangles.simulation.campaign_program` -- the paper's program (:func:`default_campaign`):
   32 dynamic maneuvers (elevator 3-2-1-1, rudder and aileron doublets) at FL90/160/240 over
   Mach 0.25-0.6, six steady-heading sideslips up to +/-10 deg, two level acceleration runs,
   two wind boxes of about 700 s at 8000 and 16000 ft with GPS, the 16 tower flybys of
   Table 1 at 150 ft;
-* :mod:`flowangles.simulation_flight` -- trim, pilot programs and the RK4 integration of
+* :mod:`flowangles.simulation.flight` -- trim, pilot programs and the RK4 integration of
   batches of maneuvers, and the true flight at any time (Hermite states with exact
   derivatives, so delayed signals ``y(t - tau)`` come from the flight itself);
-* :mod:`flowangles.sensors` -- the recording (:func:`simulate_maneuvers` here);
-* :mod:`flowangles.flyby_passes_sim` -- the flyby site, the tower cameras, the truth of each
+* :mod:`flowangles.simulation.sensors` -- the recording (:func:`simulate_maneuvers` here);
+* :mod:`flowangles.simulation.flyby_passes` -- the flyby site, the tower cameras, the truth of each
   photograph (:func:`photo_truth`) and the flyby log.
 
 Every public name of those modules that callers use is importable from here.
-:mod:`flowangles.simulation_io` writes the result.
+:mod:`flowangles.simulation.io` writes the result.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flowangles.campaign_program import (
+from flowangles.simulation.campaign_program import (
     ACCEL_TABLE,
     DYNAMIC_TABLE,
     FLYBY_TABLE,
@@ -38,7 +38,23 @@ from flowangles.campaign_program import (
     WINDBOX_TABLE,
     default_campaign,
 )
-from flowangles.flyby_passes_sim import (
+from flowangles.simulation.config import (
+    FT,
+    KINDS,
+    KT,
+    ManeuverSpec,
+    SimulationConfig,
+    flight_condition,
+    rng_stream,
+)
+from flowangles.simulation.flight import (
+    SCALAR_BATCH,
+    ManeuverBatch,
+    integrate_batch,
+    prepare_batch,
+    truth_function,
+)
+from flowangles.simulation.flyby_passes import (
     NOSE_TIP,
     REFERENCE_STATION,
     PhotoTruth,
@@ -48,23 +64,7 @@ from flowangles.flyby_passes_sim import (
     site_document,
     tower_cameras,
 )
-from flowangles.sensors import TrueSample, record
-from flowangles.simulation_config import (
-    FT,
-    KINDS,
-    KT,
-    ManeuverSpec,
-    SimulationConfig,
-    flight_condition,
-    rng_stream,
-)
-from flowangles.simulation_flight import (
-    SCALAR_BATCH,
-    ManeuverBatch,
-    integrate_batch,
-    prepare_batch,
-    truth_function,
-)
+from flowangles.simulation.sensors import TrueSample, record
 
 __all__ = [
     "KINDS", "FT", "KT", "ManeuverSpec", "SimulationConfig", "SimulatedManeuver", "PhotoTruth",
@@ -93,7 +93,7 @@ class SimulatedManeuver:
 
 @dataclass(frozen=True)
 class Campaign:
-    """The simulated campaign in memory (written by :mod:`flowangles.simulation_io`)."""
+    """The simulated campaign in memory (written by :mod:`flowangles.simulation.io`)."""
 
     config: SimulationConfig
     maneuvers: tuple[SimulatedManeuver, ...]
@@ -106,7 +106,7 @@ class Campaign:
 def _recorded(truth_at: TruthFunction, spec: ManeuverSpec, config: SimulationConfig
               ) -> dict[str, NDArray]:
     """The recorded channels of `spec` on the flight-data clock: the sensors of
-    :func:`flowangles.sensors.record` (GPS in wind boxes or with ``gps_all``, the radio
+    :func:`flowangles.simulation.sensors.record` (GPS in wind boxes or with ``gps_all``, the radio
     altimeter in flybys), plus control surfaces de, da, dr [rad] and flaps [deg]."""
     rate = config.windbox_rate_hz if spec.kind == "windbox" else config.rate_hz
     t = np.arange(int(np.floor(spec.duration * rate + 1e-9)) + 1) / rate
@@ -132,7 +132,7 @@ def simulate_maneuvers(specs: list[ManeuverSpec], config: SimulationConfig
                        ) -> list[tuple[SimulatedManeuver, TruthFunction]]:
     """Fly and record `specs`; returns each maneuver with its ``truth_at(t_local)`` function
     (local time [s] from the maneuver's first sample to the true flight,
-    :class:`~flowangles.sensors.TrueSample`).
+    :class:`~flowangles.simulation.sensors.TrueSample`).
 
     Maneuvers with the same integration step and similar durations (by the minute) form one
     batch integrated together. Raises ValueError if two specs share a name or a maneuver

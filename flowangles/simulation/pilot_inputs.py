@@ -146,11 +146,11 @@ def schedule_array(programs: Sequence[Program], t: ArrayLike,
 def pilot_controls(m, x, vtas, beta, hdot, s, g, b, thrust_max: float):
     """Controls ``(de, da, dr, thrust)`` of the pilot model: trim + open-loop increments +
     loop corrections, on columns (arrays with ``m = numpy``, or floats, see
-    :func:`flowangles.aircraft.rigid_body`).
+    :func:`flowangles.simulation.aircraft.rigid_body`).
 
     Parameters
     ----------
-    m : numpy or flowangles.aircraft.SCALAR_MATH
+    m : numpy or flowangles.simulation.aircraft.SCALAR_MATH
     x : 12 state columns; vtas, beta, hdot : airspeed [m/s], sideslip [rad], climb rate [m/s]
     s, g, b : sequences of the schedule (:data:`SCHEDULE`), gain (:data:`GAINS`) and base
         (:data:`BASE`) columns: trim controls, trim pitch angle [rad], the turn pitch
