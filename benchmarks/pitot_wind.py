@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from flowangles.pitot_wind import PitotWindConfig, fit_pitot_wind, pitot_wind_data  # noqa: E402
+from flowangles.windbox.pitot_wind import PitotWindConfig, fit_pitot_wind, pitot_wind_data  # noqa: E402
 
 C_P0, C_P1, K_V, V_0 = 20.0, 0.08, 1.04, 0.5
 SETTINGS = {"pdyn": {}, "pdyn_beta0": {"sideslip": "zero"}, "vtas": {"form": "vtas"},
@@ -57,8 +57,8 @@ def box(seed: int, turbulence: str = "none"):
 
 def k_true(d) -> float:
     """The true K_V: corrected over recorded true airspeed at the mean recorded condition
-    (as flowangles.pitot_wind reports it)."""
-    from flowangles.airdata_navigation import true_airspeed
+    (as flowangles.windbox.pitot_wind reports it)."""
+    from flowangles.windbox.airdata_navigation import true_airspeed
 
     if d.form == "vtas":
         return K_V + V_0 / float(np.mean(d.vtas))

@@ -24,19 +24,19 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from windbox_fixture import GEOMETRY, TRUTH, synthetic_windbox  # noqa: E402
 
-from flowangles.airdata_navigation import (  # noqa: E402
+from flowangles.windbox.airdata_navigation import (  # noqa: E402
     PAPER_STATES,
     STATE_NAMES,
     navigation_inputs,
 )
-from flowangles.error_state import error_state_system  # noqa: E402
-from flowangles.kalman import kalman_filter, rts_smooth  # noqa: E402
-from flowangles.windbox import (  # noqa: E402
+from flowangles.windbox.calibration import (  # noqa: E402
     DEFAULT_STATE_NOISE,
     WindboxConfig,
     WindboxManeuver,
     calibrate_windbox,
 )
+from flowangles.windbox.error_state import error_state_system  # noqa: E402
+from flowangles.windbox.kalman import kalman_filter, rts_smooth  # noqa: E402
 
 FT = 0.3048
 DEG = np.pi / 180

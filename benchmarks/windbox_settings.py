@@ -29,9 +29,9 @@ import time
 
 import numpy as np
 
-from flowangles.airdata_navigation import gps_fixes
-from flowangles.windbox import WindboxConfig, WindboxManeuver, calibrate_windbox
-from flowangles.windbox_io import DEFAULT_DELAY_GRID, innovation_findings
+from flowangles.windbox.airdata_navigation import gps_fixes
+from flowangles.windbox.calibration import WindboxConfig, WindboxManeuver, calibrate_windbox
+from flowangles.windbox.io import DEFAULT_DELAY_GRID, innovation_findings
 
 PARAMS = ("C_A0", "C_A1", "C_B0", "C_B1", "C_p0", "C_p1", "wind_n", "wind_e", "wind_d")
 NOISE_FIELDS = ("noise_pda", "noise_pdb", "noise_pdyn", "noise_ptot", "noise_pst_nb",
@@ -52,7 +52,7 @@ def _effects(spec, seed: int = 0):
     error drawn from the filter's prior (its std are posterior std: honest for errors the
     prior describes; with those errors exactly at the prior's mean the z would be small)."""
     from flowangles.simulation.sensors import SensorEffects
-    from flowangles.windbox import DEFAULT_STATE_NOISE as SN
+    from flowangles.windbox.calibration import DEFAULT_STATE_NOISE as SN
 
     rng = np.random.default_rng(9000 + seed)
     att = tuple(float(rng.normal(0.0, SN[n][0])) for n in ("bias_phi", "bias_theta", "bias_psi"))

@@ -23,7 +23,8 @@ from flyby._version import VERSION as __version__  # written once, in flyby/_ver
 _API = {
     "calibrate": "flowangles.calibration", "CalibrationConfig": "flowangles.calibration",
     "CalibrationResult": "flowangles.calibration",
-    "calibrate_windbox": "flowangles.windbox", "WindboxConfig": "flowangles.windbox",
+    "calibrate_windbox": "flowangles.windbox.calibration",
+    "WindboxConfig": "flowangles.windbox.calibration",
     "diagnose": "flowangles.diagnosis", "DiagnosisConfig": "flowangles.diagnosis",
     "read_campaign": "flowangles.campaign",
     "load_maneuvers": "flowangles.calibration_io",
@@ -32,7 +33,8 @@ _API = {
     "run_parallel": "flowangles.batch",
     "read_estimates": "flowangles.estimates_file", "EstimatesFile": "flowangles.estimates_file",
     "ParameterEstimate": "flowangles.estimates_file",
-    "read_windbox": "flowangles.windbox_file", "WindboxFile": "flowangles.windbox_file",
+    "read_windbox": "flowangles.windbox.results_file",
+    "WindboxFile": "flowangles.windbox.results_file",
     "read_diagnosis": "flowangles.diagnosis_file", "DiagnosisFile": "flowangles.diagnosis_file",
 }
 

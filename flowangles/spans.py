@@ -9,7 +9,7 @@ Turning is read from the heading rate (``psi`` unwrapped, else the GPS track fro
 straight flight longer than ``min_straight_s`` are legs (kind ``accel``, the calibration's
 level accelerations and steady legs; the detail gives the airspeed change). A single turn is
 kind ``windbox`` too, but alone too little turning for the airspeed scale. A sequence of
-legs and turns whose heading coverage (:func:`flowangles.pitot_wind_data.heading_coverage`)
+legs and turns whose heading coverage (:func:`flowangles.windbox.pitot_wind_data.heading_coverage`)
 reaches ``box_deg`` within ``max_box_s`` is a wind box (kind ``windbox``).
 
 Inputs: each control channel (``de``, ``da``, ``dr``; without them the rates ``q``, ``p``,
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import median_filter, uniform_filter1d
 
-from flowangles.pitot_wind_data import heading_coverage
+from flowangles.windbox.pitot_wind_data import heading_coverage
 
 __all__ = ["Span", "SpanOptions", "propose_spans", "spans_toml"]
 

@@ -38,8 +38,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowangles.airdata_navigation import gps_fixes
-from flowangles.kalman import kalman_filter, nis_statistics, rts_smooth
 from flowangles.kinematics import (
     cg_specific_force,
     euler_rate_matrix,
@@ -52,6 +50,8 @@ from flowangles.kinematics import (
 )
 from flowangles.residual_analysis import noise_floor
 from flowangles.residual_colour import white_noise_levels
+from flowangles.windbox.airdata_navigation import gps_fixes
+from flowangles.windbox.kalman import kalman_filter, nis_statistics, rts_smooth
 
 __all__ = ["FILTER_STATES", "FlightPathEstimate", "FlightPathFilterConfig",
            "reconstruct_flight_path"]

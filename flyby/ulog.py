@@ -10,7 +10,7 @@ times are not lost:
   unwrapped), each from its own sample time (``timestamp_sample`` where the topic has it);
 * the GPS is **not** smeared: each fix is held until the next, and the column ``gps_time``
   gives the log time of the fix each sample holds, as our CSV files do (see
-  :func:`flowangles.airdata_navigation.gps_fixes`). Samples without a 3-D fix (``fix_type``
+  :func:`flowangles.windbox.airdata_navigation.gps_fixes`). Samples without a 3-D fix (``fix_type``
   < 3) are left out; a log with none has no GPS channels.
 
 Only the span where every topic used has data is kept (the IMU's samples from the first fix,

@@ -30,7 +30,7 @@ from site_fixture import site_toml
 from flowangles.calibration_io import read_position_error
 from flowangles.campaign import read_campaign
 from flowangles.timehistories import read_timehistories
-from flowangles.windbox_io import read_estimates
+from flowangles.windbox.io import read_estimates
 from flyby.flightdata import read_flight_data
 from flyby.flybys_file import read_flybys_csv
 from flyby.picks import read_picks

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from flowangles.calibration_io import read_position_error
-from flowangles.windbox_io import read_estimates
+from flowangles.windbox.io import read_estimates
 from flyby import atomic
 from flyby.flightdata import read_flight_data
 from flyby.picks import read_picks

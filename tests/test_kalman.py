@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
-from flowangles.kalman import (
+from flowangles.windbox.kalman import (
     kalman_filter,
     nis_statistics,
     predict,
@@ -211,7 +211,7 @@ def test_validation_messages():
 def test_fixed_gain_filter_equals_the_filter_on_other_records():
     """Records through the gains of one run: the same log-likelihoods and smoothed states as
     running the filter and the smoother on each of them."""
-    from flowangles.kalman import fixed_gain_filter
+    from flowangles.windbox.kalman import fixed_gain_filter
 
     rng = np.random.default_rng(8)
     k, n, m = 300, 3, 2

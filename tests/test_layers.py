@@ -29,8 +29,8 @@ KNOWN_UPWARD = {
     # plotting layer, called by the command (the subpackage restructure of issue 16)
     ("flowangles.calibration_io", "flowangles.calibration_plots"),
     ("flowangles.diagnosis_io", "flowangles.diagnosis_plots"),
-    ("flowangles.pitot_wind_io", "flowangles.pitot_wind_plots"),
-    ("flowangles.windbox_io", "flowangles.windbox_plots"),
+    ("flowangles.windbox.pitot_wind_io", "flowangles.windbox.pitot_wind_plots"),
+    ("flowangles.windbox.io", "flowangles.windbox.plots"),
     ("flyby.process", "flyby.overlay"),
     ("flyby.static_io", "flyby.plotting"),
     # unit conversion factors (io) used by the checks' unit hypotheses

@@ -10,7 +10,7 @@ fits neither the simulator's flight nor its sensors; more seeds in benchmarks/pi
 import numpy as np
 import pytest
 
-from flowangles.pitot_wind import (
+from flowangles.windbox.pitot_wind import (
     PitotWindConfig,
     calibrate_pitot_wind,
     fit_pitot_wind,
@@ -139,7 +139,7 @@ def test_in_turbulence_the_offset_is_held_and_the_scale_at_the_flown_speed_kept(
     in |v_gps - wind|, so the slope against the speed that splits offset from scale is
     attenuated (errors in variables): the offset is held, saying why, and K_V (the scale at
     the mean condition) stays within its std of the truth."""
-    from flowangles.airdata_navigation import true_airspeed
+    from flowangles.windbox.airdata_navigation import true_airspeed
 
     ch, gt, wind, eff = simulated_box(14, "moderate")
     d = pitot_wind_data(ch, "wbx", gt)
@@ -211,7 +211,7 @@ def test_bad_input_is_named():
 
 
 def test_bartlett_sandwich_by_fft_equals_the_sum_over_lags():
-    from flowangles.pitot_wind import _bartlett_middle, _first_zero
+    from flowangles.windbox.pitot_wind import _bartlett_middle, _first_zero
 
     rng = np.random.default_rng(1)
     g = np.cumsum(rng.standard_normal((300, 4)), axis=0) * 0.1 + rng.standard_normal((300, 4))

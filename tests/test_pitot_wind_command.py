@@ -150,7 +150,7 @@ def test_probe_campaigns_found_without_reading_their_files(tmp_path, box):
     """A wind box whose header (or channel map) names pda and pdb goes to the Kalman filter
     without the file being read for the choice; one without them is read to be sure."""
     from flowangles.campaign import read_campaign
-    from flowangles.pitot_wind_io import airspeed_only
+    from flowangles.windbox.pitot_wind_io import airspeed_only
 
     ch, _ = box
     folder = tmp_path / "hdr"

@@ -251,7 +251,7 @@ def no_computation(monkeypatch):
     import flowangles.calibration_io as cio
     import flowangles.pipeline as pl
     import flowangles.simulation.simulator as sm
-    import flowangles.windbox_io as wio
+    import flowangles.windbox.io as wio
     import flyby.commands.intrinsics as ci
     import flyby.commands.process as cp  # imported before its names are patched
     import flyby.commands.static as cs

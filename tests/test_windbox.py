@@ -14,7 +14,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 from windbox_fixture import synthetic_windbox
 
-from flowangles.airdata_navigation import (
+from flowangles.windbox.airdata_navigation import (
     STATE_NAMES,
     airdata_solution,
     airspeed_ratio,
@@ -22,13 +22,13 @@ from flowangles.airdata_navigation import (
     dcm_body_to_ned,
     navigation_inputs,
 )
-from flowangles.error_state import error_state_system
-from flowangles.windbox import (
+from flowangles.windbox.calibration import (
     DEFAULT_STATE_NOISE,
     WindboxConfig,
     WindboxManeuver,
     calibrate_windbox,
 )
+from flowangles.windbox.error_state import error_state_system
 
 DEG = np.pi / 180.0
 FT = 0.3048
@@ -478,7 +478,7 @@ def test_simulator_wind_box_in_the_papers_form_absorbs_the_pda_bias(simulated_bo
 def test_drift_of_the_states_chosen_by_the_likelihood():
     """Calm air takes the smallest Gauss-Markov drive; a wind wandering by metres per second
     (ten times the default drive) keeps the default (issue 14: the std follow the data)."""
-    from flowangles.windbox import DRIFT_SCALES
+    from flowangles.windbox.calibration import DRIFT_SCALES
 
     calm, _, geo = synthetic_windbox(240.0, 10.0, 2.0, seed=4)
     windy, _, _ = synthetic_windbox(240.0, 10.0, 2.0, seed=4, wind_drift_std=(2.0, 2.0, 0.5))
@@ -496,7 +496,7 @@ def test_drift_of_the_states_chosen_by_the_likelihood():
 def test_measured_std_factors_by_gps_rate():
     """The measured factors of the std (issue 14): by whether GPS is at every sample, stated
     per box, and applied to its std."""
-    from flowangles.windbox import STD_FACTORS, std_factors
+    from flowangles.windbox.calibration import STD_FACTORS, std_factors
 
     assert std_factors(10, 20) == STD_FACTORS["gps_every_sample"]
     assert std_factors(4, 20) == STD_FACTORS["gps_slower"]
@@ -514,8 +514,8 @@ def test_gps_at_every_sample_filtered_on_averaged_blocks():
     fixes (five times fewer steps) and agrees with the filter at every fix within a fifth of
     the std; the GPS noise per fix comes out as the truth's either way; the std carry the
     factors of their own regime."""
-    from flowangles.error_state import average_blocks
-    from flowangles.windbox import STD_FACTORS
+    from flowangles.windbox.calibration import STD_FACTORS
+    from flowangles.windbox.error_state import average_blocks
 
     z = np.arange(12.0)[:, None] * np.ones((1, 2))
     z[3, 1] = np.nan

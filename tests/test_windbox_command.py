@@ -12,19 +12,19 @@ import numpy as np
 import pytest
 from windbox_fixture import GEOMETRY, synthetic_windbox
 
-from flowangles.airdata_navigation import gps_fixes
 from flowangles.campaign import read_campaign, write_campaign_toml
 from flowangles.cli import main
 from flowangles.timehistories import read_timehistories
-from flowangles.windbox import WindboxConfig, calibrate_windbox
-from flowangles.windbox_io import (
+from flowangles.windbox.airdata_navigation import gps_fixes
+from flowangles.windbox.calibration import WindboxConfig, calibrate_windbox
+from flowangles.windbox.io import (
     load_windboxes,
     read_estimates,
     run_windbox,
     timehistory_arrays,
     windbox_config,
 )
-from flowangles.windbox_plots import (
+from flowangles.windbox.plots import (
     plot_delay_profile,
     plot_innovations,
     plot_time_histories,
@@ -289,7 +289,7 @@ def test_plots_draw_every_box(held_run, camp):
 
 
 def test_innovation_findings_name_what_the_filter_left_out():
-    from flowangles.windbox_io import innovation_findings
+    from flowangles.windbox.io import innovation_findings
 
     white = {"name": "wb", "time_delays": {}, "innovations": {
         "whiteness": {"white": True, "fraction_outside": 0.01, "bound": 0.03},

@@ -1,10 +1,10 @@
 """Delays of the wind-box pressures: the signal moved and not the noise, and the profile test
-(:mod:`flowangles.windbox_delays`)."""
+(:mod:`flowangles.windbox.delays`)."""
 
 import numpy as np
 import pytest
 
-from flowangles.windbox_delays import advance_signal, delay_test
+from flowangles.windbox.delays import advance_signal, delay_test
 
 
 def test_advance_signal_moves_the_signal_and_leaves_the_noise():

@@ -9,8 +9,8 @@ from flowangles.simulation.campaign_program import default_campaign
 from flowangles.simulation.config import SimulationConfig
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.simulator import build_campaign
-from flowangles.windbox import WindboxConfig, WindboxManeuver, calibrate_windbox
-from flowangles.windbox_noise import gps_noise_em
+from flowangles.windbox.calibration import WindboxConfig, WindboxManeuver, calibrate_windbox
+from flowangles.windbox.noise import gps_noise_em
 
 EFF = SensorEffects(tau_alpha=0.0, tau_beta=0.0, tau_q=0.0, gps_rate=25.0,
                     noise_gps_position=1.2, noise_gps_velocity=0.12, noise_pda=6.0,
@@ -50,7 +50,7 @@ def test_noise_estimated_from_the_data(box):
 def test_em_recovers_a_known_measurement_noise():
     """The EM step on a random walk seen through noise of 0.7 (velocity part 0.2, of which 0.1
     is another noise the filter puts in R): 0.7 and 0.2 back within 5 %."""
-    from flowangles.kalman import kalman_filter, rts_smooth
+    from flowangles.windbox.kalman import kalman_filter, rts_smooth
 
     rng = np.random.default_rng(3)
     k, n = 2000, 2

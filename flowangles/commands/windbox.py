@@ -14,7 +14,7 @@ Airspeed only (a pitot-static aircraft, no five-hole probe; chosen by itself whe
 maneuver records pda and pdb): the airspeed scale and offset (Eq. 11 on pdyn with pst and oat,
 else K_V and V_0 on vtas) and the wind from GPS velocity on circles, loiters or boxes, with the
 heading coverage; exit 1 with the result written when the turning was not enough to trust the
-scale (flowangles/pitot_wind.py, pitot_wind_io.py).
+scale (flowangles/windbox/pitot_wind.py, pitot_wind_io.py).
 
 Examples::
 
@@ -105,7 +105,7 @@ def _grid(text: str) -> tuple[float, ...]:
 def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
     from flowangles.campaign import read_campaign
-    from flowangles.windbox_io import DEFAULT_DELAY_GRID, run_windbox
+    from flowangles.windbox.io import DEFAULT_DELAY_GRID, run_windbox
     from flyby.result_set import ResultSet
 
     camp = read_campaign(args.campaign_dir, check_files=False)
@@ -150,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _no_probe(args: argparse.Namespace) -> bool:
     from flowangles.campaign import read_campaign
-    from flowangles.pitot_wind_io import airspeed_only
+    from flowangles.windbox.pitot_wind_io import airspeed_only
 
     return airspeed_only(read_campaign(args.campaign_dir))
 
@@ -158,8 +158,8 @@ def _no_probe(args: argparse.Namespace) -> bool:
 def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
     """The airspeed-and-wind calibration (pitot-static, no flow angles) -> windbox.json."""
     from flowangles import __version__
-    from flowangles.pitot_wind import PitotWindConfig
-    from flowangles.pitot_wind_io import run_pitot_wind
+    from flowangles.windbox.pitot_wind import PitotWindConfig
+    from flowangles.windbox.pitot_wind_io import run_pitot_wind
     from flyby.result_set import ResultSet
 
     why = ("--airspeed-only" if args.airspeed_only else

@@ -14,9 +14,9 @@ file                       written by                 section
 =========================  =========================  ===============
 
 plus the campaign (``campaign.toml`` and its flight data) and the site (``site.toml``), each
-read back into its objects (:mod:`flowangles.estimates_file`, :mod:`flowangles.windbox_file`,
-:mod:`flowangles.diagnosis_file`, :mod:`flyby.position_error_file`). Optional inputs, used
-when present:
+read back into its objects (:mod:`flowangles.estimates_file`,
+:mod:`flowangles.windbox.results_file`, :mod:`flowangles.diagnosis_file`,
+:mod:`flyby.position_error_file`). Optional inputs, used when present:
 
 * ``fit_timehistories.npz`` beside ``estimates.json`` and ``windbox_timehistories.npz``
   beside ``windbox.json``: measured and model time histories (see

@@ -1,6 +1,6 @@
 """The report's section on the airspeed-only wind-box calibration (a pitot-static aircraft).
 
-``windbox.json`` in mode ``airspeed_only`` (:mod:`flowangles.pitot_wind_io`): the airspeed's
+``windbox.json`` in mode ``airspeed_only`` (:mod:`flowangles.windbox.pitot_wind_io`): the airspeed's
 scale and offset (Eq. 11 on ``pdyn``: ``C_p0``, ``C_p1``; or ``K_V``, ``V_0`` on ``vtas``) and
 the wind from GPS velocity, with whether the turning was enough to trust the scale. Here:
 what was estimated, with its std, the sideslip assumption, the observability of each term and
@@ -20,7 +20,7 @@ from flowangles.report.sections import (
     fmt_pm,
     param_rows,
 )
-from flowangles.windbox_file import WindboxFile
+from flowangles.windbox.results_file import WindboxFile
 
 __all__ = ["airspeed_and_wind", "airspeed_flags", "airspeed_rows"]
 

@@ -26,7 +26,7 @@ from flowangles.report.sections import (
     fmt_pm,
     param_rows,
 )
-from flowangles.windbox_file import WindboxFile
+from flowangles.windbox.results_file import WindboxFile
 
 __all__ = ["VANE_ANGLES", "diagnosis", "flow_angles", "k_points", "ratio_estimate",
            "sensitivity_names", "vane_bias", "vane_scale", "wind_box"]

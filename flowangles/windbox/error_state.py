@@ -1,7 +1,7 @@
 """Discrete error-state system of the wind-box air-data navigation (paper Eq. 11-12, Fig. 14).
 
 Between two GPS fixes the position error of the air-data navigation grows by the trapezoidal
-integral of the velocity Jacobians of :func:`flowangles.airdata_navigation.airdata_solution`
+integral of the velocity Jacobians of :func:`flowangles.windbox.airdata_navigation.airdata_solution`
 times the errors of the 17 non-position states (wind, C_A0 ... C_p1, the difference-pressure
 biases, the Euler angle biases, the antenna offset errors), which are first-order Gauss-Markov
 processes; the GPS antenna position (and velocity) measures it through the lever arm. The
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowangles.airdata_navigation import (
+from flowangles.windbox.airdata_navigation import (
     INPUT_NAMES,
     NP,
     STATE_NAMES,
@@ -40,7 +40,7 @@ class ErrorStateSystem:
     """Discrete error-state system between the ``K`` GPS fixes of a wind box.
 
     The state is ``[position error (3), theta - theta_ref (17)]`` in the units of
-    :data:`~flowangles.airdata_navigation.STATE_UNITS`; ``F``, ``Q`` (K-1, 20, 20) propagate
+    :data:`~flowangles.windbox.airdata_navigation.STATE_UNITS`; ``F``, ``Q`` (K-1, 20, 20) propagate
     it from fix to fix, ``z`` (K, m) are the GPS measurements minus their prediction by the
     air-data navigation (``m = 3``, or 6 with GPS velocity), ``H`` (K, m, 20), ``R`` (K, m, m).
     ``position`` (N, 3) is the air-data navigation of the c.g. at all samples [m]. With a
@@ -160,7 +160,8 @@ def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray
     ----------
     nav : NavInputs
     theta_ref : ndarray, shape (17,)
-        Linearization point (units of :data:`~flowangles.airdata_navigation.STATE_UNITS` [3:]).
+        Linearization point (units of
+        :data:`~flowangles.windbox.airdata_navigation.STATE_UNITS` [3:]).
     tau : ndarray, shape (17,)
         Correlation times [s]; ``inf`` for a random constant.
     sigma_gm : ndarray, shape (17,)

@@ -4,7 +4,7 @@ their ``windbox.json`` form (contract).
 :class:`Estimate` (value, standard deviation, unit), :class:`DelayProfile` (log-likelihood
 over a recording delay), :class:`ManeuverResult` (one wind box: smoothed and filtered
 histories, innovations and their statistics) and :class:`WindboxResult` (the combination of
-the boxes). Plain data; no file IO (see :mod:`flowangles.windbox_io`).
+the boxes). Plain data; no file IO (see :mod:`flowangles.windbox.io`).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowangles.airdata_navigation import STATE_NAMES, STATE_UNITS
+from flowangles.windbox.airdata_navigation import STATE_NAMES, STATE_UNITS
 
 __all__ = ["PARAMETERS", "DelayProfile", "Estimate", "ManeuverResult", "WindboxResult",
            "innovation_summary"]
@@ -44,7 +44,7 @@ class DelayProfile:
     delay of ``tau`` (n,) [s]; ``tau_best``/``tau_std`` from a parabola fitted to the whole
     profile (``tau_std`` NaN without a peak; ``on_edge`` when the peak lies beyond the grid).
     ``lr`` is the likelihood-ratio statistic of the fitted peak against zero delay; the delay
-    is ``significant`` by :func:`flowangles.windbox_delays.delay_test` (otherwise the filter
+    is ``significant`` by :func:`flowangles.windbox.delays.delay_test` (otherwise the filter
     keeps the delay at zero and none is reported).
     """
 

@@ -25,9 +25,9 @@ Euler angle errors (biases: ``phi_measured = phi + b_phi``) and the GPS antenna 
 pressures (Eq. 4's biases; zero in the paper's Eq. 12) are two more states that an estimator
 may hold fixed or estimate. All but the position errors are first-order Gauss-Markov
 processes; the position errors are driven by the others and by the noise of the recorded
-inputs. :func:`flowangles.error_state.error_state_system` forms the discrete system between GPS
-fixes from the velocity and its Jacobians of :func:`airdata_solution` here. Arrays in, arrays
-out.
+inputs. :func:`flowangles.windbox.error_state.error_state_system` forms the discrete system
+between GPS fixes from the velocity and its Jacobians of :func:`airdata_solution` here.
+Arrays in, arrays out.
 """
 
 from __future__ import annotations

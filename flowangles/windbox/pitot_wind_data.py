@@ -1,4 +1,4 @@
-"""The data of the airspeed-and-wind calibration (:mod:`flowangles.pitot_wind`): its options
+"""The data of the airspeed-and-wind calibration (:mod:`flowangles.windbox.pitot_wind`): its options
 (:class:`PitotWindConfig`), one maneuver at its GPS fixes (:class:`PitotWindData`, made by
 :func:`pitot_wind_data` from contract channels, the other channels interpolated onto the fix
 times) and the heading coverage of a set of directions (:func:`heading_coverage`).

@@ -38,8 +38,8 @@ committed (``scale_committed``) only when the fit converged, the coverage reache
 ``min_heading_coverage_deg`` and the std of ``K_V`` is below ``max_scale_std``; otherwise the
 status is ``"not enough turning"``.
 
-The options and the data at the fixes are in :mod:`flowangles.pitot_wind_data`, the
-residuals and Jacobians in :mod:`flowangles.pitot_wind_model`; this module fits them.
+The options and the data at the fixes are in :mod:`flowangles.windbox.pitot_wind_data`, the
+residuals and Jacobians in :mod:`flowangles.windbox.pitot_wind_model`; this module fits them.
 """
 
 from __future__ import annotations
@@ -49,8 +49,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flowangles.airdata_navigation import true_airspeed
-from flowangles.pitot_wind_data import (
+from flowangles.windbox.airdata_navigation import true_airspeed
+from flowangles.windbox.pitot_wind_data import (
     FORMS,
     OFFSET_MODES,
     SIDESLIP_MODES,
@@ -59,8 +59,8 @@ from flowangles.pitot_wind_data import (
     heading_coverage,
     pitot_wind_data,
 )
-from flowangles.pitot_wind_model import PRIORS, PitotWindProblem, stack_residuals
-from flowangles.windbox_results import Estimate
+from flowangles.windbox.pitot_wind_model import PRIORS, PitotWindProblem, stack_residuals
+from flowangles.windbox.results import Estimate
 
 __all__ = ["FORMS", "OFFSET_MODES", "PRIORS", "SIDESLIP_MODES", "PitotWindConfig",
            "PitotWindData", "PitotWindFit", "PitotWindResult", "calibrate_pitot_wind",

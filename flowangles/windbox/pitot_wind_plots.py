@@ -2,14 +2,14 @@
 
 :func:`plot_airspeed_fit`: the corrected pitot airspeed against ``|v_gps - wind|`` over time,
 and the airspeed residual against the direction flown (the heading coverage the scale rests
-on). Takes a :class:`~flowangles.pitot_wind.PitotWindFit` and a figure; returns the axes.
+on). Takes a :class:`~flowangles.windbox.pitot_wind.PitotWindFit` and a figure; returns the axes.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from flowangles.pitot_wind import PitotWindFit
+from flowangles.windbox.pitot_wind import PitotWindFit
 
 __all__ = ["plot_airspeed_fit"]
 

@@ -5,7 +5,7 @@ aircraft): campaign in, ``windbox.json`` and ``pitot_wind_timehistories.npz`` ou
 behind ``flowangles windbox`` when no wind-box maneuver records ``pda`` and ``pdb``,
 :func:`airspeed_only`): the wind-box maneuvers of the campaign (circles, loiters or boxes,
 ``kind = "windbox"``; cut from a long log by ``t_start``/``t_end``) at their GPS fixes
-(:func:`load_pitot_wind`), :func:`~flowangles.pitot_wind.calibrate_pitot_wind`, then the
+(:func:`load_pitot_wind`), :func:`~flowangles.windbox.pitot_wind.calibrate_pitot_wind`, then the
 document (:func:`pitot_wind_document`).
 
 ``windbox.json`` in this mode keeps the contract's layout: ``parameters`` holds the combined
@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from flowangles.campaign import Campaign, read_campaign
-from flowangles.pitot_wind import (
+from flowangles.windbox.pitot_wind import (
     PitotWindConfig,
     PitotWindData,
     PitotWindFit,
@@ -201,10 +201,11 @@ def write_pitot_wind(out_dir: str | os.PathLike, document: Mapping, result: Pito
 def write_figures(out_dir: str | os.PathLike, result: PitotWindResult, dpi: int = 110
                   ) -> list[Path]:
     """``windbox_airspeed_<m>.png`` per maneuver (fitted alone) and, with several,
-    ``windbox_airspeed_combined.png`` (:func:`~flowangles.pitot_wind_plots.plot_airspeed_fit`)."""
+    ``windbox_airspeed_combined.png``
+    (:func:`~flowangles.windbox.pitot_wind_plots.plot_airspeed_fit`)."""
     from matplotlib.figure import Figure
 
-    from flowangles.pitot_wind_plots import plot_airspeed_fit
+    from flowangles.windbox.pitot_wind_plots import plot_airspeed_fit
     from flyby.result_set import safe_name
 
     used: set[str] = set()
@@ -229,7 +230,7 @@ def run_pitot_wind(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
     """Campaign -> circles/loiters/boxes -> airspeed correction and wind -> files.
 
     Returns ``(result, document, files, notes)``; `write_dir` and `result_set` as for
-    :func:`flowangles.windbox_io.run_windbox`; `figures`: also :func:`write_figures`.
+    :func:`flowangles.windbox.io.run_windbox`; `figures`: also :func:`write_figures`.
     """
     camp = read_campaign(campaign_dir)
     cfg, more = pitot_wind_config(camp, base)

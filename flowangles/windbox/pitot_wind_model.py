@@ -1,4 +1,4 @@
-"""The model of the airspeed-and-wind calibration (:mod:`flowangles.pitot_wind`): residuals
+"""The model of the airspeed-and-wind calibration (:mod:`flowangles.windbox.pitot_wind`): residuals
 and Jacobians of the corrected pitot airspeed against ``|v_gps - wind|`` (Eq. 11 on pdyn, or
 K_V, V_0 on vtas; the lever arms of the GPS antenna and the pitot; the gusts' mean square
 across the airspeed) and of the sideslip pseudo-measurement, for a parameter vector of the
@@ -11,8 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from flowangles.airdata_navigation import dcm_body_to_ned, true_airspeed
-from flowangles.pitot_wind_data import PitotWindConfig, PitotWindData
+from flowangles.windbox.airdata_navigation import dcm_body_to_ned, true_airspeed
+from flowangles.windbox.pitot_wind_data import PitotWindConfig, PitotWindData
 
 __all__ = ["PRIORS", "PitotWindProblem", "stack_residuals"]
 

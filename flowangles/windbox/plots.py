@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.windbox_results import ManeuverResult, WindboxResult
+from flowangles.windbox.results import ManeuverResult, WindboxResult
 
 __all__ = ["plot_delay_profile", "plot_innovations", "plot_time_histories", "plot_track"]
 

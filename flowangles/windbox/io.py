@@ -32,11 +32,16 @@ from typing import Any
 
 import numpy as np
 
-from flowangles.airdata_navigation import gps_fixes
 from flowangles.campaign import Campaign, read_campaign
 from flowangles.estimates_file import EstimatesFile, read_estimates
-from flowangles.windbox import STD_FACTORS, WindboxConfig, WindboxManeuver, calibrate_windbox
-from flowangles.windbox_results import ManeuverResult, WindboxResult
+from flowangles.windbox.airdata_navigation import gps_fixes
+from flowangles.windbox.calibration import (
+    STD_FACTORS,
+    WindboxConfig,
+    WindboxManeuver,
+    calibrate_windbox,
+)
+from flowangles.windbox.results import ManeuverResult, WindboxResult
 from flyby.atomic import atomic_write_bytes, write_json
 from flyby.findings import Finding
 
@@ -316,7 +321,7 @@ def write_figures(out_dir: str | os.PathLike, result: WindboxResult, dpi: int = 
     with delay profiles, ``windbox_<m>_delay_profile.png``."""
     from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
-    from flowangles import windbox_plots as wp
+    import flowangles.windbox.plots as wp
     from flyby.result_set import safe_name
 
     out = Path(out_dir)

@@ -1,7 +1,7 @@
 """Wind-box calibration: error-state Kalman filter and RTS smoother (paper Eq. 11-12, Fig. 14).
 
 Each wind box is analysed alone: the air-data navigation of
-:mod:`flowangles.airdata_navigation` is compared with GPS, the paper's 18-state error filter
+:mod:`flowangles.windbox.airdata_navigation` is compared with GPS, the paper's 18-state error filter
 (20 states with the difference-pressure biases) and a Rauch-Tung-Striebel smoother estimate the
 errors, the estimated errors are fed back into the navigation (its linearization point) and the
 pass is repeated until the feedback is, or at the rate of its decrease the next one would be,
@@ -21,10 +21,10 @@ error method's ``bias_pda``; zero by default, the paper's Eq. 12) or estimated
 Beyond the paper (which left them out): recording delays of ``pda`` and ``pdb``, either fixed
 (``tau_alpha``, ``tau_beta``) or estimated from a profile of the filter's log-likelihood over a
 grid (``delay_grid``). A delay is undone in the signal alone, the white noise left in place
-(:func:`flowangles.windbox_delays.advance_signal`), and every delay of the profile passes
-through the gains of the solution without it (:func:`flowangles.kalman.fixed_gain_filter`);
+(:func:`flowangles.windbox.delays.advance_signal`), and every delay of the profile passes
+through the gains of the solution without it (:func:`flowangles.windbox.kalman.fixed_gain_filter`);
 a parabola fitted to the whole profile gives the delay and its standard deviation, and the
-delay is adopted only when it is significant (:func:`flowangles.windbox_delays.delay_test`).
+delay is adopted only when it is significant (:func:`flowangles.windbox.delays.delay_test`).
 The profile records how C_A1 (C_B1) changes with the delay, and that sensitivity times the
 delay's standard deviation is added to the coefficients' ones.
 """
@@ -37,7 +37,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import stats
 
-from flowangles.airdata_navigation import (
+from flowangles.blas_threads import limited_blas_threads
+from flowangles.windbox.airdata_navigation import (
     DEG,
     NP,
     PAPER_STATES,
@@ -48,9 +49,9 @@ from flowangles.airdata_navigation import (
     antenna_offset,
     navigation_inputs,
 )
-from flowangles.blas_threads import limited_blas_threads
-from flowangles.error_state import ErrorStateSystem, error_state_system, gps_residuals
-from flowangles.kalman import (
+from flowangles.windbox.delays import advance_signal, delay_test
+from flowangles.windbox.error_state import ErrorStateSystem, error_state_system, gps_residuals
+from flowangles.windbox.kalman import (
     FilterResult,
     fixed_gain_filter,
     kalman_filter,
@@ -58,9 +59,8 @@ from flowangles.kalman import (
     rts_smooth,
     whiteness,
 )
-from flowangles.windbox_delays import advance_signal, delay_test
-from flowangles.windbox_noise import gps_noise_em, gps_noise_start, input_noise_from_data
-from flowangles.windbox_results import (
+from flowangles.windbox.noise import gps_noise_em, gps_noise_start, input_noise_from_data
+from flowangles.windbox.results import (
     PARAMETERS,
     DelayProfile,
     Estimate,
@@ -121,11 +121,11 @@ class WindboxConfig:
     deviations, or after ``max_passes``. With
     ``noise_from_data`` (the default) the ``sigma_*`` values are only start values: the inputs'
     noise is taken from each channel's own white-noise floor and the GPS noise is estimated by
-    EM with the smoother (:mod:`flowangles.windbox_noise`), and the Gauss-Markov drives of
+    EM with the smoother (:mod:`flowangles.windbox.noise`), and the Gauss-Markov drives of
     the states are scaled by the factor of :data:`DRIFT_SCALES` with the largest likelihood;
     all are reported per wind box. ``gps_step_hz``: with GPS at (nearly) every sample the
     filter steps at about this rate, each step's GPS measurement the average of its fixes
-    (:func:`flowangles.error_state.average_blocks`; None: a step at every fix).
+    (:func:`flowangles.windbox.error_state.average_blocks`; None: a step at every fix).
     """
 
     k_alpha_per_deg: float = 0.079
@@ -317,7 +317,7 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
 
 def _navigation(ch, cfg: WindboxConfig, name: str, taus: Mapping[str, float]) -> NavInputs:
     """The navigation inputs with the delays of pda, pdb undone in their signal alone
-    (:func:`flowangles.windbox_delays.advance_signal`: their noise keeps its level and its
+    (:func:`flowangles.windbox.delays.advance_signal`: their noise keeps its level and its
     place, so that likelihoods at different delays compare the delay only)."""
     ch = dict(ch)
     t = np.asarray(ch["t"], dtype=float)
@@ -547,7 +547,7 @@ def calibrate_windbox(maneuvers: Sequence[WindboxManeuver | Mapping[str, np.ndar
     ----------
     maneuvers : sequence of WindboxManeuver or of channel mappings
         The wind boxes (contract channel names, SI units; see
-        :func:`flowangles.airdata_navigation.navigation_inputs`). A bare mapping is named
+        :func:`flowangles.windbox.airdata_navigation.navigation_inputs`). A bare mapping is named
         ``windbox_<i>``.
     config : WindboxConfig, optional
         Geometry, start values, noise model, delays; defaults of :class:`WindboxConfig`.

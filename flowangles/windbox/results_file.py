@@ -1,6 +1,6 @@
 """``windbox.json`` as an object: :class:`WindboxFile`, read and checked once.
 
-:mod:`flowangles.windbox_io` writes it (the contract's ``parameters`` of Eq. 11-12 and the
+:mod:`flowangles.windbox.io` writes it (the contract's ``parameters`` of Eq. 11-12 and the
 wind, each wind box's own estimates and innovation statistics, the cross-check of 1/C_A1
 against K_alpha, the filter's ``findings``); the report and the Python API read it here into
 frozen objects, its findings into the one :class:`~flyby.findings.Finding` type. Keys this
