@@ -36,7 +36,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from flowangles.diagnosis import DiagnosisConfig, diagnose
+from flowangles.diagnosis.search import DiagnosisConfig, diagnose
 from flowangles.simulation.sensors import SensorEffects, k_of_mach
 from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
 

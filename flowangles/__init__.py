@@ -25,7 +25,7 @@ _API = {
     "CalibrationResult": "flowangles.calibration",
     "calibrate_windbox": "flowangles.windbox.calibration",
     "WindboxConfig": "flowangles.windbox.calibration",
-    "diagnose": "flowangles.diagnosis", "DiagnosisConfig": "flowangles.diagnosis",
+    "diagnose": "flowangles.diagnosis.search", "DiagnosisConfig": "flowangles.diagnosis.search",
     "read_campaign": "flowangles.campaign",
     "load_maneuvers": "flowangles.calibration_io",
     "calibration_config": "flowangles.calibration_io",
@@ -35,7 +35,8 @@ _API = {
     "ParameterEstimate": "flowangles.estimates_file",
     "read_windbox": "flowangles.windbox.results_file",
     "WindboxFile": "flowangles.windbox.results_file",
-    "read_diagnosis": "flowangles.diagnosis_file", "DiagnosisFile": "flowangles.diagnosis_file",
+    "read_diagnosis": "flowangles.diagnosis.results_file",
+    "DiagnosisFile": "flowangles.diagnosis.results_file",
 }
 
 __all__ = ["__version__", *_API]

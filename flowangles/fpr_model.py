@@ -363,7 +363,7 @@ class FprModel:
 
         `extra` zero columns follow the shared ones in the Jacobian (its ``shared`` block has
         ``n_shared + extra`` columns): room for terms a wrapping model adds
-        (:class:`~flowangles.effect_models.EffectModel`) without copying the Jacobian.
+        (:class:`~flowangles.diagnosis.effect_models.EffectModel`) without copying the Jacobian.
         Evaluated maneuver by maneuver, into one Jacobian array.
         """
         theta = np.asarray(theta, dtype=float)

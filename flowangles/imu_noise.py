@@ -58,8 +58,8 @@ def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws
 
     Parameters
     ----------
-    data : flowangles.effect_models.EffectData
-    spec : flowangles.effect_models.ModelSpec
+    data : flowangles.diagnosis.effect_models.EffectData
+    spec : flowangles.diagnosis.effect_models.ModelSpec
         The model whose flight-path reconstruction propagates the noise (its extra terms
         are left out: they change the propagation only to second order).
     theta_base : ndarray

@@ -26,7 +26,7 @@ Localisation (:func:`localise`), per output channel and maneuver, of the residua
   above ``1 - 0.01^(1/(K-1))`` (K Welch segments) is significant at 1 %.
 
 The score tests of candidate effects against the residual are in
-:mod:`flowangles.diagnosis_steps`.
+:mod:`flowangles.diagnosis.steps`.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Model discrepancy diagnosis (flowangles.diagnosis, flowangles diagnose) on simulated
+"""Model discrepancy diagnosis (flowangles.diagnosis.search, flowangles diagnose) on simulated
 campaigns with one concealed effect: the effect and its channel are named first, its size is
 within 3 standard deviations of the truth and the cost drops; clean data yields no finding.
 
@@ -15,7 +15,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flowangles.diagnosis import DiagnosisConfig, diagnose
+from flowangles.diagnosis.search import DiagnosisConfig, diagnose
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
 from flyby.atomic import to_jsonable
@@ -145,7 +145,7 @@ def test_config_validation():
 def test_plots_draw_the_numbers_of_the_result(delayed):
     import matplotlib.pyplot as plt
 
-    from flowangles.diagnosis_plots import (
+    from flowangles.diagnosis.plots import (
         main_channel,
         plot_cost_steps,
         plot_finding,
@@ -175,7 +175,7 @@ def test_plots_draw_the_numbers_of_the_result(delayed):
 def test_figures_are_written_without_touching_the_callers_backend(delayed, tmp_path):
     import matplotlib
 
-    from flowangles.diagnosis_io import write_diagnosis
+    from flowangles.diagnosis.io import write_diagnosis
 
     before = matplotlib.get_backend()
     matplotlib.use("svg")
@@ -218,8 +218,8 @@ def test_a_finding_no_instrument_can_have_is_a_symptom():
     diagnosis reports it as a symptom with its likely causes, not as physics; 3 % passes."""
     from types import SimpleNamespace
 
-    from flowangles.diagnosis import _implausible
-    from flowangles.effects import PLAUSIBLE, Candidate
+    from flowangles.diagnosis.effects import PLAUSIBLE, Candidate
+    from flowangles.diagnosis.search import _implausible
 
     cand = Candidate("scale_factor", "az", ("scale_az",), "-")
 
@@ -243,9 +243,9 @@ def test_a_scale_factor_against_1_g_elsewhere_is_a_symptom():
     the 3 % they show passes."""
     from types import SimpleNamespace
 
-    from flowangles.diagnosis import _implausible
-    from flowangles.effects import Candidate
-    from flowangles.physical_bounds import steady_one_g
+    from flowangles.diagnosis.effects import Candidate
+    from flowangles.diagnosis.physical_bounds import steady_one_g
+    from flowangles.diagnosis.search import _implausible
 
     man, _ = _campaign(seed=8, scale_accel=(0.0, 0.0, 0.03))
     one_g = steady_one_g(list(man.items()))
@@ -271,9 +271,9 @@ def test_a_scale_factor_against_1_g_elsewhere_is_a_symptom():
 
 
 def test_refits_in_two_worker_processes_equal_the_serial_ones(delayed, monkeypatch):
-    """The refits of each step forked into 2 processes (flowangles.diagnosis_pool): the same
+    """The refits of each step forked into 2 processes (flowangles.diagnosis.pool): the same
     findings, estimates, standard deviations, refit verdicts and events as in one process."""
-    from flowangles import diagnosis_pool
+    import flowangles.diagnosis.pool as diagnosis_pool
 
     serial, events = delayed
     man, conf = _campaign(tau_alpha=0.1)

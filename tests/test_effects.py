@@ -1,5 +1,5 @@
 """The catalog of effects, the models extended by them, the residual statistics, the score
-tests and the noise floor (flowangles.effects, effect_models, effect_terms,
+tests and the noise floor (flowangles.diagnosis.effects, effect_models, effect_terms,
 residual_analysis, diagnosis_steps.score_tests, imu_noise)."""
 
 from __future__ import annotations
@@ -9,8 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flowangles.diagnosis_steps import score_tests
-from flowangles.effect_models import (
+from flowangles.diagnosis.effect_models import (
     EffectModel,
     ModelSpec,
     lag_filter,
@@ -18,7 +17,8 @@ from flowangles.effect_models import (
     prepare_data,
     start_spec,
 )
-from flowangles.effects import CATALOG, Candidate, candidates, effect, separating_maneuver
+from flowangles.diagnosis.effects import CATALOG, Candidate, candidates, effect, separating_maneuver
+from flowangles.diagnosis.steps import score_tests
 from flowangles.imu_noise import floor_sigma, noise_middle, predicted_rms
 from flowangles.residual_analysis import (
     effective_sample_size,

@@ -28,7 +28,7 @@ KNOWN_UPWARD = {
     # figure files written by the io of a command: the drawing and its file belong to the
     # plotting layer, called by the command (the subpackage restructure of issue 16)
     ("flowangles.calibration_io", "flowangles.calibration_plots"),
-    ("flowangles.diagnosis_io", "flowangles.diagnosis_plots"),
+    ("flowangles.diagnosis.io", "flowangles.diagnosis.plots"),
     ("flowangles.windbox.pitot_wind_io", "flowangles.windbox.pitot_wind_plots"),
     ("flowangles.windbox.io", "flowangles.windbox.plots"),
     ("flyby.process", "flyby.overlay"),
@@ -41,8 +41,8 @@ KNOWN_UPWARD = {
     ("flyby.photo_measure", "flyby.picks"),
     # the model's block Jacobian type and the output selection live with the estimators
     ("flowangles.fpr_model", "flowangles.block_normal"),
-    ("flowangles.effect_models", "flowangles.block_normal"),
-    ("flowangles.effect_models", "flowangles.calibration_checks"),
+    ("flowangles.diagnosis.effect_models", "flowangles.block_normal"),
+    ("flowangles.diagnosis.effect_models", "flowangles.calibration_checks"),
 }
 
 

@@ -1,4 +1,4 @@
-"""What the data show elsewhere about the accelerometers (flowangles.physical_bounds).
+"""What the data show elsewhere about the accelerometers (flowangles.diagnosis.physical_bounds).
 
 The longitudinal axis carries little gravity in level flight; a take-off roll or an
 acceleration run bounds its scale factor (issue 19). Proven on a take-off roll built from
@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flowangles.physical_bounds import (
+from flowangles.diagnosis.physical_bounds import (
     ALONG_PATH_TOLERANCE,
     AlongPath,
     OneG,
@@ -104,8 +104,8 @@ def test_acceleration_runs_of_the_simulator_bound_ax(seed, scale_x):
 def test_the_diagnosis_names_the_roll_when_it_refuses_an_ax_scale_factor():
     from types import SimpleNamespace
 
-    from flowangles.diagnosis import _implausible
-    from flowangles.effects import Candidate
+    from flowangles.diagnosis.effects import Candidate
+    from flowangles.diagnosis.search import _implausible
 
     one_g = steady_one_g(_takeoff_roll(0.0, 0.02, 4))
 

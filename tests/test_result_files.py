@@ -195,7 +195,7 @@ DIAGNOSIS = {
 
 
 def test_diagnosis_is_read_into_objects(tmp_path):
-    from flowangles.diagnosis_file import read_diagnosis
+    from flowangles.diagnosis.results_file import read_diagnosis
 
     p = tmp_path / "diagnosis.json"
     p.write_text(json.dumps(DIAGNOSIS))
@@ -226,7 +226,7 @@ def test_diagnosis_is_read_into_objects(tmp_path):
     (lambda d: d.update(provenance=[1]), r"'provenance' must be an object"),
 ])
 def test_diagnosis_validation_names_the_file_and_key(change, match):
-    from flowangles.diagnosis_file import DiagnosisFile
+    from flowangles.diagnosis.results_file import DiagnosisFile
 
     doc = json.loads(json.dumps(DIAGNOSIS))
     change(doc)

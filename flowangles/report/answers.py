@@ -17,7 +17,7 @@ import math
 from collections.abc import Sequence
 
 import flowangles.report.plots as rp
-from flowangles.diagnosis_file import DiagnosisFile
+from flowangles.diagnosis.results_file import DiagnosisFile
 from flowangles.estimates_file import EstimatesFile
 from flowangles.report.airspeed import airspeed_flags, airspeed_rows
 from flowangles.report.document import Section, Table

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from flowangles.campaign import read_campaign
-from flowangles.diagnosis_file import DiagnosisFile
+from flowangles.diagnosis.results_file import DiagnosisFile
 from flowangles.estimates_file import EstimatesFile
 from flowangles.timehistories import TimeHistories, read_timehistories
 from flowangles.windbox.results_file import WindboxFile

@@ -377,7 +377,7 @@ def plot_flow_angles(t: np.ndarray, curves: Mapping[str, Mapping[str, np.ndarray
 
 def plot_cost_history(diagnosis, ax=None):
     """Cost of the starting model and after each accepted finding (a
-    :class:`~flowangles.diagnosis_file.DiagnosisFile`)."""
+    :class:`~flowangles.diagnosis.results_file.DiagnosisFile`)."""
     ax = _axes(ax)
     labels = ["starting model"]
     costs = [_f(diagnosis.initial_cost)]

@@ -1,7 +1,7 @@
 """Figures of a diagnosis: residuals before and after each finding, its evidence, the cost at
 each step and where the residuals sit above the noise floor.
 
-Every function takes a :class:`~flowangles.diagnosis_result.DiagnosisResult` and an optional
+Every function takes a :class:`~flowangles.diagnosis.result.DiagnosisResult` and an optional
 matplotlib axis and returns the artists it drew.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.effects import CHANNEL_UNITS
+from flowangles.diagnosis.effects import CHANNEL_UNITS
 from flowangles.probe import DEG
 
 __all__ = ["main_channel", "plot_cost_steps", "plot_evidence", "plot_finding",

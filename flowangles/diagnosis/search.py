@@ -5,7 +5,7 @@
 delays, still air, constant K; vanes: scale factor and bias of the angles), fits it by the
 output error method and then repeats:
 
-1. **score test** of every candidate of the catalog (:mod:`flowangles.effects`) on the
+1. **score test** of every candidate of the catalog (:mod:`flowangles.diagnosis.effects`) on the
    residual against its signature, projected off the column space of the current Jacobian,
    with the variance under the coloured residuals (:func:`~flowangles.residual_analysis.
    score_tests`); significant when ``p < alpha / n_candidates`` (Bonferroni, ``alpha = 0.01``
@@ -55,8 +55,16 @@ import numpy as np
 from scipy.stats import chi2
 
 from flowangles.blas_threads import limited_blas_threads
-from flowangles.diagnosis_pool import RefitPool
-from flowangles.diagnosis_result import (
+from flowangles.diagnosis.effect_models import EffectData, prepare_data, start_spec
+from flowangles.diagnosis.effects import CATALOG, PLAUSIBLE, candidates, separating_maneuver
+from flowangles.diagnosis.physical_bounds import (
+    ALONG_PATH_TOLERANCE,
+    ONE_G_TOLERANCE,
+    OneG,
+    steady_one_g,
+)
+from flowangles.diagnosis.pool import RefitPool
+from flowangles.diagnosis.result import (
     Ambiguity,
     DiagnosisResult,
     Unexplained,
@@ -64,7 +72,7 @@ from flowangles.diagnosis_result import (
     turbulence_finding,
     turbulence_pattern,
 )
-from flowangles.diagnosis_steps import (
+from flowangles.diagnosis.steps import (
     Fit,
     acceptance,
     fit_spec,
@@ -73,17 +81,9 @@ from flowangles.diagnosis_steps import (
     score_step,
     start_for,
 )
-from flowangles.effect_models import EffectData, prepare_data, start_spec
-from flowangles.effects import CATALOG, PLAUSIBLE, candidates, separating_maneuver
 from flowangles.imu_noise import predicted_rms, white_variance
 from flowangles.kinematic_equations import Conventions
 from flowangles.observability import observability
-from flowangles.physical_bounds import (
-    ALONG_PATH_TOLERANCE,
-    ONE_G_TOLERANCE,
-    OneG,
-    steady_one_g,
-)
 from flowangles.residual_analysis import EXCESS_THRESHOLD, localise
 
 __all__ = ["ROUGH_AIR_WALD", "DiagnosisConfig", "DiagnosisResult", "diagnose"]
@@ -139,7 +139,7 @@ class DiagnosisConfig:
         Gravity and the sideslip definition of the reconstruction.
     workers : int
         Processes that refit the candidates of a step side by side
-        (:class:`~flowangles.diagnosis_pool.RefitPool`; 1: in this process). The result is
+        (:class:`~flowangles.diagnosis.pool.RefitPool`; 1: in this process). The result is
         the same: each refit is the same computation wherever it runs.
     vane_position_m : tuple of 3 float, optional
         The vanes recorded beside the probe, where they sit elsewhere [m].
@@ -367,8 +367,8 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
 
 def _implausible(cand, refit: Fit, before: Fit, one_g: OneG | None = None) -> dict | None:
     """The symptom a refit's new parameter makes when its size is beyond what an instrument
-    has (:data:`flowangles.effects.PLAUSIBLE`), or, for an accelerometer scale factor, beyond
-    what the data show elsewhere (`one_g`: 1 g in the steady stretches, the take-off roll and
+    has (:data:`flowangles.diagnosis.effects.PLAUSIBLE`), or, for an accelerometer scale factor,
+    beyond what the data show elsewhere (`one_g`: 1 g in the steady stretches, the take-off roll and
     acceleration runs for ``ax``), or None."""
     limit = PLAUSIBLE.get(cand.effect)
     idx = new_params(refit, before)

@@ -1,6 +1,6 @@
 """``diagnosis.json`` as an object: :class:`DiagnosisFile`, read and checked once.
 
-:meth:`flowangles.diagnosis_result.DiagnosisResult.to_diagnosis_json` writes it: the costs of
+:meth:`flowangles.diagnosis.result.DiagnosisResult.to_diagnosis_json` writes it: the costs of
 the starting model and of the final one, the ``findings`` (read into the one
 :class:`~flyby.findings.Finding` type), what could not be told apart (``ambiguous``), what
 nothing in the catalog explains (``unexplained``), the ``symptoms`` of effects outside their

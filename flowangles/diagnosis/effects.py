@@ -2,11 +2,11 @@
 
 Each :class:`Effect` states its parameters (unit, bounds, the value that switches it off), the
 channels it acts on, its *signature* -- the sensitivity of the model outputs to its parameter,
-which is what the score test of :mod:`flowangles.diagnosis` correlates with the residual --,
+which is what the score test of :mod:`flowangles.diagnosis.search` correlates with the residual --,
 the maneuvers that excite it, its confusable partners (with the maneuver that separates them)
 and one sentence of physics. :func:`candidates` instantiates the effects on the channels of a
 campaign: one :class:`Candidate` per effect and channel (or body axis), with the names of its
-parameters in the model of :mod:`flowangles.effect_models`.
+parameters in the model of :mod:`flowangles.diagnosis.effect_models`.
 
 Conventions (contract): a time delay ``tau > 0`` means the recording lags, ``y_rec(t) =
 y(t - tau)``; a bias is what the sensor adds; a lever-arm error is declared minus true
@@ -298,7 +298,7 @@ class Candidate:
         Channel it acts on, or body axis (``x``, ``y``, ``z`` for the lever arm; ``ax`` ...
         ``r`` for sensor biases and scale factors), None where none applies (wind, roll).
     parameters : tuple of str
-        Model parameter names (:mod:`flowangles.effect_models`); ``("wind",)`` stands for
+        Model parameter names (:mod:`flowangles.diagnosis.effect_models`); ``("wind",)`` stands for
         the three wind components of every maneuver with GPS velocities.
     unit : str
     """

@@ -69,7 +69,7 @@ def write_diagnosis(out_dir: str | os.PathLike, result, provenance: Mapping | No
 def _figures(out: Path, result) -> dict[str, Path]:
     from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
-    from flowangles.diagnosis_plots import (
+    from flowangles.diagnosis.plots import (
         plot_cost_steps,
         plot_finding,
         plot_localisation,

@@ -1,6 +1,6 @@
-"""The extra terms of :class:`~flowangles.effect_models.EffectModel` on top of the flight-path
-reconstruction model's outputs, with their sensitivities (see the table of
-:mod:`flowangles.effect_models`).
+"""The extra terms of :class:`~flowangles.diagnosis.effect_models.EffectModel` on top of the
+flight-path reconstruction model's outputs, with their sensitivities (see the table of
+:mod:`flowangles.diagnosis.effect_models`).
 
 ``P`` is the pressure part ``y - bias`` of a flow-angle channel (Eq. 4), ``G`` its gain
 ``K pdyn(t - tau_q) / (pi/180)`` [Pa/rad] (``f`` for vanes). The terms are first order in

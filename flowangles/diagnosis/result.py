@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flowangles.effects import CATALOG, CHANNEL_UNITS, Candidate
+from flowangles.diagnosis.effects import CATALOG, CHANNEL_UNITS, Candidate
 from flowangles.output_error import OutputErrorResult
 from flowangles.probe import DEG
 from flowangles.residual_analysis import EXCESS_THRESHOLD, LocalRow

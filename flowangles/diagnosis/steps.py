@@ -23,8 +23,8 @@ import numpy as np
 from scipy.stats import chi2, norm
 
 from flowangles.block_normal import BlockNormal, jacobian_product
-from flowangles.effect_models import EffectData, EffectModel, ModelSpec
-from flowangles.effects import Candidate
+from flowangles.diagnosis.effect_models import EffectData, EffectModel, ModelSpec
+from flowangles.diagnosis.effects import Candidate
 from flowangles.imu_noise import noise_middle, white_variance
 from flowangles.output_error import OutputErrorResult, estimate_output_error
 from flowangles.residual_colour import morelli_klein_middle

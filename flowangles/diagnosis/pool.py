@@ -25,8 +25,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from flowangles.blas_threads import limited_blas_threads
-from flowangles.diagnosis_steps import Fit, fit_spec, floor_std
-from flowangles.effect_models import EffectModel
+from flowangles.diagnosis.effect_models import EffectModel
+from flowangles.diagnosis.steps import Fit, fit_spec, floor_std
 from flowangles.imu_noise import input_noise_outputs
 
 __all__ = ["RefitPool"]

@@ -7,7 +7,7 @@ A :class:`ModelSpec` says which parameters the model carries:
   ``K_alpha``, ``bias_pda``, ``tau_alpha``, ``tau_<channel>``, ``bias_ax``, ``bias_p`` ...);
 * ``wind`` -- a constant wind per maneuver with GPS velocities (else still air);
 * ``extra`` -- terms on top of the model's outputs (computed in
-  :mod:`flowangles.effect_terms`; ``P`` is the pressure part ``y - bias`` of a flow-angle
+  :mod:`flowangles.diagnosis.effect_terms`; ``P`` is the pressure part ``y - bias`` of a flow-angle
   channel, Eq. 4, ``G`` its gain ``K pdyn / (pi/180)`` [Pa/rad], or ``f`` for vanes):
 
   =====================  ======================================================  ======
@@ -53,8 +53,14 @@ from flowangles.calibration_checks import (
     select_outputs,
     vector3,
 )
-from flowangles.effect_terms import EXTRA_CHANNELS, EXTRA_PREFIXES, Jac, apply_terms, lag_filter
-from flowangles.effects import Candidate
+from flowangles.diagnosis.effect_terms import (
+    EXTRA_CHANNELS,
+    EXTRA_PREFIXES,
+    Jac,
+    apply_terms,
+    lag_filter,
+)
+from flowangles.diagnosis.effects import Candidate
 from flowangles.fpr_layout import INPUTS, is_model_parameter
 from flowangles.fpr_model import FprModel
 from flowangles.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
