@@ -27,3 +27,27 @@ def geodetic(n, e, d, lat0, lon0, alt0):
         lat = lat + np.degrees((n - nn) / m_rad)
         lon = lon + np.degrees((e - ee) / n_rad)
     return lat, lon, alt0 - d
+
+
+def damaged_read_outcomes(whole: bytes, folder, suffix: str, keep: int, seed: int = 18,
+                          copies: int = 12) -> set[str]:
+    """Read `copies` copies of the log bytes `whole` with bytes overwritten at random (seeded;
+    the first `keep` bytes, the file's magic, left alone) and return the outcomes, ``read`` or
+    ``refused``; a refusal must name its file, and anything else (a traceback) propagates."""
+    from flyby.flightdata import read_flight_data
+
+    rng = np.random.default_rng(seed)
+    outcomes = set()
+    for k in range(copies):
+        raw = bytearray(whole)
+        for i in rng.integers(keep, len(raw), int(rng.integers(1, 200))):
+            raw[i] = int(rng.integers(0, 256))
+        path = folder / f"damaged{k}{suffix}"
+        path.write_bytes(bytes(raw))
+        try:
+            read_flight_data(path, max_gap_factor=None)
+            outcomes.add("read")
+        except ValueError as exc:
+            assert path.name in str(exc), str(exc)
+            outcomes.add("refused")
+    return outcomes

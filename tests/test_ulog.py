@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("pyulog")
 
-from autopilot_logs import ORIGIN, geodetic  # noqa: E402
+from autopilot_logs import ORIGIN, damaged_read_outcomes, geodetic  # noqa: E402
 
 from flowangles.simulation.simulator import ManeuverSpec, SimulationConfig, simulate_maneuvers  # noqa: E402
 from flyby.flightdata import read_flight_data  # noqa: E402
@@ -407,18 +407,5 @@ def test_damaged_logs_are_refused_or_read_never_a_traceback(tmp_path, flight):
     """Bytes of a log overwritten at random (seeded): a FlightData or a ValueError naming the
     file, nothing else."""
     whole = write_log(tmp_path / "sim.ulg", flight).read_bytes()
-    rng = np.random.default_rng(18)
-    outcomes = set()
-    for k in range(12):
-        raw = bytearray(whole)
-        for i in rng.integers(16, len(raw), int(rng.integers(1, 200))):
-            raw[i] = int(rng.integers(0, 256))
-        path = tmp_path / f"damaged{k}.ulg"
-        path.write_bytes(bytes(raw))
-        try:
-            read_flight_data(path, max_gap_factor=None)
-            outcomes.add("read")
-        except ValueError as exc:
-            assert f"damaged{k}.ulg" in str(exc)
-            outcomes.add("refused")
+    outcomes = damaged_read_outcomes(whole, tmp_path, ".ulg", keep=16)
     assert outcomes            # the loop ran; either outcome is a right one
