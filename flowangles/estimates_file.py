@@ -14,26 +14,18 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 from flowangles.fit_plausibility import FitProblem
 from flowangles.observability import ObservabilityNote
 from flyby.atomic import read_json
 from flyby.input_limits import brief
+from flyby.result_fields import frozen, is_number
 
 __all__ = ["EstimatesFile", "FitSummary", "ManeuverEstimates", "ParameterEstimate",
            "check_parameter_table", "parameter_table", "read_estimates"]
 
 _PARAMETER_KEYS = ("value", "std", "unit", "std_cr", "at_bound", "per_maneuver")
-
-
-def _number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
-def _frozen(d: Mapping) -> Mapping:
-    return MappingProxyType(dict(d))
 
 
 def check_parameter_table(path: str | os.PathLike, doc, key: str = "parameters",
@@ -60,10 +52,10 @@ def check_parameter_table(path: str | os.PathLike, doc, key: str = "parameters",
         where = f"{path}: {key}.{str(name)[:80]}"
         if not isinstance(e, Mapping):
             raise ValueError(f"{where} must be an object with value/std/unit, got {brief(e)}")
-        if not _number(e.get("value")):
+        if not is_number(e.get("value")):
             raise ValueError(f"{where}: 'value' must be a number, got {brief(e.get('value'))}")
         s = e.get("std")
-        if s is not None and not _number(s):
+        if s is not None and not is_number(s):
             raise ValueError(f"{where}: 'std' must be a number or null, got {brief(s)}")
 
 
@@ -86,14 +78,14 @@ class ParameterEstimate:
     details: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
-        object.__setattr__(self, "details", _frozen(self.details))
+        object.__setattr__(self, "details", frozen(self.details))
 
     @classmethod
     def from_dict(cls, name: str, e: Mapping) -> ParameterEstimate:
         """From a checked entry (:func:`check_parameter_table`)."""
         std, cr = e.get("std"), e.get("std_cr")
         return cls(name, float(e["value"]), None if std is None else float(std),
-                   str(e.get("unit") or ""), float(cr) if _number(cr) else None,
+                   str(e.get("unit") or ""), float(cr) if is_number(cr) else None,
                    e.get("at_bound") is True, e.get("per_maneuver") is True,
                    {k: v for k, v in e.items() if k not in _PARAMETER_KEYS})
 
@@ -114,7 +106,7 @@ def parameter_table(path, doc: Mapping, key: str = "parameters"
                     ) -> Mapping[str, ParameterEstimate]:
     """``doc[key]`` checked and read into :class:`ParameterEstimate` objects."""
     check_parameter_table(path, doc, key)
-    return _frozen({str(n): ParameterEstimate.from_dict(str(n), e)
+    return frozen({str(n): ParameterEstimate.from_dict(str(n), e)
                     for n, e in doc[key].items()})
 
 
@@ -132,7 +124,7 @@ def _problems(path, fit: Mapping, key: str) -> tuple[FitProblem, ...]:
                              f"got {brief(p)}")
         v = p.get("value")
         out.append(FitProblem(str(p.get("kind") or ""), str(p.get("name") or ""),
-                              float(v) if _number(v) else float("nan"), p["message"]))
+                              float(v) if is_number(v) else float("nan"), p["message"]))
     return tuple(out)
 
 
@@ -152,8 +144,8 @@ class FitSummary:
     details: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
-        object.__setattr__(self, "residual_rms", _frozen(self.residual_rms))
-        object.__setattr__(self, "details", _frozen(self.details))
+        object.__setattr__(self, "residual_rms", frozen(self.residual_rms))
+        object.__setattr__(self, "details", frozen(self.details))
 
     @classmethod
     def from_dict(cls, path, fit: Any) -> FitSummary:
@@ -162,7 +154,7 @@ class FitSummary:
         if not isinstance(fit, Mapping):
             raise ValueError(f"{path}: 'fit' must be an object, got {brief(fit)}")
         rms = fit.get("residual_rms") or {}
-        if not isinstance(rms, Mapping) or not all(_number(v) for v in rms.values()):
+        if not isinstance(rms, Mapping) or not all(is_number(v) for v in rms.values()):
             raise ValueError(f"{path}: fit.residual_rms must map channels to numbers, got "
                              f"{brief(rms)}")
         known = ("success", "message", "method", "problems", "warnings", "residual_rms")
@@ -185,8 +177,8 @@ class ManeuverEstimates:
     details: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
-        object.__setattr__(self, "parameters", _frozen(self.parameters))
-        object.__setattr__(self, "details", _frozen(self.details))
+        object.__setattr__(self, "parameters", frozen(self.parameters))
+        object.__setattr__(self, "details", frozen(self.details))
 
     @classmethod
     def from_dict(cls, where, i: int, m: Any) -> ManeuverEstimates:
@@ -195,8 +187,8 @@ class ManeuverEstimates:
                              f"{brief(m)}")
         params = parameter_table(f"{where}: maneuvers[{i}]", m) if "parameters" in m else {}
         n, mach = m.get("samples"), m.get("mach")
-        return cls(m["name"], params, int(n) if _number(n) else None,
-                   float(mach) if _number(mach) else None,
+        return cls(m["name"], params, int(n) if is_number(n) else None,
+                   float(mach) if is_number(mach) else None,
                    {k: v for k, v in m.items() if k not in ("name", "parameters", "samples",
                                                             "mach")})
 
@@ -233,7 +225,7 @@ class EstimatesFile:
 
     def __post_init__(self):
         for name in ("parameters", "provenance", "details"):
-            object.__setattr__(self, name, _frozen(getattr(self, name)))
+            object.__setattr__(self, name, frozen(getattr(self, name)))
 
     def value(self, name: str) -> float | None:
         """The estimate of `name`, or None when it was not estimated."""
@@ -268,7 +260,7 @@ class EstimatesFile:
                              f"through, std}} objects, got {brief(obs)}")
         notes = tuple(ObservabilityNote(str(o["term"]), str(o.get("status") or ""),
                                         str(o.get("through") or ""),
-                                        float(o["std"]) if _number(o.get("std")) else None)
+                                        float(o["std"]) if is_number(o.get("std")) else None)
                       for o in obs)
         man = doc.get("maneuvers") or []
         if not isinstance(man, list):

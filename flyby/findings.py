@@ -20,10 +20,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 from flyby.input_limits import brief
+from flyby.result_fields import frozen
 
 __all__ = ["Finding", "read_findings"]
 
@@ -80,7 +80,7 @@ class Finding:
     details: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
-        object.__setattr__(self, "details", MappingProxyType(dict(self.details)))
+        object.__setattr__(self, "details", frozen(self.details))
 
     @property
     def name(self) -> str:

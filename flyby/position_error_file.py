@@ -15,7 +15,6 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -23,6 +22,7 @@ import numpy as np
 from flyby.atomic import read_json
 from flyby.findings import Finding, read_findings
 from flyby.input_limits import brief
+from flyby.result_fields import frozen, is_number
 
 __all__ = ["FlybyPoint", "PositionErrorFile", "SourceFit", "read_position_error_file"]
 
@@ -30,16 +30,8 @@ SOURCES = ("noseboom", "basic")
 """The static sources of the contract, each a fit against calibrated airspeed."""
 
 
-def _frozen(d: Mapping) -> Mapping:
-    return MappingProxyType(dict(d))
-
-
-def _is_num(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
 def _num(x) -> float:
-    return float(x) if _is_num(x) else math.nan
+    return float(x) if is_number(x) else math.nan
 
 
 @dataclass(frozen=True)
@@ -71,7 +63,7 @@ class SourceFit:
         cov = np.array(self.covariance, dtype=float)
         cov.setflags(write=False)
         object.__setattr__(self, "covariance", cov)
-        object.__setattr__(self, "details", _frozen(self.details))
+        object.__setattr__(self, "details", frozen(self.details))
 
     @property
     def std(self) -> np.ndarray:
@@ -90,7 +82,7 @@ class SourceFit:
             raise ValueError(f"{w} must be an object with coefficients and covariance, got "
                              f"{brief(fit)}")
         c = fit.get("coefficients")
-        if not isinstance(c, list) or not c or not all(_is_num(v) for v in c):
+        if not isinstance(c, list) or not c or not all(is_number(v) for v in c):
             raise ValueError(f"{w}.coefficients must be a list of numbers, got {brief(c)}")
         try:
             cov = np.asarray(fit.get("covariance", []), dtype=float)
@@ -108,8 +100,8 @@ class SourceFit:
                  "outliers", "verdict", "within_tolerance", "needs_correction")
         return cls(name, tuple(float(v) for v in c), cov,
                    str(fit.get("speed") or fit.get("x") or "vcas"), str(fit.get("unit") or ""),
-                   _num(fit.get("sigma")), int(fit["dof"]) if _is_num(fit.get("dof")) else 0,
-                   float(fit["level"]) if _is_num(fit.get("level")) else 0.95,
+                   _num(fit.get("sigma")), int(fit["dof"]) if is_number(fit.get("dof")) else 0,
+                   float(fit["level"]) if is_number(fit.get("level")) else 0.95,
                    tuple(str(o) for o in out),
                    str(fit["verdict"]) if isinstance(fit.get("verdict"), str) else None,
                    flag["within_tolerance"], flag["needs_correction"],
@@ -149,8 +141,8 @@ class FlybyPoint:
     details: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
-        object.__setattr__(self, "heights_by_camera", _frozen(self.heights_by_camera))
-        object.__setattr__(self, "details", _frozen(self.details))
+        object.__setattr__(self, "heights_by_camera", frozen(self.heights_by_camera))
+        object.__setattr__(self, "details", frozen(self.details))
 
     @property
     def label(self) -> str:
@@ -173,7 +165,7 @@ class FlybyPoint:
             raise ValueError(f"{where} must be an object of a flyby pass, got {brief(p)}")
         numbers = [f.name for f in fields(cls) if f.type == "float"]
         for k in numbers:
-            if p.get(k) is not None and not _is_num(p[k]):
+            if p.get(k) is not None and not is_number(p[k]):
                 raise ValueError(f"{where}: {k!r} must be a number or null, got "
                                  f"{brief(p[k])}")
         cams = p.get("heights_by_camera") or {}
@@ -193,7 +185,7 @@ class FlybyPoint:
                    str(p.get("pass") or ""), status,
                    **{k: _num(p.get(k)) for k in numbers},
                    heights_by_camera={str(c): _num(h) for c, h in cams.items()},
-                   flaps=float(p["flaps"]) if _is_num(p.get("flaps")) else None,
+                   flaps=float(p["flaps"]) if is_number(p.get("flaps")) else None,
                    outlier_in=tuple(str(o) for o in out),
                    details={k: v for k, v in p.items() if k not in known})
 
@@ -227,7 +219,7 @@ class PositionErrorFile:
 
     def __post_init__(self):
         for name in ("fits", "by_flaps", "provenance", "details"):
-            object.__setattr__(self, name, _frozen(getattr(self, name)))
+            object.__setattr__(self, name, frozen(getattr(self, name)))
 
     @property
     def sources(self) -> tuple[str, ...]:
@@ -261,7 +253,7 @@ class PositionErrorFile:
         flaps = doc.get("by_flaps") or {}
         if not isinstance(flaps, Mapping):
             raise ValueError(f"{where}: 'by_flaps' must be an object, got {brief(flaps)}")
-        by_flaps = {str(f): _frozen({s: SourceFit.from_dict(s, v, f"{where}: by_flaps.{f}")
+        by_flaps = {str(f): frozen({s: SourceFit.from_dict(s, v, f"{where}: by_flaps.{f}")
                                      for s, v in (g.items() if isinstance(g, Mapping)
                                                   else ())})
                     for f, g in flaps.items()}

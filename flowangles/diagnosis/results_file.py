@@ -14,22 +14,18 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 from flowangles.observability import ObservabilityNote
 from flyby.atomic import read_json
 from flyby.findings import Finding, read_findings
 from flyby.input_limits import brief
+from flyby.result_fields import frozen, number_or_none
 
 __all__ = ["DiagnosisFile", "DiagnosisNote", "read_diagnosis"]
 
 NOTE_KINDS = ("ambiguous", "unexplained", "symptoms")
 """The lists of ``diagnosis.json`` that say what the diagnosis could not settle."""
-
-
-def _num(x) -> float | None:
-    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else None
 
 
 @dataclass(frozen=True)
@@ -43,7 +39,7 @@ class DiagnosisNote:
     details: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
-        object.__setattr__(self, "details", MappingProxyType(dict(self.details)))
+        object.__setattr__(self, "details", frozen(self.details))
 
     @classmethod
     def from_item(cls, kind: str, item: Any, where: str) -> DiagnosisNote:
@@ -95,7 +91,7 @@ class DiagnosisFile:
 
     def __post_init__(self):
         for name in ("provenance", "details"):
-            object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+            object.__setattr__(self, name, frozen(getattr(self, name)))
 
     def notes(self, kind: str) -> tuple[DiagnosisNote, ...]:
         """The entries of one of :data:`NOTE_KINDS`."""
@@ -142,10 +138,12 @@ class DiagnosisFile:
                  "observability", "provenance")
         return cls(None if path is None else Path(path),
                    read_findings(doc["findings"], f"{where}: findings"),
-                   _num(doc.get("initial_cost")), _num(doc.get("final_cost")), tuple(start),
+                   number_or_none(doc.get("initial_cost")),
+                   number_or_none(doc.get("final_cost")), tuple(start),
                    notes["ambiguous"], notes["unexplained"], notes["symptoms"],
                    tuple(ObservabilityNote(str(o["term"]), str(o.get("status") or ""),
-                                           str(o.get("through") or ""), _num(o.get("std")))
+                                           str(o.get("through") or ""),
+                                           number_or_none(o.get("std")))
                          for o in obs), prov,
                    {k: v for k, v in doc.items() if k not in known})
 

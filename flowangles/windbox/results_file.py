@@ -14,23 +14,15 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 from flowangles.estimates_file import ParameterEstimate, parameter_table
 from flyby.atomic import read_json
 from flyby.findings import Finding, read_findings
 from flyby.input_limits import brief
+from flyby.result_fields import frozen, number_or_none
 
 __all__ = ["CrossCheck", "WindBox", "WindboxFile", "read_windbox"]
-
-
-def _frozen(d: Mapping) -> Mapping:
-    return MappingProxyType(dict(d))
-
-
-def _num(x) -> float | None:
-    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else None
 
 
 def _mapping(where, x, what: str) -> Mapping:
@@ -58,8 +50,8 @@ class WindBox:
     details: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
-        object.__setattr__(self, "parameters", _frozen(self.parameters))
-        object.__setattr__(self, "details", _frozen(self.details))
+        object.__setattr__(self, "parameters", frozen(self.parameters))
+        object.__setattr__(self, "details", frozen(self.details))
 
     @classmethod
     def from_dict(cls, where, i: int, m: Any) -> WindBox:
@@ -70,7 +62,7 @@ class WindBox:
         nis = _mapping(where, inn.get("nis"), f"maneuvers[{i}].innovations.nis")
         wh = _mapping(where, inn.get("whiteness"), f"maneuvers[{i}].innovations.whiteness")
         params = parameter_table(f"{where}: maneuvers[{i}]", m) if "parameters" in m else {}
-        return cls(m["name"], params, _num(m.get("heading_change_deg")),
+        return cls(m["name"], params, number_or_none(m.get("heading_change_deg")),
                    nis.get("consistent") if isinstance(nis.get("consistent"), bool) else None,
                    wh.get("white") if isinstance(wh.get("white"), bool) else None,
                    m.get("success") is not False, str(m.get("message") or ""),
@@ -103,7 +95,7 @@ def _cross_checks(where, doc: Any) -> Mapping[str, CrossCheck]:
             s = e.get(side)
             if s is not None:
                 s = _mapping(where, s, f"cross_check.{k}.{side}")
-                v, sd = _num(s.get("value")), _num(s.get("std"))
+                v, sd = number_or_none(s.get("value")), number_or_none(s.get("std"))
                 if v is None:
                     raise ValueError(f"{where}: cross_check.{k}.{side}.value must be a "
                                      f"number, got {brief(s.get('value'))}")
@@ -112,9 +104,10 @@ def _cross_checks(where, doc: Any) -> Mapping[str, CrossCheck]:
                                                 str(s.get("unit") or ""))
         if "windbox" in sides:
             out[str(k)] = CrossCheck(str(k), sides["windbox"], sides.get("output_error"),
-                                     _num(e.get("difference")), _num(e.get("difference_std")),
-                                     _num(e.get("z")))
-    return _frozen(out)
+                                     number_or_none(e.get("difference")),
+                                     number_or_none(e.get("difference_std")),
+                                     number_or_none(e.get("z")))
+    return frozen(out)
 
 
 @dataclass(frozen=True)
@@ -172,7 +165,7 @@ class WindboxFile:
 
     def __post_init__(self):
         for name in ("parameters", "cross_check", "consistency", "observability", "details"):
-            object.__setattr__(self, name, _frozen(getattr(self, name)))
+            object.__setattr__(self, name, frozen(getattr(self, name)))
 
     @classmethod
     def from_document(cls, doc: Any, path: str | os.PathLike | None = None) -> WindboxFile:
