@@ -10,8 +10,8 @@ RVJategaonkar_codes_2ed/flt_data. They are not ours and are not in this reposito
 
 Each file is read as a user reads it (:func:`flyby.flightdata.read_flight_data` with the
 channel map of ``benchmarks/attas/tc33.toml``, the 45 columns of README.txt) and checked
-with :func:`flowangles.data_compatibility.check_compatibility`; one line per file: the file,
-the verdict (``ok``, ``ok, leaves out <channels>``, ``REFUSED``, or the reader's refusal) and
+with :func:`flowangles.calibration.data_compatibility.check_compatibility`; one line per file: the
+file, the verdict (``ok``, ``ok, leaves out <channels>``, ``REFUSED``, or the reader's refusal) and
 the findings. Layouts other than README.txt's:
 
 * ``fAttas_qst0*.asc`` (quasi-steady stalls) hold PSTAT in Pa and HQNH in m (the header of
@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flowangles.data_compatibility import check_compatibility
+from flowangles.calibration.data_compatibility import check_compatibility
 from flyby.flightdata import read_flight_data
 from flyby.units import to_si
 

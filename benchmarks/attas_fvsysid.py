@@ -87,8 +87,8 @@ def _run(folder: Path) -> tuple[dict, float, int]:
 
 
 def _estimation_cpu(folder: Path, repeat: int) -> float:
-    from flowangles.calibration import calibrate
-    from flowangles.calibration_io import calibration_config, load_maneuvers
+    from flowangles.calibration.calibrator import calibrate
+    from flowangles.calibration.io import calibration_config, load_maneuvers
     from flowangles.campaign import read_campaign
 
     camp = read_campaign(folder)

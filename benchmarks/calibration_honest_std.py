@@ -30,8 +30,8 @@ import time
 import numpy as np
 
 from flowangles.batch import run_parallel
-from flowangles.calibration import CalibrationConfig, calibrate
-from flowangles.two_step import two_step_calibrate
+from flowangles.calibration.calibrator import CalibrationConfig, calibrate
+from flowangles.calibration.two_step import two_step_calibrate
 
 NOISE_FIELDS = ("noise_pda", "noise_pdb", "noise_pdyn", "noise_ptot", "noise_pst_nb",
                 "noise_accel", "noise_gyro", "noise_attitude", "noise_qc_adc", "noise_pst",

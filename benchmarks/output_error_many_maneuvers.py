@@ -33,9 +33,9 @@ import time
 import numpy as np
 from scipy.optimize import least_squares
 
-from flowangles.blas_threads import limited_blas_threads
-from flowangles.calibration import CalibrationConfig, calibrate
-from flowangles.fpr_model import FprModel
+from flowangles.calibration.calibrator import CalibrationConfig, calibrate
+from flowangles.estimation.blas_threads import limited_blas_threads
+from flowangles.model.fpr_model import FprModel
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}
@@ -52,7 +52,7 @@ def run(n_maneuvers: int, duration: float = 40.0):
 _TIMED = """
 import json, sys, time
 import numpy as np
-from flowangles.calibration import CalibrationConfig, calibrate
+from flowangles.calibration.calibrator import CalibrationConfig, calibrate
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
 IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}
 man, _ = synthetic_campaign(np.random.default_rng(2024), 32, 40.0, noise=IMU)

@@ -27,7 +27,7 @@ BUDGET_S = 30.0
 
 
 def consistency(seed: int) -> None:
-    from flowangles.kinematics import reconstruct
+    from flowangles.model.kinematics import reconstruct
     from flowangles.simulation.sensors import SensorEffects
     from flowangles.simulation.simulator import (
         SimulationConfig,

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from flowangles.calibration import CalibrationConfig, calibrate
+from flowangles.calibration.calibrator import CalibrationConfig, calibrate
 
 NOISE_FIELDS = ("noise_pda", "noise_pdb", "noise_pdyn", "noise_ptot", "noise_pst_nb",
                 "noise_accel", "noise_gyro", "noise_attitude", "noise_qc_adc", "noise_pst")

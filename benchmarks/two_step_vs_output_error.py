@@ -22,11 +22,11 @@ import time
 
 import numpy as np
 
-from flowangles.calibration import CalibrationConfig, calibrate
+from flowangles.calibration.calibrator import CalibrationConfig, calibrate
+from flowangles.calibration.two_step import two_step_calibrate
+from flowangles.calibration.two_step_filter import FlightPathFilterConfig
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
-from flowangles.two_step import two_step_calibrate
-from flowangles.two_step_filter import FlightPathFilterConfig
 
 NAMES = ("bias_pda", "bias_pdb", "K_alpha", "K_beta", "tau_alpha", "tau_beta", "bias_az")
 BASE = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))

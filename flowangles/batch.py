@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from flowangles.blas_threads import limited_blas_threads
+from flowangles.estimation.blas_threads import limited_blas_threads
 from flyby.result_set import safe_name
 
 __all__ = ["STEPS", "CampaignJob", "CampaignOutcome", "ItemOutcome", "plan_jobs",

@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flowangles.kinematic_equations import (
+from flowangles.model.kinematic_equations import (
     DEFAULT_CONVENTIONS,
     SIDESLIP_DEFINITIONS,
     Conventions,

@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from flowangles.calibration import DEFAULT_PROBE, CalibrationConfig, calibrate
-from flowangles.fpr_model import FprModel
+from flowangles.calibration.calibrator import DEFAULT_PROBE, CalibrationConfig, calibrate
+from flowangles.model.fpr_model import FprModel
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 CFG = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5))
@@ -358,10 +358,10 @@ def test_vane_variant_recovers_truth():
 @pytest.mark.parametrize("axis", range(6))
 def test_input_noise_pulse_acts_as_initial_conditions(axis):
     """A pulse on one input (ax..az, p..r) at sample s changes every later output as the
-    equivalent initial-condition change of flowangles.input_noise predicts (to 2 % of the
+    equivalent initial-condition change of flowangles.estimation.input_noise predicts (to 2 % of the
     response), the height with its offset."""
-    from flowangles.input_noise import noise_to_initial_conditions
-    from flowangles.rotations import euler_rate_matrix
+    from flowangles.estimation.input_noise import noise_to_initial_conditions
+    from flowangles.model.rotations import euler_rate_matrix
 
     man, _ = synthetic_campaign(np.random.default_rng(6), n_maneuvers=1, duration_s=12.0)
     outputs = ("pda", "pdb", "vtas", "phi", "theta", "psi", "h")

@@ -6,9 +6,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from flowangles.calibration import CalibrationConfig, calibrate
+from flowangles.calibration.calibrator import CalibrationConfig, calibrate
 from flowangles.campaign import read_campaign, write_campaign
-from flowangles.kinematic_equations import Conventions, flow_angles
+from flowangles.model.kinematic_equations import Conventions, flow_angles
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
 from tests.test_campaign import TOML, make_campaign
 

@@ -1,4 +1,4 @@
-"""Data-compatibility checks (flowangles.data_compatibility) on simulated campaigns.
+"""Data-compatibility checks (flowangles.calibration.data_compatibility) on simulated campaigns.
 
 Clean data of the 6-DOF simulator give no finding; each unit mistake, a splice and a stuck
 channel reproduced on them give the right finding, through the checks, ``load_maneuvers``
@@ -16,15 +16,15 @@ import shutil
 import numpy as np
 import pytest
 
-from flowangles.calibration_io import load_maneuvers
-from flowangles.campaign import read_campaign
-from flowangles.cli import main
-from flowangles.data_compatibility import (
+from flowangles.calibration.data_compatibility import (
     KINDS,
     CompatibilityResult,
     check_compatibility,
     euler_rates,
 )
+from flowangles.calibration.io import load_maneuvers
+from flowangles.campaign import read_campaign
+from flowangles.cli import main
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
 from flyby.flightdata import read_flight_data, write_flight_csv

@@ -19,8 +19,8 @@ from flowangles.diagnosis.effect_models import (
 )
 from flowangles.diagnosis.effects import CATALOG, Candidate, candidates, effect, separating_maneuver
 from flowangles.diagnosis.steps import score_tests
-from flowangles.imu_noise import floor_sigma, noise_middle, predicted_rms
-from flowangles.residual_analysis import (
+from flowangles.estimation.imu_noise import floor_sigma, noise_middle, predicted_rms
+from flowangles.estimation.residual_analysis import (
     effective_sample_size,
     ljung_box,
     localise,

@@ -4,15 +4,15 @@ simulator's small campaign, clean and with the input mistakes of issue 15."""
 import numpy as np
 import pytest
 
-from flowangles.calibration import calibrate
-from flowangles.calibration_io import calibration_config, load_maneuvers
-from flowangles.campaign import read_campaign
-from flowangles.fit_plausibility import (
+from flowangles.calibration.calibrator import calibrate
+from flowangles.calibration.fit_plausibility import (
     PHYSICAL_RANGES,
     colour_excess,
     fit_problems,
     fit_warnings,
 )
+from flowangles.calibration.io import calibration_config, load_maneuvers
+from flowangles.campaign import read_campaign
 from flowangles.simulation.config import SimulationConfig
 from flowangles.simulation.io import write_simulation
 from flowangles.simulation.simulator import build_campaign
@@ -71,7 +71,7 @@ def test_mistakes_are_named(small, mistake, expected):
 def test_physical_ranges_hold_the_paper_and_the_attas_values():
     """The paper's K (0.079/deg), ATTAS's vane factors (0.976-0.986), delays of 0.13 s and
     the gyro biases of 3.4e-3 rad/s are plausible."""
-    from flowangles.fit_plausibility import _physical_range
+    from flowangles.calibration.fit_plausibility import _physical_range
 
     for name, v in (("K_alpha", 0.079), ("K_beta_mach2", 0.0781), ("f_beta", 0.976),
                     ("tau_psi", 0.034), ("tau_alpha", 0.13), ("bias_q", 3.4e-3),

@@ -27,7 +27,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from site_fixture import site_toml
 
-from flowangles.calibration_io import read_position_error
+from flowangles.calibration.io import read_position_error
 from flowangles.campaign import read_campaign
 from flowangles.timehistories import read_timehistories
 from flowangles.windbox.io import read_estimates

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from flowangles.calibration_io import read_position_error
+from flowangles.calibration.io import read_position_error
 from flowangles.windbox.io import read_estimates
 from flyby import atomic
 from flyby.flightdata import read_flight_data

@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flowangles import kinematics as km
-from flowangles.delays import DelayOperator, delay_signal
-from flowangles.probe import (
+import flowangles.model.kinematics as km
+from flowangles.model.delays import DelayOperator, delay_signal
+from flowangles.model.probe import (
     angles_from_pressures,
     difference_pressure,
     dynamic_pressure_corrected,
@@ -190,7 +190,7 @@ def test_savitzky_golay_equals_scipy(window, polyorder, deriv):
     mode='interp' filter to rounding, along either axis, at the ends too."""
     from scipy.signal import savgol_filter as scipy_savgol
 
-    from flowangles.savitzky_golay import savgol_filter
+    from flowangles.model.savitzky_golay import savgol_filter
 
     x = np.random.default_rng(window).normal(size=(60, 3))
     for axis in (0, 1):
@@ -203,7 +203,7 @@ def test_savitzky_golay_equals_scipy(window, polyorder, deriv):
 
 
 def test_cross_equals_numpy_with_broadcasting():
-    from flowangles.rotations import cross
+    from flowangles.model.rotations import cross
 
     rng = np.random.default_rng(2)
     a, b = rng.normal(size=(5, 4, 3)), rng.normal(size=(4, 3))

@@ -27,22 +27,22 @@ RANK = {"physics, models": 0, "estimators": 1, "simulation": 2, "io": 2, "plotti
 KNOWN_UPWARD = {
     # figure files written by the io of a command: the drawing and its file belong to the
     # plotting layer, called by the command (the subpackage restructure of issue 16)
-    ("flowangles.calibration_io", "flowangles.calibration_plots"),
+    ("flowangles.calibration.io", "flowangles.calibration.plots"),
     ("flowangles.diagnosis.io", "flowangles.diagnosis.plots"),
     ("flowangles.windbox.pitot_wind_io", "flowangles.windbox.pitot_wind_plots"),
     ("flowangles.windbox.io", "flowangles.windbox.plots"),
     ("flyby.process", "flyby.overlay"),
     ("flyby.static_io", "flyby.plotting"),
     # unit conversion factors (io) used by the checks' unit hypotheses
-    ("flowangles.data_compatibility", "flyby.units"),
+    ("flowangles.calibration.data_compatibility", "flyby.units"),
     # `brief` (bounded message text) lives with the bounded readers
     ("flyby.findings", "flyby.input_limits"),
     # the picks' type lives with its reader
     ("flyby.photo_measure", "flyby.picks"),
     # the model's block Jacobian type and the output selection live with the estimators
-    ("flowangles.fpr_model", "flowangles.block_normal"),
-    ("flowangles.diagnosis.effect_models", "flowangles.block_normal"),
-    ("flowangles.diagnosis.effect_models", "flowangles.calibration_checks"),
+    ("flowangles.model.fpr_model", "flowangles.estimation.block_normal"),
+    ("flowangles.diagnosis.effect_models", "flowangles.estimation.block_normal"),
+    ("flowangles.diagnosis.effect_models", "flowangles.calibration.checks"),
 }
 
 

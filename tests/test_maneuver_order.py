@@ -6,10 +6,10 @@ concatenated maneuvers gives the same estimates in any order."""
 import numpy as np
 import pytest
 
-from flowangles import kinematics as km
-from flowangles.calibration import CalibrationConfig, calibrate
-from flowangles.delays import DelayOperator
-from flowangles.kinematic_equations import input_midpoints
+import flowangles.model.kinematics as km
+from flowangles.calibration.calibrator import CalibrationConfig, calibrate
+from flowangles.model.delays import DelayOperator
+from flowangles.model.kinematic_equations import input_midpoints
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import least_squares
 
-from flowangles.output_error import BlockJacobian, estimate_output_error, theil_u
+from flowangles.estimation.output_error import BlockJacobian, estimate_output_error, theil_u
 
 T = np.linspace(0.0, 10.0, 400)
 N_SEG = 3
@@ -198,7 +198,7 @@ def test_model_output_shape_checked():
 
 # ----------------------------------------------------------------------------- building blocks
 def _normal(seed=9):
-    from flowangles.block_normal import BlockNormal
+    from flowangles.estimation.block_normal import BlockNormal
 
     z = data(seed)
     y, jac = block_model(START)
@@ -228,7 +228,7 @@ def test_block_normal_equals_dense_algebra():
 def test_white_noise_levels_and_white_floor():
     """The high-frequency periodogram gives the white-noise level (within 5 %) under a slow
     signal, and counts only the valid samples."""
-    from flowangles.residual_colour import white_noise_levels
+    from flowangles.estimation.residual_colour import white_noise_levels
 
     rng = np.random.default_rng(10)
     t = np.arange(4000) * 0.02
@@ -245,7 +245,7 @@ def test_white_noise_levels_and_white_floor():
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000))
 def test_combined_covariance_is_psd_with_the_larger_variances(seed):
-    from flowangles.residual_colour import combine_covariances
+    from flowangles.estimation.residual_colour import combine_covariances
 
     rng = np.random.default_rng(seed)
     a, b = rng.standard_normal((2, 5, 5))
@@ -261,7 +261,7 @@ def test_combined_covariance_is_psd_with_the_larger_variances(seed):
 def test_blas_threads_are_limited_and_restored():
     from threadpoolctl import threadpool_info
 
-    from flowangles.blas_threads import limited_blas_threads
+    from flowangles.estimation.blas_threads import limited_blas_threads
 
     def blas():
         return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
@@ -281,7 +281,7 @@ def test_jacobian_product_equals_the_dense_product_with_and_without_the_full_arr
     """block_normal.jacobian_product (S d, S D) against the dense Jacobian it stands for, for a
     BlockJacobian whose blocks are views of one array (segments of different local widths)
     and one of separate blocks."""
-    from flowangles.block_normal import jacobian_product
+    from flowangles.estimation.block_normal import jacobian_product
 
     rng = np.random.default_rng(5)
     n, m, ns, segs, widths = 90, 3, 4, ((0, 30), (30, 90)), (3, 2)

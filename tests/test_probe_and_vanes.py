@@ -13,9 +13,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flowangles.calibration import CalibrationConfig, calibrate, default_model
-from flowangles.calibration_checks import select_outputs
-from flowangles.fpr_layout import delay_name
+from flowangles.calibration.calibrator import CalibrationConfig, calibrate, default_model
+from flowangles.calibration.checks import select_outputs
+from flowangles.model.fpr_layout import delay_name
 from flowangles.simulation.config import SimulationConfig
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.simulator import default_campaign, simulate_maneuvers

@@ -66,7 +66,7 @@ def test_convention_errors_name_the_channel(entry, match):
 def test_a_probe_campaign_whose_files_hold_vanes_calibrates_the_vanes_and_says_so(tmp_path):
     """campaign.toml declares [probe] K values, the recorder wrote vane angles and no pda/pdb:
     what is recorded decides (the vanes), with a note naming the maneuver and the file."""
-    from flowangles.calibration_io import load_maneuvers
+    from flowangles.calibration.io import load_maneuvers
     from flowangles.campaign import read_campaign
     from flowangles.simulation.config import SimulationConfig
     from flowangles.simulation.io import write_simulation

@@ -13,8 +13,8 @@ import pytest
 from report_browser import dump_dom, pdf_pages, screenshot
 from site_fixture import site_toml
 
+from flowangles.calibration.estimates_file import ParameterEstimate
 from flowangles.campaign import write_campaign_toml
-from flowangles.estimates_file import ParameterEstimate
 from flowangles.report import (
     FigureSpec,
     Report,

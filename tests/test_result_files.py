@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from flowangles.estimates_file import EstimatesFile, ParameterEstimate, read_estimates
+from flowangles.calibration.estimates_file import EstimatesFile, ParameterEstimate, read_estimates
 from flowangles.windbox.results_file import WindboxFile, read_windbox
 from flyby.findings import Finding, read_findings
 

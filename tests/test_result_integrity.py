@@ -248,7 +248,7 @@ def no_computation(monkeypatch):
     def boom(*a, **k):
         raise AssertionError("the computation started")
 
-    import flowangles.calibration_io as cio
+    import flowangles.calibration.io as cio
     import flowangles.pipeline as pl
     import flowangles.simulation.simulator as sm
     import flowangles.windbox.io as wio

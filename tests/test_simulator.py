@@ -45,8 +45,8 @@ def base():
 @pytest.mark.parametrize("kind", ["dynamic", "sideslip", "windbox"])
 def test_noise_free_inputs_through_fpr_kinematics_reproduce_the_states(kind):
     """Integrating the recorded ax..r (IMU at the c.g., ideal sensors) with the FPR model of
-    flowangles.kinematics gives back the simulated u, v, w, Euler angles and height."""
-    from flowangles.kinematics import integrate_rk4, reconstruct
+    flowangles.model.kinematics gives back the simulated u, v, w, Euler angles and height."""
+    from flowangles.model.kinematics import integrate_rk4, reconstruct
     cfg = SimulationConfig(small=True, effects=IDEAL_CG)
     spec = [s for s in default_campaign(cfg) if s.kind == kind][0]
     (m, truth_at), = simulate_maneuvers([spec], cfg)
@@ -531,7 +531,7 @@ def test_side_mounted_vane_cross_coupling_and_lag():
     of the local angles at its position; with a lag of 0.15 s it is the continuous first-order
     lag of that reading (within the interpolation error of the calibration model's exact
     recursion at 10 Hz, and not the half-sample lead of a zero-order hold)."""
-    from flowangles.probe import vane_lag
+    from flowangles.model.probe import vane_lag
 
     side = (4.5, -1.4, 0.3)
     eff = replace(IDEAL_CG, vanes="replace", probe_position=side, vane_f_alpha=1.06,

@@ -13,13 +13,13 @@ import json
 import numpy as np
 import pytest
 
-from flowangles import two_step_filter as tsf
-from flowangles.calibration import DEFAULT_PROBE, CalibrationConfig
+import flowangles.calibration.two_step_filter as tsf
+from flowangles.calibration.calibrator import DEFAULT_PROBE, CalibrationConfig
+from flowangles.calibration.two_step import STEP1_PARAMETERS, two_step_calibrate
+from flowangles.calibration.two_step_filter import FlightPathFilterConfig, reconstruct_flight_path
+from flowangles.calibration.two_step_fit import Eq5Model, propagated_covariance
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
-from flowangles.two_step import STEP1_PARAMETERS, two_step_calibrate
-from flowangles.two_step_filter import FlightPathFilterConfig, reconstruct_flight_path
-from flowangles.two_step_fit import Eq5Model, propagated_covariance
 
 EFF = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
 TRUTH = {"K_alpha": 0.0819, "K_beta": 0.0819, "bias_pda": 131.0, "bias_pdb": 200.0,

@@ -6,10 +6,10 @@ against the continuous solution, and the truth recovered on data of the model.""
 import numpy as np
 import pytest
 
-from flowangles.calibration import CalibrationConfig, calibrate
-from flowangles.fpr_model import FprModel
-from flowangles.observability import observability
-from flowangles.probe import vane_lag
+from flowangles.calibration.calibrator import CalibrationConfig, calibrate
+from flowangles.estimation.observability import observability
+from flowangles.model.fpr_model import FprModel
+from flowangles.model.probe import vane_lag
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 

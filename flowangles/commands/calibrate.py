@@ -131,8 +131,8 @@ def _argv(args: argparse.Namespace) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
+    from flowangles.calibration.fit_plausibility import fit_problems, fit_warnings
     from flowangles.campaign import read_campaign
-    from flowangles.fit_plausibility import fit_problems, fit_warnings
     from flyby.result_set import ResultSet
 
     if args.max_iter < 1:
@@ -172,8 +172,8 @@ def run(args: argparse.Namespace) -> int:
 def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
     """Load, estimate and write into the staging folder of `rs`: (result, final paths)."""
     from flowangles import __version__
-    from flowangles.calibration import calibrate
-    from flowangles.calibration_io import (
+    from flowangles.calibration.calibrator import calibrate
+    from flowangles.calibration.io import (
         calibration_config,
         fit_without_delays,
         load_maneuvers,
@@ -206,7 +206,7 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
               f"{h['max_step_std']:.3g} std, {h['halvings']} step halvings", flush=True)
 
     if args.method == "two-step":
-        from flowangles.two_step import two_step_calibrate
+        from flowangles.calibration.two_step import two_step_calibrate
 
         result = two_step_calibrate(maneuvers, config)
         nodelay = None

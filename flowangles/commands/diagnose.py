@@ -132,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
 def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
     """Load, diagnose and write into the staging folder of `rs`: (result, final paths)."""
     from flowangles import __version__
-    from flowangles.calibration_io import load_maneuvers, read_position_error
+    from flowangles.calibration.io import load_maneuvers, read_position_error
     from flowangles.diagnosis.io import write_diagnosis
     from flowangles.diagnosis.search import DiagnosisConfig, diagnose
     from flyby.result_set import check_result_file

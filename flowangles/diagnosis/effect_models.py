@@ -1,5 +1,6 @@
 """Calibration models extended by candidate effects: :class:`EffectModel` wraps
-:class:`~flowangles.fpr_model.FprModel` for :func:`~flowangles.output_error.estimate_output_error`.
+:class:`~flowangles.model.fpr_model.FprModel` for
+:func:`~flowangles.estimation.output_error.estimate_output_error`.
 
 A :class:`ModelSpec` says which parameters the model carries:
 
@@ -32,8 +33,8 @@ A :class:`ModelSpec` says which parameters the model carries:
   differences of the rebuilt model; every other sensitivity is analytic.
 
 Parameter vector: ``[FprModel shared, extra, FprModel locals (initial conditions, wind)]``,
-the Jacobian a :class:`~flowangles.block_normal.BlockJacobian` whose shared block holds the
-extra terms' columns. :func:`prepare_data` builds the one sample set every compared model is
+the Jacobian a :class:`~flowangles.estimation.block_normal.BlockJacobian` whose shared block holds
+the extra terms' columns. :func:`prepare_data` builds the one sample set every compared model is
 fitted to (so their costs compare): the ends of each maneuver and held GPS fixes are left out.
 """
 
@@ -44,8 +45,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from flowangles.block_normal import BlockJacobian
-from flowangles.calibration_checks import (
+from flowangles.calibration.checks import (
     check_maneuver,
     correct_pdyn,
     default_estimate,
@@ -61,9 +61,10 @@ from flowangles.diagnosis.effect_terms import (
     lag_filter,
 )
 from flowangles.diagnosis.effects import Candidate
-from flowangles.fpr_layout import INPUTS, is_model_parameter
-from flowangles.fpr_model import FprModel
-from flowangles.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
+from flowangles.estimation.block_normal import BlockJacobian
+from flowangles.model.fpr_layout import INPUTS, is_model_parameter
+from flowangles.model.fpr_model import FprModel
+from flowangles.model.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
 
 __all__ = ["INPUT_SCALES", "EffectData", "EffectModel", "ModelSpec", "lag_filter",
            "parameter_bounds", "prepare_data", "start_spec"]

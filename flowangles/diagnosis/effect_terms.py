@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
-from flowangles.delays import DelayOperator
-from flowangles.fpr_layout import delay_name
-from flowangles.probe import DEG
+from flowangles.model.delays import DelayOperator
+from flowangles.model.fpr_layout import delay_name
+from flowangles.model.probe import DEG
 
 __all__ = ["EXTRA_CHANNELS", "EXTRA_PREFIXES", "GAIN", "BIAS", "Jac", "apply_terms",
            "lag_filter"]

@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from flowangles.fpr_layout import delay_name, uses_vanes
+from flowangles.model.fpr_layout import delay_name, uses_vanes
 
 __all__ = ["CATALOG", "CHANNEL_UNITS", "PLAUSIBLE", "Candidate", "Effect", "EffectParameter",
            "candidates", "effect", "separating_maneuver"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from flowangles.diagnosis.effects import CHANNEL_UNITS
-from flowangles.probe import DEG
+from flowangles.model.probe import DEG
 
 __all__ = ["main_channel", "plot_cost_steps", "plot_evidence", "plot_finding",
            "plot_localisation", "plot_residuals"]

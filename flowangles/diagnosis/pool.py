@@ -6,13 +6,13 @@ each other, each an output error fit from the current estimates (a warm start) a
 standard deviations under the noise floor. :class:`RefitPool` runs them in ``workers``
 processes forked from the diagnosing one once the data and the noise draws exist: the workers
 inherit them (nothing of the data is sent), a refit sends back its
-:class:`~flowangles.output_error.OutputErrorResult` and its noise-floor standard deviations,
-and this process rebuilds the refit's model (cheap). The score tests' central differences of
-the input scale factors (two evaluations of a rebuilt model each) and the Monte Carlo draws
-of the input noise (:func:`~flowangles.imu_noise.input_noise_outputs`) are shared among the
-workers alike. Each computation is the same, with single-threaded BLAS, in a worker as here:
-the results equal those of serial runs (tested). With ``workers=1``, a batch of one, or off
-Linux (no ``fork`` on Windows; on macOS forking a process that has used the system's
+:class:`~flowangles.estimation.output_error.OutputErrorResult` and its noise-floor standard
+deviations, and this process rebuilds the refit's model (cheap). The score tests' central
+differences of the input scale factors (two evaluations of a rebuilt model each) and the Monte
+Carlo draws of the input noise (:func:`~flowangles.estimation.imu_noise.input_noise_outputs`) are
+shared among the workers alike. Each computation is the same, with single-threaded BLAS, in a
+worker as here: the results equal those of serial runs (tested). With ``workers=1``, a batch of
+one, or off Linux (no ``fork`` on Windows; on macOS forking a process that has used the system's
 frameworks is unsafe): here, one after another.
 """
 
@@ -24,10 +24,10 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from flowangles.blas_threads import limited_blas_threads
 from flowangles.diagnosis.effect_models import EffectModel
 from flowangles.diagnosis.steps import Fit, fit_spec, floor_std
-from flowangles.imu_noise import input_noise_outputs
+from flowangles.estimation.blas_threads import limited_blas_threads
+from flowangles.estimation.imu_noise import input_noise_outputs
 
 __all__ = ["RefitPool"]
 
@@ -90,7 +90,7 @@ class RefitPool:
 
     def noise_outputs(self, data, spec, theta_base, start: dict, n_draws: int,
                       seed: int) -> np.ndarray:
-        """:func:`~flowangles.imu_noise.input_noise_outputs` of `data`, the draws shared
+        """:func:`~flowangles.estimation.imu_noise.input_noise_outputs` of `data`, the draws shared
         among the workers (forked for it; :meth:`start` forks them again with the draws)."""
         self.start(data, None, 1)
         if self._pool is None:

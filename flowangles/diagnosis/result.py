@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flowangles.diagnosis.effects import CATALOG, CHANNEL_UNITS, Candidate
-from flowangles.output_error import OutputErrorResult
-from flowangles.probe import DEG
-from flowangles.residual_analysis import EXCESS_THRESHOLD, LocalRow
+from flowangles.estimation.output_error import OutputErrorResult
+from flowangles.estimation.residual_analysis import EXCESS_THRESHOLD, LocalRow
+from flowangles.model.probe import DEG
 from flyby.findings import Finding as ResultFinding
 
 __all__ = ["Ambiguity", "DiagnosisResult", "Finding", "Unexplained", "make_finding",
@@ -343,7 +343,8 @@ class DiagnosisResult:
     ambiguous, unexplained : tuple
     observability : tuple of ObservabilityNote
         What the channels leave undetermined in the final model (no heading: ``psi0``, the
-        yaw-gyro bias; no sideslip: the initial sideslip), :mod:`flowangles.observability`.
+        yaw-gyro bias; no sideslip: the initial sideslip),
+        :mod:`flowangles.estimation.observability`.
     symptoms : tuple of dict
         Refits the data supported whose size no instrument has (an accelerometer scale
         factor of 19 %): reported with their likely cause, not accepted as findings.

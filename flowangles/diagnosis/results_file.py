@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from flowangles.observability import ObservabilityNote
+from flowangles.estimation.observability import ObservabilityNote
 from flyby.atomic import read_json
 from flyby.findings import Finding, read_findings
 from flyby.input_limits import brief

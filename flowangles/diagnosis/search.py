@@ -7,7 +7,7 @@ output error method and then repeats:
 
 1. **score test** of every candidate of the catalog (:mod:`flowangles.diagnosis.effects`) on the
    residual against its signature, projected off the column space of the current Jacobian,
-   with the variance under the coloured residuals (:func:`~flowangles.residual_analysis.
+   with the variance under the coloured residuals (:func:`~flowangles.estimation.residual_analysis.
    score_tests`); significant when ``p < alpha / n_candidates`` (Bonferroni, ``alpha = 0.01``
    per step);
 2. the three most significant candidates and the collinear partners of the first
@@ -42,8 +42,8 @@ deviations are at least the one-step estimate's, and a finding needs twice the W
 (:data:`ROUGH_AIR_WALD`): conservative, since the output error method cannot follow gusts.
 
 Standard deviations are the larger of the coloured-residual one (Morelli & Klein) and the
-one under the noise floor of :mod:`flowangles.imu_noise` (white output noise plus the input
-noise integrated by the reconstruction); the score statistic likewise is the smaller.
+one under the noise floor of :mod:`flowangles.estimation.imu_noise` (white output noise plus the
+input noise integrated by the reconstruction); the score statistic likewise is the smaller.
 """
 
 from __future__ import annotations
@@ -54,7 +54,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.stats import chi2
 
-from flowangles.blas_threads import limited_blas_threads
 from flowangles.diagnosis.effect_models import EffectData, prepare_data, start_spec
 from flowangles.diagnosis.effects import CATALOG, PLAUSIBLE, candidates, separating_maneuver
 from flowangles.diagnosis.physical_bounds import (
@@ -81,10 +80,11 @@ from flowangles.diagnosis.steps import (
     score_step,
     start_for,
 )
-from flowangles.imu_noise import predicted_rms, white_variance
-from flowangles.kinematic_equations import Conventions
-from flowangles.observability import observability
-from flowangles.residual_analysis import EXCESS_THRESHOLD, localise
+from flowangles.estimation.blas_threads import limited_blas_threads
+from flowangles.estimation.imu_noise import predicted_rms, white_variance
+from flowangles.estimation.observability import observability
+from flowangles.estimation.residual_analysis import EXCESS_THRESHOLD, localise
+from flowangles.model.kinematic_equations import Conventions
 
 __all__ = ["ROUGH_AIR_WALD", "DiagnosisConfig", "DiagnosisResult", "diagnose"]
 
@@ -132,7 +132,7 @@ class DiagnosisConfig:
         Gauss-Newton iterations per fit.
     noise_draws : int
         Monte Carlo draws of the input noise for the noise-floor model
-        (:mod:`flowangles.imu_noise`); 0: residual colour only.
+        (:mod:`flowangles.estimation.imu_noise`); 0: residual colour only.
     seed : int
         Seed of those draws.
     conventions : Conventions

@@ -7,11 +7,12 @@ Score tests (:func:`score_tests`): for candidate columns ``S_c`` beside the curr
 (the score projected off the column space of the current Jacobian), its model variance
 ``C = M_cc - M_ct M_tt^-1 M_tc`` and its variance under the coloured residuals
 ``V = A Mid A^T`` (``A = [-M_ct M_tt^-1, I]``, ``Mid`` the Morelli-Klein middle matrix of
-:mod:`flowangles.residual_colour`, or the noise-floor one of :mod:`flowangles.imu_noise`);
-the statistic ``g^T V^-1 g`` is chi-square with the candidate's degrees of freedom under the
-null. Collinearity of two candidates on the data is the canonical correlation of their
-orthogonalized signatures, from ``C``; a candidate whose information beside the current
-model is below 1e-7 of its own is *absorbed* (not identifiable, e.g. upwash beside K).
+:mod:`flowangles.estimation.residual_colour`, or the noise-floor one of
+:mod:`flowangles.estimation.imu_noise`); the statistic ``g^T V^-1 g`` is chi-square with the
+candidate's degrees of freedom under the null. Collinearity of two candidates on the data is the
+canonical correlation of their orthogonalized signatures, from ``C``; a candidate whose information
+beside the current model is below 1e-7 of its own is *absorbed* (not identifiable, e.g. upwash
+beside K).
 """
 
 from __future__ import annotations
@@ -22,12 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2, norm
 
-from flowangles.block_normal import BlockNormal, jacobian_product
 from flowangles.diagnosis.effect_models import EffectData, EffectModel, ModelSpec
 from flowangles.diagnosis.effects import Candidate
-from flowangles.imu_noise import noise_middle, white_variance
-from flowangles.output_error import OutputErrorResult, estimate_output_error
-from flowangles.residual_colour import morelli_klein_middle
+from flowangles.estimation.block_normal import BlockNormal, jacobian_product
+from flowangles.estimation.imu_noise import noise_middle, white_variance
+from flowangles.estimation.output_error import OutputErrorResult, estimate_output_error
+from flowangles.estimation.residual_colour import morelli_klein_middle
 
 __all__ = ["Fit", "ScoreStep", "ScoreTable", "acceptance", "fit_spec", "floor_std",
            "new_params", "score_step", "score_tests", "start_for"]
@@ -121,7 +122,7 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
         test's power). Under the null the two residuals differ by one fitted direction.
     noise : ndarray (p, p), optional
         Covariance of ``S^T W r`` under a model of the noise floor
-        (:func:`flowangles.imu_noise.noise_middle`); then the statistic is the smaller of
+        (:func:`flowangles.estimation.imu_noise.noise_middle`); then the statistic is the smaller of
         ``g^T (A noise A^T)^-1 g`` and the residual-colour one (the latter computed only
         where the former exceeds `screen`: below it the candidate fails either way).
     alternative : bool
@@ -253,8 +254,8 @@ def score_step(data: EffectData, fit: Fit, cands: Sequence[Candidate],
                screen: float = 0.0, draws: np.ndarray | None = None,
                alternative: bool = True, scaled_outputs=None) -> ScoreStep:
     """Score tests of `cands` at `fit` (all candidates added at their null values); `screen`
-    as for :func:`~flowangles.residual_analysis.score_tests`, `draws` the input-noise
-    output perturbations of :func:`~flowangles.imu_noise.input_noise_outputs` (None: no
+    as for :func:`~flowangles.estimation.residual_analysis.score_tests`, `draws` the input-noise
+    output perturbations of :func:`~flowangles.estimation.imu_noise.input_noise_outputs` (None: no
     noise-floor model); `scaled_outputs(spec, start, tb, points)`, optional, evaluates
     :meth:`EffectModel.outputs_at_scales` of the model of all candidates elsewhere (in
     worker processes)."""

@@ -17,8 +17,8 @@ import math
 from collections.abc import Sequence
 
 import flowangles.report.plots as rp
+from flowangles.calibration.estimates_file import EstimatesFile
 from flowangles.diagnosis.results_file import DiagnosisFile
-from flowangles.estimates_file import EstimatesFile
 from flowangles.report.airspeed import airspeed_flags, airspeed_rows
 from flowangles.report.document import Section, Table
 from flowangles.report.flow_sections import VANE_ANGLES, ratio_estimate

@@ -13,7 +13,7 @@ from collections.abc import Mapping
 import numpy as np
 
 import flowangles.report.plots as rp
-from flowangles.estimates_file import EstimatesFile, ParameterEstimate
+from flowangles.calibration.estimates_file import EstimatesFile, ParameterEstimate
 from flowangles.report.airspeed import TITLE, airspeed_and_wind
 from flowangles.report.document import Section, Table
 from flowangles.report.sections import (

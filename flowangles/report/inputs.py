@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from flowangles.calibration.estimates_file import EstimatesFile
 from flowangles.campaign import read_campaign
 from flowangles.diagnosis.results_file import DiagnosisFile
-from flowangles.estimates_file import EstimatesFile
 from flowangles.timehistories import TimeHistories, read_timehistories
 from flowangles.windbox.results_file import WindboxFile
 from flyby.atomic import read_json
@@ -51,7 +51,7 @@ class ReportInputs:
 
     ``files`` maps each role (``"estimates"``, ``"campaign"``, ``"maneuver:dyn_01"`` ...) to
     the path read; ``results`` each role of :data:`RESULT_FILES` to its content (an
-    :class:`~flowangles.estimates_file.EstimatesFile`, a
+    :class:`~flowangles.calibration.estimates_file.EstimatesFile`, a
     :class:`~flowangles.windbox.results_file.WindboxFile`, the JSON dict of the others, or the list
     of flybys.csv rows), absent roles absent; ``flight`` the flight data of each
     maneuver that could be read, ``problems`` the reason for each that could not; ``photo``

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 import flowangles.report.plots as rp
-from flowangles.estimates_file import ParameterEstimate
+from flowangles.calibration.estimates_file import ParameterEstimate
 from flowangles.report.document import FigureSpec, Section, Table
 from flowangles.report.inputs import ReportInputs
 
@@ -193,7 +193,7 @@ class Context:
         fds = [fd for fd in fds if fd is not None]
         if not fds:
             return False
-        from flowangles.fpr_layout import uses_vanes
+        from flowangles.model.fpr_layout import uses_vanes
 
         return uses_vanes(set.intersection(*(set(fd.channels) for fd in fds)))
 

@@ -13,7 +13,7 @@ from importlib import metadata
 import numpy as np
 
 import flowangles.report.plots as rp
-from flowangles.estimates_file import ParameterEstimate
+from flowangles.calibration.estimates_file import ParameterEstimate
 from flowangles.report.document import InputFile, Section, Table
 from flowangles.report.flow_sections import VANE_ANGLES, ratio_estimate, vane_bias, vane_scale
 from flowangles.report.sections import FT, Context, fmt_pm

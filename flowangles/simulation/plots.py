@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flowangles.probe import angles_from_pressures
+from flowangles.model.probe import angles_from_pressures
 from flyby.atmosphere import G0
 
 __all__ = ["plot_panels", "plot_elevator_multistep", "plot_rudder_doublet",

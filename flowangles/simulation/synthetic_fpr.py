@@ -4,7 +4,7 @@ Unlike :mod:`flowangles.simulation.simulator` (a flight simulator with aerodynam
 and the
 full sensor suite), :func:`synthetic_campaign` draws smooth random flow angles, bank, climb and
 heading and derives the body rates and specific forces from them exactly (complex-step
-derivatives), so the flight-path reconstruction of :mod:`flowangles.kinematics` must recover
+derivatives), so the flight-path reconstruction of :mod:`flowangles.model.kinematics` must recover
 them to its integration accuracy. It is quick (a 30 s maneuver in milliseconds) and every
 sensor error is a named parameter of the calibration.
 """
@@ -15,9 +15,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from flowangles.kinematic_equations import cg_specific_force, flow_angles, kinematic_rhs
-from flowangles.probe import DEG
-from flowangles.rotations import euler_to_quat, quat_conjugate, quat_rotate
+from flowangles.model.kinematic_equations import cg_specific_force, flow_angles, kinematic_rhs
+from flowangles.model.probe import DEG
+from flowangles.model.rotations import euler_to_quat, quat_conjugate, quat_rotate
 
 __all__ = ["DEFAULT_TRUTH", "synthetic_campaign"]
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowangles.delays import delay_signal
+from flowangles.model.delays import delay_signal
 from flyby.airdata import mach_from_impact_pressure
 from flyby.atmosphere import GAMMA, R_AIR
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import stats
 
-from flowangles.blas_threads import limited_blas_threads
+from flowangles.estimation.blas_threads import limited_blas_threads
 from flowangles.windbox.airdata_navigation import (
     DEG,
     NP,

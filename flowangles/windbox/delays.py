@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from flowangles.savitzky_golay import savgol_filter
+from flowangles.model.savitzky_golay import savgol_filter
 
 __all__ = ["DelayTest", "advance_signal", "delay_test"]
 

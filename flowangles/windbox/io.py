@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from flowangles.calibration.estimates_file import EstimatesFile, read_estimates
 from flowangles.campaign import Campaign, read_campaign
-from flowangles.estimates_file import EstimatesFile, read_estimates
 from flowangles.windbox.airdata_navigation import gps_fixes
 from flowangles.windbox.calibration import (
     STD_FACTORS,

@@ -24,7 +24,7 @@ import numpy as np
 from scipy import stats
 from scipy.linalg.lapack import dpotrf, dpotrs
 
-from flowangles.residual_analysis import effective_sample_size
+from flowangles.estimation.residual_analysis import effective_sample_size
 
 __all__ = [
     "FilterResult",

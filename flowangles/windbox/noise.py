@@ -4,8 +4,8 @@ Two sources, each estimated where the data hold it:
 
 - the recorded inputs of the air-data navigation (``pda, pdb, pdyn, vtas, oat`` and the Euler
   angles): their white-noise level from the second differences of each channel
-  (:func:`flowangles.imu_noise.floor_sigma`; heading unwrapped first), which the process noise
-  carries through the navigation's Jacobians;
+  (:func:`flowangles.estimation.imu_noise.floor_sigma`; heading unwrapped first), which the process
+  noise carries through the navigation's Jacobians;
 - the GPS position and velocity noise (the measurement covariance R): started from the
   second differences of the GPS-minus-navigation measurements at the fixes (the navigation's
   errors are smooth there), then by expectation
@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.imu_noise import floor_sigma
-from flowangles.residual_analysis import noise_floor
+from flowangles.estimation.imu_noise import floor_sigma
+from flowangles.estimation.residual_analysis import noise_floor
 
 __all__ = ["gps_noise_em", "gps_noise_start", "input_noise_from_data"]
 

@@ -1,7 +1,7 @@
 """Figures of the output error calibration (paper Fig. 8-12). Matplotlib lives only here.
 
 Each ``plot_*`` draws the arrays of ``fit_timehistories.npz``
-(:func:`flowangles.calibration_io.timehistory_arrays`: ``<m>/t``, ``<m>/<c>/measured``, ...)
+(:func:`flowangles.calibration.io.timehistory_arrays`: ``<m>/t``, ``<m>/<c>/measured``, ...)
 and, for the sensitivities against Mach, the ``estimates.json`` document, onto `fig` (a new
 figure when None) or `ax`, and returns the artists it made.
 """

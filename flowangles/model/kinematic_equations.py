@@ -11,7 +11,7 @@ non-rotating earth, NED, gravity ``G0`` down)::
 
 :func:`kinematic_rhs` is this right-hand side and :func:`integrate_rk4` its textbook
 fixed-step RK4 (a per-sample loop: the reference the fast exact discrete form of
-:mod:`flowangles.kinematics` is tested against). Beside them: the accelerometer correction
+:mod:`flowangles.model.kinematics` is tested against). Beside them: the accelerometer correction
 to the c.g., the flow angles of a body velocity with their Jacobian, and smoothed time
 derivatives of sampled signals.
 """
@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowangles.rotations import cross
-from flowangles.savitzky_golay import savgol_filter
+from flowangles.model.rotations import cross
+from flowangles.model.savitzky_golay import savgol_filter
 from flyby.atmosphere import G0
 
 __all__ = ["DEFAULT_CONVENTIONS", "SIDESLIP_DEFINITIONS", "Conventions", "cg_specific_force",

@@ -1,12 +1,12 @@
 """Calibration model for many maneuvers: flight-path reconstruction plus probe equations.
 
 Parameter layout: ``[shared calibration parameters, local parameters of maneuver 0, of 1, ...]``
-(names in :mod:`flowangles.fpr_layout`). Local parameters of a maneuver are its initial
+(names in :mod:`flowangles.model.fpr_layout`). Local parameters of a maneuver are its initial
 conditions ``u0, v0, w0`` [m/s], ``phi0, theta0, psi0`` [rad], ``h0`` [m], its constant wind
 ``wind_n, wind_e, wind_d`` [m/s] where GPS velocities are outputs and the air is not declared
 still, and its own output biases when they are per maneuver (the zero shifts of Eq. 7). Their
 sensitivities touch only the maneuver's samples: the model returns a
-:class:`~flowangles.block_normal.BlockJacobian`.
+:class:`~flowangles.estimation.block_normal.BlockJacobian`.
 
 Outputs (each where recorded): ``pda``, ``pdb`` by Eq. 4/5, ``K * pdyn(t - tau_q) *
 alpha_nb_deg(t - tau_alpha) + bias``, with ``pdyn`` the recorded channel and ``K`` either one
@@ -14,7 +14,7 @@ constant or one per Mach band of the sample (``K_alpha_mach1`` ...); vane angles
 ``beta`` as ``f * angle(t - tau) + c * cross(t - tau) + bias`` (``c_alpha_beta``: the
 cross-coupling of a side-mounted vane with the reconstructed sideslip, ``c_beta_alpha`` of a
 sideslip vane with alpha), then the vane's own first-order lag ``lag_alpha``, ``lag_beta``
-[s] (:func:`flowangles.probe.vane_lag`); ``vtas`` = ``|V|`` at the c.g. (the air data
+[s] (:func:`flowangles.model.probe.vane_lag`); ``vtas`` = ``|V|`` at the c.g. (the air data
 computer's); ``phi, theta, psi, h``; ``gps_vn, gps_ve, gps_vd`` = ``R (V + omega x r_gps) +
 wind``. Any of them may carry a delay ``tau_<channel>``. Inputs: the measured ``ax..az`` and
 ``p..r`` minus their biases and divided by one plus their scale factors (shared parameters
@@ -32,9 +32,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from flowangles.block_normal import BlockJacobian
-from flowangles.delays import DelayOperator
-from flowangles.fpr_layout import (
+from flowangles.estimation.block_normal import BlockJacobian
+from flowangles.model.delays import DelayOperator
+from flowangles.model.fpr_layout import (
     INPUT_SCALES,
     INPUTS,
     OUTPUT_BIASES,
@@ -46,8 +46,8 @@ from flowangles.fpr_layout import (
     delay_name,
     initial_guess,
 )
-from flowangles.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
-from flowangles.kinematics import (
+from flowangles.model.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
+from flowangles.model.kinematics import (
     cg_specific_force,
     euler_rate_matrix,
     flight_path,
@@ -59,9 +59,9 @@ from flowangles.kinematics import (
     smoothed_derivative,
     specific_force_sensitivities,
 )
-from flowangles.probe import DEG, vane_lag
-from flowangles.rotations import cross
-from flowangles.savitzky_golay import savgol_filter
+from flowangles.model.probe import DEG, vane_lag
+from flowangles.model.rotations import cross
+from flowangles.model.savitzky_golay import savgol_filter
 
 __all__ = ["CHUNK_SAMPLES", "FprModel"]
 

@@ -24,10 +24,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.block_normal import BlockJacobian, BlockNormal, jacobian_product, segment_jacobian
-from flowangles.fpr_layout import INPUTS
-from flowangles.fpr_model import FprModel
-from flowangles.residual_analysis import noise_floor
+from flowangles.estimation.block_normal import (
+    BlockJacobian,
+    BlockNormal,
+    jacobian_product,
+    segment_jacobian,
+)
+from flowangles.estimation.residual_analysis import noise_floor
+from flowangles.model.fpr_layout import INPUTS
+from flowangles.model.fpr_model import FprModel
 
 __all__ = ["floor_sigma", "input_noise_outputs", "jacobian_vector", "noise_middle",
            "predicted_rms", "white_variance"]
@@ -172,5 +177,5 @@ def predicted_rms(jac, w: np.ndarray, cov: np.ndarray, white: np.ndarray,
 
 def jacobian_vector(jac, d: np.ndarray) -> np.ndarray:
     """``S d`` (N, m) for a BlockJacobian or a dense (N, m, p) Jacobian and a parameter
-    vector `d` (p,) (:func:`flowangles.block_normal.jacobian_product`)."""
+    vector `d` (p,) (:func:`flowangles.estimation.block_normal.jacobian_product`)."""
     return jacobian_product(jac, d)

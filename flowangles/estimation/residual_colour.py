@@ -16,7 +16,7 @@ Residuals alone cannot reveal the slow part of an error that the fit absorbed: i
 IMU noise is a random walk, whose ramp the initial conditions and the accelerometer biases
 take up, so Morelli-Klein understates their spread (measured: RMS normalized error 4-4.7 for
 ``bias_ay``, ``bias_az`` over 20 seeds). The model-based alternative propagates the input
-noise (:mod:`flowangles.input_noise`) and adds the white floor of the measurement noise
+noise (:mod:`flowangles.estimation.input_noise`) and adds the white floor of the measurement noise
 (:func:`white_floor_middle`); :func:`combine_covariances` keeps, per parameter, the larger of
 the two -- each is honest where the other's assumption fails (unmodelled colour such as
 turbulence or noise in pdyn for the first, random walks for the second).
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.block_normal import BlockJacobian, segment_jacobian
+from flowangles.estimation.block_normal import BlockJacobian, segment_jacobian
 
 __all__ = ["combine_covariances", "lag_window", "morelli_klein_middle", "white_floor_middle",
            "white_noise_levels"]
@@ -183,7 +183,7 @@ def white_floor_middle(jac, valid: np.ndarray, rr: np.ndarray, r: np.ndarray,
     (:func:`white_noise_levels`), at most the residual variance ``rr``: the measurement noise
     without the slow errors the input noise makes.
     """
-    from flowangles.block_normal import BlockNormal
+    from flowangles.estimation.block_normal import BlockNormal
 
     r_w = np.minimum(white_noise_levels(r, segments, valid=valid) ** 2, rr)
     return BlockNormal(jac, valid * r_w / rr**2, r).dense()

@@ -2,7 +2,7 @@
 
 :func:`load_maneuvers` reads the maneuvers of the chosen kinds of a campaign (validated, each
 file checked for the channels the flow-angle calibration needs), :func:`calibration_config`
-makes the :class:`~flowangles.calibration.CalibrationConfig` from the campaign and the
+makes the :class:`~flowangles.calibration.calibrator.CalibrationConfig` from the campaign and the
 options (default model, then ``[model] estimate`` of campaign.toml, then the command line),
 :func:`read_position_error` takes the noseboom correction from ``position_error.json``, and
 :func:`write_calibration` writes, atomically,
@@ -10,7 +10,7 @@ options (default model, then ``[model] estimate`` of campaign.toml, then the com
 * ``estimates.json`` -- the contract's layout plus ``provenance`` (campaign, maneuvers,
   options);
 * ``fit_timehistories.npz`` -- see :func:`timehistory_arrays`;
-* the figures of :mod:`flowangles.calibration_plots` as PNG.
+* the figures of :mod:`flowangles.calibration.plots` as PNG.
 """
 
 from __future__ import annotations
@@ -23,14 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
-from flowangles.calibration import (
+from flowangles.calibration.calibrator import (
     CalibrationConfig,
     CalibrationResult,
     calibrate,
     default_model,
 )
-from flowangles.calibration_checks import select_outputs
-from flowangles.fpr_layout import INPUTS, uses_vanes
+from flowangles.calibration.checks import select_outputs
+from flowangles.model.fpr_layout import INPUTS, uses_vanes
 from flyby.atmosphere import G0
 from flyby.atomic import atomic_write_bytes, read_json, write_json
 from flyby.input_limits import brief
@@ -49,8 +49,8 @@ def load_maneuvers(campaign, kinds: Sequence[str], notes: list | None = None
     """The channels of the campaign's maneuvers of `kinds`, checked for the calibration.
 
     Each file passes the data-compatibility checks of
-    :func:`flowangles.data_compatibility.check_compatibility` (channels in another unit than
-    declared, jumps of records glued together, stuck channels) before it is used.
+    :func:`flowangles.calibration.data_compatibility.check_compatibility` (channels in another unit
+    than declared, jumps of records glued together, stuck channels) before it is used.
 
     Parameters
     ----------
@@ -111,7 +111,7 @@ def _compatibility(campaign, maneuver, fd, needed: Sequence[str], notes: list | 
                    ) -> set[str]:
     """Run the data-compatibility checks on a maneuver's file: raise on errors and on stuck
     needed channels; the stuck channels to leave out (with a note each)."""
-    from flowangles.data_compatibility import check_compatibility
+    from flowangles.calibration.data_compatibility import check_compatibility
 
     conventions = getattr(campaign, "conventions", None)
     result = check_compatibility(
@@ -245,7 +245,7 @@ def timehistory_arrays(result: CalibrationResult, maneuvers: Mapping,
                        nodelay: CalibrationResult | None = None) -> dict[str, np.ndarray]:
     """Arrays of the fit's time histories, in two layouts.
 
-    Per maneuver, for the figures of :mod:`flowangles.calibration_plots` (``maneuvers``:
+    Per maneuver, for the figures of :mod:`flowangles.calibration.plots` (``maneuvers``:
     names, ``channels``: the fitted channels; ``<m>/t``, ``<m>/<c>/measured``,
     ``<m>/<c>/estimated``, ``<m>/<c>/nodelay`` where the fit without delays covers it,
     ``<m>/mach``, ``<m>/alpha_deg``, ``<m>/beta_deg`` -- the flow angles reconstructed at
@@ -324,7 +324,7 @@ def write_calibration(out_dir: str | os.PathLike, result: CalibrationResult, man
 def _write_figures(out: Path, doc: dict, th: Mapping, kinds_of: Mapping) -> dict[str, Path]:
     from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
-    from flowangles import calibration_plots as cp
+    import flowangles.calibration.plots as cp
     from flyby.result_set import safe_name
 
     names = [str(m) for m in th["maneuvers"]]

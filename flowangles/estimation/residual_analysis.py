@@ -8,7 +8,7 @@ Localisation (:func:`localise`), per output channel and maneuver, of the residua
   ``excess = rms / sigma_w`` is 1 for white residuals and grows with everything the model
   leaves out; the coloured part is
   ``sigma_c = sqrt(rms^2 - sigma_w^2)``. With a noise-floor model (white noise plus the
-  integrated input noise, :mod:`flowangles.imu_noise`) also ``excess_model = rms /
+  integrated input noise, :mod:`flowangles.estimation.imu_noise`) also ``excess_model = rms /
   rms_predicted``. Threshold: ``excess_model > 2`` (without the model ``excess > 2``) is
   *above the floor*. Integrated IMU noise alone gives ``excess`` 1.1-2.5 on the simulated
   campaigns (longer maneuvers more): a coloured residual alone is not yet a finding.
@@ -179,7 +179,7 @@ def localise(t: np.ndarray, z: np.ndarray, y: np.ndarray, outputs: Sequence[str]
         Window length [s].
     floor_model : ndarray (n_maneuvers, m), optional
         Residual RMS the noise-floor model predicts per maneuver and channel
-        (:func:`flowangles.imu_noise.predicted_rms`).
+        (:func:`flowangles.estimation.imu_noise.predicted_rms`).
     """
     z, y = np.asarray(z, float), np.asarray(y, float)
     if z.shape != y.shape or z.ndim != 2 or z.shape[1] != len(outputs):

@@ -1,8 +1,8 @@
 """The two-step method: flight-path reconstruction by Kalman filter and smoother, then Eq. 5.
 
-Step 1 (:mod:`flowangles.two_step_filter`): per maneuver, the kinematic equations driven by
-the measured IMU signals, their noise as process noise, the recorded attitude, true airspeed
-and GPS velocities as measurements, a Rauch-Tung-Striebel smoother: the flow angles at the
+Step 1 (:mod:`flowangles.calibration.two_step_filter`): per maneuver, the kinematic equations
+driven by the measured IMU signals, their noise as process noise, the recorded attitude, true
+airspeed and GPS velocities as measurements, a Rauch-Tung-Striebel smoother: the flow angles at the
 probe over the whole maneuver, with the accelerometer and gyro biases and the wind.
 
 Step 2: Eq. 5 fitted to the smoothed flow angles by least squares (all maneuvers at once)::
@@ -10,16 +10,16 @@ Step 2: Eq. 5 fitted to the smoothed flow angles by least squares (all maneuvers
     pda = K_alpha * pdyn(t - tau_q) * alpha_deg(t - tau_alpha) + bias_pda       # Eq. 5
     pdb = K_beta  * pdyn(t - tau_q) * beta_deg(t - tau_beta)  + bias_pdb
 
-with the maximum-likelihood estimator of :mod:`flowangles.output_error` (residual variances
-by relaxation, delays by interpolation, K per Mach band optional), whose standard deviations
-are corrected for coloured residuals (Morelli & Klein): the errors of the smoothed flow angles
-are correlated in time and show in the residuals, the white-residual Cramer-Rao bound would
+with the maximum-likelihood estimator of :mod:`flowangles.estimation.output_error` (residual
+variances by relaxation, delays by interpolation, K per Mach band optional), whose standard
+deviations are corrected for coloured residuals (Morelli & Klein): the errors of the smoothed flow
+angles are correlated in time and show in the residuals, the white-residual Cramer-Rao bound would
 not cover them. The accelerometer (and gyro) biases come from step 1, information-weighted over
 the maneuvers. Output error ignores the IMU noise (it integrates it into the states); the
 smoother weighs it against the measurements.
 
-:func:`two_step_calibrate` takes the same maneuvers and :class:`~flowangles.calibration.
-CalibrationConfig` as :func:`flowangles.calibration.calibrate` and returns a
+:func:`two_step_calibrate` takes the same maneuvers and :class:`~flowangles.calibration.calibrator.
+CalibrationConfig` as :func:`flowangles.calibration.calibrator.calibrate` and returns a
 :class:`TwoStepResult` whose :meth:`~TwoStepResult.to_estimates_json` has the format of
 ``estimates.json``.
 """
@@ -33,18 +33,18 @@ import numpy as np
 from scipy import stats
 from scipy.signal import savgol_filter
 
-from flowangles.calibration import DEFAULT_PROBE, CalibrationConfig
-from flowangles.calibration_checks import correct_pdyn, mach_of, vector3
-from flowangles.fpr_layout import band_name, unit_of
-from flowangles.output_error import OutputErrorResult, estimate_output_error
-from flowangles.probe import DEG
-from flowangles.result_json import estimates_document
-from flowangles.two_step_filter import (
+from flowangles.calibration.calibrator import DEFAULT_PROBE, CalibrationConfig
+from flowangles.calibration.checks import correct_pdyn, mach_of, vector3
+from flowangles.calibration.estimates_json import estimates_document
+from flowangles.calibration.two_step_filter import (
     FlightPathEstimate,
     FlightPathFilterConfig,
     reconstruct_flight_path,
 )
-from flowangles.two_step_fit import Eq5Model, fit_covariance
+from flowangles.calibration.two_step_fit import Eq5Model, fit_covariance
+from flowangles.estimation.output_error import OutputErrorResult, estimate_output_error
+from flowangles.model.fpr_layout import band_name, unit_of
+from flowangles.model.probe import DEG
 
 __all__ = ["STD_FACTORS", "STEP1_PARAMETERS", "STEP2_PARAMETERS", "TwoStepResult",
            "two_step_calibrate"]
@@ -70,7 +70,7 @@ seeds 300-349. ``estimates.json`` states them."""
 @dataclass(frozen=True)
 class TwoStepResult:
     """Result of :func:`two_step_calibrate`, shaped like
-    :class:`~flowangles.calibration.CalibrationResult`.
+    :class:`~flowangles.calibration.calibrator.CalibrationResult`.
 
     Attributes
     ----------
@@ -253,12 +253,12 @@ def two_step_calibrate(maneuvers, config: CalibrationConfig,
         :data:`STEP2_PARAMETERS` and :data:`STEP1_PARAMETERS`; default the contract's),
         ``bounds``, ``mach_bands``, ``still_air`` (wind held at zero), ``delay_method``,
         ``delay_margin_s``, ``pdyn_smoothing_s``, ``pst_nb_position_error``, ``colored``,
-        ``max_iter``, ``min_duration_s`` as for :func:`flowangles.calibration.calibrate`.
+        ``max_iter``, ``min_duration_s`` as for :func:`flowangles.calibration.calibrator.calibrate`.
     filter_config : FlightPathFilterConfig, optional
         Noise model of the first step; without it the defaults, with the IMU noise of
         ``config.imu_noise`` where given (the largest of the three axes). With its
         ``noise_from_data`` (the default) these are only the levels the data's own estimates
-        fall back on (:func:`~flowangles.two_step_filter.reconstruct_flight_path`).
+        fall back on (:func:`~flowangles.calibration.two_step_filter.reconstruct_flight_path`).
 
     Returns
     -------

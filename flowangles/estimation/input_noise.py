@@ -34,9 +34,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.block_normal import BlockJacobian, segment_jacobian
-from flowangles.residual_colour import white_noise_levels
-from flowangles.rotations import euler_rate_matrix
+from flowangles.estimation.block_normal import BlockJacobian, segment_jacobian
+from flowangles.estimation.residual_colour import white_noise_levels
+from flowangles.model.rotations import euler_rate_matrix
 
 __all__ = ["input_noise_levels", "input_noise_middle", "noise_to_initial_conditions"]
 
@@ -59,7 +59,7 @@ def noise_to_initial_conditions(path, seg: int, a: int, b: int
 
     Parameters
     ----------
-    path : flowangles.kinematics.FlightPath
+    path : flowangles.model.kinematics.FlightPath
         The reconstructed flight (unbatched).
     seg : int
         Segment index; rows ``a:b`` are its samples.
@@ -98,7 +98,7 @@ def input_noise_middle(model, theta: np.ndarray, jac: BlockJacobian, w: np.ndarr
 
     Parameters
     ----------
-    model : flowangles.fpr_model.FprModel
+    model : flowangles.model.fpr_model.FprModel
         The model (its flight path at `theta` is recomputed).
     theta : ndarray (p,)
     jac : BlockJacobian

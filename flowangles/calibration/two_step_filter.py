@@ -1,7 +1,7 @@
 """First step of the two-step method: flight-path reconstruction by Kalman filter and smoother.
 
 The measured specific force and body rates drive the kinematic equations (the same exact
-discrete integration as :func:`flowangles.kinematics.reconstruct`, here for the velocity over
+discrete integration as :func:`flowangles.model.kinematics.reconstruct`, here for the velocity over
 ground in a constant wind); their white noise is the process noise. An error-state filter with
 15 states::
 
@@ -23,8 +23,8 @@ smoothed residuals (the EM update ``R = mean(e^2 + H P_s H')``, Shumway & Stoffe
 ``noise_from_data`` (the default) the noise comes from the maneuver itself, the configured
 values standing only where the data cannot tell (below 5 % of them): the process noise, per
 body axis, from the mean periodogram of each accelerometer and gyro between 60 % and 100 % of
-the Nyquist frequency (:func:`flowangles.residual_colour.white_noise_levels`; the rigid-body
-motion has no power there, and the integrated IMU noise is too slow for the filter's own
+the Nyquist frequency (:func:`flowangles.estimation.residual_colour.white_noise_levels`; the
+rigid-body motion has no power there, and the integrated IMU noise is too slow for the filter's own
 likelihood to pin it); the measurement noise started from the second differences of each
 measurement against the dead-reckoned reference (smooth there), then EM. The flow angles at
 the probe follow from ``V_probe = C'(v - w) + (omega_m - b_g) x r_probe`` with their
@@ -38,7 +38,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowangles.kinematics import (
+from flowangles.estimation.residual_analysis import noise_floor
+from flowangles.estimation.residual_colour import white_noise_levels
+from flowangles.model.kinematics import (
     cg_specific_force,
     euler_rate_matrix,
     euler_to_quat,
@@ -48,8 +50,6 @@ from flowangles.kinematics import (
     skew,
     smoothed_derivative,
 )
-from flowangles.residual_analysis import noise_floor
-from flowangles.residual_colour import white_noise_levels
 from flowangles.windbox.airdata_navigation import gps_fixes
 from flowangles.windbox.kalman import kalman_filter, nis_statistics, rts_smooth
 

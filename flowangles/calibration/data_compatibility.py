@@ -36,7 +36,7 @@ Equations (body axes x forward, y right, z down; SI units and radians)::
     (D) |f| ~ g on average over a record of flight
 
 Layer: estimator (arrays in, a frozen result out; no files, no printing). The io layer
-(:func:`flowangles.calibration_io.load_maneuvers`) refuses data with errors and leaves stuck
+(:func:`flowangles.calibration.io.load_maneuvers`) refuses data with errors and leaves stuck
 channels out. Thresholds are module constants; they were set on the small simulated campaigns of
 ``flowangles simulate`` (seeds 1, 3, 5-10 and 2003: noise or none, light to severe
 turbulence, vanes, wind, GPS; 50 Hz and decimated to 25 and 10 Hz) and on the ATTAS

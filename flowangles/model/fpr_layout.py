@@ -17,8 +17,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from flowangles.probe import DEG
-from flowangles.rotations import euler_to_quat, quat_rotate
+from flowangles.model.probe import DEG
+from flowangles.model.rotations import euler_to_quat, quat_rotate
 
 __all__ = ["CORE_PARAMETERS", "INPUTS", "INPUT_SCALES", "NEEDS", "OUTPUTS", "OUTPUT_BIASES",
            "STATE_PARAMETERS", "VANE_DELAYS", "VANE_INSTALLATION", "WIND_PARAMETERS",
@@ -86,7 +86,7 @@ def uses_vanes(recorded) -> bool:
     pressure is recorded and at least one vane angle is: any subset of the flow-angle sensors
     (an angle-of-attack vane alone, a sideslip vane alone, both). With ``pda``/``pdb`` the
     probe model is used, and vane angles recorded beside them are fitted with it
-    (:func:`flowangles.calibration_checks.select_outputs`: one delay per sensor,
+    (:func:`flowangles.calibration.checks.select_outputs`: one delay per sensor,
     :func:`delay_name`)."""
     recorded = set(recorded)
     return not ({"pda", "pdb"} & recorded) and bool({"alpha", "beta"} & recorded)

@@ -21,10 +21,10 @@ quadrature RK4 applies to a pure integral) and ``h(t) = h0 - int V_down ds``. Th
 linear in ``V_b0`` and in accelerometer biases, which gives the analytic sensitivities of
 :func:`reconstruction_sensitivities` (and, for any added specific-force signal such as a
 scale-factor error, of :func:`specific_force_sensitivities`).
-:func:`~flowangles.kinematic_equations.integrate_rk4` is the textbook fixed-step RK4 of the
+:func:`~flowangles.model.kinematic_equations.integrate_rk4` is the textbook fixed-step RK4 of the
 equations above, the reference the fast form is tested against; it and the helpers of
-:mod:`flowangles.kinematic_equations` and the rotations of :mod:`flowangles.rotations` are
-importable from here too.
+:mod:`flowangles.model.kinematic_equations` and the rotations of :mod:`flowangles.model.rotations`
+are importable from here too.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowangles.kinematic_equations import (
+from flowangles.model.kinematic_equations import (
     cg_specific_force,
     flow_angles,
     input_midpoints,
@@ -41,7 +41,7 @@ from flowangles.kinematic_equations import (
     kinematic_rhs,
     smoothed_derivative,
 )
-from flowangles.rotations import (
+from flowangles.model.rotations import (
     cross,
     euler_rate_matrix,
     euler_to_quat,

@@ -9,7 +9,7 @@ Its symptoms are in the fit itself, and none of them may pass with a small std:
 - Theil's inequality coefficient ``U = rms(z - y) / (rms(z) + rms(y))`` of a channel near 1
   (the model output explains the channel no better than a constant);
 - residuals far above the channel's own noise floor (white-noise level of the residual from
-  its second differences, :func:`flowangles.imu_noise.floor_sigma`);
+  its second differences, :func:`flowangles.estimation.imu_noise.floor_sigma`);
 - an estimate no instrument takes (:data:`PHYSICAL_RANGES`: K beyond 0.02-0.2 /deg, delays
   beyond 0.3 s, ...): a swapped, flat or mis-scaled channel.
 
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowangles.imu_noise import floor_sigma
+from flowangles.estimation.imu_noise import floor_sigma
 
 __all__ = ["FLOOR_RATIO_LIMIT", "PHYSICAL_RANGES", "THEIL_LIMIT", "UNDETERMINED_STD", "FitProblem",
            "fit_problems", "fit_warnings"]
@@ -83,7 +83,7 @@ class FitProblem:
 
 
 def fit_problems(result) -> tuple[FitProblem, ...]:
-    """The plausibility problems of a calibration (:class:`~flowangles.calibration.
+    """The plausibility problems of a calibration (:class:`~flowangles.calibration.calibrator.
     CalibrationResult`): parameters at a bound, channels with Theil's U above
     :data:`THEIL_LIMIT`, residuals above :data:`FLOOR_RATIO_LIMIT` times their noise floor.
     Empty when the fit is plausible."""

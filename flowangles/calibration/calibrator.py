@@ -4,7 +4,7 @@
 :class:`CalibrationConfig` (aircraft geometry, start values, which parameters to estimate,
 optional terms: K per Mach band, output biases per maneuver) and returns a
 :class:`CalibrationResult` whose :meth:`~CalibrationResult.to_estimates_json` is the contract's
-``estimates.json``. No files are read or written here (see :mod:`flowangles.calibration_io`).
+``estimates.json``. No files are read or written here (see :mod:`flowangles.calibration.io`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flowangles.calibration_checks import (
+from flowangles.calibration.checks import (
     check_estimate,
     check_maneuver,
     correct_pdyn,
@@ -23,7 +23,11 @@ from flowangles.calibration_checks import (
     select_outputs,
     vector3,
 )
-from flowangles.fpr_layout import (
+from flowangles.calibration.estimates_json import estimates_document
+from flowangles.estimation.input_noise import input_noise_levels, input_noise_middle
+from flowangles.estimation.observability import observability
+from flowangles.estimation.output_error import OutputErrorResult, estimate_output_error
+from flowangles.model.fpr_layout import (
     CORE_PARAMETERS,
     INPUT_SCALES,
     INPUTS,
@@ -34,12 +38,8 @@ from flowangles.fpr_layout import (
     band_name,
     band_of,
 )
-from flowangles.fpr_model import FprModel
-from flowangles.input_noise import input_noise_levels, input_noise_middle
-from flowangles.kinematic_equations import Conventions
-from flowangles.observability import observability
-from flowangles.output_error import OutputErrorResult, estimate_output_error
-from flowangles.result_json import estimates_document
+from flowangles.model.fpr_model import FprModel
+from flowangles.model.kinematic_equations import Conventions
 
 __all__ = ["DEFAULT_JOINT_VANE", "DEFAULT_PROBE", "DEFAULT_VANE", "CalibrationConfig",
            "CalibrationResult", "calibrate", "default_model"]
@@ -53,7 +53,7 @@ DEFAULT_VANE = ("f_alpha", "f_beta", "bias_alpha", "bias_beta", "tau_alpha", "ta
 DEFAULT_JOINT_VANE = ("f_alpha", "f_beta", "bias_alpha", "bias_beta", "tau_vane_alpha",
                       "tau_vane_beta")
 """Added to :data:`DEFAULT_PROBE` for the vanes recorded beside the five-hole probe (their
-own delays: :func:`flowangles.fpr_layout.delay_name`)."""
+own delays: :func:`flowangles.model.fpr_layout.delay_name`)."""
 
 
 def default_model(vane: bool, outputs) -> tuple[str, ...]:
@@ -122,7 +122,7 @@ class CalibrationConfig:
         noise (see `input_noise`); False: ``std`` is the Cramer-Rao bound.
     input_noise : bool
         With `colored`: also propagate white noise of the accelerometers and gyros through
-        the reconstruction (:mod:`flowangles.input_noise`) and report per parameter the
+        the reconstruction (:mod:`flowangles.estimation.input_noise`) and report per parameter the
         larger of the two corrected standard deviations.
     imu_noise : mapping of str to float, optional
         Noise standard deviations of ``ax, ay, az`` [m/s^2] and ``p, q, r`` [rad/s] (those
@@ -203,7 +203,8 @@ class CalibrationResult:
         (``ax`` ... [m/s^2], ``p`` ... [rad/s]); None without the input-noise model.
     observability : tuple of ObservabilityNote
         What the channels leave undetermined (no heading: ``psi0``, the yaw-gyro bias; no
-        sideslip: the initial sideslip, ``bias_ay``), see :mod:`flowangles.observability`.
+        sideslip: the initial sideslip, ``bias_ay``), see
+        :mod:`flowangles.estimation.observability`.
     """
 
     estimation: OutputErrorResult

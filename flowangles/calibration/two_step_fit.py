@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.delays import DelayOperator
-from flowangles.fpr_layout import band_name
-from flowangles.output_error import OutputErrorResult
-from flowangles.probe import DEG
-from flowangles.residual_colour import morelli_klein_middle
-from flowangles.two_step_filter import FlightPathEstimate
+from flowangles.calibration.two_step_filter import FlightPathEstimate
+from flowangles.estimation.output_error import OutputErrorResult
+from flowangles.estimation.residual_colour import morelli_klein_middle
+from flowangles.model.delays import DelayOperator
+from flowangles.model.fpr_layout import band_name
+from flowangles.model.probe import DEG
 
 __all__ = ["Eq5Model", "fit_covariance", "grid_weights", "propagated_covariance"]
 

@@ -2,9 +2,9 @@
 
 ``{"parameters": {name: {"value": number, "std": number or null, "unit": ...}}, "fit": {...},
 "maneuvers": [...], "observability": [...], "provenance": {...}}`` as the contract gives it
-(:mod:`flowangles.result_json` writes it). Every reader (the wind box, the report, the Python
-API) gets the same frozen objects; a bool is not a number here (JSON's ``true`` would pass
-Python's ``isinstance(v, int)``), and a message shows a bad value briefly, never the whole of
+(:mod:`flowangles.calibration.estimates_json` writes it). Every reader (the wind box, the report,
+the Python API) gets the same frozen objects; a bool is not a number here (JSON's ``true`` would
+pass Python's ``isinstance(v, int)``), and a message shows a bad value briefly, never the whole of
 it. Keys this module does not know are kept (``details``) and written back unchanged.
 """
 
@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from flowangles.fit_plausibility import FitProblem
-from flowangles.observability import ObservabilityNote
+from flowangles.calibration.fit_plausibility import FitProblem
+from flowangles.estimation.observability import ObservabilityNote
 from flyby.atomic import read_json
 from flyby.input_limits import brief
 from flyby.result_fields import frozen, is_number

@@ -1,6 +1,7 @@
 """The content of ``estimates.json`` (contract) from a calibration result.
 
-:func:`estimates_document` turns a :class:`~flowangles.calibration.CalibrationResult` into::
+:func:`estimates_document` turns a :class:`~flowangles.calibration.calibrator.CalibrationResult`
+into::
 
     {"parameters": {"K_alpha": {"value": 0.0819, "std": 0.0002, "std_cr": 0.00007,
                                 "unit": "1/deg"}, ...},
@@ -26,8 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from flowangles.fit_plausibility import fit_problems, fit_warnings
-from flowangles.fpr_layout import band_of, unit_of
+from flowangles.calibration.fit_plausibility import fit_problems, fit_warnings
+from flowangles.model.fpr_layout import band_of, unit_of
 
 __all__ = ["estimates_document"]
 

@@ -25,8 +25,8 @@ Algorithm (Jategaonkar's ESTIMA practice):
   residuals by Morelli & Klein (1997): ``Cov = M^-1 [sum_i sum_j S_i^T R^-1 Rvv(i-j) R^-1 S_j]
   M^-1`` with the residual auto- and cross-correlations ``Rvv`` of each segment at all lags,
   evaluated by FFT; where the model says how noise on its inputs propagates (the integrated
-  IMU noise of the flight-path reconstruction, :mod:`flowangles.input_noise`), ``std`` is the
-  larger of that and the model-based value (:mod:`flowangles.residual_colour`).
+  IMU noise of the flight-path reconstruction, :mod:`flowangles.estimation.input_noise`), ``std``
+  is the larger of that and the model-based value (:mod:`flowangles.estimation.residual_colour`).
 """
 
 from __future__ import annotations
@@ -36,9 +36,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowangles.blas_threads import limited_blas_threads
-from flowangles.block_normal import BlockJacobian, BlockNormal
-from flowangles.residual_colour import (
+from flowangles.estimation.blas_threads import limited_blas_threads
+from flowangles.estimation.block_normal import BlockJacobian, BlockNormal
+from flowangles.estimation.residual_colour import (
     combine_covariances,
     morelli_klein_middle,
     white_floor_middle,
@@ -227,9 +227,9 @@ def estimate_output_error(
     input_noise : callable, optional
         ``input_noise(theta, jac, w, free) -> (p, p)``: the middle matrix
         ``sum_s A(s) Sigma_n A(s)^T`` of noise on the model's inputs (see
-        :mod:`flowangles.input_noise`). With it and ``colored``, ``std`` is the larger of the
-        Morelli-Klein value and the model-based one (input noise plus the white floor of the
-        residuals), see :func:`flowangles.residual_colour.combine_covariances`.
+        :mod:`flowangles.estimation.input_noise`). With it and ``colored``, ``std`` is the larger
+        of the Morelli-Klein value and the model-based one (input noise plus the white floor of the
+        residuals), see :func:`flowangles.estimation.residual_colour.combine_covariances`.
 
     Returns
     -------
@@ -237,7 +237,7 @@ def estimate_output_error(
 
     Notes
     -----
-    BLAS runs single-threaded during the estimation (:mod:`flowangles.blas_threads`): the
+    BLAS runs single-threaded during the estimation (:mod:`flowangles.estimation.blas_threads`): the
     products are many and small.
     """
     z, theta, names, free, lo, hi, r_fixed = _validate(z, theta0, names, free, bounds, R, max_iter)

@@ -10,7 +10,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from flowangles.fpr_layout import (
+from flowangles.model.fpr_layout import (
     INPUT_SCALES,
     NEEDS,
     OUTPUTS,

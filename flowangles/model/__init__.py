@@ -1,0 +1,27 @@
+"""The models of the flow-angle calibration: arrays in, arrays out (no estimation, no files).
+
+* :mod:`~flowangles.model.rotations` (quaternions, rotation matrices, Euler angles),
+  :mod:`~flowangles.model.kinematics` (the rigid-body kinematics driven by measured
+  accelerations and rates), :mod:`~flowangles.model.kinematic_equations` (the equations and
+  the ``Conventions``: g, the sideslip definition);
+* :mod:`~flowangles.model.probe` (the five-hole probe and vanes, Eq. 3-5 and 11-12),
+  :mod:`~flowangles.model.delays` (time delays, Eq. 9);
+* :mod:`~flowangles.model.fpr_model` (the flight-path reconstruction plus probe equations of
+  many maneuvers, the model the output error method fits) and
+  :mod:`~flowangles.model.fpr_layout` (its parameters' names, units and start values);
+* :mod:`~flowangles.model.savitzky_golay` (smoothing and differentiation of sampled signals).
+
+Importable from here (each loaded on first use)::
+
+    from flowangles.model import FprModel
+"""
+
+from flyby._lazy import lazy_api
+
+_API = {
+    "FprModel": "flowangles.model.fpr_model",
+}
+
+__all__ = list(_API)
+
+__getattr__, __dir__ = lazy_api("flowangles.model", _API, globals())
