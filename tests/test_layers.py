@@ -39,10 +39,6 @@ KNOWN_UPWARD = {
     ("flyby.findings", "flyby.input_limits"),
     # the picks' type lives with its reader
     ("flyby.photo_measure", "flyby.picks"),
-    # the model's block Jacobian type and the output selection live with the estimators
-    ("flowangles.model.fpr_model", "flowangles.estimation.block_normal"),
-    ("flowangles.diagnosis.effect_models", "flowangles.estimation.block_normal"),
-    ("flowangles.diagnosis.effect_models", "flowangles.calibration.checks"),
 }
 
 

@@ -4,7 +4,8 @@
   the output error method), :mod:`~flowangles.calibration.two_step` with
   :mod:`~flowangles.calibration.two_step_filter` (step 1: Kalman filter and smoother) and
   :mod:`~flowangles.calibration.two_step_fit` (step 2: Eq. 5 on the smoothed flow angles);
-* the checks: :mod:`~flowangles.calibration.checks` (channels and options),
+* the checks: :mod:`~flowangles.calibration.checks` (the parameters to estimate; the
+  channels: :mod:`flowangles.model.maneuver_channels`),
   :mod:`~flowangles.calibration.data_compatibility` (the data before the estimation),
   :mod:`~flowangles.calibration.fit_plausibility` (the fit before success);
 * the files: :mod:`~flowangles.calibration.io` (campaign in, results out),

@@ -14,15 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flowangles.calibration.checks import (
-    check_estimate,
-    check_maneuver,
-    correct_pdyn,
-    default_estimate,
-    mach_of,
-    select_outputs,
-    vector3,
-)
+from flowangles.calibration.checks import check_estimate
 from flowangles.calibration.estimates_json import estimates_document
 from flowangles.estimation.input_noise import input_noise_levels, input_noise_middle
 from flowangles.estimation.observability import observability
@@ -40,6 +32,14 @@ from flowangles.model.fpr_layout import (
 )
 from flowangles.model.fpr_model import FprModel
 from flowangles.model.kinematic_equations import Conventions
+from flowangles.model.maneuver_channels import (
+    check_maneuver,
+    correct_pdyn,
+    default_estimate,
+    mach_of,
+    select_outputs,
+    vector3,
+)
 
 __all__ = ["DEFAULT_JOINT_VANE", "DEFAULT_PROBE", "DEFAULT_VANE", "CalibrationConfig",
            "CalibrationResult", "calibrate", "default_model"]

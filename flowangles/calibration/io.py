@@ -29,8 +29,8 @@ from flowangles.calibration.calibrator import (
     calibrate,
     default_model,
 )
-from flowangles.calibration.checks import select_outputs
 from flowangles.model.fpr_layout import INPUTS, uses_vanes
+from flowangles.model.maneuver_channels import select_outputs
 from flyby.atmosphere import G0
 from flyby.atomic import atomic_write_bytes, read_json, write_json
 from flyby.input_limits import brief

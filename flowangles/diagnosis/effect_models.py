@@ -33,7 +33,7 @@ A :class:`ModelSpec` says which parameters the model carries:
   differences of the rebuilt model; every other sensitivity is analytic.
 
 Parameter vector: ``[FprModel shared, extra, FprModel locals (initial conditions, wind)]``,
-the Jacobian a :class:`~flowangles.estimation.block_normal.BlockJacobian` whose shared block holds
+the Jacobian a :class:`~flowangles.model.jacobian.BlockJacobian` whose shared block holds
 the extra terms' columns. :func:`prepare_data` builds the one sample set every compared model is
 fitted to (so their costs compare): the ends of each maneuver and held GPS fixes are left out.
 """
@@ -45,14 +45,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from flowangles.calibration.checks import (
-    check_maneuver,
-    correct_pdyn,
-    default_estimate,
-    mach_of,
-    select_outputs,
-    vector3,
-)
 from flowangles.diagnosis.effect_terms import (
     EXTRA_CHANNELS,
     EXTRA_PREFIXES,
@@ -61,10 +53,18 @@ from flowangles.diagnosis.effect_terms import (
     lag_filter,
 )
 from flowangles.diagnosis.effects import Candidate
-from flowangles.estimation.block_normal import BlockJacobian
 from flowangles.model.fpr_layout import INPUTS, is_model_parameter
 from flowangles.model.fpr_model import FprModel
+from flowangles.model.jacobian import BlockJacobian
 from flowangles.model.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
+from flowangles.model.maneuver_channels import (
+    check_maneuver,
+    correct_pdyn,
+    default_estimate,
+    mach_of,
+    select_outputs,
+    vector3,
+)
 
 __all__ = ["INPUT_SCALES", "EffectData", "EffectModel", "ModelSpec", "lag_filter",
            "parameter_bounds", "prepare_data", "start_spec"]

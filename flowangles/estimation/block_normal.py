@@ -16,39 +16,13 @@ dense factorization of the whole matrix anywhere.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+
+from flowangles.model.jacobian import BlockJacobian  # the model's type, re-exported here
 
 __all__ = ["BlockJacobian", "BlockNormal", "jacobian_product", "segment_jacobian"]
 
 _SINGULAR = 1e-12
-
-
-@dataclass(frozen=True)
-class BlockJacobian:
-    """Sensitivities of a model with shared and per-segment (local) parameters.
-
-    The parameter vector is ``[shared (n_s), local of segment 0 (n_0), local of segment 1, ...]``.
-
-    Attributes
-    ----------
-    shared : ndarray, shape (N, m, n_s)
-        ``dy/dtheta`` of the shared parameters at every sample.
-    local : tuple of ndarray, each (stop_l - start_l, m, n_l)
-        ``dy/dtheta`` of segment l's local parameters on its own rows (zero elsewhere).
-    segments : tuple of (int, int)
-        Row range ``[start, stop)`` of each segment; together they cover the rows in order.
-    full : ndarray, shape (N, m, n_s + max n_l), optional
-        One array of which ``shared`` and the ``local`` blocks are views (``shared`` its
-        first n_s columns, segment l's local block the next n_l columns of its rows): lets
-        a segment's rows be used without copying.
-    """
-
-    shared: np.ndarray
-    local: tuple
-    segments: tuple
-    full: np.ndarray | None = None
 
 
 def segment_jacobian(jac, seg: int | None = None) -> np.ndarray:

@@ -8,7 +8,10 @@
   :mod:`~flowangles.model.delays` (time delays, Eq. 9);
 * :mod:`~flowangles.model.fpr_model` (the flight-path reconstruction plus probe equations of
   many maneuvers, the model the output error method fits) and
-  :mod:`~flowangles.model.fpr_layout` (its parameters' names, units and start values);
+  :mod:`~flowangles.model.fpr_layout` (its parameters' names, units and start values),
+  :mod:`~flowangles.model.jacobian` (its sensitivities as blocks: shared and per maneuver),
+  :mod:`~flowangles.model.maneuver_channels` (a maneuver's channels and the fitted outputs,
+  checked and prepared for it);
 * :mod:`~flowangles.model.savitzky_golay` (smoothing and differentiation of sampled signals).
 
 Importable from here (each loaded on first use)::

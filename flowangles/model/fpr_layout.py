@@ -86,7 +86,7 @@ def uses_vanes(recorded) -> bool:
     pressure is recorded and at least one vane angle is: any subset of the flow-angle sensors
     (an angle-of-attack vane alone, a sideslip vane alone, both). With ``pda``/``pdb`` the
     probe model is used, and vane angles recorded beside them are fitted with it
-    (:func:`flowangles.calibration.checks.select_outputs`: one delay per sensor,
+    (:func:`flowangles.model.maneuver_channels.select_outputs`: one delay per sensor,
     :func:`delay_name`)."""
     recorded = set(recorded)
     return not ({"pda", "pdb"} & recorded) and bool({"alpha", "beta"} & recorded)

@@ -6,7 +6,7 @@ conditions ``u0, v0, w0`` [m/s], ``phi0, theta0, psi0`` [rad], ``h0`` [m], its c
 ``wind_n, wind_e, wind_d`` [m/s] where GPS velocities are outputs and the air is not declared
 still, and its own output biases when they are per maneuver (the zero shifts of Eq. 7). Their
 sensitivities touch only the maneuver's samples: the model returns a
-:class:`~flowangles.estimation.block_normal.BlockJacobian`.
+:class:`~flowangles.model.jacobian.BlockJacobian`.
 
 Outputs (each where recorded): ``pda``, ``pdb`` by Eq. 4/5, ``K * pdyn(t - tau_q) *
 alpha_nb_deg(t - tau_alpha) + bias``, with ``pdyn`` the recorded channel and ``K`` either one
@@ -32,7 +32,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from flowangles.estimation.block_normal import BlockJacobian
 from flowangles.model.delays import DelayOperator
 from flowangles.model.fpr_layout import (
     INPUT_SCALES,
@@ -46,6 +45,7 @@ from flowangles.model.fpr_layout import (
     delay_name,
     initial_guess,
 )
+from flowangles.model.jacobian import BlockJacobian
 from flowangles.model.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
 from flowangles.model.kinematics import (
     cg_specific_force,
