@@ -90,7 +90,11 @@ def check_maneuver(name: str, ch: Mapping, needed: Sequence[str], min_duration: 
 def correct_pdyn(name: str, ch: dict, coeffs) -> dict:
     """``pdyn + dp(vcas)``: undo the noseboom static position error in ``ptot - pst_nb``.
 
-    ``dp = c0 + c1 V + c2 V^2`` [Pa], V the calibrated airspeed [m/s] of the recorded pdyn.
+    ``dp = c0 + c1 V + c2 V^2`` [Pa], V the calibrated airspeed [m/s] of the corrected
+    impact pressure (as ``flyby static`` fits it: V from ``ptot - p_ref``), found by fixed-point
+    iteration ``qc = pdyn + dp(V(qc))`` (contraction ``dp'/(rho V)`` ~ 0.02; four steps reach
+    1e-7 of qc). V of the recorded pdyn instead would leave a scale error of ~2.5e-4 on pdyn
+    (1.6 Pa of 6 kPa with the simulator's dp), a floor on K that does not fall with the noise.
     """
     from flyby.airdata import cas_from_impact_pressure
 
@@ -102,8 +106,12 @@ def correct_pdyn(name: str, ch: dict, coeffs) -> dict:
     if np.any(ch["pdyn"] <= 0):
         raise ValueError(f"maneuver {name!r}: channel 'pdyn' must be positive for the position "
                          "error correction")
-    v = cas_from_impact_pressure(ch["pdyn"])
-    return {**ch, "pdyn": ch["pdyn"] + c[0] + c[1] * v + c[2] * v**2}
+    pdyn = np.asarray(ch["pdyn"], dtype=float)
+    qc = pdyn
+    for _ in range(4):
+        v = cas_from_impact_pressure(np.maximum(qc, 0.0))
+        qc = pdyn + c[0] + c[1] * v + c[2] * v**2
+    return {**ch, "pdyn": qc}
 
 
 def mach_of(name: str, ch: Mapping, required: bool) -> np.ndarray:
