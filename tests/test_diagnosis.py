@@ -175,16 +175,16 @@ def test_plots_draw_the_numbers_of_the_result(delayed):
 def test_figures_are_written_without_touching_the_callers_backend(delayed, tmp_path):
     import matplotlib
 
-    from flowangles.diagnosis.io import write_diagnosis
+    from flowangles.diagnosis.plots import write_figures
 
     before = matplotlib.get_backend()
     matplotlib.use("svg")
     try:
-        written = write_diagnosis(tmp_path, delayed[0])
+        written = write_figures(tmp_path, delayed[0])
         assert matplotlib.get_backend() == "svg"
     finally:
         matplotlib.use(before)
-    assert {"diagnosis", "cost", "localisation", "finding_1"} <= set(written)
+    assert {"cost", "localisation", "finding_1"} <= set(written)
     assert all(p.stat().st_size > 1000 for p in written.values())
     assert written["cost"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

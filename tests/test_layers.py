@@ -28,9 +28,6 @@ KNOWN_UPWARD = {
     # figure files written by the io of a command: the drawing and its file belong to the
     # plotting layer, called by the command (the subpackage restructure of issue 16)
     ("flowangles.calibration.io", "flowangles.calibration.plots"),
-    ("flowangles.diagnosis.io", "flowangles.diagnosis.plots"),
-    ("flowangles.windbox.pitot_wind_io", "flowangles.windbox.pitot_wind_plots"),
-    ("flowangles.windbox.io", "flowangles.windbox.plots"),
     ("flyby.process", "flyby.overlay"),
     ("flyby.static_io", "flyby.plotting"),
     # unit conversion factors (io) used by the checks' unit hypotheses

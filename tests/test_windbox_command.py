@@ -177,7 +177,7 @@ def test_fixed_delays_come_from_the_estimates(camp, tmp_path, mode):
     est = _estimates(tmp_path / "oe.json", tau_alpha={"value": 0.02, "std": 0.01, "unit": "s"},
                      tau_beta={"value": 0.03, "std": 0.01, "unit": "s"})
     out = tmp_path / "out"
-    r = run_windbox(folder, out, est, delays=mode, figures=False)
+    r = run_windbox(folder, out, est, delays=mode)
     assert r.document["inputs"]["delays"] == "fixed"
     m = r.result.maneuvers[0]
     assert (m.tau_alpha, m.tau_beta) == (0.02, 0.03) and not m.profiles

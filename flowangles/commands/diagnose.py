@@ -134,6 +134,7 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
     from flowangles import __version__
     from flowangles.calibration.io import load_maneuvers, read_position_error
     from flowangles.diagnosis.io import write_diagnosis
+    from flowangles.diagnosis.plots import write_figures
     from flowangles.diagnosis.search import DiagnosisConfig, diagnose
     from flyby.result_set import check_result_file
 
@@ -173,7 +174,9 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
                                  "file": str(campaign.maneuver(m).file)} for m in maneuvers],
                   "command": shlex.join(_argv(args)), "software": f"flowangles {__version__}",
                   "seconds": round(time.perf_counter() - t0, 3)}
-    written = write_diagnosis(rs.staging, result, provenance, figures=not args.no_figures)
+    written = write_diagnosis(rs.staging, result, provenance)
+    if not args.no_figures:
+        written.update(write_figures(rs.staging, result))
     return result, rs.finals(written)
 
 

@@ -106,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
     from flowangles.campaign import read_campaign
     from flowangles.windbox.io import DEFAULT_DELAY_GRID, run_windbox
+    from flowangles.windbox.plots import write_figures
     from flyby.result_set import ResultSet
 
     camp = read_campaign(args.campaign_dir, check_files=False)
@@ -114,10 +115,12 @@ def run(args: argparse.Namespace) -> int:
     with ResultSet(args.out, NAME, software=f"flowangles {__version__}", argv=_argv(args),
                    campaign=camp.path, campaign_name=camp.name) as rs:
         r = run_windbox(args.campaign_dir, args.out, args.estimates, args.delays,
-                        args.paper_form, figures=not args.no_figures,
-                        delay_grid=args.delay_grid or DEFAULT_DELAY_GRID,
+                        args.paper_form, delay_grid=args.delay_grid or DEFAULT_DELAY_GRID,
                         write_dir=rs.staging, result_set=rs)
-    files = rs.finals(r.files)
+        files = dict(r.files)
+        if not args.no_figures:
+            files.update((p.stem, p) for p in write_figures(rs.staging, r.result))
+    files = rs.finals(files)
     for note in r.notes:
         print(f"note: {note}")
     p = r.result.parameters
@@ -160,6 +163,7 @@ def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
     from flowangles import __version__
     from flowangles.windbox.pitot_wind import PitotWindConfig
     from flowangles.windbox.pitot_wind_io import run_pitot_wind
+    from flowangles.windbox.pitot_wind_plots import write_figures
     from flyby.result_set import ResultSet
 
     why = ("--airspeed-only" if args.airspeed_only else
@@ -178,7 +182,9 @@ def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
         result, doc, files, notes = run_pitot_wind(
             args.campaign_dir, args.out, base, write_dir=rs.staging, result_set=rs,
             notes=[f"airspeed only ({why}): airspeed scale and offset and the wind from GPS "
-                   "velocity", *ignored], figures=not args.no_figures)
+                   "velocity", *ignored])
+        if not args.no_figures:
+            files.update((p.stem, p) for p in write_figures(rs.staging, result))
     files = rs.finals(files)
     for note in notes:
         print(f"note: {note}")

@@ -1,19 +1,31 @@
 """Figures of a diagnosis: residuals before and after each finding, its evidence, the cost at
 each step and where the residuals sit above the noise floor.
 
-Every function takes a :class:`~flowangles.diagnosis.result.DiagnosisResult` and an optional
-matplotlib axis and returns the artists it drew.
+Every ``plot_*`` takes a :class:`~flowangles.diagnosis.result.DiagnosisResult` and an
+optional matplotlib axis and returns the artists it drew; :func:`write_figures` draws them all
+into the PNG files ``flowangles diagnose`` writes beside ``diagnosis.json``::
+
+    DIR/diagnosis_cost.png           cost of the starting model and after each finding
+    DIR/diagnosis_localisation.png   residual RMS over the noise floor per channel and
+                                     maneuver, starting and final model
+    DIR/diagnosis_finding_<k>_<effect>_<channel>.png
+                                     residuals before/after and the evidence of finding k
 """
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 
 from flowangles.diagnosis.effects import CHANNEL_UNITS
+from flowangles.figure_files import write_png
 from flowangles.model.probe import DEG
+from flyby.result_set import safe_name
 
 __all__ = ["main_channel", "plot_cost_steps", "plot_evidence", "plot_finding",
-           "plot_localisation", "plot_residuals"]
+           "plot_localisation", "plot_residuals", "write_figures"]
 
 
 def _ax(ax):
@@ -146,3 +158,30 @@ def plot_localisation(result, ax=None, after: bool = False) -> list:
     ax.set_title(f"residual RMS / noise floor ({floor}),\n{'final' if after else 'starting'} "
                  "model; above 2: not explained by noise", fontsize=9)
     return arts
+
+
+def write_figures(out_dir: str | os.PathLike, result) -> dict[str, Path]:
+    """Draw the figures of `result` (module docstring) into PNG files in `out_dir`.
+
+    Returns the paths written by name: ``cost``, ``localisation``, ``finding_<k>``. No
+    pyplot: the caller's backend stays as it is.
+    """
+    from matplotlib.figure import Figure
+
+    out = Path(out_dir)
+    paths = {}
+    fig = Figure(figsize=(6, 3.5))
+    plot_cost_steps(result, fig.subplots())
+    paths["cost"] = write_png(out / "diagnosis_cost.png", fig, tight=True)
+    fig = Figure(figsize=(11, 4))
+    axes = fig.subplots(1, 2)
+    plot_localisation(result, axes[0])
+    plot_localisation(result, axes[1], after=True)
+    paths["localisation"] = write_png(out / "diagnosis_localisation.png", fig, tight=True)
+    for k, f in enumerate(result.findings):
+        fig = Figure(figsize=(11, 3.5))
+        axes = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 1]})
+        plot_finding(result, k, axes)
+        name = safe_name(f"diagnosis_finding_{k + 1}_{f.effect}_{f.channel or 'none'}") + ".png"
+        paths[f"finding_{k + 1}"] = write_png(out / name, fig, tight=True)
+    return paths

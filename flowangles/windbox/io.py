@@ -7,8 +7,8 @@ the output error result ``estimates.json`` (:func:`windbox_config`: its ``bias_p
 ``bias_pdb`` held in Eq. 12, its ``tau_alpha``, ``tau_beta`` for ``delays="fixed"``),
 :func:`~flowangles.windbox.calibrate_windbox`, then ``windbox.json`` (the contract's document
 plus the inputs used and the cross-check 1/C_A1 against K_alpha, :func:`windbox_document`),
-``windbox_timehistories.npz`` (:func:`timehistory_arrays`) and the figures, each written
-atomically.
+``windbox_timehistories.npz`` (:func:`timehistory_arrays`), each written atomically; the
+figures beside them are drawn and written by :func:`flowangles.windbox.plots.write_figures`.
 
 ``windbox_timehistories.npz`` holds, per maneuver ``m``: ``m/t`` [s] (data rate), ``m/gps_n``,
 ``m/gps_e``, ``m/gps_d`` measured antenna position (NaN between fixes), ``m/nav_n``,
@@ -56,7 +56,6 @@ __all__ = [
     "timehistory_arrays",
     "windbox_config",
     "windbox_document",
-    "write_figures",
     "write_windbox",
 ]
 
@@ -314,43 +313,6 @@ def write_windbox(out_dir: str | os.PathLike, document: Mapping,
     return {"windbox": write_json(out / "windbox.json", document), "timehistories": npz}
 
 
-def write_figures(out_dir: str | os.PathLike, result: WindboxResult, dpi: int = 110
-                  ) -> list[Path]:
-    """PNG figures of `result` in `out_dir`: ``windbox_track.png`` (paper Fig. 13), and per
-    maneuver ``windbox_<m>_timehistories.png`` (Fig. 15), ``windbox_<m>_innovations.png`` and,
-    with delay profiles, ``windbox_<m>_delay_profile.png``."""
-    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
-
-    import flowangles.windbox.plots as wp
-    from flyby.result_set import safe_name
-
-    out = Path(out_dir)
-    written = []
-    used: set[str] = set()   # maneuver names are data: never a path in a file name
-
-    def save(fig: Figure, name: str) -> None:
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=dpi)
-        written.append(atomic_write_bytes(out / name, buf.getvalue()))
-
-    fig = Figure(figsize=(7.0, 6.0), layout="constrained")
-    wp.plot_track(result, ax=fig.add_subplot())
-    save(fig, "windbox_track.png")
-    for m in result.maneuvers:
-        name = safe_name(m.name, used)
-        fig = Figure(figsize=(8.0, 9.0), layout="constrained")
-        wp.plot_time_histories(m, fig=fig)
-        save(fig, f"windbox_{name}_timehistories.png")
-        fig = Figure(figsize=(8.0, 6.0), layout="constrained")
-        wp.plot_innovations(m, fig=fig)
-        save(fig, f"windbox_{name}_innovations.png")
-        if m.profiles:
-            fig = Figure(figsize=(8.0, 3.6 * len(m.profiles)), layout="constrained")
-            wp.plot_delay_profile(m, fig=fig)
-            save(fig, f"windbox_{name}_delay_profile.png")
-    return written
-
-
 @dataclass(frozen=True)
 class WindboxRun:
     """What :func:`run_windbox` did: the result, the document written, the files, the notes
@@ -365,11 +327,10 @@ class WindboxRun:
 
 def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
                 estimates: str | os.PathLike | None = None, delays: str = "auto",
-                paper_form: bool = False, figures: bool = True,
-                base: WindboxConfig | None = None,
+                paper_form: bool = False, base: WindboxConfig | None = None,
                 delay_grid: Sequence[float] = DEFAULT_DELAY_GRID,
                 write_dir: str | os.PathLike | None = None, result_set=None) -> WindboxRun:
-    """Campaign -> wind boxes -> filter and smoother -> ``windbox.json``, time histories, figures.
+    """Campaign -> wind boxes -> filter and smoother -> ``windbox.json`` and time histories.
 
     Parameters
     ----------
@@ -381,8 +342,6 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
         Output error result to take the pressure biases and delays from.
     delays, paper_form, base, delay_grid
         As for :func:`windbox_config`.
-    figures : bool
-        Also write the PNG figures.
     write_dir : path-like, optional
         Where the files are written (default `out_dir`): the staging folder of a
         :class:`flyby.result_set.ResultSet` on `out_dir`.
@@ -419,7 +378,4 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
                                   for m in mans}})
     target = Path(write_dir) if write_dir is not None else out
     files = write_windbox(target, doc, arrays)
-    if figures:
-        for p in write_figures(target, result):
-            files[p.stem] = p
     return WindboxRun(result, doc, files, tuple(notes), est_path)

@@ -46,7 +46,7 @@ from flowangles.windbox.pitot_wind import (
 from flyby.atomic import atomic_write_bytes, write_json
 
 __all__ = ["airspeed_only", "fit_document", "load_pitot_wind", "pitot_wind_config",
-           "pitot_wind_document", "run_pitot_wind", "write_figures", "write_pitot_wind"]
+           "pitot_wind_document", "run_pitot_wind", "write_pitot_wind"]
 
 _OPTIONAL = ("gps_n", "gps_e", "gps_d", "gps_vn", "gps_ve", "gps_vd", "gps_time", "pdyn", "pst",
              "oat", "vtas", "beta")
@@ -198,39 +198,15 @@ def write_pitot_wind(out_dir: str | os.PathLike, document: Mapping, result: Pito
                                                 buf.getvalue())}
 
 
-def write_figures(out_dir: str | os.PathLike, result: PitotWindResult, dpi: int = 110
-                  ) -> list[Path]:
-    """``windbox_airspeed_<m>.png`` per maneuver (fitted alone) and, with several,
-    ``windbox_airspeed_combined.png``
-    (:func:`~flowangles.windbox.pitot_wind_plots.plot_airspeed_fit`)."""
-    from matplotlib.figure import Figure
-
-    from flowangles.windbox.pitot_wind_plots import plot_airspeed_fit
-    from flyby.result_set import safe_name
-
-    used: set[str] = set()
-    fits = [(m.maneuvers[0], m) for m in result.maneuvers]
-    if len(fits) > 1:
-        fits.append(("combined", result.combined))
-    written = []
-    for name, f in fits:
-        fig = Figure(figsize=(8.0, 6.5), layout="constrained")
-        plot_airspeed_fit(f, fig=fig)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=dpi)
-        written.append(atomic_write_bytes(
-            Path(out_dir) / f"windbox_airspeed_{safe_name(name, used)}.png", buf.getvalue()))
-    return written
-
-
 def run_pitot_wind(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
                    base: PitotWindConfig | None = None, form: str | None = None,
                    write_dir: str | os.PathLike | None = None, result_set=None,
-                   notes: Sequence[str] = (), figures: bool = True):
+                   notes: Sequence[str] = ()):
     """Campaign -> circles/loiters/boxes -> airspeed correction and wind -> files.
 
     Returns ``(result, document, files, notes)``; `write_dir` and `result_set` as for
-    :func:`flowangles.windbox.io.run_windbox`; `figures`: also :func:`write_figures`.
+    :func:`flowangles.windbox.io.run_windbox` (the figures:
+    :func:`flowangles.windbox.pitot_wind_plots.write_figures`).
     """
     camp = read_campaign(campaign_dir)
     cfg, more = pitot_wind_config(camp, base)
@@ -248,7 +224,4 @@ def run_pitot_wind(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
             f"maneuver:{d.name}": camp.maneuver(d.name).file for d in data}})
     target = Path(write_dir) if write_dir is not None else Path(out_dir)
     files = write_pitot_wind(target, doc, result)
-    if figures:
-        for p in write_figures(target, result):
-            files[p.stem] = p
     return result, doc, files, tuple(notes)

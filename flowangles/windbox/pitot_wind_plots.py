@@ -3,15 +3,22 @@
 :func:`plot_airspeed_fit`: the corrected pitot airspeed against ``|v_gps - wind|`` over time,
 and the airspeed residual against the direction flown (the heading coverage the scale rests
 on). Takes a :class:`~flowangles.windbox.pitot_wind.PitotWindFit` and a figure; returns the axes.
+:func:`write_figures` draws each fit of a result into the PNG files of ``flowangles windbox
+--airspeed-only``.
 """
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 
-from flowangles.windbox.pitot_wind import PitotWindFit
+from flowangles.figure_files import write_png
+from flowangles.windbox.pitot_wind import PitotWindFit, PitotWindResult
+from flyby.result_set import safe_name
 
-__all__ = ["plot_airspeed_fit"]
+__all__ = ["plot_airspeed_fit", "write_figures"]
 
 
 def plot_airspeed_fit(fit: PitotWindFit, fig=None):
@@ -39,3 +46,22 @@ def plot_airspeed_fit(fit: PitotWindFit, fig=None):
     a2.set_title(f"heading coverage {fit.observability['heading_coverage_deg']:.0f} deg")
     fig.colorbar(sc, ax=a2, label="time [s]")
     return a1, a2
+
+
+def write_figures(out_dir: str | os.PathLike, result: PitotWindResult, dpi: int = 110
+                  ) -> list[Path]:
+    """``windbox_airspeed_<m>.png`` per maneuver (fitted alone) and, with several,
+    ``windbox_airspeed_combined.png`` (:func:`plot_airspeed_fit`), in `out_dir`."""
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
+
+    used: set[str] = set()
+    fits = [(m.maneuvers[0], m) for m in result.maneuvers]
+    if len(fits) > 1:
+        fits.append(("combined", result.combined))
+    written = []
+    for name, f in fits:
+        fig = Figure(figsize=(8.0, 6.5), layout="constrained")
+        plot_airspeed_fit(f, fig=fig)
+        written.append(write_png(
+            Path(out_dir) / f"windbox_airspeed_{safe_name(name, used)}.png", fig, dpi))
+    return written

@@ -8,16 +8,23 @@
 * :func:`plot_delay_profile`: the log-likelihood over the delay of ``pda``/``pdb`` and how
   C_A1 (C_B1) moves with it.
 
-Each takes a result object and an ``ax`` (or ``fig``) and returns the artists (or axes).
+Each takes a result object and an ``ax`` (or ``fig``) and returns the artists (or axes);
+:func:`write_figures` draws them all into the PNG files of ``flowangles windbox``.
 """
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 
+from flowangles.figure_files import write_png
 from flowangles.windbox.results import ManeuverResult, WindboxResult
+from flyby.result_set import safe_name
 
-__all__ = ["plot_delay_profile", "plot_innovations", "plot_time_histories", "plot_track"]
+__all__ = ["plot_delay_profile", "plot_innovations", "plot_time_histories", "plot_track",
+           "write_figures"]
 
 
 def _axes(ax):
@@ -176,3 +183,31 @@ def plot_delay_profile(m: ManeuverResult, fig=None):
             a.tick_params(labelsize=7)
     fig.suptitle(f"{m.name}: likelihood of the recording delays", fontsize=10)
     return axes
+
+
+def write_figures(out_dir: str | os.PathLike, result: WindboxResult, dpi: int = 110
+                  ) -> list[Path]:
+    """PNG figures of `result` in `out_dir`: ``windbox_track.png`` (paper Fig. 13), and per
+    maneuver ``windbox_<m>_timehistories.png`` (Fig. 15), ``windbox_<m>_innovations.png`` and,
+    with delay profiles, ``windbox_<m>_delay_profile.png``. No pyplot: the caller's backend
+    stays as it is."""
+    from matplotlib.figure import Figure
+
+    out = Path(out_dir)
+    used: set[str] = set()   # maneuver names are data: never a path in a file name
+    fig = Figure(figsize=(7.0, 6.0), layout="constrained")
+    plot_track(result, ax=fig.add_subplot())
+    written = [write_png(out / "windbox_track.png", fig, dpi)]
+    for m in result.maneuvers:
+        name = safe_name(m.name, used)
+        fig = Figure(figsize=(8.0, 9.0), layout="constrained")
+        plot_time_histories(m, fig=fig)
+        written.append(write_png(out / f"windbox_{name}_timehistories.png", fig, dpi))
+        fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+        plot_innovations(m, fig=fig)
+        written.append(write_png(out / f"windbox_{name}_innovations.png", fig, dpi))
+        if m.profiles:
+            fig = Figure(figsize=(8.0, 3.6 * len(m.profiles)), layout="constrained")
+            plot_delay_profile(m, fig=fig)
+            written.append(write_png(out / f"windbox_{name}_delay_profile.png", fig, dpi))
+    return written
