@@ -99,7 +99,7 @@ def input_noise_middle(model, theta: np.ndarray, jac: BlockJacobian, w: np.ndarr
     Parameters
     ----------
     model : flowangles.model.fpr_model.FprModel
-        The model (its flight path at `theta` is recomputed).
+        The model (its flight path at `theta` formed run by run, :meth:`FprModel.run_paths`).
     theta : ndarray (p,)
     jac : BlockJacobian
         Sensitivities at `theta`; the first 7 local columns of each segment are its initial
@@ -110,37 +110,44 @@ def input_noise_middle(model, theta: np.ndarray, jac: BlockJacobian, w: np.ndarr
     sigma : ndarray (6,)
         Noise standard deviations of ``ax, ay, az`` [m/s^2] and ``p, q, r`` [rad/s].
     """
-    path, _, loc = model._states(np.asarray(theta, dtype=float))
     p = theta.size
     ns = jac.shared.shape[2]
     mid = np.zeros((p, p))
     var = np.asarray(sigma, dtype=float) ** 2
     j_h = model.outputs.index("h") if "h" in model.outputs else None
-    offset = ns
-    for seg, (a, b) in enumerate(jac.segments):
-        nl = jac.local[seg].shape[2]
-        cols = np.concatenate([np.arange(ns), offset + np.arange(nl)])
-        offset += nl
-        sel = free[cols]
-        if not sel.any():
-            continue
-        s_mat = segment_jacobian(jac, seg)[:, :, sel]  # (n, m, q)
-        ww = w[a:b]
-        e0 = loc[seg][3:6]
-        l0 = euler_rate_matrix(np.array(e0[0]), np.array(e0[1]))
-        loc_j = jac.local[seg]
-        j_ic = np.concatenate([loc_j[:, :, 0:3], loc_j[:, :, 3:6] @ l0], axis=2)  # (n, m, 6)
-        sw = s_mat * ww[:, :, None]
-        bmat = np.matmul(sw.transpose(0, 2, 1), j_ic)  # (n, q, 6)
-        rb = _revcumsum(bmat)
-        dt = float(np.median(np.diff(model.t[a:b])))
-        tmap, h_row = noise_to_initial_conditions(path, seg, a, b)
-        amat = np.matmul(rb, tmap) * dt  # (n, q, 6)
-        if j_h is not None:
-            r_h = _revcumsum(sw[:, j_h, :])  # (n, q)
-            amat += r_h[:, :, None] * h_row[:, None, :] * dt
-        scaled = amat * np.sqrt(var)[None, None, :]
-        flat = scaled.transpose(1, 0, 2).reshape(scaled.shape[1], -1)
-        idx = cols[sel]
-        mid[np.ix_(idx, idx)] += flat @ flat.T
+    offsets = np.cumsum([ns] + [blk.shape[2] for blk in jac.local])
+    # run by run of the model's maneuvers: each run's flight path from its cached integrals
+    for s0, row0, path, loc in model.run_paths(theta):
+        for k in range(len(loc)):
+            seg = s0 + k
+            a, b = jac.segments[seg]
+            _add_segment(mid, segment_jacobian(jac, seg), jac.local[seg], w[a:b],
+                         np.concatenate([np.arange(ns), offsets[seg] + np.arange(
+                             jac.local[seg].shape[2])]), free, loc[k], path, k,
+                         (a - row0, b - row0), float(np.median(np.diff(model.t[a:b]))), j_h,
+                         var)
     return mid
+
+
+def _add_segment(mid, s_full, loc_j, ww, cols, free, loc, path, seg, rows, dt, j_h, var):
+    """Add segment `seg`'s ``sum_s A(s) Sigma_n A(s)^T`` to `mid` (its columns `cols`; `path`
+    the reconstruction of its run, `rows` its rows there)."""
+    sel = free[cols]
+    if not sel.any():
+        return
+    s_mat = s_full[:, :, sel]  # (n, m, q)
+    e0 = loc[3:6]
+    l0 = euler_rate_matrix(np.array(e0[0]), np.array(e0[1]))
+    j_ic = np.concatenate([loc_j[:, :, 0:3], loc_j[:, :, 3:6] @ l0], axis=2)  # (n, m, 6)
+    sw = s_mat * ww[:, :, None]
+    bmat = np.matmul(sw.transpose(0, 2, 1), j_ic)  # (n, q, 6)
+    rb = _revcumsum(bmat)
+    tmap, h_row = noise_to_initial_conditions(path, seg, *rows)
+    amat = np.matmul(rb, tmap) * dt  # (n, q, 6)
+    if j_h is not None:
+        r_h = _revcumsum(sw[:, j_h, :])  # (n, q)
+        amat += r_h[:, :, None] * h_row[:, None, :] * dt
+    scaled = amat * np.sqrt(var)[None, None, :]
+    flat = scaled.transpose(1, 0, 2).reshape(scaled.shape[1], -1)
+    idx = cols[sel]
+    mid[np.ix_(idx, idx)] += flat @ flat.T

@@ -49,13 +49,31 @@ def _fast_len(n: int) -> int:
         p5 *= 5
     return best
 
+
+def _span(auto: np.ndarray, n: int) -> float:
+    """Bartlett window span of a segment from its channels' autocorrelations (n, m), lags
+    0 .. n-1: twice the latest first zero crossing, at least 2, at most n/2."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        neg = auto <= 0.0
+    first = np.where(neg.any(axis=0), neg.argmax(axis=0), n)
+    return float(np.clip(2 * first.max(), 2, max(2, n // 2)))
+
+
+def _bartlett(length: int, span: float) -> np.ndarray:
+    """The Bartlett weights ``max(0, 1 - |k| / (span + 1))`` of the circular lags of a
+    sequence of `length`, (length, 1, 1)."""
+    lag = np.arange(length)
+    lag = np.minimum(lag, length - lag)  # circular |k|
+    return np.clip(1.0 - lag / (span + 1.0), 0.0, None)[:, None, None]
+
+
 def lag_window(rho: np.ndarray, n: int) -> np.ndarray:
     """Bartlett lag window of a segment, its length from the channels' correlation times.
 
     Parameters
     ----------
     rho : ndarray (L, m, m)
-        Circular-lag residual correlations of the segment (lags 0 .. L-1).
+        Circular-lag residual correlations of the segment (lags 0 .. L-1, ``L >= 2n - 1``).
     n : int
         Samples of the segment.
 
@@ -67,15 +85,49 @@ def lag_window(rho: np.ndarray, n: int) -> np.ndarray:
         tapered correlation sequence positive semidefinite (the Bartlett window's transform,
         the Fejer kernel, is non-negative).
     """
-    length, m = rho.shape[0], rho.shape[1]
+    m = rho.shape[1]
     auto = np.stack([rho[:n, a, a] for a in range(m)], axis=1)  # (n, m), lags 0..n-1
-    with np.errstate(invalid="ignore", divide="ignore"):
-        neg = auto <= 0.0
-    first = np.where(neg.any(axis=0), neg.argmax(axis=0), n)
-    span = float(np.clip(2 * first.max(), 2, max(2, n // 2)))
-    lag = np.arange(length)
-    lag = np.minimum(lag, length - lag)  # circular |k|
-    return np.clip(1.0 - lag / (span + 1.0), 0.0, None)[:, None, None]
+    return _bartlett(rho.shape[0], _span(auto, n))
+
+
+def _segment_middle(x: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``sum_i sum_j x_i^T E[v_i v_j^T] x_j`` of one segment, (q, q): `x` (n, m, q) the
+    weighted sensitivities ``R^-1 S``, `r` (n, m) the residuals.
+
+    The window's span comes from the autocorrelations alone (zero-padded to ``2n - 1``);
+    the rest needs lags up to the span only, so it is transformed at a length of about
+    ``n + span`` (no circular wrap of the lags the window keeps: the same sums, half the
+    transform length), and only the channel-column pairs of `x` that are not all zero (an
+    output that a parameter does not touch) are transformed.
+    """
+    n, m, q = x.shape
+    full = _fast_len(2 * n - 1)
+    v_full = np.fft.rfft(r, full, axis=0)
+    auto = np.fft.irfft(np.conj(v_full) * v_full, full, axis=0)[:n] / n
+    span = _span(auto, n)
+    length = _fast_len(n + int(span))
+    v_hat = np.fft.rfft(r, length, axis=0)  # (F, m)
+    # rho[k, a, b] = 1/n sum_i v_a(i) v_b(i + k), circular lags, for the pairs a <= b:
+    # rho[k, b, a] = rho[-k, a, b], so the tapered spectrum of (b, a) is the conjugate
+    ia, ib = np.triu_indices(m)
+    rho = np.fft.irfft(np.conj(v_hat[:, ia]) * v_hat[:, ib], length, axis=0) / n
+    pairs = np.fft.rfft(rho * _bartlett(length, span)[:, :, 0], axis=0)  # (F, pairs)
+    spec = np.empty((pairs.shape[0], m, m), dtype=complex)
+    spec[:, ib, ia] = np.conj(pairs)
+    spec[:, ia, ib] = pairs  # (F, m, m)
+    flat = x.reshape(n, m * q)
+    nz = np.flatnonzero(np.any(flat != 0.0, axis=0))
+    a_hat = np.zeros((spec.shape[0], m * q), dtype=complex)
+    if nz.size:
+        a_hat[:, nz] = np.fft.rfft(flat[:, nz], length, axis=0)
+    a_hat = a_hat.reshape(-1, m, q)  # (F, m, q)
+    c = np.full(a_hat.shape[0], 2.0)
+    c[0] = 1.0
+    if length % 2 == 0:
+        c[-1] = 1.0
+    pa = np.matmul(spec, np.conj(a_hat))  # (F, m, q)
+    lhs = (a_hat * c[:, None, None]).reshape(-1, q)
+    return np.real(lhs.T @ pa.reshape(-1, q)) / length
 
 
 def morelli_klein_middle(jac, w: np.ndarray, r: np.ndarray, segments, p: int,
@@ -108,7 +160,6 @@ def morelli_klein_middle(jac, w: np.ndarray, r: np.ndarray, segments, p: int,
     offset = ns
     segs = jac.segments if block else tuple(segments)
     for seg, (a, b) in enumerate(segs):
-        n = b - a
         if block:
             nl = jac.local[seg].shape[2]
             cols = np.concatenate([np.arange(ns), offset + np.arange(nl)])
@@ -118,23 +169,10 @@ def morelli_klein_middle(jac, w: np.ndarray, r: np.ndarray, segments, p: int,
             cols = np.arange(p)
             s = jac[a:b]
         sel = free[cols]
-        cols, s = cols[sel], s[:, :, sel]
+        cols = cols[sel]
         if cols.size == 0:
             continue
-        length = _fast_len(2 * n - 1)
-        v_hat = np.fft.rfft(r[a:b], length, axis=0)  # (F, m)
-        # rho[k, a, b] = 1/n sum_i v_a(i) v_b(i + k), circular lags
-        rho = np.fft.irfft(np.conj(v_hat)[:, :, None] * v_hat[:, None, :], length, axis=0) / n
-        spec = np.fft.rfft(rho * lag_window(rho, n), axis=0)  # (F, m, m)
-        a_hat = np.fft.rfft(s * w[a:b, :, None], length, axis=0)  # (F, m, q)
-        c = np.full(a_hat.shape[0], 2.0)
-        c[0] = 1.0
-        if length % 2 == 0:
-            c[-1] = 1.0
-        pa = np.matmul(spec, np.conj(a_hat))  # (F, m, q)
-        q = cols.size
-        lhs = (a_hat * c[:, None, None]).reshape(-1, q)
-        blk = np.real(lhs.T @ pa.reshape(-1, q)) / length
+        blk = _segment_middle(s[:, :, sel] * w[a:b, :, None], r[a:b])
         mid[np.ix_(cols, cols)] += 0.5 * (blk + blk.T)
     return mid
 

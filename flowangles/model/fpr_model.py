@@ -345,6 +345,26 @@ class FprModel:
                            g=self.conventions.gravity_m_s2)
         return path, omega, loc
 
+    def run_paths(self, theta: np.ndarray):
+        """The reconstructed flight of each run of maneuvers at `theta`, one run at a time.
+
+        Yields ``(first_segment, first_row, path, local)`` per run (the whole model when it
+        is not split into runs, see :data:`CHUNK_SAMPLES`): the run's
+        :class:`~flowangles.model.kinematics.FlightPath` on its own rows, from the input
+        integrals its evaluations cached, and the local parameters of its maneuvers.
+        """
+        theta = np.asarray(theta, dtype=float)
+        if not self._parts:
+            path, _, loc = self._states(theta)
+            yield 0, 0, path, loc
+            return
+        ns = len(self.shared)
+        for part in self._parts:
+            s0, s1, a, _ = part.span
+            th = np.concatenate([theta[:ns], theta[self.offsets[s0] : self.offsets[s1]]])
+            path, _, loc = part._states(th)
+            yield s0, a, path, loc
+
     def reconstructed(self, theta: np.ndarray) -> dict[str, np.ndarray]:
         """Reconstructed flight at the probe without delays or sensor errors (N,) each.
 
