@@ -258,3 +258,71 @@ def test_scale_factors_from_model_table_and_add(tmp_path):
     assert az["unit"] == "-" and q["unit"] == "-"
     assert abs(az["value"] - 0.01) < 3 * az["std"] and az["std"] < 0.005
     assert abs(q["value"]) < 3 * q["std"]
+
+
+def _fake_result(names, lengths, outputs, rng):
+    """The attributes of a CalibrationResult that its time histories read."""
+    from types import SimpleNamespace
+
+    edges = np.cumsum([0, *lengths])
+    n = int(edges[-1])
+    return SimpleNamespace(
+        maneuver_names=tuple(names), segments=tuple(zip(edges[:-1], edges[1:], strict=True)),
+        t=np.concatenate([np.arange(k) * 0.05 for k in lengths]), outputs=tuple(outputs),
+        estimation=SimpleNamespace(outputs=rng.normal(size=(n, len(outputs)))),
+        mach=np.full(n, 0.4), reconstructed={"alpha": np.full(n, 0.05), "beta": np.zeros(n)})
+
+
+def test_fit_histories_layout_nodelay_and_errors(tmp_path):
+    """The time histories object: the measured signals as recorded (NaN where a maneuver does
+    not record a channel), the fit without delays only where it was made, the file layout,
+    and the figures drawn from it without touching the caller's backend."""
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    from flowangles.calibration.estimates_file import EstimatesFile
+    from flowangles.calibration.fit_histories import fit_histories
+    from flowangles.calibration.plots import plot_delay_comparison, write_figures
+    from flowangles.timehistories import read_timehistories
+
+    rng = np.random.default_rng(4)
+    res = _fake_result(["a", "b"], [60, 80], ["pda", "pdb"], rng)
+    raw = {"a": {"pda": rng.normal(size=60), "pdb": rng.normal(size=60)},
+           "b": {"pda": rng.normal(size=80)}}                       # b records no pdb
+    nod = _fake_result(["a"], [60], ["pda"], rng)
+    fit = fit_histories(res, raw, nod)
+    assert fit.names == ("a", "b") and fit.channels == ("pda", "pdb")
+    np.testing.assert_array_equal(fit.measured["pda"][fit.rows("b")], raw["b"]["pda"])
+    assert np.all(np.isnan(fit.measured["pdb"][fit.rows("b")]))
+    np.testing.assert_array_equal(fit.estimated["pdb"], res.estimation.outputs[:, 1])
+    np.testing.assert_array_equal(fit.nodelay_of("a", "pda"), nod.estimation.outputs[:, 0])
+    assert fit.nodelay_of("b", "pda") is None and fit.nodelay_of("a", "pdb") is None
+    np.testing.assert_allclose(fit.alpha_deg, np.degrees(0.05))
+    a = fit.arrays()
+    assert list(a) == ["t", "maneuver", "mach", "alpha_deg", "beta_deg", "measured_pda",
+                       "estimated_pda", "nodelay_pda", "measured_pdb", "estimated_pdb",
+                       "nodelay_label", "maneuvers", "channels"]
+    assert str(a["nodelay_label"]) == "fit without time delays (Eq. 4), 1 maneuvers"
+    assert "nodelay_label" not in fit_histories(res, raw).arrays()
+    np.savez(tmp_path / "fit.npz", **a)
+    back = read_timehistories(tmp_path / "fit.npz")
+    assert back.maneuvers == ("a", "b") and set(back.channels) == {"pda", "pdb"}
+    with pytest.raises(ValueError, match=r"maneuvers lacks \['b'\], maneuvers of the result"):
+        fit_histories(res, {"a": raw["a"]})
+    with pytest.raises(ValueError, match=r"nodelay: maneuvers \['c'\] are not in the result"):
+        fit_histories(res, raw, _fake_result(["c"], [10], ["pda"], rng))
+    with pytest.raises(ValueError, match=r"maneuver 'x' is not in the time histories \(a, b\)"):
+        plot_delay_comparison(fit, "x", fig=Figure())
+    est = EstimatesFile.from_document({
+        "parameters": {"K_alpha": {"value": 0.08, "std": 0.001, "unit": "1/deg"}},
+        "fit": {"cost": 1.0, "iterations": 3, "residual_rms": {}}, "manufacturer":
+        {"K_alpha": 0.079, "K_beta": 0.079}})
+    before = matplotlib.get_backend()
+    matplotlib.use("svg")
+    try:
+        written = write_figures(tmp_path, fit, est, {"a": "dynamic", "b": "sideslip"})
+        assert matplotlib.get_backend() == "svg"
+    finally:
+        matplotlib.use(before)
+    assert list(written) == ["fit_a.png", "overview.png", "sideslips.png", "k_vs_mach.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in written.values())

@@ -10,7 +10,9 @@
   :mod:`~flowangles.calibration.fit_plausibility` (the fit before success);
 * the files: :mod:`~flowangles.calibration.io` (campaign in, results out),
   :mod:`~flowangles.calibration.estimates_json` (the ``estimates.json`` document of a result),
-  :mod:`~flowangles.calibration.estimates_file` (``estimates.json`` read back);
+  :mod:`~flowangles.calibration.estimates_file` (``estimates.json`` read back),
+  :mod:`~flowangles.calibration.fit_histories` (the time histories of a result, measured and
+  model);
   :mod:`~flowangles.calibration.plots`.
 
 Importable from here (each loaded on first use)::

@@ -1,4 +1,4 @@
-"""Files of ``flowangles calibrate``: campaign in, ``estimates.json``, time histories, figures out.
+"""Files of ``flowangles calibrate``: campaign in, ``estimates.json`` and time histories out.
 
 :func:`load_maneuvers` reads the maneuvers of the chosen kinds of a campaign (validated, each
 file checked for the channels the flow-angle calibration needs), :func:`calibration_config`
@@ -9,8 +9,11 @@ options (default model, then ``[model] estimate`` of campaign.toml, then the com
 
 * ``estimates.json`` -- the contract's layout plus ``provenance`` (campaign, maneuvers,
   options);
-* ``fit_timehistories.npz`` -- see :func:`timehistory_arrays`;
-* the figures of :mod:`flowangles.calibration.plots` as PNG.
+* ``fit_timehistories.npz`` -- the arrays of
+  :class:`~flowangles.calibration.fit_histories.FitHistories` (signals as float32).
+
+The figures beside them are drawn and written by :func:`flowangles.calibration.plots.write_figures`
+(data files here, figures there).
 """
 
 from __future__ import annotations
@@ -29,19 +32,17 @@ from flowangles.calibration.calibrator import (
     calibrate,
     default_model,
 )
+from flowangles.calibration.fit_histories import FitHistories
 from flowangles.model.fpr_layout import INPUTS, uses_vanes
 from flowangles.model.maneuver_channels import select_outputs
 from flyby.atmosphere import G0
 from flyby.atomic import atomic_write_bytes, read_json, write_json
 from flyby.input_limits import brief
 
-__all__ = ["ANALYSIS", "FIGURES", "calibration_config", "fit_without_delays", "load_maneuvers",
-           "read_position_error", "timehistory_arrays", "write_calibration"]
+__all__ = ["ANALYSIS", "calibration_config", "fit_without_delays", "load_maneuvers",
+           "read_position_error", "write_calibration"]
 
 ANALYSIS = "flow-angle calibration"
-FIGURES = ("fit_{maneuver}", "overview", "sideslips", "k_vs_mach")
-"""PNG files written (``fit_<maneuver>`` for up to two dynamic maneuvers, paper Fig. 8/9;
-``overview`` Fig. 10; ``sideslips`` Fig. 11 when there are any; ``k_vs_mach`` Fig. 12)."""
 
 
 def load_maneuvers(campaign, kinds: Sequence[str], notes: list | None = None
@@ -241,107 +242,36 @@ def fit_without_delays(maneuvers: Mapping, kinds_of: Mapping, config: Calibratio
     return calibrate({n: maneuvers[n] for n in names}, cfg)
 
 
-def timehistory_arrays(result: CalibrationResult, maneuvers: Mapping,
-                       nodelay: CalibrationResult | None = None) -> dict[str, np.ndarray]:
-    """Arrays of the fit's time histories, in two layouts.
+def write_calibration(out_dir: str | os.PathLike, result: CalibrationResult,
+                      histories: FitHistories, provenance: Mapping) -> dict[str, Path]:
+    """Write ``estimates.json`` and ``fit_timehistories.npz`` into `out_dir`.
 
-    Per maneuver, for the figures of :mod:`flowangles.calibration.plots` (``maneuvers``:
-    names, ``channels``: the fitted channels; ``<m>/t``, ``<m>/<c>/measured``,
-    ``<m>/<c>/estimated``, ``<m>/<c>/nodelay`` where the fit without delays covers it,
-    ``<m>/mach``, ``<m>/alpha_deg``, ``<m>/beta_deg`` -- the flow angles reconstructed at
-    the probe). And flat, the layout of ``fit_timehistories.npz`` that
-    :func:`flowangles.timehistories.read_timehistories` reads: ``t``, ``maneuver``,
-    ``measured_<c>``, ``estimated_<c>``, ``nodelay_<c>``, ``nodelay_label``, ``mach``,
-    ``alpha_deg``, ``beta_deg`` (NaN where there is no value).
-    """
-    est = result.estimation
-    n = result.t.size
-    chans = list(result.outputs)
-    flat = {"t": result.t.copy(), "maneuver": np.empty(n, dtype=object),
-            "mach": result.mach.copy()}
-    meas = {c: np.full(n, np.nan) for c in chans}
-    nod = {c: np.full(n, np.nan) for c in chans}
-    arrays = {"maneuvers": np.asarray(result.maneuver_names, dtype=str),
-              "channels": np.asarray(chans, dtype=str)}
-    nd_rows = {}
-    if nodelay is not None:
-        for m, (a, b) in zip(nodelay.maneuver_names, nodelay.segments, strict=True):
-            nd_rows[m] = nodelay.estimation.outputs[a:b]
-    for m, (a, b) in zip(result.maneuver_names, result.segments, strict=True):
-        flat["maneuver"][a:b] = m
-        arrays[f"{m}/t"] = result.t[a:b]
-        arrays[f"{m}/mach"] = result.mach[a:b]
-        arrays[f"{m}/alpha_deg"] = np.degrees(result.reconstructed["alpha"][a:b])
-        arrays[f"{m}/beta_deg"] = np.degrees(result.reconstructed["beta"][a:b])
-        for j, c in enumerate(chans):
-            raw = maneuvers[m].get(c)
-            meas[c][a:b] = np.nan if raw is None else raw
-            arrays[f"{m}/{c}/measured"] = meas[c][a:b]
-            arrays[f"{m}/{c}/estimated"] = est.outputs[a:b, j]
-            if m in nd_rows and c in nodelay.outputs:
-                nod[c][a:b] = nd_rows[m][:, nodelay.outputs.index(c)]
-                arrays[f"{m}/{c}/nodelay"] = nod[c][a:b]
-    flat["maneuver"] = flat["maneuver"].astype(str)
-    flat["alpha_deg"] = np.degrees(result.reconstructed["alpha"])
-    flat["beta_deg"] = np.degrees(result.reconstructed["beta"])
-    for c in chans:
-        flat[f"measured_{c}"] = meas[c]
-        flat[f"estimated_{c}"] = est.outputs[:, chans.index(c)]
-        if nodelay is not None and c in nodelay.outputs:
-            flat[f"nodelay_{c}"] = nod[c]
-    if nodelay is not None:
-        flat["nodelay_label"] = np.asarray(
-            f"fit without time delays (Eq. 4), {len(nodelay.maneuver_names)} maneuvers")
-    return {**flat, **arrays}
+    Parameters
+    ----------
+    out_dir : path-like
+        Output folder (created if missing).
+    result : CalibrationResult
+    histories : FitHistories
+        Its time histories (:func:`~flowangles.calibration.fit_histories.fit_histories`).
+    provenance : mapping
+        Stored under ``provenance`` (campaign, maneuvers, options).
 
-
-def write_calibration(out_dir: str | os.PathLike, result: CalibrationResult, maneuvers: Mapping,
-                      kinds_of: Mapping, provenance: Mapping,
-                      nodelay: CalibrationResult | None = None,
-                      figures: bool = True) -> dict[str, Path]:
-    """Write ``estimates.json``, ``fit_timehistories.npz`` and the figures into `out_dir`.
-
-    Returns the paths written, by name.
+    Returns
+    -------
+    dict of str to Path
+        ``estimates``, ``timehistories``: the paths written. The figures beside them are
+        drawn and written by :func:`flowangles.calibration.plots.write_figures`.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     doc = result.to_estimates_json()
     doc["provenance"] = dict(provenance)
     written = {"estimates": write_json(out / "estimates.json", doc)}
-    th = timehistory_arrays(result, maneuvers, nodelay)
-    # The file holds the flat layout only, signals as float32 (7 digits are plenty for
-    # plots): a full campaign is then a few MB.
+    # The file holds the signals as float32 (7 digits are plenty for plots): a full
+    # campaign is then a few MB.
     flat = {k: (v.astype(np.float32) if v.dtype == np.float64 and k != "t" else v)
-            for k, v in th.items() if "/" not in k}
+            for k, v in histories.arrays().items()}
     buf = io.BytesIO()
     np.savez_compressed(buf, **flat)
     written["timehistories"] = atomic_write_bytes(out / "fit_timehistories.npz", buf.getvalue())
-    if figures:
-        written.update(_write_figures(out, doc, th, kinds_of))
-    return written
-
-
-def _write_figures(out: Path, doc: dict, th: Mapping, kinds_of: Mapping) -> dict[str, Path]:
-    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
-
-    import flowangles.calibration.plots as cp
-    from flyby.result_set import safe_name
-
-    names = [str(m) for m in th["maneuvers"]]
-    dynamic = [m for m in names if kinds_of.get(m) == "dynamic"][:2] or names[:1]
-    side = [m for m in names if kinds_of.get(m) == "sideslip"]
-    used: set[str] = set()   # maneuver names are data: never a path in a file name
-    jobs = [(f"fit_{safe_name(m, used)}", (7.5, 6.0),
-             lambda fig, m=m: cp.plot_delay_comparison(th, m, fig=fig)) for m in dynamic]
-    jobs.append(("overview", (9.0, 8.0), lambda fig: cp.plot_overview(th, fig=fig)))
-    if side:
-        jobs.append(("sideslips", (9.0, 7.0), lambda fig: cp.plot_sideslips(th, side, fig=fig)))
-    jobs.append(("k_vs_mach", (9.0, 4.0), lambda fig: cp.plot_k_vs_mach(doc, th, fig=fig)))
-    written = {}
-    for name, size, draw in jobs:
-        fig = Figure(figsize=size, layout="constrained")
-        draw(fig)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110)
-        written[f"{name}.png"] = atomic_write_bytes(out / f"{name}.png", buf.getvalue())
     return written

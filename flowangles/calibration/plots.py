@@ -1,18 +1,31 @@
 """Figures of the output error calibration (paper Fig. 8-12). Matplotlib lives only here.
 
-Each ``plot_*`` draws the arrays of ``fit_timehistories.npz``
-(:func:`flowangles.calibration.io.timehistory_arrays`: ``<m>/t``, ``<m>/<c>/measured``, ...)
-and, for the sensitivities against Mach, the ``estimates.json`` document, onto `fig` (a new
-figure when None) or `ax`, and returns the artists it made.
+Each ``plot_*`` draws a :class:`~flowangles.calibration.fit_histories.FitHistories` (the fit's
+time histories) and, for the sensitivities against Mach, the
+:class:`~flowangles.calibration.estimates_file.EstimatesFile` of the result, onto `fig` (a new
+figure when None), and returns the artists it made. :func:`write_figures` draws them into the
+PNG files of ``flowangles calibrate`` (:data:`FIGURES`).
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_delay_comparison", "plot_k_vs_mach", "plot_overview", "plot_sideslips"]
+from flowangles.calibration.estimates_file import EstimatesFile
+from flowangles.calibration.fit_histories import FitHistories
+from flowangles.figure_files import write_png
+from flyby.result_set import safe_name
+
+__all__ = ["FIGURES", "plot_delay_comparison", "plot_k_vs_mach", "plot_overview",
+           "plot_sideslips", "write_figures"]
+
+FIGURES = ("fit_{maneuver}", "overview", "sideslips", "k_vs_mach")
+"""PNG files written (``fit_<maneuver>`` for up to two dynamic maneuvers, paper Fig. 8/9;
+``overview`` Fig. 10; ``sideslips`` Fig. 11 when there are any; ``k_vs_mach`` Fig. 12)."""
 
 _LABELS = {"pda": "pda [Pa]", "pdb": "pdb [Pa]", "alpha": "alpha [deg]", "beta": "beta [deg]",
            "vtas": "V [m/s]", "phi": "phi [deg]", "theta": "theta [deg]", "psi": "psi [deg]",
@@ -33,10 +46,6 @@ def _scale(c: str) -> float:
     return 180.0 / np.pi if c in _DEGREES else 1.0
 
 
-def _channels(th: Mapping) -> list[str]:
-    return [str(c) for c in th["channels"]]
-
-
 def _zoom(t: np.ndarray, y: np.ndarray, width: float = 3.0) -> tuple[float, float]:
     """A window of `width` seconds around the fastest change of `y` (the delay shows best)."""
     ok = np.isfinite(y)
@@ -48,8 +57,8 @@ def _zoom(t: np.ndarray, y: np.ndarray, width: float = 3.0) -> tuple[float, floa
     return lo, lo + width
 
 
-def plot_delay_comparison(th: Mapping, maneuver: str, channels: Sequence[str] | None = None,
-                          fig=None):
+def plot_delay_comparison(fit: FitHistories, maneuver: str,
+                          channels: Sequence[str] | None = None, fig=None):
     """Measured against estimated with and without time delays, with a zoomed window.
 
     The paper's Fig. 8 and 9: for each flow-angle channel (``pda``, ``pdb``, or vane
@@ -58,21 +67,19 @@ def plot_delay_comparison(th: Mapping, maneuver: str, channels: Sequence[str] | 
     """
     fig = _figure(fig)
     chans = list(channels) if channels is not None else [
-        c for c in ("pda", "pdb", "alpha", "beta") if c in _channels(th)]
+        c for c in ("pda", "pdb", "alpha", "beta") if c in fit.channels]
     if not chans:
-        raise ValueError(f"channels: none of pda, pdb, alpha, beta in the file's channels "
-                         f"{_channels(th)}")
-    if f"{maneuver}/t" not in th:
-        raise ValueError(f"maneuver {maneuver!r} is not in the time histories "
-                         f"({', '.join(map(str, th['maneuvers']))})")
-    t = np.asarray(th[f"{maneuver}/t"]) - float(th[f"{maneuver}/t"][0])
+        raise ValueError(f"channels: none of pda, pdb, alpha, beta in the fit's channels "
+                         f"{list(fit.channels)}")
+    rows = fit.rows(maneuver)
+    t = fit.t[rows] - float(fit.t[rows][0])
     axes = fig.subplots(len(chans), 2, squeeze=False, gridspec_kw={"width_ratios": [2.2, 1]})
     art = []
     for row, c in zip(axes, chans, strict=True):
         s = _scale(c)
-        meas = np.asarray(th[f"{maneuver}/{c}/measured"]) * s
-        est = np.asarray(th[f"{maneuver}/{c}/estimated"]) * s
-        nod = th.get(f"{maneuver}/{c}/nodelay")
+        meas = fit.measured[c][rows] * s
+        est = fit.estimated[c][rows] * s
+        nod = fit.nodelay_of(maneuver, c)
         lo, hi = _zoom(t, meas)
         for ax in row:
             art += ax.plot(t, meas, "k-", lw=1.0, label="measured")
@@ -98,18 +105,18 @@ def plot_delay_comparison(th: Mapping, maneuver: str, channels: Sequence[str] | 
     return art
 
 
-def _concatenated(th: Mapping, names: Sequence[str]):
+def _concatenated(fit: FitHistories, names: Sequence[str]):
     """Sample axis running through the maneuvers one after another, and their boundaries."""
     xs, edges, x0 = [], [0.0], 0.0
     for m in names:
-        t = np.asarray(th[f"{m}/t"], dtype=float)
+        t = fit.t[fit.rows(m)]
         xs.append(x0 + t - t[0])
         x0 = float(xs[-1][-1]) + float(np.median(np.diff(t)))
         edges.append(x0)
     return xs, edges
 
 
-def plot_overview(th: Mapping, channels: Sequence[str] | None = None,
+def plot_overview(fit: FitHistories, channels: Sequence[str] | None = None,
                   maneuvers: Sequence[str] | None = None, fig=None):
     """All maneuvers analysed together, one after another, vertical lines between them.
 
@@ -117,21 +124,22 @@ def plot_overview(th: Mapping, channels: Sequence[str] | None = None,
     (at most five), plus the Mach number.
     """
     fig = _figure(fig, (9.0, 8.0))
-    names = [str(m) for m in (maneuvers if maneuvers is not None else th["maneuvers"])]
-    chans = list(channels) if channels is not None else _channels(th)[:5]
-    rows = chans + (["mach"] if all(f"{m}/mach" in th for m in names) else [])
+    names = [str(m) for m in (maneuvers if maneuvers is not None else fit.names)]
+    chans = list(channels) if channels is not None else list(fit.channels[:5])
+    rows = chans + ["mach"]
     axes = fig.subplots(len(rows), 1, sharex=True, squeeze=False)[:, 0]
-    xs, edges = _concatenated(th, names)
+    xs, edges = _concatenated(fit, names)
     art = []
     for ax, c in zip(axes, rows, strict=True):
         for k, m in enumerate(names):
+            r = fit.rows(m)
             if c == "mach":
-                art += ax.plot(xs[k], th[f"{m}/mach"], "k-", lw=0.8)
+                art += ax.plot(xs[k], fit.mach[r], "k-", lw=0.8)
                 continue
             s = _scale(c)
-            art += ax.plot(xs[k], np.asarray(th[f"{m}/{c}/measured"]) * s, "k-", lw=0.7,
+            art += ax.plot(xs[k], fit.measured[c][r] * s, "k-", lw=0.7,
                            label="measured" if k == 0 else None)
-            art += ax.plot(xs[k], np.asarray(th[f"{m}/{c}/estimated"]) * s, "r--", lw=0.7,
+            art += ax.plot(xs[k], fit.estimated[c][r] * s, "r--", lw=0.7,
                            label="estimated" if k == 0 else None)
         for e in edges[1:-1]:
             art.append(ax.axvline(e, color="0.5", lw=0.6))
@@ -144,7 +152,7 @@ def plot_overview(th: Mapping, channels: Sequence[str] | None = None,
     return art
 
 
-def plot_sideslips(th: Mapping, maneuvers: Sequence[str], fig=None):
+def plot_sideslips(fit: FitHistories, maneuvers: Sequence[str], fig=None):
     """Steady-heading sideslips: pdb, the reconstructed sideslip, bank and heading.
 
     The paper's Fig. 11: measured (solid) and estimated (dashed), maneuvers one after another.
@@ -153,21 +161,22 @@ def plot_sideslips(th: Mapping, maneuvers: Sequence[str], fig=None):
     if not maneuvers:
         raise ValueError("maneuvers must name at least one sideslip maneuver, got none")
     names = [str(m) for m in maneuvers]
-    chans = [c for c in ("pdb", "beta", "phi", "psi") if c in _channels(th)]
+    chans = [c for c in ("pdb", "beta", "phi", "psi") if c in fit.channels]
     rows = chans + ["beta_deg"]
     axes = fig.subplots(len(rows), 1, sharex=True, squeeze=False)[:, 0]
-    xs, edges = _concatenated(th, names)
+    xs, edges = _concatenated(fit, names)
     art = []
     for ax, c in zip(axes, rows, strict=True):
         for k, m in enumerate(names):
+            r = fit.rows(m)
             if c == "beta_deg":
-                art += ax.plot(xs[k], th[f"{m}/beta_deg"], "b-", lw=0.8,
+                art += ax.plot(xs[k], fit.beta_deg[r], "b-", lw=0.8,
                                label="reconstructed at the probe" if k == 0 else None)
                 continue
             s = _scale(c)
-            art += ax.plot(xs[k], np.asarray(th[f"{m}/{c}/measured"]) * s, "k-", lw=0.8,
+            art += ax.plot(xs[k], fit.measured[c][r] * s, "k-", lw=0.8,
                            label="measured" if k == 0 else None)
-            art += ax.plot(xs[k], np.asarray(th[f"{m}/{c}/estimated"]) * s, "r--", lw=0.8,
+            art += ax.plot(xs[k], fit.estimated[c][r] * s, "r--", lw=0.8,
                            label="estimated" if k == 0 else None)
         for e in edges[1:-1]:
             art.append(ax.axvline(e, color="0.5", lw=0.6))
@@ -180,22 +189,23 @@ def plot_sideslips(th: Mapping, maneuvers: Sequence[str], fig=None):
     return art
 
 
-def _k_points(doc: Mapping, th: Mapping, which: str):
-    params = doc.get("parameters", {})
+def _k_points(estimates: EstimatesFile, fit: FitHistories, which: str):
+    params = estimates.parameters
     pts = []
     if which in params:
-        mach = np.concatenate([np.asarray(th[f"{m}/mach"]) for m in th["maneuvers"]])
+        mach = np.concatenate([fit.mach[fit.rows(m)] for m in fit.names])
         mach = mach[np.isfinite(mach)]
         lo, hi = (float(mach.min()), float(mach.max())) if mach.size else (np.nan, np.nan)
         pts.append(("all maneuvers", 0.5 * (lo + hi), lo, hi, params[which]))
     for name, e in params.items():
-        if name.startswith(which + "_mach") and "mach" in e:
-            lo, hi = e.get("mach_range", [e["mach"], e["mach"]])
-            pts.append((name, e["mach"], lo, hi, e))
+        m = e.details.get("mach")
+        if name.startswith(which + "_mach") and m is not None:
+            lo, hi = e.details.get("mach_range", [m, m])
+            pts.append((name, m, lo, hi, e))
     return pts
 
 
-def plot_k_vs_mach(doc: Mapping, th: Mapping, fig=None):
+def plot_k_vs_mach(estimates: EstimatesFile, fit: FitHistories, fig=None):
     """Sensitivities K_alpha and K_beta against Mach with the manufacturer's value (Fig. 12).
 
     A constant K is drawn over the Mach range of the maneuvers, a K per Mach band at the mean
@@ -203,13 +213,13 @@ def plot_k_vs_mach(doc: Mapping, th: Mapping, fig=None):
     """
     fig = _figure(fig, (9.0, 4.0))
     axes = fig.subplots(1, 2, squeeze=False)[0]
-    man = doc.get("manufacturer", {})
+    man = estimates.details.get("manufacturer") or {}
     art = []
     for ax, which in zip(axes, ("K_alpha", "K_beta"), strict=True):
-        pts = _k_points(doc, th, which)
+        pts = _k_points(estimates, fit, which)
         for label, m, lo, hi, e in pts:
-            std = e.get("std") or 0.0
-            art.append(ax.errorbar([m], [e["value"]], xerr=[[m - lo], [hi - m]],
+            std = e.std or 0.0
+            art.append(ax.errorbar([m], [e.value], xerr=[[m - lo], [hi - m]],
                                    yerr=[2 * std], fmt="o", capsize=3, label=label))
         if man.get(which) is not None:
             art.append(ax.axhline(man[which], color="k", ls="--", lw=1,
@@ -221,3 +231,45 @@ def plot_k_vs_mach(doc: Mapping, th: Mapping, fig=None):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     return art
+
+
+def write_figures(out_dir: str | os.PathLike, fit: FitHistories, estimates: EstimatesFile,
+                  kinds_of: Mapping[str, str]) -> dict[str, Path]:
+    """Draw the figures of a calibration (:data:`FIGURES`) into PNG files in `out_dir`.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        An existing folder.
+    fit : FitHistories
+        The fit's time histories.
+    estimates : EstimatesFile
+        Its ``estimates.json`` (the sensitivities against Mach).
+    kinds_of : mapping of str to str
+        The kind of each maneuver (``dynamic``: a delay comparison each, up to two;
+        ``sideslip``: the sideslip figure).
+
+    Returns
+    -------
+    dict of str to Path
+        By file name (``overview.png`` ...), the paths written. No pyplot: the caller's
+        backend stays as it is.
+    """
+    from matplotlib.figure import Figure
+
+    out = Path(out_dir)
+    dynamic = [m for m in fit.names if kinds_of.get(m) == "dynamic"][:2] or list(fit.names[:1])
+    side = [m for m in fit.names if kinds_of.get(m) == "sideslip"]
+    used: set[str] = set()   # maneuver names are data: never a path in a file name
+    jobs = [(f"fit_{safe_name(m, used)}", (7.5, 6.0),
+             lambda f, m=m: plot_delay_comparison(fit, m, fig=f)) for m in dynamic]
+    jobs.append(("overview", (9.0, 8.0), lambda f: plot_overview(fit, fig=f)))
+    if side:
+        jobs.append(("sideslips", (9.0, 7.0), lambda f: plot_sideslips(fit, side, fig=f)))
+    jobs.append(("k_vs_mach", (9.0, 4.0), lambda f: plot_k_vs_mach(estimates, fit, fig=f)))
+    written = {}
+    for name, size, draw in jobs:
+        fig = Figure(figsize=size, layout="constrained")
+        draw(fig)
+        written[f"{name}.png"] = write_png(out / f"{name}.png", fig)
+    return written

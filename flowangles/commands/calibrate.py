@@ -173,6 +173,8 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
     """Load, estimate and write into the staging folder of `rs`: (result, final paths)."""
     from flowangles import __version__
     from flowangles.calibration.calibrator import calibrate
+    from flowangles.calibration.estimates_file import read_estimates
+    from flowangles.calibration.fit_histories import fit_histories
     from flowangles.calibration.io import (
         calibration_config,
         fit_without_delays,
@@ -180,6 +182,7 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
         read_position_error,
         write_calibration,
     )
+    from flowangles.calibration.plots import write_figures
     from flyby.result_set import check_result_file
 
     notes: list[str] = []
@@ -231,6 +234,9 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
         "command": shlex.join(_argv(args)), "software": f"flowangles {__version__}",
         "seconds": round(time.perf_counter() - t0, 3),
     }
-    written = write_calibration(rs.staging, result, maneuvers, kinds_of, provenance, nodelay,
-                                figures=not args.no_figures)
+    histories = fit_histories(result, maneuvers, nodelay)
+    written = write_calibration(rs.staging, result, histories, provenance)
+    if not args.no_figures:     # drawn from what estimates.json says
+        written.update(write_figures(rs.staging, histories,
+                                     read_estimates(written["estimates"]), kinds_of))
     return result, rs.finals(written)
