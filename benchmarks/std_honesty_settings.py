@@ -7,8 +7,10 @@ is calibrated with the default model for several seeds; per setting and paramete
 the RMS of z = (estimate - truth) / std over the seeds (honest: 0.8 to 1.2 with enough
 seeds) and the largest |z|.
 
-Run: ``python benchmarks/std_honesty_settings.py [--seeds 10] [--settings noise0.3,rate10]``
-(about 2 s a seed and setting on this machine).
+Run: ``python benchmarks/std_honesty_settings.py [--seeds 10] [--first-seed 500]
+[--settings noise0.3,rate10]`` (about 2 s CPU a seed and setting on this machine; the
+simulator's seeds are ``first-seed`` onwards: 500-509 were looked at while the std were
+made honest, 600 onwards are held out).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ def _effects(scale: float):
     return dataclasses.replace(eff, **{f: getattr(eff, f) * scale for f in NOISE_FIELDS})
 
 
-def run_setting(name: str, seeds: int) -> dict[str, np.ndarray]:
+def run_setting(name: str, seeds: int, first: int = 500) -> dict[str, np.ndarray]:
     import flowangles.simulation.simulator as sim
 
     spec = SETTINGS[name]
@@ -48,7 +50,7 @@ def run_setting(name: str, seeds: int) -> dict[str, np.ndarray]:
              "bias_az": eff.bias_accel[2]}
     z: dict[str, list] = {}
     for s in range(seeds):
-        cfg = sim.SimulationConfig(seed=500 + s, effects=eff, small=True,
+        cfg = sim.SimulationConfig(seed=first + s, effects=eff, small=True,
                                    rate_hz=spec.get("rate", 50.0))
         specs = [x for x in sim.default_campaign(cfg) if x.kind in ("dynamic", "sideslip")]
         man = {m.spec.name: m.channels for m, _ in sim.simulate_maneuvers(specs, cfg)}
@@ -63,6 +65,8 @@ def run_setting(name: str, seeds: int) -> dict[str, np.ndarray]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=500,
+                    help="simulator seeds first..first+seeds-1 (600 on: held out)")
     ap.add_argument("--settings", default=",".join(SETTINGS),
                     help=f"comma-separated among {', '.join(SETTINGS)}")
     args = ap.parse_args(argv)
@@ -70,11 +74,12 @@ def main(argv=None) -> int:
     bad = [s for s in names if s not in SETTINGS]
     if bad:
         ap.error(f"unknown settings {bad}; known: {', '.join(SETTINGS)}")
-    t0 = time.perf_counter()
-    table = {n: run_setting(n, args.seeds) for n in names}
+    t0, c0 = time.perf_counter(), time.process_time()
+    table = {n: run_setting(n, args.seeds, args.first_seed) for n in names}
     params = list(next(iter(table.values())))
-    print(f"RMS z (max |z|) over {args.seeds} seeds of the small simulated campaign per "
-          f"setting, {time.perf_counter() - t0:.0f} s wall")
+    print(f"RMS z (max |z|) over {args.seeds} seeds ({args.first_seed}-"
+          f"{args.first_seed + args.seeds - 1}) of the small simulated campaign per setting, "
+          f"{time.process_time() - c0:.0f} s CPU ({time.perf_counter() - t0:.0f} s wall)")
     print(f"{'parameter':>10} | " + " | ".join(f"{n:^13}" for n in names))
     for p in params:
         cells = [f"{np.sqrt(np.mean(table[n][p] ** 2)):5.2f} ({np.max(np.abs(table[n][p])):4.1f})"
