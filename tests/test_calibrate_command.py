@@ -326,3 +326,30 @@ def test_fit_histories_layout_nodelay_and_errors(tmp_path):
         matplotlib.use(before)
     assert list(written) == ["fit_a.png", "overview.png", "sideslips.png", "k_vs_mach.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in written.values())
+
+
+def test_calibration_config_options_and_their_errors(tmp_path):
+    """The model names from the default, ``--estimate``, ``--add`` and ``--fix``; any other
+    CalibrationConfig field as an option; an unknown option named."""
+    from flowangles.calibration.io import calibration_config, model_names
+    from flowangles.campaign import read_campaign
+
+    man, _ = _campaign(tmp_path / "c", n=1, duration=10.0)
+    camp = read_campaign(tmp_path / "c")
+    names, held = model_names(camp, man, add=["bias_p,bias_q"], fix=["tau_q=0.05", "bias_az"])
+    assert names[:2] == ("K_alpha", "K_beta") and names[-2:] == ("bias_p", "bias_q")
+    assert "tau_q" not in names and "bias_az" not in names and held == {"tau_q": 0.05}
+    cfg = calibration_config(camp, man, fix=["tau_q=0.05"], mach_bands=[0.5], still_air=True,
+                             max_iter=7, input_noise=False, position_error=[1.0, 0.0, 0.0])
+    assert cfg.mach_bands == (0.5,) and cfg.still_air and cfg.max_iter == 7
+    assert not cfg.input_noise and cfg.start == {"tau_q": 0.05}
+    assert cfg.pst_nb_position_error == (1.0, 0.0, 0.0) and cfg.colored
+    assert cfg.probe_position_m == (8.6, 0.0, 0.5)
+    with pytest.raises(ValueError, match=r"options: still_aire not among the CalibrationConfig"):
+        calibration_config(camp, man, still_aire=True)
+    with pytest.raises(ValueError, match=r"options: start not among"):
+        calibration_config(camp, man, start={"K_alpha": 0.08})
+    with pytest.raises(ValueError, match=r"--fix: 'tau_psi' is not estimated"):
+        model_names(camp, man, fix=["tau_psi"])
+    with pytest.raises(ValueError, match=r"--fix tau_q: expected a number after '=', got 'x'"):
+        model_names(camp, man, fix=["tau_q=x"])

@@ -21,7 +21,7 @@ from __future__ import annotations
 import io
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +40,7 @@ from flyby.atomic import atomic_write_bytes, read_json, write_json
 from flyby.input_limits import brief
 
 __all__ = ["ANALYSIS", "calibration_config", "fit_without_delays", "load_maneuvers",
-           "read_position_error", "write_calibration"]
+           "model_names", "read_position_error", "write_calibration"]
 
 ANALYSIS = "flow-angle calibration"
 
@@ -167,18 +167,22 @@ def _names(values: Sequence[str] | None) -> list[str]:
     return [n.strip() for v in values or () for n in v.split(",") if n.strip()]
 
 
-def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] | None = None,
-                       add: Sequence[str] = (), fix: Sequence[str] = (),
-                       still_air: bool = False, mach_bands: Sequence[float] | None = None,
-                       biases_per_maneuver: bool = False, colored: bool = True,
-                       position_error: Sequence[float] | None = None,
-                       max_iter: int = 50) -> CalibrationConfig:
-    """The CalibrationConfig of a campaign and the command-line options.
+def model_names(campaign, maneuvers: Mapping, estimate: Sequence[str] | None = None,
+                add: Sequence[str] = (), fix: Sequence[str] = ()
+                ) -> tuple[tuple[str, ...], dict[str, float]]:
+    """The parameters to estimate, and those held at a value, of a campaign and the options.
 
-    The estimated parameters: the contract's default (paper Eq. 5; scale factors and biases
-    of the angles for vane campaigns), replaced by ``[model] estimate`` of campaign.toml,
-    replaced by `estimate`; then `add` appended and `fix` removed. A `fix` entry
-    ``NAME=VALUE`` holds the parameter at VALUE instead of its start value.
+    The contract's default (paper Eq. 5; scale factors and biases of the angles for vane
+    campaigns), replaced by ``[model] estimate`` of campaign.toml, replaced by `estimate`;
+    then `add` appended and `fix` removed. A `fix` entry ``NAME=VALUE`` holds the parameter
+    at VALUE [SI] instead of its start value. Each entry may hold several comma-separated
+    names.
+
+    Raises
+    ------
+    ValueError
+        An unknown parameter name (naming ``--estimate`` or ``--fix``), a `fix` of a
+        parameter not estimated, or a VALUE that is not a number.
     """
     from flowangles.campaign import check_parameter_name
 
@@ -208,22 +212,66 @@ def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] 
                                  f"{value!r}") from None
     for n in names:
         check_parameter_name(n, "--estimate")
+    return tuple(names), held
+
+
+_SET_HERE = ("probe_position_m", "imu_position_m", "gps_antenna_m", "vane_position_m",
+             "k_alpha_per_deg", "k_beta_per_deg", "estimate", "start", "conventions",
+             "hold_initial", "pst_nb_position_error")
+"""Fields of CalibrationConfig that :func:`calibration_config` takes from the campaign and
+from its own arguments (not from ``**options``)."""
+
+
+def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] | None = None,
+                       add: Sequence[str] = (), fix: Sequence[str] = (),
+                       position_error: Sequence[float] | None = None,
+                       **options) -> CalibrationConfig:
+    """The CalibrationConfig of a campaign and the command-line options.
+
+    Parameters
+    ----------
+    campaign : flowangles.campaign.Campaign
+        Its aircraft geometry, probe sensitivities, ``[model]``, conventions, held initial
+        conditions and delay margin.
+    maneuvers : mapping of str to mapping of str to ndarray
+        The channels to calibrate from (:func:`load_maneuvers`): what they record decides
+        the default model.
+    estimate, add, fix : sequence of str
+        The parameters, as for :func:`model_names`.
+    position_error : sequence of 3 float, optional
+        The noseboom's static position error ``c0, c1, c2`` (:func:`read_position_error`).
+    **options
+        Any other field of :class:`~flowangles.calibration.calibrator.CalibrationConfig`:
+        ``still_air``, ``mach_bands``, ``biases_per_maneuver``, ``colored``, ``max_iter`` ...
+        (their defaults there; ``delay_margin_s`` given here overrides the campaign's).
+
+    Raises
+    ------
+    ValueError
+        A bad parameter name (:func:`model_names`), or an option that is not a field of
+        CalibrationConfig set here (named).
+    """
+    known = {f.name for f in fields(CalibrationConfig)} - set(_SET_HERE)
+    bad = sorted(set(options) - known)
+    if bad:
+        raise ValueError(f"options: {', '.join(bad)} not among the CalibrationConfig fields "
+                         f"{', '.join(sorted(known))}")
+    if options.get("mach_bands") is not None:
+        options["mach_bands"] = tuple(options["mach_bands"])
+    names, held = model_names(campaign, maneuvers, estimate, add, fix)
     a = campaign.aircraft
-    k_a = campaign.probe.k_alpha_per_deg or 0.079
-    k_b = campaign.probe.k_beta_per_deg or 0.079
     return CalibrationConfig(
         probe_position_m=tuple(a.probe_position_m), imu_position_m=tuple(a.imu_position_m),
         gps_antenna_m=None if a.gps_antenna_m is None else tuple(a.gps_antenna_m),
         vane_position_m=None if a.vane_position_m is None else tuple(a.vane_position_m),
-        k_alpha_per_deg=k_a, k_beta_per_deg=k_b, estimate=tuple(names), start=held,
-        still_air=still_air, mach_bands=None if mach_bands is None else tuple(mach_bands),
-        biases_per_maneuver=biases_per_maneuver, colored=colored,
+        k_alpha_per_deg=campaign.probe.k_alpha_per_deg or 0.079,
+        k_beta_per_deg=campaign.probe.k_beta_per_deg or 0.079, estimate=names, start=held,
         pst_nb_position_error=None if position_error is None else tuple(position_error),
-        max_iter=max_iter, conventions=campaign.conventions,
+        conventions=campaign.conventions,
         hold_initial={m.name: m.hold_initial for m in campaign.maneuvers
                       if m.hold_initial and m.name in maneuvers},
-        **({} if campaign.delay_margin_s is None else
-           {"delay_margin_s": campaign.delay_margin_s}))
+        **{**({} if campaign.delay_margin_s is None else
+              {"delay_margin_s": campaign.delay_margin_s}), **options})
 
 
 def fit_without_delays(maneuvers: Mapping, kinds_of: Mapping, config: CalibrationConfig,

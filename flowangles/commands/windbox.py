@@ -116,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
                    campaign=camp.path, campaign_name=camp.name) as rs:
         r = run_windbox(args.campaign_dir, args.out, args.estimates, args.delays,
                         args.paper_form, delay_grid=args.delay_grid or DEFAULT_DELAY_GRID,
-                        write_dir=rs.staging, result_set=rs)
+                        result_set=rs)
         files = dict(r.files)
         if not args.no_figures:
             files.update((p.stem, p) for p in write_figures(rs.staging, r.result))
@@ -180,7 +180,7 @@ def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
     with ResultSet(args.out, NAME, software=f"flowangles {__version__}", argv=_argv(args),
                    campaign=camp.path, campaign_name=camp.name) as rs:
         result, doc, files, notes = run_pitot_wind(
-            args.campaign_dir, args.out, base, write_dir=rs.staging, result_set=rs,
+            args.campaign_dir, args.out, base, result_set=rs,
             notes=[f"airspeed only ({why}): airspeed scale and offset and the wind from GPS "
                    "velocity", *ignored])
         if not args.no_figures:

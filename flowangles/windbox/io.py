@@ -328,8 +328,8 @@ class WindboxRun:
 def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
                 estimates: str | os.PathLike | None = None, delays: str = "auto",
                 paper_form: bool = False, base: WindboxConfig | None = None,
-                delay_grid: Sequence[float] = DEFAULT_DELAY_GRID,
-                write_dir: str | os.PathLike | None = None, result_set=None) -> WindboxRun:
+                delay_grid: Sequence[float] = DEFAULT_DELAY_GRID, result_set=None
+                ) -> WindboxRun:
     """Campaign -> wind boxes -> filter and smoother -> ``windbox.json`` and time histories.
 
     Parameters
@@ -342,11 +342,10 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
         Output error result to take the pressure biases and delays from.
     delays, paper_form, base, delay_grid
         As for :func:`windbox_config`.
-    write_dir : path-like, optional
-        Where the files are written (default `out_dir`): the staging folder of a
-        :class:`flyby.result_set.ResultSet` on `out_dir`.
     result_set : flyby.result_set.ResultSet, optional
-        Receives the input files (campaign, wind boxes, estimates.json) for its manifest.
+        A result set on `out_dir`: the files are written into its staging folder (else into
+        `out_dir`), and it receives the input files (campaign, wind boxes, estimates.json)
+        for its manifest.
     """
     from flyby.result_set import check_result_file
 
@@ -376,6 +375,6 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
         result_set.add_inputs({"campaign": camp.path, "estimates": est_path,
                                **{f"maneuver:{m.name}": camp.maneuver(m.name).file
                                   for m in mans}})
-    target = Path(write_dir) if write_dir is not None else out
+    target = Path(result_set.staging) if result_set is not None else out
     files = write_windbox(target, doc, arrays)
     return WindboxRun(result, doc, files, tuple(notes), est_path)

@@ -321,8 +321,8 @@ def _fit(data, cfg: PitotWindConfig, offset: bool, spread: float, held_why: str
     d = np.sqrt(var)
     corr = cov_hac / np.sqrt(np.outer(np.diag(cov_hac), np.diag(cov_hac)))
     cov = corr * np.outer(d, d)
-    return _summarise(prob, x, cov, corr, ev, sig_v, sig_b, info, spread, offset, it,
-                      success, message, held_why)
+    return _summarise(prob, _Solution(x, cov, corr, info, ev, sig_v, sig_b, it, success, message),
+                      spread, offset, held_why)
 
 
 def _scale(prob: PitotWindProblem, x: np.ndarray, cov: np.ndarray) -> Estimate:
@@ -343,9 +343,35 @@ def _scale(prob: PitotWindProblem, x: np.ndarray, cov: np.ndarray) -> Estimate:
     return Estimate(float(v[0] / v_rec), float(np.sqrt(g @ cov @ g)), "-")
 
 
-def _summarise(prob, x, cov, corr, ev, sig_v, sig_b, info, spread, offset, it, success,
-               message, held_why="") -> PitotWindFit:
+@dataclass(frozen=True)
+class _Solution:
+    """Where the Gauss-Newton iterations and the noise relaxation of :func:`_fit` ended.
+
+    ``x`` the estimates, ``cov`` their covariance (corrected for correlated residuals),
+    ``corr`` the correlation, ``info`` the white information matrix (prior included), ``ev``
+    the problem's evaluation per maneuver at ``x``, ``sig_v`` [m/s] and ``sig_b`` [rad] the
+    relaxed noise levels of airspeed and sideslip, ``iterations``, ``success``, ``message``.
+    """
+
+    x: np.ndarray
+    cov: np.ndarray
+    corr: np.ndarray
+    info: np.ndarray
+    ev: list
+    sig_v: float
+    sig_b: float
+    iterations: int
+    success: bool
+    message: str
+
+
+def _summarise(prob: PitotWindProblem, sol: _Solution, spread: float, offset: bool,
+               held_why: str = "") -> PitotWindFit:
+    """The fit's result object: estimates, held terms, observability, status, residuals."""
     cfg = prob.cfg
+    x, cov, corr, ev, info = sol.x, sol.cov, sol.corr, sol.ev, sol.info
+    sig_v, sig_b, it, success, message = (sol.sig_v, sol.sig_b, sol.iterations, sol.success,
+                                          sol.message)
     std = np.sqrt(np.diag(cov))
     par: dict[str, Estimate] = {}
     for k, n in enumerate(prob.names[:prob.n_shared]):

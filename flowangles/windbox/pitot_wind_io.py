@@ -200,11 +200,10 @@ def write_pitot_wind(out_dir: str | os.PathLike, document: Mapping, result: Pito
 
 def run_pitot_wind(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
                    base: PitotWindConfig | None = None, form: str | None = None,
-                   write_dir: str | os.PathLike | None = None, result_set=None,
-                   notes: Sequence[str] = ()):
+                   result_set=None, notes: Sequence[str] = ()):
     """Campaign -> circles/loiters/boxes -> airspeed correction and wind -> files.
 
-    Returns ``(result, document, files, notes)``; `write_dir` and `result_set` as for
+    Returns ``(result, document, files, notes)``; `result_set` as for
     :func:`flowangles.windbox.io.run_windbox` (the figures:
     :func:`flowangles.windbox.pitot_wind_plots.write_figures`).
     """
@@ -222,6 +221,6 @@ def run_pitot_wind(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
     if result_set is not None:
         result_set.add_inputs({"campaign": camp.path, **{
             f"maneuver:{d.name}": camp.maneuver(d.name).file for d in data}})
-    target = Path(write_dir) if write_dir is not None else Path(out_dir)
+    target = Path(result_set.staging) if result_set is not None else Path(out_dir)
     files = write_pitot_wind(target, doc, result)
     return result, doc, files, tuple(notes)
