@@ -9,7 +9,10 @@ sample, no ``gps_time`` column -- and analyses it with ``flowangles windbox``'s 
 (median over the seeds) and how many boxes it left inside its bounds, the boxes with
 findings on this clean data (turbulence / not white / NIS: should be none), the boxes where a
 delay was adopted (should be none), and the RMS over the boxes of z = (estimate - truth) / std
-of each parameter (honest: 0.8-1.2). Two wrong models close the table: the data with pda, pdb
+of each parameter (honest: 0.8-1.2; the truth of C_p0, C_p1 is the pdyn calibration that
+gives the true airspeed with the recorded basic static pressure, :func:`pdyn_truth`; it was
+0, 0 until issue 14's fourth session, an error floor of C_p1 ~ 1.4e-4 that did not fall with
+the noise, RMS z 9 at 0.03x noise). Two wrong models close the table: the data with pda, pdb
 recorded 0.13 s late analysed without delays, and the pda/pdb biases left out (held at 0):
 those should be caught (a finding, or a delay found).
 
@@ -65,6 +68,30 @@ def _effects(spec, seed: int = 0):
     return dataclasses.replace(eff, **{f: getattr(eff, f) * s for f in NOISE_FIELDS})
 
 
+def pdyn_truth(m, truth_at, eff) -> tuple[float, float]:
+    """The truth of C_p0 [Pa] and C_p1 [-] for this box: the airspeed ``a(oat) M(pdyn, pst)``
+    takes the recorded basic static pressure, which senses the free stream at the ports' height
+    plus their position error, while pdyn is the impact pressure at the probe (the noseboom's
+    static at the probe). At a given Mach, qc is proportional to the static pressure, so the
+    pdyn that gives the true airspeed is ``qc_probe * pst / p_probe``: its least-squares line
+    on qc_probe over the box is the truth (``C_p0 = C_p1 = 0`` only with a perfect static
+    system: here the ports 0.6 m below the c.g. and ``dp_basic`` give C_p1 ~ 1.4e-4)."""
+    from flowangles.simulation.sensors import _hydrostatic, position_error, probe_flow
+    from flyby.airdata import cas_from_impact_pressure, impact_pressure_from_mach
+
+    t = np.asarray(m.channels["t"], float)
+    s = truth_at(t - t[0])
+    rp = np.asarray(eff.probe_position, dtype=float)
+    qc = probe_flow(s, rp, eff)["qc"]
+    vcas = cas_from_impact_pressure(impact_pressure_from_mach(s.mach, s.pressure))
+    pst = (s.pressure + _hydrostatic(s, eff.static_port_position)
+           + position_error(eff.dp_basic, vcas))
+    p_probe = s.pressure + _hydrostatic(s, rp)
+    a = np.stack([np.ones_like(qc), qc], axis=1)
+    c0, c1 = np.linalg.lstsq(a, qc * (pst / p_probe - 1.0), rcond=None)[0]
+    return float(c0), float(c1)
+
+
 def run_box(spec: dict, seed: int) -> dict:
     """One seed of one setting: the box's statistics and z per parameter."""
     import flowangles.simulation.simulator as sim
@@ -73,7 +100,7 @@ def run_box(spec: dict, seed: int) -> dict:
     cfg = sim.SimulationConfig(seed=700 + seed, effects=eff, small=True,
                                windbox_rate_hz=spec.get("rate", 20.0))
     specs = [x for x in sim.default_campaign(cfg) if x.kind == "windbox"]
-    m, _ = sim.simulate_maneuvers(specs, cfg)[0]
+    m, truth_at = sim.simulate_maneuvers(specs, cfg)[0]
     ch = dict(m.channels)
     gt = ch.pop("gps_time")
     ch = gps_fixes(ch, gt if spec.get("gps_time", True) else None, m.spec.name)
@@ -89,8 +116,9 @@ def run_box(spec: dict, seed: int) -> dict:
     cpu = time.process_time() - c0
     r = res.maneuvers[0]
     wind = m.truth["wind_ned"]
+    cp0, cp1 = pdyn_truth(m, truth_at, eff)
     truth = {"C_A0": 0.0, "C_A1": 1.0 / 0.0819, "C_B0": 0.0, "C_B1": 1.0 / eff.k_beta_per_deg[0],
-             "C_p0": 0.0, "C_p1": 0.0, "wind_n": wind[0], "wind_e": wind[1], "wind_d": wind[2]}
+             "C_p0": cp0, "C_p1": cp1, "wind_n": wind[0], "wind_e": wind[1], "wind_d": wind[2]}
     doc = res.to_windbox_json()
     return {"nis": r.nis_statistics, "white": r.whiteness["white"],
             "findings": [f["effect"] for f in innovation_findings(doc["maneuvers"])],
