@@ -117,7 +117,7 @@ def input_noise_middle(model, theta: np.ndarray, jac: BlockJacobian, w: np.ndarr
     j_h = model.outputs.index("h") if "h" in model.outputs else None
     offsets = np.cumsum([ns] + [blk.shape[2] for blk in jac.local])
     # run by run of the model's maneuvers: each run's flight path from its cached integrals
-    for s0, row0, path, loc in model.run_paths(theta):
+    for s0, row0, path, _, loc in model.run_paths(theta):
         for k in range(len(loc)):
             seg = s0 + k
             a, b = jac.segments[seg]
@@ -135,19 +135,18 @@ def _add_segment(mid, s_full, loc_j, ww, cols, free, loc, path, seg, rows, dt, j
     sel = free[cols]
     if not sel.any():
         return
-    s_mat = s_full[:, :, sel]  # (n, m, q)
     e0 = loc[3:6]
     l0 = euler_rate_matrix(np.array(e0[0]), np.array(e0[1]))
     j_ic = np.concatenate([loc_j[:, :, 0:3], loc_j[:, :, 3:6] @ l0], axis=2)  # (n, m, 6)
-    sw = s_mat * ww[:, :, None]
-    bmat = np.matmul(sw.transpose(0, 2, 1), j_ic)  # (n, q, 6)
-    rb = _revcumsum(bmat)
+    sw = (s_full if sel.all() else s_full[:, :, sel]) * ww[:, :, None]  # (n, m, q)
+    # A(s)^T, (n, 6, q): its rows per sample contiguous, so that sum_s A Sigma A^T is one
+    # product of the (n * 6, q) matrix with itself; dt and the noise std folded into the map
+    rb = _revcumsum(np.matmul(j_ic.transpose(0, 2, 1), sw))  # (n, 6, q)
     tmap, h_row = noise_to_initial_conditions(path, seg, *rows)
-    amat = np.matmul(rb, tmap) * dt  # (n, q, 6)
+    gain = dt * np.sqrt(var)
+    amat = np.matmul((tmap * gain).transpose(0, 2, 1), rb)  # (n, 6, q)
     if j_h is not None:
-        r_h = _revcumsum(sw[:, j_h, :])  # (n, q)
-        amat += r_h[:, :, None] * h_row[:, None, :] * dt
-    scaled = amat * np.sqrt(var)[None, None, :]
-    flat = scaled.transpose(1, 0, 2).reshape(scaled.shape[1], -1)
+        amat += (h_row * gain)[:, :, None] * _revcumsum(sw[:, j_h, :])[:, None, :]
+    flat = amat.reshape(-1, amat.shape[2])
     idx = cols[sel]
-    mid[np.ix_(idx, idx)] += flat @ flat.T
+    mid[np.ix_(idx, idx)] += flat.T @ flat

@@ -73,6 +73,18 @@ _DELAYED = {"pda": ("tau_alpha", "tau_q"), "pdb": ("tau_beta", "tau_q")}
 _CROSS = {"alpha": ("c_alpha_beta", "beta"), "beta": ("c_beta_alpha", "alpha")}
 
 
+def _runs(pairs) -> tuple:
+    """``(i, c)`` pairs of source and target columns as runs ``(i0, c0, length)`` of
+    consecutive ones (one slice assignment per run)."""
+    runs: list[list[int]] = []
+    for i, c in pairs:
+        if runs and runs[-1][0] + runs[-1][2] == i and runs[-1][1] + runs[-1][2] == c:
+            runs[-1][2] += 1
+        else:
+            runs.append([i, c, 1])
+    return tuple(tuple(r) for r in runs)
+
+
 def _smooth(x: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
     """Savitzky-Golay smoothing (cubic) over ``window_s`` [s]; unchanged for short windows."""
     dt = float(np.median(np.diff(t)))
@@ -348,22 +360,23 @@ class FprModel:
     def run_paths(self, theta: np.ndarray):
         """The reconstructed flight of each run of maneuvers at `theta`, one run at a time.
 
-        Yields ``(first_segment, first_row, path, local)`` per run (the whole model when it
-        is not split into runs, see :data:`CHUNK_SAMPLES`): the run's
+        Yields ``(first_segment, first_row, path, omega, local)`` per run (the whole model
+        when it is not split into runs, see :data:`CHUNK_SAMPLES`): the run's
         :class:`~flowangles.model.kinematics.FlightPath` on its own rows, from the input
-        integrals its evaluations cached, and the local parameters of its maneuvers.
+        integrals its evaluations cached, its body rates (N_run, 3) [rad/s] and the local
+        parameters of its maneuvers.
         """
         theta = np.asarray(theta, dtype=float)
         if not self._parts:
-            path, _, loc = self._states(theta)
-            yield 0, 0, path, loc
+            path, omega, loc = self._states(theta)
+            yield 0, 0, path, omega, loc
             return
         ns = len(self.shared)
         for part in self._parts:
             s0, s1, a, _ = part.span
             th = np.concatenate([theta[:ns], theta[self.offsets[s0] : self.offsets[s1]]])
-            path, _, loc = part._states(th)
-            yield s0, a, path, loc
+            path, omega, loc = part._states(th)
+            yield s0, a, path, omega, loc
 
     def reconstructed(self, theta: np.ndarray) -> dict[str, np.ndarray]:
         """Reconstructed flight at the probe without delays or sensor errors (N,) each.
@@ -371,12 +384,14 @@ class FprModel:
         Keys ``alpha``, ``beta`` [rad] at the probe, ``vtas`` [m/s] at the c.g., ``phi``,
         ``theta``, ``psi`` [rad], ``h`` [m].
         """
-        path, omega, _ = self._states(np.asarray(theta, dtype=float))
-        alpha, beta, _, _ = flow_angles(path.velocity + cross(omega, self.r_nb),
-                                         self.conventions.sideslip)
-        return {"alpha": alpha, "beta": beta, "vtas": np.linalg.norm(path.velocity, axis=1),
-                "phi": path.euler[:, 0], "theta": path.euler[:, 1], "psi": path.euler[:, 2],
-                "h": path.height}
+        runs = []
+        for _, _, path, omega, _ in self.run_paths(theta):  # each run from its cached integrals
+            alpha, beta, _, _ = flow_angles(path.velocity + cross(omega, self.r_nb),
+                                             self.conventions.sideslip)
+            runs.append({"alpha": alpha, "beta": beta,
+                         "vtas": np.linalg.norm(path.velocity, axis=1), "phi": path.euler[:, 0],
+                         "theta": path.euler[:, 1], "psi": path.euler[:, 2], "h": path.height})
+        return {k: np.concatenate([r[k] for r in runs]) for k in runs[0]}
 
     def evaluate(self, theta: np.ndarray, jacobian: bool = True, extra: int = 0):
         """Model outputs (N, m), and (if ``jacobian``) their BlockJacobian, at ``theta``.
@@ -427,17 +442,17 @@ class FprModel:
         else:
             full = None
         dshared = full[:, :, :ns] if jacobian else None
-        acc_cols = [(k + i, col(f"{p}_a{x}")) for k, p in ((7, "bias"), (10, "scale"))
-                    for i, x in enumerate("xyz") if col(f"{p}_a{x}") is not None]
+        acc_cols = _runs([(k + i, col(f"{p}_a{x}")) for k, p in ((7, "bias"), (10, "scale"))
+                          for i, x in enumerate("xyz") if col(f"{p}_a{x}") is not None])
 
         def put(j, sens):
             """State sensitivities (N, 10 or 13) of output j: initial conditions, accel biases
-            (and scale factors)."""
+            (and scale factors), the latter a slice of columns at a time."""
             full[:, j, lo : lo + 7] = sens[:, :7]
-            for i, ci in acc_cols:
-                full[:, j, ci] = sens[:, i]
+            for i, ci, k in acc_cols:
+                full[:, j, ci : ci + k] = sens[:, i : i + k]
 
-        ops: dict[str, DelayOperator | None] = {}
+        ops: dict = {}  # the delay operators by name, and the delayed pdyn
 
         def op(tau_name):
             if tau_name not in ops:
@@ -455,11 +470,15 @@ class FprModel:
                     k = val(theta, kname)
                 oa, oq = op(f"tau_{ang}"), op("tau_q")
                 a_d = (oa.apply(base[ang]) if oa else base[ang]) / DEG
-                q_d = oq.apply(self.pdyn) if oq else self.pdyn
+                if "q_d" not in ops:  # the delayed pdyn of pda and pdb alike
+                    ops["q_d"] = (oq.apply(self.pdyn), oq.derivative(self.pdyn)) if oq else (
+                        self.pdyn, None)
+                q_d, dq_d = ops["q_d"]
                 y[:, j] = k * q_d * a_d + val(theta, f"bias_{c}")  # Eq. 5
                 if jacobian:
-                    ds = oa.apply(dbase[ang]) if oa else dbase[ang]
-                    put(j, (k * q_d / DEG)[:, None] * ds)
+                    gain = k * q_d / DEG  # (the row scale folded into the delay's weights)
+                    ds = oa.apply(dbase[ang], gain) if oa else gain[:, None] * dbase[ang]
+                    put(j, ds)
                     if kname in self.k_cols:
                         for b, ci in enumerate(self.k_cols[kname]):
                             dshared[:, j, ci] = np.where(self.band == b, q_d * a_d, 0.0)
@@ -470,7 +489,7 @@ class FprModel:
                     if oa is not None:
                         dshared[:, j, col(f"tau_{ang}")] = k * q_d * oa.derivative(base[ang]) / DEG
                     if oq is not None:
-                        dshared[:, j, col("tau_q")] += k * a_d * oq.derivative(self.pdyn)
+                        dshared[:, j, col("tau_q")] += k * a_d * dq_d
                 continue
             tau_c, sc = self.delay_names[c], src.get(c, c)
             o = op(tau_c)
@@ -549,8 +568,10 @@ class FprModel:
         if need & {"phi", "theta", "psi"}:
             psi = np.concatenate([np.unwrap(path.euler[a:b, 2]) for a, b in self.segments])
             base.update(phi=path.euler[:, 0], theta=path.euler[:, 1], psi=psi)
-            if jacobian:
-                deul = np.matmul(euler_rate_matrix(path.euler[:, 0], path.euler[:, 1]), de)
+            if jacobian:  # de is zero but for the initial attitude (columns 3-5)
+                deul = np.zeros(de.shape)
+                deul[:, :, 3:6] = np.matmul(euler_rate_matrix(path.euler[:, 0],
+                                                              path.euler[:, 1]), de[:, :, 3:6])
                 dbase.update(phi=deul[:, 0], theta=deul[:, 1], psi=deul[:, 2])
         if "h" in need:
             base["h"] = path.height
