@@ -18,6 +18,7 @@ from flowangles.calibration.calibrator import DEFAULT_PROBE, CalibrationConfig
 from flowangles.calibration.two_step import STEP1_PARAMETERS, two_step_calibrate
 from flowangles.calibration.two_step_filter import FlightPathFilterConfig, reconstruct_flight_path
 from flowangles.calibration.two_step_fit import Eq5Model, propagated_covariance
+from flowangles.model.probe import DEG
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
@@ -350,3 +351,79 @@ def test_stated_std_honest_over_seeds():
         z += [(r.value(n) - TRUTH[n]) / r.std(n) for n in DEFAULT_PROBE]
     rms = float(np.sqrt(np.mean(np.square(z))))
     assert 0.6 < rms < 1.5, (rms, np.round(z, 2))
+
+
+def test_pdyn_rate_noise_matches_monte_carlo():
+    """The variance of the delay derivative of smoothed white noise (the fake tau_q
+    information of a noisy pdyn) against the sample variance of 200 000 smoothed draws."""
+    from scipy.signal import savgol_filter
+
+    from flowangles.calibration.two_step_fit import pdyn_rate_noise
+    from flowangles.model.delays import DelayOperator
+
+    rng = np.random.default_rng(14)
+    dt, sigma = 0.02, 10.0
+    t = np.arange(200_000) * dt
+    x = rng.normal(0.0, sigma, t.size)
+    for window, tau in ((51, 0.05), (151, -0.13), (1, 0.0)):
+        s = savgol_filter(x, window, 3) if window >= 5 else x
+        d = DelayOperator(t, tau, None, "cubic").derivative(s)[1000:-1000]
+        v = pdyn_rate_noise(sigma, dt, window, tau, "cubic")
+        assert v == pytest.approx(np.var(d), rel=0.03), (window, tau)
+    assert pdyn_rate_noise(sigma, dt, 151, 0.0, "cubic") < 0.1 * pdyn_rate_noise(
+        sigma, dt, 51, 0.0, "cubic")
+
+
+def test_tau_q_std_counts_the_pdyn_noise(simulated):
+    """Without the pdyn noise's part of the tau_q information the covariance is the plain
+    one; with the recorded noise (1x: a little fake information) the std move by less than
+    5 %; at 20x the tau_q std grows most, the delays correlated with it (and K) follow."""
+    from flowangles.calibration.two_step import _pdyn_rate_var
+    from flowangles.calibration.two_step_fit import fit_covariance
+
+    man, cc, r = simulated
+    e = r.estimation
+    model = Eq5Model(r.t, np.array([a for a, _ in r.segments]), r.reconstructed["alpha"] / DEG,
+                     r.reconstructed["beta"] / DEG, _smoothed_pdyn(man, cc, r), e.names,
+                     np.zeros(r.t.size, int), "cubic")
+    plain, _ = fit_covariance(model, e, r.segments, r.flight_paths, True)
+    zero, _ = fit_covariance(model, e, r.segments, r.flight_paths, True, np.zeros(r.t.size))
+    np.testing.assert_allclose(zero, plain, rtol=1e-12, equal_nan=True)
+    items = [(n, _corrected(man[n], cc)) for n in r.maneuver_names]
+    var = _pdyn_rate_var(items, e.params, list(e.names), "cubic", cc.pdyn_smoothing_s)
+    s0 = np.sqrt(np.diag(plain))
+    s1 = np.sqrt(np.diag(fit_covariance(model, e, r.segments, r.flight_paths, True, var)[0]))
+    s20 = np.sqrt(np.diag(fit_covariance(model, e, r.segments, r.flight_paths, True,
+                                         var * 400.0)[0]))
+    k = e.names.index("tau_q")
+    free = np.flatnonzero(e.free)
+    assert np.all(s1[free] >= s0[free] * (1 - 1e-9))
+    np.testing.assert_allclose(s1[free], s0[free], rtol=0.05)
+    assert s20[k] > 1.5 * s0[k]
+    assert np.argmax(s20[free] / s0[free]) == list(free).index(k)
+
+
+def _corrected(ch, cc):
+    from flowangles.model.maneuver_channels import correct_pdyn
+    return correct_pdyn("m", {k: np.asarray(v) for k, v in ch.items()}, cc.pst_nb_position_error)
+
+
+def _smoothed_pdyn(man, cc, r):
+    from flowangles.calibration.two_step import _smooth
+    return np.concatenate([_smooth(np.asarray(_corrected(man[n], cc)["pdyn"], float),
+                                   np.asarray(man[n]["t"], float), cc.pdyn_smoothing_s)
+                           for n in r.maneuver_names])
+
+
+def test_position_error_undone_at_the_corrected_airspeed():
+    """``correct_pdyn`` inverts ``pdyn = qc - dp(V(qc))`` (flyby static's V: that of the
+    true impact pressure) to 1e-6 Pa; V of the recorded pdyn would be 1.6 Pa off at 6 kPa."""
+    from flowangles.model.maneuver_channels import correct_pdyn
+    from flyby.airdata import cas_from_impact_pressure
+
+    c = np.array(EFF.dp_noseboom)
+    qc = np.array([1500.0, 6000.0, 15000.0])
+    v = cas_from_impact_pressure(qc)
+    pdyn = qc - (c[0] + c[1] * v + c[2] * v**2)
+    out = correct_pdyn("m", {"t": np.arange(3.0), "pdyn": pdyn}, c)["pdyn"]
+    np.testing.assert_allclose(out, qc, atol=1e-6)

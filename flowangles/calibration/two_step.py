@@ -41,8 +41,9 @@ from flowangles.calibration.two_step_filter import (
     FlightPathFilterConfig,
     reconstruct_flight_path,
 )
-from flowangles.calibration.two_step_fit import Eq5Model, fit_covariance
+from flowangles.calibration.two_step_fit import Eq5Model, fit_covariance, pdyn_rate_noise
 from flowangles.estimation.output_error import OutputErrorResult, estimate_output_error
+from flowangles.estimation.residual_analysis import noise_floor
 from flowangles.model.fpr_layout import band_name, unit_of
 from flowangles.model.probe import DEG
 
@@ -55,16 +56,19 @@ STEP2_PARAMETERS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "t
 STEP1_PARAMETERS = ("bias_ax", "bias_ay", "bias_az", "bias_p", "bias_q", "bias_r")
 """IMU biases estimated by the flight-path smoother (first step)."""
 _BOUNDS = {"K_": (1e-3, 1.0), "tau_": (-0.5, 0.5)}
-STD_FACTORS = {"K_beta": 1.55, "bias_pdb": 1.24, "tau_q": 2.27, "bias_ax": 1.17,
-               "bias_az": 1.20}
+STD_FACTORS = {"K_beta": 1.17, "bias_pdb": 0.75}
 """Measured factors on the std of these parameters (the others 1): the RMS of
-(estimate - truth) / std over seeds 0-19 of the simulator's small campaign (GPS in every
+(estimate - truth) / std over seeds 100-139 of the simulator's small campaign (GPS in every
 maneuver, still air, noise from the data) pooled over the sensor noise at 0.3x, 1x and 5x
-(``benchmarks/calibration_honest_std.py --method two-step --first-seed 0 --seeds 20 --noise
-N``), where above 1.1: K_beta 2.34 / 0.99 / 0.86 (an error of 0.02 % that does not fall
-with the noise), bias_pdb 1.26 / 1.25 / 1.22, tau_q 1.17 / 1.30 / 3.52 (pdyn's changes
-barely excite it), bias_ax 1.23 / 1.16 / 1.11, bias_az 1.19 / 1.20 / 1.20. Proven on
-seeds 300-349. ``estimates.json`` states them."""
+(``benchmarks/calibration_honest_std.py --method two-step --first-seed 100 --seeds 40 --noise
+N``), where outside 0.9-1.1 without a factor: K_beta 1.19 / 1.21 / 1.12 (the smoothed
+sideslip's errors, not fully held by the propagation), bias_pdb 0.78 / 0.73 / 0.74
+(the propagated std, which it takes, conservative; why is not found). Since issue 14's
+fourth session the noseboom position error is undone with V of the corrected pdyn (a K floor
+of 2e-5 gone) and the tau_q std counts the pdyn noise in its sensitivity
+(:func:`~flowangles.calibration.two_step_fit.fit_covariance`), so tau_q (1.0 / 1.0 / 0.75),
+bias_ax and bias_az need none (they had 2.27, 1.17, 1.20).
+Proven on seeds 300-349. ``estimates.json`` states them."""
 
 
 @dataclass(frozen=True)
@@ -177,10 +181,30 @@ class TwoStepResult:
         return doc
 
 
-def _smooth(x: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
+def _window(t: np.ndarray, window_s: float) -> int:
+    """Samples of the Savitzky-Golay window over `window_s` [s] (odd; below 5: no smoothing)."""
     dt = float(np.median(np.diff(t)))
-    win = min(int(round(window_s / dt)) | 1, x.size if x.size % 2 else x.size - 1)
+    return min(int(round(window_s / dt)) | 1, t.size if t.size % 2 else t.size - 1)
+
+
+def _smooth(x: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
+    win = _window(t, window_s)
     return savgol_filter(x, win, 3) if win >= 5 else x
+
+
+def _pdyn_rate_var(items, theta, names, method, window_s) -> np.ndarray:
+    """Per sample, the variance of the tau_q sensitivity's pdyn-noise part (Pa^2/s^2): each
+    maneuver's pdyn noise from its second differences, through the smoothing and the delay
+    derivative (:func:`~flowangles.calibration.two_step_fit.pdyn_rate_noise`)."""
+    tau = float(theta[names.index("tau_q")]) if "tau_q" in names else 0.0
+    out = []
+    for _, ch in items:
+        t = np.asarray(ch["t"], float)
+        sig = noise_floor(np.asarray(ch["pdyn"], float))
+        v = pdyn_rate_noise(sig, float(np.median(np.diff(t))), _window(t, window_s), tau,
+                            method) if np.isfinite(sig) else 0.0
+        out.append(np.full(t.size, v))
+    return np.concatenate(out)
 
 
 def _combine(fps, names):
@@ -335,7 +359,9 @@ def two_step_calibrate(maneuvers, config: CalibrationConfig,
     est = estimate_output_error(model, z, theta0, names=names, free=np.array(free),
                                 bounds=(lo, hi), segments=segments, colored=config.colored,
                                 max_iter=config.max_iter)
-    cov, parts = fit_covariance(model, est, segments, fps, config.colored)
+    rate_var = _pdyn_rate_var(items, est.params, names, config.delay_method,
+                              config.pdyn_smoothing_s)
+    cov, parts = fit_covariance(model, est, segments, fps, config.colored, rate_var)
     fac = np.array([STD_FACTORS.get(n, 1.0) for n in names])
     cov = cov * np.outer(fac, fac)
     std = np.sqrt(np.clip(np.diag(cov), 0.0, None))

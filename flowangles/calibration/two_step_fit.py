@@ -7,12 +7,16 @@ behind: the errors of the smoothed flow angles are correlated over each maneuver
 common to a maneuver is absorbed by the fitted bias and hides from the residuals), so the
 smoother's error covariance (:func:`propagated_covariance`, by the Markov structure of the
 smoothed errors) is propagated into the estimates beside the Morelli-Klein correction from the
-residuals. Arrays in, arrays out.
+residuals. The recorded pdyn is a noisy regressor: the tau_q sensitivity ``K alpha dpdyn/dt``
+carries the derivative of its smoothed noise, information that is not there (errors in
+variables); :func:`pdyn_rate_noise` gives that part's variance, which the covariance takes off
+the information (a sandwich about the noise-free information). Arrays in, arrays out.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.signal import savgol_filter
 
 from flowangles.calibration.two_step_filter import FlightPathEstimate
 from flowangles.estimation.output_error import OutputErrorResult
@@ -21,7 +25,8 @@ from flowangles.model.delays import DelayOperator
 from flowangles.model.fpr_layout import band_name
 from flowangles.model.probe import DEG
 
-__all__ = ["Eq5Model", "fit_covariance", "grid_weights", "propagated_covariance"]
+__all__ = ["Eq5Model", "fit_covariance", "grid_weights", "pdyn_rate_noise",
+           "propagated_covariance"]
 
 
 class Eq5Model:
@@ -65,6 +70,16 @@ class Eq5Model:
             self.col[kname]]
         return k * self.pdyn
 
+    def pdyn_gain(self, theta) -> np.ndarray:
+        """``d(pda, pdb) / d pdyn`` (N, 2): ``K * alpha_deg(t - tau_alpha)``, beta alike."""
+        out = np.zeros((self.t.size, 2))
+        for j, ang in enumerate(("alpha", "beta")):
+            name = f"tau_{ang}"
+            a = (DelayOperator(self.t, theta[self.col[name]], self.starts, self.method).apply(
+                self.ang[ang]) if name in self.col else self.ang[ang])
+            out[:, j] = self.gain(theta, ang) / self.pdyn * a
+        return out
+
     def __call__(self, theta):
         n, p = self.t.size, len(self.names)
         y, jac = np.zeros((n, 2)), np.zeros((n, 2, p))
@@ -97,6 +112,21 @@ class Eq5Model:
         return y, jac
 
 
+def pdyn_rate_noise(sigma: float, dt: float, window: int, tau: float, method: str) -> float:
+    """Variance of ``d pdyn_s(t - tau) / d tau`` due to white noise of std `sigma` [Pa] on the
+    recorded pdyn [Pa^2/s^2]: the impulse response of the Savitzky-Golay smoothing (cubic,
+    `window` samples; below 5 none) followed by the delay's derivative (:class:`DelayOperator`,
+    `method`), squared and summed, times ``sigma^2`` (samples `dt` [s] apart)."""
+    w = int(window) if window >= 5 else 1
+    n = 4 * w + 9
+    h = np.zeros(n)
+    h[n // 2] = 1.0
+    if w >= 5:
+        h = savgol_filter(h, w, 3)
+    d = DelayOperator(np.arange(n) * dt, tau, None, method).derivative(h)
+    return float(sigma**2 * np.sum(d * d))
+
+
 def grid_weights(t: np.ndarray, tg: np.ndarray):
     """Indices and weights of the linear interpolation from the steps ``tg`` to ``t``."""
     j = np.clip(np.searchsorted(tg, t, side="right") - 1, 0, max(tg.size - 2, 0))
@@ -127,7 +157,8 @@ def propagated_covariance(js, w, dy, fp: FlightPathEstimate) -> np.ndarray:
     return tot + tot.T - diag
 
 
-def fit_covariance(model: Eq5Model, est: OutputErrorResult, segments, fps, colored: bool):
+def fit_covariance(model: Eq5Model, est: OutputErrorResult, segments, fps, colored: bool,
+                   pdyn_rate_var: np.ndarray | None = None):
     """Covariance of the Eq. 5 fit, honest about the errors of the smoothed flow angles.
 
     The residual ``pda - model`` is the pressure noise plus ``K pdyn`` times the error of the
@@ -137,6 +168,12 @@ def fit_covariance(model: Eq5Model, est: OutputErrorResult, segments, fps, color
     smoother's error covariances (:func:`propagated_covariance`) and ``R_noise`` the residual
     variance less the flow-angle part. Beside it the Morelli-Klein correction from the
     residuals (what the first step's model does not know); ``std`` is the larger of the two.
+    `pdyn_rate_var` (N,) [Pa^2/s^2], the variance of the smoothed pdyn noise's derivative at
+    each sample (:func:`pdyn_rate_noise`): the tau_q column's part of the information ``M``
+    that comes from it, ``D = sum w (K alpha)^2 var``, is not information about tau_q; the
+    outer factors of both sandwiches are ``(M - D)^-1`` (D at most 99 % of M's tau_q term),
+    the variance of the estimate linearized about the noise-free sensitivity (Fuller,
+    Measurement Error Models).
     Returns the covariance (NaN rows for held parameters) and the parts' standard deviations.
     """
     free = est.free
@@ -145,7 +182,17 @@ def fit_covariance(model: Eq5Model, est: OutputErrorResult, segments, fps, color
     valid = np.isfinite(est.residuals)
     w = valid / est.R
     js = jac[:, :, free]
-    m_inv = np.linalg.inv(np.einsum("nip,ni,niq->pq", js, w, js))
+    m_info = np.einsum("nip,ni,niq->pq", js, w, js)
+    m_inv = np.linalg.inv(m_info)
+    m_out = m_inv                                    # outer factor of the sandwiches
+    fnames = [n for n, f in zip(model.names, free, strict=True) if f]
+    if pdyn_rate_var is not None and "tau_q" in fnames:
+        k = fnames.index("tau_q")
+        g = model.pdyn_gain(th)
+        fake = float(np.sum(w * g * g * pdyn_rate_var[:, None]))
+        m_true = m_info.copy()
+        m_true[k, k] -= min(fake, 0.99 * m_info[k, k])
+        m_out = np.linalg.inv(m_true)
     gains = np.stack([model.gain(th, "alpha"), model.gain(th, "beta")], axis=1) / DEG
     mid_fp = np.zeros_like(m_inv)
     flow_var = np.zeros(2)
@@ -158,13 +205,13 @@ def fit_covariance(model: Eq5Model, est: OutputErrorResult, segments, fps, color
         flow_var += np.where(valid[a:b], np.einsum("nij,njk,nik->ni", dy, pt, dy), 0.0).sum(0)
     r_noise = np.maximum(est.R - flow_var / np.maximum(valid.sum(axis=0), 1), 0.05 * est.R)
     mid_noise = np.einsum("nip,ni,niq->pq", js, w * w * r_noise, js)
-    c_prop = m_inv @ (mid_noise + mid_fp) @ m_inv
+    c_prop = m_out @ (mid_noise + mid_fp) @ m_out
     if colored:
         r = np.where(valid, est.residuals, 0.0)
-        c_mk = m_inv @ morelli_klein_middle(js, w, r, segments, int(free.sum()),
-                                            np.ones(int(free.sum()), bool)) @ m_inv
+        c_mk = m_out @ morelli_klein_middle(js, w, r, segments, int(free.sum()),
+                                            np.ones(int(free.sum()), bool)) @ m_out
     else:
-        c_mk = m_inv
+        c_mk = m_out @ m_info @ m_out
     s_prop, s_mk = np.sqrt(np.diag(c_prop)), np.sqrt(np.diag(c_mk))
     s = np.maximum(s_prop, s_mk)
     corr = c_prop / np.outer(s_prop, s_prop)
