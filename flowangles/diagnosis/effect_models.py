@@ -26,11 +26,12 @@ A :class:`ModelSpec` says which parameters the model carries:
   ``lag_<c>``            first-order lag of the whole channel, last (vanes:      s
                          the model's own ``lag_alpha``, ``lag_beta``)
   ``c_alpha_beta``       vanes: ``+ c beta`` (the model's own cross-coupling)    -
-  ``scale_<ax..r>``      input ``/ (1 + s)``; the model is rebuilt               -
+  ``scale_<ax..r>``      input ``(u - b) / (1 + s)``: the FprModel's own factor     -
   =====================  ======================================================  ======
 
-  ``M_ref`` is the mean Mach number of the data. The input scale factors take central
-  differences of the rebuilt model; every other sensitivity is analytic.
+  ``M_ref`` is the mean Mach number of the data. The input scale factors are parameters of
+  the FprModel (its shared block; their sensitivities the model's: analytic for the
+  accelerometers, one extra integration per gyro); every other sensitivity is analytic.
 
 Parameter vector: ``[FprModel shared, extra, FprModel locals (initial conditions, wind)]``,
 the Jacobian a :class:`~flowangles.model.jacobian.BlockJacobian` whose shared block holds
@@ -290,17 +291,23 @@ class EffectModel:
             if not (p in INPUT_SCALES or p.split("@")[0] in EXTRA_CHANNELS
                     or p.startswith(EXTRA_PREFIXES)):
                 raise ValueError(f"spec: unknown parameter {p!r}")
-        self._inputs = tuple(p for p in spec.extra if p in INPUT_SCALES)
-        self._shared_start = {**data.k_start, **{k: v for k, v in start.items()
-                                                 if k in spec.shared}}
-        self._cache: dict = {}
-        self.scaled_outputs = None  # or a callable as outputs_at_scales (e.g. in processes)
-        base = self._base(tuple(start.get(p, 0.0) for p in self._inputs))
+        # the input scale factors are the FprModel's own (analytic for the accelerometers,
+        # one integration each for the gyros): no rebuilt models, no central differences
+        self.extra = tuple(p for p in spec.extra if p not in INPUT_SCALES)
+        shared = tuple(spec.shared) + tuple(p for p in spec.extra if p in INPUT_SCALES
+                                            and p not in spec.shared)
+        d = data
+        base = FprModel(d.maneuvers, d.outputs, shared,
+                        {**d.k_start, **{k: v for k, v in start.items() if k in shared}},
+                        d.probe_position_m, d.imu_position_m, d.gps_antenna_m,
+                        still_air=not spec.wind, conventions=d.conventions,
+                        vane_position_m=d.vane_position_m)
+        self.base = base
         self.outputs = base.outputs
         self.segments = base.segments
-        self._nb, self._ne = len(base.shared), len(spec.extra)
+        self._nb, self._ne = len(base.shared), len(self.extra)
         local = base.names[self._nb:]
-        self.names = tuple(base.shared) + tuple(spec.extra) + tuple(local)
+        self.names = tuple(base.shared) + self.extra + tuple(local)
         th_local = base.theta0[self._nb:].copy()
         for i, n in enumerate(local):
             if n in start:
@@ -308,7 +315,7 @@ class EffectModel:
             elif n.startswith("wind_"):
                 th_local[i] = 0.0
         self.theta0 = np.concatenate([base.theta0[:self._nb],
-                                      [start.get(p, 0.0) for p in spec.extra], th_local])
+                                      [start.get(p, 0.0) for p in self.extra], th_local])
         self.free = np.concatenate([base.free_default[:self._nb], np.ones(self._ne, bool),
                                     base.free_default[self._nb:]])
         bounds = np.array([parameter_bounds(n) for n in self.names])
@@ -317,65 +324,38 @@ class EffectModel:
         self._dt = np.concatenate([np.full(b - a, float(np.median(np.diff(data.t[a:b]))))
                                    for a, b in data.segments])
 
-    # ------------------------------------------------------------------ base models
-    def _base(self, scales: tuple) -> FprModel:
-        key = tuple(np.round(scales, 14))
-        if key not in self._cache:
-            d = self.data
-            mans = []
-            for name, ch in d.maneuvers:
-                ch = dict(ch)
-                for p, s in zip(self._inputs, scales, strict=True):
-                    ch[p[6:]] = ch[p[6:]] / (1.0 + s)
-                mans.append((name, ch))
-            if len(self._cache) > 8:
-                self._cache.clear()
-            self._cache[key] = FprModel(mans, d.outputs, self.spec.shared, self._shared_start,
-                                        d.probe_position_m, d.imu_position_m, d.gps_antenna_m,
-                                        still_air=not self.spec.wind,
-                                        conventions=d.conventions,
-                                        vane_position_m=d.vane_position_m)
-        return self._cache[key]
+    @property
+    def fpr_spec(self) -> ModelSpec:
+        """The spec of the FprModel alone (its shared parameters with the input scale
+        factors, no extra terms)."""
+        return ModelSpec(tuple(self.base.shared), (), self.spec.wind)
+
+    def release(self) -> None:
+        """Drop what the FprModel keeps between evaluations (the input integrals of the last
+        parameters, its delay operators: several times the data in size): a fit that is
+        kept for its result needs none of it, and a later evaluation forms them again."""
+        for m in (self.base, *self.base._parts):
+            m.__dict__.pop("_ops", None)
+            m._cache_key, m._cache = None, None
 
     def split(self, theta: np.ndarray) -> tuple[np.ndarray, dict]:
         """The FprModel parameter vector and the extra terms by name."""
         theta = np.asarray(theta, dtype=float)
         nb, ne = self._nb, self._ne
         return (np.concatenate([theta[:nb], theta[nb + ne:]]),
-                dict(zip(self.spec.extra, theta[nb:nb + ne], strict=True)))
-
-    def base_model(self, theta: np.ndarray) -> FprModel:
-        """The FprModel the parameters `theta` evaluate (input scale factors applied)."""
-        _, ex = self.split(theta)
-        return self._base(tuple(ex[p] for p in self._inputs))
+                dict(zip(self.extra, theta[nb:nb + ne], strict=True)))
 
     def __call__(self, theta: np.ndarray):
         """Outputs (N, m) and their :class:`BlockJacobian` at `theta`."""
         tb, ex = self.split(theta)
-        scales = tuple(ex[p] for p in self._inputs)
-        base = self._base(scales)
+        base = self.base
         nb, ne = self._nb, self._ne
         y, jb = base.evaluate(tb, True, extra=ne)  # the extra columns zero, in place
-        shared, local = jb.shared, list(jb.local)
-        h, points = 1e-5, []
-        for k in range(len(self._inputs)):
-            up, dn = list(scales), list(scales)
-            up[k] += h
-            dn[k] -= h
-            points += [tuple(up), tuple(dn)]
-        ys = (self.scaled_outputs or self.outputs_at_scales)(tb, points) if points else []
-        for k, p in enumerate(self._inputs):
-            shared[:, :, nb + self.spec.extra.index(p)] = (ys[2 * k] - ys[2 * k + 1]) / (2 * h)
-        jac = Jac(shared, local, self.segments)
+        jac = Jac(jb.shared, list(jb.local), self.segments)
         values = dict(zip(base.shared, tb[:nb], strict=True))
         values.update(ex)
         apply_terms(self, base, tb, values, y, jac)
         return y, BlockJacobian(jac.shared, tuple(jac.local), self.segments, jb.full)
-
-    def outputs_at_scales(self, tb: np.ndarray, points) -> list[np.ndarray]:
-        """Outputs (N, m) of the FprModel parameters `tb` with the input scale factors of
-        each of `points` (the central differences of the scale factors' sensitivities)."""
-        return [self._base(sc).evaluate(tb, False)[0] for sc in points]
 
     # ------------------------------------------------------------------ helpers for terms
     def column(self, name: str) -> int:

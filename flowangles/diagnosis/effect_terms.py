@@ -86,7 +86,7 @@ def apply_terms(model, base, tb, v: dict, y, jac: Jac) -> None:
     """Add the extra terms of the spec to `y` and `jac` in place (see the module table)."""
     d, outs = model.data, model.outputs
     col = model.column
-    ex = model.spec.extra
+    ex = model.extra
     if not ex:
         return
     pdyn, dpdyn = base.pdyn, None          # pdyn(t - tau_q) and its tau_q derivative
@@ -213,12 +213,12 @@ def _lever_terms(model, base, tb, v, levers, flow, G, dy, owncols, kcols, pdyn,
                  dpdyn) -> None:
     """Angle change at the probe from a position error ``e`` (declared - true): the model's
     probe velocity ``V + omega x (r - e)``, first order in ``e`` and linear in the rates
-    ``omega = omega_m / (1 + s) - b`` (their scale factors and biases enter through it)."""
+    ``omega = (omega_m - b) / (1 + s)`` (their scale factors and biases enter through it)."""
     rec = base.reconstructed(tb)
     d = model.data
     omega = np.stack([np.concatenate([ch[c] for _, ch in d.maneuvers]) for c in "pqr"], 1)
     for i, c in enumerate("pqr"):
-        omega[:, i] = omega[:, i] / (1.0 + v.get(f"scale_{c}", 0.0)) - v.get(f"bias_{c}", 0.0)
+        omega[:, i] = (omega[:, i] - v.get(f"bias_{c}", 0.0)) / (1.0 + v.get(f"scale_{c}", 0.0))
     al, be, speed = rec["alpha"], rec["beta"], rec["vtas"]
     u, vv, w = (speed * np.cos(al) * np.cos(be), speed * np.sin(be),
                 speed * np.sin(al) * np.cos(be))
@@ -253,12 +253,12 @@ def _lever_terms(model, base, tb, v, levers, flow, G, dy, owncols, kcols, pdyn,
             kcols.append((model.column(tau), j, G[c] * op.derivative(raw)))
             per_rate = op.apply(per_rate.T).T
         for i, rate in enumerate("pqr"):
+            k = 1.0 / (1.0 + v.get(f"scale_{rate}", 0.0))   # d omega / d bias = -k
             if f"bias_{rate}" in model.names:
-                kcols.append((model.column(f"bias_{rate}"), j, -G[c] * per_rate[i]))
-            if f"scale_{rate}" in model.spec.extra:
-                kcols.append((model.column(f"scale_{rate}"), j, -G[c] * per_rate[i]
-                              * (omega[:, i] + v.get(f"bias_{rate}", 0.0))
-                              / (1.0 + v[f"scale_{rate}"])))
+                kcols.append((model.column(f"bias_{rate}"), j, -G[c] * per_rate[i] * k))
+            if f"scale_{rate}" in model.names:              # d omega / d s = -k omega
+                kcols.append((model.column(f"scale_{rate}"), j,
+                              -G[c] * per_rate[i] * k * omega[:, i]))
         dy[c] += G[c] * total
         kcols.append((model.column(GAIN[c]), j, G[c] / v[GAIN[c]] * total))
         if dpdyn is not None and c in ("pda", "pdb"):

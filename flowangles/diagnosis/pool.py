@@ -7,10 +7,9 @@ standard deviations under the noise floor. :class:`RefitPool` runs them in ``wor
 processes forked from the diagnosing one once the data and the noise draws exist: the workers
 inherit them (nothing of the data is sent), a refit sends back its
 :class:`~flowangles.estimation.output_error.OutputErrorResult` and its noise-floor standard
-deviations, and this process rebuilds the refit's model (cheap). The score tests' central
-differences of the input scale factors (two evaluations of a rebuilt model each) and the Monte
-Carlo draws of the input noise (:func:`~flowangles.estimation.imu_noise.input_noise_outputs`) are
-shared among the workers alike. Each computation is the same, with single-threaded BLAS, in a
+deviations, and this process rebuilds the refit's model (cheap). The Monte Carlo draws of the
+input noise (:func:`~flowangles.estimation.imu_noise.input_noise_outputs`) are shared among the
+workers alike. Each computation is the same, with single-threaded BLAS, in a
 worker as here: the results equal those of serial runs (tested). With ``workers=1``, a batch of
 one, or off Linux (no ``fork`` on Windows; on macOS forking a process that has used the system's
 frameworks is unsafe): here, one after another.
@@ -38,7 +37,7 @@ def _refit(job):
     """In a worker: the fit of `spec` from `start`, its result and noise-floor std."""
     spec, start = job
     with limited_blas_threads(1):
-        f = fit_spec(_STATE["data"], spec, start, _STATE["max_iter"])
+        f = fit_spec(_STATE["data"], spec, start, _STATE["max_iter"], keep=True)
         return f.result, floor_std(f, _STATE["data"], _STATE["draws"])
 
 
@@ -48,13 +47,6 @@ def _noise(job):
     with limited_blas_threads(1):
         return input_noise_outputs(_STATE["data"], spec, theta_base, start, n_draws, seed,
                                    keep)
-
-
-def _scaled(job):
-    """In a worker: :meth:`EffectModel.outputs_at_scales` of the model of `spec`."""
-    spec, start, tb, points = job
-    with limited_blas_threads(1):
-        return EffectModel(_STATE["data"], spec, start).outputs_at_scales(tb, points)
 
 
 class RefitPool:
@@ -112,15 +104,6 @@ class RefitPool:
             self._pool = None
         _STATE.clear()
 
-    def scaled_outputs(self, spec, start, tb, points) -> list:
-        """:meth:`EffectModel.outputs_at_scales` of the model of `spec` from `start` at the
-        FprModel parameters `tb`, the `points` shared among the workers."""
-        if self._pool is None or len(points) < 2:
-            return EffectModel(self._state[0], spec, start).outputs_at_scales(tb, points)
-        k = -(-len(points) // self.workers)
-        jobs = [(spec, start, tb, points[i:i + k]) for i in range(0, len(points), k)]
-        return [y for ys in self._pool.map(_scaled, jobs) for y in ys]
-
     def refits(self, fit: Fit, jobs) -> list[tuple[Fit, object]]:
         """For each ``(candidate, start values)`` of `jobs`, in order: the :class:`Fit` of
         `fit`'s model plus the candidate and its noise-floor standard deviations."""
@@ -131,7 +114,7 @@ class RefitPool:
         if self._pool is None or len(specs) < 2:
             out = []
             for spec, start in specs:
-                f = fit_spec(data, spec, start, max_iter)
+                f = fit_spec(data, spec, start, max_iter, keep=True)
                 out.append((f, floor_std(f, data, draws)))
             return out
         done = list(self._pool.map(_refit, specs))

@@ -227,9 +227,10 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
     draws = None
     if config.noise_draws:
         tb = first.model.split(first.result.params)[0]
-        draws = pool.noise_outputs(data, first.spec, tb, {
+        fpr = first.model.fpr_spec
+        draws = pool.noise_outputs(data, fpr, tb, {
             **data.k_start, **{k: v for k, v in first.values.items()
-                               if k in first.spec.shared}}, config.noise_draws, config.seed)
+                               if k in fpr.shared}}, config.noise_draws, config.seed)
     pool.start(data, draws, config.max_iter)
     rough = turbulence_pattern(
         localise(data.t, data.z, first.result.outputs, data.outputs, data.segments,
@@ -270,8 +271,7 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
                 continue
             break
         level = config.alpha / len(cands)
-        step = score_step(data, fit, cands, chi2.isf(level, 1), draws, alternative=not rough,
-                          scaled_outputs=pool.scaled_outputs if pool.parallel else None)
+        step = score_step(data, fit, cands, chi2.isf(level, 1), draws, alternative=not rough)
         tab = step.table
         # by p-value, ties (p underflows to 0 beyond chi-square ~1500) by the statistic
         zlike = (tab.statistic - tab.dof) / np.sqrt(2.0 * tab.dof)
@@ -469,6 +469,7 @@ def _floor_model(data, fit: Fit, draws) -> np.ndarray | None:
         return None
     r = fit.result
     _, jac = fit.model(r.params)
+    fit.model.release()
     ok = np.isfinite(data.z)
     cov = np.where(np.outer(r.free, r.free), np.nan_to_num(r.covariance_cr), 0.0)
     return predicted_rms(jac, ok / r.R, cov, white_variance(r.residuals, data.segments),

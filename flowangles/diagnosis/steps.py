@@ -231,12 +231,15 @@ class Fit:
 
 
 def fit_spec(data: EffectData, spec: ModelSpec, start: Mapping | None = None,
-             max_iter: int = 30) -> Fit:
-    """Estimate the model of `spec` from `start` (values by name) by the output error method."""
+             max_iter: int = 30, keep: bool = False) -> Fit:
+    """Estimate the model of `spec` from `start` (values by name) by the output error method;
+    the model's caches released afterwards (:meth:`EffectModel.release`) unless `keep`."""
     model = EffectModel(data, spec, start)
     res = estimate_output_error(model, data.z, model.theta0, names=model.names, free=model.free,
                                 bounds=(model.lower, model.upper), colored=True,
                                 max_iter=max_iter)
+    if not keep:
+        model.release()
     return Fit(spec, model, res)
 
 
@@ -252,20 +255,16 @@ class ScoreStep:
 
 def score_step(data: EffectData, fit: Fit, cands: Sequence[Candidate],
                screen: float = 0.0, draws: np.ndarray | None = None,
-               alternative: bool = True, scaled_outputs=None) -> ScoreStep:
+               alternative: bool = True) -> ScoreStep:
     """Score tests of `cands` at `fit` (all candidates added at their null values); `screen`
     as for :func:`~flowangles.estimation.residual_analysis.score_tests`, `draws` the input-noise
     output perturbations of :func:`~flowangles.estimation.imu_noise.input_noise_outputs` (None: no
-    noise-floor model); `scaled_outputs(spec, start, tb, points)`, optional, evaluates
-    :meth:`EffectModel.outputs_at_scales` of the model of all candidates elsewhere (in
-    worker processes)."""
+    noise-floor model)."""
     spec = fit.spec
     for c in cands:
         spec = spec.plus(c)
     start = fit.values
     sup = EffectModel(data, spec, start)
-    if scaled_outputs is not None:
-        sup.scaled_outputs = lambda tb, points: scaled_outputs(spec, start, tb, points)
     y, jac = sup(sup.theta0)
     ok = np.isfinite(data.z)
     res = np.where(ok, data.z - y, 0.0)
@@ -302,6 +301,7 @@ def floor_std(fit: Fit, data: EffectData, draws: np.ndarray | None) -> np.ndarra
     if draws is None or not free.any():
         return np.full(r.params.size, np.nan)
     _, jac = fit.model(r.params)
+    fit.model.release()
     ok = np.isfinite(data.z)
     mid = noise_middle(jac, ok / r.R, white_variance(r.residuals, data.segments), draws)
     inv = np.where(np.outer(free, free), np.nan_to_num(r.covariance_cr), 0.0)
