@@ -17,7 +17,8 @@ time is the larger when other processes hold the cores.
 With ``--baseline-src DIR`` (a tree holding an older ``flowangles`` and ``flyby``, e.g. made
 by ``git archive COMMIT flowangles flyby | tar -x -C DIR``) the 32-maneuver calibration is
 also timed with that code, in a process of its own, median of 3 CPU times each, and the
-largest difference of the estimates printed in standard deviations.
+largest relative differences of the estimates and of their standard deviations printed; the
+run fails (AssertionError) when either exceeds 1e-9 (the speed-ups change rounding only).
 
 Run: ``python benchmarks/output_error_many_maneuvers.py [--no-baseline] [--baseline-src DIR]``
 """
@@ -78,14 +79,27 @@ def timed(src: str | None) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+IDENTICAL = 1e-9
+"""Largest relative difference of the estimates and of their standard deviations from the
+baseline's: the speed-ups change rounding only."""
+
+
 def compare(src: str) -> None:
-    """The 32-maneuver calibration with this code and with the tree `src`."""
+    """The 32-maneuver calibration with this code and with the tree `src`; raises
+    AssertionError when the estimates or their std differ by more than :data:`IDENTICAL`
+    relative (a parameter near zero: relative to its std)."""
     new, old = timed(None), timed(src)
-    std = np.array(new["std"])
-    diff = np.nanmax(np.abs(np.array(new["params"]) - np.array(old["params"])) / std)
+    std, std_old = np.array(new["std"]), np.array(old["std"])
+    p_new, p_old = np.array(new["params"]), np.array(old["params"])
+    free = np.isfinite(std_old)
+    d_par = np.max(np.abs(p_new - p_old)[free] / np.maximum(np.abs(p_old), std_old)[free])
+    d_std = np.max(np.abs(std - std_old)[free] / std_old[free])
     print(f"\n32 maneuvers, median of 3 CPU times: {new['cpu']:.2f} s against "
           f"{old['cpu']:.2f} s with {src} ({old['cpu'] / new['cpu']:.2f}x); estimates "
-          f"differ by at most {diff:.2g} std")
+          f"differ by at most {d_par:.2g}, their std by {d_std:.2g} relative")
+    assert d_par <= IDENTICAL and d_std <= IDENTICAL, (
+        f"results differ from {src}: estimates {d_par:.3g}, std {d_std:.3g} relative "
+        f"(limit {IDENTICAL:g})")
 
 
 def main(baseline: bool = True) -> None:
@@ -139,7 +153,9 @@ def main(baseline: bool = True) -> None:
 
 
 if __name__ == "__main__":
-    if "--baseline-src" in sys.argv:
+    if "--help" in sys.argv or "-h" in sys.argv:
+        print(__doc__)
+    elif "--baseline-src" in sys.argv:
         compare(sys.argv[sys.argv.index("--baseline-src") + 1])
     else:
         main(baseline="--no-baseline" not in sys.argv)

@@ -447,7 +447,11 @@ class FprModel:
 
         def put(j, sens):
             """State sensitivities (N, 10 or 13) of output j: initial conditions, accel biases
-            (and scale factors), the latter a slice of columns at a time."""
+            (and scale factors), the latter a slice of columns at a time; (N, 3): the initial
+            attitude's alone (an Euler angle; `full` is zero elsewhere already)."""
+            if sens.shape[1] == 3:
+                full[:, j, lo + 3 : lo + 6] = sens
+                return
             full[:, j, lo : lo + 7] = sens[:, :7]
             for i, ci, k in acc_cols:
                 full[:, j, ci : ci + k] = sens[:, i : i + k]
@@ -503,7 +507,9 @@ class FprModel:
                 x = o.apply(base[xc]) if o else base[xc]
                 y[:, j] += theta[cc] * x
             if jacobian:
-                ds = scale * (o.apply(dbase[sc]) if o else dbase[sc])
+                ds = o.apply(dbase[sc]) if o else dbase[sc]
+                if scale != 1.0:
+                    ds = scale * ds
                 if cc is not None:
                     ds = ds + theta[cc] * (o.apply(dbase[xc]) if o else dbase[xc])
                     dshared[:, j, cc] = x
@@ -537,7 +543,8 @@ class FprModel:
 
     def _base(self, path, omega, need, jacobian, scaled_theta=None):
         """Undelayed model channels and their state sensitivities (N, 10) each; (N, 13) with
-        the accelerometer scale factors at `scaled_theta` (after a per-axis :meth:`_states`)."""
+        the accelerometer scale factors at `scaled_theta` (after a per-axis :meth:`_states`);
+        the Euler angles' (N, 3), on the initial attitude alone (the others are zero)."""
         base, dbase = {}, {}
         if jacobian:
             dv, de, dh = reconstruction_sensitivities(path)  # to bias / (1 + scale)
@@ -568,10 +575,9 @@ class FprModel:
         if need & {"phi", "theta", "psi"}:
             psi = np.concatenate([np.unwrap(path.euler[a:b, 2]) for a, b in self.segments])
             base.update(phi=path.euler[:, 0], theta=path.euler[:, 1], psi=psi)
-            if jacobian:  # de is zero but for the initial attitude (columns 3-5)
-                deul = np.zeros(de.shape)
-                deul[:, :, 3:6] = np.matmul(euler_rate_matrix(path.euler[:, 0],
-                                                              path.euler[:, 1]), de[:, :, 3:6])
+            if jacobian:  # de is zero but for the initial attitude (columns 3-5): those alone
+                deul = np.matmul(euler_rate_matrix(path.euler[:, 0], path.euler[:, 1]),
+                                 de[:, :, 3:6])
                 dbase.update(phi=deul[:, 0], theta=deul[:, 1], psi=deul[:, 2])
         if "h" in need:
             base["h"] = path.height

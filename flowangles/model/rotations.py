@@ -108,13 +108,24 @@ def quat_to_euler(q: np.ndarray) -> np.ndarray:
 
 
 def prefix_product(d: np.ndarray) -> np.ndarray:
-    """Inclusive ordered product ``d[0] * d[1] * ... * d[k]`` along axis -2 (log2(N) passes)."""
-    p = d.copy()
+    """Inclusive ordered product ``d[0] * d[1] * ... * d[k]`` along axis -2 (log2(N) passes).
+
+    The passes run on the four components as contiguous arrays (the Hamilton product of
+    :func:`quat_multiply`, term by term in the same order: the same result, without the
+    strided quaternion axis).
+    """
+    p = np.moveaxis(d, -1, 0).copy()  # (4, ..., N)
     shift = 1
     n = d.shape[-2]
     while shift < n:
-        p[..., shift:, :] = quat_multiply(p[..., :-shift, :], p[..., shift:, :])
+        aw, ax, ay, az = p[..., :-shift]
+        bw, bx, by, bz = p[..., shift:]
+        prod = (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
+        for k in range(4):
+            p[k, ..., shift:] = prod[k]
         shift *= 2
+    p = np.moveaxis(p, 0, -1)
     return p / np.linalg.norm(p, axis=-1, keepdims=True)
 
 
