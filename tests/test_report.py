@@ -20,6 +20,7 @@ from flowangles.report import (
     Report,
     Section,
     Table,
+    TimeHistories,
     build_report,
     collect_report,
     read_report_inputs,
@@ -131,8 +132,8 @@ def _results(results, campaign, rng, with_windbox=True):
             nd[c].append(np.interp(fd["t"] + 0.13, fd["t"], fd[c]))
     cat = {k: {c: np.concatenate(v) for c, v in d.items()} for k, d in
            (("m", meas), ("e", estd), ("n", nd))}
-    write_timehistories(results / "fit_timehistories.npz", np.concatenate(t), man, cat["m"],
-                        cat["e"], cat["n"], "estimated without time delays")
+    write_timehistories(results / "fit_timehistories.npz", TimeHistories.from_samples(
+        np.concatenate(t), man, cat["m"], cat["e"], cat["n"], "estimated without time delays"))
     if with_windbox:
         wb = {"parameters": {"C_A0": _e(0.4, 0.01, "deg"), "C_A1": _e(12.03, 0.02, "deg"),
                              "C_B0": _e(0.1, 0.01, "deg"), "C_B1": _e(12.02, 0.03, "deg"),
@@ -408,18 +409,20 @@ def test_reproducibility_lists_sha256_of_every_input(full):
 
 def test_timehistories_round_trip_and_validation(tmp_path):
     t = np.arange(6.0)
-    p = write_timehistories(tmp_path / "th.npz", t, ["a"] * 3 + ["b"] * 3, {"pda": t * 2},
-                            {"pda": t * 2 + 1}, {"pda": t}, "delays zero", mach=t / 10)
-    th = read_timehistories(p)
+    th0 = TimeHistories.from_samples(t, ["a"] * 3 + ["b"] * 3, {"pda": t * 2},
+                                     {"pda": t * 2 + 1}, {"pda": t}, "delays zero", mach=t / 10)
+    th = read_timehistories(write_timehistories(tmp_path / "th.npz", th0))
     assert th.maneuvers == ("a", "b") and th.channels == ("pda",)
     np.testing.assert_array_equal(th.estimated["pda"][th.rows("b")], [7, 9, 11])
-    assert th.nodelay_label == "delays zero"
+    assert th.nodelay_label == "delays zero" and th.nodelay_names == ("a", "b")
     with pytest.raises(ValueError, match="same channels"):
-        write_timehistories(tmp_path / "x.npz", t, ["a"] * 6, {"pda": t}, {"pdb": t})
+        TimeHistories.from_samples(t, ["a"] * 6, {"pda": t}, {"pdb": t})
     with pytest.raises(ValueError, match="'measured_pda' has shape"):
-        write_timehistories(tmp_path / "x.npz", t, ["a"] * 6, {"pda": t[:3]}, {"pda": t})
+        TimeHistories.from_samples(t, ["a"] * 6, {"pda": t[:3]}, {"pda": t})
     with pytest.raises(ValueError, match="'maneuver' has shape"):
-        write_timehistories(tmp_path / "x.npz", t, ["a"] * 5, {"pda": t}, {"pda": t})
+        TimeHistories.from_samples(t, ["a"] * 5, {"pda": t}, {"pda": t})
+    with pytest.raises(TypeError, match="FitHistories.from_samples"):
+        write_timehistories(tmp_path / "x.npz", {"t": t})
     np.savez(tmp_path / "y.npz", t=t, maneuver=np.array(["a"] * 6))
     with pytest.raises(ValueError, match="no channel with both"):
         read_timehistories(tmp_path / "y.npz")

@@ -8,6 +8,7 @@ not know), and on every branch of its validation: the file and the key are named
 import json
 import math
 
+import numpy as np
 import pytest
 
 from flowangles.calibration.estimates_file import EstimatesFile, ParameterEstimate, read_estimates
@@ -262,8 +263,6 @@ POSITION_ERROR = {
 
 
 def test_position_error_is_read_into_objects(tmp_path):
-    import numpy as np
-
     from flyby.position_error_file import read_position_error_file
 
     p = tmp_path / "position_error.json"
@@ -314,3 +313,111 @@ def test_position_error_validation_names_the_file_and_key(change, match):
     change(doc)
     with pytest.raises(ValueError, match=r"s/position_error.json: .*" + match):
         PositionErrorFile.from_document(doc, "s/position_error.json")
+
+
+# --- the time-history files: one type (FitHistories), written and read by flowangles.timehistories
+
+def _histories():
+    from flowangles.calibration.fit_histories import FitHistories
+
+    rng = np.random.default_rng(11)
+    n = 50
+    t = np.r_[np.arange(30) * 0.02, 100.0 + np.arange(20) * 0.02]
+    pdb = rng.normal(size=n)
+    pdb[30:] = np.nan                                     # the second maneuver lacks pdb
+    nod = np.full(n, np.nan)
+    nod[:30] = rng.normal(size=30)                        # the fit without delays: first only
+    return FitHistories(t, ("dyn_01", "ss_01"), ((0, 30), (30, 50)), ("pda", "pdb"),
+                        {"pda": rng.normal(size=n), "pdb": pdb},
+                        {"pda": rng.normal(size=n), "pdb": rng.normal(size=n)},
+                        mach=np.full(n, 0.4), alpha_deg=rng.normal(size=n),
+                        beta_deg=rng.normal(size=n), nodelay={"pda": nod},
+                        nodelay_names=("dyn_01",), nodelay_label="fit without time delays")
+
+
+def _same(a, b, rtol=0.0):
+    assert (a.names, a.segments, a.channels, a.nodelay_names, a.nodelay_label) == \
+        (b.names, b.segments, b.channels, b.nodelay_names, b.nodelay_label)
+    np.testing.assert_array_equal(a.t, b.t)                  # t is always kept in float64
+    for k in ("mach", "alpha_deg", "beta_deg"):
+        np.testing.assert_allclose(getattr(a, k), getattr(b, k), rtol=rtol, atol=0)
+    for k in ("measured", "estimated", "nodelay"):
+        assert set(getattr(a, k)) == set(getattr(b, k)), k
+        for c in getattr(a, k):
+            np.testing.assert_allclose(getattr(a, k)[c], getattr(b, k)[c], rtol=rtol, atol=0)
+
+
+@pytest.mark.parametrize("float32", [False, True])
+def test_timehistories_round_trip(tmp_path, float32):
+    from flowangles.timehistories import read_timehistories, write_timehistories
+
+    h = _histories()
+    back = read_timehistories(write_timehistories(tmp_path / "fit.npz", h, float32=float32))
+    _same(h, back, rtol=6e-8 if float32 else 0.0)
+    assert back.rows("ss_01") == slice(30, 50) and back.nodelay_of("ss_01", "pda") is None
+    # the arrays of the file, in the layout's order, are those the object gives
+    assert list(back.arrays()) == list(h.arrays())
+
+
+def test_timehistories_written_once_read_the_same(tmp_path):
+    """The wind box's file: its per-maneuver arrays beside the one layout, read alike."""
+    from flowangles.timehistories import npz_bytes, read_timehistories
+
+    h = _histories()
+    extra = {"dyn_01/gps_n": np.zeros(30)}
+    (tmp_path / "wb.npz").write_bytes(npz_bytes(h, extra=extra))
+    _same(h, read_timehistories(tmp_path / "wb.npz"))
+    with np.load(tmp_path / "wb.npz") as z:
+        assert z.files[0] == "dyn_01/gps_n"
+    with pytest.raises(ValueError, match=r"extra: arrays \['t'\] are names of the"):
+        npz_bytes(h, extra={"t": np.zeros(3)})
+
+
+def _damaged(arrays, change):
+    a = dict(arrays)
+    kind, key, value = change
+    if kind == "drop":
+        a.pop(key)
+    else:
+        a[key] = value(np.asarray(a[key]))
+    return a
+
+
+DAMAGE = [
+    (("drop", "t", None), r"array 't' missing"),
+    (("drop", "maneuver", None), r"array 'maneuver' missing"),
+    (("set", "t", lambda v: v[:1]), r"'t' must be 1-D with at least 2 samples"),
+    (("set", "measured_pda", lambda v: v[:-1]), r"'measured_pda' has shape \(49,\), 't' has"),
+    (("set", "mach", lambda v: v[::2]), r"'mach' has shape \(25,\)"),
+    (("set", "nodelay_pda", lambda v: np.array(["x"] * v.size)), r"'nodelay_pda' is not numeric"),
+    (("set", "maneuver", lambda v: np.array(["dyn_01", "ss_01"] * 25)),
+     r"'maneuver': the rows of dyn_01, ss_01 are not consecutive"),
+    (("set", "maneuvers", lambda v: v[::-1]), r"'maneuvers' lists \['ss_01', 'dyn_01'\]"),
+    (("set", "channels", lambda v: v[:1]), r"'channels' lists \['pda'\], the arrays"),
+    (("drop", "estimated_pda", None), r"'channels' lists \['pda', 'pdb'\]"),
+]
+
+
+@pytest.mark.parametrize("change, match", DAMAGE)
+def test_timehistories_damaged_file_names_file_and_array(tmp_path, change, match):
+    from flowangles.timehistories import read_timehistories
+
+    p = tmp_path / "fit_timehistories.npz"
+    np.savez(p, **_damaged(_histories().arrays(), change))
+    with pytest.raises(ValueError, match=match) as e:
+        read_timehistories(p)
+    assert str(e.value).startswith(f"{p}: ")
+
+
+def test_timehistories_unreadable_file(tmp_path):
+    from flowangles.timehistories import read_timehistories, write_timehistories
+
+    p = write_timehistories(tmp_path / "fit_timehistories.npz", _histories())
+    p.write_bytes(p.read_bytes()[:200])                        # cut short
+    with pytest.raises(ValueError, match=r"fit_timehistories.npz: not a readable .npz"):
+        read_timehistories(p)
+    a = {k: v for k, v in _histories().arrays().items()
+         if not k.startswith(("estimated_", "channels"))}
+    np.savez(p, **a)
+    with pytest.raises(ValueError, match=r"no channel with both measured_<channel> and "):
+        read_timehistories(p)

@@ -18,7 +18,6 @@ The figures beside them are drawn and written by :func:`flowangles.calibration.p
 
 from __future__ import annotations
 
-import io
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import fields, replace
@@ -35,8 +34,9 @@ from flowangles.calibration.calibrator import (
 from flowangles.calibration.fit_histories import FitHistories
 from flowangles.model.fpr_layout import INPUTS, uses_vanes
 from flowangles.model.maneuver_channels import select_outputs
+from flowangles.timehistories import write_timehistories
 from flyby.atmosphere import G0
-from flyby.atomic import atomic_write_bytes, read_json, write_json
+from flyby.atomic import read_json, write_json
 from flyby.input_limits import brief
 
 __all__ = ["ANALYSIS", "calibration_config", "fit_without_delays", "load_maneuvers",
@@ -317,9 +317,6 @@ def write_calibration(out_dir: str | os.PathLike, result: CalibrationResult,
     written = {"estimates": write_json(out / "estimates.json", doc)}
     # The file holds the signals as float32 (7 digits are plenty for plots): a full
     # campaign is then a few MB.
-    flat = {k: (v.astype(np.float32) if v.dtype == np.float64 and k != "t" else v)
-            for k, v in histories.arrays().items()}
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **flat)
-    written["timehistories"] = atomic_write_bytes(out / "fit_timehistories.npz", buf.getvalue())
+    written["timehistories"] = write_timehistories(out / "fit_timehistories.npz", histories,
+                                                   float32=True)
     return written

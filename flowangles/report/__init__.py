@@ -19,9 +19,10 @@ read back into its objects (:mod:`flowangles.calibration.estimates_file`,
 :mod:`flyby.position_error_file`). Optional inputs, used when present:
 
 * ``fit_timehistories.npz`` beside ``estimates.json`` and ``windbox_timehistories.npz``
-  beside ``windbox.json``: measured and model time histories (see
-  :data:`~flowangles.timehistories.TIMEHISTORY_KEYS` and :func:`write_timehistories`), for the
-  figures of measured against estimated signals;
+  beside ``windbox.json``: measured and model time histories, read into one type,
+  :class:`~flowangles.calibration.fit_histories.FitHistories` (also named
+  :data:`TimeHistories` here; see :data:`~flowangles.timehistories.TIMEHISTORY_KEYS` and
+  :func:`write_timehistories`), for the figures of measured against estimated signals;
 * a photograph with its detections drawn in: the first (sorted) ``*overlay*.png`` or
   ``*detections*.png`` in the flyby results folder or its ``overlays/`` subfolder.
 

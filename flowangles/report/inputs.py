@@ -16,9 +16,10 @@ from typing import Any
 import numpy as np
 
 from flowangles.calibration.estimates_file import EstimatesFile
+from flowangles.calibration.fit_histories import FitHistories
 from flowangles.campaign import read_campaign
 from flowangles.diagnosis.results_file import DiagnosisFile
-from flowangles.timehistories import TimeHistories, read_timehistories
+from flowangles.timehistories import read_timehistories
 from flowangles.windbox.results_file import WindboxFile
 from flyby.atomic import read_json
 from flyby.flybys_file import read_flybys_csv
@@ -66,7 +67,7 @@ class ReportInputs:
     results: dict[str, Any]
     files: dict[str, Path]
     flight: dict[str, Any]
-    timehistories: dict[str, TimeHistories]
+    timehistories: dict[str, FitHistories]
     overlay: Path | None
     command_line: str
     problems: dict[str, str] = field(default_factory=dict)
@@ -213,14 +214,14 @@ def read_report_inputs(campaign_dir: str | os.PathLike, results_dir: str | os.Pa
             found[role] = PositionErrorFile.from_document(doc, path)
         else:
             found[role] = DiagnosisFile.from_document(doc, path)
-    th: dict[str, TimeHistories] = {}
+    th: dict[str, FitHistories] = {}
     for role, beside in (("fit_timehistories", "estimates"), ("windbox_timehistories",
                                                               "windbox")):
         if beside in files and (files[beside].parent / OPTIONAL_FILES[role]).is_file():
-            check_result_origin(role, files[beside].parent / OPTIONAL_FILES[role], None,
-                                campaign, files.get("site"))
-            th[role] = read_timehistories(files[beside].parent / OPTIONAL_FILES[role])
-            files[role] = th[role].path
+            path = files[beside].parent / OPTIONAL_FILES[role]
+            check_result_origin(role, path, None, campaign, files.get("site"))
+            th[role] = read_timehistories(path)
+            files[role] = path
     flight, problems = {}, {}
     for m in campaign.maneuvers:
         try:

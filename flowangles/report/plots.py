@@ -228,7 +228,7 @@ def plot_timehistories(th, maneuver: str, channels: Sequence[str],
                        units: Mapping[str, str] | None = None, fig=None, zoom_s: float = 4.0):
     """Measured (solid) against estimated (dashed) and, if present, the model without
     delays (dotted) of one maneuver: full record left, an expanded time scale right
-    (paper Fig. 8-9). `th` is a :class:`~flowangles.report.TimeHistories`."""
+    (paper Fig. 8-9). `th` is a :class:`~flowangles.calibration.fit_histories.FitHistories`."""
     fig = _figure(fig)
     rows = th.rows(maneuver)
     t = th.t[rows]

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from flowangles.calibration.estimates_file import EstimatesFile, read_estimates
+from flowangles.calibration.fit_histories import FitHistories
 from flowangles.campaign import Campaign, read_campaign
 from flowangles.windbox.airdata_navigation import gps_fixes
 from flowangles.windbox.calibration import (
@@ -297,9 +298,9 @@ def timehistory_arrays(result: WindboxResult,
     if len(report.get("measured_vtas", [])) != len(result.maneuvers):
         report.pop("measured_vtas", None)
         report.pop("estimated_vtas", None)
-    for k, parts in report.items():
-        out[k] = np.concatenate(parts).astype(str if k == "maneuver" else float)
-    out["nodelay_label"] = np.asarray("")
+    # the report's part in the one layout of the time-history files (FitHistories)
+    out.update(FitHistories.from_arrays({k: np.concatenate(v) for k, v in report.items()},
+                                        "windbox time histories").arrays())
     return out
 
 
