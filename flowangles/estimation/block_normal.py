@@ -129,8 +129,16 @@ class BlockNormal:
         return m
 
     def _schur(self, free: np.ndarray):
-        """Schur complement on the free shared parameters and the factors of each segment."""
-        fs = free[: self.ns]
+        """Schur complement on the free shared parameters and the factors of each segment
+        (kept for the last `free`: a Gauss-Newton iteration's check, step and bounds use the
+        same; the caller must not modify them)."""
+        key = np.asarray(free, dtype=bool).tobytes()
+        if self.__dict__.get("_schur_key") != key:
+            self._schur_key, self._schur_parts = key, self._schur_new(free)
+        return self._schur_parts
+
+    def _schur_new(self, free: np.ndarray):
+        fs = np.array(free[: self.ns], dtype=bool)  # a copy: kept with the factors
         s = self.mss[np.ix_(fs, fs)].copy()
         parts = []
         for seg in range(len(self.mll)):

@@ -55,6 +55,7 @@ from flowangles.model.kinematics import (
     kinematic_integrals,
     quat_to_matrix,
     reconstruction_sensitivities,
+    rotated_rate_integrals,
     skew,
     smoothed_derivative,
     specific_force_sensitivities,
@@ -196,6 +197,7 @@ class FprModel:
         self._bands(mach_bands, n)
         self._layout(maneuvers, shared_start, gps and not still_air, tuple(local_biases))
         self._cache_key = None
+        self._rot_int_q = None  # rotated_rate_integrals of the cached integrals, when formed
         self._parts = self._chunks()
 
     def _chunks(self) -> tuple:
@@ -319,6 +321,7 @@ class FprModel:
                 ints = replace(ints, int_a=ints.int_a[0], int2_a=ints.int2_a[0])
             self._cache = (ints, omega, axes)
             self._cache_key = key
+            self._rot_int_q = None  # of the integrals before
         return self._cache
 
     def _delay_operator(self, name: str, tau: float) -> DelayOperator:
@@ -547,7 +550,10 @@ class FprModel:
         the Euler angles' (N, 3), on the initial attitude alone (the others are zero)."""
         base, dbase = {}, {}
         if jacobian:
-            dv, de, dh = reconstruction_sensitivities(path)  # to bias / (1 + scale)
+            if self._rot_int_q is None:  # kept with the cached integrals (path's)
+                self._rot_int_q = rotated_rate_integrals(path.integrals)
+            # to bias / (1 + scale)
+            dv, de, dh = reconstruction_sensitivities(path, self._rot_int_q)
             if scaled_theta is not None:
                 b_a, _, s_a, _ = self._input_errors(scaled_theta)
                 rv, rh = specific_force_sensitivities(path, *self._cache[2])  # e_i a_measured_i

@@ -73,6 +73,7 @@ __all__ = [
     "quat_to_matrix",
     "reconstruct",
     "reconstruction_sensitivities",
+    "rotated_rate_integrals",
     "skew",
     "smoothed_derivative",
     "specific_force_sensitivities",
@@ -294,12 +295,21 @@ def reconstruct(
     return flight_path(kinematic_integrals(t, a, omega, starts), v0, euler0, h0, g=g)
 
 
-def reconstruction_sensitivities(path: FlightPath) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def rotated_rate_integrals(integrals: KinematicIntegrals) -> np.ndarray:
+    """``Q(t)^T int_0^t Q ds`` (N, 3, 3) [s]: minus the velocity's sensitivity to the
+    accelerometer biases, a function of the input integrals alone (a caller that keeps the
+    integrals may keep it too and hand it to :func:`reconstruction_sensitivities`)."""
+    return np.matmul(integrals.rot_rel.transpose(0, 2, 1), integrals.int_q)
+
+
+def reconstruction_sensitivities(path: FlightPath, rotated_int_q: np.ndarray | None = None
+                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Analytic derivatives of the states with respect to initial conditions and accel biases.
 
     The parameters, in this order, are ``u0, v0, w0`` [m/s], ``phi0, theta0, psi0`` [rad],
     ``h0`` [m] of each sample's own segment and ``bias_ax, bias_ay, bias_az`` [m/s^2]
-    (``a = a_measured - bias``). Only an unbatched path is accepted.
+    (``a = a_measured - bias``). Only an unbatched path is accepted. `rotated_int_q` is
+    :func:`rotated_rate_integrals` of the path's integrals when the caller has it.
 
     Returns
     -------
@@ -329,7 +339,7 @@ def reconstruction_sensitivities(path: FlightPath) -> tuple[np.ndarray, np.ndarr
     r0_down = r0[seg]
     dv[:, :, 0:3] = qt
     dv[:, :, 6] = 0.0
-    dv[:, :, 7:10] = -np.matmul(qt, ints.int_q)
+    dv[:, :, 7:10] = -(rotated_rate_integrals(ints) if rotated_int_q is None else rotated_int_q)
     dh[:, 0:3] = -r0_down * ints.t_rel[:, None]
     # e_d^T R0 [d x] = -(d x R0^T e_d)^T
     d_cross = cross(path.displacement0, r0_down)
