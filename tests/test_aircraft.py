@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from flowangles.simulation.aircraft import (
     SCALAR_MATH,
     AircraftParams,
+    AirMass,
     Atmosphere,
     dcm_body_from_ned,
     derivatives,
@@ -130,7 +131,7 @@ def test_scalar_and_numpy_paths_are_the_same_model():
         def ctrl(m, xx, vt, beta, hdot, i=i):
             return tuple(c[i].tolist())
         cols, _ = rigid_body(SCALAR_MATH, x[i].tolist(), ctrl, float(flaps[i]),
-                             tuple(wind[i]), tuple(gust[i]), ATM, AircraftParams())
+                             AirMass(ATM, tuple(wind[i]), tuple(gust[i])), AircraftParams())
         assert np.allclose(cols, xd[i], rtol=1e-12, atol=1e-12)
 
 

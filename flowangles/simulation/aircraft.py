@@ -35,7 +35,8 @@ from numpy.typing import ArrayLike, NDArray
 from flyby import atmosphere as isa
 
 __all__ = [
-    "STATES", "CONTROLS", "ALPHA_MAX", "SCALAR_MATH", "AircraftParams", "Atmosphere", "Aux",
+    "STATES", "CONTROLS", "ALPHA_MAX", "SCALAR_MATH", "AircraftParams", "AirMass", "Atmosphere",
+    "Aux",
     "TrimResult", "Mode", "rigid_body", "evaluate", "derivatives", "trim", "linearize", "modes",
     "dcm_body_from_ned",
 ]
@@ -183,7 +184,26 @@ def dcm_body_from_ned(phi: ArrayLike, theta: ArrayLike, psi: ArrayLike) -> NDArr
     ], axis=-2)
 
 
-def rigid_body(m, x, controller, flaps, wind, gust, atm: Atmosphere, P: AircraftParams,
+@dataclass(frozen=True, slots=True)
+class AirMass:
+    """The air the aircraft flies through, for :func:`rigid_body`.
+
+    Attributes
+    ----------
+    atm : Atmosphere
+        Static pressure and temperature with altitude (Eq. 1).
+    wind : 3 columns, or None
+        Air-mass velocity over ground, NED [m/s] (None: still air).
+    gust : 3 columns, or None
+        Gust velocity, body axes [m/s] (None: no turbulence).
+    """
+
+    atm: Atmosphere
+    wind: tuple | None = None
+    gust: tuple | None = None
+
+
+def rigid_body(m, x, controller, flaps, air: AirMass, P: AircraftParams,
                with_aux: bool = False):
     """The equations of motion on columns: the one implementation of the model.
 
@@ -198,8 +218,9 @@ def rigid_body(m, x, controller, flaps, wind, gust, atm: Atmosphere, P: Aircraft
         Controls [rad, N] from the states and air data (a pilot model or constants).
     flaps : column
         Flap setting [deg].
-    wind, gust : 3 columns each, or None
-        Air-mass velocity over ground (NED) and body-axis gust velocity [m/s].
+    air : AirMass
+        The atmosphere, the wind and the gust (columns like `x`).
+    P : AircraftParams
     with_aux : bool
         Also return the by-products as a dict.
 
@@ -210,6 +231,7 @@ def rigid_body(m, x, controller, flaps, wind, gust, atm: Atmosphere, P: Aircraft
     aux : dict or None
     """
     u, v, w, p, q, r, phi, theta, psi, _, _, h = x
+    atm, wind, gust = air.atm, air.wind, air.gust
     sf, cf, st, ct = m.sin(phi), m.cos(phi), m.sin(theta), m.cos(theta)
     sp, cp = m.sin(psi), m.cos(psi)
     sfst, cfst = sf * st, cf * st
@@ -306,8 +328,8 @@ def evaluate(x: NDArray, controls, flaps_deg: NDArray, wind_ned: NDArray | None,
         def controller(m, xx, vt, beta, hdot):
             return cc
 
-    xd_cols, aux = rigid_body(np, _cols(x), controller, flaps_deg, _cols(wind_ned),
-                              _cols(gust_body), atm, params, with_aux)
+    xd_cols, aux = rigid_body(np, _cols(x), controller, flaps_deg,
+                              AirMass(atm, _cols(wind_ned), _cols(gust_body)), params, with_aux)
     xd = np.empty_like(x)
     for i, col in enumerate(xd_cols):
         xd[:, i] = col

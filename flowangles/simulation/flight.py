@@ -22,7 +22,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 import flowangles.simulation.pilot_inputs as pi
-from flowangles.simulation.aircraft import SCALAR_MATH, Atmosphere, evaluate, rigid_body, trim
+from flowangles.simulation.aircraft import (
+    SCALAR_MATH,
+    AirMass,
+    Atmosphere,
+    evaluate,
+    rigid_body,
+    trim,
+)
 from flowangles.simulation.config import (
     ManeuverSpec,
     SimulationConfig,
@@ -148,13 +155,6 @@ def prepare_batch(specs: list[ManeuverSpec], config: SimulationConfig, dt: float
     return batch
 
 
-def _controller(sched, gains, base, thrust_max):
-    """The pilot model as a controller for :func:`flowangles.simulation.aircraft.rigid_body`."""
-    def controller(m, x, vtas, beta, hdot):
-        return pi.pilot_controls(m, x, vtas, beta, hdot, sched, gains, base, thrust_max)
-    return controller
-
-
 def _rk4_numpy(batch: ManeuverBatch, sched, wind, config) -> NDArray:
     """RK4 of the whole batch on arrays (one model evaluation per stage for all rows)."""
     atm, P = config.atmosphere, config.aircraft
@@ -165,9 +165,10 @@ def _rk4_numpy(batch: ManeuverBatch, sched, wind, config) -> NDArray:
     flaps = batch.flaps
 
     def f(x, j):
-        ctrl = _controller(tuple(sched[j].T), g_cols, b_cols, P.thrust_max)
+        ctrl = pi.PilotLaw(tuple(sched[j].T), g_cols, b_cols, P.thrust_max)
         gust = None if gusts is None else tuple(gusts[j].T)
-        return np.stack(rigid_body(np, tuple(x.T), ctrl, flaps, wind_cols, gust, atm, P)[0], 1)
+        return np.stack(rigid_body(np, tuple(x.T), ctrl, flaps, AirMass(atm, wind_cols, gust),
+                                   P)[0], 1)
 
     X = np.empty((n_steps + 1, n, 12))
     X[0] = x = batch.x0
@@ -194,9 +195,9 @@ def _rk4_scalar(batch: ManeuverBatch, i: int, sched, wind, config) -> NDArray:
     flaps, tmax, sm = float(batch.flaps[i]), P.thrust_max, SCALAR_MATH
 
     def f(x, j):
-        ctrl = _controller(sched_i[j], g, b, tmax)
-        return rigid_body(sm, x, ctrl, flaps, w, None if gust_i is None else gust_i[j], atm,
-                          P)[0]
+        ctrl = pi.PilotLaw(sched_i[j], g, b, tmax)
+        air = AirMass(atm, w, None if gust_i is None else gust_i[j])
+        return rigid_body(sm, x, ctrl, flaps, air, P)[0]
 
     x = batch.x0[i].tolist()
     out = [x]
@@ -229,7 +230,7 @@ def integrate_batch(batch: ManeuverBatch, config: SimulationConfig) -> None:
     m = n_steps + 1
     gusts = None if batch.gusts is None else batch.gusts[::2].reshape(-1, 3)
     flat = sched[::2].reshape(-1, len(pi.SCHEDULE))
-    ctrl = _controller(tuple(flat.T), tuple(np.tile(batch.gains, (m, 1)).T),
+    ctrl = pi.PilotLaw(tuple(flat.T), tuple(np.tile(batch.gains, (m, 1)).T),
                        tuple(np.tile(batch.base, (m, 1)).T), P.thrust_max)
     xd, _ = evaluate(X.reshape(-1, 12), ctrl, np.tile(batch.flaps, m),
                      None if wind is None else np.tile(wind, (m, 1)), gusts, atm, P, False)
@@ -260,7 +261,7 @@ def truth_function(batch: ManeuverBatch, i: int, config: SimulationConfig
         if batch.gusts is not None:
             gust = np.stack([np.interp(tq, t_half, batch.gusts[:, i, c]) for c in range(3)], 1)
         m = tq.size
-        ctrl = _controller(tuple(sched.T), tuple(batch.gains[i]), tuple(batch.base[i]),
+        ctrl = pi.PilotLaw(tuple(sched.T), tuple(batch.gains[i]), tuple(batch.base[i]),
                            P.thrust_max)
         wind = np.tile(batch.wind[i], (m, 1)) if np.any(batch.wind[i]) else None
         _, aux = evaluate(x, ctrl, np.full(m, batch.flaps[i]), wind, gust, atm, P)

@@ -8,7 +8,7 @@ maneuver (the dynamic maneuvers); steady sideslips, accelerations, wind boxes an
 the loops they need. Steps have short linear ramps (``ramp`` [s]), as a pilot's hand does.
 
 The schedule channels (:data:`SCHEDULE`) and gains (:data:`GAINS`) are columns of arrays so
-that :func:`pilot_controls` runs vectorized over all maneuvers of a batch.
+that the pilot model (:class:`PilotLaw`) runs vectorized over all maneuvers of a batch.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from flyby.atmosphere import G0
 __all__ = [
     "SCHEDULE", "GAINS", "BASE", "Knots", "Program", "step_sequence", "multistep_3211",
     "doublet", "hold_ramps", "dynamic_program", "sideslip_program", "accel_program",
-    "windbox_program", "flyby_program", "pilot_controls", "schedule_array",
+    "windbox_program", "flyby_program", "PilotLaw", "schedule_array",
 ]
 
 SCHEDULE = ("de", "da", "dr", "thrust", "v_ref", "h_ref", "psi_ref", "beta_ref", "y_ref",
@@ -143,34 +143,47 @@ def schedule_array(programs: Sequence[Program], t: ArrayLike,
     return out
 
 
-def pilot_controls(m, x, vtas, beta, hdot, s, g, b, thrust_max: float):
-    """Controls ``(de, da, dr, thrust)`` of the pilot model: trim + open-loop increments +
-    loop corrections, on columns (arrays with ``m = numpy``, or floats, see
-    :func:`flowangles.simulation.aircraft.rigid_body`).
+@dataclass(frozen=True, slots=True)
+class PilotLaw:
+    """The pilot model at one schedule instant: a controller for
+    :func:`flowangles.simulation.aircraft.rigid_body`, ``law(m, x, vtas, beta, hdot) ->
+    (de, da, dr, thrust)``: trim + open-loop increments + loop corrections, on columns
+    (arrays with ``m = numpy``, vectorized over the maneuvers of a batch, or floats with
+    :data:`~flowangles.simulation.aircraft.SCALAR_MATH`).
 
-    Parameters
+    Attributes
     ----------
-    m : numpy or flowangles.simulation.aircraft.SCALAR_MATH
-    x : 12 state columns; vtas, beta, hdot : airspeed [m/s], sideslip [rad], climb rate [m/s]
-    s, g, b : sequences of the schedule (:data:`SCHEDULE`), gain (:data:`GAINS`) and base
-        (:data:`BASE`) columns: trim controls, trim pitch angle [rad], the turn pitch
-        compensation [rad], the steady-sideslip feedforward of aileron, rudder and bank
-        per rad of ``beta_ref``, and the heading of the track ``y_ref`` is measured from.
+    schedule, gains, base : sequences of columns
+        The schedule (:data:`SCHEDULE`), gain (:data:`GAINS`) and base (:data:`BASE`)
+        columns: trim controls, trim pitch angle [rad], the turn pitch compensation [rad],
+        the steady-sideslip feedforward of aileron, rudder and bank per rad of ``beta_ref``,
+        and the heading of the track ``y_ref`` is measured from.
     thrust_max : float
         Thrust limit [N].
     """
-    phi, theta, psi = x[6], x[7], x[8]
-    theta_cmd = b[4] + g[2] * (s[5] - x[11]) - g[3] * hdot + b[5] * (1.0 / m.cos(phi) - 1.0)
-    de = b[0] + s[0] + g[0] * (theta - theta_cmd) + g[1] * x[4]
-    thrust = m.minimum(m.maximum(b[3] + s[3] + g[4] * (s[4] - vtas), 0.0), thrust_max)
-    y_left = x[9] * m.sin(b[9]) - x[10] * m.cos(b[9])  # left of the track through the origin
-    phi_cmd = s[9] + b[8] * s[7] + g[7] * (s[6] - psi) + g[8] * (y_left - s[8])
-    phi_cmd = m.minimum(m.maximum(phi_cmd, -PHI_MAX), PHI_MAX)
-    da = b[1] + s[1] + b[6] * s[7] + g[5] * (phi_cmd - phi) - g[6] * x[3]
-    dr = b[2] + s[2] + b[7] * s[7] + g[9] * (s[7] - beta) + g[10] * (x[5] - G0 * m.sin(phi) / vtas)
-    lim = SURFACE_MAX
-    return (m.minimum(m.maximum(de, -lim), lim), m.minimum(m.maximum(da, -lim), lim),
-            m.minimum(m.maximum(dr, -lim), lim), thrust)
+
+    schedule: Sequence
+    gains: Sequence
+    base: Sequence
+    thrust_max: float
+
+    def __call__(self, m, x, vtas, beta, hdot):
+        """Controls ``(de, da, dr, thrust)`` [rad, N] of states `x` (12 columns), airspeed
+        `vtas` [m/s], sideslip `beta` [rad] and climb rate `hdot` [m/s]."""
+        s, g, b = self.schedule, self.gains, self.base
+        phi, theta, psi = x[6], x[7], x[8]
+        theta_cmd = b[4] + g[2] * (s[5] - x[11]) - g[3] * hdot + b[5] * (1.0 / m.cos(phi) - 1.0)
+        de = b[0] + s[0] + g[0] * (theta - theta_cmd) + g[1] * x[4]
+        thrust = m.minimum(m.maximum(b[3] + s[3] + g[4] * (s[4] - vtas), 0.0), self.thrust_max)
+        y_left = x[9] * m.sin(b[9]) - x[10] * m.cos(b[9])  # left of the track through the origin
+        phi_cmd = s[9] + b[8] * s[7] + g[7] * (s[6] - psi) + g[8] * (y_left - s[8])
+        phi_cmd = m.minimum(m.maximum(phi_cmd, -PHI_MAX), PHI_MAX)
+        da = b[1] + s[1] + b[6] * s[7] + g[5] * (phi_cmd - phi) - g[6] * x[3]
+        dr = (b[2] + s[2] + b[7] * s[7] + g[9] * (s[7] - beta)
+              + g[10] * (x[5] - G0 * m.sin(phi) / vtas))
+        lim = SURFACE_MAX
+        return (m.minimum(m.maximum(de, -lim), lim), m.minimum(m.maximum(da, -lim), lim),
+                m.minimum(m.maximum(dr, -lim), lim), thrust)
 
 
 # Loop gains of the pilot model (tuned on the linear model of aircraft.py).
