@@ -184,6 +184,7 @@ def test_effect_model_sensitivities_match_finite_differences(synthetic, extra, t
                 rng.uniform(-1, 1)
     y, jac = model(th)
     ns = jac.shared.shape[2]
+    assert "bias_pda@m1" in model.names[ns:]   # a zero shift is a local parameter of m1
     for i, n in enumerate(model.names):
         if "[" in n and not n.endswith("[m0]"):
             continue
@@ -194,10 +195,14 @@ def test_effect_model_sensitivities_match_finite_differences(synthetic, extra, t
         fd = (model(tp)[0] - model(tm)[0]) / (2 * h)
         if i < ns:
             an = jac.shared[:, :, i]
-        else:
-            a, b = jac.segments[0]
+        else:   # a local column: of m0 (initial conditions) or of m1 (its zero shift)
+            seg, k = 0, i - ns
+            while k >= jac.local[seg].shape[2]:
+                k -= jac.local[seg].shape[2]
+                seg += 1
+            a, b = jac.segments[seg]
             an = np.zeros_like(fd)
-            an[a:b] = jac.local[0][:, :, i - ns]
+            an[a:b] = jac.local[seg][:, :, k]
         scale = np.abs(fd).max()
         if scale == 0:
             continue

@@ -293,7 +293,7 @@ class EffectModel:
                 raise ValueError(f"spec: unknown parameter {p!r}")
         # the input scale factors are the FprModel's own (analytic for the accelerometers,
         # one integration each for the gyros): no rebuilt models, no central differences
-        self.extra = tuple(p for p in spec.extra if p not in INPUT_SCALES)
+        self.extra = tuple(p for p in spec.extra if p not in INPUT_SCALES and "@" not in p)
         shared = tuple(spec.shared) + tuple(p for p in spec.extra if p in INPUT_SCALES
                                             and p not in spec.shared)
         d = data
@@ -305,19 +305,41 @@ class EffectModel:
         self.base = base
         self.outputs = base.outputs
         self.segments = base.segments
-        self._nb, self._ne = len(base.shared), len(self.extra)
-        local = base.names[self._nb:]
-        self.names = tuple(base.shared) + self.extra + tuple(local)
-        th_local = base.theta0[self._nb:].copy()
-        for i, n in enumerate(local):
-            if n in start:
-                th_local[i] = start[n]
-            elif n.startswith("wind_"):
-                th_local[i] = 0.0
-        self.theta0 = np.concatenate([base.theta0[:self._nb],
-                                      [start.get(p, 0.0) for p in self.extra], th_local])
-        self.free = np.concatenate([base.free_default[:self._nb], np.ones(self._ne, bool),
-                                    base.free_default[self._nb:]])
+        # a zero shift of one maneuver (bias_<c>@<m>) is a local parameter of it, after the
+        # FprModel's own: its column is that maneuver's rows alone
+        self.at: list[list[str]] = [[] for _ in self.segments]
+        for p in spec.extra:
+            if "@" in p:
+                man = p.split("@", 1)[1]
+                if man not in d.names:
+                    raise ValueError(f"spec: {p!r} names no maneuver of the data")
+                self.at[d.names.index(man)].append(p)
+        nb = len(base.shared)
+        self._nb, self._ne = nb, len(self.extra)
+        names = list(base.shared) + list(self.extra)
+        theta0 = list(base.theta0[:nb]) + [start.get(p, 0.0) for p in self.extra]
+        free = list(base.free_default[:nb]) + [True] * len(self.extra)
+        fpr_idx, at_idx = list(range(nb)), []
+        for seg in range(len(self.segments)):
+            o0, o1 = int(base.offsets[seg]), int(base.offsets[seg + 1])
+            for i in range(o0, o1):
+                n = base.names[i]
+                fpr_idx.append(len(names))
+                names.append(n)
+                theta0.append(start[n] if n in start else 0.0 if n.startswith("wind_")
+                              else base.theta0[i])
+                free.append(bool(base.free_default[i]))
+            for p in self.at[seg]:
+                at_idx.append(len(names))
+                names.append(p)
+                theta0.append(start.get(p, 0.0))
+                free.append(True)
+        self.names = tuple(names)
+        self._fpr_idx, self._extra_idx = np.array(fpr_idx), np.arange(nb, nb + self._ne)
+        self._at_idx = np.array(at_idx, dtype=int)
+        self._at_names = tuple(p for ps in self.at for p in ps)
+        self.theta0 = np.asarray(theta0, dtype=float)
+        self.free = np.asarray(free, dtype=bool)
         bounds = np.array([parameter_bounds(n) for n in self.names])
         self.lower, self.upper = bounds[:, 0], bounds[:, 1]
         self.theta0 = np.clip(self.theta0, self.lower, self.upper)
@@ -339,11 +361,11 @@ class EffectModel:
             m._cache_key, m._cache = None, None
 
     def split(self, theta: np.ndarray) -> tuple[np.ndarray, dict]:
-        """The FprModel parameter vector and the extra terms by name."""
+        """The FprModel parameter vector and the extra terms (zero shifts too) by name."""
         theta = np.asarray(theta, dtype=float)
-        nb, ne = self._nb, self._ne
-        return (np.concatenate([theta[:nb], theta[nb + ne:]]),
-                dict(zip(self.extra, theta[nb:nb + ne], strict=True)))
+        ex = dict(zip(self.extra, theta[self._extra_idx], strict=True))
+        ex.update(zip(self._at_names, theta[self._at_idx], strict=True))
+        return theta[self._fpr_idx], ex
 
     def __call__(self, theta: np.ndarray):
         """Outputs (N, m) and their :class:`BlockJacobian` at `theta`."""
@@ -351,11 +373,17 @@ class EffectModel:
         base = self.base
         nb, ne = self._nb, self._ne
         y, jb = base.evaluate(tb, True, extra=ne)  # the extra columns zero, in place
-        jac = Jac(jb.shared, list(jb.local), self.segments)
+        local, full = list(jb.local), jb.full
+        for seg, ps in enumerate(self.at):  # room for the zero shifts' columns
+            if ps:
+                blk = local[seg]
+                local[seg] = np.concatenate([blk, np.zeros(blk.shape[:2] + (len(ps),))], axis=2)
+                full = None   # the blocks are no longer views of one array
+        jac = Jac(jb.shared, local, self.segments)
         values = dict(zip(base.shared, tb[:nb], strict=True))
         values.update(ex)
         apply_terms(self, base, tb, values, y, jac)
-        return y, BlockJacobian(jac.shared, tuple(jac.local), self.segments, jb.full)
+        return y, BlockJacobian(jac.shared, tuple(jac.local), self.segments, full)
 
     # ------------------------------------------------------------------ helpers for terms
     def column(self, name: str) -> int:

@@ -87,7 +87,7 @@ def apply_terms(model, base, tb, v: dict, y, jac: Jac) -> None:
     d, outs = model.data, model.outputs
     col = model.column
     ex = model.extra
-    if not ex:
+    if not ex and not any(model.at):
         return
     pdyn, dpdyn = base.pdyn, None          # pdyn(t - tau_q) and its tau_q derivative
     if "tau_q" in base.shared:
@@ -137,14 +137,14 @@ def apply_terms(model, base, tb, v: dict, y, jac: Jac) -> None:
         if f"bias_{c}" in ex and c in outs:
             dy[c] += v[f"bias_{c}"]
             owncols.append((col(f"bias_{c}"), outs.index(c), np.ones(len(y))))
-    for p in ex:
-        if "@" in p:
-            c, man = p[5:].split("@")
-            a, b = d.segments[d.names.index(man)]
-            ind = np.zeros(len(y))
-            ind[a:b] = 1.0
-            dy[c] += v[p] * ind
-            owncols.append((col(p), outs.index(c), ind))
+    shifts = []                                         # (segment, block column, channel)
+    for seg, ps in enumerate(model.at):                 # zero shifts: local columns
+        a, b = d.segments[seg]
+        nl = jac.local[seg].shape[2] - len(ps)
+        for k, p in enumerate(ps):
+            c = p[5:].split("@")[0]
+            dy[c][a:b] += v[p]
+            shifts.append((seg, nl + k, outs.index(c)))
     if "scale_vtas" in ex and "vtas" in outs:
         j = outs.index("vtas")
         gain["vtas"] += v["scale_vtas"]
@@ -167,6 +167,8 @@ def apply_terms(model, base, tb, v: dict, y, jac: Jac) -> None:
         jac.shared[:, j, ci] += vals
     for ci, j, vals in owncols:
         jac.shared[:, j, ci] += vals
+    for seg, k, j in shifts:
+        jac.local[seg][:, j, k] += 1.0
     for c in outs:
         if f"lag_{c}" in ex:
             _lag_channel(model, outs.index(c), v[f"lag_{c}"], col(f"lag_{c}"), y, jac)

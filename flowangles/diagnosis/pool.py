@@ -46,7 +46,7 @@ def _noise(job):
     spec, theta_base, start, n_draws, seed, keep = job
     with limited_blas_threads(1):
         return input_noise_outputs(_STATE["data"], spec, theta_base, start, n_draws, seed,
-                                   keep)
+                                   keep).astype(np.float32)
 
 
 class RefitPool:
@@ -83,15 +83,21 @@ class RefitPool:
     def noise_outputs(self, data, spec, theta_base, start: dict, n_draws: int,
                       seed: int) -> np.ndarray:
         """:func:`~flowangles.estimation.imu_noise.input_noise_outputs` of `data`, the draws shared
-        among the workers (forked for it; :meth:`start` forks them again with the draws)."""
+        among the workers (forked for it; :meth:`start` forks them again with the draws).
+
+        Kept in single precision (float32): they are held through the whole diagnosis (48 draws
+        of every output sample, 170 MB instead of 340 on the 40-maneuver campaign) and enter
+        only the noise-floor covariances, as sums over draws, where a relative rounding of
+        6e-8 is far below their Monte Carlo scatter (1/sqrt(2 * 47), 10 %)."""
         self.start(data, None, 1)
         if self._pool is None:
-            return input_noise_outputs(data, spec, theta_base, start, n_draws, seed)
+            return input_noise_outputs(data, spec, theta_base, start, n_draws,
+                                       seed).astype(np.float32)
         k = -(-int(n_draws) // self.workers)
         keeps = [range(i, min(i + k, int(n_draws))) for i in range(0, int(n_draws), k)]
         parts = self._pool.map(_noise, [(spec, theta_base, start, n_draws, seed, keep)
                                         for keep in keeps])
-        return np.concatenate(list(parts), axis=0)
+        return np.concatenate(list(parts), axis=0, dtype=np.float32)
 
     @property
     def parallel(self) -> bool:

@@ -144,10 +144,16 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
     free = current.copy()
     free[cand] = True
     if noise is None or not alternative:
-        # A Mid A^T as the middle matrix of the orthogonalized signatures S A^T (the same
-        # by linearity; the Fourier transforms of a column per candidate parameter only)
-        proj = _orthogonalized(jac, x, th, cand, p)
-        v = morelli_klein_middle(proj, w, r, segments, cand.size, np.ones(cand.size, bool))
+        # A Mid A^T, Mid the middle matrix of the current and candidate columns, segment by
+        # segment (the same as the middle matrix of the orthogonalized signatures S A^T by
+        # linearity, without an array of those signatures as large as the data; the
+        # cancellation costs a relative eps / 1e-7 at most, the absorbed limit)
+        sub = np.concatenate([th, cand])
+        mask = np.zeros(p, bool)
+        mask[sub] = True
+        mid = morelli_klein_middle(jac, w, r, segments, p, mask)[np.ix_(sub, sub)]
+        a_all = np.hstack([-x.T, np.eye(cand.size)])
+        v = a_all @ mid @ a_all.T
     else:
         v = c  # placeholder: replaced per candidate below
     rwr = float(np.sum(w * r * r))
