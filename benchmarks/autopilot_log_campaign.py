@@ -16,6 +16,7 @@ Run: .venv/bin/python benchmarks/autopilot_log_campaign.py [OUT_DIR] [--attitude
 
 import json
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -36,6 +37,12 @@ from flyby.flightdata import read_flight_data  # noqa: E402
 NAMES = ["dyn_01", "dyn_02", "ssl_01", "acc_01"]
 PROBE = ["pda", "pdb", "ptot", "pst_nb", "pdyn", "mach", "de", "da", "dr", "flaps"]
 BIN = str(Path(sys.executable).parent / "flowangles")
+
+
+def cpu_s() -> float:
+    """CPU seconds of this process and its waited-for children (os.times, user + system)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def write_ulog(path: Path, ch: dict, every: int) -> None:
@@ -131,16 +138,17 @@ def main() -> None:
              {"h": "ADC.H", "vtas": "ADC.TAS", **{k: f"PRB.{k}" for k in PROBE}})
     for name in ("ulg", "bin"):
         log = folders[name] / f"flight.{name}"
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), cpu_s()
         fd = read_flight_data(log, channels_of(folders[name]), max_gap_factor=None)
         print(f"{log.name}: {log.stat().st_size / 2**20:.1f} MiB, {fd.n} IMU samples, "
-              f"read in {time.perf_counter() - t0:.2f} s")
+              f"read in {time.perf_counter() - t0:.2f} s wall, {cpu_s() - c0:.2f} s CPU")
     est = {}
     for name, folder in folders.items():
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), cpu_s()
         subprocess.run([BIN, "calibrate", str(folder), "--out", str(folder / "out")],
                        check=True, capture_output=True)
-        print(f"calibrate {name}: {time.perf_counter() - t0:.1f} s")
+        print(f"calibrate {name}: {time.perf_counter() - t0:.1f} s wall, "
+              f"{cpu_s() - c0:.1f} s CPU")
         est[name] = json.loads((folder / "out" / "estimates.json").read_text())["parameters"]
     print(f"attitude logged at every {every}. IMU sample")
     print(f"{'parameter':12s} {'csv':>12s} {'std':>9s} {'ulg':>12s} {'d/std':>7s} "

@@ -8,8 +8,9 @@ a file generated here:
 * a campaign whose maneuver file has ``pda = 1e308``;
 * a picks file with a million-element pixel; a 100 000-deep nested picks file.
 
-Run: ``.venv/bin/python benchmarks/hostile_resources.py`` (about 20 s). Prints one line per
-case: exit status, peak RSS [MB], wall time [s], length of the error message [characters].
+Run: ``.venv/bin/python benchmarks/hostile_resources.py`` (about 20 s wall). Prints one line per
+case: exit status, peak RSS [MB], wall and CPU time [s] of the child, length of the error
+message [characters].
 """
 
 from __future__ import annotations
@@ -105,22 +106,24 @@ def _cases(d: Path) -> dict[str, list[str]]:
     }
 
 
-def _run(argv: list[str], log: Path) -> tuple[int, float, float, str]:
-    """Exit status, peak RSS [MB] and wall time [s] of the child alone, and its stderr."""
+def _run(argv: list[str], log: Path) -> tuple[int, float, float, float, str]:
+    """Exit status, peak RSS [MB], wall and CPU time [s] of the child alone (CPU: user +
+    system from ``os.wait4``), and its stderr."""
     t0 = time.perf_counter()
     with open(log, "w") as err:
         proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err)
         _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
     return (proc.returncode, usage.ru_maxrss / 1024, time.perf_counter() - t0,
-            log.read_text().strip())
+            usage.ru_utime + usage.ru_stime, log.read_text().strip())
 
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for name, argv in _cases(Path(tmp)).items():
-            code, peak, wall, err = _run(argv, Path(tmp) / "stderr.txt")
-            print(f"{name:28s} exit {code}  peak RSS {peak:5.0f} MB  {wall:4.1f} s  "
+            code, peak, wall, cpu, err = _run(argv, Path(tmp) / "stderr.txt")
+            print(f"{name:28s} exit {code}  peak RSS {peak:5.0f} MB  {wall:4.1f} s wall  "
+                  f"{cpu:4.1f} s CPU  "
                   f"message {len(err):4d} chars: {err[:100]}")
             assert "Traceback" not in err, err
 

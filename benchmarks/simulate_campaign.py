@@ -10,12 +10,15 @@ campaign's first dynamic maneuver, as notebooks/01_flight_test_time_histories.ip
 
     python benchmarks/simulate_campaign.py [--consistency] [--seed N] [--figure PNG]
 
-Exit status 1 if generation and writing together take longer than 30 s.
+Times are printed as wall (time.perf_counter) and CPU (os.times, user + system, the photo
+renderer's worker processes included). Exit status 1 if generation and writing together take
+longer than 30 s of wall time.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -24,6 +27,12 @@ from pathlib import Path
 import numpy as np
 
 BUDGET_S = 30.0
+
+
+def cpu_s() -> float:
+    """CPU seconds of this process and its waited-for children (os.times, user + system)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def consistency(seed: int) -> None:
@@ -91,12 +100,12 @@ def main(argv=None) -> int:
     from flowangles.simulation.io import write_simulation
     from flowangles.simulation.simulator import SimulationConfig, build_campaign
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), cpu_s()
     campaign = build_campaign(SimulationConfig(seed=args.seed))
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), cpu_s()
     with tempfile.TemporaryDirectory() as tmp:
         write_simulation(Path(tmp) / "sim", campaign)
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), cpu_s()
         size = sum(f.stat().st_size for f in (Path(tmp) / "sim").rglob("*") if f.is_file())
     kinds = [m.spec.kind for m in campaign.maneuvers]
     samples = sum(m.channels["t"].size for m in campaign.maneuvers)
@@ -104,8 +113,10 @@ def main(argv=None) -> int:
     print("default campaign: " + ", ".join(f"{kinds.count(k)} {k}" for k in dict.fromkeys(kinds))
           + f", {len(campaign.photos)} photographs")
     print(f"  {flight / 60:.0f} min of flight, {samples} samples, {size / 1e6:.1f} MB written")
-    print(f"  generation {t1 - t0:.1f} s, writing {t2 - t1:.1f} s, total {t2 - t0:.1f} s "
+    print(f"  wall: generation {t1 - t0:.1f} s, writing {t2 - t1:.1f} s, total {t2 - t0:.1f} s "
           f"(budget {BUDGET_S:.0f} s)")
+    print(f"  CPU: generation {c1 - c0:.1f} s, writing {c2 - c1:.1f} s, total {c2 - c0:.1f} s "
+          f"(os.times, this process and its children)")
     if args.consistency:
         consistency(args.seed)
     if args.figure is not None:

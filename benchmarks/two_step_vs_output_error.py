@@ -17,6 +17,7 @@ Run: .venv/bin/python benchmarks/two_step_vs_output_error.py [n_seeds] [n_maneuv
 """
 
 import dataclasses
+import os
 import sys
 import time
 
@@ -33,6 +34,12 @@ BASE = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
 TRUTH = {"bias_pda": BASE.bias_pda, "bias_pdb": BASE.bias_pdb, "K_alpha": 0.0819,
          "K_beta": 0.0819, "tau_alpha": BASE.tau_alpha, "tau_beta": BASE.tau_beta,
          "bias_az": BASE.bias_accel[2]}
+
+
+def cpu_s() -> float:
+    """CPU seconds of this process and its waited-for children (os.times, user + system)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def campaign(seed: int, scale: float, n: int):
@@ -60,14 +67,16 @@ def main(n_seeds: int = 6, n_maneuvers: int = 8) -> None:
     for scale in (1.0, 4.0):
         rec = {"two-step": [], "output error": []}
         times = {k: 0.0 for k in rec}
+        cpus = {k: 0.0 for k in rec}
         fails = {k: 0 for k in rec}
         for seed in range(n_seeds):
             man, cc, fc = campaign(100 + seed, scale, n_maneuvers)
             for label in rec:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), cpu_s()
                 r = two_step_calibrate(man, cc, fc) if label == "two-step" else calibrate(man,
                                                                                           cc)
                 times[label] += time.perf_counter() - t0
+                cpus[label] += cpu_s() - c0
                 fails[label] += not r.success
                 rec[label].append([(r.value(n) - TRUTH[n], r.std(n)) for n in NAMES])
         print(f"\nIMU noise x{scale:g} (accelerometers {BASE.noise_accel * scale:.3g} m/s^2, "
@@ -85,7 +94,8 @@ def main(n_seeds: int = 6, n_maneuvers: int = 8) -> None:
         print("  rms error, output error / two-step: " + ", ".join(
             f"{n} {rms['output error', n] / rms['two-step', n]:.1f}x" for n in NAMES))
         print("  time per campaign: " + ", ".join(
-            f"{k} {v / n_seeds:.1f} s" for k, v in times.items())
+            f"{k} {v / n_seeds:.1f} s wall, {cpus[k] / n_seeds:.1f} s CPU"
+            for k, v in times.items())
             + "; not successful: " + ", ".join(f"{k} {v}" for k, v in fails.items()))
 
 

@@ -16,6 +16,7 @@ Run: .venv/bin/python benchmarks/uav_logs.py [OUT_DIR]   (default: a temporary f
 """
 
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -32,6 +33,12 @@ import test_ulog  # noqa: E402
 
 BIN = Path(sys.executable).parent / "flowangles"
 C_P0, C_P1 = 20.0, 0.08
+
+
+def cpu_s() -> float:
+    """CPU seconds of this process and its waited-for children (os.times, user + system)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def long_log() -> dict:
@@ -58,10 +65,12 @@ def long_log() -> dict:
     return ch
 
 
-def sh(*argv) -> tuple[int, str, float]:
-    t0 = time.perf_counter()
+def sh(*argv) -> tuple[int, str, str]:
+    """Exit status, output and the time taken ("wall, CPU" of the child) of a command."""
+    t0, c0 = time.perf_counter(), cpu_s()
     p = subprocess.run([str(BIN), *map(str, argv)], capture_output=True, text=True)
-    return p.returncode, p.stdout + p.stderr, time.perf_counter() - t0
+    took = f"{time.perf_counter() - t0:.1f} s wall, {cpu_s() - c0:.1f} s CPU"
+    return p.returncode, p.stdout + p.stderr, took
 
 
 def main(out: Path) -> None:
@@ -72,19 +81,19 @@ def main(out: Path) -> None:
         camp = out / f"uav_{fmt}"
         camp.mkdir(parents=True, exist_ok=True)
         mod.write_log(camp / f"flight.{fmt}", ch)
-        code, text, wall = sh("spans", camp / f"flight.{fmt}", "--what", "windbox,loiter",
+        code, text, took = sh("spans", camp / f"flight.{fmt}", "--what", "windbox,loiter",
                               "--campaign", camp / "campaign.toml")
         print(f"$ flowangles spans {camp.name}/flight.{fmt} --what windbox,loiter  "
-              f"[exit {code}, {wall:.1f} s]")
+              f"[exit {code}, {took}]")
         print(text.strip() + "\n")
         entries = tomllib.loads(text)["maneuver"]
         (camp / "campaign.toml").write_text(
             '[campaign]\nname = "UAV airspeed and wind"\n\n[aircraft]\n'
             'probe_position_m = [8.6, 0.0, 0.5]   # the pitot, from the c.g.\n'
             'gps_antenna_m = [1.5, 0.0, -2.0]\n\n' + text)
-        code, text, wall = sh("windbox", camp, "--out", camp / "results")
+        code, text, took = sh("windbox", camp, "--out", camp / "results")
         print(f"$ flowangles windbox {camp.name} --out {camp.name}/results  "
-              f"[exit {code}, {wall:.1f} s]")
+              f"[exit {code}, {took}]")
         print(text.strip() + "\n")
         doc = json.loads((camp / "results" / "windbox.json").read_text())
         p = doc["parameters"]

@@ -11,7 +11,7 @@ without the channels a configuration lacks (no [probe] table where the probe is 
 Prints per configuration the exit status, every estimate with its std and z against the
 truth where the truth is one number, and the observability notes of estimates.json.
 
-Run: ``python benchmarks/vane_configurations.py [--seed 51]`` (about 40 s).
+Run: ``python benchmarks/vane_configurations.py [--seed 51]`` (about 40 s wall).
 """
 
 from __future__ import annotations

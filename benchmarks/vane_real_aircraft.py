@@ -11,7 +11,7 @@ per parameter the RMS of z and the largest |z|. The test's thresholds were set o
 Run: ``python benchmarks/vane_real_aircraft.py [--seeds 41,42,43,44,45,46] [--no-diagnose]
 [--rate 25] [--right]`` (``--right``: a vane on the right side, cross-coupling -0.30, lag
 0.05 s, f_alpha 0.95, bias -0.01 rad)
-(about 10 s a seed with the diagnosis, 25 s under load).
+(about 10 s of wall time a seed with the diagnosis, 25 s under load).
 """
 
 from __future__ import annotations
