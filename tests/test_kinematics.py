@@ -14,6 +14,7 @@ from flowangles.model.probe import (
     flow_angle_from_coefficients,
     vane_angle,
 )
+from flowangles.model.rotations import prefix_product
 
 
 def _inputs(rng, n=1501, dt=0.02):
@@ -163,6 +164,41 @@ def test_delay_validation():
         DelayOperator(np.array([0.0, 1.0, 0.5]), 0.1)
     with pytest.raises(ValueError, match="y must"):
         DelayOperator(np.arange(5.0), 0.1).apply(np.zeros(4))
+
+
+def test_delay_scale_folded_into_the_weights():
+    rng = np.random.default_rng(5)
+    t = np.concatenate([np.arange(120) * 0.02, 3 + np.arange(80) * 0.02])
+    y, gain = rng.standard_normal((200, 4)), rng.uniform(0.5, 2.0, 200)
+    for method in ("cubic", "linear"):
+        op = DelayOperator(t, 0.047, starts=[0, 120], method=method)
+        np.testing.assert_allclose(op.apply(y, gain), gain[:, None] * op.apply(y), rtol=1e-14,
+                                   atol=1e-15)
+    with pytest.raises(ValueError, match="scale"):
+        op.apply(y, gain[:-1])
+
+
+# ----------------------------------------------------------------------------- rotations
+def test_prefix_product_is_the_ordered_product():
+    rng = np.random.default_rng(11)
+    d = np.concatenate([np.ones((2, 37, 1)), 0.2 * rng.standard_normal((2, 37, 3))], axis=-1)
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    seq = d.copy()
+    for k in range(1, 37):
+        seq[:, k] = km.quat_multiply(seq[:, k - 1], d[:, k])
+    np.testing.assert_allclose(prefix_product(d), seq, atol=1e-14)
+
+
+def test_sensitivities_with_kept_rotated_integrals_are_the_same():
+    rng = np.random.default_rng(4)
+    t, a, w = _inputs(rng, n=301)
+    path = km.reconstruct(t, a, w, X0[:3][None], X0[3:6][None], X0[6:7], starts=[0])
+    kept = km.rotated_rate_integrals(path.integrals)
+    np.testing.assert_allclose(kept, np.matmul(path.integrals.rot_rel.transpose(0, 2, 1),
+                                               path.integrals.int_q), rtol=1e-15)
+    for got, ref in zip(km.reconstruction_sensitivities(path, kept),
+                        km.reconstruction_sensitivities(path), strict=True):
+        np.testing.assert_array_equal(got, ref)
 
 
 # ----------------------------------------------------------------------------- probe

@@ -300,3 +300,66 @@ def test_jacobian_product_equals_the_dense_product_with_and_without_the_full_arr
     for jac in (views, copies, dense):
         np.testing.assert_allclose(jacobian_product(jac, d), dense @ d, rtol=0, atol=1e-12)
         np.testing.assert_allclose(jacobian_product(jac, dd), dense @ dd, rtol=0, atol=1e-12)
+
+
+# ----------------------------------------------------------------------------- covariance parts
+def test_morelli_klein_short_transform_equals_the_definition():
+    """The middle matrix of a segment transformed at about n + span (and only the non-zero
+    output-column pairs) equals its definition, sum_i sum_j x_i^T w(j-i) rho(j-i) x_j."""
+    from flowangles.estimation.residual_colour import _segment_middle, _span
+
+    rng = np.random.default_rng(8)
+    n, m, q = 90, 3, 4
+    e = rng.standard_normal((n + 6, m))
+    r = np.stack([np.convolve(e[:, k], np.ones(k + 2) / (k + 2), "valid")[:n]
+                  for k in range(m)], axis=1)  # coloured residuals
+    x = rng.standard_normal((n, m, q))
+    x[:, 1, 2] = 0.0  # an output a parameter does not touch
+    lags = np.arange(-(n - 1), n)
+    rho = np.zeros((lags.size, m, m))
+    for idx, k in enumerate(lags):
+        if k >= 0:
+            rho[idx] = r[: n - k].T @ r[k:] / n
+        else:
+            rho[idx] = (r[-k:].T @ r[: n + k]) / n
+    span = _span(np.stack([rho[n - 1 :, a, a] for a in range(m)], axis=1), n)
+    assert 2 <= span < n // 2  # the short transform is in play
+    want = np.zeros((q, q))
+    for i in range(n):
+        for j in range(n):
+            k = j - i
+            wk = max(0.0, 1.0 - abs(k) / (span + 1.0))
+            if wk > 0:
+                want += wk * x[i].T @ rho[k + n - 1] @ x[j]
+    got = _segment_middle(x, r)
+    np.testing.assert_allclose(0.5 * (got + got.T), 0.5 * (want + want.T), rtol=1e-10,
+                               atol=1e-12 * np.abs(want).max())
+
+
+def test_input_noise_run_by_run_equals_whole(monkeypatch):
+    """A model evaluated by runs of maneuvers gives the input-noise middle matrix and the
+    reconstructed flight of the model in one piece."""
+    import flowangles.model.fpr_model as fpr
+    from flowangles.estimation.input_noise import input_noise_middle
+    from flowangles.simulation.synthetic_fpr import synthetic_campaign
+
+    man, _ = synthetic_campaign(np.random.default_rng(21), n_maneuvers=3, duration_s=12.0)
+    outputs = ("pda", "pdb", "vtas", "phi", "theta", "psi", "h")
+    shared = ["K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "bias_ax", "bias_az"]
+    args = (list(man.items()), outputs, shared, {"K_alpha": 0.079, "K_beta": 0.079},
+            (8.6, 0.0, 0.5))
+    whole = fpr.FprModel(*args)
+    monkeypatch.setattr(fpr, "CHUNK_SAMPLES", 700)
+    runs = fpr.FprModel(*args)
+    assert len(runs._parts) == 3 and not whole._parts
+    theta = whole.theta0 + 1e-3
+    sigma = np.array([0.02, 0.02, 0.02, 5e-4, 5e-4, 5e-4])
+    mids = []
+    for model in (whole, runs):
+        y, jac = model.evaluate(theta)
+        w = np.isfinite(model.z) / np.nanvar(model.z - y, axis=0)
+        mids.append(input_noise_middle(model, theta, jac, w, model.free_default, sigma))
+    scale = np.sqrt(np.outer(np.diag(mids[0]), np.diag(mids[0])))
+    np.testing.assert_allclose(mids[1] / scale, mids[0] / scale, atol=1e-9)
+    for k, v in whole.reconstructed(theta).items():
+        np.testing.assert_allclose(runs.reconstructed(theta)[k], v, rtol=1e-10, atol=1e-10)

@@ -197,7 +197,6 @@ class FprModel:
         self._bands(mach_bands, n)
         self._layout(maneuvers, shared_start, gps and not still_air, tuple(local_biases))
         self._cache_key = None
-        self._rot_int_q = None  # rotated_rate_integrals of the cached integrals, when formed
         self._parts = self._chunks()
 
     def _chunks(self) -> tuple:
@@ -306,7 +305,9 @@ class FprModel:
     def _integrals(self, b_g, s_g, s_a, per_axis: bool = False):
         """Input integrals, body rates and (with `per_axis`) the integrals of each measured
         accelerometer axis ``e_i a_i`` (k, N, 3) each, for gyro biases `b_g` [rad/s] and
-        scale factors `s_g`, `s_a` [-]."""
+        scale factors `s_g`, `s_a` [-]; last a one-item list, the place of their
+        :func:`~flowangles.model.kinematics.rotated_rate_integrals` once formed (all of it
+        dropped with the cache)."""
         key = tuple(np.round(np.concatenate([b_g, s_g, s_a]), 15))
         if self._cache_key != key or (per_axis and self._cache[2] is None):
             omega = (self.omega_m - b_g) / (1.0 + s_g)
@@ -319,9 +320,9 @@ class FprModel:
             if per_axis:
                 axes = (ints.int_a[1:], ints.int2_a[1:])
                 ints = replace(ints, int_a=ints.int_a[0], int2_a=ints.int2_a[0])
-            self._cache = (ints, omega, axes)
+            # the last slot: rotated_rate_integrals of these integrals, formed when needed
+            self._cache = (ints, omega, axes, [None])
             self._cache_key = key
-            self._rot_int_q = None  # of the integrals before
         return self._cache
 
     def _delay_operator(self, name: str, tau: float) -> DelayOperator:
@@ -352,7 +353,7 @@ class FprModel:
 
     def _states(self, theta, per_axis: bool = False):
         b_a, b_g, s_a, s_g = self._input_errors(theta)
-        ints, omega, _ = self._integrals(b_g, s_g, s_a, per_axis)
+        ints, omega = self._integrals(b_g, s_g, s_a, per_axis)[:2]
         loc = [theta[self.offsets[s] : self.offsets[s + 1]] for s in range(len(self.segments))]
         # a = (a_measured - bias) / (1 + scale): the bias enters as bias / (1 + scale)
         path = flight_path(ints, np.array([x[0:3] for x in loc]), np.array([x[3:6] for x in loc]),
@@ -550,10 +551,10 @@ class FprModel:
         the Euler angles' (N, 3), on the initial attitude alone (the others are zero)."""
         base, dbase = {}, {}
         if jacobian:
-            if self._rot_int_q is None:  # kept with the cached integrals (path's)
-                self._rot_int_q = rotated_rate_integrals(path.integrals)
-            # to bias / (1 + scale)
-            dv, de, dh = reconstruction_sensitivities(path, self._rot_int_q)
+            kept = self._cache[3]  # with the cached integrals (the path's)
+            if kept[0] is None:
+                kept[0] = rotated_rate_integrals(path.integrals)
+            dv, de, dh = reconstruction_sensitivities(path, kept[0])  # to bias / (1 + scale)
             if scaled_theta is not None:
                 b_a, _, s_a, _ = self._input_errors(scaled_theta)
                 rv, rh = specific_force_sensitivities(path, *self._cache[2])  # e_i a_measured_i
