@@ -12,9 +12,13 @@ delay was adopted (should be none), and the RMS over the boxes of z = (estimate 
 of each parameter (honest: 0.8-1.2; the truth of C_p0, C_p1 is the pdyn calibration that
 gives the true airspeed with the recorded basic static pressure, :func:`pdyn_truth`; it was
 0, 0 until issue 14's fourth session, an error floor of C_p1 ~ 1.4e-4 that did not fall with
-the noise, RMS z 9 at 0.03x noise). Two wrong models close the table: the data with pda, pdb
-recorded 0.13 s late analysed without delays, and the pda/pdb biases left out (held at 0):
-those should be caught (a finding, or a delay found).
+the noise, RMS z 9 at 0.03x noise; ``noise0.3:converged`` takes instead where the method
+converges without noise: the same box at a tenth of the noise (the same draws scaled) and
+the line through the two estimates taken to zero noise (the errors are linear in the noise
+there; at 0.01x the filter fails): the ports' error depends on the
+bank angle, which Eq. 11's line in pdyn cannot hold). Two wrong models close the table: the
+data with pda, pdb recorded 0.13 s late analysed without delays, and the pda/pdb biases left
+out (held at 0): those should be caught (a finding, or a delay found).
 
 The std carry the measured factors of :data:`flowangles.windbox.STD_FACTORS`, which were set
 from this table's seeds 0-19 without them; ``--first-seed 20`` gives the proof on other seeds.
@@ -45,6 +49,7 @@ SETTINGS = {
     "rate10": {"rate": 10.0}, "rate25": {"rate": 25.0}, "rate50": {"rate": 50.0},
     "rate100": {"rate": 100.0}, "gps1": {"gps": 1.0}, "gps10": {"gps": 10.0},
     "gps_every25": {"rate": 25.0, "gps": 25.0}, "no_gps_time": {"gps_time": False},
+    "noise0.3:converged": {"noise": 0.3, "cp_truth": "converged"},
     "wrong:delay_left_out": {"tau": 0.13, "delays": "none"},
     "wrong:bias_left_out": {"bias_held": 0.0},
 }
@@ -117,6 +122,11 @@ def run_box(spec: dict, seed: int) -> dict:
     r = res.maneuvers[0]
     wind = m.truth["wind_ned"]
     cp0, cp1 = pdyn_truth(m, truth_at, eff)
+    if spec.get("cp_truth") == "converged":     # where the method converges without noise
+        lo = 0.1 * spec.get("noise", 1.0)
+        quiet = run_box({**spec, "cp_truth": None, "noise": lo}, seed)["values"]
+        own = {p: r.estimates[p].value for p in ("C_p0", "C_p1")}
+        cp0, cp1 = ((quiet[p] - 0.1 * own[p]) / 0.9 for p in ("C_p0", "C_p1"))
     truth = {"C_A0": 0.0, "C_A1": 1.0 / 0.0819, "C_B0": 0.0, "C_B1": 1.0 / eff.k_beta_per_deg[0],
              "C_p0": cp0, "C_p1": cp1, "wind_n": wind[0], "wind_e": wind[1], "wind_d": wind[2]}
     doc = res.to_windbox_json()
@@ -124,6 +134,7 @@ def run_box(spec: dict, seed: int) -> dict:
             "findings": [f["effect"] for f in innovation_findings(doc["maneuvers"])],
             "delays": (r.tau_alpha, r.tau_beta),
             "z": {p: (r.estimates[p].value - truth[p]) / r.estimates[p].std for p in PARAMS},
+            "values": {p: r.estimates[p].value for p in PARAMS},
             "cpu": cpu, "n": ch["t"].size}
 
 
