@@ -242,7 +242,13 @@ def flight_path(
     """
     seg, t_rel = integrals.segment, integrals.t_rel[:, None]
     int_a, int2_a = integrals.int_a, integrals.int2_a
-    if bias_a is not None:
+    if bias_a is not None and np.ndim(bias_a) == 1 and integrals.int_q.ndim == 3:
+        # one bias, unbatched integrals: a matrix-vector product of all samples at once
+        b = np.asarray(bias_a, dtype=float)
+        n = seg.size
+        int_a = int_a - (integrals.int_q.reshape(3 * n, 3) @ b).reshape(n, 3)
+        int2_a = int2_a - (integrals.int2_q.reshape(3 * n, 3) @ b).reshape(n, 3)
+    elif bias_a is not None:
         b = np.asarray(bias_a, dtype=float)[..., None, :, None]
         int_a = int_a - (integrals.int_q @ b)[..., 0]
         int2_a = int2_a - (integrals.int2_q @ b)[..., 0]
