@@ -311,6 +311,37 @@ def test_pilot_inputs():
         pi.windbox_program(100.0, 0.0, leg_s=5.0)
 
 
+def test_pilot_law_on_arrays_and_floats_and_its_limits():
+    """The pilot model is one frozen controller: on numpy columns (a batch) it gives what it
+    gives row by row on Python floats, and it keeps the surfaces and the thrust in range."""
+    from dataclasses import FrozenInstanceError
+
+    from flowangles.simulation.aircraft import SCALAR_MATH
+
+    rng = np.random.default_rng(8)
+    n = 50
+    x = rng.normal(0.0, 0.3, (n, 12))
+    x[:, 11] = rng.uniform(1000.0, 5000.0, n)
+    x[:, 9:11] = rng.normal(0.0, 500.0, (n, 2))
+    sched = rng.normal(0.0, 0.2, (n, len(pi.SCHEDULE)))
+    sched[:, pi.SCHEDULE.index("thrust")] = rng.uniform(-2e4, 6e4, n)
+    gains = rng.uniform(0.0, 3.0, (n, len(pi.GAINS)))
+    base = rng.normal(0.0, 0.1, (n, len(pi.BASE)))
+    vtas, beta, hdot = rng.uniform(90, 200, n), rng.normal(0, 0.05, n), rng.normal(0, 5, n)
+    law = pi.PilotLaw(tuple(sched.T), tuple(gains.T), tuple(base.T), 4e4)
+    cols = np.column_stack(law(np, tuple(x.T), vtas, beta, hdot))
+    for i in range(n):
+        row = pi.PilotLaw(sched[i].tolist(), gains[i].tolist(), base[i].tolist(), 4e4)(
+            SCALAR_MATH, x[i].tolist(), float(vtas[i]), float(beta[i]), float(hdot[i]))
+        np.testing.assert_allclose(row, cols[i], rtol=1e-13, atol=1e-13)
+    assert np.all(np.abs(cols[:, :3]) <= pi.SURFACE_MAX) and np.any(
+        np.abs(cols[:, :3]) == pi.SURFACE_MAX)                    # the limit is reached
+    assert np.all((cols[:, 3] >= 0.0) & (cols[:, 3] <= 4e4))
+    assert {0.0, 4e4} <= set(cols[:, 3])
+    with pytest.raises(FrozenInstanceError):
+        law.thrust_max = 1.0
+
+
 def test_dryden_turbulence_intensity():
     rng = np.random.default_rng(3)
     g = dryden_gusts(rng, 200_000, 0.05, 120.0, 3000.0, 1.5)
