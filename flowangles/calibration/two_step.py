@@ -56,14 +56,15 @@ STEP2_PARAMETERS = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "t
 STEP1_PARAMETERS = ("bias_ax", "bias_ay", "bias_az", "bias_p", "bias_q", "bias_r")
 """IMU biases estimated by the flight-path smoother (first step)."""
 _BOUNDS = {"K_": (1e-3, 1.0), "tau_": (-0.5, 0.5)}
-STD_FACTORS = {"K_beta": 1.17, "bias_pdb": 0.75}
+STD_FACTORS = {"K_beta": 1.17}
 """Measured factors on the std of these parameters (the others 1): the RMS of
 (estimate - truth) / std over seeds 100-139 of the simulator's small campaign (GPS in every
 maneuver, still air, noise from the data) pooled over the sensor noise at 0.3x, 1x and 5x
 (``benchmarks/calibration_honest_std.py --method two-step --first-seed 100 --seeds 40 --noise
 N``), where outside 0.9-1.1 without a factor: K_beta 1.19 / 1.21 / 1.12 (the smoothed
-sideslip's errors, not fully held by the propagation), bias_pdb 0.78 / 0.73 / 0.74
-(the propagated std, which it takes, conservative; why is not found). Since issue 14's
+sideslip's errors, not fully held by the propagation). bias_pdb, 0.78 / 0.73 / 0.74 there,
+carries none: a factor 0.75 from those seeds failed on the held-out seeds 300-349 (1.57 and
+1.48 at 0.3x and 1x, 1.18 and 1.11 without it; its errors are heavy-tailed). Since issue 14's
 fourth session the noseboom position error is undone with V of the corrected pdyn (a K floor
 of 2e-5 gone) and the tau_q std counts the pdyn noise in its sensitivity
 (:func:`~flowangles.calibration.two_step_fit.fit_covariance`), so tau_q (1.0 / 1.0 / 0.75),
