@@ -355,8 +355,9 @@ def reconstruction_sensitivities(path: FlightPath, rotated_int_q: np.ndarray | N
     for a, b in zip(np.r_[0, edges], np.r_[edges, n], strict=True):
         s = seg[a]
         rot = ints.rot_rel[a:b]  # qt[i] @ c = sum_j rot[i, j, :, None] c[j, :]
-        dv[a:b, :, 3:6] = np.tensordot(rot, g_l[s], axes=([1], [0])) * t[a:b]
-        de[a:b, :, 3:6] = np.tensordot(rot, l0_inv[s], axes=([1], [0]))
+        both = np.tensordot(rot, np.concatenate([g_l[s], l0_inv[s]], axis=1), axes=([1], [0]))
+        dv[a:b, :, 3:6] = both[:, :, :3] * t[a:b]
+        de[a:b, :, 3:6] = both[:, :, 3:]
         dh[a:b, 3:6] = -(d_cross[a:b] @ l0_inv[s])
         dh[a:b, 7:10] = np.tensordot(ints.int2_q[a:b], r0[s], axes=([1], [0]))
     return dv, de, dh

@@ -141,9 +141,9 @@ def skew(v: np.ndarray) -> np.ndarray:
 def euler_rate_matrix(phi: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """``L`` with ``d(phi, theta, psi) = L eps`` for a small body-axis rotation ``eps`` [rad]."""
     sf, cf, tt, ct = np.sin(phi), np.cos(phi), np.tan(theta), np.cos(theta)
-    o, one = np.zeros_like(phi), np.ones_like(phi)
-    return np.stack(
-        [np.stack([one, sf * tt, cf * tt], -1), np.stack([o, cf, -sf], -1),
-         np.stack([o, sf / ct, cf / ct], -1)],
-        axis=-2,
-    )
+    out = np.zeros(np.broadcast_shapes(np.shape(sf), np.shape(tt)) + (3, 3))
+    out[..., 0, 0] = 1.0
+    out[..., 0, 1], out[..., 0, 2] = sf * tt, cf * tt
+    out[..., 1, 1], out[..., 1, 2] = cf, -sf
+    out[..., 2, 1], out[..., 2, 2] = sf / ct, cf / ct
+    return out
