@@ -86,13 +86,17 @@ def _inv_sqrt(a: np.ndarray) -> np.ndarray:
     return v @ np.diag(1.0 / np.sqrt(w)) @ v.T
 
 
-def _orthogonalized(jac, x: np.ndarray, th: np.ndarray, cols, p: int) -> np.ndarray:
-    """The signatures of candidate columns `cols` off the current columns `th`,
-    ``S_c - S_t x`` (N, m, k), ``x = M_tt^-1 M_tc`` (rows `th`, a column per candidate)."""
-    e = np.zeros((p, len(cols)))
-    e[th] = -x
-    e[np.asarray(cols, int), np.arange(len(cols))] = 1.0
-    return jacobian_product(jac, e)
+_PER_PASS = 4
+"""Candidates whose one-step residual and orthogonalized signature are formed in one pass
+over the Jacobian (a product with 2-4 columns each)."""
+
+
+def _conclude_test(i, stat_n, vk, ck_inv, dof, stat, pval, infl, step_std) -> None:
+    """The statistic of candidate i, its p-value, variance inflation and one-step std."""
+    stat[i] = stat_n
+    pval[i] = float(chi2.sf(stat_n, dof))
+    infl[i] = float(np.mean(np.linalg.eigvals(ck_inv @ vk).real))
+    step_std[i] = np.sqrt(np.clip(np.diag(ck_inv @ vk @ ck_inv), 0.0, None))
 
 
 def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
@@ -162,6 +166,7 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
     steps, step_std, ranges, start = [], [], [], 0
     absorbed, by = np.zeros(k, bool), []
     diag = np.sqrt(np.clip(np.diag(m_full), 1e-300, None))
+    pending = []    # (i, sl, ck_inv, gk, stat_n, vk): the residual-colour variance to come
     for i, grp in enumerate(groups):
         sl = slice(start, start + len(grp))
         start += len(grp)
@@ -180,6 +185,7 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
             continue
         ck_inv = np.linalg.inv(ck)
         steps.append(ck_inv @ gk)
+        step_std.append(None)
         white[i] = float(gk @ ck_inv @ gk)
         stat_n = np.inf
         if noise is not None:
@@ -193,23 +199,40 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
             if stat_e < stat_n:
                 stat_n, vk = stat_e, v_null
         elif stat_n > screen and white[i] > screen:
+            pending.append((i, sl, ck_inv, gk, stat_n, vk))
+            continue
+        elif noise is None:
+            stat_n = float(gk @ np.linalg.pinv(vk, rcond=1e-12, hermitian=True) @ gk)
+        _conclude_test(i, stat_n, vk, ck_inv, len(grp), stat, pval, infl, step_std)
+    # the one-step fits' residuals and the orthogonalized signatures of the pending
+    # candidates, a few candidates' columns per pass over the Jacobian
+    for part in range(0, len(pending), _PER_PASS):
+        batch = pending[part:part + _PER_PASS]
+        cols = []
+        for i, sl, *_ in batch:
+            grp = groups[i]
             sub = np.concatenate([th, grp])
             d = np.zeros(p)
             d[sub] = np.linalg.solve(m_full[np.ix_(sub, sub)], g_full[sub])
-            r_alt = np.where(w > 0, r - jacobian_product(jac, d), 0.0)
-            proj = _orthogonalized(jac, x[:, sl], th, grp, p)
-            ve = morelli_klein_middle(proj, w, r_alt, segments, len(grp),
-                                      np.ones(len(grp), bool))
+            e = np.zeros((p, len(grp)))
+            e[th] = -x[:, sl]
+            e[grp, np.arange(len(grp))] = 1.0
+            cols += [d[:, None], e]
+        prod = jacobian_product(jac, np.hstack(cols))
+        o = 0
+        for i, _sl, ck_inv, gk, stat_n, vk in batch:
+            ng = len(groups[i])
+            r_alt = np.where(w > 0, r - prod[:, :, o], 0.0)
+            proj = prod[:, :, o + 1:o + 1 + ng]
+            o += 1 + ng
+            ve = morelli_klein_middle(proj, w, r_alt, segments, ng, np.ones(ng, bool))
             stat_e = float(gk @ np.linalg.pinv(ve, rcond=1e-12, hermitian=True) @ gk)
             if stat_e < stat_n:
                 stat_n, vk = stat_e, ve
-        elif noise is None:
-            stat_n = float(gk @ np.linalg.pinv(vk, rcond=1e-12, hermitian=True) @ gk)
-        stat[i] = stat_n
-        pval[i] = float(chi2.sf(stat[i], len(grp)))
-        infl[i] = float(np.mean(np.linalg.eigvals(ck_inv @ vk).real))
-        step_std.append(np.sqrt(np.clip(np.diag(ck_inv @ vk @ ck_inv), 0.0, None)))
-        rc[i] = float(np.sqrt(max(white[i], 0.0) / rwr)) if rwr > 0 else 0.0
+            _conclude_test(i, stat_n, vk, ck_inv, ng, stat, pval, infl, step_std)
+        del prod
+    rc = np.where(absorbed | (rwr <= 0), 0.0,
+                  np.sqrt(np.clip(white, 0.0, None) / max(rwr, 1e-300)))
     corr = np.eye(k)
     isq = [None if absorbed[i] else _inv_sqrt(c[s, s]) for i, s in enumerate(ranges)]
     for i in range(k):
