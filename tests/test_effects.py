@@ -256,6 +256,21 @@ def test_theil_proportions_add_to_one(seed):
     assert min(um, us, uc) >= -1e-12
 
 
+@pytest.mark.parametrize("n, nper", [(100, 100), (513, 512), (2751, 512), (2000, 17)])
+def test_welch_density_is_scipys(n, nper):
+    """The band power of localise: numpy's FFT, the densities of scipy.signal.welch's
+    defaults (periodic Hann, half overlap, each segment less its mean, one-sided)."""
+    from scipy.signal import welch
+
+    from flowangles.estimation.residual_analysis import _welch
+
+    r = np.random.default_rng(n).normal(size=n).cumsum() + 3.0
+    f, pxx = welch(r, fs=50.0, nperseg=nper)
+    f2, p2 = _welch(r, 50.0, nper)
+    np.testing.assert_array_equal(f2, f)
+    np.testing.assert_allclose(p2, pxx, rtol=1e-12, atol=1e-14 * pxx.max())
+
+
 def test_localise_finds_the_window_and_the_band():
     rng = np.random.default_rng(4)
     dt = 0.02

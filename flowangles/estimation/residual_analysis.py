@@ -230,11 +230,23 @@ def _worst_window(t, r, floor, window_s):
     return best
 
 
+def _welch(r: np.ndarray, fs: float, nper: int) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided Welch power density of `r` (as ``scipy.signal.welch``'s defaults: periodic
+    Hann window, half-overlapping segments of `nper`, each less its mean), by numpy's FFT:
+    frequencies [Hz] and density [unit^2/Hz]."""
+    win = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nper) / nper)
+    step = nper - nper // 2
+    starts = np.arange(0, r.size - nper + 1, step)
+    seg = r[starts[:, None] + np.arange(nper)]
+    seg = seg - seg.mean(axis=1, keepdims=True)
+    pxx = (np.abs(np.fft.rfft(seg * win, axis=1)) ** 2).mean(axis=0) / (fs * (win * win).sum())
+    pxx[1:-1 if nper % 2 == 0 else None] *= 2.0
+    return np.fft.rfftfreq(nper, 1.0 / fs), pxx
+
+
 def _worst_band(r, dt, floor):
     fs = 1.0 / dt
-    from scipy.signal import welch  # here: scipy.signal costs 0.6 s to import
-
-    f, pxx = welch(r, fs=fs, nperseg=min(512, r.size))
+    f, pxx = _welch(r, fs, min(512, r.size))
     white = 2.0 * floor**2 / fs  # one-sided density of white noise of variance floor^2
     best = (BANDS[0], 0.0)
     for lo, hi in BANDS:
