@@ -15,8 +15,8 @@ gives the true airspeed with the recorded basic static pressure, :func:`pdyn_tru
 the noise, RMS z 9 at 0.03x noise; ``noise0.3:converged`` takes instead where the method
 converges without noise: the same box at a tenth of the noise (the same draws scaled) and
 the line through the two estimates taken to zero noise (the errors are linear in the noise
-there; at 0.01x the filter fails): the ports' error depends on the
-bank angle, which Eq. 11's line in pdyn cannot hold). Two wrong models close the table: the
+there; at 0.01x the filter fails): the ports' error is not a
+line in pdyn, which Eq. 11 is). Two wrong models close the table: the
 data with pda, pdb recorded 0.13 s late analysed without delays, and the pda/pdb biases left
 out (held at 0): those should be caught (a finding, or a delay found).
 
