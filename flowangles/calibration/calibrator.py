@@ -115,7 +115,7 @@ class CalibrationConfig:
         Position error of the noseboom static pressure, ``dp = c0 + c1 V + c2 V^2`` [Pa] with
         V the calibrated airspeed [m/s] (``position_error.json``'s ``noseboom``
         coefficients). Given, the recorded ``pdyn = ptot - pst_nb`` is corrected to
-        ``pdyn + dp`` before Eq. 5 (V from the recorded ``pdyn``); otherwise it is used as is
+        ``pdyn + dp`` before Eq. 5 (V of the corrected ``pdyn``); otherwise it is used as is
         and K absorbs the error (about ``dp / pdyn``, 1-2 %).
     colored : bool
         Correct ``std`` for coloured residuals (Morelli & Klein) and for the integrated IMU
