@@ -121,32 +121,43 @@ def input_noise_middle(model, theta: np.ndarray, jac: BlockJacobian, w: np.ndarr
         for k in range(len(loc)):
             seg = s0 + k
             a, b = jac.segments[seg]
-            _add_segment(mid, segment_jacobian(jac, seg), jac.local[seg], w[a:b],
-                         np.concatenate([np.arange(ns), offsets[seg] + np.arange(
-                             jac.local[seg].shape[2])]), free, loc[k], path, k,
-                         (a - row0, b - row0), float(np.median(np.diff(model.t[a:b]))), j_h,
-                         var)
+            cols = np.concatenate([np.arange(ns),
+                                   offsets[seg] + np.arange(jac.local[seg].shape[2])])
+            sel = free[cols]
+            if not sel.any():
+                continue
+            s_full = segment_jacobian(jac, seg)
+            sw = (s_full if sel.all() else s_full[:, :, sel]) * w[a:b][:, :, None]  # (n, m, q)
+            j_ic = _initial_condition_jacobian(jac.local[seg], loc[k][3:6])
+            tmap, h_row = noise_to_initial_conditions(path, k, a - row0, b - row0)
+            g = float(np.median(np.diff(model.t[a:b]))) * np.sqrt(var)  # dt and noise std
+            idx = cols[sel]
+            mid[np.ix_(idx, idx)] += _segment_middle(sw, j_ic, tmap * g,
+                                                     None if j_h is None else h_row * g, j_h)
     return mid
 
 
-def _add_segment(mid, s_full, loc_j, ww, cols, free, loc, path, seg, rows, dt, j_h, var):
-    """Add segment `seg`'s ``sum_s A(s) Sigma_n A(s)^T`` to `mid` (its columns `cols`; `path`
-    the reconstruction of its run, `rows` its rows there)."""
-    sel = free[cols]
-    if not sel.any():
-        return
-    e0 = loc[3:6]
-    l0 = euler_rate_matrix(np.array(e0[0]), np.array(e0[1]))
-    j_ic = np.concatenate([loc_j[:, :, 0:3], loc_j[:, :, 3:6] @ l0], axis=2)  # (n, m, 6)
-    sw = (s_full if sel.all() else s_full[:, :, sel]) * ww[:, :, None]  # (n, m, q)
+def _initial_condition_jacobian(loc_j: np.ndarray, euler0: np.ndarray) -> np.ndarray:
+    """Sensitivities (n, m, 6) to the segment's initial body velocity ``dv0`` and initial
+    body rotation ``deps0``, from its local columns (`loc_j`: ``u0, v0, w0, phi0, theta0,
+    psi0, ...``) and the Euler rates of a body rotation at the initial attitude `euler0`."""
+    l0 = euler_rate_matrix(np.array(euler0[0]), np.array(euler0[1]))
+    return np.concatenate([loc_j[:, :, 0:3], loc_j[:, :, 3:6] @ l0], axis=2)
+
+
+def _segment_middle(sw: np.ndarray, j_ic: np.ndarray, tmap: np.ndarray, h_row, j_h) -> np.ndarray:
+    """One segment's ``sum_s A(s) Sigma_n A(s)^T`` (q, q).
+
+    `sw` are the weighted sensitivities ``W S`` of the free columns (n, m, q), `j_ic` those to
+    the initial conditions (n, m, 6); `tmap` (n, 6, 6) and `h_row` (n, 6) (None without a
+    height output `j_h`) the pulse responses of :func:`noise_to_initial_conditions` times dt
+    and the noise std.
+    """
     # A(s)^T, (n, 6, q): its rows per sample contiguous, so that sum_s A Sigma A^T is one
-    # product of the (n * 6, q) matrix with itself; dt and the noise std folded into the map
+    # product of the (n * 6, q) matrix with itself
     rb = _revcumsum(np.matmul(j_ic.transpose(0, 2, 1), sw))  # (n, 6, q)
-    tmap, h_row = noise_to_initial_conditions(path, seg, *rows)
-    gain = dt * np.sqrt(var)
-    amat = np.matmul((tmap * gain).transpose(0, 2, 1), rb)  # (n, 6, q)
-    if j_h is not None:
-        amat += (h_row * gain)[:, :, None] * _revcumsum(sw[:, j_h, :])[:, None, :]
+    amat = np.matmul(tmap.transpose(0, 2, 1), rb)  # (n, 6, q)
+    if h_row is not None:
+        amat += h_row[:, :, None] * _revcumsum(sw[:, j_h, :])[:, None, :]
     flat = amat.reshape(-1, amat.shape[2])
-    idx = cols[sel]
-    mid[np.ix_(idx, idx)] += flat.T @ flat
+    return flat.T @ flat

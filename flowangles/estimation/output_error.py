@@ -175,6 +175,110 @@ def _fd_jacobian(model, theta, y0, free):
     return jac
 
 
+# ----------------------------------------------------------------------------- the fit's state
+@dataclass(frozen=True)
+class _Problem:
+    """One estimation's model, data and settings, validated: what every step of the fit reads.
+
+    ``valid`` marks the recorded samples of ``z`` (N, m), ``n_ch`` counts them per channel,
+    ``r_floor`` is the smallest residual variance of each channel (so that a perfect fit keeps a
+    finite cost), ``r_fixed`` the given R or None (relaxation).
+    """
+
+    model: Callable
+    z: np.ndarray
+    valid: np.ndarray
+    n_ch: np.ndarray
+    r_floor: np.ndarray
+    names: tuple
+    free: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    r_fixed: np.ndarray | None
+    segments: Sequence[tuple[int, int]] | None
+    colored: bool
+    input_noise: Callable | None
+
+    def evaluate(self, theta: np.ndarray) -> tuple:
+        """Outputs (N, m), Jacobian and residuals ``z - y`` (0 where not recorded) at `theta`."""
+        y, jac = self.model(theta)
+        y = np.asarray(y, dtype=float)
+        if y.shape != self.z.shape:
+            raise ValueError(f"model returned outputs of shape {y.shape}, expected {self.z.shape}")
+        if jac is None:
+            jac = _fd_jacobian(self.model, theta, y, self.free)
+        return y, jac, np.where(self.valid, self.z - y, 0.0)
+
+    def relax(self, res: np.ndarray) -> np.ndarray:
+        """Diagonal R (m,): the mean square residual of each channel (the R minimising Eq. 10
+        for these residuals), or the fixed R."""
+        if self.r_fixed is not None:
+            return self.r_fixed
+        return np.maximum((res**2).sum(axis=0) / self.n_ch, self.r_floor)
+
+    def cost(self, res: np.ndarray, rr: np.ndarray) -> float:
+        """Eq. 10: ``1/2 sum_k r_k^T R^-1 r_k + 1/2 sum_j N_j ln R_jj``."""
+        return float(0.5 * np.sum((res**2).sum(axis=0) / rr)
+                     + 0.5 * np.sum(self.n_ch * np.log(rr)))
+
+
+@dataclass(frozen=True)
+class _StoppingRules:
+    """When the iteration stops (see the module docstring)."""
+
+    max_iter: int
+    ftol: float
+    xtol: float
+    n_consecutive: int
+    max_halvings: int
+
+
+@dataclass(frozen=True)
+class _Step:
+    """A Gauss-Newton step from the current estimates, R held.
+
+    ``active``: the free parameters not held on a bound; ``delta`` the step; ``std_cr`` the
+    Cramer-Rao standard deviations of the active set; ``predicted`` the cost decrease the
+    linearised model predicts; ``cost`` the cost at the current estimates; ``problem`` a
+    message naming unidentifiable parameters (then no step), else empty.
+    """
+
+    active: np.ndarray
+    delta: np.ndarray
+    std_cr: np.ndarray
+    predicted: float
+    cost: float
+    problem: str = ""
+
+
+@dataclass(frozen=True)
+class _Trial:
+    """The accepted trial of a step: estimates, the model there, and the halvings it took."""
+
+    theta: np.ndarray
+    y: np.ndarray
+    jac: object
+    res: np.ndarray
+    halvings: int
+
+
+@dataclass(frozen=True)
+class _EndState:
+    """Where the iteration stopped: the estimates, the model's outputs, Jacobian and residuals
+    there, R and the cost (Eq. 10), and why it stopped."""
+
+    theta: np.ndarray
+    y: np.ndarray
+    jac: object
+    res: np.ndarray
+    rr: np.ndarray
+    cost: float
+    iterations: int
+    success: bool
+    message: str
+    history: tuple
+
+
 # ----------------------------------------------------------------------------- estimator
 def estimate_output_error(
     model: Callable,
@@ -237,145 +341,160 @@ def estimate_output_error(
 
     Notes
     -----
-    BLAS runs single-threaded during the estimation (:mod:`flowangles.estimation.blas_threads`): the
-    products are many and small.
+    The options are keywords with defaults, as :func:`scipy.optimize.least_squares` has them.
+    Inside, the fit runs in three steps: :func:`_iterate` (the Gauss-Newton iterations, each a
+    :func:`_gauss_newton_step` and :func:`_halve_until_lower`) from a :class:`_Problem` to an
+    :class:`_EndState`, then :func:`_result` (covariances, Eq. 10's residual statistics).
+    BLAS runs single-threaded during the estimation (:mod:`flowangles.estimation.blas_threads`):
+    the products are many and small.
     """
     z, theta, names, free, lo, hi, r_fixed = _validate(z, theta0, names, free, bounds, R, max_iter)
     valid = np.isfinite(z)
     n_ch = valid.sum(axis=0)
     if np.any(n_ch == 0):
         raise ValueError(f"z has no valid sample in output column(s) {np.flatnonzero(n_ch == 0)}")
-    with limited_blas_threads(1):
-        return _run(model, z, theta, names, free, lo, hi, r_fixed, segments,
-                    (colored, input_noise), int(max_iter), ftol, xtol, n_consecutive,
-                    max_halvings, callback)
-
-
-def _run(model, z, theta, names, free, lo, hi, r_fixed, segments, colored, max_iter, ftol,
-         xtol, n_consecutive, max_halvings, callback) -> OutputErrorResult:
-    valid = np.isfinite(z)
-    n_ch = valid.sum(axis=0)
     zf = np.where(valid, z, 0.0)
-    r_floor = 1e-24 + (1e-9 * np.sqrt((zf**2).sum(axis=0) / n_ch)) ** 2
+    problem = _Problem(
+        model=model, z=z, valid=valid, n_ch=n_ch,
+        r_floor=1e-24 + (1e-9 * np.sqrt((zf**2).sum(axis=0) / n_ch)) ** 2,
+        names=names, free=free, lo=lo, hi=hi, r_fixed=r_fixed, segments=segments,
+        colored=colored, input_noise=input_noise)
+    rules = _StoppingRules(int(max_iter), ftol, xtol, n_consecutive, max_halvings)
+    with limited_blas_threads(1):
+        return _result(problem, _iterate(problem, theta, rules, callback))
 
-    def evaluate(th):
-        out = model(th)
-        y, jac = out
-        y = np.asarray(y, dtype=float)
-        if y.shape != z.shape:
-            raise ValueError(f"model returned outputs of shape {y.shape}, expected {z.shape}")
-        if jac is None:
-            jac = _fd_jacobian(model, th, y, free)
-        return y, jac, np.where(valid, z - y, 0.0)
 
-    def relax(res):
-        return np.maximum((res**2).sum(axis=0) / n_ch, r_floor) if r_fixed is None else r_fixed
-
-    def cost(res, rr):
-        return float(0.5 * np.sum((res**2).sum(axis=0) / rr) + 0.5 * np.sum(n_ch * np.log(rr)))
-
+def _iterate(problem: _Problem, theta: np.ndarray, rules: _StoppingRules,
+             callback) -> _EndState:
+    """Gauss-Newton steps with R held, R relaxed after each accepted one, until a rule stops."""
     history: list[dict] = []
-    y, jac, res = evaluate(theta)
+
+    def record(entry: dict) -> None:
+        history.append(entry)
+        if callback is not None:
+            callback(entry)
+
+    y, jac, res = problem.evaluate(theta)
     if not np.all(np.isfinite(res)):
-        return _finish(theta, names, free, lo, hi, y, jac, res, z, valid, relax(res), np.inf, 0,
-                       False, "model outputs are not finite at the start values", history,
-                       segments, colored)
-    rr = relax(res)
-    j_cur = cost(res, rr)
+        return _EndState(theta, y, jac, res, problem.relax(res), np.inf, 0, False,
+                         "model outputs are not finite at the start values", ())
+    rr = problem.relax(res)
+    j_cur = problem.cost(res, rr)
     small = 0
-    success, message = False, f"maximum number of iterations ({max_iter}) reached"
+    success, message = False, f"maximum number of iterations ({rules.max_iter}) reached"
     it = 0
-    for it in range(1, int(max_iter) + 1):
-        w = valid / rr
-        ne = BlockNormal(jac, w, res)
-        g = ne.gradient()
-        at_lo, at_hi = theta <= lo, theta >= hi
-        active = free & ~((at_lo & (g < 0)) | (at_hi & (g > 0)))
-        problem = ne.identifiability(active, names) if it == 1 else ""
-        if problem:
-            success, message = False, problem
+    for it in range(1, rules.max_iter + 1):
+        step = _gauss_newton_step(problem, theta, jac, res, rr, check=it == 1)
+        if step.problem:
+            success, message = False, step.problem
             break
         jac = None  # one Jacobian in memory at a time: the trial's replaces it
-        step = ne.solve(active, g)
-        std_cr = np.sqrt(np.clip(ne.inverse_diagonal(active), 0, None))
-        predicted = 0.5 * float(g @ step)
-        j_ref = cost(res, rr)  # cost at the current theta with R held
-        accepted = False
-        halvings = 0
-        for k in range(int(max_halvings) + 1):
-            halvings = k
-            trial = np.clip(theta + step, lo, hi)
-            y_t = jac_t = res_t = None
-            y_t, jac_t, res_t = evaluate(trial)
-            j_t = cost(res_t, rr) if np.all(np.isfinite(res_t)) else np.inf
-            if j_t <= j_ref:
-                accepted = True
-                break
-            step = 0.5 * step
-        if not accepted:
-            y_t = jac_t = res_t = None
-            y, jac, res = evaluate(theta)  # the Jacobian at theta again, for the covariance
-            tol = ftol * max(1.0, abs(j_cur))
-            success = predicted <= tol
+        trial = _halve_until_lower(problem, theta, step, rr, rules.max_halvings)
+        if trial is None:
+            y, jac, res = problem.evaluate(theta)  # the Jacobian at theta again, for the covariance
+            success = step.predicted <= rules.ftol * max(1.0, abs(j_cur))
             message = ("converged: no further decrease of the cost" if success else
-                       f"the cost could not be reduced after {max_halvings} step halvings")
-            history.append({"iteration": it, "cost": j_cur, "halvings": int(max_halvings),
-                            "max_step_std": 0.0})
-            if callback is not None:
-                callback(history[-1])
+                       f"the cost could not be reduced after {rules.max_halvings} step halvings")
+            record({"iteration": it, "cost": j_cur, "halvings": int(rules.max_halvings),
+                    "max_step_std": 0.0})
             break
         with np.errstate(divide="ignore", invalid="ignore"):
-            rel_step = np.where(active, np.abs(trial - theta) / std_cr, 0.0)
+            rel_step = np.where(step.active, np.abs(trial.theta - theta) / step.std_cr, 0.0)
         max_step_std = float(np.nanmax(rel_step)) if rel_step.size else 0.0
-        theta, y, jac, res = trial, y_t, jac_t, res_t
-        y_t = jac_t = res_t = None
-        rr = relax(res)
-        j_new = cost(res, rr)
-        history.append({"iteration": it, "cost": j_new, "halvings": halvings,
-                        "max_step_std": max_step_std})
-        if callback is not None:
-            callback(history[-1])
-        small = small + 1 if abs(j_cur - j_new) <= ftol * max(1.0, abs(j_new)) else 0
+        theta, y, jac, res = trial.theta, trial.y, trial.jac, trial.res
+        rr = problem.relax(res)
+        j_new = problem.cost(res, rr)
+        record({"iteration": it, "cost": j_new, "halvings": trial.halvings,
+                "max_step_std": max_step_std})
+        trial = None
+        small = small + 1 if abs(j_cur - j_new) <= rules.ftol * max(1.0, abs(j_new)) else 0
         j_cur = j_new
-        if small >= n_consecutive:
-            success, message = True, f"converged: relative cost change below {ftol:g}"
+        if small >= rules.n_consecutive:
+            success, message = True, f"converged: relative cost change below {rules.ftol:g}"
             break
-        if max_step_std <= xtol:
-            success, message = True, f"converged: all steps below {xtol:g} standard deviations"
+        if max_step_std <= rules.xtol:
+            success, message = (True, f"converged: all steps below {rules.xtol:g} standard "
+                                      "deviations")
             break
-    return _finish(theta, names, free, lo, hi, y, jac, res, z, valid, rr, j_cur, it, success,
-                   message, history, segments, colored)
+    return _EndState(theta, y, jac, res, rr, j_cur, it, success, message, tuple(history))
 
 
-def _finish(theta, names, free, lo, hi, y, jac, res, z, valid, rr, j, it, success, message,
-            history, segments, colored) -> OutputErrorResult:
-    p = theta.size
-    nan = np.full(p, np.nan)
-    colored, input_noise = colored
+def _gauss_newton_step(problem: _Problem, theta: np.ndarray, jac, res: np.ndarray,
+                       rr: np.ndarray, check: bool) -> _Step:
+    """The bounded-variable Gauss-Newton step from `theta` (Jategaonkar 2000), R held: a
+    parameter on a bound whose gradient points outward is held there for the step. With
+    `check` (the first iteration), first the identifiability of the active parameters."""
+    w = problem.valid / rr
+    ne = BlockNormal(jac, w, res)
+    g = ne.gradient()
+    at_lo, at_hi = theta <= problem.lo, theta >= problem.hi
+    active = problem.free & ~((at_lo & (g < 0)) | (at_hi & (g > 0)))
+    none = np.zeros(0)
+    problem_msg = ne.identifiability(active, problem.names) if check else ""
+    if problem_msg:
+        return _Step(active, none, none, 0.0, np.nan, problem_msg)
+    delta = ne.solve(active, g)
+    std_cr = np.sqrt(np.clip(ne.inverse_diagonal(active), 0, None))
+    return _Step(active, delta, std_cr, 0.5 * float(g @ delta), problem.cost(res, rr))
+
+
+def _halve_until_lower(problem: _Problem, theta: np.ndarray, step: _Step, rr: np.ndarray,
+                       max_halvings: int) -> _Trial | None:
+    """The step, clipped to the bounds and halved until the cost (R held) is not above the
+    current one, up to `max_halvings` times; None when it never is."""
+    delta = step.delta
+    for k in range(int(max_halvings) + 1):
+        trial = np.clip(theta + delta, problem.lo, problem.hi)
+        y_t = jac_t = res_t = None  # the last trial's Jacobian freed before the next
+        y_t, jac_t, res_t = problem.evaluate(trial)
+        j_t = problem.cost(res_t, rr) if np.all(np.isfinite(res_t)) else np.inf
+        if j_t <= step.cost:
+            return _Trial(trial, y_t, jac_t, res_t, k)
+        delta = 0.5 * delta
+    return None
+
+
+# ----------------------------------------------------------------------------- the result
+def _covariances(problem: _Problem, end: _EndState) -> tuple:
+    """Cramer-Rao covariance ``M^-1``, the corrected covariance (Morelli-Klein, and with an
+    input-noise model the larger of that and the model-based one) and its parts, all (p, p)
+    with NaN rows for fixed parameters; NaN throughout when the end state is not finite or
+    the information matrix singular."""
+    p, free = end.theta.size, problem.free
     cov_cr = np.full((p, p), np.nan)
     cov = np.full((p, p), np.nan)
     parts = {}
-    at_bound = free & ((theta <= lo) | (theta >= hi))
-    if np.all(np.isfinite(res)) and np.isfinite(j):
-        w = valid / rr
-        ne = BlockNormal(jac, w, res)
-        if not ne.identifiability(free, names):
-            inv = ne.inverse(free)
-            both = np.outer(free, free)
-            cov_cr = np.where(both, inv, np.nan)
-            cov = cov_cr
-            if colored:
-                segs = jac.segments if isinstance(jac, BlockJacobian) else (
-                    tuple(segments) if segments is not None else ((0, z.shape[0]),))
-                cov_mk = inv @ morelli_klein_middle(jac, w, res, segs, p, free) @ inv
-                parts["residual_colour"] = cov_mk
-                cov = cov_mk
-                if input_noise is not None:
-                    mid = input_noise(theta, jac, w, free) + white_floor_middle(
-                        jac, valid, rr, res, segs)
-                    parts["input_noise"] = inv @ mid @ inv
-                    cov = combine_covariances(cov_mk, parts["input_noise"], free)
-                cov = np.where(both, cov, np.nan)
+    if not (np.all(np.isfinite(end.res)) and np.isfinite(end.cost)):
+        return cov_cr, cov, parts
+    w = problem.valid / end.rr
+    ne = BlockNormal(end.jac, w, end.res)
+    if ne.identifiability(free, problem.names):
+        return cov_cr, cov, parts
+    inv = ne.inverse(free)
+    both = np.outer(free, free)
+    cov_cr = np.where(both, inv, np.nan)
+    if not problem.colored:
+        return cov_cr, cov_cr, parts
+    jac = end.jac
+    segs = jac.segments if isinstance(jac, BlockJacobian) else (
+        tuple(problem.segments) if problem.segments is not None else ((0, problem.z.shape[0]),))
+    cov_mk = inv @ morelli_klein_middle(jac, w, end.res, segs, p, free) @ inv
+    parts["residual_colour"] = cov_mk
+    cov = cov_mk
+    if problem.input_noise is not None:
+        mid = problem.input_noise(end.theta, jac, w, free) + white_floor_middle(
+            jac, problem.valid, end.rr, end.res, segs)
+        parts["input_noise"] = inv @ mid @ inv
+        cov = combine_covariances(cov_mk, parts["input_noise"], free)
+    return cov_cr, np.where(both, cov, np.nan), parts
+
+
+def _result(problem: _Problem, end: _EndState) -> OutputErrorResult:
+    """The result at the end state: standard deviations, correlations and their flags,
+    residuals and their statistics per channel."""
+    names, free, valid = problem.names, problem.free, problem.valid
+    nan = np.full(end.theta.size, np.nan)
+    cov_cr, cov, parts = _covariances(problem, end)
     std_cr = np.sqrt(np.clip(np.diag(cov_cr), 0, None)) if np.isfinite(cov_cr).any() else nan
     std = np.sqrt(np.clip(np.diag(cov), 0, None)) if np.isfinite(cov).any() else nan
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -383,16 +502,16 @@ def _finish(theta, names, free, lo, hi, y, jac, res, z, valid, rr, j, it, succes
     with np.errstate(invalid="ignore"):
         hi_i, hi_k = np.nonzero(np.triu(np.abs(np.nan_to_num(corr)) > _RHO_FLAG, k=1))
     flags = [(names[i], names[k], float(corr[i, k])) for i, k in zip(hi_i, hi_k, strict=True)]
-    resid = np.where(valid, res, np.nan)
+    resid = np.where(valid, end.res, np.nan)
     n_ch = np.maximum(valid.sum(axis=0), 1)
     rms = np.sqrt(np.nansum(resid**2, axis=0) / n_ch)
     return OutputErrorResult(
-        params=theta.copy(), names=tuple(names), std=std, std_cr=std_cr, covariance=cov,
+        params=end.theta.copy(), names=tuple(names), std=std, std_cr=std_cr, covariance=cov,
         covariance_cr=cov_cr, correlation=corr, high_correlations=tuple(flags),
-        free=free.copy(), at_bound=at_bound,
+        free=free.copy(), at_bound=free & ((end.theta <= problem.lo) | (end.theta >= problem.hi)),
         std_parts={k: np.where(free, np.sqrt(np.clip(np.diag(v), 0, None)), np.nan)
                    for k, v in parts.items()},
-        outputs=y, residuals=resid, R=np.asarray(rr, dtype=float), rms=rms,
-        theil=theil_u(z, y), cost=float(j), iterations=int(it), success=bool(success),
-        message=message, history=tuple(history),
+        outputs=end.y, residuals=resid, R=np.asarray(end.rr, dtype=float), rms=rms,
+        theil=theil_u(problem.z, end.y), cost=float(end.cost), iterations=int(end.iterations),
+        success=bool(end.success), message=end.message, history=end.history,
     )
