@@ -166,12 +166,13 @@ def _detect_with_geometry(img, small, f, cam, length_m, diam_m, ref_m, nose_dire
         args = (img, best["labels"] == best["k"], f, best["box"], cam, length_m, diam_m,
                 ref_m, nose_direction, best["axis"])
         det = measure_silhouette(*args, local=True, diam_px=best["dp"])
-        if det.found and too_thick(cam, det, length_m, diam_m):
-            # the haze over a treeline brought under the belly by the inpainting: the
-            # background carried along the rows instead, kept if it gives a fuselage as
-            # thick as declared
+        if det.found and not diameter_credible(cam, det, length_m, diam_m):
+            # the haze over a treeline brought under the belly by the inpainting (too
+            # thick), or a dark belly lost against the treeline (too thin: the axis then
+            # stands too high): the background carried along the rows instead, kept if it
+            # gives a fuselage as thick as declared
             again = measure_silhouette(*args, local=True, diam_px=best["dp"], rows=True)
-            if again.found and not too_thick(cam, again, length_m, diam_m):
+            if again.found and diameter_credible(cam, again, length_m, diam_m):
                 det = again
         if det.found:
             return det
@@ -181,15 +182,21 @@ def _detect_with_geometry(img, small, f, cam, length_m, diam_m, ref_m, nose_dire
     return not_found(f"no aircraft found (the likeliest candidate: {first})")
 
 
-def too_thick(cam, det, length_m, diam_m) -> bool:
-    """Whether the fuselage of `det` is thicker than a credible detection's
-    (:data:`flyby.crosschecks.DIAMETER_RATIO`) at the range its length gives."""
+def diameter_ratio(cam, det, length_m, diam_m) -> float:
+    """The apparent fuselage diameter of `det` over the declared one's at the range its
+    length gives (NaN where that cannot be told)."""
     try:
         n3, t3, _ = fuselage_from_endpoints(cam, det.nose_px, det.tail_px, length_m)
     except ValueError:
-        return False
+        return float("nan")
     rng = float(np.linalg.norm(0.5 * (n3 + t3) - cam.position_m))
     if not (rng > 0 and np.isfinite(det.diameter_px)):
-        return False
-    return det.diameter_px > DIAMETER_RATIO[1] * 0.5 * (cam.fx + cam.fy) * diam_m / rng
+        return float("nan")
+    return float(det.diameter_px / (0.5 * (cam.fx + cam.fy) * diam_m / rng))
 
+
+def diameter_credible(cam, det, length_m, diam_m) -> bool:
+    """Whether the fuselage of `det` is as thick as a credible detection's
+    (:data:`flyby.crosschecks.DIAMETER_RATIO`; True where it cannot be told)."""
+    r = diameter_ratio(cam, det, length_m, diam_m)
+    return not (r < DIAMETER_RATIO[0] or r > DIAMETER_RATIO[1])

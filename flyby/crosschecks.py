@@ -27,7 +27,8 @@ import numpy as np
 from flyby.camera import as_camera
 
 __all__ = ["MAX_LATERAL_M", "MIN_HEIGHT_M", "MAX_HEIGHT_M", "DIAMETER_RATIO", "MAX_AXIS_DEG",
-           "PAIR_SIGMA", "CLIMB_RATE_MPS", "RADIO_STD_M", "PHOTO_RADIO_STD_M",
+           "PAIR_SIGMA", "CLIMB_RATE_MPS", "RADIO_SCATTER_FLOOR_M", "RADIO_STD_M",
+           "PHOTO_RADIO_STD_M",
            "detection_credibility", "heights_agree", "radio_offset", "radio_outliers"]
 
 #: A flyby passes over the runway: its lateral offset stays within this [m] of the centreline.
@@ -35,8 +36,12 @@ MAX_LATERAL_M = 60.0
 #: Credible heights of the reference point above the runway [m].
 MIN_HEIGHT_M, MAX_HEIGHT_M = 3.0, 300.0
 #: The apparent fuselage diameter over the declared one at the range found, lowest and
-#: highest credible (wing roots, nacelles and blur widen it; a cloud is no fuselage).
-DIAMETER_RATIO = (0.72, 1.45)
+#: highest credible (wing roots, nacelles and blur widen it; a cloud is no fuselage). The
+#: lowest was 0.72; on the cluttered sets of seeds 101-103 (twin jet, scale 0.3) the good
+#: detections measure 1.00-1.11, and a dark belly lost against the treeline 0.77-0.79
+#: (the axis half the lost width too high: heights 0.25-0.39 m off, a two-camera std of
+#: 0.05 m, which without the radio altimeter passed quietly): 0.9 between them.
+DIAMETER_RATIO = (0.9, 1.45)
 #: Largest angle between the fuselage axis and the runway direction in the image [deg]
 #: (pitch, crab and roll of a flyby, seen obliquely).
 MAX_AXIS_DEG = 14.0
@@ -44,14 +49,19 @@ MAX_AXIS_DEG = 14.0
 PAIR_SIGMA = 3.0
 #: Vertical speed allowed between the exposures of a pair [m/s].
 CLIMB_RATE_MPS = 1.5
-#: Floor of the radio altimeter's standard deviation over a pass [m] (``flyby static``).
-RADIO_STD_M = 0.3
-#: Floor of the scatter of camera - radio altimeter per photo in ``flyby process`` [m]: the
-#: scatter itself is measured on the photos (:func:`radio_offset`); the floor only keeps a
-#: robust scatter that came out small by chance from flagging good photos. On the rendered
-#: sets (radio noise 0.15 m at 20 Hz, averaged over 1 s: 0.034 m) the scatter is measured
-#: below it; with 0.1 m a two-camera height 0.30 m off (std 0.012 m) passed on seed 201.
-PHOTO_RADIO_STD_M = 0.05
+#: Floor of the radio altimeter's scatter about the cameras [m], one rule for a photo
+#: (``flyby process --flight``, the radio over 1 s about the exposure) and for a pass
+#: (``flyby static``, over the pass): the scatter itself is measured on the data
+#: (:func:`radio_offset`: the robust scale of camera - radio beyond the cameras' own
+#: stds); the floor only keeps a robust scatter that came out small by chance from
+#: flagging good heights. On the rendered sets (radio noise 0.15 m at 20 Hz, averaged over
+#: 1 s: 0.034 m) the scatter is measured below it; with 0.1 m a two-camera height 0.30 m
+#: off (std 0.012 m) passed on seed 201. ``flyby static`` had its own floor of 0.3 m per
+#: pass: a pass was flagged only beyond 0.9 m (3 sigma), whatever the measured scatter.
+RADIO_SCATTER_FLOOR_M = 0.05
+#: The floor of the scatter per pass (``flyby static``) and per photo (``flyby process``):
+#: both :data:`RADIO_SCATTER_FLOOR_M`.
+RADIO_STD_M = PHOTO_RADIO_STD_M = RADIO_SCATTER_FLOOR_M
 
 
 def detection_credibility(camera, nose_px, tail_px, diameter_px: float, position_m, *,

@@ -8,6 +8,7 @@ import pytest
 from flyby.camera import CameraModel
 from flyby.crosschecks import (
     PHOTO_RADIO_STD_M,
+    RADIO_STD_M,
     detection_credibility,
     heights_agree,
     radio_offset,
@@ -47,6 +48,13 @@ def test_credible_detection_and_three_ways_not_to_be():
     st = detection_credibility(CAM, nose, tail, 2.2 * d_px, pos, fuselage_length_m=L,
                                fuselage_diameter_m=D)
     assert "thick" in st and "expected" in st
+    # a dark belly lost against the treeline: the fuselage 0.8 of its apparent diameter
+    # (its axis, and the height, too high by a tenth of the diameter)
+    st = detection_credibility(CAM, nose, tail, 0.8 * d_px, pos, fuselage_length_m=L,
+                               fuselage_diameter_m=D)
+    assert st.startswith("detection not credible") and "(ratio 0.80)" in st
+    assert detection_credibility(CAM, nose, tail, 0.95 * d_px, pos, fuselage_length_m=L,
+                                 fuselage_diameter_m=D) == "ok"
     c = 0.5 * (nose + tail)
     st = detection_credibility(CAM, c + [0, 60], c - [0, 60], d_px, pos,
                                fuselage_length_m=L, fuselage_diameter_m=D)
@@ -170,3 +178,19 @@ def test_robust_fit_is_not_moved_by_a_few_bad_passes():
     assert np.max(np.abs(fit.predict(vv) - quadratic(true, vv))) < 3.0
     unseen = PhotoHeight("x.jpg", "tower", 1.0, 45.0, 0.05)
     assert unseen.status == "ok"
+
+
+def test_one_measured_radio_rule_for_passes_and_photos():
+    """flyby static's passes (radio_outliers' default) and flyby process's photos share one
+    floor of the measured radio scatter: a pass 0.5 m off among 15 that agree within a few
+    cm is flagged (the old floor of 0.3 m per pass let anything under 0.9 m through)."""
+    assert RADIO_STD_M == PHOTO_RADIO_STD_M <= 0.05
+    rng = np.random.default_rng(21)
+    h = rng.uniform(27.0, 59.0, 16)
+    cams = h + rng.normal(0.0, 0.02, 16)
+    radio = h - 0.4 + rng.normal(0.0, 0.03, 16)     # an antenna offset of 0.4 m
+    cams[7] += 0.5
+    st, off = radio_outliers(cams, np.full(16, 0.02), radio)
+    assert [i for i, s in enumerate(st) if s != "ok"] == [7]
+    assert "disagrees with the radio altimeter" in st[7]
+    assert off == pytest.approx(0.4, abs=0.03)
