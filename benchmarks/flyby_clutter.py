@@ -17,7 +17,12 @@ of ``flybys.csv`` are compared with the truth:
 * dp(V) of both sources against the hidden truth over 120-240 kt.
 
     python benchmarks/flyby_clutter.py [--seeds 101 102 103] [--shapes twin_jet ...]
-        [--scale 0.3] [--cameras tower apron]
+        [--scale 0.3] [--cameras tower apron] [--no-radio] [--std-breakdown]
+
+``--std-breakdown`` prints, per set, what makes the two-camera heights' errors: the part of
+each camera's reference-point error across the fuselage axis (the height's largest term),
+against the truth's image points, its RMS and the correlation of the two cameras' parts
+(:func:`std_breakdown`).
 
 The seeds of the benchmark (101-) are not those the detector's thresholds were set on
 (1-9, in the tests).
@@ -37,6 +42,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from flyby.height import triangulate  # noqa: E402
 from flyby.process import process_folder  # noqa: E402
 from flyby.site import read_site  # noqa: E402
 from flyby.static_io import read_flight_log, static_from_files  # noqa: E402
@@ -49,8 +55,46 @@ def rms(x) -> float:
     return float(np.sqrt(np.mean(x ** 2))) if x.size else float("nan")
 
 
+def std_breakdown(records, measurements, truth_photos, window_s: float = 0.5) -> dict:
+    """The two-camera heights' error parts: per pair of ``ok`` photos of two cameras, the
+    triangulated height moved by each camera's reference-point error across the fuselage
+    axis alone (the detected point against the truth's): per camera its RMS [m] and that
+    error's RMS [px], and the correlation of the two cameras' parts."""
+    by_file = {p["file"]: p for p in truth_photos}
+    ms = list(zip(records, measurements, strict=True))
+    parts: dict[str, list[float]] = {}
+    px: dict[str, list[float]] = {}
+    for i, (ra, a) in enumerate(ms):
+        if a.status != "ok" or a.lateral_source != "two cameras":
+            continue
+        partners = [(rb, b) for rb, b in ms[i + 1:] if b.status == "ok"
+                    and b.detection is not None and rb.camera != ra.camera
+                    and abs(rb.time - ra.time) <= window_s]
+        if not partners:
+            continue
+        rb, b = partners[0]
+        t = [np.asarray(by_file[r.file]["reference_px"], float) for r in (ra, rb)]
+        cams = [a.camera, b.camera]
+        h0 = triangulate(cams, t, cross_plane=True).height_m
+        for k, (r, m) in enumerate(((ra, a), (rb, b))):
+            ax = np.asarray(m.detection.axis_direction, float)
+            perp = np.array([-ax[1], ax[0]])
+            e = float((m.detection.reference_px - t[k]) @ perp)
+            moved = list(t)
+            moved[k] = t[k] + e * perp
+            parts.setdefault(r.camera, []).append(
+                triangulate(cams, moved, cross_plane=True).height_m - h0)
+            px.setdefault(r.camera, []).append(e)
+    names = sorted(parts)
+    ok = len(names) == 2 and len(parts[names[0]]) > 2
+    corr = float(np.corrcoef(parts[names[0]], parts[names[1]])[0, 1]) if ok else float("nan")
+    return dict(n=len(parts[names[0]]) if names else 0,
+                part_rms_m={c: rms(parts[c]) for c in names},
+                cross_rms_px={c: rms(px[c]) for c in names}, correlation=corr)
+
+
 def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False,
-             radio: bool = True) -> dict:
+             radio: bool = True, breakdown: bool = False) -> dict:
     """Process `folder` as ``flyby process [--flight LOG]`` and ``flyby static`` do; errors
     against the truth."""
     truth = json.loads((folder / "truth.json").read_text())
@@ -86,10 +130,16 @@ def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False,
               for src in ("noseboom", "basic")}
     used = sum(p.status == "ok" for p in cal.points)
     flagged_passes = [f"{p.name}: {p.status}" for p in cal.points if p.status != "ok"]
+    extra = {}
+    if breakdown:
+        from flyby.site import read_photos
+        extra["breakdown"] = std_breakdown(read_photos(folder), res.measurements,
+                                           truth["photos"])
     return dict(err2=err2, err1=err1, z2=z2, z1=z1, silent=silent, flagged=flagged,
                 missed=missed, far=far, dp=dp_err, n_rows=len(res.rows), n_ok=res.n_ok,
                 passes_used=used, passes=len(cal.points), flagged_passes=flagged_passes,
-                outliers={s: list(f.outlier_reasons) for s, f in cal.speed_fits.items()})
+                outliers={s: list(f.outlier_reasons) for s, f in cal.speed_fits.items()},
+                **extra)
 
 
 def main(argv=None) -> int:
@@ -104,6 +154,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-radio", action="store_true",
                     help="flyby process without --flight (no radio altimeter to side with "
                          "one of two disagreeing cameras)")
+    ap.add_argument("--std-breakdown", action="store_true",
+                    help="per set, the two cameras' cross-axis error parts of the two-camera "
+                         "heights and their correlation")
     args = ap.parse_args(argv)
     tot = {k: [] for k in ("err2", "err1", "z2", "z1", "silent", "flagged", "missed", "far")}
     dps = {"noseboom": [], "basic": []}
@@ -117,7 +170,8 @@ def main(argv=None) -> int:
                 write_flyby_set(Path(tmp) / "set", cfg, workers=args.workers)
                 t1 = time.perf_counter()
                 r = evaluate(Path(tmp) / "set", Path(tmp) / "out", args.workers,
-                             args.verbose, radio=not args.no_radio)
+                             args.verbose, radio=not args.no_radio,
+                             breakdown=args.std_breakdown)
                 t2 = time.perf_counter()
             for k in tot:
                 tot[k] += r[k]
@@ -132,6 +186,12 @@ def main(argv=None) -> int:
                   f"passes used {r['passes_used']}/{r['passes']}; dp(V) worst error "
                   f"noseboom {r['dp']['noseboom']:.2f} Pa, basic {r['dp']['basic']:.2f} Pa "
                   f"(render {t1 - t0:.0f} s, process+static {t2 - t1:.0f} s)")
+            if "breakdown" in r:
+                b = r["breakdown"]
+                each = ", ".join(f"{c} {b['part_rms_m'][c]:.4f} m RMS ({b['cross_rms_px'][c]:.3f}"
+                                 f" px)" for c in b["part_rms_m"])
+                print(f"    two-camera error parts across the axis ({b['n']} pairs): {each};"
+                      f" correlation {b['correlation']:+.2f}")
             for s in r["silent"]:
                 print(f"    SILENT {s}")
             for s in r["far"]:
