@@ -2,9 +2,10 @@
 
 The flight-path reconstruction (:mod:`flowangles.model.kinematics`, called by the FPR model of
 the output error method) converts between quaternions, rotation matrices, Euler angles and
-rotation vectors on every sample of every maneuver, at every Gauss-Newton iteration. This
-script times each of those conversions both ways on N samples (default 64 000, about the
-default campaign's 32 dynamic maneuvers) and checks that they agree to 1e-12:
+rotation vectors on every sample of every maneuver, at every Gauss-Newton iteration, run by
+run of about 32 768 samples (``flowangles.model.fpr_model.CHUNK_SAMPLES``). This script times
+each of those conversions both ways on N samples (default 32 768, a run, and 64 000, about the
+default campaign's 32 dynamic maneuvers at once) and checks that they agree to 1e-12:
 
 * euler_to_quat, quat_to_euler, quat_to_matrix, quat_rotate (``q v q*``, and its inverse
   ``q* v q`` as kinematics calls it), quat_multiply, quat_from_rotvec;
@@ -16,8 +17,11 @@ Times are CPU milliseconds per call (resource.getrusage, user + system of this p
 best of --repeat batches; scipy's include building the Rotation from our arrays, as a caller
 of ours would have to. Quaternions are ``[w, x, y, z]`` in ours and ``scalar_first=True`` for
 scipy; a quaternion and its negative are the same rotation, so they are compared up to sign.
+Last, the CPU time of importing ``scipy.spatial.transform`` in a fresh process that has
+imported numpy (what using scipy's Rotation would add to every ``flowangles calibrate``, which
+imports no scipy otherwise).
 
-    python benchmarks/rotations_vs_scipy.py [--samples N] [--repeat R] [--seed S]
+    python benchmarks/rotations_vs_scipy.py [--samples N [N ...]] [--repeat R] [--seed S]
 
 Exit status 1 if any pair disagrees by more than 1e-12.
 """
@@ -26,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import resource
+import subprocess
 import sys
 
 import numpy as np
@@ -101,22 +106,45 @@ def cases(n: int, seed: int):
            lambda: Rotation.from_rotvec(rv).as_quat(scalar_first=True), up_to_sign)
 
 
+_IMPORT = """
+import resource
+import numpy
+def cpu():
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+c0 = cpu()
+import scipy.spatial.transform
+print(cpu() - c0)
+"""
+
+
+def scipy_import_cpu() -> float:
+    """CPU seconds of ``import scipy.spatial.transform`` in a fresh process, numpy imported."""
+    out = subprocess.run([sys.executable, "-c", _IMPORT], capture_output=True, text=True,
+                         check=True)
+    return float(out.stdout.split()[-1])
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--samples", type=int, default=64_000)
+    ap.add_argument("--samples", type=int, nargs="+", default=[32_768, 64_000])
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args(argv)
-    print(f"{a.samples} samples, CPU time per call (getrusage user+system, "
-          f"best of {a.repeat} batches)")
-    print(f"{'operation':34s} {'ours ms':>9s} {'scipy ms':>9s} {'scipy/ours':>10s} "
-          f"{'max |diff|':>10s}")
     worst = 0.0
-    for name, f_ours, f_scipy, compare in cases(a.samples, a.seed):
-        d = compare(f_ours(), f_scipy())
-        worst = max(worst, d)
-        t_o, t_s = best_cpu(f_ours, a.repeat), best_cpu(f_scipy, a.repeat)
-        print(f"{name:34s} {t_o * 1e3:9.3f} {t_s * 1e3:9.3f} {t_s / t_o:10.2f} {d:10.1e}")
+    for n in a.samples:
+        print(f"{n} samples, CPU time per call (getrusage user+system, "
+              f"best of {a.repeat} batches)")
+        print(f"{'operation':34s} {'ours ms':>9s} {'scipy ms':>9s} {'scipy/ours':>10s} "
+              f"{'max |diff|':>10s}")
+        for name, f_ours, f_scipy, compare in cases(n, a.seed):
+            d = compare(f_ours(), f_scipy())
+            worst = max(worst, d)
+            t_o, t_s = best_cpu(f_ours, a.repeat), best_cpu(f_scipy, a.repeat)
+            print(f"{name:34s} {t_o * 1e3:9.3f} {t_s * 1e3:9.3f} {t_s / t_o:10.2f} {d:10.1e}")
+        print()
+    print("import scipy.spatial.transform in a fresh process (numpy imported): "
+          f"{scipy_import_cpu():.2f} s CPU")
     ok = worst <= TOL
     print(f"largest difference {worst:.1e} ({'within' if ok else 'OUTSIDE'} {TOL:.0e})")
     return 0 if ok else 1

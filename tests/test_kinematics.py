@@ -189,6 +189,28 @@ def test_prefix_product_is_the_ordered_product():
     np.testing.assert_allclose(prefix_product(d), seq, atol=1e-14)
 
 
+def test_matrices_and_rotation_vectors_equal_scipy():
+    """quat_to_matrix and quat_from_rotvec (ours, to spare scipy.spatial's import) are scipy's
+    Rotation to 1e-12, over leading axes, across the blocks of rows converted at a time and
+    through the small-angle series; a non-finite quaternion gives NaN, the others stay."""
+    from scipy.spatial.transform import Rotation
+
+    from flowangles.model import rotations as rot
+
+    rng = np.random.default_rng(5)
+    n = rot._MATRIX_ROWS + 7
+    q = km.euler_to_quat(*rng.uniform(-3, 3, (3, 2, n)))  # (2, n, 4)
+    want = Rotation.from_quat(q.reshape(-1, 4), scalar_first=True).as_matrix()
+    assert np.abs(rot.quat_to_matrix(q) - want.reshape(2, n, 3, 3)).max() < 1e-12
+    rv = rng.normal(size=(2, n, 3)) * np.logspace(-7, -0.5, n)[:, None]
+    want = Rotation.from_rotvec(rv.reshape(-1, 3)).as_quat(scalar_first=True)
+    assert np.abs(rot.quat_from_rotvec(rv) - want.reshape(2, n, 4)).max() < 1e-12
+    bad = q[0, :3].copy()
+    bad[1, 2] = np.nan
+    m = rot.quat_to_matrix(bad)
+    assert np.isnan(m[1]).any() and np.isfinite(m[[0, 2]]).all()
+
+
 def test_sensitivities_with_kept_rotated_integrals_are_the_same():
     rng = np.random.default_rng(4)
     t, a, w = _inputs(rng, n=301)
