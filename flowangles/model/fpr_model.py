@@ -154,6 +154,23 @@ class FprModel:
         self._col = {n: i for i, n in enumerate(self.shared)}
         self._accel_scaled = any(n in self._col for n in INPUT_SCALES[:3])
         self.maneuver_names = tuple(name for name, _ in maneuvers)
+        self._installation(probe_position_m, imu_position_m, gps_antenna_m, vane_position_m)
+        self.delay_method = delay_method
+        self._inputs(maneuvers)
+        self._recorded_outputs(maneuvers, delay_margin_s)
+        self._dynamic_pressure(maneuvers, pdyn_smoothing_s)
+        self._bands(mach_bands, self.t.size)
+        gps = any(c.startswith("gps_") for c in self.outputs)
+        self._layout(maneuvers, shared_start, gps and not still_air, tuple(local_biases))
+        self._cache_key = None
+        self._parts = self._chunks()
+
+    # ------------------------------------------------------------------ data
+    def _installation(self, probe_position_m, imu_position_m, gps_antenna_m,
+                      vane_position_m) -> None:
+        """Sensor positions relative to the c.g., body axes [m]: the probe ``r_nb``, the vanes
+        ``r_vane`` (the probe's unless they sit elsewhere beside it), the accelerometers
+        ``r_imu``, the GPS antenna ``r_gps``."""
         self.r_nb = np.asarray(probe_position_m, dtype=float)
         # vanes beside the probe at a place of their own: their angles from the velocity there
         self.r_vane = self.r_nb if vane_position_m is None else np.asarray(vane_position_m,
@@ -162,12 +179,15 @@ class FprModel:
                                                                                self.r_nb)
         self._src = {c: (f"vane_{c}" if own else c) for c in ("alpha", "beta")}
         self.r_imu = np.asarray(imu_position_m, dtype=float)
-        gps = any(c.startswith("gps_") for c in self.outputs)
+        gps = [c for c in self.outputs if c.startswith("gps_")]
         if gps and gps_antenna_m is None:
-            raise ValueError("gps_antenna_m is needed with GPS velocity outputs "
-                             f"{[c for c in self.outputs if c.startswith('gps_')]}")
+            raise ValueError(f"gps_antenna_m is needed with GPS velocity outputs {gps}")
         self.r_gps = np.zeros(3) if gps_antenna_m is None else np.asarray(gps_antenna_m, float)
-        self.delay_method = delay_method
+
+    def _inputs(self, maneuvers) -> None:
+        """The maneuvers one after the other: their segments of rows, times ``t`` [s],
+        measured specific force ``a_imu`` (N, 3) [m/s^2] and rates ``omega_m`` (N, 3) [rad/s],
+        and the rates' smoothed derivative ``omega_dot`` (for the accelerometers' lever arm)."""
         lengths = [len(ch["t"]) for _, ch in maneuvers]
         self.starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(int)
         self.segments = tuple((int(a), int(a + n)) for a, n in zip(self.starts, lengths,
@@ -178,8 +198,12 @@ class FprModel:
         self.omega_m = np.stack([cat[k] for k in INPUTS[3:]], axis=1)
         self.omega_dot = np.concatenate([
             smoothed_derivative(self.omega_m[a:b], self.t[a:b]) for a, b in self.segments])
-        n = self.t.size
-        self.z = np.full((n, len(self.outputs)), np.nan)
+
+    def _recorded_outputs(self, maneuvers, delay_margin_s: float) -> None:
+        """``z`` (N, m): the recorded outputs, NaN where a maneuver lacks the channel and, for
+        a channel with a delay parameter, in the first and last `delay_margin_s` [s] of each
+        maneuver (where ``t - tau`` would leave the record)."""
+        self.z = np.full((self.t.size, len(self.outputs)), np.nan)
         for (a, b), (_, ch) in zip(self.segments, maneuvers, strict=True):
             for j, c in enumerate(self.outputs):
                 if c in ch:
@@ -190,14 +214,14 @@ class FprModel:
                     edge = (self.t[a:b] < self.t[a] + delay_margin_s) | (
                         self.t[a:b] > self.t[b - 1] - delay_margin_s)
                     self.z[a:b, j][edge] = np.nan
+
+    def _dynamic_pressure(self, maneuvers, smoothing_s: float) -> None:
+        """``pdyn`` (N,) [Pa] of Eq. 5: the recorded channel smoothed over `smoothing_s` [s]
+        (zeros when no output is a difference pressure)."""
         need_pdyn = any(c in self.outputs for c in ("pda", "pdb"))
         self.pdyn = np.concatenate([
-            _smooth(np.asarray(ch["pdyn"], float), np.asarray(ch["t"], float), pdyn_smoothing_s)
+            _smooth(np.asarray(ch["pdyn"], float), np.asarray(ch["t"], float), smoothing_s)
             if need_pdyn else np.zeros(len(ch["t"])) for _, ch in maneuvers])
-        self._bands(mach_bands, n)
-        self._layout(maneuvers, shared_start, gps and not still_air, tuple(local_biases))
-        self._cache_key = None
-        self._parts = self._chunks()
 
     def _chunks(self) -> tuple:
         """Runs of consecutive maneuvers of about :data:`CHUNK_SAMPLES` samples, each a
