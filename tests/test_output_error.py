@@ -107,6 +107,19 @@ def test_step_halving_on_bad_start():
     assert res.success and abs(res.params[1] - TRUTH[1]) < 1e-3
 
 
+def test_cost_that_cannot_be_reduced_stops_with_a_message_the_callback_sees():
+    """Sensitivities of the wrong sign: every halved step raises the cost; the fit stops at
+    the start with the reason, and the callback got each history entry as it came."""
+    x = np.linspace(0.1, 1.0, 50)[:, None]
+    z = 2.0 * x + 0.01 * np.random.default_rng(7).normal(size=x.shape)
+    seen = []
+    res = estimate_output_error(lambda th: (th[0] * x, -x[:, :, None]), z, np.array([1.0]),
+                                max_halvings=3, callback=seen.append)
+    assert not res.success and "could not be reduced after 3 step halvings" in res.message
+    assert res.params[0] == 1.0 and res.iterations == 1
+    assert seen == list(res.history) and seen[-1]["halvings"] == 3
+
+
 def test_non_convergence_and_bad_model():
     z = data(4)
     res = estimate_output_error(block_model, z, START, max_iter=1)
