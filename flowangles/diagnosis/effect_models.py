@@ -340,6 +340,7 @@ class EffectModel:
         self._at_names = tuple(p for ps in self.at for p in ps)
         self.theta0 = np.asarray(theta0, dtype=float)
         self.free = np.asarray(free, dtype=bool)
+        self.keep_last, self._last = False, None   # see jacobian_at
         bounds = np.array([parameter_bounds(n) for n in self.names])
         self.lower, self.upper = bounds[:, 0], bounds[:, 1]
         self.theta0 = np.clip(self.theta0, self.lower, self.upper)
@@ -354,11 +355,21 @@ class EffectModel:
 
     def release(self) -> None:
         """Drop what the FprModel keeps between evaluations (the input integrals of the last
-        parameters, its delay operators: several times the data in size): a fit that is
-        kept for its result needs none of it, and a later evaluation forms them again."""
+        parameters, its delay operators: several times the data in size) and the last
+        evaluation kept by `keep_last`: a fit that is kept for its result needs none of it,
+        and a later evaluation forms them again."""
         for m in (self.base, *self.base._parts):
             m.__dict__.pop("_ops", None)
             m._cache_key, m._cache = None, None
+        self.keep_last, self._last = False, None
+
+    def jacobian_at(self, theta: np.ndarray):
+        """The :class:`BlockJacobian` at `theta`: the last evaluation's when it was there and
+        `keep_last` kept it (a fit ends at its last evaluation), else evaluated."""
+        last = self._last
+        if last is not None and np.array_equal(last[0], theta):
+            return last[1]
+        return self(theta)[1]
 
     def split(self, theta: np.ndarray) -> tuple[np.ndarray, dict]:
         """The FprModel parameter vector and the extra terms (zero shifts too) by name."""
@@ -383,7 +394,10 @@ class EffectModel:
         values = dict(zip(base.shared, tb[:nb], strict=True))
         values.update(ex)
         apply_terms(self, base, tb, values, y, jac)
-        return y, BlockJacobian(jac.shared, tuple(jac.local), self.segments, full)
+        out = BlockJacobian(jac.shared, tuple(jac.local), self.segments, full)
+        if self.keep_last:
+            self._last = (np.array(theta, dtype=float), out)
+        return y, out
 
     # ------------------------------------------------------------------ helpers for terms
     def column(self, name: str) -> int:

@@ -262,8 +262,11 @@ class Fit:
 def fit_spec(data: EffectData, spec: ModelSpec, start: Mapping | None = None,
              max_iter: int = 30, keep: bool = False) -> Fit:
     """Estimate the model of `spec` from `start` (values by name) by the output error method;
-    the model's caches released afterwards (:meth:`EffectModel.release`) unless `keep`."""
+    the model's caches released afterwards (:meth:`EffectModel.release`) unless `keep`, which
+    also keeps the last evaluation's Jacobian (the fit's, for :func:`floor_std`: one
+    evaluation less per refit, one Jacobian more in memory while the fit runs)."""
     model = EffectModel(data, spec, start)
+    model.keep_last = keep
     res = estimate_output_error(model, data.z, model.theta0, names=model.names, free=model.free,
                                 bounds=(model.lower, model.upper), colored=True,
                                 max_iter=max_iter)
@@ -329,7 +332,7 @@ def floor_std(fit: Fit, data: EffectData, draws: np.ndarray | None) -> np.ndarra
     free = r.free & np.isfinite(np.diag(r.covariance_cr))
     if draws is None or not free.any():
         return np.full(r.params.size, np.nan)
-    _, jac = fit.model(r.params)
+    jac = fit.model.jacobian_at(r.params)
     fit.model.release()
     ok = np.isfinite(data.z)
     mid = noise_middle(jac, ok / r.R, white_variance(r.residuals, data.segments), draws)
