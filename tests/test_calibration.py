@@ -477,3 +477,47 @@ def test_accelerometer_scale_factor_recovered():
     held = calibrate(man, dataclasses.replace(CFG, start={"scale_az": 0.0}))
     assert "scale_az" in held.estimation.names and "scale_az" not in held.estimated
     assert held.estimation.cost > res.estimation.cost + 100
+
+
+def test_white_noise_levels_clean_pool_ignores_motion_in_the_band():
+    """A segment whose band holds motion (a tone at 70 % of Nyquist, as the vertical
+    acceleration of a dynamic maneuver at 10 Hz) raises the pooled level of every segment
+    alike ("all"); "clean" keeps the quiet segments' level (within 5 %), and equals "all"
+    where the segments are alike."""
+    from flowangles.estimation.residual_colour import white_noise_levels
+
+    rng = np.random.default_rng(3)
+    n = 1200
+    x = rng.normal(0.0, 0.015, (3 * n, 2))
+    x[:n, 0] += 0.02 * np.sin(np.pi * 0.7 * np.arange(n))
+    segs = [(0, n), (n, 2 * n), (2 * n, 3 * n)]
+    every = white_noise_levels(x, segs)
+    clean = white_noise_levels(x, segs, pool="clean")
+    assert every[0] > 1.2 * 0.015
+    np.testing.assert_allclose(clean, 0.015, rtol=0.05)
+    assert clean[1] == pytest.approx(every[1], rel=1e-12)
+    with pytest.raises(ValueError, match="pool must be"):
+        white_noise_levels(x, segs, pool="min")
+
+
+def test_imu_noise_levels_at_10_hz_not_the_motion():
+    """At 10 Hz the band of the IMU noise levels (3-5 Hz) holds the dynamic maneuvers' motion:
+    pooled over every maneuver the vertical acceleration read 1.4-1.5 times its noise and q
+    1.3-1.5 times (seeds 500-503); from the quiet maneuvers every level is within 25 % of
+    the simulator's (seed 10)."""
+    import flowangles.simulation.simulator as sim
+    from flowangles.calibration.calibrator import _imu_noise_levels
+    from flowangles.simulation.sensors import SensorEffects
+
+    eff = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
+    cfg = sim.SimulationConfig(seed=10, effects=eff, small=True, rate_hz=10.0)
+    specs = [s for s in sim.default_campaign(cfg) if s.kind in ("dynamic", "sideslip")]
+    man = [(m.spec.name, m.channels) for m, _ in sim.simulate_maneuvers(specs, cfg)]
+    model = FprModel(man, ("pda", "pdb", "vtas", "theta"), ("K_alpha",), {"K_alpha": 0.08},
+                     tuple(eff.declared("probe")), tuple(eff.declared("imu")))
+    lev = _imu_noise_levels(model)
+    for c, true in (("ax", eff.noise_accel), ("ay", eff.noise_accel), ("az", eff.noise_accel),
+                    ("p", eff.noise_gyro), ("q", eff.noise_gyro), ("r", eff.noise_gyro)):
+        assert 0.8 * true < lev[c] < 1.25 * true, (c, lev[c] / true)
+    from flowangles.estimation.input_noise import input_noise_levels
+    assert input_noise_levels(model)["az"] > 1.3 * eff.noise_accel   # the motion counted

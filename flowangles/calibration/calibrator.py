@@ -16,9 +16,10 @@ import numpy as np
 
 from flowangles.calibration.checks import check_estimate
 from flowangles.calibration.estimates_json import estimates_document
-from flowangles.estimation.input_noise import input_noise_levels, input_noise_middle
+from flowangles.estimation.input_noise import input_noise_middle
 from flowangles.estimation.observability import observability
 from flowangles.estimation.output_error import OutputErrorResult, estimate_output_error
+from flowangles.estimation.residual_colour import white_noise_levels
 from flowangles.model.fpr_layout import (
     CORE_PARAMETERS,
     INPUT_SCALES,
@@ -357,7 +358,7 @@ def calibrate(maneuvers, config: CalibrationConfig,
     _hold_initial(model, dict(checked), config.hold_initial, theta0, free)
     imu_noise, noise_model = None, None
     if config.colored and config.input_noise:
-        imu_noise = {**input_noise_levels(model), **_check_noise(config.imu_noise)}
+        imu_noise = {**_imu_noise_levels(model), **_check_noise(config.imu_noise)}
         sigma = np.array([imu_noise[c] for c in INPUTS])
 
         def noise_model(th, jac, w, fr):
@@ -402,6 +403,19 @@ def _hold_initial(model: FprModel, maneuvers: Mapping, hold: Mapping, theta0: np
                                      f"{value!r}")
                 theta0[i] = float(value)
             free[i] = False
+
+
+def _imu_noise_levels(model: FprModel) -> dict[str, float]:
+    """White-noise standard deviations of ``ax, ay, az`` [m/s^2] and ``p, q, r`` [rad/s]:
+    their power between 60 % and 100 % of the Nyquist frequency, pooled over the maneuvers
+    where it is that of the quietest (``pool="clean"`` of
+    :func:`~flowangles.estimation.residual_colour.white_noise_levels`): at 10 Hz that band
+    holds the motion of a dynamic maneuver (its vertical acceleration as much as the
+    accelerometer's own noise), which made every input-noise std about 1.4 times too large
+    (issue 14)."""
+    x = np.concatenate([model.a_imu, model.omega_m], axis=1)
+    sig = white_noise_levels(x, model.segments, pool="clean")
+    return dict(zip(INPUTS, map(float, sig), strict=True))
 
 
 def _check_noise(noise) -> dict:

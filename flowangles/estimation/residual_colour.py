@@ -178,7 +178,7 @@ def morelli_klein_middle(jac, w: np.ndarray, r: np.ndarray, segments, p: int,
 
 
 def white_noise_levels(x: np.ndarray, segments, band: tuple[float, float] = (0.6, 1.0),
-                       valid: np.ndarray | None = None) -> np.ndarray:
+                       valid: np.ndarray | None = None, pool: str = "all") -> np.ndarray:
     """White-noise standard deviation of each column of `x` from its high-frequency power.
 
     Parameters
@@ -191,14 +191,31 @@ def white_noise_levels(x: np.ndarray, segments, band: tuple[float, float] = (0.6
         Frequency band as fractions of the Nyquist frequency.
     valid : ndarray of bool (N, k), optional
         Samples that carry a value; the power is scaled up by the fraction valid.
+    pool : {"all", "clean"}
+        How the segments' band powers are pooled per column. ``"all"``: every segment's
+        frequencies alike. ``"clean"``: only the segments whose band power is, within three
+        standard errors, that of the quietest segment (see Notes).
 
     Returns
     -------
     ndarray (k,)
         ``sigma`` [unit of x]: for white noise of variance ``sigma^2`` the periodogram
         ``|X_f|^2 / n`` has mean ``sigma^2`` at every frequency.
+
+    Notes
+    -----
+    A sensor's white noise is the same in every segment, while the motion it records adds
+    power to the band, never takes it away: at a low recording rate the band reaches down
+    to where the aircraft moves (at 10 Hz, 3 to 5 Hz; the vertical acceleration of a
+    dynamic maneuver has there about the power of 0.011 m/s^2 white noise). ``"clean"``
+    drops the segments whose band power exceeds the quietest segment's by more than
+    ``3 sqrt(se_s^2 + se_min^2)`` (``se = P / sqrt(frequencies)``, the standard error of a
+    mean of periodogram values), so calm segments (a steady sideslip) set the level; where
+    all segments are alike it is ``"all"``.
     """
-    power, count = np.zeros(x.shape[1]), np.zeros(x.shape[1])
+    if pool not in ("all", "clean"):
+        raise ValueError(f"pool must be 'all' or 'clean', got {pool!r}")
+    rows_p, rows_c = [], []
     for a, b in segments:
         n = b - a
         if n < 16:
@@ -208,9 +225,21 @@ def white_noise_levels(x: np.ndarray, segments, band: tuple[float, float] = (0.6
         f = np.arange(spec.shape[0]) / (spec.shape[0] - 1)
         sel = (f >= band[0]) & (f <= band[1])
         frac = np.ones(x.shape[1]) if valid is None else valid[a:b].mean(axis=0)
-        power += spec[sel].sum(axis=0) / np.where(frac > 0, frac, np.inf)
-        count += int(sel.sum()) * (frac > 0)
-    return np.sqrt(power / np.maximum(count, 1))
+        rows_p.append(spec[sel].sum(axis=0) / np.where(frac > 0, frac, np.inf))
+        rows_c.append(int(sel.sum()) * (frac > 0))
+    if not rows_p:
+        return np.zeros(x.shape[1])
+    power, count = np.array(rows_p), np.array(rows_c, dtype=float)  # (segments, k)
+    if pool == "clean":
+        with np.errstate(invalid="ignore", divide="ignore"):
+            level = power / count  # mean periodogram per segment (NaN where not counted)
+            se = level / np.sqrt(count)
+            lo = np.argmin(np.where(count > 0, level, np.inf), axis=0)
+            cols = np.arange(x.shape[1])
+            tol = 3.0 * np.sqrt(se**2 + se[lo, cols] ** 2)
+            keep = (count > 0) & (level - level[lo, cols] <= tol)
+        power, count = np.where(keep, power, 0.0), np.where(keep, count, 0.0)
+    return np.sqrt(power.sum(axis=0) / np.maximum(count.sum(axis=0), 1))
 
 
 def white_floor_middle(jac, valid: np.ndarray, rr: np.ndarray, r: np.ndarray,
