@@ -65,8 +65,8 @@ class Effect:
     physics : str
         One plain sentence.
     level : str
-        ``output`` (acts on the model outputs), ``input`` (on the measured inputs, the model
-        is rebuilt), ``state`` (a parameter of the flight-path reconstruction), ``residual``
+        ``output`` (acts on the model outputs), ``input`` (on the measured inputs of the
+        reconstruction), ``state`` (a parameter of the flight-path reconstruction), ``residual``
         (no deterministic term: turbulence).
     """
 
@@ -147,7 +147,7 @@ CATALOG: dict[str, Effect] = {e.name: e for e in (
            "output"),
     Effect("gyro_bias", (_p("bias_{axis}", "rad/s", -0.05, 0.05, "rate gyro bias"),),
            ("p", "q", "r"), "every output through the integrated attitude and velocity",
-           "d y / d bias_p: integrated attitude drift (central differences)",
+           "d y / d bias_p: integrated attitude drift (forward differences)",
            "long maneuvers, attitude outputs; the sideslip for the roll axis",
            ("accel_bias", "misalignment"),
            "A rate gyro that reads a constant too much makes the integrated attitude drift, "
@@ -164,7 +164,8 @@ CATALOG: dict[str, Effect] = {e.name: e for e in (
                                "scale factor error, measured = (1 + s) true"),),
            ("ax", "ay", "az", "p", "q", "r", "vtas"),
            "inputs: every output through the reconstruction; vtas: itself",
-           "d y / d s (inputs: the model rebuilt with ax/(1 + s), central differences)",
+           "d y / d s (inputs: (u - b) / (1 + s) in the reconstruction; analytic for the "
+           "accelerometers, forward differences for the gyros)",
            "large excursions of the scaled quantity (load factor, rates, speed changes)",
            ("accel_bias", "gyro_bias", "mach_dependence"),
            "A sensor whose gain is off by a fraction s reads every value s too large.",
