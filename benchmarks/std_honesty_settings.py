@@ -2,7 +2,8 @@
 
 The 6-DOF simulator's small campaign (2 dynamic maneuvers and a sideslip; constant K so the
 truth is one number; the noseboom position error corrected with its true coefficients) at
-settings other than the defaults -- sensor noise 0.3x to 5x, recording rates 10 to 100 Hz --
+settings other than the defaults -- sensor noise 0.3x to 5x, recording rates 10 to 100 Hz
+(and two diagnostic variants of 0.3x, see :data:`SETTINGS`) --
 is calibrated with the default model for several seeds; per setting and parameter it prints
 the RMS of z = (estimate - truth) / std over the seeds (honest: 0.8 to 1.2 with enough
 seeds) and the largest |z|.
@@ -25,25 +26,35 @@ from flowangles.calibration.calibrator import CalibrationConfig, calibrate
 
 NOISE_FIELDS = ("noise_pda", "noise_pdb", "noise_pdyn", "noise_ptot", "noise_pst_nb",
                 "noise_accel", "noise_gyro", "noise_attitude", "noise_qc_adc", "noise_pst")
+_EVERY = {"quantization": False, "scale_oat": True}   # every noise scaled, no quantization
+_EXACT_PST = {**_EVERY, "static_port_position": (0.0, 0.0, 0.0), "dp_basic": (0.0, 0.0, 0.0)}
 SETTINGS = {
     "default": {}, "noise0.3": {"noise": 0.3}, "noise3": {"noise": 3.0},
     "noise5": {"noise": 5.0}, "rate10": {"rate": 10.0}, "rate25": {"rate": 25.0},
     "rate100": {"rate": 100.0},
+    # diagnosis of 0.3x (issue 14): the same with the outside air temperature's noise scaled
+    # too and no quantization, and then also with a basic static pressure pst (so h, vtas) free of
+    # the ports' lever arm and position error (ports at the c.g., no basic position error)
+    "noise0.3:every": {"noise": 0.3, "effects": _EVERY},
+    "noise0.3:exact-pst": {"noise": 0.3, "effects": _EXACT_PST},
 }
 
 
-def _effects(scale: float):
+def _effects(scale: float, overrides=None):
     from flowangles.simulation.sensors import SensorEffects
 
     eff = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
-    return dataclasses.replace(eff, **{f: getattr(eff, f) * scale for f in NOISE_FIELDS})
+    over = dict(overrides or {})
+    fields = NOISE_FIELDS + (("noise_oat",) if over.pop("scale_oat", False) else ())
+    eff = dataclasses.replace(eff, **{f: getattr(eff, f) * scale for f in fields})
+    return dataclasses.replace(eff, **over)
 
 
 def run_setting(name: str, seeds: int, first: int = 500) -> dict[str, np.ndarray]:
     import flowangles.simulation.simulator as sim
 
     spec = SETTINGS[name]
-    eff = _effects(spec.get("noise", 1.0))
+    eff = _effects(spec.get("noise", 1.0), spec.get("effects"))
     truth = {"K_alpha": 0.0819, "K_beta": eff.k_beta_per_deg[0], "bias_pda": eff.bias_pda,
              "bias_pdb": eff.bias_pdb, "tau_alpha": eff.tau_alpha, "tau_beta": eff.tau_beta,
              "tau_q": eff.tau_q, "bias_ax": eff.bias_accel[0], "bias_ay": eff.bias_accel[1],
