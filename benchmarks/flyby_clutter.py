@@ -93,6 +93,32 @@ def std_breakdown(records, measurements, truth_photos, window_s: float = 0.5) ->
                 cross_rms_px={c: rms(px[c]) for c in names}, correlation=corr)
 
 
+#: A photo labelled ``border`` (taken early, the aircraft near the image border) is a bad
+#: photo, one that must give no height, only if the aircraft is cut: a fuselage tip of the
+#: truth within this many pixels of the border [px]. Wholly inside, it is measured as any
+#: other: on set 303 (``--cameras tower``) the tail 19 px inside the border was measured
+#: right to 0.5 px, as the tips of the other photos (0.18 m off with a std of 0.25 m: its
+#: lateral offset from a fuselage seen 56 m along the runway).
+BORDER_CUT_PX = 2.0
+
+
+def bad_label(photo: dict, size_wh) -> str | None:
+    """The truth's label of a bad photo, None for a good one (:data:`BORDER_CUT_PX`)."""
+    bad = photo["bad"]
+    if bad != "border" or "nose_px" not in photo or size_wh is None:
+        return bad
+    w, h = size_wh
+    tips = np.array([photo["nose_px"], photo["tail_px"]], float)
+    inside = np.min(np.concatenate([tips + 0.5, [w, h] - 0.5 - tips]))
+    return bad if inside < BORDER_CUT_PX else None
+
+
+def _image_size(path: Path):
+    import cv2
+    im = cv2.imread(str(path))
+    return None if im is None else (im.shape[1], im.shape[0])
+
+
 def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False,
              radio: bool = True, breakdown: bool = False) -> dict:
     """Process `folder` as ``flyby process [--flight LOG]`` and ``flyby static`` do; errors
@@ -104,7 +130,9 @@ def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False,
     photos = {p["file"]: p for p in truth["photos"]}
     err2, err1, z2, z1, silent, flagged, missed, far = [], [], [], [], [], [], [], []
     for row in res.rows:
-        t = photos[row.file]
+        t = dict(photos[row.file])
+        if t["bad"] == "border":
+            t["bad"] = bad_label(t, _image_size(folder / row.file))
         d = details[row.file]
         if row.status != "ok":
             if t["bad"] is None:

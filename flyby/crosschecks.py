@@ -28,8 +28,9 @@ from flyby.camera import as_camera
 
 __all__ = ["MAX_LATERAL_M", "MIN_HEIGHT_M", "MAX_HEIGHT_M", "DIAMETER_RATIO", "MAX_AXIS_DEG",
            "PAIR_SIGMA", "CLIMB_RATE_MPS", "RADIO_SCATTER_FLOOR_M", "RADIO_STD_M",
-           "PHOTO_RADIO_STD_M",
-           "detection_credibility", "heights_agree", "radio_offset", "radio_outliers"]
+           "PHOTO_RADIO_STD_M", "DIAMETER_BLUR_RATIO",
+           "detection_credibility", "one_sided_width_px", "heights_agree", "radio_offset",
+           "radio_outliers"]
 
 #: A flyby passes over the runway: its lateral offset stays within this [m] of the centreline.
 MAX_LATERAL_M = 60.0
@@ -42,6 +43,15 @@ MIN_HEIGHT_M, MAX_HEIGHT_M = 3.0, 300.0
 #: (the axis half the lost width too high: heights 0.25-0.39 m off, a two-camera std of
 #: 0.05 m, which without the radio altimeter passed quietly): 0.9 between them.
 DIAMETER_RATIO = (0.9, 1.45)
+#: Up to this ratio of the declared diameter, a fuselage is widened evenly on both sides
+#: (blur, anti-aliasing, JPEG): its axis, the midline, stays where it is. On the cluttered
+#: tower-only sets of seeds 101-103 (twin jet, scale 0.3) the photos with a height measure
+#: 1.00-1.065, their reference points within 0.1 px of the truth across the axis. Beyond
+#: it, the extra width may all be on one side (the belly merged with the treeline below
+#: it): held out, 202 pass 8 measured 1.14 and its axis stood 1.48 px low (a height 0.18 m
+#: low with a std of 0.014 m), pass 15 1.19 and 1.69 px high (see
+#: :func:`one_sided_width_px`).
+DIAMETER_BLUR_RATIO = 1.07
 #: Largest angle between the fuselage axis and the runway direction in the image [deg]
 #: (pitch, crab and roll of a flyby, seen obliquely).
 MAX_AXIS_DEG = 14.0
@@ -106,6 +116,22 @@ def detection_credibility(camera, nose_px, tail_px, diameter_px: float, position
             return (f"detection not credible: fuselage axis {ang:.0f} deg off the runway "
                     f"direction (more than {MAX_AXIS_DEG:g} deg)")
     return "ok"
+
+
+def one_sided_width_px(camera, diameter_px: float, position_m, *,
+                       fuselage_diameter_m: float) -> float:
+    """The standard deviation [px] across the axis of a midline that may be off by half the
+    width the fuselage has beyond :data:`DIAMETER_BLUR_RATIO` of its declared diameter at
+    the range of `position_m`: the extra may be all on one side, which side unknown
+    (``+-excess / 2``, whose std is ``excess / 2``). 0 when not wider than that, or unknown.
+    """
+    cam = as_camera(camera)
+    p = np.asarray(position_m, float)
+    if not (math.isfinite(diameter_px) and diameter_px > 0 and np.all(np.isfinite(p))):
+        return 0.0
+    rng = float(np.linalg.norm(p - cam.position_m))
+    expected = 0.5 * (cam.fx + cam.fy) * fuselage_diameter_m / rng
+    return 0.5 * max(0.0, diameter_px - DIAMETER_BLUR_RATIO * expected)
 
 
 def heights_agree(h1: float, s1: float, h2: float, s2: float, dt_s: float = 0.0,

@@ -29,7 +29,7 @@ import numpy as np
 
 from flyby.aircraft_detect import AircraftDetection, detect_aircraft
 from flyby.camera import CameraModel, look_at_orientation
-from flyby.crosschecks import detection_credibility
+from flyby.crosschecks import detection_credibility, one_sided_width_px
 from flyby.height import (
     HeightResult,
     fuselage_from_endpoints,
@@ -258,6 +258,16 @@ def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
         return PhotoMeasurement(f"no height: {exc}", detection=used_det, method=method,
                                 manual=manual, **common)
     if not used:
+        side = one_sided_width_px(cam, used_det.diameter_px, hr.position_m,
+                                  fuselage_diameter_m=fuselage_diameter_m)
+        if side > 0:                       # the axis may stand off the midline
+            used_det = _widened_across(used_det, side)
+            try:
+                hr, src = _height(cam, used_det, pose, fuselage_length_m,
+                                  reference_station_m, centreline, False)
+            except ValueError as exc:
+                return PhotoMeasurement(f"no height: {exc}", detection=used_det,
+                                        method=method, manual=manual, **common)
         status = _credible(cam, used_det, hr if src == "length" else None, fuselage_length_m,
                            fuselage_diameter_m, reference_station_m)
         if status == "ok" and used_det.nose_evidence.startswith("ambiguous"):
@@ -267,6 +277,17 @@ def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
                                     lateral_source=src, method=method, manual=manual, **common)
     return PhotoMeasurement("ok", detection=used_det, height=hr, lateral_source=src,
                             method=method, manual=manual, **common)
+
+
+def _widened_across(det: AircraftDetection, std_px: float) -> AircraftDetection:
+    """`det` with `std_px` [px] more across its axis on the tips and the reference point
+    (in quadrature): a fuselage wider than blur explains
+    (:func:`flyby.crosschecks.one_sided_width_px`)."""
+    ax = np.asarray(det.axis_direction, float)
+    extra = std_px ** 2 * np.outer([-ax[1], ax[0]], [-ax[1], ax[0]])
+    return replace(det, nose_cov_px2=det.nose_cov_px2 + extra,
+                   tail_cov_px2=det.tail_cov_px2 + extra,
+                   reference_cov_px2=det.reference_cov_px2 + extra)
 
 
 def _credible(cam, det, hl, length_m, diam_m, ref_m) -> str:

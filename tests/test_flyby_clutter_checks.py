@@ -194,3 +194,47 @@ def test_one_measured_radio_rule_for_passes_and_photos():
     assert [i for i, s in enumerate(st) if s != "ok"] == [7]
     assert "disagrees with the radio altimeter" in st[7]
     assert off == pytest.approx(0.4, abs=0.03)
+
+
+def test_a_fuselage_wider_than_blur_widens_the_height_std_across_the_axis():
+    """202 pass 8 (tower only): the belly merged with the treeline, the fuselage 1.14 of
+    its declared diameter and the axis 1.5 px low; the height 0.18 m low with a std of
+    0.014 m passed. Half the width beyond blur is a std across the axis that covers it."""
+    from flyby.aircraft_detect import AircraftDetection
+    from flyby.crosschecks import DIAMETER_BLUR_RATIO, one_sided_width_px
+    from flyby.fuselage_axis import AXIS_STD, TIP_STD
+    from flyby.height import height_from_length
+    from flyby.photo_measure import _widened_across
+
+    pos = np.array([-7.0, 5.3, 30.0])
+    nose, tail = _tips(pos)
+    rng = np.linalg.norm(pos - CAM.position_m)
+    expected = 1320.0 * D / rng
+    down = np.array([0.0, 1.5])                    # the whole axis 1.5 px low
+    ax = (nose - tail) / np.linalg.norm(nose - tail)
+    perp = np.array([-ax[1], ax[0]])
+    s_a = np.hypot(TIP_STD[0], TIP_STD[1] * np.linalg.norm(nose - tail))
+    s_c = np.hypot(AXIS_STD[0], AXIS_STD[1] * np.linalg.norm(nose - tail))
+    cov = s_a ** 2 * np.outer(ax, ax) + s_c ** 2 * np.outer(perp, perp)
+    det = AircraftDetection(True, "ok", nose + down, tail + down, 0.5 * (nose + tail) + down,
+                            ax, float(np.linalg.norm(nose - tail)), 1.14 * expected, cov,
+                            cov.copy(), cov.copy(), 0.43, 60, (0, 0, 1, 1),
+                            np.zeros((0, 0), bool), "fin")
+
+    def height(d):
+        return height_from_length(CAM, d.nose_px, d.tail_px, fuselage_length_m=L,
+                                  reference_station_m=6.0, nose_cov=d.nose_cov_px2,
+                                  tail_cov=d.tail_cov_px2)
+
+    before = height(det)
+    err = before.height_m - 30.0
+    assert err < -0.1 and abs(err) > 5 * before.height_std_m      # what passed
+    side = one_sided_width_px(CAM, det.diameter_px, before.position_m,
+                              fuselage_diameter_m=D)
+    assert side == pytest.approx(0.5 * (1.14 - DIAMETER_BLUR_RATIO) * expected, rel=0.02)
+    after = height(_widened_across(det, side))
+    assert after.height_m == pytest.approx(before.height_m, abs=1e-9)
+    assert abs(err) < 2.5 * after.height_std_m
+    # a fuselage as wide as blur makes it keeps its std
+    assert one_sided_width_px(CAM, 1.05 * expected, before.position_m,
+                              fuselage_diameter_m=D) == 0.0
