@@ -109,7 +109,7 @@ def bad_label(photo: dict, size_wh) -> str | None:
         return bad
     w, h = size_wh
     tips = np.array([photo["nose_px"], photo["tail_px"]], float)
-    inside = np.min(np.concatenate([tips + 0.5, [w, h] - 0.5 - tips]))
+    inside = float(np.min(np.concatenate([tips + 0.5, np.array([w, h]) - 0.5 - tips])))
     return bad if inside < BORDER_CUT_PX else None
 
 

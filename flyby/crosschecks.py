@@ -28,7 +28,7 @@ from flyby.camera import as_camera
 
 __all__ = ["MAX_LATERAL_M", "MIN_HEIGHT_M", "MAX_HEIGHT_M", "DIAMETER_RATIO", "MAX_AXIS_DEG",
            "PAIR_SIGMA", "CLIMB_RATE_MPS", "RADIO_SCATTER_FLOOR_M", "RADIO_STD_M",
-           "PHOTO_RADIO_STD_M", "DIAMETER_BLUR_RATIO",
+           "PHOTO_RADIO_STD_M", "DIAMETER_BLUR_RATIO", "MAX_ONE_SIDED_PX",
            "detection_credibility", "one_sided_width_px", "heights_agree", "radio_offset",
            "radio_outliers"]
 
@@ -52,6 +52,13 @@ DIAMETER_RATIO = (0.9, 1.45)
 #: low with a std of 0.014 m), pass 15 1.19 and 1.69 px high (see
 #: :func:`one_sided_width_px`).
 DIAMETER_BLUR_RATIO = 1.07
+#: Largest standard deviation across the axis from a fuselage wider than blur explains
+#: (:func:`one_sided_width_px`) for a detection to be credible [px]. Seed 103 pass 4
+#: (tower only) measured 1.35 of the declared diameter, 3.4 px: its axis stood 3.7 px low,
+#: the height 0.44 m low; the radio altimeter had flagged it, and with a std that covers
+#: the error (0.30 m) it would not any more. Diagnosed on 202: pass 15 measured 1.19,
+#: 1.45 px, and stood 1.7 px off (the height 0.07 m off).
+MAX_ONE_SIDED_PX = 2.0
 #: Largest angle between the fuselage axis and the runway direction in the image [deg]
 #: (pitch, crab and roll of a flyby, seen obliquely).
 MAX_AXIS_DEG = 14.0

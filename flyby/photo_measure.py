@@ -29,7 +29,7 @@ import numpy as np
 
 from flyby.aircraft_detect import AircraftDetection, detect_aircraft
 from flyby.camera import CameraModel, look_at_orientation
-from flyby.crosschecks import detection_credibility, one_sided_width_px
+from flyby.crosschecks import MAX_ONE_SIDED_PX, detection_credibility, one_sided_width_px
 from flyby.height import (
     HeightResult,
     fuselage_from_endpoints,
@@ -258,9 +258,17 @@ def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
         return PhotoMeasurement(f"no height: {exc}", detection=used_det, method=method,
                                 manual=manual, **common)
     if not used:
+        status = _credible(cam, used_det, hr if src == "length" else None, fuselage_length_m,
+                           fuselage_diameter_m, reference_station_m)
         side = one_sided_width_px(cam, used_det.diameter_px, hr.position_m,
                                   fuselage_diameter_m=fuselage_diameter_m)
-        if side > 0:                       # the axis may stand off the midline
+        if status == "ok" and side > MAX_ONE_SIDED_PX:
+            return PhotoMeasurement(
+                f"detection not credible: fuselage {used_det.diameter_px:.1f} px thick, "
+                f"wider than blur makes it: its axis may stand {side:.1f} px off the "
+                f"middle (more than {MAX_ONE_SIDED_PX:g} px)", detection=used_det,
+                height=hr, lateral_source=src, method=method, manual=manual, **common)
+        elif status == "ok" and side > 0:  # the axis may stand off the midline
             used_det = _widened_across(used_det, side)
             try:
                 hr, src = _height(cam, used_det, pose, fuselage_length_m,
@@ -268,8 +276,6 @@ def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
             except ValueError as exc:
                 return PhotoMeasurement(f"no height: {exc}", detection=used_det,
                                         method=method, manual=manual, **common)
-        status = _credible(cam, used_det, hr if src == "length" else None, fuselage_length_m,
-                           fuselage_diameter_m, reference_station_m)
         if status == "ok" and used_det.nose_evidence.startswith("ambiguous"):
             status = "nose and tail " + used_det.nose_evidence   # the pass may settle it
         if status != "ok":                 # the measurement is kept for the details only

@@ -201,7 +201,7 @@ def test_a_fuselage_wider_than_blur_widens_the_height_std_across_the_axis():
     its declared diameter and the axis 1.5 px low; the height 0.18 m low with a std of
     0.014 m passed. Half the width beyond blur is a std across the axis that covers it."""
     from flyby.aircraft_detect import AircraftDetection
-    from flyby.crosschecks import DIAMETER_BLUR_RATIO, one_sided_width_px
+    from flyby.crosschecks import DIAMETER_BLUR_RATIO, MAX_ONE_SIDED_PX, one_sided_width_px
     from flyby.fuselage_axis import AXIS_STD, TIP_STD
     from flyby.height import height_from_length
     from flyby.photo_measure import _widened_across
@@ -238,3 +238,10 @@ def test_a_fuselage_wider_than_blur_widens_the_height_std_across_the_axis():
     # a fuselage as wide as blur makes it keeps its std
     assert one_sided_width_px(CAM, 1.05 * expected, before.position_m,
                               fuselage_diameter_m=D) == 0.0
+    # 1.14 and 1.19 (202 pass 8 and 15) are measured with that std; 1.35 (103 pass 4, its
+    # axis 3.7 px off) is no measurement (flyby.photo_measure refuses it)
+    far = np.array([0.0, 2.0, 31.0])                 # 154 m: 24 px expected
+    exp24 = 1320.0 * D / np.linalg.norm(far - CAM.position_m)
+    for ratio, credible in ((1.14, True), (1.19, True), (1.35, False)):
+        s = one_sided_width_px(CAM, ratio * exp24, far, fuselage_diameter_m=D)
+        assert (s <= MAX_ONE_SIDED_PX) == credible
