@@ -8,7 +8,7 @@ RVJategaonkar_codes_2ed/flt_data. They are not ours and are not in this reposito
     .venv/bin/python benchmarks/attas_compatibility.py \
         UAV-OAT-controlo/RVJategaonkar_codes_2ed/flt_data
 
-Each file is read as a user reads it (:func:`flyby.flightdata.read_flight_data` with the
+Each file is read as a user reads it (:func:`flyby.io.flightdata.read_flight_data` with the
 channel map of ``benchmarks/attas/tc33.toml``, the 45 columns of README.txt) and checked
 with :func:`flowangles.calibration.data_compatibility.check_compatibility`; one line per file: the
 file, the verdict (``ok``, ``ok, leaves out <channels>``, ``REFUSED``, or the reader's refusal) and
@@ -38,8 +38,8 @@ from pathlib import Path
 import numpy as np
 
 from flowangles.calibration.data_compatibility import check_compatibility
-from flyby.flightdata import read_flight_data
-from flyby.units import to_si
+from flyby.io.flightdata import read_flight_data
+from flyby.io.units import to_si
 
 HERE = Path(__file__).resolve().parent
 GET_DATA = ("git clone --depth 1 https://github.com/josemiguelbento/UAV-OAT-controlo\n"

@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import test_dataflash as df  # noqa: E402
 import test_ulog as ul  # noqa: E402
 
-from flyby.flightdata import read_flight_data  # noqa: E402
+from flyby.io.flightdata import read_flight_data  # noqa: E402
 
 NAMES = ["dyn_01", "dyn_02", "ssl_01", "acc_01"]
 PROBE = ["pda", "pdb", "ptot", "pst_nb", "pdyn", "mach", "de", "da", "dr", "flaps"]

@@ -3,8 +3,8 @@
 Simulates the tower passes of the campaign (the paper's 16 flybys of Table 1 at 150 ft,
 ``flowangles.simulation.simulator``), renders each photograph at its true pose
 (:func:`flowangles.simulation.photos.render_campaign_photos`), measures them with
-``flyby process`` (:func:`flyby.process.process_folder`) and compares the heights with the
-truth; then reduces the passes with the flight log as ``flyby static`` does and compares
+``flyby process`` (:func:`flyby.photogrammetry.process.process_folder`) and compares the heights
+with the truth; then reduces the passes with the flight log as ``flyby static`` does and compares
 the two height sources, cameras and radio altimeter (antenna lever arm corrected, as in the
 paper's Fig. 4), with the truth. The two tower cameras stand side by side, so every height
 is a single-camera one with the lateral offset from the apparent fuselage length.
@@ -37,10 +37,10 @@ from flowangles.simulation.simulator import (  # noqa: E402
     build_campaign,
     default_campaign,
 )
-from flyby.photo_measure import measure_photo  # noqa: E402
-from flyby.process import process_folder, read_image  # noqa: E402
-from flyby.site import read_photos, read_site, write_site  # noqa: E402
-from flyby.static_io import read_flight_log, static_from_files  # noqa: E402
+from flyby.io.site import read_photos, read_site, write_site  # noqa: E402
+from flyby.photogrammetry.photo_measure import measure_photo  # noqa: E402
+from flyby.photogrammetry.process import process_folder, read_image  # noqa: E402
+from flyby.static.static_io import read_flight_log, static_from_files  # noqa: E402
 
 cv2.setNumThreads(1)
 

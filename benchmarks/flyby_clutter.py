@@ -1,13 +1,13 @@
 """Benchmark of `flyby process` and `flyby static` on rendered sets with clutter (issue 13).
 
-Each set (:func:`flyby.synthetic_flybys.write_flyby_set`): the 16 passes of Table 1 at
+Each set (:func:`flyby.simulation.synthetic_flybys.write_flyby_set`): the 16 passes of Table 1 at
 27-59 m, lateral offsets up to 15 m, both flight directions, two cameras firing together
 on the same side of the runway (the tower camera and an oblique apron camera, each with its
 distortion), cloud streaks, a sky gradient, haze, glare, a treeline on the horizon, a
 burnt-out light and three bad photos. The folder is measured by
-:func:`flyby.process.process_folder` (what ``flyby process`` runs) and the position error
-fitted by :func:`flyby.static_io.static_from_files` (what ``flyby static`` runs); the rows
-of ``flybys.csv`` are compared with the truth:
+:func:`flyby.photogrammetry.process.process_folder` (what ``flyby process`` runs) and the position
+error fitted by :func:`flyby.static.static_io.static_from_files` (what ``flyby static`` runs); the
+rows of ``flybys.csv`` are compared with the truth:
 
 * height RMS of the photos with a height, two cameras (lateral position from both) and one
   camera (``--cameras tower``), and the normalized RMS (error / ``height_std_m``);
@@ -42,12 +42,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from flyby.height import triangulate  # noqa: E402
-from flyby.process import process_folder  # noqa: E402
-from flyby.site import read_site  # noqa: E402
-from flyby.static_io import read_flight_log, static_from_files  # noqa: E402
-from flyby.synthetic_flybys import FlybySetConfig, write_flyby_set  # noqa: E402
-from flyby.synthetic_passes import KT, quadratic  # noqa: E402
+from flyby.io.site import read_site  # noqa: E402
+from flyby.photogrammetry.process import process_folder  # noqa: E402
+from flyby.physics.height import triangulate  # noqa: E402
+from flyby.simulation.synthetic_flybys import FlybySetConfig, write_flyby_set  # noqa: E402
+from flyby.simulation.synthetic_passes import KT, quadratic  # noqa: E402
+from flyby.static.static_io import read_flight_log, static_from_files  # noqa: E402
 
 
 def rms(x) -> float:
@@ -160,7 +160,7 @@ def evaluate(folder: Path, out: Path, workers: int = 2, verbose: bool = False,
     flagged_passes = [f"{p.name}: {p.status}" for p in cal.points if p.status != "ok"]
     extra = {}
     if breakdown:
-        from flyby.site import read_photos
+        from flyby.io.site import read_photos
         extra["breakdown"] = std_breakdown(read_photos(folder), res.measurements,
                                            truth["photos"])
     return dict(err2=err2, err1=err1, z2=z2, z1=z1, silent=silent, flagged=flagged,

@@ -24,14 +24,14 @@ import numpy as np
 from flowangles.simulation.io import write_simulation
 from flowangles.simulation.photos import render_campaign_photos
 from flowangles.simulation.simulator import SimulationConfig, build_campaign, default_campaign
-from flyby.aircraft_mesh import twin_jet_mesh
-from flyby.atomic import atomic_write_bytes
-from flyby.camera import CameraModel
-from flyby.overlay import draw_overlay
-from flyby.photo_measure import measure_photo
-from flyby.process import read_image
-from flyby.render import Nuisances, default_lights, render_photo
-from flyby.site import read_photos, read_site
+from flyby.io.atomic import atomic_write_bytes
+from flyby.io.site import read_photos, read_site
+from flyby.photogrammetry.overlay import draw_overlay
+from flyby.photogrammetry.photo_measure import measure_photo
+from flyby.photogrammetry.process import read_image
+from flyby.physics.aircraft_mesh import twin_jet_mesh
+from flyby.physics.camera import CameraModel
+from flyby.simulation.render import Nuisances, default_lights, render_photo
 
 
 def _jpeg(path: Path, rgb: np.ndarray, quality: int) -> int:

@@ -4,8 +4,8 @@ Renders N flyby passes seen by two cameras (the tower camera 'east' and a second
 'west' across the runway), each with a random aircraft position (lateral offset up to
 +-15 m), attitude and camera orientation (first guess off by about a degree), and
 moderate nuisances; then measures each photograph with `flyby process`'s
-:func:`flyby.process.measure_photo` (lights -> orientation -> aircraft -> height with the
-lateral offset from the apparent fuselage length), and also the centreline-plane height
+:func:`flyby.photogrammetry.process.measure_photo` (lights -> orientation -> aircraft -> height
+with the lateral offset from the apparent fuselage length), and also the centreline-plane height
 (every third pass flies on the centreline) and the two-camera triangulation. Prints the
 time per photograph on one thread and the errors against the truth.
 
@@ -24,13 +24,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from flyby.aircraft_mesh import twin_jet_mesh  # noqa: E402
-from flyby.camera import CameraModel  # noqa: E402
-from flyby.height import height_from_plane, triangulate  # noqa: E402
-from flyby.lights import detect_spots  # noqa: E402
-from flyby.process import measure_photo  # noqa: E402
-from flyby.render import Nuisances, default_lights, render_photo  # noqa: E402
-from flyby.site import Camera  # noqa: E402
+from flyby.io.site import Camera  # noqa: E402
+from flyby.photogrammetry.lights import detect_spots  # noqa: E402
+from flyby.photogrammetry.process import measure_photo  # noqa: E402
+from flyby.physics.aircraft_mesh import twin_jet_mesh  # noqa: E402
+from flyby.physics.camera import CameraModel  # noqa: E402
+from flyby.physics.height import height_from_plane, triangulate  # noqa: E402
+from flyby.simulation.render import Nuisances, default_lights, render_photo  # noqa: E402
 
 cv2.setNumThreads(1)
 

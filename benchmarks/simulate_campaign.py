@@ -75,7 +75,7 @@ def figure(path: Path, seed: int) -> None:
     from flowangles.simulation.io import MANUFACTURER_K
     from flowangles.simulation.plots import plot_elevator_multistep
     from flowangles.simulation.simulator import SimulationConfig, build_campaign
-    from flyby.atomic import atomic_write_bytes
+    from flyby.io.atomic import atomic_write_bytes
     campaign = build_campaign(SimulationConfig(seed=seed, small=True))
     m = campaign.maneuvers[0]
     card = m.truth

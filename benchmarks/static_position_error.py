@@ -28,9 +28,9 @@ import time
 
 import numpy as np
 
-from flyby.flyby_passes import PhotoHeight, build_pass_points
-from flyby.static_calibration import calibrate_static
-from flyby.synthetic_passes import quadratic, synthetic_flyby_passes
+from flyby.simulation.synthetic_passes import quadratic, synthetic_flyby_passes
+from flyby.static.flyby_passes import PhotoHeight, build_pass_points
+from flyby.static.static_calibration import calibrate_static
 
 KT = 1852 / 3600
 NB, BASIC = (15.0, -0.6, 0.011), (1.0, 0.0, 1e-4)

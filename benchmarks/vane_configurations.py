@@ -28,7 +28,7 @@ from flowangles.simulation.config import SimulationConfig
 from flowangles.simulation.io import write_simulation
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.simulator import build_campaign
-from flyby.flightdata import read_flight_data, write_flight_csv
+from flyby.io.flightdata import read_flight_data, write_flight_csv
 
 TRUTH = {"K_alpha": 0.0819, "K_beta": 0.0819, "tau_alpha": 0.13, "tau_q": 0.05,
          "bias_pdb": 200.0, "f_alpha": 1.03, "f_beta": 0.97, "bias_alpha": 0.005,

@@ -82,7 +82,7 @@ def pdyn_truth(m, truth_at, eff) -> tuple[float, float]:
     on qc_probe over the box is the truth (``C_p0 = C_p1 = 0`` only with a perfect static
     system: here the ports 0.6 m below the c.g. and ``dp_basic`` give C_p1 ~ 1.4e-4)."""
     from flowangles.simulation.sensors import _hydrostatic, position_error, probe_flow
-    from flyby.airdata import cas_from_impact_pressure, impact_pressure_from_mach
+    from flyby.physics.airdata import cas_from_impact_pressure, impact_pressure_from_mach
 
     t = np.asarray(m.channels["t"], float)
     s = truth_at(t - t[0])

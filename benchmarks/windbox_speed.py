@@ -31,7 +31,7 @@ def write_boxes(folder: Path, rate: float, gps: float, gps_time: bool):
     import flowangles.simulation.simulator as sim
     from flowangles.campaign import write_campaign_toml
     from flowangles.simulation.sensors import SensorEffects
-    from flyby.flightdata import write_flight_csv
+    from flyby.io.flightdata import write_flight_csv
 
     eff = dataclasses.replace(SensorEffects(), gps_rate=gps)
     cfg = sim.SimulationConfig(effects=eff, windbox_rate_hz=rate)

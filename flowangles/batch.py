@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from flowangles.estimation.blas_threads import limited_blas_threads
-from flyby.result_set import safe_name
+from flyby.io.result_set import safe_name
 
 __all__ = ["STEPS", "CampaignJob", "CampaignOutcome", "ItemOutcome", "plan_jobs",
            "run_campaign", "run_parallel"]

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from flowangles.batch import CampaignJob, CampaignOutcome, ItemOutcome
-from flyby.atomic import atomic_write_text
+from flyby.io.atomic import atomic_write_text
 
 __all__ = ["STATUS_TEXT", "summary_rows", "format_table", "write_summary"]
 

@@ -16,7 +16,7 @@ maneuver.
     [atmosphere]                          # optional
     qnh_hpa = 1012.0
     t0_degc = 18.0
-    [channels]                            # optional, for every file (see flyby.channelmap)
+    [channels]                            # optional, for every file (see flyby.io.channelmap)
     pda = { column = "PDA_ALPHA", unit = "hPa" }
     [model]                               # optional
     estimate = ["K_alpha", "K_beta", "bias_pda", "bias_pdb"]
@@ -59,11 +59,11 @@ from flowangles.model.kinematic_equations import (
     SIDESLIP_DEFINITIONS,
     Conventions,
 )
-from flyby.atomic import atomic_write_text
-from flyby.channelmap import CANONICAL_CHANNELS, ChannelMap
-from flyby.flightdata import MAX_GAP_FACTOR, FlightData, read_flight_data
-from flyby.result_set import inside_folder
-from flyby.tomlfile import (
+from flyby.io.atomic import atomic_write_text
+from flyby.io.channelmap import CANONICAL_CHANNELS, ChannelMap
+from flyby.io.flightdata import MAX_GAP_FACTOR, FlightData, read_flight_data
+from flyby.io.result_set import inside_folder
+from flyby.io.tomlfile import (
     MISSING,
     MissingFileError,
     check_keys,
@@ -268,7 +268,7 @@ class Campaign:
     def load(self, maneuver: Maneuver | str, allow_nan: Iterable[str] = ()) -> FlightData:
         """Read and validate the flight data of `maneuver` (a Maneuver or its name), cut to
         its time window if it has one; `allow_nan` as for
-        :func:`~flyby.flightdata.read_flight_data`. A flyby log may have gaps between the
+        :func:`~flyby.io.flightdata.read_flight_data`. A flyby log may have gaps between the
         passes (recorders often run only during them); other kinds may not."""
         m = self.maneuver(maneuver) if isinstance(maneuver, str) else maneuver
         gaps = None if m.kind == "flyby" else MAX_GAP_FACTOR

@@ -2,7 +2,7 @@
 
 The ``plot_*`` functions of each analysis draw a result object onto a matplotlib figure; the
 ``write_figures`` beside them save those figures with :func:`write_png`, which renders the
-PNG in memory and writes it with :func:`flyby.atomic.atomic_write_bytes` (a file is whole or
+PNG in memory and writes it with :func:`flyby.io.atomic.atomic_write_bytes` (a file is whole or
 absent, never half written). No pyplot: the caller's backend stays as it is.
 """
 
@@ -12,7 +12,7 @@ import io
 import os
 from pathlib import Path
 
-from flyby.atomic import atomic_write_bytes
+from flyby.io.atomic import atomic_write_bytes
 
 __all__ = ["png_bytes", "write_png"]
 

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from flyby.units import to_si
+from flyby.io.units import to_si
 
 __all__ = ["channels_from_table"]
 

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from flowangles.calibration.fit_histories import LAYOUT, FitHistories
-from flyby.atomic import MAX_JSON_BYTES, atomic_write_bytes
-from flyby.input_limits import clip
+from flyby.io.atomic import MAX_JSON_BYTES, atomic_write_bytes
+from flyby.io.input_limits import clip
 
 __all__ = ["TIMEHISTORY_KEYS", "TimeHistories", "npz_bytes", "read_timehistories",
            "write_timehistories"]

@@ -16,15 +16,15 @@ from flyby._lazy import lazy_api
 from flyby._version import VERSION as __version__  # written once, in flyby/_version.py
 
 _API = {
-    "read_site": "flyby.site", "read_photos": "flyby.site",
-    "process_folder": "flyby.process",
-    "read_flight_log": "flyby.static_io", "static_from_files": "flyby.static_io",
-    "calibrate_static": "flyby.static_calibration",
-    "fit_polynomial": "flyby.position_error",
-    "read_flybys_csv": "flyby.flybys_file",
+    "read_site": "flyby.io.site", "read_photos": "flyby.io.site",
+    "process_folder": "flyby.photogrammetry.process",
+    "read_flight_log": "flyby.static.static_io", "static_from_files": "flyby.static.static_io",
+    "calibrate_static": "flyby.static.static_calibration",
+    "fit_polynomial": "flyby.static.position_error",
+    "read_flybys_csv": "flyby.io.flybys_file",
     "Finding": "flyby.findings",
-    "read_position_error_file": "flyby.position_error_file",
-    "PositionErrorFile": "flyby.position_error_file",
+    "read_position_error_file": "flyby.static.position_error_file",
+    "PositionErrorFile": "flyby.static.position_error_file",
 }
 
 __all__ = ["__version__", *_API]

@@ -3,7 +3,7 @@
 Each subcommand is a module with ``NAME``, ``HELP``, ``add_arguments(parser)`` and
 ``run(args) -> int``. Input errors (:class:`ValueError`, :class:`FileNotFoundError`) are
 printed as one plain line naming what was wrong (cut to
-:data:`flyby.input_limits.MAX_MESSAGE_CHARS` characters), and the process exits with status 2;
+:data:`flyby.io.input_limits.MAX_MESSAGE_CHARS` characters), and the process exits with status 2;
 a computation that did not succeed exits with status 1; a problem of the environment (the
 output folder is a file, not writable, full, locked by another run; a full disk or a file
 size limit while writing) exits with status 3.
@@ -54,8 +54,8 @@ def run_cli(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     if getattr(args, "_run", None) is None:
         parser.print_help()
         return 2
-    from flyby.input_limits import clip
-    from flyby.result_set import WRITE_ERRNOS, OutputFolderError
+    from flyby.io.input_limits import clip
+    from flyby.io.result_set import WRITE_ERRNOS, OutputFolderError
 
     def error(exc: BaseException, status: int) -> int:
         print(f"{parser.prog} {args.command}: error: {clip(str(exc))}", file=sys.stderr)

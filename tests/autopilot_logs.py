@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from flyby.ulog import local_ned
+from flyby.io.ulog import local_ned
 
 ORIGIN = (52.3191, 10.5527, 80.0)   # latitude, longitude [deg], altitude [m] of gps n, e, d = 0
 
@@ -34,7 +34,7 @@ def damaged_read_outcomes(whole: bytes, folder, suffix: str, keep: int, seed: in
     """Read `copies` copies of the log bytes `whole` with bytes overwritten at random (seeded;
     the first `keep` bytes, the file's magic, left alone) and return the outcomes, ``read`` or
     ``refused``; a refusal must name its file, and anything else (a traceback) propagates."""
-    from flyby.flightdata import read_flight_data
+    from flyby.io.flightdata import read_flight_data
 
     rng = np.random.default_rng(seed)
     outcomes = set()

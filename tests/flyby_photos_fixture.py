@@ -20,10 +20,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from flyby.aircraft_mesh import twin_jet_mesh
-from flyby.camera import CameraModel
-from flyby.render import Nuisances, default_lights, render_photo
-from flyby.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
+from flyby.io.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
+from flyby.physics.aircraft_mesh import twin_jet_mesh
+from flyby.physics.camera import CameraModel
+from flyby.simulation.render import Nuisances, default_lights, render_photo
 
 NAMES, LIGHTS = default_lights()
 LENGTH, DIAM, REF = 20.6, 2.8, 6.0

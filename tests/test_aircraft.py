@@ -18,8 +18,8 @@ from flowangles.simulation.aircraft import (
     rigid_body,
     trim,
 )
-from flyby.airdata import impact_pressure_from_cas, mach_from_impact_pressure, tas_from_mach
-from flyby.atmosphere import G0, height_to_pressure, isa_pressure
+from flyby.physics.airdata import impact_pressure_from_cas, mach_from_impact_pressure, tas_from_mach
+from flyby.physics.atmosphere import G0, height_to_pressure, isa_pressure
 
 ATM = Atmosphere(101200.0, 291.15)
 KT, FT = 1852.0 / 3600.0, 0.3048

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyby import airdata as ad
-from flyby.atmosphere import A0, P0, RHO0, isa_density, isa_pressure, isa_temperature
+import flyby.physics.airdata as ad
+from flyby.physics.atmosphere import A0, P0, RHO0, isa_density, isa_pressure, isa_temperature
 
 
 def test_subsonic_closed_form():

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyby import atmosphere as atm
+import flyby.physics.atmosphere as atm
 
 # ICAO Doc 7488 (Manual of the ICAO Standard Atmosphere), geopotential altitude [m]:
 # pressure [Pa] given to the table's 6 significant figures, temperature [K], density [kg/m^3].

@@ -6,7 +6,7 @@ import os
 import numpy as np
 import pytest
 
-from flyby import atomic
+import flyby.io.atomic as atomic
 
 
 def test_write_json_numpy_and_nan(tmp_path):

@@ -99,7 +99,7 @@ def test_stuck_radio_altimeter_is_left_out_with_a_note(vane_campaign, tmp_path):
     kept in the provenance of estimates.json."""
     import shutil
 
-    from flyby.flightdata import read_flight_data, write_flight_csv
+    from flyby.io.flightdata import read_flight_data, write_flight_csv
 
     folder = tmp_path / "campaign"
     shutil.copytree(vane_campaign, folder)
@@ -117,7 +117,7 @@ def test_angle_of_attack_vane_alone(vane_campaign, tmp_path):
     bias_alpha, tau_alpha and no beta term, and recovers the truth."""
     import shutil
 
-    from flyby.flightdata import read_flight_data, write_flight_csv
+    from flyby.io.flightdata import read_flight_data, write_flight_csv
 
     folder = tmp_path / "campaign"
     shutil.copytree(vane_campaign, folder)

@@ -8,7 +8,7 @@ import pytest
 from flowangles.campaign import write_campaign_toml
 from flowangles.cli import main
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
-from flyby.flightdata import write_flight_csv
+from flyby.io.flightdata import write_flight_csv
 
 IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}
 AIRCRAFT = {"probe_position_m": [8.6, 0.0, 0.5], "imu_position_m": [0.0, 0.0, 0.0]}
@@ -125,7 +125,7 @@ def test_model_table_then_command_line_options(tmp_path):
 def test_position_error_file_corrects_pdyn(tmp_path):
     """pdyn recorded with a noseboom static error: the position_error.json restores K."""
     man, tr = synthetic_campaign(np.random.default_rng(2), n_maneuvers=1, duration_s=20.0)
-    from flyby.airdata import cas_from_impact_pressure
+    from flyby.physics.airdata import cas_from_impact_pressure
 
     coeffs = [-10.0, 0.25, 0.0085]
     ch = dict(man["m0"])

@@ -174,7 +174,7 @@ def test_gps_and_wind():
 def test_position_error_correction_of_pdyn(campaign):
     """A noseboom static error of dp raises pdyn by -dp; the correction restores K."""
     man, tr = campaign
-    from flyby.airdata import cas_from_impact_pressure
+    from flyby.physics.airdata import cas_from_impact_pressure
 
     coeffs = (-10.0, 0.25, 0.0085)
     biased = {}

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyby.camera import (
+from flyby.physics.camera import (
     CameraModel,
     as_camera,
     distort,

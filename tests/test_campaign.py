@@ -15,8 +15,8 @@ from flowangles.campaign import (
     write_campaign,
     write_campaign_toml,
 )
-from flyby.flightdata import ChannelMap, write_flight_csv
-from flyby.tomlfile import MissingFileError
+from flyby.io.flightdata import ChannelMap, write_flight_csv
+from flyby.io.tomlfile import MissingFileError
 
 TOML = """\
 [campaign]
@@ -223,7 +223,7 @@ def test_write_campaign_validates_before_writing(tmp_path):
 
 def test_flyby_log_may_have_gaps_between_passes(tmp_path):
     from flowangles.campaign import read_campaign, write_campaign_toml
-    from flyby.flightdata import write_flight_csv
+    from flyby.io.flightdata import write_flight_csv
 
     t = np.concatenate([np.arange(0, 10, 0.1), np.arange(200, 210, 0.1)])
     write_flight_csv(tmp_path / "log.csv", {"t": t, "pst": np.full(t.size, 1e5)})

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flyby.flightdata import read_flight_data
+from flyby.io.flightdata import read_flight_data
 
 h5py = pytest.importorskip("h5py")          # the formats extra (in the test extra)
 pq = pytest.importorskip("pyarrow.parquet")

@@ -27,7 +27,7 @@ from flowangles.campaign import read_campaign
 from flowangles.cli import main
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
-from flyby.flightdata import read_flight_data, write_flight_csv
+from flyby.io.flightdata import read_flight_data, write_flight_csv
 
 DEG = math.pi / 180
 SETTINGS = {   # seed and options of the clean campaigns simulated in memory

@@ -1,4 +1,4 @@
-"""ArduPilot DataFlash logs (flyby.dataflash): logs written here from our simulator's
+"""ArduPilot DataFlash logs (flyby.io.dataflash): logs written here from our simulator's
 channels by a small DataFlash writer (FMT messages, then data messages: A3 95 type, the
 fields packed little-endian, centidegrees, 1e-7 degrees and centimetres as ArduPilot logs
 them), read back through pymavlink's DFReader."""
@@ -17,7 +17,7 @@ pytest.importorskip("pymavlink")
 from autopilot_logs import ORIGIN, damaged_read_outcomes, geodetic  # noqa: E402
 
 from flowangles.simulation.simulator import ManeuverSpec, SimulationConfig, simulate_maneuvers  # noqa: E402
-from flyby.flightdata import read_flight_data  # noqa: E402
+from flyby.io.flightdata import read_flight_data  # noqa: E402
 
 BOOT_US = 60_000_000
 TOW_MS = 123_000_000             # GPS time of week [ms] at the simulator's t = 0

@@ -18,7 +18,7 @@ import pytest
 from flowangles.diagnosis.search import DiagnosisConfig, diagnose
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.simulator import SimulationConfig, default_campaign, simulate_maneuvers
-from flyby.atomic import to_jsonable
+from flyby.io.atomic import to_jsonable
 
 CLEAN = dict(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,), tau_alpha=0.0, tau_beta=0.0,
              tau_q=0.0, dp_noseboom=(0.0, 0.0, 0.0))

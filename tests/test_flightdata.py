@@ -9,7 +9,7 @@ import scipy.io
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyby.flightdata import (
+from flyby.io.flightdata import (
     CANONICAL_CHANNELS,
     ChannelMap,
     ChannelSpec,
@@ -18,7 +18,7 @@ from flyby.flightdata import (
     validate_flight_data,
     write_flight_csv,
 )
-from flyby.tomlfile import MissingFileError
+from flyby.io.tomlfile import MissingFileError
 
 DATA = Path(__file__).parent / "data" / "io"
 

@@ -5,8 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flyby.camera import CameraModel
-from flyby.crosschecks import (
+from flyby.io.site import PhotoRecord
+from flyby.photogrammetry.crosschecks import (
     PHOTO_RADIO_STD_M,
     RADIO_STD_M,
     detection_credibility,
@@ -14,13 +14,13 @@ from flyby.crosschecks import (
     radio_offset,
     radio_outliers,
 )
-from flyby.flyby_passes import PhotoHeight
-from flyby.height import HeightResult
-from flyby.photo_measure import PhotoMeasurement
-from flyby.position_error import fit_polynomial
-from flyby.process import _lateral_disagreement, _pair, _radio_check
-from flyby.site import PhotoRecord
-from flyby.synthetic_passes import KT, TABLE1, quadratic
+from flyby.photogrammetry.photo_measure import PhotoMeasurement
+from flyby.photogrammetry.process import _lateral_disagreement, _pair, _radio_check
+from flyby.physics.camera import CameraModel
+from flyby.physics.height import HeightResult
+from flyby.simulation.synthetic_passes import KT, TABLE1, quadratic
+from flyby.static.flyby_passes import PhotoHeight
+from flyby.static.position_error import fit_polynomial
 
 L, D = 20.6, 2.8
 CAM = CameraModel([0.0, -152.0, 31.0], np.radians([90.0, -2.0, 0.0]), 1320.0, 1320.0, 600.0,
@@ -200,11 +200,15 @@ def test_a_fuselage_wider_than_blur_widens_the_height_std_across_the_axis():
     """202 pass 8 (tower only): the belly merged with the treeline, the fuselage 1.14 of
     its declared diameter and the axis 1.5 px low; the height 0.18 m low with a std of
     0.014 m passed. Half the width beyond blur is a std across the axis that covers it."""
-    from flyby.aircraft_detect import AircraftDetection
-    from flyby.crosschecks import DIAMETER_BLUR_RATIO, MAX_ONE_SIDED_PX, one_sided_width_px
-    from flyby.fuselage_axis import AXIS_STD, TIP_STD
-    from flyby.height import height_from_length
-    from flyby.photo_measure import _widened_across
+    from flyby.photogrammetry.aircraft_detect import AircraftDetection
+    from flyby.photogrammetry.crosschecks import (
+        DIAMETER_BLUR_RATIO,
+        MAX_ONE_SIDED_PX,
+        one_sided_width_px,
+    )
+    from flyby.photogrammetry.fuselage_axis import AXIS_STD, TIP_STD
+    from flyby.photogrammetry.photo_measure import _widened_across
+    from flyby.physics.height import height_from_length
 
     pos = np.array([-7.0, 5.3, 30.0])
     nose, tail = _tips(pos)
@@ -239,7 +243,7 @@ def test_a_fuselage_wider_than_blur_widens_the_height_std_across_the_axis():
     assert one_sided_width_px(CAM, 1.05 * expected, before.position_m,
                               fuselage_diameter_m=D) == 0.0
     # 1.14 and 1.19 (202 pass 8 and 15) are measured with that std; 1.35 (103 pass 4, its
-    # axis 3.7 px off) is no measurement (flyby.photo_measure refuses it)
+    # axis 3.7 px off) is no measurement (flyby.photogrammetry.photo_measure refuses it)
     far = np.array([0.0, 2.0, 31.0])                 # 154 m: 24 px expected
     exp24 = 1320.0 * D / np.linalg.norm(far - CAM.position_m)
     for ratio, credible in ((1.14, True), (1.19, True), (1.35, False)):

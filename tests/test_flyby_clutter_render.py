@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from flyby.aircraft_mesh import PART_NAMES, aircraft_mesh, business_jet_mesh, turboprop_mesh
-from flyby.camera import CameraModel
-from flyby.render import Nuisances, default_lights, render_photo
-from flyby.scene import CLUTTER, cloud_field
+from flyby.physics.aircraft_mesh import PART_NAMES, aircraft_mesh, business_jet_mesh, turboprop_mesh
+from flyby.physics.camera import CameraModel
+from flyby.simulation.render import Nuisances, default_lights, render_photo
+from flyby.simulation.scene import CLUTTER, cloud_field
 
 NAMES, LIGHTS = default_lights()
 

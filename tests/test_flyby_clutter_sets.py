@@ -1,7 +1,7 @@
 """`flyby process` and `flyby static` on rendered sets with clutter (issue 13).
 
-Sets of :func:`flyby.synthetic_flybys.write_flyby_set` at a reduced photo scale: two cameras
-firing together on the same side of the runway (the tower and an oblique apron camera), both
+Sets of :func:`flyby.simulation.synthetic_flybys.write_flyby_set` at a reduced photo scale: two
+cameras firing together on the same side of the runway (the tower and an oblique apron camera), both
 flight directions, cloud streaks, a sky gradient, haze, glare and a treeline, a burnt-out
 light, three bad photos. The seeds here (5, 6) are not those the detector was tuned on
 (1-4) nor those of the benchmark (101-).
@@ -12,11 +12,11 @@ import json
 import numpy as np
 import pytest
 
-from flyby.process import process_folder
-from flyby.site import read_site
-from flyby.static_io import read_flight_log, static_from_files
-from flyby.synthetic_flybys import FlybySetConfig, write_flyby_set
-from flyby.synthetic_passes import KT, quadratic
+from flyby.io.site import read_site
+from flyby.photogrammetry.process import process_folder
+from flyby.simulation.synthetic_flybys import FlybySetConfig, write_flyby_set
+from flyby.simulation.synthetic_passes import KT, quadratic
+from flyby.static.static_io import read_flight_log, static_from_files
 
 SETS = {"twin_jet": FlybySetConfig(seed=5, scale=0.3, passes=(0, 1, 3, 9, 12, 14)),
         "business_jet": FlybySetConfig(seed=7, scale=0.3, shape="business_jet",

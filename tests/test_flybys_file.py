@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from flyby.flybys_file import FLYBYS_COLUMNS, FlybyRow, read_flybys_csv, write_flybys_csv
+from flyby.io.flybys_file import FLYBYS_COLUMNS, FlybyRow, read_flybys_csv, write_flybys_csv
 
 
 def test_round_trip(tmp_path):

@@ -31,11 +31,11 @@ from flowangles.calibration.io import read_position_error
 from flowangles.campaign import read_campaign
 from flowangles.timehistories import read_timehistories
 from flowangles.windbox.io import read_estimates
-from flyby.flightdata import read_flight_data
-from flyby.flybys_file import read_flybys_csv
-from flyby.picks import read_picks
-from flyby.result_set import check_result_file
-from flyby.site import read_photos, read_site
+from flyby.io.flightdata import read_flight_data
+from flyby.io.flybys_file import read_flybys_csv
+from flyby.io.picks import read_picks
+from flyby.io.result_set import check_result_file
+from flyby.io.site import read_photos, read_site
 
 SITE = site_toml(cameras=("east",), lights=(("L01", -150.0, 22.5), ("L02", 150.0, 22.5))).encode()
 CAMPAIGN = b"""[campaign]

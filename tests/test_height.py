@@ -3,18 +3,18 @@
 import numpy as np
 import pytest
 
-from flyby.aircraft_detect import detect_aircraft, sky_model
-from flyby.aircraft_mesh import twin_jet_mesh
-from flyby.camera import CameraModel
-from flyby.height import (
+from flyby.photogrammetry.aircraft_detect import detect_aircraft, sky_model
+from flyby.photogrammetry.lights import detect_spots, match_lights
+from flyby.physics.aircraft_mesh import twin_jet_mesh
+from flyby.physics.camera import CameraModel
+from flyby.physics.height import (
     fuselage_from_endpoints,
     height_from_length,
     height_from_plane,
     ray_plane_point,
     triangulate,
 )
-from flyby.lights import detect_spots, match_lights
-from flyby.render import Nuisances, default_lights, render_photo
+from flyby.simulation.render import Nuisances, default_lights, render_photo
 
 NAMES, LIGHTS = default_lights()
 LENGTH, DIAM, REF = 20.6, 2.8, 6.0

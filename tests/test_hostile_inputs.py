@@ -7,12 +7,12 @@ import re
 import numpy as np
 import pytest
 
+import flyby.io.atomic as atomic
 from flowangles.calibration.io import read_position_error
 from flowangles.windbox.io import read_estimates
-from flyby import atomic
-from flyby.flightdata import read_flight_data
-from flyby.picks import read_picks
-from flyby.tomlfile import load_toml
+from flyby.io.flightdata import read_flight_data
+from flyby.io.picks import read_picks
+from flyby.io.tomlfile import load_toml
 
 
 def test_deeply_nested_json_and_toml(tmp_path):
@@ -87,7 +87,7 @@ FLYBYS_HEADER = ("file,camera,time,height_m,height_std_m,x_m,y_m,method,lights_u
 
 
 def _flybys(tmp_path, row: str, name: str = "flybys.csv"):
-    from flyby.flybys_file import read_flybys_csv
+    from flyby.io.flybys_file import read_flybys_csv
 
     p = tmp_path / name
     p.write_text(FLYBYS_HEADER + row + "\n")
@@ -96,8 +96,8 @@ def _flybys(tmp_path, row: str, name: str = "flybys.csv"):
 
 @pytest.mark.parametrize("reader", ["flight", "photos", "flybys"])
 def test_a_cell_over_128_kb_names_the_file_and_line(tmp_path, reader):
-    from flyby.flybys_file import read_flybys_csv
-    from flyby.site import read_photos
+    from flyby.io.flybys_file import read_flybys_csv
+    from flyby.io.site import read_photos
 
     big = "1" * 200_000
     p = tmp_path / "t.csv"
@@ -148,7 +148,7 @@ def test_values_no_flight_gives_are_refused_at_read(tmp_path):
 
 
 def test_utf8_bom_is_read_and_latin1_named_the_same_everywhere(tmp_path):
-    from flyby.site import read_photos
+    from flyby.io.site import read_photos
 
     bom = b"\xef\xbb\xbf"
     (tmp_path / "f.csv").write_bytes(bom + FLYBYS_HEADER.encode()
@@ -157,7 +157,7 @@ def test_utf8_bom_is_read_and_latin1_named_the_same_everywhere(tmp_path):
     (tmp_path / "d.csv").write_bytes(bom + b"t,pda\n0,1\n0.1,2\n")
     (tmp_path / "a.toml").write_bytes(bom + b"a = 1\n")
     (tmp_path / "e.json").write_bytes(bom + b'{"a": 1}')
-    from flyby.flybys_file import read_flybys_csv
+    from flyby.io.flybys_file import read_flybys_csv
 
     assert read_flybys_csv(tmp_path / "f.csv")[0].file == "a.jpg"
     assert read_photos(tmp_path)[0].file == "a.jpg"
@@ -174,7 +174,7 @@ def test_utf8_bom_is_read_and_latin1_named_the_same_everywhere(tmp_path):
 
 
 def test_a_million_element_array_gives_a_short_message(tmp_path, monkeypatch):
-    from flyby import input_limits
+    import flyby.io.input_limits as input_limits
 
     p = tmp_path / "picks.json"
     p.write_text(json.dumps({"format": "flyby picks", "version": 1,
@@ -218,8 +218,8 @@ def _site_folder(d, cams, photos):
     camera, (w, h)) written as small PNG."""
     import cv2
 
-    from flyby.render import default_lights
-    from flyby.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
+    from flyby.io.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
+    from flyby.simulation.render import default_lights
 
     names, lights = default_lights()
     cameras = tuple(Camera(n, np.array([0.0, -152.0, 31.0]), 100.0, 100.0, *pp, np.zeros(5),
@@ -287,7 +287,7 @@ def test_a_huge_photo_is_refused_from_its_header_before_decoding(tmp_path, capsy
     # through the Python API too: read_image checks the header before it decodes
     import cv2
 
-    from flyby.process import process_folder
+    from flyby.photogrammetry.process import process_folder
 
     def no_decoding(*a, **k):
         raise AssertionError("a photo was decoded before the checks")
@@ -305,7 +305,7 @@ def test_image_size_from_the_header(tmp_path, fmt):
     """Every format OpenCV decodes by default: its size known before it is decoded."""
     import cv2
 
-    from flyby.image_header import image_size
+    from flyby.io.image_header import image_size
 
     p = tmp_path / f"a{fmt}"
     dtype = np.float32 if fmt in (".hdr", ".pfm") else np.uint8
@@ -323,8 +323,8 @@ def test_image_size_from_the_header(tmp_path, fmt):
 def static_folder(tmp_path):
     from test_static_command import BASIC, NB, SITE
 
-    from flyby.flightdata import write_flight_csv
-    from flyby.synthetic_passes import synthetic_flyby_passes
+    from flyby.io.flightdata import write_flight_csv
+    from flyby.simulation.synthetic_passes import synthetic_flyby_passes
 
     photos, log = synthetic_flyby_passes(np.random.default_rng(21), noseboom=NB, basic=BASIC)
     folder = tmp_path / "flyby"
@@ -336,7 +336,7 @@ def static_folder(tmp_path):
 
 def _static(folder, log, rows, capsys):
     from flyby.cli import main
-    from flyby.flybys_file import write_flybys_csv
+    from flyby.io.flybys_file import write_flybys_csv
 
     write_flybys_csv(folder / "flybys.csv", rows)
     status = main(["static", str(folder), "--flight", str(log), "--out", str(folder / "out")])
@@ -344,7 +344,7 @@ def _static(folder, log, rows, capsys):
 
 
 def _rows(photos, **change):
-    from flyby.flybys_file import FlybyRow
+    from flyby.io.flybys_file import FlybyRow
 
     return [FlybyRow(p.file, p.camera, p.time, change.get("h", lambda p: p.height_m)(p),
                      p.height_std_m, change.get("x", lambda p: 0.0)(p), 0.0, "auto", 10, 0.3,
@@ -370,7 +370,7 @@ def test_flybys_whose_heights_cannot_be_are_refused_before_the_fit(static_folder
 def test_a_pass_whose_photos_disagree_is_flagged_not_averaged(static_folder, capsys):
     from dataclasses import replace
 
-    from flyby.flyby_passes import group_passes
+    from flyby.static.flyby_passes import group_passes
 
     folder, log, photos = static_folder
     rows = _rows(photos)
@@ -386,9 +386,9 @@ def test_a_pass_whose_photos_disagree_is_flagged_not_averaged(static_folder, cap
     assert status == 0, out.err
     assert "pass03: no height from any photo: disagrees with pass03_" in out.out
     assert "pass02:" not in out.out and "pass05:" not in out.out, out.out
-    from flyby.flyby_checks import check_flyby_rows
-    from flyby.flybys_file import read_flybys_csv
-    from flyby.site import read_site
+    from flyby.io.flyby_checks import check_flyby_rows
+    from flyby.io.flybys_file import read_flybys_csv
+    from flyby.io.site import read_site
 
     flagged = {r.file: r.status for r in check_flyby_rows(
         read_flybys_csv(folder / "flybys.csv"), read_site(folder), "f") if r.status != "ok"}
@@ -413,7 +413,7 @@ def test_a_pass_whose_photos_disagree_is_flagged_not_averaged(static_folder, cap
 def test_site_values_no_site_has_are_refused(tmp_path, old, new, match):
     from test_static_command import SITE
 
-    from flyby.site import read_site
+    from flyby.io.site import read_site
 
     assert old in SITE
     (tmp_path / "site.toml").write_text(SITE.replace(old, new, 1))

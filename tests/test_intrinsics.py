@@ -4,17 +4,17 @@ import cv2
 import numpy as np
 import pytest
 
-from flyby.camera import CameraModel
-from flyby.checkerboard import random_board_poses, render_checkerboard
 from flyby.clikit import build_parser, run_cli
-from flyby.intrinsics import (
+from flyby.io.site import read_site
+from flyby.photogrammetry.intrinsics import (
     board_points,
     calibrate_from_corners,
     find_corners,
     parse_pattern,
 )
-from flyby.intrinsics_io import calibrate_folder
-from flyby.site import read_site
+from flyby.photogrammetry.intrinsics_io import calibrate_folder
+from flyby.physics.camera import CameraModel
+from flyby.simulation.checkerboard import random_board_poses, render_checkerboard
 
 TRUE = CameraModel([0, 0, 0], [0, 0, 0], 1120.0, 1122.5, 483.4, 357.9,
                    [-0.12, 0.05, 4e-4, -3e-4, 0.0], (960, 720), "checker")
@@ -84,7 +84,7 @@ def test_intrinsics_command_writes_a_site_camera(checker_dir, tmp_path, capsys):
                             "40"]) == 2
     assert "pattern must be inner corners" in capsys.readouterr().err
     # written as one unit with its manifest; another camera's file in the folder is kept
-    from flyby.result_set import read_manifest, verify
+    from flyby.io.result_set import read_manifest, verify
 
     assert verify(tmp_path, "intrinsics") == []
     assert run_cli(parser, ["intrinsics", str(d), "--pattern", "9x6", "--square-mm", "40",
@@ -115,7 +115,7 @@ def test_validation(checker_dir, tmp_path):
         calibrate_folder(tmp_path, PATTERN, 40.0)
     with pytest.raises(ValueError, match="at least 3 photographs"):
         calibrate_from_corners(truth[:2], PATTERN, SQUARE, (960, 720))
-    from flyby.intrinsics_io import write_camera_toml
+    from flyby.photogrammetry.intrinsics_io import write_camera_toml
     res = calibrate_from_corners(truth[:3], PATTERN, SQUARE, (960, 720))
     with pytest.raises(ValueError, match="camera name must be"):
         write_camera_toml(tmp_path / "c.toml", res, 'a"b')

@@ -27,14 +27,14 @@ RANK = {"physics, models": 0, "estimators": 1, "simulation": 2, "io": 2, "plotti
 KNOWN_UPWARD = {
     # figure files written by the io of a command: the drawing and its file belong to the
     # plotting layer, called by the command (the subpackage restructure of issue 16)
-    ("flyby.process", "flyby.overlay"),
-    ("flyby.static_io", "flyby.plotting"),
+    ("flyby.photogrammetry.process", "flyby.photogrammetry.overlay"),
+    ("flyby.static.static_io", "flyby.static.plots"),
     # unit conversion factors (io) used by the checks' unit hypotheses
-    ("flowangles.calibration.data_compatibility", "flyby.units"),
+    ("flowangles.calibration.data_compatibility", "flyby.io.units"),
     # `brief` (bounded message text) lives with the bounded readers
-    ("flyby.findings", "flyby.input_limits"),
+    ("flyby.findings", "flyby.io.input_limits"),
     # the picks' type lives with its reader
-    ("flyby.photo_measure", "flyby.picks"),
+    ("flyby.photogrammetry.photo_measure", "flyby.io.picks"),
 }
 
 

@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from flyby.camera import CameraModel
-from flyby.lights import Spots, detect_spots, match_lights, to_gray
-from flyby.pose import (
+from flyby.photogrammetry.lights import Spots, detect_spots, match_lights, to_gray
+from flyby.photogrammetry.pose import (
     estimate_pose,
     initial_orientation,
     orientation_from_rays,
     planar_pose,
     refine_pose,
 )
-from flyby.render import Nuisances, default_lights, render_photo
+from flyby.physics.camera import CameraModel
+from flyby.simulation.render import Nuisances, default_lights, render_photo
 
 NAMES, LIGHTS = default_lights()
 DIST = (-0.04, 0.02, 0.0, 0.0, 0.0)

@@ -1,9 +1,10 @@
-"""Which tip is the nose (flyby.nose_tail.nose_end), on silhouettes drawn in the axis frame."""
+"""Which tip is the nose (flyby.photogrammetry.nose_tail.nose_end), on silhouettes drawn in the
+axis frame."""
 
 import numpy as np
 import pytest
 
-from flyby.nose_tail import nose_end
+from flyby.photogrammetry.nose_tail import nose_end
 
 R0 = 50
 E = np.array([1.0, 0.0])          # axis frame columns along image u

@@ -2,7 +2,7 @@
 
 A pick or a camera name can be well formed and still wrong: a fuselage picked on a cloud
 150 px above the aircraft, or two cameras of the same sensor swapped in ``photos.csv``
-(the header check of :mod:`flyby.photo_checks` cannot tell them apart). Neither may give a
+(the header check of :mod:`flyby.io.photo_checks` cannot tell them apart). Neither may give a
 height with status ``ok``: the other camera of the pass and the lights the named camera
 should see contradict them.
 """
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from flyby_photos_fixture import P0, make_folder
 
-from flyby.picks import PhotoPicks, write_picks
-from flyby.process import process_folder
+from flyby.io.picks import PhotoPicks, write_picks
+from flyby.photogrammetry.process import process_folder
 
 
 @pytest.fixture(scope="module")

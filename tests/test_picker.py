@@ -11,9 +11,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from flyby.clikit import build_parser, run_cli
-from flyby.picker import GRAB_PX, PointPicker, gui_backend
-from flyby.picks import read_picks
-from flyby.process import process_folder
+from flyby.gui.picker import GRAB_PX, PointPicker, gui_backend
+from flyby.io.picks import read_picks
+from flyby.photogrammetry.process import process_folder
 
 
 @pytest.fixture(scope="module")

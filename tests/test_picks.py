@@ -9,8 +9,8 @@ from flyby_photos_fixture import LOW, NAMES, P0, make_folder
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyby.picks import PICK_STD_PX, PhotoPicks, picks_path, read_picks, write_picks
-from flyby.process import process_folder
+from flyby.io.picks import PICK_STD_PX, PhotoPicks, picks_path, read_picks, write_picks
+from flyby.photogrammetry.process import process_folder
 
 
 @pytest.fixture(scope="module")
@@ -190,7 +190,7 @@ def test_overlays_show_manual_points(folder, tmp_path):
     write_picks(d, {"low_east.png": PhotoPicks("low_east.png", nose_px=r.nose_px,
                                                tail_px=r.tail_px)})
     process_folder(d, tmp_path, workers=1, overlays=True)
-    from flyby.process import read_image
+    from flyby.photogrammetry.process import read_image
     ov = read_image(tmp_path / "overlays" / "low_east_overlay.jpg")
     assert ov is not None and ov.shape == (912, 1368, 3)
     u, v = np.round(r.nose_px).astype(int)
@@ -217,10 +217,10 @@ def test_process_command_reports_and_can_ignore_the_picks(folder, tmp_path, caps
 
 
 def test_validation_of_measure_and_overlay(folder):
-    from flyby.overlay import draw_overlay
-    from flyby.photo_measure import PhotoMeasurement, measure_photo
-    from flyby.process import read_image
-    from flyby.site import read_site
+    from flyby.io.site import read_site
+    from flyby.photogrammetry.overlay import draw_overlay
+    from flyby.photogrammetry.photo_measure import PhotoMeasurement, measure_photo
+    from flyby.photogrammetry.process import read_image
     d, _ = folder
     site = read_site(d)
     img = read_image(d / "p0_east.png")

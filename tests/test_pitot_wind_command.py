@@ -11,7 +11,7 @@ import pytest
 from test_pitot_wind import C_P0, C_P1, simulated_box
 
 from flowangles.cli import main
-from flyby.flightdata import write_flight_csv
+from flyby.io.flightdata import write_flight_csv
 
 PROBE = ("pda", "pdb", "ptot", "pst_nb", "mach", "de", "da", "dr", "flaps")
 

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from flyby import reference_pressure as rp
-from flyby.atmosphere import height_to_pressure
-from flyby.position_error import altimetry_tolerance_pa, assess_source, fit_polynomial
+import flyby.physics.reference_pressure as rp
+from flyby.physics.atmosphere import height_to_pressure
+from flyby.static.position_error import altimetry_tolerance_pa, assess_source, fit_polynomial
 
 KT = 1852 / 3600
 TRUE = np.array([20.0, -0.9, 0.012])  # dp = c0 + c1 V + c2 V^2 [Pa], V in m/s

@@ -6,13 +6,13 @@ import cv2
 import numpy as np
 import pytest
 
-from flyby.aircraft_mesh import twin_jet_mesh
-from flyby.camera import CameraModel
 from flyby.clikit import build_parser, run_cli
-from flyby.flybys_file import read_flybys_csv
-from flyby.process import measure_photo, process_folder, read_image
-from flyby.render import Nuisances, default_lights, render_photo
-from flyby.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
+from flyby.io.flybys_file import read_flybys_csv
+from flyby.io.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
+from flyby.photogrammetry.process import measure_photo, process_folder, read_image
+from flyby.physics.aircraft_mesh import twin_jet_mesh
+from flyby.physics.camera import CameraModel
+from flyby.simulation.render import Nuisances, default_lights, render_photo
 
 NAMES, LIGHTS = default_lights()
 LENGTH, DIAM, REF = 20.6, 2.8, 6.0

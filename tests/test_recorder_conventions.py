@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from flowangles.campaign import read_campaign
-from flyby.channelmap import ChannelMap
-from flyby.flightdata import read_flight_data
+from flyby.io.channelmap import ChannelMap
+from flyby.io.flightdata import read_flight_data
 
 G = 9.80665
 

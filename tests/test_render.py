@@ -3,9 +3,14 @@
 import numpy as np
 import pytest
 
-from flyby.aircraft_mesh import PART_NAMES, body_to_runway, body_to_runway_matrix, twin_jet_mesh
-from flyby.camera import CameraModel
-from flyby.render import Nuisances, RunwayLayout, default_lights, render_photo
+from flyby.physics.aircraft_mesh import (
+    PART_NAMES,
+    body_to_runway,
+    body_to_runway_matrix,
+    twin_jet_mesh,
+)
+from flyby.physics.camera import CameraModel
+from flyby.simulation.render import Nuisances, RunwayLayout, default_lights, render_photo
 
 NAMES, LIGHTS = default_lights()
 MESH = twin_jet_mesh()

@@ -31,15 +31,15 @@ from flowangles.report.flow_sections import ratio_estimate
 from flowangles.report.plots import polynomial_bands
 from flowangles.report.render_html import render_html
 from flowangles.report.sections import fmt_pm
-from flyby.airdata import impact_pressure_from_mach
-from flyby.atmosphere import isa_pressure, isa_temperature
-from flyby.atomic import write_json
-from flyby.flightdata import write_flight_csv
-from flyby.flyby_passes import build_pass_points
-from flyby.flybys_file import FlybyRow, write_flybys_csv
-from flyby.position_error_file import SourceFit, read_position_error_file
-from flyby.static_calibration import calibrate_static
-from flyby.synthetic_passes import synthetic_flyby_passes
+from flyby.io.atomic import write_json
+from flyby.io.flightdata import write_flight_csv
+from flyby.io.flybys_file import FlybyRow, write_flybys_csv
+from flyby.physics.airdata import impact_pressure_from_mach
+from flyby.physics.atmosphere import isa_pressure, isa_temperature
+from flyby.simulation.synthetic_passes import synthetic_flyby_passes
+from flyby.static.flyby_passes import build_pass_points
+from flyby.static.position_error_file import SourceFit, read_position_error_file
+from flyby.static.static_calibration import calibrate_static
 
 K_TRUE, BIAS_PDA, BIAS_PDB = 0.0819, 131.0, 200.0
 SITE = site_toml()
@@ -283,8 +283,8 @@ def test_drawn_bands_cover_the_true_curve_and_new_passes_at_their_level():
     """Known truth: over 600 simulated sets of 16 passes, the 95 % confidence band drawn from
     the JSON holds the true dp(V) curve, and the prediction band a new pass, 95 % of the time
     at each speed (binomial 3-sigma: +-0.027)."""
-    from flyby.position_error import fit_polynomial
-    from flyby.static_calibration import _fit_json
+    from flyby.static.position_error import fit_polynomial
+    from flyby.static.static_calibration import _fit_json
 
     rng = np.random.default_rng(20261222)
     c_true = np.array([-150.0, 4.0, -0.02])                      # dp [Pa], V [m/s]

@@ -15,7 +15,7 @@ from test_pitot_wind_command import PROBE, _toml
 
 from flowangles.cli import main
 from flowangles.report import read_report_inputs
-from flyby.flightdata import write_flight_csv
+from flyby.io.flightdata import write_flight_csv
 
 
 @pytest.fixture(scope="module")

@@ -17,8 +17,8 @@ import pytest
 
 from flowangles.report import Report, build_report, collect_report
 from flowangles.report.sections import fmt_pm
-from flyby.atomic import write_json
-from flyby.flightdata import write_flight_csv
+from flyby.io.atomic import write_json
+from flyby.io.flightdata import write_flight_csv
 
 CAMPAIGN = """[campaign]
 name = "Vane calibration, flight 7"

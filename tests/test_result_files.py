@@ -263,7 +263,7 @@ POSITION_ERROR = {
 
 
 def test_position_error_is_read_into_objects(tmp_path):
-    from flyby.position_error_file import read_position_error_file
+    from flyby.static.position_error_file import read_position_error_file
 
     p = tmp_path / "position_error.json"
     p.write_text(json.dumps(POSITION_ERROR))
@@ -307,7 +307,7 @@ def test_position_error_is_read_into_objects(tmp_path):
     (lambda d: d.update(findings=[{"value": 1}]), r"findings\[0\] must have an 'effect'"),
 ])
 def test_position_error_validation_names_the_file_and_key(change, match):
-    from flyby.position_error_file import PositionErrorFile
+    from flyby.static.position_error_file import PositionErrorFile
 
     doc = json.loads(json.dumps(POSITION_ERROR))
     change(doc)

@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import flyby.io.result_set as rset
 from flowangles.cli import main as flowangles_main
-from flyby import result_set as rset
 from flyby.cli import main as flyby_main
-from flyby.result_set import (
+from flyby.io.result_set import (
     OWNED,
     OutputFolderError,
     ResultMismatchError,
@@ -255,7 +255,7 @@ def no_computation(monkeypatch):
     import flyby.commands.intrinsics as ci
     import flyby.commands.process as cp  # imported before its names are patched
     import flyby.commands.static as cs
-    import flyby.process as fp
+    import flyby.photogrammetry.process as fp
 
     for mod, name in ((cio, "load_maneuvers"), (wio, "load_windboxes"),
                       (fp, "process_folder"), (cp, "process_folder"),
@@ -305,7 +305,7 @@ def test_disk_full_while_writing_keeps_the_previous_results(tmp_path, sim, old_r
         return {p.name: p.read_bytes() for p in out.iterdir() if not p.name.startswith(".")}
 
     before = files()
-    import flyby.atomic as atomic
+    import flyby.io.atomic as atomic
 
     def full(path, data):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
@@ -492,9 +492,9 @@ def test_help_documents_the_exit_statuses(command, capsys):
 def test_one_picker_per_folder_and_a_failed_save_keeps_the_picks(tmp_path, monkeypatch):
     """flyby pick holds the folder's lock for its session (a second picker would overwrite
     the picks the first saves); a save that fails (full disk) says so and keeps the picks."""
-    from flyby import picker as pk
-    from flyby.picks import PhotoPicks, read_picks
-    from flyby.result_set import exclusive
+    import flyby.gui.picker as pk
+    from flyby.io.picks import PhotoPicks, read_picks
+    from flyby.io.result_set import exclusive
 
     with exclusive(tmp_path, "pick"):
         with pytest.raises(OutputFolderError, match=r"another run of 'pick' is writing into "

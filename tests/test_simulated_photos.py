@@ -18,10 +18,10 @@ from flowangles.simulation.photos import (
     site_from_document,
 )
 from flowangles.simulation.simulator import SimulationConfig, build_campaign, default_campaign
-from flyby.aircraft_mesh import body_to_runway_matrix
-from flyby.camera import CameraModel
-from flyby.process import process_folder
-from flyby.site import read_photos, read_site
+from flyby.io.site import read_photos, read_site
+from flyby.photogrammetry.process import process_folder
+from flyby.physics.aircraft_mesh import body_to_runway_matrix
+from flyby.physics.camera import CameraModel
 
 SCALE = 0.25
 

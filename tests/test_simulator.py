@@ -22,8 +22,8 @@ from flowangles.simulation.simulator import (
     simulate_maneuvers,
 )
 from flowangles.simulation.turbulence import dryden_gusts, turbulence_sigma
-from flyby.airdata import cas_from_impact_pressure, impact_pressure_from_mach
-from flyby.atmosphere import GAMMA, R_AIR
+from flyby.physics.airdata import cas_from_impact_pressure, impact_pressure_from_mach
+from flyby.physics.atmosphere import GAMMA, R_AIR
 
 DYN = ManeuverSpec("dyn_t", "dynamic", 16000.0, 220.0, -6.0, 20.0, 30.0,
                    params={"de_deg": 2.5, "dr_deg": 2.5, "da_deg": 2.0, "t_elevator": 2.0,
@@ -406,8 +406,8 @@ def written(tmp_path_factory):
 
 def test_written_folder_reads_back(written):
     from flowangles.campaign import read_campaign
-    from flyby.site import read_photos, read_site
-    from flyby.static_io import read_flight_log
+    from flyby.io.site import read_photos, read_site
+    from flyby.static.static_io import read_flight_log
     camp = read_campaign(written / "campaign")
     assert camp.probe.k_alpha_per_deg == 0.079
     assert np.allclose(camp.aircraft.probe_position_m, [8.6, 0.0, 0.5])
@@ -501,7 +501,7 @@ def test_simulation_plots_draw_the_recorded_channels(base):
     from matplotlib.figure import Figure
 
     import flowangles.simulation.plots as sp
-    from flyby.atmosphere import G0
+    from flyby.physics.atmosphere import G0
     t = base["t"] - base["t"][0]
     keep = (t >= 1.0) & (t <= 9.0)
     lines = sp.plot_elevator_multistep(base, 0.079, window=(1.0, 9.0), fig=Figure())
@@ -537,7 +537,7 @@ def test_simulation_plots_validation(base):
     from matplotlib.figure import Figure
 
     import flowangles.simulation.plots as sp
-    from flyby.flightdata import FlightData
+    from flyby.io.flightdata import FlightData
     with pytest.raises(ValueError, match=r"window must be \(t_start, t_end\)"):
         sp.plot_difference_pressures(base, window=(1.0,), fig=Figure())
     with pytest.raises(ValueError, match="t_start < t_end and hold at least two samples"):

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyby.site import (
+from flyby.io.site import (
     Camera,
     PhotoRecord,
     read_photos,
@@ -16,7 +16,7 @@ from flyby.site import (
     write_photos,
     write_site,
 )
-from flyby.tomlfile import (
+from flyby.io.tomlfile import (
     MISSING,
     MissingFileError,
     check_keys,

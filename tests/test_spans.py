@@ -12,7 +12,7 @@ import pytest
 
 from flowangles.cli import main
 from flowangles.spans import SpanOptions, propose_spans, spans_toml
-from flyby.flightdata import write_flight_csv
+from flyby.io.flightdata import write_flight_csv
 
 T_DYN, T_ACC, T_WBX, T_END = 1000.0, 1055.05, 1165.1, 1579.1
 
@@ -129,7 +129,7 @@ def test_from_a_ulog_to_the_airspeed_and_wind(tmp_path, log, capsys):
     import test_ulog
 
     from flowangles.simulation.sensors import SensorEffects, position_error
-    from flyby.airdata import cas_from_impact_pressure
+    from flyby.physics.airdata import cas_from_impact_pressure
 
     test_ulog.write_log(tmp_path / "flight.ulg", log)
     assert main(["spans", str(tmp_path / "flight.ulg"), "--what", "windbox"]) == 0

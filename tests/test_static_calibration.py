@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from flyby.flyby_passes import PhotoHeight, build_pass_points, group_passes, reduce_log
-from flyby.static_calibration import calibrate_static
-from flyby.synthetic_passes import quadratic as dp
-from flyby.synthetic_passes import synthetic_flyby_passes
+from flyby.simulation.synthetic_passes import quadratic as dp
+from flyby.simulation.synthetic_passes import synthetic_flyby_passes
+from flyby.static.flyby_passes import PhotoHeight, build_pass_points, group_passes, reduce_log
+from flyby.static.static_calibration import calibrate_static
 
 KT = 1852 / 3600
 ELEV, QNH, T0 = 83.0, 101200.0, 291.15
@@ -95,7 +95,7 @@ def test_figures_draw(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from flyby import plotting
+    import flyby.static.plots as plotting
 
     rng = np.random.default_rng(14)
     photos, log = synthetic_campaign(rng)
@@ -142,7 +142,7 @@ def test_flap_dependent_error_is_a_finding():
 
 
 def test_extra_std_recovers_a_known_scatter_and_none_where_the_stated_std_hold():
-    from flyby.static_calibration import extra_std
+    from flyby.static.static_calibration import extra_std
 
     rng = np.random.default_rng(4)
     v = rng.uniform(60, 125, 400)

@@ -7,9 +7,9 @@ import pytest
 from site_fixture import site_toml
 
 from flyby.cli import main
-from flyby.flightdata import write_flight_csv
-from flyby.flybys_file import FlybyRow, write_flybys_csv
-from flyby.synthetic_passes import quadratic, synthetic_flyby_passes
+from flyby.io.flightdata import write_flight_csv
+from flyby.io.flybys_file import FlybyRow, write_flybys_csv
+from flyby.simulation.synthetic_passes import quadratic, synthetic_flyby_passes
 
 SITE = site_toml(lights=[(f"L{i:02d}", x, y) for i, (x, y) in enumerate(
     (x, y) for x in (-120, -60, 0, 60, 120) for y in (-22.5, 22.5))])
@@ -61,7 +61,7 @@ def test_missing_channel_is_named(flyby_folder, tmp_path, capsys):
 
 def test_photos_outside_log_are_flagged_not_fitted(flyby_folder, tmp_path, capsys):
     folder, log = flyby_folder
-    from flyby.flightdata import read_flight_data
+    from flyby.io.flightdata import read_flight_data
 
     fd = read_flight_data(log, max_gap_factor=None)
     short = {k: v[fd.t < 1000.0] for k, v in fd.channels.items()}

@@ -419,7 +419,7 @@ def test_position_error_undone_at_the_corrected_airspeed():
     """``correct_pdyn`` inverts ``pdyn = qc - dp(V(qc))`` (flyby static's V: that of the
     true impact pressure) to 1e-6 Pa; V of the recorded pdyn would be 1.6 Pa off at 6 kPa."""
     from flowangles.model.maneuver_channels import correct_pdyn
-    from flyby.airdata import cas_from_impact_pressure
+    from flyby.physics.airdata import cas_from_impact_pressure
 
     c = np.array(EFF.dp_noseboom)
     qc = np.array([1500.0, 6000.0, 15000.0])

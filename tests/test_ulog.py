@@ -1,4 +1,4 @@
-"""PX4 ULog flight data (flyby.ulog): logs written here from our simulator's channels, by a
+"""PX4 ULog flight data (flyby.io.ulog): logs written here from our simulator's channels, by a
 small ULog writer that follows the documented format (header, flag bits 'B', formats 'F',
 subscriptions 'A', data 'D'; https://docs.px4.io/main/en/dev_log/ulog_file_format.html), and
 the sample log pyulog's repository carries (tests/data/ulog/sample_log_small.ulg)."""
@@ -16,8 +16,8 @@ pytest.importorskip("pyulog")
 from autopilot_logs import ORIGIN, damaged_read_outcomes, geodetic  # noqa: E402
 
 from flowangles.simulation.simulator import ManeuverSpec, SimulationConfig, simulate_maneuvers  # noqa: E402
-from flyby.flightdata import read_flight_data  # noqa: E402
-from flyby.ulog import local_ned  # noqa: E402
+from flyby.io.flightdata import read_flight_data  # noqa: E402
+from flyby.io.ulog import local_ned  # noqa: E402
 
 SAMPLE = Path(__file__).parent / "data" / "ulog" / "sample_log_small.ulg"
 UTC_US = 1_766_400_000_000_000   # the log clock's offset to UTC [us]: 2025-12-22 10:40

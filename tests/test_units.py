@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyby.units import (
+from flyby.io.units import (
     ALIASES,
     SI_UNITS,
     UNITS,

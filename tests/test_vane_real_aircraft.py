@@ -17,7 +17,7 @@ from flowangles.simulation.config import SimulationConfig
 from flowangles.simulation.io import write_simulation
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.simulator import build_campaign
-from flyby.flightdata import read_flight_data
+from flyby.io.flightdata import read_flight_data
 
 G = 9.80665
 VANE = (4.5, -1.4, 0.3)          # left side of the forward fuselage [m]

@@ -437,7 +437,7 @@ def test_simulator_wind_box_with_the_output_error_biases_and_delays(simulated_bo
     """The simulator's probe follows Eq. 5 (K = 0.0819/deg, pda/pdb biases, 0.13 s delays);
     with the biases and delays of the output error method held fixed, Eq. 12 recovers 1/K."""
     from flowangles.simulation.sensors import position_error
-    from flyby.airdata import cas_from_impact_pressure
+    from flyby.physics.airdata import cas_from_impact_pressure
     m, eff, wb = simulated_box
     cfg = dataclasses.replace(wb, start={"bias_pda": eff.bias_pda, "bias_pdb": eff.bias_pdb},
                               tau_alpha=eff.tau_alpha, tau_beta=eff.tau_beta)

@@ -30,7 +30,7 @@ from flowangles.windbox.plots import (
     plot_time_histories,
     plot_track,
 )
-from flyby.flightdata import write_flight_csv
+from flyby.io.flightdata import write_flight_csv
 
 BIASES = {"bias_pda": 131.0, "bias_pdb": 200.0}
 

@@ -17,8 +17,8 @@ import numpy as np
 from scipy.signal import lfilter
 
 from flowangles.windbox.airdata_navigation import dcm_body_to_ned
-from flyby.airdata import impact_pressure_from_mach, mach_from_impact_pressure
-from flyby.atmosphere import G0, isa_pressure, isa_temperature, speed_of_sound
+from flyby.physics.airdata import impact_pressure_from_mach, mach_from_impact_pressure
+from flyby.physics.atmosphere import G0, isa_pressure, isa_temperature, speed_of_sound
 
 __all__ = ["GEOMETRY", "TRUTH", "NOISE", "synthetic_windbox"]
 

@@ -18,8 +18,8 @@ from typing import Any
 
 from flowangles.calibration.fit_plausibility import FitProblem
 from flowangles.estimation.observability import ObservabilityNote
-from flyby.atomic import read_json
-from flyby.input_limits import brief
+from flyby.io.atomic import read_json
+from flyby.io.input_limits import brief
 from flyby.result_fields import frozen, is_number
 
 __all__ = ["EstimatesFile", "FitSummary", "ManeuverEstimates", "ParameterEstimate",

@@ -35,9 +35,9 @@ from flowangles.calibration.fit_histories import FitHistories
 from flowangles.model.fpr_layout import INPUTS, uses_vanes
 from flowangles.model.maneuver_channels import select_outputs
 from flowangles.timehistories import write_timehistories
-from flyby.atmosphere import G0
-from flyby.atomic import read_json, write_json
-from flyby.input_limits import brief
+from flyby.io.atomic import read_json, write_json
+from flyby.io.input_limits import brief
+from flyby.physics.atmosphere import G0
 
 __all__ = ["ANALYSIS", "calibration_config", "fit_without_delays", "load_maneuvers",
            "model_names", "read_position_error", "write_calibration"]

@@ -85,7 +85,7 @@ def _progress(total: int, quiet: bool):
 def run(args: argparse.Namespace) -> int:
     from flowangles.batch import plan_jobs, run_campaign, run_parallel
     from flowangles.batch_io import format_table, summary_rows, write_summary
-    from flyby.result_set import check_output_folder
+    from flyby.io.result_set import check_output_folder
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")

@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
     from flowangles.calibration.fit_plausibility import fit_problems, fit_warnings
     from flowangles.campaign import read_campaign
-    from flyby.result_set import ResultSet
+    from flyby.io.result_set import ResultSet
 
     if args.max_iter < 1:
         raise ValueError(f"--max-iter must be >= 1, got {args.max_iter}")
@@ -183,7 +183,7 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
         write_calibration,
     )
     from flowangles.calibration.plots import write_figures
-    from flyby.result_set import check_result_file
+    from flyby.io.result_set import check_result_file
 
     notes: list[str] = []
     maneuvers, kinds_of = load_maneuvers(campaign, args.kinds, notes)

@@ -107,7 +107,7 @@ def _argv(args: argparse.Namespace) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
     from flowangles.campaign import read_campaign
-    from flyby.result_set import ResultSet
+    from flyby.io.result_set import ResultSet
 
     if args.max_findings < 1:
         raise ValueError(f"--max-findings must be >= 1, got {args.max_findings}")
@@ -136,7 +136,7 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
     from flowangles.diagnosis.io import write_diagnosis
     from flowangles.diagnosis.plots import write_figures
     from flowangles.diagnosis.search import DiagnosisConfig, diagnose
-    from flyby.result_set import check_result_file
+    from flyby.io.result_set import check_result_file
 
     notes: list[str] = []
     maneuvers, kinds_of = load_maneuvers(campaign, args.kinds, notes)

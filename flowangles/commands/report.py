@@ -44,7 +44,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
     from flowangles.campaign import read_campaign
-    from flyby.result_set import ResultSet
+    from flyby.io.result_set import ResultSet
 
     results = args.results if args.results is not None else args.out
     argv = ["flowangles", "report", str(args.campaign_dir), "--out", str(args.out)]

@@ -80,7 +80,7 @@ def _pair(text: str) -> tuple[float, float]:
 
 def parse_effect(text: str, effects) -> Any:
     """Apply one ``NAME=VALUE`` to `effects` (a SensorEffects); ValueError naming the problem."""
-    from flyby.tomlfile import did_you_mean
+    from flyby.io.tomlfile import did_you_mean
     if "=" not in text:
         raise ValueError(f"--effect must be NAME=VALUE, got {text!r}")
     name, value = (s.strip() for s in text.split("=", 1))
@@ -149,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
     from flowangles.simulation.io import condition_summary, write_simulation
     from flowangles.simulation.simulator import build_campaign
-    from flyby.result_set import ResultSet, check_output_folder
+    from flyby.io.result_set import ResultSet, check_output_folder
 
     argv = ["flowangles", NAME] + [f"--{k.replace('_', '-')}={v}" for k, v in
                                    sorted(vars(args).items())

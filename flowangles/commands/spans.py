@@ -53,8 +53,8 @@ def run(args: argparse.Namespace) -> int:
 
     from flowangles.campaign import read_campaign
     from flowangles.spans import propose_spans, spans_toml
-    from flyby.atomic import atomic_write_text
-    from flyby.flightdata import read_flight_data
+    from flyby.io.atomic import atomic_write_text
+    from flyby.io.flightdata import read_flight_data
 
     cmap, folder = None, Path.cwd()
     if args.campaign is not None:

@@ -107,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
     from flowangles.campaign import read_campaign
     from flowangles.windbox.io import DEFAULT_DELAY_GRID, run_windbox
     from flowangles.windbox.plots import write_figures
-    from flyby.result_set import ResultSet
+    from flyby.io.result_set import ResultSet
 
     camp = read_campaign(args.campaign_dir, check_files=False)
     if args.airspeed_only or _no_probe(args):
@@ -164,7 +164,7 @@ def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
     from flowangles.windbox.pitot_wind import PitotWindConfig
     from flowangles.windbox.pitot_wind_io import run_pitot_wind
     from flowangles.windbox.pitot_wind_plots import write_figures
-    from flyby.result_set import ResultSet
+    from flyby.io.result_set import ResultSet
 
     why = ("--airspeed-only" if args.airspeed_only else
            "no wind-box maneuver records pda and pdb")

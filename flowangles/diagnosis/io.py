@@ -17,7 +17,7 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
-from flyby.atomic import write_json
+from flyby.io.atomic import write_json
 
 __all__ = ["DIAGNOSIS_FILE", "write_diagnosis"]
 

@@ -22,7 +22,7 @@ import numpy as np
 from flowangles.diagnosis.effects import CHANNEL_UNITS
 from flowangles.figure_files import write_png
 from flowangles.model.probe import DEG
-from flyby.result_set import safe_name
+from flyby.io.result_set import safe_name
 
 __all__ = ["main_channel", "plot_cost_steps", "plot_evidence", "plot_finding",
            "plot_localisation", "plot_residuals", "write_figures"]

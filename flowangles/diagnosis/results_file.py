@@ -17,9 +17,9 @@ from pathlib import Path
 from typing import Any
 
 from flowangles.estimation.observability import ObservabilityNote
-from flyby.atomic import read_json
 from flyby.findings import Finding, read_findings
-from flyby.input_limits import brief
+from flyby.io.atomic import read_json
+from flyby.io.input_limits import brief
 from flyby.result_fields import frozen, number_or_none
 
 __all__ = ["DiagnosisFile", "DiagnosisNote", "read_diagnosis"]

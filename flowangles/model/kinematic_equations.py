@@ -24,7 +24,7 @@ import numpy as np
 
 from flowangles.model.rotations import cross
 from flowangles.model.savitzky_golay import savgol_filter
-from flyby.atmosphere import G0
+from flyby.physics.atmosphere import G0
 
 __all__ = ["DEFAULT_CONVENTIONS", "SIDESLIP_DEFINITIONS", "Conventions", "cg_specific_force",
            "flow_angles", "input_midpoints", "integrate_rk4", "kinematic_rhs",

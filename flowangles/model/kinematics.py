@@ -54,7 +54,7 @@ from flowangles.model.rotations import (
     quat_to_matrix,
     skew,
 )
-from flyby.atmosphere import G0
+from flyby.physics.atmosphere import G0
 
 __all__ = [
     "FlightPath",

@@ -5,7 +5,7 @@ which outputs are fitted and whether the flow angles come from vanes (:func:`sel
 the default parameters that act on the fitted outputs (:func:`default_estimate`), a maneuver's
 channels as float arrays of one length (:func:`check_maneuver`), the noseboom's static
 position error undone in ``pdyn = ptot - pst_nb`` (:func:`correct_pdyn`, paper Eq. 1-2 via
-:mod:`flyby.airdata`) and the Mach number of each sample (:func:`mach_of`). Shared by the
+:mod:`flyby.physics.airdata`) and the Mach number of each sample (:func:`mach_of`). Shared by the
 calibration (:mod:`flowangles.calibration`) and the diagnosis' effect models. Every bad input
 raises a ValueError that names the maneuver, the channel or the option and what was received.
 """
@@ -96,7 +96,7 @@ def correct_pdyn(name: str, ch: dict, coeffs) -> dict:
     1e-7 of qc). V of the recorded pdyn instead would leave a scale error of ~2.5e-4 on pdyn
     (1.6 Pa of 6 kPa with the simulator's dp), a floor on K that does not fall with the noise.
     """
-    from flyby.airdata import cas_from_impact_pressure
+    from flyby.physics.airdata import cas_from_impact_pressure
 
     c = np.asarray(coeffs, dtype=float)
     if c.shape != (3,) or not np.all(np.isfinite(c)):
@@ -117,7 +117,7 @@ def correct_pdyn(name: str, ch: dict, coeffs) -> dict:
 def mach_of(name: str, ch: Mapping, required: bool) -> np.ndarray:
     """Mach number of each sample: the recorded ``mach``, else from ``pdyn`` and ``pst`` (or
     ``pst_nb``); NaN if neither is there (ValueError if `required`)."""
-    from flyby.airdata import mach_from_impact_pressure
+    from flyby.physics.airdata import mach_from_impact_pressure
 
     n = len(ch["t"])
     if "mach" in ch:

@@ -16,7 +16,7 @@ file                       written by                 section
 plus the campaign (``campaign.toml`` and its flight data) and the site (``site.toml``), each
 read back into its objects (:mod:`flowangles.calibration.estimates_file`,
 :mod:`flowangles.windbox.results_file`, :mod:`flowangles.diagnosis.results_file`,
-:mod:`flyby.position_error_file`). Optional inputs, used when present:
+:mod:`flyby.static.position_error_file`). Optional inputs, used when present:
 
 * ``fit_timehistories.npz`` beside ``estimates.json`` and ``windbox_timehistories.npz``
   beside ``windbox.json``: measured and model time histories, read into one type,

@@ -24,7 +24,7 @@ from flowangles.report.document import Section, Table
 from flowangles.report.flow_sections import VANE_ANGLES, ratio_estimate
 from flowangles.report.sections import Context, fmt_pm
 from flowangles.windbox.results_file import WindboxFile
-from flyby.position_error_file import PositionErrorFile
+from flyby.static.position_error_file import PositionErrorFile
 
 __all__ = ["answers", "flags"]
 

@@ -22,7 +22,7 @@ from flowangles.report.inputs import (
 )
 from flowangles.report.render_html import render_html
 from flowangles.report.render_pdf import render_pdf
-from flyby.atomic import atomic_write_bytes, atomic_write_text
+from flyby.io.atomic import atomic_write_bytes, atomic_write_text
 
 __all__ = ["build_report", "collect_report"]
 

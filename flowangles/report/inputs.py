@@ -21,12 +21,12 @@ from flowangles.campaign import read_campaign
 from flowangles.diagnosis.results_file import DiagnosisFile
 from flowangles.timehistories import read_timehistories
 from flowangles.windbox.results_file import WindboxFile
-from flyby.atomic import read_json
-from flyby.flybys_file import read_flybys_csv
-from flyby.image_header import check_image
-from flyby.position_error_file import PositionErrorFile
-from flyby.result_set import check_result_file, same_campaign, sha256_file
-from flyby.site import read_site
+from flyby.io.atomic import read_json
+from flyby.io.flybys_file import read_flybys_csv
+from flyby.io.image_header import check_image
+from flyby.io.result_set import check_result_file, same_campaign, sha256_file
+from flyby.io.site import read_site
+from flyby.static.position_error_file import PositionErrorFile
 
 __all__ = ["OPTIONAL_CHANNELS", "OPTIONAL_FILES", "RESULT_FILES", "WRITTEN_BY", "ReportInputs",
            "check_result_origin", "read_photo", "read_report_inputs", "sha256_of"]
@@ -254,4 +254,4 @@ def read_photo(path: str | os.PathLike, max_px: int = 1600) -> np.ndarray:
 
 
 sha256_of = sha256_file
-"""SHA-256 of a file's bytes, hex (the manifests' own, :func:`flyby.result_set.sha256_file`)."""
+"""SHA-256 of a file's bytes, hex (the manifests' own, :func:`flyby.io.result_set.sha256_file`)."""

@@ -92,7 +92,7 @@ def plot_photo(image: np.ndarray, title: str = "", ax=None):
 
 def plot_heights_by_source(pe, ax=None):
     """Height of the reference point per pass by camera, fused and radio (paper Fig. 4), of
-    a :class:`~flyby.position_error_file.PositionErrorFile`."""
+    a :class:`~flyby.static.position_error_file.PositionErrorFile`."""
     ax = _axes(ax)
     pts = pe.points
     idx = np.arange(1, len(pts) + 1)
@@ -164,7 +164,7 @@ def polynomial_bands(fit, v: np.ndarray, residuals: np.ndarray | None = None):
     """Fit value and the half-widths of its confidence and prediction bands at speeds `v`.
 
     From the ``coefficients``, ``covariance``, ``dof`` and ``level`` of a
-    :class:`~flyby.position_error_file.SourceFit`; the prediction band adds the scatter of
+    :class:`~flyby.static.position_error_file.SourceFit`; the prediction band adds the scatter of
     `residuals` (the used passes about the fit) [Pa]. Returns ``(y, half_conf, half_pred)``.
     """
     from scipy import stats

@@ -89,8 +89,12 @@ def _range(x) -> tuple[float, float, float]:
 
 def summarize(name: str, kind: str, fd) -> ManeuverSummary:
     """The :class:`ManeuverSummary` of flight data `fd` (channels it lacks give NaN)."""
-    from flyby.airdata import cas_from_impact_pressure, mach_from_impact_pressure, mach_from_tas
-    from flyby.atmosphere import P_MAX, P_MIN, pressure_altitude
+    from flyby.physics.airdata import (
+        cas_from_impact_pressure,
+        mach_from_impact_pressure,
+        mach_from_tas,
+    )
+    from flyby.physics.atmosphere import P_MAX, P_MIN, pressure_altitude
 
     nan = np.full(fd.n, np.nan)
     pst = fd["pst"] if "pst" in fd.channels else (fd["pst_nb"] if "pst_nb" in fd.channels

@@ -18,7 +18,7 @@ from flowangles.report.document import InputFile, Section, Table
 from flowangles.report.flow_sections import VANE_ANGLES, ratio_estimate, vane_bias, vane_scale
 from flowangles.report.sections import FT, Context, fmt_pm
 from flyby.findings import Finding
-from flyby.position_error_file import PositionErrorFile
+from flyby.static.position_error_file import PositionErrorFile
 
 __all__ = ["PACKAGES", "conclusions", "reproducibility", "versions"]
 

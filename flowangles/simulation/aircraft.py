@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flyby import atmosphere as isa
+import flyby.physics.atmosphere as isa
 
 __all__ = [
     "STATES", "CONTROLS", "ALPHA_MAX", "SCALAR_MATH", "AircraftParams", "AirMass", "Atmosphere",

@@ -26,7 +26,7 @@ from flowangles.simulation.config import (
     flight_condition,
     rng_stream,
 )
-from flyby.atmosphere import G0, R_AIR
+from flyby.physics.atmosphere import G0, R_AIR
 
 __all__ = ["DYNAMIC_TABLE", "SIDESLIP_TABLE", "ACCEL_TABLE", "WINDBOX_TABLE", "FLYBY_TABLE",
            "default_campaign"]

@@ -18,8 +18,8 @@ from numpy.typing import NDArray
 from flowangles.simulation.aircraft import AircraftParams, Atmosphere
 from flowangles.simulation.sensors import SensorEffects
 from flowangles.simulation.turbulence import turbulence_sigma
-from flyby.airdata import impact_pressure_from_cas, mach_from_impact_pressure, tas_from_mach
-from flyby.atmosphere import isa_pressure
+from flyby.physics.airdata import impact_pressure_from_cas, mach_from_impact_pressure, tas_from_mach
+from flyby.physics.atmosphere import isa_pressure
 
 __all__ = ["KINDS", "FT", "KT", "ManeuverSpec", "SimulationConfig", "rng_stream",
            "flight_condition", "wrap_deg"]

@@ -40,7 +40,7 @@ from flowangles.simulation.config import (
 from flowangles.simulation.flyby_passes import runway_from_ned
 from flowangles.simulation.sensors import TrueSample
 from flowangles.simulation.turbulence import dryden_gusts, turbulence_sigma
-from flyby.atmosphere import G0, R_AIR
+from flyby.physics.atmosphere import G0, R_AIR
 
 __all__ = ["SCALAR_BATCH", "ManeuverBatch", "maneuver_program", "prepare_batch",
            "integrate_batch", "truth_function"]

@@ -33,7 +33,7 @@ from flowangles.simulation.simulator import (
     SimulationConfig,
     flight_condition,
 )
-from flyby.atomic import write_json
+from flyby.io.atomic import write_json
 
 __all__ = ["MANUFACTURER_K", "FLYBY_LOG", "write_simulation", "truth_document",
            "campaign_tables", "condition_summary"]
@@ -132,13 +132,13 @@ def truth_document(campaign: Campaign) -> dict[str, Any]:
 
 
 def _write_csv(path: Path, channels: dict[str, np.ndarray]) -> None:
-    from flyby.flightdata import write_flight_csv
+    from flyby.io.flightdata import write_flight_csv
     write_flight_csv(path, channels)
 
 
 def _write_site(folder: Path, campaign: Campaign) -> None:
     from flowangles.simulation.photos import site_from_document
-    from flyby.site import PhotoRecord, write_photos, write_site
+    from flyby.io.site import PhotoRecord, write_photos, write_site
 
     write_site(folder / "site.toml", site_from_document(campaign.site))
     write_photos(folder / "photos.csv",

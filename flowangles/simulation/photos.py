@@ -1,14 +1,14 @@
 """The photographs of a simulated campaign's tower flybys, rendered at their true poses.
 
 :func:`render_campaign_photos` renders every photograph of the flyby folder with
-:func:`flyby.render.render_photo`: the true tower camera (``campaign.cameras_truth``:
+:func:`flyby.simulation.render.render_photo`: the true tower camera (``campaign.cameras_truth``:
 projection centre, intrinsics, distortion, true orientation), the surveyed lights of the
-site, and the aircraft (:func:`flyby.aircraft_mesh.twin_jet_mesh` of the site's fuselage)
+site, and the aircraft (:func:`flyby.physics.aircraft_mesh.twin_jet_mesh` of the site's fuselage)
 with its reference point at the true position and the true body-to-runway rotation of
 :func:`flowangles.simulation.simulator.photo_truth`. The photos are written as JPEG, atomically.
 
 ``scale`` shrinks the images (the full size is the cameras' 5472 x 3648 px): focal lengths,
-principal point and size scale together (:meth:`flyby.camera.CameraModel.scaled`), and the
+principal point and size scale together (:meth:`flyby.physics.camera.CameraModel.scaled`), and the
 folder's ``site.toml`` is rewritten with the scaled intrinsics so that site and images
 agree. Photo names that are not ``.jpg``/``.jpeg`` get the suffix ``.jpg`` and ``photos.csv``
 is rewritten with the new names (same order, cameras and times).
@@ -27,11 +27,8 @@ import cv2
 import numpy as np
 
 from flowangles.simulation.simulator import Campaign, photo_truth
-from flyby.aircraft_mesh import twin_jet_mesh
-from flyby.atomic import atomic_write_bytes, to_jsonable
-from flyby.camera import CameraModel
-from flyby.render import Nuisances, render_all, render_photo
-from flyby.site import (
+from flyby.io.atomic import atomic_write_bytes, to_jsonable
+from flyby.io.site import (
     SITE_FILE,
     Camera,
     PhotoRecord,
@@ -41,6 +38,9 @@ from flyby.site import (
     write_photos,
     write_site,
 )
+from flyby.physics.aircraft_mesh import twin_jet_mesh
+from flyby.physics.camera import CameraModel
+from flyby.simulation.render import Nuisances, render_all, render_photo
 
 __all__ = ["RenderedPhoto", "RenderedCampaign", "render_campaign_photos",
            "attitude_from_rotation", "site_from_document", "scale_site_camera",
@@ -88,7 +88,7 @@ class RenderedCampaign:
 
 
 def attitude_from_rotation(rotation) -> np.ndarray:
-    """(roll, pitch, yaw) [rad] of :func:`flyby.aircraft_mesh.body_to_runway_matrix` for a
+    """(roll, pitch, yaw) [rad] of :func:`flyby.physics.aircraft_mesh.body_to_runway_matrix` for a
     body-to-runway rotation (3, 3)."""
     r = np.asarray(rotation, float)
     if r.shape != (3, 3) or not np.allclose(r @ r.T, np.eye(3), atol=1e-6):
@@ -100,7 +100,7 @@ def attitude_from_rotation(rotation) -> np.ndarray:
 
 
 def site_from_document(doc: dict[str, Any]) -> Site:
-    """The :class:`flyby.site.Site` of a ``site.toml`` document (``campaign.site``),
+    """The :class:`flyby.io.site.Site` of a ``site.toml`` document (``campaign.site``),
     validated as a file would be."""
     return site_from_dict(to_jsonable(doc), "simulated site")
 

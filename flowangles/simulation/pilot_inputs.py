@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flyby.atmosphere import G0
+from flyby.physics.atmosphere import G0
 
 __all__ = [
     "SCHEDULE", "GAINS", "BASE", "Knots", "Program", "step_sequence", "multistep_3211",

@@ -2,7 +2,7 @@
 
 Each figure is a column of panels against the time from the maneuver's first sample [s]:
 the pilot input on top, then the responses it should excite. The data (a
-:class:`~flyby.flightdata.FlightData` or a mapping of channel arrays, contract names, SI
+:class:`~flyby.io.flightdata.FlightData` or a mapping of channel arrays, contract names, SI
 units, radians) are shown in degrees, deg/s and g where an engineer reads them. The flow
 angles are the *indicated* ones of the five-hole probe, ``pd / (K pdyn)`` with the
 manufacturer's K (paper Eq. 3, biases and delays not removed): what the calibration corrects.
@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flowangles.model.probe import angles_from_pressures
-from flyby.atmosphere import G0
+from flyby.physics.atmosphere import G0
 
 __all__ = ["plot_panels", "plot_elevator_multistep", "plot_rudder_doublet",
            "plot_difference_pressures", "plot_steady_sideslip", "plot_ground_track"]

@@ -35,13 +35,13 @@ from numpy.typing import NDArray
 from scipy.signal import lfilter
 
 from flowangles.simulation.aircraft import dcm_body_from_ned
-from flyby.airdata import (
+from flyby.physics.airdata import (
     cas_from_impact_pressure,
     impact_pressure_from_mach,
     mach_from_impact_pressure,
     tas_from_mach,
 )
-from flyby.atmosphere import G0, GAMMA, R_AIR, pressure_altitude
+from flyby.physics.atmosphere import G0, GAMMA, R_AIR, pressure_altitude
 
 __all__ = ["SensorEffects", "TrueSample", "k_of_mach", "position_error", "probe_flow",
            "record", "VANE_MODES"]

@@ -38,8 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from flowangles.model.delays import delay_signal
-from flyby.airdata import mach_from_impact_pressure
-from flyby.atmosphere import GAMMA, R_AIR
+from flyby.physics.airdata import mach_from_impact_pressure
+from flyby.physics.atmosphere import GAMMA, R_AIR
 
 __all__ = [
     "AirData",

@@ -43,8 +43,8 @@ from flowangles.windbox.calibration import (
     calibrate_windbox,
 )
 from flowangles.windbox.results import ManeuverResult, WindboxResult
-from flyby.atomic import atomic_write_bytes, write_json
 from flyby.findings import Finding
+from flyby.io.atomic import atomic_write_bytes, write_json
 
 __all__ = [
     "innovation_findings",
@@ -343,12 +343,12 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
         Output error result to take the pressure biases and delays from.
     delays, paper_form, base, delay_grid
         As for :func:`windbox_config`.
-    result_set : flyby.result_set.ResultSet, optional
+    result_set : flyby.io.result_set.ResultSet, optional
         A result set on `out_dir`: the files are written into its staging folder (else into
         `out_dir`), and it receives the input files (campaign, wind boxes, estimates.json)
         for its manifest.
     """
-    from flyby.result_set import check_result_file
+    from flyby.io.result_set import check_result_file
 
     camp = read_campaign(campaign_dir)
     out = Path(out_dir)

@@ -43,7 +43,7 @@ from flowangles.windbox.pitot_wind import (
     calibrate_pitot_wind,
     pitot_wind_data,
 )
-from flyby.atomic import atomic_write_bytes, write_json
+from flyby.io.atomic import atomic_write_bytes, write_json
 
 __all__ = ["airspeed_only", "fit_document", "load_pitot_wind", "pitot_wind_config",
            "pitot_wind_document", "run_pitot_wind", "write_pitot_wind"]

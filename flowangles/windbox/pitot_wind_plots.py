@@ -16,7 +16,7 @@ import numpy as np
 
 from flowangles.figure_files import write_png
 from flowangles.windbox.pitot_wind import PitotWindFit, PitotWindResult
-from flyby.result_set import safe_name
+from flyby.io.result_set import safe_name
 
 __all__ = ["plot_airspeed_fit", "write_figures"]
 

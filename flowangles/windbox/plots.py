@@ -21,7 +21,7 @@ import numpy as np
 
 from flowangles.figure_files import write_png
 from flowangles.windbox.results import ManeuverResult, WindboxResult
-from flyby.result_set import safe_name
+from flyby.io.result_set import safe_name
 
 __all__ = ["plot_delay_profile", "plot_innovations", "plot_time_histories", "plot_track",
            "write_figures"]

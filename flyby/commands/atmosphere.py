@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import argparse
 
-from flyby import airdata, atmosphere
+import flyby.physics.airdata as airdata
+import flyby.physics.atmosphere as atmosphere
 
 NAME = "atmosphere"
 HELP = "pressure <-> height on the test day (Eq. 1), ISA, airspeed conversions"

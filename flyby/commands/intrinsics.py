@@ -19,8 +19,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from flyby.intrinsics import parse_pattern
-from flyby.intrinsics_io import calibrate_folder, write_camera_toml
+from flyby.photogrammetry.intrinsics import parse_pattern
+from flyby.photogrammetry.intrinsics_io import calibrate_folder, write_camera_toml
 
 NAME = "intrinsics"
 HELP = "camera intrinsics and distortion from checkerboard photos -> site_camera.toml"
@@ -50,7 +50,7 @@ def _target(out: Path) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     from flyby import __version__
-    from flyby.result_set import ResultSet, check_output_folder
+    from flyby.io.result_set import ResultSet, check_output_folder
 
     parse_pattern(args.pattern)
     if '"' in args.name or "\n" in args.name or not args.name:

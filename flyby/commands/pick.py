@@ -60,10 +60,10 @@ def _summary(photo_dir: Path, records, picks) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from flyby.photo_checks import check_photos
-    from flyby.picker import HEADLESS_MESSAGE, gui_backend
-    from flyby.picks import read_picks
-    from flyby.site import read_photos, read_site
+    from flyby.gui.picker import HEADLESS_MESSAGE, gui_backend
+    from flyby.io.photo_checks import check_photos
+    from flyby.io.picks import read_picks
+    from flyby.io.site import read_photos, read_site
     if not args.light_sigma > 0:
         raise ValueError(f"--light-sigma must be > 0 px, got {args.light_sigma}")
     site = read_site(args.photo_dir)
@@ -92,8 +92,8 @@ def run(args: argparse.Namespace) -> int:
         return 2
     import matplotlib.pyplot as plt
 
-    from flyby.picker import PointPicker
-    from flyby.result_set import exclusive
+    from flyby.gui.picker import PointPicker
+    from flyby.io.result_set import exclusive
 
     # one picker per folder: a second one would overwrite the picks the first saves
     with exclusive(args.photo_dir, NAME):

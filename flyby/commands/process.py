@@ -22,7 +22,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from flyby.process import process_folder
+from flyby.photogrammetry.process import process_folder
 
 NAME = "process"
 HELP = "heights above the runway from the tower photographs -> flybys.csv"
@@ -75,12 +75,12 @@ def _argv(args: argparse.Namespace) -> list[str]:
 
 
 def process_into(photo_dir: Path, out: Path, argv: list[str], **options):
-    """:func:`flyby.process.process_folder` written as one unit into `out` (a result set of
-    the command ``process``: lock, staging folder, ``manifest_process.json``)."""
+    """:func:`flyby.photogrammetry.process.process_folder` written as one unit into `out` (a result
+    set of the command ``process``: lock, staging folder, ``manifest_process.json``)."""
     from flyby import __version__
-    from flyby.photo_checks import check_photos
-    from flyby.result_set import ResultSet
-    from flyby.site import PHOTOS_FILE, SITE_FILE, read_photos, read_site
+    from flyby.io.photo_checks import check_photos
+    from flyby.io.result_set import ResultSet
+    from flyby.io.site import PHOTOS_FILE, SITE_FILE, read_photos, read_site
 
     # the photos against their cameras, from their headers, before anything is decoded
     check_photos(photo_dir, read_site(photo_dir), read_photos(photo_dir))

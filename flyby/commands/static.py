@@ -16,9 +16,9 @@ import argparse
 from pathlib import Path
 
 from flyby import __version__
-from flyby.result_set import ResultSet, check_output_folder, check_result_file
-from flyby.site import read_site
-from flyby.static_io import read_flight_log, static_from_files, write_static_outputs
+from flyby.io.result_set import ResultSet, check_output_folder, check_result_file
+from flyby.io.site import read_site
+from flyby.static.static_io import read_flight_log, static_from_files, write_static_outputs
 
 NAME = "static"
 HELP = "position error of the static sources from the flybys -> position_error.json"

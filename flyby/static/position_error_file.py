@@ -1,0 +1,280 @@
+"""``position_error.json`` as an object: :class:`PositionErrorFile`, read and checked once.
+
+``flyby static`` writes it (:meth:`flyby.static.static_calibration.StaticCalibration.to_json`): the
+fit of ``dp = c0 + c1 V + c2 V^2`` for each static source (``noseboom``, ``basic``) with its
+covariance and verdict, the same against Mach (``noseboom_mach``, ``basic_mach``), per flap
+setting (``by_flaps``), the ``findings`` of the fit (the one :class:`~flyby.findings.Finding`
+type) and every flyby pass (``points``). The report and the Python API read it here. Keys
+this module does not know are kept (``details``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flyby.findings import Finding, read_findings
+from flyby.io.atomic import read_json
+from flyby.io.input_limits import brief
+from flyby.result_fields import frozen, is_number
+
+__all__ = ["FlybyPoint", "PositionErrorFile", "SourceFit", "read_position_error_file"]
+
+SOURCES = ("noseboom", "basic")
+"""The static sources of the contract, each a fit against calibrated airspeed."""
+
+
+def _num(x) -> float:
+    return float(x) if is_number(x) else math.nan
+
+
+@dataclass(frozen=True)
+class SourceFit:
+    """A polynomial fit of ``position_error.json`` (one source, against speed or Mach).
+
+    ``coefficients`` c0, c1, ... [unit, unit/x, ...] and their ``covariance``; ``x`` the
+    abscissa (``vcas`` [m/s] or ``mach``); ``sigma`` the residual std, ``dof`` its degrees of
+    freedom, ``level`` the bands' confidence level; ``outliers`` the passes set aside;
+    ``verdict`` with ``within_tolerance`` and ``needs_correction`` (None on the Mach form);
+    ``details`` the rest.
+    """
+
+    name: str
+    coefficients: tuple[float, ...]
+    covariance: np.ndarray
+    x: str = "vcas"
+    unit: str = "Pa"
+    sigma: float = math.nan
+    dof: int = 0
+    level: float = 0.95
+    outliers: tuple[str, ...] = ()
+    verdict: str | None = None
+    within_tolerance: bool | None = None
+    needs_correction: bool | None = None
+    details: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        cov = np.array(self.covariance, dtype=float)
+        cov.setflags(write=False)
+        object.__setattr__(self, "covariance", cov)
+        object.__setattr__(self, "details", frozen(self.details))
+
+    @property
+    def std(self) -> np.ndarray:
+        """Standard deviations of the coefficients (the covariance's diagonal)."""
+        return np.sqrt(np.diag(self.covariance))
+
+    def __call__(self, x) -> np.ndarray:
+        """The fitted error at `x` [m/s or Mach]."""
+        return np.vander(np.asarray(x, float), len(self.coefficients),
+                         increasing=True) @ np.asarray(self.coefficients)
+
+    @classmethod
+    def from_dict(cls, name: str, fit: Any, where: str) -> SourceFit:
+        w = f"{where}: {name}"
+        if not isinstance(fit, Mapping):
+            raise ValueError(f"{w} must be an object with coefficients and covariance, got "
+                             f"{brief(fit)}")
+        c = fit.get("coefficients")
+        if not isinstance(c, list) or not c or not all(is_number(v) for v in c):
+            raise ValueError(f"{w}.coefficients must be a list of numbers, got {brief(c)}")
+        try:
+            cov = np.asarray(fit.get("covariance", []), dtype=float)
+        except (TypeError, ValueError):
+            cov = np.zeros(0)
+        if cov.shape != (len(c), len(c)):
+            raise ValueError(f"{w}.covariance must be {len(c)}x{len(c)} numbers, got shape "
+                             f"{cov.shape}")
+        out = fit.get("outliers") or []
+        if not isinstance(out, list):
+            raise ValueError(f"{w}.outliers must be a list, got {brief(out)}")
+        flag = {k: fit.get(k) if isinstance(fit.get(k), bool) else None
+                for k in ("within_tolerance", "needs_correction")}
+        known = ("coefficients", "covariance", "speed", "x", "unit", "sigma", "dof", "level",
+                 "outliers", "verdict", "within_tolerance", "needs_correction")
+        return cls(name, tuple(float(v) for v in c), cov,
+                   str(fit.get("speed") or fit.get("x") or "vcas"), str(fit.get("unit") or ""),
+                   _num(fit.get("sigma")), int(fit["dof"]) if is_number(fit.get("dof")) else 0,
+                   float(fit["level"]) if is_number(fit.get("level")) else 0.95,
+                   tuple(str(o) for o in out),
+                   str(fit["verdict"]) if isinstance(fit.get("verdict"), str) else None,
+                   flag["within_tolerance"], flag["needs_correction"],
+                   {k: v for k, v in fit.items() if k not in known})
+
+
+@dataclass(frozen=True)
+class FlybyPoint:
+    """One flyby pass of ``points``: its photographs, time and speed, the photographic
+    height and the reference static pressure (Eq. 1-2), both sources' readings and errors,
+    its ``status`` and the fits it was an outlier of. Numbers absent from the file are NaN;
+    ``details`` holds the other keys."""
+
+    file: str = ""
+    files: tuple[str, ...] = ()
+    pass_name: str = ""
+    status: str = "ok"
+    time: float = math.nan
+    vcas: float = math.nan
+    mach: float = math.nan
+    qc: float = math.nan
+    height_m: float = math.nan
+    height_std_m: float = math.nan
+    height_radio_m: float = math.nan
+    heights_by_camera: Mapping[str, float] = field(default_factory=dict)
+    p_ref: float = math.nan
+    p_ref_std: float = math.nan
+    p_ref_radio: float = math.nan
+    pst: float = math.nan
+    pst_nb: float = math.nan
+    ptot: float = math.nan
+    oat: float = math.nan
+    dp_noseboom: float = math.nan
+    dp_basic: float = math.nan
+    flaps: float | None = None
+    outlier_in: tuple[str, ...] = ()
+    details: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "heights_by_camera", frozen(self.heights_by_camera))
+        object.__setattr__(self, "details", frozen(self.details))
+
+    @property
+    def label(self) -> str:
+        """The pass's name, else its photograph."""
+        return self.pass_name or self.file
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def dp(self, source: str) -> float:
+        """The position error [Pa] of `source` (``noseboom`` or ``basic``) at this pass."""
+        if source not in SOURCES:
+            raise ValueError(f"source must be one of {', '.join(SOURCES)}, got {source!r}")
+        return self.dp_noseboom if source == "noseboom" else self.dp_basic
+
+    @classmethod
+    def from_dict(cls, p: Any, where: str) -> FlybyPoint:
+        if not isinstance(p, Mapping):
+            raise ValueError(f"{where} must be an object of a flyby pass, got {brief(p)}")
+        numbers = [f.name for f in fields(cls) if f.type == "float"]
+        for k in numbers:
+            if p.get(k) is not None and not is_number(p[k]):
+                raise ValueError(f"{where}: {k!r} must be a number or null, got "
+                                 f"{brief(p[k])}")
+        cams = p.get("heights_by_camera") or {}
+        if not isinstance(cams, Mapping):
+            raise ValueError(f"{where}: 'heights_by_camera' must be an object, got "
+                             f"{brief(cams)}")
+        out = p.get("outlier_in") or []
+        files = p.get("files") or []
+        if not isinstance(out, list) or not isinstance(files, list):
+            raise ValueError(f"{where}: 'outlier_in' and 'files' must be lists")
+        status = p.get("status", "ok")
+        if not isinstance(status, str):
+            raise ValueError(f"{where}: 'status' must be a string, got {brief(status)}")
+        known = {*numbers, "file", "files", "pass", "status", "heights_by_camera", "flaps",
+                 "outlier_in"}
+        return cls(str(p.get("file") or ""), tuple(str(f) for f in files),
+                   str(p.get("pass") or ""), status,
+                   **{k: _num(p.get(k)) for k in numbers},
+                   heights_by_camera={str(c): _num(h) for c, h in cams.items()},
+                   flaps=float(p["flaps"]) if is_number(p.get("flaps")) else None,
+                   outlier_in=tuple(str(o) for o in out),
+                   details={k: v for k, v in p.items() if k not in known})
+
+
+@dataclass(frozen=True)
+class PositionErrorFile:
+    """``position_error.json``, read.
+
+    Attributes
+    ----------
+    path : Path or None
+    fits : mapping of str to SourceFit
+        ``noseboom`` and ``basic`` against calibrated airspeed (where fitted), and
+        ``noseboom_mach``, ``basic_mach`` against Mach.
+    by_flaps : mapping of str to mapping of str to SourceFit
+        The speed fits per flap setting (its value as written, e.g. ``"5"``).
+    findings : tuple of Finding
+    points : tuple of FlybyPoint
+    provenance : mapping
+    details : mapping
+        Every other key (``flagged`` ...).
+    """
+
+    path: Path | None
+    fits: Mapping[str, SourceFit]
+    points: tuple[FlybyPoint, ...]
+    by_flaps: Mapping[str, Mapping[str, SourceFit]] = field(default_factory=dict)
+    findings: tuple[Finding, ...] = ()
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+    details: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name in ("fits", "by_flaps", "provenance", "details"):
+            object.__setattr__(self, name, frozen(getattr(self, name)))
+
+    @property
+    def sources(self) -> tuple[str, ...]:
+        """The static sources fitted against speed, in the contract's order."""
+        return tuple(s for s in SOURCES if s in self.fits)
+
+    @property
+    def used_points(self) -> tuple[FlybyPoint, ...]:
+        return tuple(p for p in self.points if p.ok)
+
+    @classmethod
+    def from_document(cls, doc: Any, path: str | os.PathLike | None = None
+                      ) -> PositionErrorFile:
+        """Check and read a parsed ``position_error.json``.
+
+        Raises
+        ------
+        ValueError
+            Naming the file and the key that is not in the contract's layout.
+        """
+        where = str(path if path is not None else "position_error.json")
+        if not isinstance(doc, Mapping):
+            raise ValueError(f"{where}: expected a JSON object at the top, got "
+                             f"{type(doc).__name__}")
+        pts = doc.get("points")
+        if not isinstance(pts, list):
+            raise ValueError(f"{where}: 'points' must be a list of flyby passes, got "
+                             f"{brief(pts)}")
+        keys = [k for k in doc if k in SOURCES or k in (f"{s}_mach" for s in SOURCES)]
+        fits = {k: SourceFit.from_dict(k, doc[k], where) for k in keys}
+        flaps = doc.get("by_flaps") or {}
+        if not isinstance(flaps, Mapping):
+            raise ValueError(f"{where}: 'by_flaps' must be an object, got {brief(flaps)}")
+        by_flaps = {str(f): frozen({s: SourceFit.from_dict(s, v, f"{where}: by_flaps.{f}")
+                                     for s, v in (g.items() if isinstance(g, Mapping)
+                                                  else ())})
+                    for f, g in flaps.items()}
+        prov = doc.get("provenance") or {}
+        if not isinstance(prov, Mapping):
+            raise ValueError(f"{where}: 'provenance' must be an object, got {brief(prov)}")
+        known = {*keys, "points", "by_flaps", "findings", "provenance"}
+        return cls(None if path is None else Path(path), fits,
+                   tuple(FlybyPoint.from_dict(p, f"{where}: points[{i}]")
+                         for i, p in enumerate(pts)), by_flaps,
+                   read_findings(doc.get("findings"), f"{where}: findings"), prov,
+                   {k: v for k, v in doc.items() if k not in known})
+
+
+def read_position_error_file(path: str | os.PathLike) -> PositionErrorFile:
+    """Read a static calibration result ``position_error.json``, checked.
+
+    Raises
+    ------
+    ValueError
+        Naming the file and the key that is not in the contract's layout.
+    """
+    path = Path(path)
+    return PositionErrorFile.from_document(read_json(path, "position_error.json"), path)
