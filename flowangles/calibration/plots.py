@@ -18,7 +18,7 @@ import numpy as np
 from flowangles.calibration.estimates_file import EstimatesFile
 from flowangles.calibration.fit_histories import FitHistories
 from flowangles.figure_files import write_png
-from flyby.result_set import safe_name
+from flyby.io.result_set import safe_name
 
 __all__ = ["FIGURES", "plot_delay_comparison", "plot_k_vs_mach", "plot_overview",
            "plot_sideslips", "write_figures"]
@@ -116,6 +116,26 @@ def _concatenated(fit: FitHistories, names: Sequence[str]):
     return xs, edges
 
 
+
+def _draw_channel(ax, fit: FitHistories, names, xs, edges, c: str, lw: float) -> list:
+    """One row of a time-history figure: channel `c` measured (solid) and estimated (dashed)
+    over the maneuvers one after another (a derived row, not a channel of `fit`, draws only
+    the segment boundaries), the boundaries, the label and the grid."""
+    art = []
+    if c in fit.channels:
+        s = _scale(c)
+        for k, m in enumerate(names):
+            r = fit.rows(m)
+            art += ax.plot(xs[k], fit.measured[c][r] * s, "k-", lw=lw,
+                           label="measured" if k == 0 else None)
+            art += ax.plot(xs[k], fit.estimated[c][r] * s, "r--", lw=lw,
+                           label="estimated" if k == 0 else None)
+    for e in edges[1:-1]:
+        art.append(ax.axvline(e, color="0.5", lw=0.6))
+    ax.set_ylabel(_LABELS.get(c, c), fontsize=8)
+    ax.grid(alpha=0.3)
+    return art
+
 def plot_overview(fit: FitHistories, channels: Sequence[str] | None = None,
                   maneuvers: Sequence[str] | None = None, fig=None):
     """All maneuvers analysed together, one after another, vertical lines between them.
@@ -131,20 +151,10 @@ def plot_overview(fit: FitHistories, channels: Sequence[str] | None = None,
     xs, edges = _concatenated(fit, names)
     art = []
     for ax, c in zip(axes, rows, strict=True):
-        for k, m in enumerate(names):
-            r = fit.rows(m)
-            if c == "mach":
-                art += ax.plot(xs[k], fit.mach[r], "k-", lw=0.8)
-                continue
-            s = _scale(c)
-            art += ax.plot(xs[k], fit.measured[c][r] * s, "k-", lw=0.7,
-                           label="measured" if k == 0 else None)
-            art += ax.plot(xs[k], fit.estimated[c][r] * s, "r--", lw=0.7,
-                           label="estimated" if k == 0 else None)
-        for e in edges[1:-1]:
-            art.append(ax.axvline(e, color="0.5", lw=0.6))
-        ax.set_ylabel(_LABELS.get(c, c), fontsize=8)
-        ax.grid(alpha=0.3)
+        if c == "mach":
+            for k, m in enumerate(names):
+                art += ax.plot(xs[k], fit.mach[fit.rows(m)], "k-", lw=0.8)
+        art += _draw_channel(ax, fit, names, xs, edges, c, lw=0.7)
     axes[0].legend(fontsize=7, loc="upper right")
     axes[0].set_title(f"{len(names)} maneuvers analysed simultaneously (vertical lines: "
                       "segment boundaries)")
@@ -167,21 +177,11 @@ def plot_sideslips(fit: FitHistories, maneuvers: Sequence[str], fig=None):
     xs, edges = _concatenated(fit, names)
     art = []
     for ax, c in zip(axes, rows, strict=True):
-        for k, m in enumerate(names):
-            r = fit.rows(m)
-            if c == "beta_deg":
-                art += ax.plot(xs[k], fit.beta_deg[r], "b-", lw=0.8,
+        if c == "beta_deg":
+            for k, m in enumerate(names):
+                art += ax.plot(xs[k], fit.beta_deg[fit.rows(m)], "b-", lw=0.8,
                                label="reconstructed at the probe" if k == 0 else None)
-                continue
-            s = _scale(c)
-            art += ax.plot(xs[k], fit.measured[c][r] * s, "k-", lw=0.8,
-                           label="measured" if k == 0 else None)
-            art += ax.plot(xs[k], fit.estimated[c][r] * s, "r--", lw=0.8,
-                           label="estimated" if k == 0 else None)
-        for e in edges[1:-1]:
-            art.append(ax.axvline(e, color="0.5", lw=0.6))
-        ax.set_ylabel(_LABELS.get(c, c), fontsize=8)
-        ax.grid(alpha=0.3)
+        art += _draw_channel(ax, fit, names, xs, edges, c, lw=0.8)
         ax.legend(fontsize=7, loc="upper right")
     axes[0].set_title(("Steady-heading sideslip maneuvers: " + ", ".join(names))
                       .replace("$", r"\$"))   # a name is not math text
