@@ -1,6 +1,7 @@
 """The flow-angle calibration of a campaign (paper Eq. 4-10): output error or two-step.
 
-* :mod:`~flowangles.calibration.calibrator` (:func:`calibrate`: many maneuvers at once by
+* :mod:`~flowangles.calibration.fit_result` (:class:`ManeuverFit`: what both methods give),
+  :mod:`~flowangles.calibration.calibrator` (:func:`calibrate`: many maneuvers at once by
   the output error method), :mod:`~flowangles.calibration.two_step` with
   :mod:`~flowangles.calibration.two_step_filter` (step 1: Kalman filter and smoother) and
   :mod:`~flowangles.calibration.two_step_fit` (step 2: Eq. 5 on the smoothed flow angles);

@@ -16,9 +16,10 @@ import numpy as np
 
 from flowangles.calibration.checks import check_estimate
 from flowangles.calibration.estimates_json import estimates_document
+from flowangles.calibration.fit_result import ManeuverFit
 from flowangles.estimation.input_noise import input_noise_middle
 from flowangles.estimation.observability import observability
-from flowangles.estimation.output_error import OutputErrorResult, estimate_output_error
+from flowangles.estimation.output_error import estimate_output_error
 from flowangles.estimation.residual_colour import white_noise_levels
 from flowangles.model.fpr_layout import (
     CORE_PARAMETERS,
@@ -172,33 +173,16 @@ class CalibrationConfig:
 
 
 @dataclass(frozen=True)
-class CalibrationResult:
-    """Result of :func:`calibrate`.
+class CalibrationResult(ManeuverFit):
+    """Result of :func:`calibrate`: a :class:`ManeuverFit` with the input noise and the
+    observability notes.
 
     Attributes
     ----------
-    estimation : OutputErrorResult
-        The estimator's result over all parameters (shared and per maneuver).
-    estimated : tuple of str
-        Shared parameters that were estimated (Mach bands expanded: ``K_alpha_mach1`` ...).
-    maneuver_names, outputs : tuple of str
-    t : ndarray (N,)
-        Concatenated sample times [s].
-    segments : tuple of (int, int)
-        Rows of each maneuver.
-    measured : ndarray (N, m)
-        Measured outputs (NaN where not recorded or not fitted).
-    manufacturer : dict
-        Manufacturer's ``K_alpha``, ``K_beta`` [1/deg] for comparison.
-    mach : ndarray (N,)
-        Mach number of each sample (NaN where it could not be had).
-    reconstructed : dict of str to ndarray (N,)
-        The reconstructed flight at the final estimates: ``alpha``, ``beta`` at the probe
-        [rad] and more (see :meth:`FprModel.reconstructed`).
-    per_maneuver : tuple of str
-        Output biases estimated per maneuver.
-    mach_bands : tuple of float or None
-        The band edges used.
+    estimation, estimated, maneuver_names, outputs, t, segments, measured, manufacturer, mach,
+    reconstructed, per_maneuver, mach_bands
+        As in :class:`ManeuverFit` (``estimation`` over the shared and the per-maneuver
+        parameters; ``reconstructed`` see :meth:`FprModel.reconstructed`).
     imu_noise : dict of str to float or None
         Noise standard deviations of the inputs the standard deviations account for
         (``ax`` ... [m/s^2], ``p`` ... [rad/s]); None without the input-noise model.
@@ -208,42 +192,8 @@ class CalibrationResult:
         :mod:`flowangles.estimation.observability`.
     """
 
-    estimation: OutputErrorResult
-    estimated: tuple
-    maneuver_names: tuple
-    outputs: tuple
-    t: np.ndarray
-    segments: tuple
-    measured: np.ndarray
-    manufacturer: dict
-    mach: np.ndarray
-    reconstructed: dict
-    per_maneuver: tuple = ()
-    mach_bands: tuple | None = None
     imu_noise: dict | None = None
     observability: tuple = ()
-
-    @property
-    def success(self) -> bool:
-        return self.estimation.success
-
-    @property
-    def message(self) -> str:
-        return self.estimation.message
-
-    def _index(self, name: str) -> int:
-        try:
-            return self.estimation.names.index(name)
-        except ValueError:
-            raise ValueError(f"name must be a parameter of the result, got {name!r}") from None
-
-    def value(self, name: str) -> float:
-        """Estimate of a parameter (``K_alpha``, or ``u0[maneuver]``)."""
-        return float(self.estimation.params[self._index(name)])
-
-    def std(self, name: str) -> float:
-        """Standard deviation (corrected for coloured residuals) of a parameter."""
-        return float(self.estimation.std[self._index(name)])
 
     def to_estimates_json(self) -> dict:
         """The contract's ``estimates.json`` content (parameters, per-maneuver states, fit)."""

@@ -36,13 +36,14 @@ from scipy.signal import savgol_filter
 from flowangles.calibration.calibrator import DEFAULT_PROBE, CalibrationConfig
 from flowangles.calibration.checks import correct_pdyn, mach_of, vector3
 from flowangles.calibration.estimates_json import estimates_document
+from flowangles.calibration.fit_result import ManeuverFit
 from flowangles.calibration.two_step_filter import (
     FlightPathEstimate,
     FlightPathFilterConfig,
     reconstruct_flight_path,
 )
 from flowangles.calibration.two_step_fit import Eq5Model, fit_covariance, pdyn_rate_noise
-from flowangles.estimation.output_error import OutputErrorResult, estimate_output_error
+from flowangles.estimation.output_error import estimate_output_error
 from flowangles.estimation.residual_analysis import noise_floor
 from flowangles.model.fpr_layout import band_name, unit_of
 from flowangles.model.probe import DEG
@@ -72,8 +73,8 @@ bias_ax and bias_az need none (they had 2.27, 1.17, 1.20).
 Proven on seeds 300-349. ``estimates.json`` states them."""
 
 
-@dataclass(frozen=True)
-class TwoStepResult:
+@dataclass(frozen=True, kw_only=True)
+class TwoStepResult(ManeuverFit):
     """Result of :func:`two_step_calibrate`, shaped like
     :class:`~flowangles.calibration.calibrator.CalibrationResult`.
 
@@ -103,31 +104,11 @@ class TwoStepResult:
         ``alpha_std``, ``beta_std``, ``vtas`` [m/s], ``phi``, ``theta``, ``psi`` [rad]).
     """
 
-    estimation: OutputErrorResult
-    estimated: tuple
     flight_paths: tuple[FlightPathEstimate, ...]
     imu_biases: dict
     imu_consistency: dict
     std_parts: dict
     imu_noise: dict
-    maneuver_names: tuple
-    outputs: tuple
-    t: np.ndarray
-    segments: tuple
-    measured: np.ndarray
-    manufacturer: dict
-    mach: np.ndarray
-    reconstructed: dict
-    per_maneuver: tuple = ()
-    mach_bands: tuple | None = None
-
-    @property
-    def success(self) -> bool:
-        return self.estimation.success
-
-    @property
-    def message(self) -> str:
-        return self.estimation.message
 
     def value(self, name: str) -> float:
         """Estimate of a parameter (Eq. 5's, or a step-1 IMU bias)."""
@@ -140,11 +121,6 @@ class TwoStepResult:
         if name in self.imu_biases:
             return float(self.imu_biases[name][1])
         return float(self.estimation.std[self._index(name)])
-
-    def _index(self, name: str) -> int:
-        if name not in self.estimation.names:
-            raise ValueError(f"name must be a parameter of the result, got {name!r}")
-        return self.estimation.names.index(name)
 
     def to_estimates_json(self) -> dict:
         """``estimates.json`` content: the format of CalibrationResult's, plus ``method`` and
