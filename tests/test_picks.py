@@ -189,8 +189,9 @@ def test_overlays_show_manual_points(folder, tmp_path):
     r = truth["low_east.png"]
     write_picks(d, {"low_east.png": PhotoPicks("low_east.png", nose_px=r.nose_px,
                                                tail_px=r.tail_px)})
-    process_folder(d, tmp_path, workers=1, overlays=True)
+    from flyby.photogrammetry.overlay import write_overlays
     from flyby.photogrammetry.process import read_image
+    write_overlays(tmp_path, d, process_folder(d, tmp_path, workers=1).photo_measurements)
     ov = read_image(tmp_path / "overlays" / "low_east_overlay.jpg")
     assert ov is not None and ov.shape == (912, 1368, 3)
     u, v = np.round(r.nose_px).astype(int)

@@ -9,6 +9,7 @@ import pytest
 from flyby.clikit import build_parser, run_cli
 from flyby.io.flybys_file import read_flybys_csv
 from flyby.io.site import Camera, Light, PhotoRecord, Site, write_photos, write_site
+from flyby.photogrammetry.overlay import write_overlays
 from flyby.photogrammetry.process import measure_photo, process_folder, read_image
 from flyby.physics.aircraft_mesh import twin_jet_mesh
 from flyby.physics.camera import CameraModel
@@ -73,7 +74,7 @@ def folder(tmp_path_factory):
 
 
 def test_process_folder_heights_and_statuses(folder, tmp_path):
-    res = process_folder(folder, tmp_path, workers=1, overlays=True)
+    res = process_folder(folder, tmp_path, workers=1)
     rows = {r.file: r for r in res.rows}
     assert len(rows) == 9 and res.n_ok == 4
     for k, (_, pos, _) in enumerate(PASSES):
@@ -94,7 +95,13 @@ def test_process_folder_heights_and_statuses(folder, tmp_path):
     assert back["p0_east.png"].height_m == pytest.approx(rows["p0_east.png"].height_m, abs=1e-5)
     details = json.loads(res.details_json.read_text())["photos"]
     assert {d["lateral_source"] for d in details if d["status"] == "ok"} == {"two cameras"}
-    assert len(list((tmp_path / "overlays").glob("*_overlay.jpg"))) == 6   # readable ones
+    assert not (tmp_path / "overlays").exists()               # figures: the plotting room
+    written = write_overlays(tmp_path, folder, res.photo_measurements)
+    assert sorted(p.name for p in written) == sorted(
+        p.name for p in (tmp_path / "overlays").glob("*_overlay.jpg"))
+    assert len(written) == 6                                              # the readable ones
+    with pytest.raises(ValueError, match="photos.csv"):
+        write_overlays(tmp_path, folder, res.photo_measurements[:3])
 
 
 def test_single_photos_use_the_fuselage_length_or_the_centreline(folder, tmp_path):

@@ -74,19 +74,26 @@ def _argv(args: argparse.Namespace) -> list[str]:
     return argv
 
 
-def process_into(photo_dir: Path, out: Path, argv: list[str], **options):
+def process_into(photo_dir: Path, out: Path, argv: list[str], *, overlays: bool = False,
+                 **options):
     """:func:`flyby.photogrammetry.process.process_folder` written as one unit into `out` (a result
-    set of the command ``process``: lock, staging folder, ``manifest_process.json``)."""
+    set of the command ``process``: lock, staging folder, ``manifest_process.json``), with
+    the annotated photographs (:func:`flyby.photogrammetry.overlay.write_overlays`) when
+    `overlays`."""
     from flyby import __version__
     from flyby.io.photo_checks import check_photos
     from flyby.io.result_set import ResultSet
     from flyby.io.site import PHOTOS_FILE, SITE_FILE, read_photos, read_site
+    from flyby.photogrammetry.overlay import write_overlays
 
     # the photos against their cameras, from their headers, before anything is decoded
     check_photos(photo_dir, read_site(photo_dir), read_photos(photo_dir))
     with ResultSet(out, NAME, software=f"flyby {__version__}", argv=argv,
                    campaign=photo_dir / SITE_FILE, campaign_name=photo_dir.name) as rs:
         res = process_folder(photo_dir, rs.staging, **options)
+        if overlays:
+            write_overlays(rs.staging, photo_dir, res.photo_measurements,
+                           use_picks=options.get("use_picks", True))
         inputs = {"site": photo_dir / SITE_FILE, "photos": photo_dir / PHOTOS_FILE}
         if options.get("flight") is not None:
             inputs["flight"] = Path(options["flight"])

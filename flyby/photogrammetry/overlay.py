@@ -5,14 +5,23 @@ reprojected with the refined orientation (green circles), manual light picks (or
 crosses), the fuselage axis through the nose (red) and the tail (blue), the reference point
 (magenta), and the result in words. When the aircraft is small in the frame, a magnified
 inset of it (top right) shows the points at a scale where sub-pixel placement can be judged.
+:func:`write_overlays` writes them (``overlays/<photo>_overlay.jpg``) for ``flyby process
+--overlays``.
 """
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
 import cv2
 import numpy as np
 
-__all__ = ["draw_overlay"]
+__all__ = ["draw_overlay", "write_overlays", "OVERLAY_JPEG_QUALITY"]
+
+#: JPEG quality of the overlay files.
+OVERLAY_JPEG_QUALITY = 88
 
 _GREEN, _ORANGE, _RED = (60, 230, 60), (255, 150, 0), (255, 40, 40)
 _BLUE, _MAGENTA, _WHITE, _BLACK = (40, 120, 255), (255, 0, 255), (255, 255, 255), (0, 0, 0)
@@ -121,3 +130,53 @@ def draw_overlay(image, m, lights_m, picks=None, *, inset: bool = True) -> np.nd
                     _text(img, [f"x{k:.0f}"], x0 + int(6 * scale), y0 + ch - int(10 * scale),
                           scale)
     return img
+
+
+def write_overlays(out_dir: str | os.PathLike, photo_dir: str | os.PathLike,
+                   measurements: Sequence, *, use_picks: bool = True) -> tuple[Path, ...]:
+    """Write the annotated copy of every photograph of `photo_dir` that could be read.
+
+    Parameters
+    ----------
+    out_dir : path-like   the overlays go into ``out_dir/overlays/<photo>_overlay.jpg``.
+    photo_dir : path-like   the folder :func:`flyby.photogrammetry.process.process_folder`
+        measured (``site.toml``, ``photos.csv``, the photographs, ``picks.json``).
+    measurements : sequence of PhotoMeasurement   one per row of ``photos.csv``, in its order
+        (:attr:`flyby.photogrammetry.process.ProcessResult.photo_measurements`: what each
+        photograph gave alone).
+    use_picks : bool   draw the manual light picks of ``picks.json`` (as the measurement
+        used them).
+
+    Returns
+    -------
+    tuple of Path   the files written (none for a photo that is missing, unreadable or of a
+    camera the site file does not have).
+    """
+    from flyby.io.atomic import atomic_write_bytes
+    from flyby.io.picks import read_picks
+    from flyby.io.result_set import safe_name
+    from flyby.io.site import read_photos, read_site
+    from flyby.photogrammetry.process import read_image
+
+    photo_dir, out = Path(photo_dir), Path(out_dir)
+    site, records = read_site(photo_dir), read_photos(photo_dir)
+    if len(measurements) != len(records):
+        raise ValueError(f"{len(measurements)} measurements for the {len(records)} photos of "
+                         f"{photo_dir / 'photos.csv'}")
+    picks = read_picks(photo_dir, light_names=site.light_names,
+                       photo_files=[r.file for r in records]) if use_picks else {}
+    written = []
+    for rec, m in zip(records, measurements, strict=True):
+        if rec.camera not in site.camera_names:
+            continue
+        image = read_image(rec.resolve(photo_dir))
+        if image is None:
+            continue
+        pp = picks.get(rec.file)
+        ok, buf = cv2.imencode(".jpg", cv2.cvtColor(
+            draw_overlay(image, m, site.light_positions, pp), cv2.COLOR_RGB2BGR),
+            [cv2.IMWRITE_JPEG_QUALITY, OVERLAY_JPEG_QUALITY])
+        if ok:       # a photo's name is data: a plain file name
+            name = safe_name(Path(rec.file).stem) + "_overlay.jpg"
+            written.append(atomic_write_bytes(out / "overlays" / name, buf.tobytes()))
+    return tuple(written)

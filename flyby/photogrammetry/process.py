@@ -18,7 +18,8 @@ Every photograph gets a row; a photograph that gives no height gets a ``status``
 (missing file, unreadable image, camera not in the site file, too few lights, no aircraft,
 ...) and empty numbers: nothing crashes, nothing is invented. Besides ``flybys.csv`` the
 folder gets ``flybys_details.json`` (pose, image points, lateral-position source, picks used
-per photo) and, on request, annotated overlays in ``overlays/``.
+per photo); the annotated overlays of ``flyby process --overlays`` are drawn and written by
+:func:`flyby.photogrammetry.overlay.write_overlays` from the measurements of the result.
 """
 
 from __future__ import annotations
@@ -33,11 +34,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from flyby.io.atomic import atomic_write_bytes, write_json
+from flyby.io.atomic import write_json
 from flyby.io.flybys_file import FlybyRow, write_flybys_csv
 from flyby.io.image_header import check_image
 from flyby.io.picks import read_picks
-from flyby.io.result_set import safe_name
 from flyby.io.site import PhotoRecord, read_photos, read_site
 from flyby.photogrammetry.crosschecks import (
     PHOTO_RADIO_STD_M,
@@ -45,12 +45,11 @@ from flyby.photogrammetry.crosschecks import (
     radio_offset,
     radio_outliers,
 )
-from flyby.photogrammetry.overlay import draw_overlay
 from flyby.photogrammetry.photo_measure import PhotoMeasurement, measure_photo
 from flyby.physics.height import fuselage_from_endpoints, triangulate
 
 __all__ = ["PhotoMeasurement", "ProcessResult", "measure_photo", "process_folder",
-           "draw_overlay", "read_image", "CENTRELINE_Y_STD_M"]
+           "read_image", "CENTRELINE_Y_STD_M"]
 
 #: A two-camera lateral position replaces the centreline assumption of a photo when its
 #: standard deviation is below this [m] (passes stray from the centreline by metres).
@@ -59,12 +58,19 @@ CENTRELINE_Y_STD_M = 3.0
 
 @dataclass(frozen=True)
 class ProcessResult:
-    """Rows written, and where."""
+    """Rows written, and where.
+
+    `measurements` are those of the rows (two cameras combined, the radio altimeter's
+    verdict); `photo_measurements` each photograph's own (its camera alone, after the second
+    look), which :func:`flyby.photogrammetry.overlay.write_overlays` draws. Both have one
+    per row of ``photos.csv``, in its order.
+    """
 
     rows: tuple[FlybyRow, ...]
     measurements: tuple[PhotoMeasurement, ...]
     flybys_csv: Path
     details_json: Path
+    photo_measurements: tuple[PhotoMeasurement, ...]
 
     @property
     def n_ok(self) -> int:
@@ -96,19 +102,12 @@ def read_image(path: str | os.PathLike) -> np.ndarray | None:
 
 
 def _task(args, **extra):
-    path, site_cam, lights, names, dims, opts, picks, overlay_path = args
+    path, site_cam, lights, names, dims, opts, picks = args
     image = read_image(path)
     if image is None:
         return PhotoMeasurement("unreadable image", method="manual" if picks else "auto")
-    m = measure_photo(image, site_cam, lights, **dims, **opts, picks=picks, light_names=names,
-                      **extra)
-    if overlay_path is not None:
-        ok, buf = cv2.imencode(".jpg", cv2.cvtColor(draw_overlay(image, m, lights, picks),
-                                                    cv2.COLOR_RGB2BGR),
-                               [cv2.IMWRITE_JPEG_QUALITY, 88])
-        if ok:
-            atomic_write_bytes(overlay_path, buf.tobytes())
-    return m
+    return measure_photo(image, site_cam, lights, **dims, **opts, picks=picks,
+                         light_names=names, **extra)
 
 
 def flight_direction(m: PhotoMeasurement, length_m: float) -> float | None:
@@ -421,7 +420,7 @@ def _details(rec: PhotoRecord, m: PhotoMeasurement) -> dict:
 
 
 def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | None = None, *,
-                   workers: int = 2, overlays: bool = False, pair_window_s: float = 0.5,
+                   workers: int = 2, pair_window_s: float = 0.5,
                    centreline: bool = False, light_sigma_px: float = 1.6,
                    use_picks: bool = True, flight: str | os.PathLike | None = None,
                    progress: Callable[[int, int], None] | None = None) -> ProcessResult:
@@ -432,7 +431,6 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
     photo_dir : path-like   folder with ``site.toml``, ``photos.csv`` and the photographs.
     out_dir : path-like, optional   default `photo_dir`.
     workers : int   processes (the photographs are independent).
-    overlays : bool   also write annotated JPEGs into ``out_dir/overlays``.
     pair_window_s : float   photos of two cameras this close in time are one pass [s];
         0 disables the two-camera lateral position.
     centreline : bool   assume y = 0 for single photographs.
@@ -491,10 +489,8 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
         elif not path.is_file():
             meas[k] = PhotoMeasurement("missing file", method=method)
         else:
-            ov = (out / "overlays" / (safe_name(Path(rec.file).stem) + "_overlay.jpg")
-                  if overlays else None)   # a photo's name is data: a plain file name
             tasks.append((path, site.camera(rec.camera), lights, names, dims, opts,
-                          picks.get(rec.file), ov))
+                          picks.get(rec.file)))
             index.append(k)
     done = len(records) - len(tasks)
     if progress is not None:
@@ -523,4 +519,4 @@ def process_folder(photo_dir: str | os.PathLike, out_dir: str | os.PathLike | No
     details = write_json(out / "flybys_details.json",
                          {"photos": [_details(r, m) for r, m in zip(records, final,
                                                                     strict=True)]})
-    return ProcessResult(rows, tuple(final), csv_path, details)
+    return ProcessResult(rows, tuple(final), csv_path, details, tuple(meas))
