@@ -25,9 +25,6 @@ RANK = {"physics, models": 0, "estimators": 1, "simulation": 2, "io": 2, "plotti
         "report": 4, "commands": 5}
 
 KNOWN_UPWARD = {
-    # figure files written by the io of a command: the drawing and its file belong to the
-    # plotting layer, called by the command (the subpackage restructure of issue 16)
-    ("flyby.static.static_io", "flyby.static.plots"),
     # unit conversion factors (io) used by the checks' unit hypotheses
     ("flowangles.calibration.data_compatibility", "flyby.io.units"),
     # `brief` (bounded message text) lives with the bounded readers

@@ -18,6 +18,7 @@ from pathlib import Path
 from flyby import __version__
 from flyby.io.result_set import ResultSet, check_output_folder, check_result_file
 from flyby.io.site import read_site
+from flyby.static.plots import write_figures
 from flyby.static.static_io import read_flight_log, static_from_files, write_static_outputs
 
 NAME = "static"
@@ -82,9 +83,11 @@ def run(args: argparse.Namespace) -> int:
         rs.add_inputs({"site": site.path, "flybys": flybys, "flight": args.flight})
         cal = static_from_files(site, flybys, flight, window=args.window, method=args.method,
                                 degree=args.degree, level=args.level)
-        written = rs.finals(write_static_outputs(cal, rs.staging, extra={
+        files = write_static_outputs(cal, rs.staging, extra={
             "site": str(site.path), "flybys": str(flybys), "flight": str(args.flight),
-            "window_s": args.window, "method": args.method}))
+            "window_s": args.window, "method": args.method})
+        files.update(write_figures(rs.staging, cal))
+        written = rs.finals(files)
     used = len(cal.fit_points)
     print(f"flyby static: {used} of {len(cal.points)} passes used")
     for f in cal.flagged():

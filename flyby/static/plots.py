@@ -1,16 +1,26 @@
 """Figures of the tower flyby evaluation (paper Fig. 4-6). Matplotlib lives only here.
 
 Each ``plot_*(result, ax=None)`` draws on `ax` (a new figure when None) and returns the
-artists it made.
+artists it made; :func:`write_figures` writes the figures of ``flyby static`` (PNG and SVG,
+atomically).
 """
 
 from __future__ import annotations
 
+import io
+import os
+from pathlib import Path
+
 import numpy as np
 
-__all__ = ["plot_heights_by_source", "plot_static_pressures", "plot_position_error"]
+__all__ = ["plot_heights_by_source", "plot_static_pressures", "plot_position_error",
+           "write_figures", "FIGURES"]
 
 KT = 1852.0 / 3600.0
+
+#: The figures of ``flyby static``, each written as ``<name>.png`` and ``<name>.svg``.
+FIGURES = ("heights_by_source", "static_pressures", "position_error_noseboom",
+           "position_error_basic")
 
 
 def _axes(ax):
@@ -95,3 +105,37 @@ def plot_position_error(cal, source: str = "noseboom", ax=None):
     ax.legend(fontsize=8)
     ax.set_title(f"Position error of the {source} static source")
     return art
+
+
+def write_figures(out_dir: str | os.PathLike, cal) -> dict[str, Path]:
+    """Write the :data:`FIGURES` of the static calibration `cal` into `out_dir`.
+
+    Parameters
+    ----------
+    out_dir : path-like   folder (made when missing).
+    cal : flyby.static.static_calibration.StaticCalibration
+
+    Returns
+    -------
+    dict   ``"<name>.png"`` and ``"<name>.svg"`` -> the file written (7 x 4.2 in, 120 dpi;
+    each written whole or not at all, :func:`flyby.io.atomic.atomic_write_bytes`).
+    """
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
+
+    from flyby.io.atomic import atomic_write_bytes
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    draw = {"heights_by_source": lambda ax: plot_heights_by_source(cal, ax),
+            "static_pressures": lambda ax: plot_static_pressures(cal, ax),
+            "position_error_noseboom": lambda ax: plot_position_error(cal, "noseboom", ax),
+            "position_error_basic": lambda ax: plot_position_error(cal, "basic", ax)}
+    written = {}
+    for name in FIGURES:
+        fig = Figure(figsize=(7, 4.2), layout="constrained")
+        draw[name](fig.subplots())
+        for ext in ("png", "svg"):
+            buf = io.BytesIO()
+            fig.savefig(buf, format=ext, dpi=120)
+            written[f"{name}.{ext}"] = atomic_write_bytes(out / f"{name}.{ext}", buf.getvalue())
+    return written

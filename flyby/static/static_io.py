@@ -1,19 +1,19 @@
 """Files of ``flyby static``: from the photo folder and the flight log to the position error.
 
-Reads ``site.toml``, ``flybys.csv`` and the flight log; writes ``position_error.json`` and
-the figures of the paper's Fig. 4-6 (PNG and SVG). The numerics are in
-:mod:`flyby.static.flyby_passes` and :mod:`flyby.static.static_calibration`.
+Reads ``site.toml``, ``flybys.csv`` and the flight log; writes ``position_error.json`` (the
+figures of the paper's Fig. 4-6 are :func:`flyby.static.plots.write_figures`, called by the
+command beside it). The numerics are in :mod:`flyby.static.flyby_passes` and
+:mod:`flyby.static.static_calibration`.
 """
 
 from __future__ import annotations
 
-import io
 import os
 from pathlib import Path
 
 import numpy as np
 
-from flyby.io.atomic import atomic_write_bytes, write_json
+from flyby.io.atomic import write_json
 from flyby.io.flightdata import FlightData, read_flight_data
 from flyby.io.flyby_checks import check_flyby_rows
 from flyby.io.flybys_file import read_flybys_csv
@@ -23,12 +23,10 @@ from flyby.static.flyby_passes import PhotoHeight, build_pass_points, reduce_log
 from flyby.static.static_calibration import StaticCalibration, calibrate_static
 
 __all__ = ["STATIC_ANALYSIS", "STATIC_CHANNELS", "read_flight_log", "static_from_files",
-           "write_static_outputs", "FIGURES", "radio_height_function"]
+           "write_static_outputs", "radio_height_function"]
 
 STATIC_ANALYSIS = "static position error (flyby static)"
 STATIC_CHANNELS = ("t", "pst", "pst_nb", "ptot", "oat")
-FIGURES = ("heights_by_source", "static_pressures", "position_error_noseboom",
-           "position_error_basic")
 
 
 def read_flight_log(path: str | os.PathLike, channel_map=None) -> FlightData:
@@ -106,28 +104,13 @@ def static_from_files(site: Site, flybys_csv: str | os.PathLike, flight: FlightD
 
 def write_static_outputs(cal: StaticCalibration, out_dir: str | os.PathLike,
                          extra: dict | None = None) -> dict[str, Path]:
-    """Write ``position_error.json`` and the figures (PNG and SVG) into `out_dir`."""
-    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
+    """Write ``position_error.json`` (with `extra` as its ``provenance``) into `out_dir`.
 
-    import flyby.static.plots as plotting
-
+    Returns ``{"json": path}``; the figures are :func:`flyby.static.plots.write_figures`.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     doc = cal.to_json()
     if extra:
         doc["provenance"] = extra
-    written = {"json": write_json(out / "position_error.json", doc)}
-    draw = {"heights_by_source": lambda ax: plotting.plot_heights_by_source(cal, ax),
-            "static_pressures": lambda ax: plotting.plot_static_pressures(cal, ax),
-            "position_error_noseboom": lambda ax: plotting.plot_position_error(cal, "noseboom",
-                                                                               ax),
-            "position_error_basic": lambda ax: plotting.plot_position_error(cal, "basic", ax)}
-    for name in FIGURES:
-        fig = Figure(figsize=(7, 4.2), layout="constrained")
-        ax = fig.subplots()
-        draw[name](ax)
-        for ext in ("png", "svg"):
-            buf = io.BytesIO()
-            fig.savefig(buf, format=ext, dpi=120)
-            written[f"{name}.{ext}"] = atomic_write_bytes(out / f"{name}.{ext}", buf.getvalue())
-    return written
+    return {"json": write_json(out / "position_error.json", doc)}
