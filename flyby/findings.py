@@ -22,7 +22,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from flyby.io.input_limits import brief
+from flyby.messages import brief
 from flyby.result_fields import frozen
 
 __all__ = ["Finding", "read_findings"]

@@ -10,7 +10,8 @@ file costs bounded memory and time and gives one short message naming the file:
   :data:`MAX_MAT_ELEMENTS` -- the numbers of a MATLAB file (from its headers);
 * :data:`MAX_MESSAGE_CHARS` -- an error message is cut to this length (:func:`clip`), and a
   value shown in a message is :func:`brief` (a 1e6-element array is shown as its first few
-  elements and its length, never as 5 MB of text);
+  elements and its length, never as 5 MB of text); these three are :mod:`flyby.messages`'
+  (no files there: the result types use them too), imported here for the readers;
 * :func:`decode_text` -- UTF-8 with or without a byte-order mark, the same for every text
   reader; a byte that is not UTF-8 (latin-1 ``0xe9``) names the file and its line;
 * :func:`csv_rows` -- :mod:`csv` rows with the limits, errors naming the file and the line.
@@ -21,10 +22,11 @@ from __future__ import annotations
 import csv
 import io
 import os
-import reprlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
+
+from flyby.messages import MAX_MESSAGE_CHARS, brief, clip
 
 __all__ = ["MAX_ARRAY_LEN", "MAX_CELL_CHARS", "MAX_COLUMNS", "MAX_MAT_ELEMENTS",
            "MAX_MESSAGE_CHARS", "MAX_ROWS", "MAX_TEXT_BYTES", "brief", "check_arrays",
@@ -42,31 +44,6 @@ MAX_MAT_ELEMENTS = 100_000_000
 """Numbers of all the variables of one MATLAB file (800 MB as float64), from their headers."""
 MAX_ARRAY_LEN = 1_000_000
 """Elements of one array of a TOML or JSON input (the largest of ours: time histories)."""
-MAX_MESSAGE_CHARS = 2000
-"""An error message is cut to this many characters."""
-
-_REPR = reprlib.Repr()
-_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 6
-_REPR.maxstring = _REPR.maxother = _REPR.maxlong = 60
-_REPR.maxlevel = 3
-
-
-def brief(value: Any) -> str:
-    """A short ``repr`` of `value` for a message (at most ~200 characters); a sequence
-    longer than 6 elements is shown with ``...`` and its length."""
-    text = _REPR.repr(value)
-    if isinstance(value, (list, tuple, dict, set)) and len(value) > 6:
-        text += f" ({len(value)} elements)"
-    return text if len(text) <= 240 else text[:200] + "..."
-
-
-def clip(message: str, limit: int = MAX_MESSAGE_CHARS) -> str:
-    """`message` cut to `limit` characters, saying how much was cut."""
-    if len(message) <= limit:
-        return message
-    return f"{message[:limit]}... [{len(message) - limit} more characters not shown]"
-
-
 def check_size(path: Path, what: str, limit: int | None = None) -> int:
     """The size of `path` [bytes]; ValueError naming the file if it is over `limit`
     (default :data:`MAX_TEXT_BYTES`)."""
