@@ -27,8 +27,6 @@ RANK = {"physics, models": 0, "estimators": 1, "simulation": 2, "io": 2, "plotti
 KNOWN_UPWARD = {
     # unit conversion factors (io) used by the checks' unit hypotheses
     ("flowangles.calibration.data_compatibility", "flyby.io.units"),
-    # the picks' type lives with its reader
-    ("flyby.photogrammetry.photo_measure", "flyby.io.picks"),
 }
 
 

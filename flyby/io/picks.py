@@ -33,14 +33,16 @@ Keys of a photo (all optional; the photo name is its ``file`` in ``photos.csv``)
 * ``picked_by``, ``picked_at`` -- who picked, and when (ISO 8601), for the record.
 
 Pixels are ``[u, v]``: u to the right (column), v down (row), (0, 0) the centre of the
-top-left pixel, as everywhere in ``flyby``.
+top-left pixel, as everywhere in ``flyby``. The type of a photo's picks,
+:class:`~flyby.photogrammetry.pick_points.PhotoPicks`, is
+:mod:`flyby.photogrammetry.pick_points`' (the measurement uses it; no files there) and
+importable from here too.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -52,16 +54,12 @@ from flyby.io.image_header import image_size
 from flyby.io.input_limits import brief
 from flyby.io.result_set import inside_folder
 from flyby.io.tomlfile import did_you_mean
+from flyby.photogrammetry.pick_points import PICK_STD_PX, POINT_KINDS, PhotoPicks, pixel_point
 
 __all__ = ["EDGE_PX", "MAX_PICK_PX", "PICKS_FILE", "check_picks", "PICK_STD_PX", "POINT_KINDS",
            "PhotoPicks", "picks_path", "read_picks", "write_picks", "picks_document", "now_iso"]
 
 PICKS_FILE = "picks.json"
-#: Default standard deviation of a manual pick per image axis [px]: clicking on a zoomed
-#: photograph places a point within about half a pixel.
-PICK_STD_PX = 0.5
-#: The aircraft points a photo may carry, in the order the picker offers them.
-POINT_KINDS = ("nose", "tail", "reference")
 _FORMAT, _VERSION = "flyby picks", 1
 _PHOTO_KEYS = ("nose_px", "tail_px", "reference_px", "lights", "pick_std_px", "picked_by",
                "picked_at")
@@ -70,105 +68,6 @@ _PHOTO_KEYS = ("nose_px", "tail_px", "reference_px", "lights", "pick_std_px", "p
 def now_iso() -> str:
     """The current UTC time, ISO 8601 to the second."""
     return datetime.now(UTC).isoformat(timespec="seconds")
-
-
-def _pixel(value: Any, where: str) -> np.ndarray:
-    ok = (isinstance(value, (list, tuple, np.ndarray)) and len(value) == 2
-          and all(isinstance(v, (int, float, np.floating, np.integer))
-                  and not isinstance(v, bool) for v in value))
-    uv = np.asarray(value, dtype=float) if ok else None
-    if uv is None or not np.all(np.isfinite(uv)):
-        raise ValueError(f"{where} must be a pixel [u, v] of 2 finite numbers, got "
-                         f"{brief(value)}")
-    return uv
-
-
-@dataclass(frozen=True)
-class PhotoPicks:
-    """The manual points of one photograph (None: not picked).
-
-    Attributes
-    ----------
-    file : str   the photo, as named in ``photos.csv``.
-    nose_px, tail_px, reference_px : ndarray (2,) or None   [px].
-    lights : dict of str to ndarray (2,)   light name to its image [px].
-    pick_std_px : float   standard deviation of a pick per axis [px].
-    picked_by, picked_at : str   who picked, and when (ISO 8601).
-    """
-
-    file: str
-    nose_px: np.ndarray | None = None
-    tail_px: np.ndarray | None = None
-    reference_px: np.ndarray | None = None
-    lights: dict[str, np.ndarray] = field(default_factory=dict)
-    pick_std_px: float = PICK_STD_PX
-    picked_by: str = ""
-    picked_at: str = ""
-
-    def __post_init__(self):
-        if not isinstance(self.file, str) or not self.file:
-            raise ValueError(f"file must be a non-empty photo name, got {brief(self.file)}")
-        for kind in POINT_KINDS:
-            v = getattr(self, f"{kind}_px")
-            if v is not None:
-                object.__setattr__(self, f"{kind}_px", _pixel(v, f"{self.file}: {kind}_px"))
-        if not isinstance(self.lights, Mapping):
-            raise ValueError(f"{self.file}: lights must map light names to pixels, "
-                             f"got {brief(self.lights)}")
-        object.__setattr__(self, "lights", {str(k): _pixel(v, f"{self.file}: light {k!r}")
-                                            for k, v in self.lights.items()})
-        s = self.pick_std_px
-        if isinstance(s, bool) or not isinstance(s, (int, float)) or not 0 < s <= 100:
-            raise ValueError(f"{self.file}: pick_std_px must be a pixel standard deviation "
-                             f"in (0, 100], got {brief(s)}")
-        object.__setattr__(self, "pick_std_px", float(s))
-
-    def point(self, kind: str) -> np.ndarray | None:
-        """The picked `kind` (``nose``, ``tail`` or ``reference``) [px], or None."""
-        if kind not in POINT_KINDS:
-            raise ValueError(f"kind must be one of {', '.join(POINT_KINDS)}, got {kind!r}")
-        return getattr(self, f"{kind}_px")
-
-    def with_point(self, kind: str, uv, *, picked_by: str = "", picked_at: str = ""
-                   ) -> PhotoPicks:
-        """Copy with `kind` placed at `uv` [px] (None removes it)."""
-        self.point(kind)
-        return replace(self, **{f"{kind}_px": None if uv is None else np.asarray(uv, float)},
-                       picked_by=picked_by or self.picked_by, picked_at=picked_at
-                       or self.picked_at)
-
-    def with_light(self, name: str, uv, *, picked_by: str = "", picked_at: str = ""
-                   ) -> PhotoPicks:
-        """Copy with light `name` placed at `uv` [px] (None removes it)."""
-        lights = dict(self.lights)
-        if uv is None:
-            lights.pop(name, None)
-        else:
-            lights[name] = np.asarray(uv, float)
-        return replace(self, lights=lights, picked_by=picked_by or self.picked_by,
-                       picked_at=picked_at or self.picked_at)
-
-    @property
-    def empty(self) -> bool:
-        """No point picked."""
-        return not self.lights and all(self.point(k) is None for k in POINT_KINDS)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The photo's entry of ``picks.json``."""
-        d: dict[str, Any] = {}
-        for kind in POINT_KINDS:
-            uv = self.point(kind)
-            if uv is not None:
-                d[f"{kind}_px"] = [round(float(c), 3) for c in uv]
-        if self.lights:
-            d["lights"] = {k: [round(float(c), 3) for c in v]
-                           for k, v in sorted(self.lights.items())}
-        d["pick_std_px"] = self.pick_std_px
-        if self.picked_by:
-            d["picked_by"] = self.picked_by
-        if self.picked_at:
-            d["picked_at"] = self.picked_at
-        return d
 
 
 def picks_path(photo_dir: str | os.PathLike) -> Path:
@@ -185,7 +84,7 @@ def _photo(name: str, entry: Any, path: Path, light_names: set[str] | None) -> P
         if key not in _PHOTO_KEYS:
             raise ValueError(f"{where}: unknown key {key!r}{did_you_mean(key, _PHOTO_KEYS)} "
                              f"(allowed: {', '.join(_PHOTO_KEYS)})")
-    pts = {k: _pixel(entry[f"{k}_px"], f"{where}: {k}_px") for k in POINT_KINDS
+    pts = {k: pixel_point(entry[f"{k}_px"], f"{where}: {k}_px") for k in POINT_KINDS
            if f"{k}_px" in entry}
     lights = entry.get("lights", {})
     if not isinstance(lights, dict):
@@ -194,7 +93,7 @@ def _photo(name: str, entry: Any, path: Path, light_names: set[str] | None) -> P
         if light_names is not None and lname not in light_names:
             raise ValueError(f"{where}: light {lname!r} is not a [[light]] of the site"
                              f"{did_you_mean(lname, light_names)}")
-    uvs = {k: _pixel(v, f"{where}: light {k!r}") for k, v in lights.items()}
+    uvs = {k: pixel_point(v, f"{where}: light {k!r}") for k, v in lights.items()}
     std = entry.get("pick_std_px", PICK_STD_PX)
     if isinstance(std, bool) or not isinstance(std, (int, float)) or not 0 < std <= 100:
         raise ValueError(f"{where}: pick_std_px must be a pixel standard deviation in "

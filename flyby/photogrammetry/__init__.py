@@ -4,7 +4,8 @@
   :mod:`~flyby.photogrammetry.pose` (camera orientation from the lights),
   :mod:`~flyby.photogrammetry.aircraft_detect` (silhouette, fuselage axis, nose, tail,
   reference point), :mod:`~flyby.photogrammetry.photo_measure` (one photograph to a height,
-  with manual picks), :mod:`~flyby.photogrammetry.crosschecks` (two cameras, the radio
+  with manual picks: :mod:`~flyby.photogrammetry.pick_points`),
+  :mod:`~flyby.photogrammetry.crosschecks` (two cameras, the radio
   altimeter, credible detections);
 * :mod:`~flyby.photogrammetry.intrinsics` (intrinsics from checkerboard corners) and
   :mod:`~flyby.photogrammetry.intrinsics_io` (a folder of board photographs to ``site.toml``);

@@ -6,8 +6,8 @@ to the survey) -> the camera orientation (the projection centre is surveyed) -> 
 flight path from the apparent fuselage length (:func:`flyby.physics.height.height_from_length`) or
 on the centreline.
 
-Manual picks (:class:`flyby.io.picks.PhotoPicks`) take precedence over the automatic detection
-point by point:
+Manual picks (:class:`flyby.photogrammetry.pick_points.PhotoPicks`) take precedence over the
+automatic detection point by point:
 
 * picked lights replace the automatic match of the same light and add to the others; with
   no automatic match, the orientation comes from the picked lights alone (two or more;
@@ -27,7 +27,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from flyby.io.picks import POINT_KINDS, PhotoPicks
 from flyby.photogrammetry.aircraft_detect import AircraftDetection, detect_aircraft
 from flyby.photogrammetry.crosschecks import (
     MAX_ONE_SIDED_PX,
@@ -35,6 +34,7 @@ from flyby.photogrammetry.crosschecks import (
     one_sided_width_px,
 )
 from flyby.photogrammetry.lights import CENTROID_SIGMA_FLOOR_PX, detect_spots, match_lights
+from flyby.photogrammetry.pick_points import POINT_KINDS, PhotoPicks
 from flyby.photogrammetry.pose import PoseResult, initial_orientation, refine_pose
 from flyby.physics.camera import CameraModel, look_at_orientation
 from flyby.physics.height import (
