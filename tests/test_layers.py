@@ -24,10 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RANK = {"physics, models": 0, "estimators": 1, "simulation": 2, "io": 2, "plotting": 3,
         "report": 4, "commands": 5}
 
-KNOWN_UPWARD = {
-    # unit conversion factors (io) used by the checks' unit hypotheses
-    ("flowangles.calibration.data_compatibility", "flyby.io.units"),
-}
+#: None left (issue 16 removed the last five); a new one fails the test.
+KNOWN_UPWARD: set[tuple[str, str]] = set()
 
 
 def layout() -> dict[str, str]:

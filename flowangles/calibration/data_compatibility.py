@@ -54,9 +54,9 @@ from itertools import product
 import numpy as np
 from numpy.typing import NDArray
 
-from flyby.io.units import FT, KT, PSI
 from flyby.physics.airdata import mach_from_impact_pressure, tas_from_mach
 from flyby.physics.atmosphere import G0, P_MAX, P_MIN, pressure_altitude
+from flyby.physics.unit_factors import FT, KT, PSI
 
 __all__ = ["KINDS", "CompatibilityFinding", "CompatibilityResult", "check_compatibility",
            "euler_rates", "vertical_speed", "airspeed_rate"]

@@ -28,6 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flyby.physics.atmosphere import G0
+from flyby.physics.unit_factors import FT, INHG, KT, PSI
+
 __all__ = [
     "UNITS",
     "ALIASES",
@@ -43,11 +46,7 @@ __all__ = [
     "units_of",
 ]
 
-FT = 0.3048                     # international foot [m], exact
-KT = 1852.0 / 3600.0            # knot [m/s], exact
-PSI = 6894.757293168            # pound-force per square inch [Pa]
-INHG = 3386.389                 # inch of mercury (conventional, 0 degC) [Pa]
-G0 = 9.80665                    # standard gravity [m/s^2], exact
+# the factors (feet, knots, psi, inHg) are flyby.physics.unit_factors', g the atmosphere's
 
 
 @dataclass(frozen=True)
