@@ -85,7 +85,8 @@ def draw_overlay(image, m, lights_m, picks=None, *, inset: bool = True) -> np.nd
     image : ndarray (H, W, 3) uint8, RGB
     m : flyby.photogrammetry.photo_measure.PhotoMeasurement
     lights_m : array_like (N, 3)   the surveyed lights [m].
-    picks : flyby.io.picks.PhotoPicks, optional   manual light picks are drawn too.
+    picks : flyby.photogrammetry.pick_points.PhotoPicks, optional   manual light picks are
+        drawn too.
     inset : bool   add a magnified view of the aircraft when it is small in the frame.
 
     Returns
