@@ -15,9 +15,9 @@ from flowangles.diagnosis.effects import CATALOG, CHANNEL_UNITS, Candidate
 from flowangles.estimation.output_error import OutputErrorResult
 from flowangles.estimation.residual_analysis import EXCESS_THRESHOLD, LocalRow
 from flowangles.model.probe import DEG
-from flyby.findings import Finding as ResultFinding
+from flyby.findings import Finding
 
-__all__ = ["Ambiguity", "DiagnosisResult", "Finding", "Unexplained", "make_finding",
+__all__ = ["Ambiguity", "DiagnosisResult", "AcceptedEffect", "Unexplained", "make_finding",
            "turbulence_finding", "turbulence_pattern"]
 
 _FLOW = ("pda", "pdb", "alpha", "beta")
@@ -35,7 +35,7 @@ max |z| 1.9. Stated in each finding (``tests.std_factor``)."""
 
 
 @dataclass(frozen=True)
-class Finding:
+class AcceptedEffect:
     """An accepted effect: what was missing, its size, and what modelling it changed.
 
     ``value``/``std`` summarise several parameters (wind: the mean wind speed; zero shifts per
@@ -62,11 +62,11 @@ class Finding:
     residuals_after: np.ndarray | None = None
     evidence: dict = field(default_factory=dict)
 
-    def finding(self) -> ResultFinding:
+    def finding(self) -> Finding:
         """The one finding type of the result files (:class:`flyby.findings.Finding`): the
         effect, its size and explanation, and as details the costs, ``parameters``,
         ``tests``, the RMS before and after, the candidates it was preferred over."""
-        return ResultFinding(self.effect, self.channel, self.value, self.std, self.unit,
+        return Finding(self.effect, self.channel, self.value, self.std, self.unit,
                              self.explanation, details={
                                  "cost_before": self.cost_before,
                                  "cost_after": self.cost_after, "parameters": self.parameters,
@@ -237,8 +237,9 @@ def _plain(v):
     return float(v) if isinstance(v, (float, np.floating)) else v
 
 
-def make_finding(c: Candidate, fit, before, acc: dict, tab, k: int, data, partners) -> Finding:
-    """The :class:`Finding` of candidate `c` accepted with `fit` over `before`."""
+def make_finding(c: Candidate, fit, before, acc: dict, tab, k: int, data,
+                 partners) -> AcceptedEffect:
+    """The :class:`AcceptedEffect` of candidate `c` accepted with `fit` over `before`."""
     r, r0 = fit.result, before.result
     idx = np.array([i for i, n in enumerate(r.names) if n not in r0.names and r.free[i]])
     std = np.asarray(acc["std"], dtype=float)
@@ -271,9 +272,9 @@ def make_finding(c: Candidate, fit, before, acc: dict, tab, k: int, data, partne
             dt = float(np.median(np.diff(data.t[: data.segments[0][1]])))
             evidence = {"channel": ch, **_xcorr(data.z[:, j], r0.outputs[:, j],
                                                 data.segments, dt)}
-    return Finding(c.effect, c.channel, value, vstd, c.unit, float(r0.cost), float(r.cost),
-                   text, params, tests, rms0, rms1, tuple(p.key for p in partners),
-                   r0.residuals, r.residuals, evidence)
+    return AcceptedEffect(c.effect, c.channel, value, vstd, c.unit, float(r0.cost),
+                          float(r.cost), text, params, tests, rms0, rms1,
+                          tuple(p.key for p in partners), r0.residuals, r.residuals, evidence)
 
 
 def turbulence_pattern(rows, outputs, n_maneuvers: int, threshold: float) -> bool:
@@ -292,7 +293,7 @@ def turbulence_pattern(rows, outputs, n_maneuvers: int, threshold: float) -> boo
     return not att or float(np.median(att)) < EXCESS_THRESHOLD
 
 
-def turbulence_finding(rows, fit, data, threshold: float) -> Finding | None:
+def turbulence_finding(rows, fit, data, threshold: float) -> AcceptedEffect | None:
     """Turbulence (:func:`turbulence_pattern`) left after the deterministic terms. Its value
     is the equivalent gust ``sigma_c / G * V`` [m/s] of the most coloured flow-angle channel
     (``G`` the gain of Eq. 4 [Pa/rad], V the airspeed), std the spread over maneuvers."""
@@ -323,11 +324,11 @@ def turbulence_finding(rows, fit, data, threshold: float) -> Finding | None:
             f"filter error method or the Kalman filter (flowangles windbox) instead of the "
             f"output error method.")
     cost = float(fit.result.cost)
-    return Finding("turbulence", ch, g, gs, "m/s", cost, cost, text,
-                   tests={"excess": ex, "threshold": threshold,
-                          "maneuvers": [r.maneuver for r in hot[ch]]},
-                   rms_before={r.maneuver: r.rms for r in hot[ch]},
-                   rms_after={r.maneuver: r.rms for r in hot[ch]})
+    return AcceptedEffect("turbulence", ch, g, gs, "m/s", cost, cost, text,
+                          tests={"excess": ex, "threshold": threshold,
+                                 "maneuvers": [r.maneuver for r in hot[ch]]},
+                          rms_before={r.maneuver: r.rms for r in hot[ch]},
+                          rms_after={r.maneuver: r.rms for r in hot[ch]})
 
 
 @dataclass(frozen=True)
@@ -338,7 +339,7 @@ class DiagnosisResult:
     ----------
     initial_cost, final_cost : float
         Output error cost (Eq. 10) of the starting and of the final model.
-    findings : tuple of Finding
+    findings : tuple of AcceptedEffect
         In the order accepted (turbulence last).
     ambiguous, unexplained : tuple
     observability : tuple of ObservabilityNote
