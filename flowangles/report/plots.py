@@ -139,25 +139,9 @@ def plot_photo_heights(rows: Sequence, ax=None):
 
 def plot_static_pressures(pe, ax=None):
     """Static pressure per pass: reference and both sources against speed (paper Fig. 5)."""
-    ax = _axes(ax)
-    pts = pe.used_points
-    v = np.array([p.vcas for p in pts]) / KT
-    order = np.argsort(v)
-    art = []
-    for key, style, label in (("p_ref", "ko", "reference (photographs, Eq. 1)"),
-                              ("p_ref_radio", "rx", "reference (radio altimeter)"),
-                              ("pst", "bs", "basic system pst"),
-                              ("pst_nb", "g^", "noseboom pst_nb")):
-        y = np.array([getattr(p, key) for p in pts]) / 100.0
-        if np.any(np.isfinite(y)):
-            art += ax.plot(v[order], y[order], style, mfc="none", label=label)
-    ax.set_xlabel("calibrated airspeed [kt]")
-    ax.set_ylabel("static pressure [hPa]")
-    ax.grid(alpha=0.3)
-    if art:
-        ax.legend(fontsize=8)
-    ax.set_title("Static pressures during the tower flybys")
-    return art
+    from flyby.static.plots import draw_static_pressures
+
+    return draw_static_pressures(pe.used_points, ax)
 
 
 def polynomial_bands(fit, v: np.ndarray, residuals: np.ndarray | None = None):
@@ -183,7 +167,8 @@ def polynomial_bands(fit, v: np.ndarray, residuals: np.ndarray | None = None):
 
 def plot_position_error(pe, source: str = "noseboom", ax=None):
     """Position error dp against calibrated airspeed with fit and bands (paper Fig. 6)."""
-    ax = _axes(ax)
+    from flyby.static.plots import PositionErrorCurve, draw_position_error
+
     fit = pe.fits[source]
     pts = pe.used_points
     v = np.array([p.vcas for p in pts])
@@ -195,23 +180,9 @@ def plot_position_error(pe, source: str = "noseboom", ax=None):
     resid = dp[used] - np.vander(v[used], c.size, increasing=True) @ c
     vv = np.linspace(np.min(v[ok]), np.max(v[ok]), 100) if ok.any() else np.linspace(50, 130)
     y, hc, hp = polynomial_bands(fit, vv, resid)
-    pct = f"{100 * fit.level:.0f} %"
-    art = [ax.fill_between(vv / KT, y - hp, y + hp, color="tab:blue", alpha=0.12,
-                           label=f"prediction band {pct}"),
-           ax.fill_between(vv / KT, y - hc, y + hc, color="tab:blue", alpha=0.3,
-                           label=f"confidence band {pct}")]
-    art += ax.plot(vv / KT, y, "b-", label="fit " + " ".join(
-        f"{x:+.3g}·V^{k}" if k else f"{x:.3g}" for k, x in enumerate(c)))
-    art += ax.plot(v[used] / KT, dp[used], "ko", label="flyby passes")
-    if np.any(ok & out):
-        art += ax.plot(v[ok & out] / KT, dp[ok & out], "rx", ms=9, label="outliers")
-    ax.axhline(0.0, color="0.5", lw=0.8)
-    ax.set_xlabel("calibrated airspeed [kt]  (fit in m/s)")
-    ax.set_ylabel("dp = p_measured - p_ref [Pa]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(f"Position error of the {source} static source")
-    return art
+    curve = PositionErrorCurve(tuple(c), fit.level, vv, y, (y - hc, y + hc), (y - hp, y + hp))
+    return draw_position_error(curve, source, (v[used], dp[used]),
+                               (v[ok & out], dp[ok & out]), ax)
 
 
 def _zoom_window(t: np.ndarray, y: np.ndarray, width: float) -> tuple[float, float]:

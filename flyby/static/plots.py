@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import io
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 __all__ = ["plot_heights_by_source", "plot_static_pressures", "plot_position_error",
+           "draw_static_pressures", "draw_position_error", "PositionErrorCurve",
            "write_figures", "FIGURES"]
 
 KT = 1852.0 / 3600.0
@@ -58,46 +60,64 @@ def plot_heights_by_source(cal, ax=None):
     return artists
 
 
-def plot_static_pressures(cal, ax=None):
-    """Static pressure per pass: reference (photos, radio) and both sources (Fig. 5)."""
+def draw_static_pressures(points, ax=None):
+    """Static pressure per pass against speed (Fig. 5): the reference (photos, radio) and
+    both sources, of `points` (each with ``vcas``, ``p_ref``, ``p_ref_radio``, ``pst``,
+    ``pst_nb``: the passes of a fit or of ``position_error.json``)."""
     ax = _axes(ax)
-    pts = [p for p in cal.points if p.status == "ok"]
-    v = np.array([p.vcas for p in pts]) / KT
+    v = np.array([p.vcas for p in points]) / KT
     order = np.argsort(v)
     art = []
     for attr, style, label in (("p_ref", "ko", "reference (photographs, Eq. 1)"),
                                ("p_ref_radio", "rx", "reference (radio altimeter)"),
                                ("pst", "bs", "basic system pst"),
                                ("pst_nb", "g^", "noseboom pst_nb")):
-        y = np.array([getattr(p, attr) for p in pts]) / 100.0
+        y = np.array([getattr(p, attr) for p in points]) / 100.0
         if np.any(np.isfinite(y)):
             art += ax.plot(v[order], y[order], style, mfc="none", label=label)
     ax.set_xlabel("calibrated airspeed [kt]")
     ax.set_ylabel("static pressure [hPa]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    if art:
+        ax.legend(fontsize=8)
     ax.set_title("Static pressures during the tower flybys")
     return art
 
 
-def plot_position_error(cal, source: str = "noseboom", ax=None):
-    """Position error dp against calibrated airspeed with its fit and bands (Fig. 6)."""
+def plot_static_pressures(cal, ax=None):
+    """Static pressure per pass: reference (photos, radio) and both sources (Fig. 5)."""
+    return draw_static_pressures([p for p in cal.points if p.status == "ok"], ax)
+
+
+@dataclass(frozen=True)
+class PositionErrorCurve:
+    """A fitted position error over speed, as drawn: the polynomial's `coefficients` (in
+    m/s), its value `y` and the (low, high) confidence and prediction bands [Pa] at the
+    speeds `v` [m/s], at the confidence `level`."""
+
+    coefficients: tuple
+    level: float
+    v: np.ndarray
+    y: np.ndarray
+    confidence: tuple
+    prediction: tuple
+
+
+def draw_position_error(curve: PositionErrorCurve, source: str, passes, outliers, ax=None):
+    """Position error dp against calibrated airspeed (Fig. 6): the fit `curve` with its
+    bands, the used `passes` and the `outliers` (each ``(v [m/s], dp [Pa])`` arrays)."""
     ax = _axes(ax)
-    fit = cal.speed_fits[source]
-    v = fit.x / KT
-    vv = np.linspace(fit.x.min(), fit.x.max(), 100)
-    lo, hi = fit.confidence_band(vv, cal.level)
-    plo, phi = fit.prediction_band(vv, cal.level)
-    pct = f"{100 * cal.level:.0f} %"
-    art = [ax.fill_between(vv / KT, plo, phi, color="tab:blue", alpha=0.12,
+    vv = curve.v / KT
+    pct = f"{100 * curve.level:.0f} %"
+    art = [ax.fill_between(vv, *curve.prediction, color="tab:blue", alpha=0.12,
                            label=f"prediction band {pct}"),
-           ax.fill_between(vv / KT, lo, hi, color="tab:blue", alpha=0.3,
+           ax.fill_between(vv, *curve.confidence, color="tab:blue", alpha=0.3,
                            label=f"confidence band {pct}")]
-    art += ax.plot(vv / KT, fit.predict(vv), "b-", label="fit " + " ".join(
-        f"{c:+.3g}·V^{k}" if k else f"{c:.3g}" for k, c in enumerate(fit.coefficients)))
-    art += ax.plot(v[fit.used], fit.y[fit.used], "ko", label="flyby passes")
-    if np.any(~fit.used):
-        art += ax.plot(v[~fit.used], fit.y[~fit.used], "rx", ms=9, label="outliers")
+    art += ax.plot(vv, curve.y, "b-", label="fit " + " ".join(
+        f"{c:+.3g}·V^{k}" if k else f"{c:.3g}" for k, c in enumerate(curve.coefficients)))
+    art += ax.plot(passes[0] / KT, passes[1], "ko", label="flyby passes")
+    if np.size(outliers[0]):
+        art += ax.plot(outliers[0] / KT, outliers[1], "rx", ms=9, label="outliers")
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel("calibrated airspeed [kt]  (fit in m/s)")
     ax.set_ylabel("dp = p_measured - p_ref [Pa]")
@@ -105,6 +125,17 @@ def plot_position_error(cal, source: str = "noseboom", ax=None):
     ax.legend(fontsize=8)
     ax.set_title(f"Position error of the {source} static source")
     return art
+
+
+def plot_position_error(cal, source: str = "noseboom", ax=None):
+    """Position error dp against calibrated airspeed with its fit and bands (Fig. 6)."""
+    fit = cal.speed_fits[source]
+    vv = np.linspace(fit.x.min(), fit.x.max(), 100)
+    curve = PositionErrorCurve(tuple(fit.coefficients), cal.level, vv, fit.predict(vv),
+                               fit.confidence_band(vv, cal.level),
+                               fit.prediction_band(vv, cal.level))
+    return draw_position_error(curve, source, (fit.x[fit.used], fit.y[fit.used]),
+                               (fit.x[~fit.used], fit.y[~fit.used]), ax)
 
 
 def write_figures(out_dir: str | os.PathLike, cal) -> dict[str, Path]:
