@@ -29,12 +29,20 @@ import time
 import numpy as np
 
 from flyby.simulation.synthetic_passes import quadratic, synthetic_flyby_passes
-from flyby.static.flyby_passes import PhotoHeight, build_pass_points
+from flyby.static.flyby_passes import (
+    PhotoHeight,
+    RunwayAtmosphere,
+    StaticSources,
+    build_pass_points,
+)
 from flyby.static.static_calibration import calibrate_static
 
 KT = 1852 / 3600
 NB, BASIC = (15.0, -0.6, 0.011), (1.0, 0.0, 1e-4)
 SPEEDS_KT = (120.0, 180.0, 240.0)
+
+ATM = RunwayAtmosphere(83.0, 101200.0, 291.15)
+"""The test-day atmosphere of the synthetic passes."""
 
 
 def main(n_seeds: int = 500) -> None:
@@ -44,8 +52,7 @@ def main(n_seeds: int = 500) -> None:
     for seed in range(n_seeds):
         rng = np.random.default_rng(seed)
         photos, log = synthetic_flyby_passes(rng, noseboom=NB, basic=BASIC, rate=10.0)
-        cal = calibrate_static(build_pass_points(photos, log, runway_elevation=83.0,
-                                                 qnh=101200.0, t0=291.15),
+        cal = calibrate_static(build_pass_points(photos, log, ATM),
                                outlier_threshold=None)
         nb = cal.speed_fits["noseboom"]
         worst_nb.append(np.max(np.abs(nb.predict(v) - quadratic(NB, v))))
@@ -56,8 +63,7 @@ def main(n_seeds: int = 500) -> None:
         # A new flyby at each speed, made the same way as the data.
         photos2, log2 = synthetic_flyby_passes(np.random.default_rng(10**6 + seed),
                                                noseboom=NB, basic=BASIC, rate=10.0)
-        fresh = calibrate_static(build_pass_points(photos2, log2, runway_elevation=83.0,
-                                                   qnh=101200.0, t0=291.15),
+        fresh = calibrate_static(build_pass_points(photos2, log2, ATM),
                                  outlier_threshold=None).fit_points
         vx = np.array([p.vcas for p in fresh])
         lo, hi = nb.prediction_band(vx)
@@ -93,10 +99,11 @@ def simulated_seed(seed: int, common_m: float = 0.15, stated_m=(0.1, 0.4)) -> di
     site = camp.site
     atm = site["atmosphere"]
     ac = site["aircraft"]
-    points = build_pass_points(photos, camp.flyby_log, runway_elevation=cfg.runway_elevation,
-                               qnh=100.0 * atm["qnh_hpa"], t0=273.15 + atm["t0_degc"],
-                               static_port_m=ac["static_port_m"],
-                               noseboom_static_m=ac["noseboom_static_m"])
+    points = build_pass_points(photos, camp.flyby_log,
+                               RunwayAtmosphere(cfg.runway_elevation, 100.0 * atm["qnh_hpa"],
+                                                273.15 + atm["t0_degc"]),
+                               sources=StaticSources(ac["static_port_m"],
+                                                     ac["noseboom_static_m"]))
     cal = calibrate_static(points)
     eff = cfg.effects
     v = np.asarray(SPEEDS_KT) * KT

@@ -37,7 +37,7 @@ from flyby.io.flybys_file import FlybyRow, write_flybys_csv
 from flyby.physics.airdata import impact_pressure_from_mach
 from flyby.physics.atmosphere import isa_pressure, isa_temperature
 from flyby.simulation.synthetic_passes import synthetic_flyby_passes
-from flyby.static.flyby_passes import build_pass_points
+from flyby.static.flyby_passes import RunwayAtmosphere, build_pass_points
 from flyby.static.position_error_file import SourceFit, read_position_error_file
 from flyby.static.static_calibration import calibrate_static
 
@@ -95,8 +95,8 @@ def _static(flyby, results, rng):
                      8, 0.4, "ok") for p in photos]
     rows[1] = FlybyRow(rows[1].file, rows[1].camera, rows[1].time, status="aircraft not found")
     write_flybys_csv(results / "flybys.csv", rows)
-    pts = build_pass_points([r.photo_height() for r in rows], log, runway_elevation=83.0,
-                            qnh=101200.0, t0=291.15, window=4.0, method="mean")
+    pts = build_pass_points([r.photo_height() for r in rows], log,
+                            RunwayAtmosphere(83.0, 101200.0, 291.15))
     cal = calibrate_static(pts)
     write_json(results / "position_error.json", {**cal.to_json(), "provenance": {
         "command": "flyby static flyby --flight log.csv --out results"}})

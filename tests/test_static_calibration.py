@@ -5,11 +5,21 @@ import pytest
 
 from flyby.simulation.synthetic_passes import quadratic as dp
 from flyby.simulation.synthetic_passes import synthetic_flyby_passes
-from flyby.static.flyby_passes import PhotoHeight, build_pass_points, group_passes, reduce_log
+from flyby.static.flyby_passes import (
+    PassPoint,
+    PassWindow,
+    PhotoHeight,
+    RunwayAtmosphere,
+    StaticSources,
+    build_pass_points,
+    group_passes,
+    reduce_log,
+)
 from flyby.static.static_calibration import calibrate_static
 
 KT = 1852 / 3600
 ELEV, QNH, T0 = 83.0, 101200.0, 291.15
+ATM = RunwayAtmosphere(ELEV, QNH, T0)
 NB = np.array([15.0, -0.6, 0.011])     # hidden noseboom error dp(V) [Pa]
 BASIC = np.array([1.0, 0.0, 0.0001])   # small basic-system error [Pa]
 
@@ -22,7 +32,7 @@ def synthetic_campaign(rng, rate=20.0):
 def test_fit_recovers_hidden_errors():
     rng = np.random.default_rng(11)
     photos, log = synthetic_campaign(rng)
-    points = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0)
+    points = build_pass_points(photos, log, ATM)
     assert len(points) == 16 and all(p.status == "ok" for p in points)
     cal = calibrate_static(points)
     v = np.linspace(120, 240, 40) * KT
@@ -45,8 +55,7 @@ def test_bands_cover_truth_over_seeds():
     v = np.array([130, 180, 230]) * KT
     for seed in range(40):
         photos, log = synthetic_campaign(np.random.default_rng(100 + seed), rate=5.0)
-        cal = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH,
-                                                 t0=T0), outlier_threshold=None)
+        cal = calibrate_static(build_pass_points(photos, log, ATM), outlier_threshold=None)
         lo, hi = cal.speed_fits["noseboom"].confidence_band(v)
         hits += np.sum((lo <= dp(NB, v)) & (dp(NB, v) <= hi))
         n += v.size
@@ -61,7 +70,7 @@ def test_pass_outside_log_and_missing_heights_are_flagged():
     for i in range(6):  # the three photos of each camera of pass 1
         photos[i] = PhotoHeight(photos[i].file, photos[i].camera, photos[i].time, np.nan,
                                 np.nan, "aircraft not found" if i < 3 else "too few lights (2)")
-    points = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0)
+    points = build_pass_points(photos, log, ATM)
     assert "outside the flight log" in points[-1].status
     assert points[0].status.startswith("no height from any photo")
     assert "aircraft not found" in points[0].status
@@ -72,7 +81,7 @@ def test_pass_outside_log_and_missing_heights_are_flagged():
 def test_too_few_passes_is_an_error():
     rng = np.random.default_rng(13)
     photos, log = synthetic_campaign(rng)
-    points = build_pass_points(photos[:18], log, runway_elevation=ELEV, qnh=QNH, t0=T0)
+    points = build_pass_points(photos[:18], log, ATM)
     with pytest.raises(ValueError, match="only 3 flyby passes"):
         calibrate_static(points)
 
@@ -86,7 +95,7 @@ def test_grouping_and_reduction():
     with pytest.raises(ValueError, match="method must be"):
         reduce_log(t, t, 2.0, 4.0, "median")
     with pytest.raises(ValueError, match="window must be"):
-        build_pass_points([], {"t": t}, runway_elevation=0, qnh=QNH, t0=T0, window=-1)
+        build_pass_points([], {"t": t}, ATM, window=PassWindow(-1.0))
 
 
 def test_figures_draw(tmp_path):
@@ -99,7 +108,7 @@ def test_figures_draw(tmp_path):
 
     rng = np.random.default_rng(14)
     photos, log = synthetic_campaign(rng)
-    cal = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0))
+    cal = calibrate_static(build_pass_points(photos, log, ATM))
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     assert len(plotting.plot_heights_by_source(cal, axes[0])) >= 3
     assert len(plotting.plot_static_pressures(cal, axes[1])) == 3
@@ -112,13 +121,13 @@ def test_figures_draw(tmp_path):
 def test_source_positions_need_the_pitch_attitude():
     photos, log = synthetic_campaign(np.random.default_rng(15))
     with pytest.raises(ValueError, match="no 'theta'"):
-        build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0,
-                          static_port_m=[2.4, 0.0, 0.1])
+        build_pass_points(photos, log, ATM,
+                          sources=StaticSources(basic_m=[2.4, 0.0, 0.1]))
     # Level flight: a source 1 m above the reference point reads rho g (1 m) less.
     log = {**log, "theta": np.zeros_like(log["t"]), "phi": np.zeros_like(log["t"])}
-    up = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0,
-                           noseboom_static_m=[8.0, 0.0, -1.0])
-    flat = build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0)
+    up = build_pass_points(photos, log, ATM,
+                           sources=StaticSources(noseboom_m=[8.0, 0.0, -1.0]))
+    flat = build_pass_points(photos, log, ATM)
     assert up[0].p_ref_noseboom - flat[0].p_ref_noseboom == pytest.approx(-11.9, abs=0.2)
     assert up[0].p_ref_basic == flat[0].p_ref_basic
 
@@ -126,13 +135,12 @@ def test_source_positions_need_the_pitch_attitude():
 def test_flap_dependent_error_is_a_finding():
     rng = np.random.default_rng(16)
     photos, log = synthetic_campaign(rng)
-    clean = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH,
-                                               t0=T0))
+    clean = calibrate_static(build_pass_points(photos, log, ATM))
     assert clean.findings == () and clean.to_json()["findings"] == []
     # 25 Pa more on the noseboom with flaps 14: a flap-dependent position error.
     log = dict(log)
     log["pst_nb"] = log["pst_nb"] + np.where(log["flaps"] == 14.0, 25.0, 0.0)
-    cal = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH, t0=T0))
+    cal = calibrate_static(build_pass_points(photos, log, ATM))
     (f,) = [f for f in cal.findings if f.channel == "pst_nb"]
     assert f.effect == "flap_dependence" and f.details["flaps_deg"] == 14.0
     assert f.details["p_value"] < 0.01 and abs(f.value) > 10.0
@@ -174,8 +182,7 @@ def test_stated_std_honest_over_seeds_with_errors_common_to_a_pass():
             s = float(rng.uniform(0.1, 0.4))
             photos.append(PhotoHeight(p.file, p.camera, p.time, p.height_m + common[
                 p.file.split("_")[0]] + rng.normal(0.0, s), s))
-        cal = calibrate_static(build_pass_points(photos, log, runway_elevation=ELEV, qnh=QNH,
-                                                 t0=T0))
+        cal = calibrate_static(build_pass_points(photos, log, ATM))
         for src, truth in (("noseboom", NB), ("basic", BASIC)):
             f = cal.speed_fits[src]
             assert f.sigma >= 1.0
@@ -184,3 +191,32 @@ def test_stated_std_honest_over_seeds_with_errors_common_to_a_pass():
                                                                / se)
     rms = float(np.sqrt(np.mean(np.square(z))))
     assert 0.7 < rms < 1.3, rms
+
+
+def test_points_read_back_into_the_type_they_were_written_from(tmp_path):
+    import dataclasses
+
+    from flyby.io.atomic import write_json
+    from flyby.static.position_error_file import read_position_error_file
+
+    photos, log = synthetic_campaign(np.random.default_rng(17))
+    photos.append(PhotoHeight("late.png", "east", log["t"][-1] + 500.0, 45.0, 0.3))
+    cal = calibrate_static(build_pass_points(photos, log, ATM))
+    back = read_position_error_file(write_json(tmp_path / "position_error.json",
+                                               cal.to_json())).points
+    assert all(type(p) is PassPoint for p in back) and len(back) == len(cal.points)
+    assert not back[-1].ok and "outside the flight log" in back[-1].status
+    flagged = {r["pass"] for r in cal.flagged() if r["left_out_of"] != "all"}
+    for p, q in zip(cal.points, back, strict=True):
+        assert set(q.outlier_in) == ({"noseboom", "basic"} & set(q.outlier_in))
+        assert bool(q.outlier_in) == (p.name in flagged)
+        for f in dataclasses.fields(PassPoint):
+            a, b = getattr(p, f.name), getattr(q, f.name)
+            if f.name == "outlier_in":
+                continue
+            if isinstance(a, float) and np.isnan(a):
+                assert np.isnan(b), f.name
+            else:
+                assert a == b or (isinstance(a, dict) and dict(a) == dict(b)), f.name
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        back[0].status = "changed"

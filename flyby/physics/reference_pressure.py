@@ -11,12 +11,14 @@ antenna to the reference point through the attitude.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from flyby.physics.atmosphere import G0, LAPSE, R_AIR, height_to_pressure
 
 __all__ = [
-    "pressure_from_height_above_runway", "pressure_from_tower_barometer",
+    "RunwayAtmosphere", "pressure_from_height_above_runway", "pressure_from_tower_barometer",
     "reference_point_height_from_radio", "height_of_body_point",
     "pressure_difference_per_metre",
 ]
@@ -40,6 +42,30 @@ def pressure_from_height_above_runway(height, runway_elevation, qnh, t0):
     if not np.isfinite(runway_elevation):
         raise ValueError(f"runway_elevation must be finite, got {runway_elevation}")
     return height_to_pressure(runway_elevation + height, qnh, t0)  # Eq. 1
+
+
+@dataclass(frozen=True)
+class RunwayAtmosphere:
+    """The test day's atmosphere over the runway, Eq. 1's constants.
+
+    Attributes
+    ----------
+    runway_elevation : float
+        Runway surface above mean sea level [m].
+    qnh : float
+        Sea-level pressure reported for the time of the flybys [Pa].
+    t0 : float
+        Sea-level temperature of the test day [K].
+    """
+
+    runway_elevation: float
+    qnh: float
+    t0: float
+
+    def pressure(self, height):
+        """Static pressure [Pa] at `height` [m] above the runway (Eq. 1)."""
+        return pressure_from_height_above_runway(height, self.runway_elevation, self.qnh,
+                                                 self.t0)
 
 
 def pressure_from_tower_barometer(height, barometer_pressure, barometer_height,

@@ -4,8 +4,9 @@
 fit of ``dp = c0 + c1 V + c2 V^2`` for each static source (``noseboom``, ``basic``) with its
 covariance and verdict, the same against Mach (``noseboom_mach``, ``basic_mach``), per flap
 setting (``by_flaps``), the ``findings`` of the fit (the one :class:`~flyby.findings.Finding`
-type) and every flyby pass (``points``). The report and the Python API read it here. Keys
-this module does not know are kept (``details``).
+type) and every flyby pass (``points``, read back into the
+:class:`~flyby.static.flyby_passes.PassPoint` each was written from). The report and the
+Python API read it here. Keys this module does not know are kept (``details``).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -23,11 +24,10 @@ from flyby.findings import Finding, read_findings
 from flyby.io.atomic import read_json
 from flyby.io.input_limits import brief
 from flyby.result_fields import frozen, is_number
+from flyby.static.flyby_passes import SOURCES, PassPoint
 
-__all__ = ["FlybyPoint", "PositionErrorFile", "SourceFit", "read_position_error_file"]
-
-SOURCES = ("noseboom", "basic")
-"""The static sources of the contract, each a fit against calibrated airspeed."""
+__all__ = ["FlybyPoint", "PassPoint", "PositionErrorFile", "SourceFit",
+           "read_position_error_file"]
 
 
 def _num(x) -> float:
@@ -108,86 +108,9 @@ class SourceFit:
                    {k: v for k, v in fit.items() if k not in known})
 
 
-@dataclass(frozen=True)
-class FlybyPoint:
-    """One flyby pass of ``points``: its photographs, time and speed, the photographic
-    height and the reference static pressure (Eq. 1-2), both sources' readings and errors,
-    its ``status`` and the fits it was an outlier of. Numbers absent from the file are NaN;
-    ``details`` holds the other keys."""
-
-    file: str = ""
-    files: tuple[str, ...] = ()
-    pass_name: str = ""
-    status: str = "ok"
-    time: float = math.nan
-    vcas: float = math.nan
-    mach: float = math.nan
-    qc: float = math.nan
-    height_m: float = math.nan
-    height_std_m: float = math.nan
-    height_radio_m: float = math.nan
-    heights_by_camera: Mapping[str, float] = field(default_factory=dict)
-    p_ref: float = math.nan
-    p_ref_std: float = math.nan
-    p_ref_radio: float = math.nan
-    pst: float = math.nan
-    pst_nb: float = math.nan
-    ptot: float = math.nan
-    oat: float = math.nan
-    dp_noseboom: float = math.nan
-    dp_basic: float = math.nan
-    flaps: float | None = None
-    outlier_in: tuple[str, ...] = ()
-    details: Mapping[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self):
-        object.__setattr__(self, "heights_by_camera", frozen(self.heights_by_camera))
-        object.__setattr__(self, "details", frozen(self.details))
-
-    @property
-    def label(self) -> str:
-        """The pass's name, else its photograph."""
-        return self.pass_name or self.file
-
-    @property
-    def ok(self) -> bool:
-        return self.status == "ok"
-
-    def dp(self, source: str) -> float:
-        """The position error [Pa] of `source` (``noseboom`` or ``basic``) at this pass."""
-        if source not in SOURCES:
-            raise ValueError(f"source must be one of {', '.join(SOURCES)}, got {source!r}")
-        return self.dp_noseboom if source == "noseboom" else self.dp_basic
-
-    @classmethod
-    def from_dict(cls, p: Any, where: str) -> FlybyPoint:
-        if not isinstance(p, Mapping):
-            raise ValueError(f"{where} must be an object of a flyby pass, got {brief(p)}")
-        numbers = [f.name for f in fields(cls) if f.type == "float"]
-        for k in numbers:
-            if p.get(k) is not None and not is_number(p[k]):
-                raise ValueError(f"{where}: {k!r} must be a number or null, got "
-                                 f"{brief(p[k])}")
-        cams = p.get("heights_by_camera") or {}
-        if not isinstance(cams, Mapping):
-            raise ValueError(f"{where}: 'heights_by_camera' must be an object, got "
-                             f"{brief(cams)}")
-        out = p.get("outlier_in") or []
-        files = p.get("files") or []
-        if not isinstance(out, list) or not isinstance(files, list):
-            raise ValueError(f"{where}: 'outlier_in' and 'files' must be lists")
-        status = p.get("status", "ok")
-        if not isinstance(status, str):
-            raise ValueError(f"{where}: 'status' must be a string, got {brief(status)}")
-        known = {*numbers, "file", "files", "pass", "status", "heights_by_camera", "flaps",
-                 "outlier_in"}
-        return cls(str(p.get("file") or ""), tuple(str(f) for f in files),
-                   str(p.get("pass") or ""), status,
-                   **{k: _num(p.get(k)) for k in numbers},
-                   heights_by_camera={str(c): _num(h) for c, h in cams.items()},
-                   flaps=float(p["flaps"]) if is_number(p.get("flaps")) else None,
-                   outlier_in=tuple(str(o) for o in out),
-                   details={k: v for k, v in p.items() if k not in known})
+FlybyPoint = PassPoint
+"""A flyby pass of ``points``: the :class:`~flyby.static.flyby_passes.PassPoint` it was
+written from (the name the Python API has given it)."""
 
 
 @dataclass(frozen=True)
@@ -203,7 +126,9 @@ class PositionErrorFile:
     by_flaps : mapping of str to mapping of str to SourceFit
         The speed fits per flap setting (its value as written, e.g. ``"5"``).
     findings : tuple of Finding
-    points : tuple of FlybyPoint
+    points : tuple of PassPoint
+        Every pass, as :func:`~flyby.static.flyby_passes.build_pass_points` built it, with
+        ``outlier_in`` the fits that left it out.
     provenance : mapping
     details : mapping
         Every other key (``flagged`` ...).
@@ -211,7 +136,7 @@ class PositionErrorFile:
 
     path: Path | None
     fits: Mapping[str, SourceFit]
-    points: tuple[FlybyPoint, ...]
+    points: tuple[PassPoint, ...]
     by_flaps: Mapping[str, Mapping[str, SourceFit]] = field(default_factory=dict)
     findings: tuple[Finding, ...] = ()
     provenance: Mapping[str, Any] = field(default_factory=dict)
@@ -227,7 +152,7 @@ class PositionErrorFile:
         return tuple(s for s in SOURCES if s in self.fits)
 
     @property
-    def used_points(self) -> tuple[FlybyPoint, ...]:
+    def used_points(self) -> tuple[PassPoint, ...]:
         return tuple(p for p in self.points if p.ok)
 
     @classmethod
@@ -262,7 +187,7 @@ class PositionErrorFile:
             raise ValueError(f"{where}: 'provenance' must be an object, got {brief(prov)}")
         known = {*keys, "points", "by_flaps", "findings", "provenance"}
         return cls(None if path is None else Path(path), fits,
-                   tuple(FlybyPoint.from_dict(p, f"{where}: points[{i}]")
+                   tuple(PassPoint.from_dict(p, f"{where}: points[{i}]")
                          for i, p in enumerate(pts)), by_flaps,
                    read_findings(doc.get("findings"), f"{where}: findings"), prov,
                    {k: v for k, v in doc.items() if k not in known})

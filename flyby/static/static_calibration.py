@@ -20,7 +20,7 @@ variance of unit weight near 0.3 (p ~ 0.01 each) and errors of 5 of their std.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import stats
@@ -73,11 +73,8 @@ class StaticCalibration:
         for src, fit in self.speed_fits.items():
             for i in np.where(~fit.used)[0]:
                 flagged.setdefault(id(self.fit_points[i]), []).append(src)
-        out["points"] = []
-        for p in self.points:
-            d = _point_json(p)
-            d["outlier_in"] = flagged.get(id(p), [])
-            out["points"].append(d)
+        out["points"] = [replace(p, outlier_in=flagged.get(id(p), [])).to_dict()
+                         for p in self.points]
         out["flagged"] = self.flagged()
         return out
 
@@ -106,19 +103,6 @@ def _fit_json(fit: PolynomialFit, x: str, xunit: str, unit: str, level: float) -
             "covariance": fit.covariance.tolist(), "sigma": fit.sigma, "dof": fit.dof,
             "level": level, "outliers": list(fit.outlier_reasons),
             "significance_p": fit.significance()}
-
-
-def _point_json(p: PassPoint) -> dict:
-    d = {"file": p.files[0] if p.files else None, "files": p.files, "pass": p.name,
-         "time": p.time, "vcas": p.vcas, "mach": p.mach, "qc": p.qc, "height_m": p.height_m,
-         "height_std_m": p.height_std_m, "heights_by_camera": p.heights_by_camera,
-         "height_radio_m": p.height_radio_m, "p_ref": p.p_ref, "p_ref_std": p.p_ref_std,
-         "p_ref_radio": p.p_ref_radio, "p_ref_basic": p.p_ref_basic,
-         "p_ref_noseboom": p.p_ref_noseboom, "theta": p.theta, "phi": p.phi, "pst": p.pst,
-         "pst_nb": p.pst_nb, "ptot": p.ptot,
-         "oat": p.oat, "dp_noseboom": p.dp_noseboom, "dp_basic": p.dp_basic,
-         "flaps": p.flaps, "status": p.status}
-    return d
 
 
 def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float = 0.95,

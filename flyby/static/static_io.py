@@ -18,8 +18,14 @@ from flyby.io.flightdata import FlightData, read_flight_data
 from flyby.io.flyby_checks import check_flyby_rows
 from flyby.io.flybys_file import read_flybys_csv
 from flyby.io.site import Site
-from flyby.physics.reference_pressure import reference_point_height_from_radio
-from flyby.static.flyby_passes import PhotoHeight, build_pass_points, reduce_log
+from flyby.physics.reference_pressure import RunwayAtmosphere, reference_point_height_from_radio
+from flyby.static.flyby_passes import (
+    PassWindow,
+    PhotoHeight,
+    StaticSources,
+    build_pass_points,
+    reduce_log,
+)
 from flyby.static.static_calibration import StaticCalibration, calibrate_static
 
 __all__ = ["STATIC_ANALYSIS", "STATIC_CHANNELS", "read_flight_log", "static_from_files",
@@ -93,12 +99,11 @@ def static_from_files(site: Site, flybys_csv: str | os.PathLike, flight: FlightD
     rows = check_flyby_rows(rows, site, flybys_csv)   # heights credible, passes agree
     _require_attitude(flight, site)
     photos: list[PhotoHeight] = [r.photo_height() for r in rows]
-    points = build_pass_points(photos, _log_dict(flight),
-                               runway_elevation=site.runway_elevation_m, qnh=site.qnh_pa,
-                               t0=site.t0_k, window=window, method=method,
-                               radio_height=radio_height_function(flight, site),
-                               static_port_m=site.static_port_m,
-                               noseboom_static_m=site.noseboom_static_m)
+    points = build_pass_points(
+        photos, _log_dict(flight),
+        RunwayAtmosphere(site.runway_elevation_m, site.qnh_pa, site.t0_k),
+        window=PassWindow(window, method), radio_height=radio_height_function(flight, site),
+        sources=StaticSources(site.static_port_m, site.noseboom_static_m))
     return calibrate_static(points, degree=degree, level=level)
 
 
