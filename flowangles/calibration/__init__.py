@@ -7,7 +7,10 @@
   :mod:`~flowangles.calibration.two_step_fit` (step 2: Eq. 5 on the smoothed flow angles);
 * the checks: :mod:`~flowangles.calibration.checks` (the parameters to estimate; the
   channels: :mod:`flowangles.model.maneuver_channels`),
-  :mod:`~flowangles.calibration.data_compatibility` (the data before the estimation),
+  :mod:`~flowangles.calibration.data_compatibility` (the data before the estimation; its
+  rooms :mod:`~flowangles.calibration.compatibility_result`,
+  :mod:`~flowangles.calibration.increment_fits`, :mod:`~flowangles.calibration.attitude_units`,
+  :mod:`~flowangles.calibration.air_data_units`, :mod:`~flowangles.calibration.record_faults`),
   :mod:`~flowangles.calibration.fit_plausibility` (the fit before success);
 * the files: :mod:`~flowangles.calibration.io` (campaign in, results out),
   :mod:`~flowangles.calibration.estimates_json` (the ``estimates.json`` document of a result),
