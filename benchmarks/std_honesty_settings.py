@@ -8,10 +8,17 @@ is calibrated with the default model for several seeds; per setting and paramete
 the RMS of z = (estimate - truth) / std over the seeds (honest: 0.8 to 1.2 with enough
 seeds) and the largest |z|.
 
+The basic static pressure ``pst`` (hence ``h`` and ``vtas``) is corrected to the c.g. as a
+flight-test engineer would (``--static all``, the default): the basic position error
+(``pst_position_error``, the simulator's true coefficients), the static ports' position
+(``static_port_position_m``) and pressure against geometric height through the recorded
+outside air temperature (``geometric_height``); ``--static none`` uses it as recorded (the
+tables before issue 14's sixth session).
+
 Run: ``python benchmarks/std_honesty_settings.py [--seeds 10] [--first-seed 500]
-[--settings noise0.3,rate10]`` (about 2 s CPU a seed and setting on this machine; the
-simulator's seeds are ``first-seed`` onwards: 500-509 were looked at while the std were
-made honest, 600 onwards are held out).
+[--settings noise0.3,rate10] [--static none]`` (about 2 s CPU a seed and setting on this
+machine; the simulator's seeds are ``first-seed`` onwards: 500-549 were looked at while the
+std were made honest, 600-649 for the diagnosis of 0.3x, 650 onwards are held out).
 """
 
 from __future__ import annotations
@@ -50,7 +57,8 @@ def _effects(scale: float, overrides=None):
     return dataclasses.replace(eff, **over)
 
 
-def run_setting(name: str, seeds: int, first: int = 500) -> dict[str, np.ndarray]:
+def run_setting(name: str, seeds: int, first: int = 500, static: str = "all"
+                ) -> dict[str, np.ndarray]:
     import flowangles.simulation.simulator as sim
 
     spec = SETTINGS[name]
@@ -65,9 +73,13 @@ def run_setting(name: str, seeds: int, first: int = 500) -> dict[str, np.ndarray
                                    rate_hz=spec.get("rate", 50.0))
         specs = [x for x in sim.default_campaign(cfg) if x.kind in ("dynamic", "sideslip")]
         man = {m.spec.name: m.channels for m, _ in sim.simulate_maneuvers(specs, cfg)}
+        corr = {} if static == "none" else {
+            "pst_position_error": eff.dp_basic, "geometric_height": True,
+            "static_port_position_m": eff.static_port_position}
         res = calibrate(man, CalibrationConfig(
             probe_position_m=tuple(eff.declared("probe")),
-            imu_position_m=tuple(eff.declared("imu")), pst_nb_position_error=eff.dp_noseboom))
+            imu_position_m=tuple(eff.declared("imu")), pst_nb_position_error=eff.dp_noseboom,
+            **corr))
         for n in res.estimated:
             z.setdefault(n, []).append((res.value(n) - truth[n]) / res.std(n))
     return {k: np.asarray(v) for k, v in z.items()}
@@ -80,16 +92,20 @@ def main(argv=None) -> int:
                     help="simulator seeds first..first+seeds-1 (600 on: held out)")
     ap.add_argument("--settings", default=",".join(SETTINGS),
                     help=f"comma-separated among {', '.join(SETTINGS)}")
+    ap.add_argument("--static", choices=("all", "none"), default="all",
+                    help="correct pst (h, vtas) to the c.g.: position error, ports, "
+                         "temperature (all), or use it as recorded (none)")
     args = ap.parse_args(argv)
     names = [s for s in args.settings.split(",") if s]
     bad = [s for s in names if s not in SETTINGS]
     if bad:
         ap.error(f"unknown settings {bad}; known: {', '.join(SETTINGS)}")
     t0, c0 = time.perf_counter(), time.process_time()
-    table = {n: run_setting(n, args.seeds, args.first_seed) for n in names}
+    table = {n: run_setting(n, args.seeds, args.first_seed, args.static) for n in names}
     params = list(next(iter(table.values())))
     print(f"RMS z (max |z|) over {args.seeds} seeds ({args.first_seed}-"
           f"{args.first_seed + args.seeds - 1}) of the small simulated campaign per setting, "
+          f"pst corrections: {args.static}, "
           f"{time.process_time() - c0:.0f} s CPU ({time.perf_counter() - t0:.0f} s wall)")
     print(f"{'parameter':>10} | " + " | ".join(f"{n:^13}" for n in names))
     for p in params:

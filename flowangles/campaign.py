@@ -10,6 +10,7 @@ maneuver.
     imu_position_m = [0.0, 0.0, 0.0]      # optional, default the c.g.
     gps_antenna_m = [1.5, 0.0, -2.0]      # optional
     vane_position_m = [6.0, -1.2, 0.2]    # optional: vanes beside the probe, elsewhere
+    static_port_position_m = [3.0, 0.0, 0.6]  # optional: basic static ports (h, vtas to the c.g.)
     [probe]                               # optional (absent for vane campaigns)
     k_alpha_per_deg = 0.079
     k_beta_per_deg = 0.079
@@ -167,12 +168,14 @@ def parameter_unit(name: str) -> str:
 class Aircraft:
     """Positions relative to the c.g. in body axes [m]: the five-hole probe tip, the
     accelerometers (IMU), the GPS antenna (None if not given), and the vanes where they are
-    recorded beside the probe at a place of their own (None: at the probe's)."""
+    recorded beside the probe at a place of their own (None: at the probe's), the basic
+    static system's ports (None: not given; ``h`` and ``vtas`` are then used as recorded)."""
 
     probe_position_m: NDArray[np.float64]
     imu_position_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
     gps_antenna_m: NDArray[np.float64] | None = None
     vane_position_m: NDArray[np.float64] | None = None
+    static_port_position_m: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -346,11 +349,11 @@ def _parse(doc: Mapping[str, Any], path: Path, check_files: bool) -> Campaign:
     if "aircraft" not in doc:
         raise ValueError(f"{path}: the [aircraft] table is required (probe_position_m)")
     ac = get_table(doc, "aircraft", "", path)
-    check_keys(ac, ("probe_position_m", "imu_position_m", "gps_antenna_m", "vane_position_m"),
-               "[aircraft]", path)
+    check_keys(ac, ("probe_position_m", "imu_position_m", "gps_antenna_m", "vane_position_m",
+                    "static_port_position_m"), "[aircraft]", path)
     arms = {k: get_vec3(ac, k, "[aircraft]", path, d) for k, d in (
         ("probe_position_m", MISSING), ("imu_position_m", np.zeros(3)), ("gps_antenna_m", None),
-        ("vane_position_m", None))}
+        ("vane_position_m", None), ("static_port_position_m", None))}
     for k, v in arms.items():
         if v is not None and np.any(np.abs(v) > MAX_LEVER_ARM_M):
             raise ValueError(f"{path}: [aircraft]: {k} {v.tolist()} is beyond "
@@ -458,7 +461,8 @@ def campaign_to_dict(campaign: Campaign, folder: str | os.PathLike | None = None
     return {"campaign": {"name": campaign.name},
             "aircraft": {"probe_position_m": a.probe_position_m,
                          "imu_position_m": a.imu_position_m, "gps_antenna_m": a.gps_antenna_m,
-                         "vane_position_m": a.vane_position_m},
+                         "vane_position_m": a.vane_position_m,
+                         "static_port_position_m": a.static_port_position_m},
             "probe": {"k_alpha_per_deg": campaign.probe.k_alpha_per_deg,
                       "k_beta_per_deg": campaign.probe.k_beta_per_deg},
             "atmosphere": None if atm is None else {"qnh_hpa": atm.qnh_hpa,

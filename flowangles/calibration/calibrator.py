@@ -37,6 +37,7 @@ from flowangles.model.kinematic_equations import Conventions
 from flowangles.model.maneuver_channels import (
     check_maneuver,
     correct_pdyn,
+    correct_static,
     default_estimate,
     mach_of,
     select_outputs,
@@ -44,7 +45,7 @@ from flowangles.model.maneuver_channels import (
 )
 
 __all__ = ["DEFAULT_JOINT_VANE", "DEFAULT_PROBE", "DEFAULT_VANE", "CalibrationConfig",
-           "CalibrationResult", "calibrate", "default_model"]
+           "CalibrationResult", "calibrate", "corrected_channels", "default_model"]
 
 DEFAULT_PROBE = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_beta", "tau_q",
                  "bias_ax", "bias_ay", "bias_az")
@@ -119,6 +120,18 @@ class CalibrationConfig:
         coefficients). Given, the recorded ``pdyn = ptot - pst_nb`` is corrected to
         ``pdyn + dp`` before Eq. 5 (V of the corrected ``pdyn``); otherwise it is used as is
         and K absorbs the error (about ``dp / pdyn``, 1-2 %).
+    pst_position_error : tuple of 3 float, optional
+        Position error of the basic static pressure ``pst`` (``position_error.json``'s
+        ``basic`` coefficients, as `pst_nb_position_error`). Given, ``h`` and ``vtas`` are
+        recomputed from ``pst - dp`` (:func:`~flowangles.model.maneuver_channels.correct_static`).
+    static_port_position_m : tuple of 3 float, optional
+        The basic static ports relative to the c.g., body axes [m] (``[aircraft]
+        static_port_position_m``). Given, ``h`` and ``vtas`` are those of the c.g.'s static
+        pressure (the ports' hydrostatic offset through the recorded attitude).
+    geometric_height : bool
+        Make the pressure altitude ``h`` geometric through the recorded outside air
+        temperature (``dh = dh_p T / T_std``; needs ``oat``). The model integrates the c.g.'s
+        geometric height; on a day 3 K off standard a 40 m climb is 0.4 m more.
     colored : bool
         Correct ``std`` for coloured residuals (Morelli & Klein) and for the integrated IMU
         noise (see `input_noise`); False: ``std`` is the Cramer-Rao bound.
@@ -162,6 +175,9 @@ class CalibrationConfig:
     delay_margin_s: float = 0.5
     pdyn_smoothing_s: float = 1.0
     pst_nb_position_error: tuple | None = None
+    pst_position_error: tuple | None = None
+    static_port_position_m: tuple | None = None
+    geometric_height: bool = False
     colored: bool = True
     input_noise: bool = True
     imu_noise: Mapping | None = None
@@ -264,8 +280,7 @@ def calibrate(maneuvers, config: CalibrationConfig,
     check_estimate(estimate, outputs, config.mach_bands)
     needed = list(INPUTS) + (["pdyn"] if {"pda", "pdb"} & set(outputs) else [])
     checked = [(n, check_maneuver(n, m, needed, config.min_duration_s)) for n, m in items]
-    if config.pst_nb_position_error is not None:
-        checked = [(n, correct_pdyn(n, m, config.pst_nb_position_error)) for n, m in checked]
+    checked = [(n, corrected_channels(n, m, config)) for n, m in checked]
     for c in outputs:
         if not any(c in m for _, m in checked):
             raise ValueError(f"outputs: channel {c!r} is recorded in no maneuver")
@@ -328,6 +343,17 @@ def calibrate(maneuvers, config: CalibrationConfig,
         per_maneuver=tuple(per_man),
         mach_bands=None if config.mach_bands is None else tuple(config.mach_bands),
         imu_noise=imu_noise)
+
+
+def corrected_channels(name: str, ch: dict, config: CalibrationConfig) -> dict:
+    """The channels of maneuver `name` with the air data corrections `config` asks for:
+    ``pdyn`` for the noseboom position error (:func:`correct_pdyn`), ``h`` and ``vtas`` (with
+    ``pst``, ``mach``) to the c.g. for the basic system's position error, its ports' position
+    and the temperature (:func:`correct_static`). Unchanged without them."""
+    if config.pst_nb_position_error is not None:
+        ch = correct_pdyn(name, ch, config.pst_nb_position_error)
+    return correct_static(name, ch, config.pst_position_error, config.static_port_position_m,
+                          config.geometric_height)
 
 
 def _hold_initial(model: FprModel, maneuvers: Mapping, hold: Mapping, theta0: np.ndarray,

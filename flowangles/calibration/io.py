@@ -4,7 +4,8 @@
 file checked for the channels the flow-angle calibration needs), :func:`calibration_config`
 makes the :class:`~flowangles.calibration.calibrator.CalibrationConfig` from the campaign and the
 options (default model, then ``[model] estimate`` of campaign.toml, then the command line),
-:func:`read_position_error` takes the noseboom correction from ``position_error.json``, and
+:func:`read_position_error` takes the noseboom correction from ``position_error.json``
+(:func:`read_basic_position_error` that of the basic static system), and
 :func:`write_calibration` writes, atomically,
 
 * ``estimates.json`` -- the contract's layout plus ``provenance`` (campaign, maneuvers,
@@ -40,7 +41,8 @@ from flyby.io.input_limits import brief
 from flyby.physics.atmosphere import G0
 
 __all__ = ["ANALYSIS", "calibration_config", "fit_without_delays", "load_maneuvers",
-           "model_names", "read_position_error", "write_calibration"]
+           "model_names", "read_basic_position_error", "read_position_error",
+           "write_calibration"]
 
 ANALYSIS = "flow-angle calibration"
 
@@ -133,6 +135,19 @@ def _compatibility(campaign, maneuver, fd, needed: Sequence[str], notes: list | 
 
 def read_position_error(path: str | os.PathLike) -> tuple[float, float, float]:
     """Noseboom coefficients ``c0, c1, c2`` of ``position_error.json`` (dp [Pa] vs CAS [m/s])."""
+    fit = _position_error_fit(path, "noseboom", required=True)
+    assert fit is not None
+    return fit
+
+
+def read_basic_position_error(path: str | os.PathLike) -> tuple[float, float, float] | None:
+    """Basic static system's coefficients ``c0, c1, c2`` of ``position_error.json`` (dp [Pa] of
+    ``pst`` vs CAS [m/s]), None when the file has no ``basic`` fit."""
+    return _position_error_fit(path, "basic", required=False)
+
+
+def _position_error_fit(path, system: str, required: bool) -> tuple[float, float, float] | None:
+    """The ``system`` fit (``noseboom``, ``basic``) of position_error.json, checked."""
     path = Path(path)
     try:
         doc = read_json(path, "position_error.json")
@@ -140,23 +155,25 @@ def read_position_error(path: str | os.PathLike) -> tuple[float, float, float]:
         raise FileNotFoundError(f"--position-error: no such file {path}") from None
     except (OSError, ValueError) as exc:
         raise ValueError(f"{path}: not a readable JSON file ({exc})") from None
-    nb = doc.get("noseboom") if isinstance(doc, dict) else None
+    nb = doc.get(system) if isinstance(doc, dict) else None
+    if nb is None and not required:
+        return None
     if not isinstance(nb, dict) or "coefficients" not in nb:
-        raise ValueError(f"{path}: needs a 'noseboom' object with 'coefficients' [c0, c1, c2] "
+        raise ValueError(f"{path}: needs a {system!r} object with 'coefficients' [c0, c1, c2] "
                          "(the position_error.json of 'flyby static')")
     for key, want in (("speed", "vcas"), ("speed_unit", "m/s"), ("unit", "Pa")):
         if key in nb and nb[key] != want:
-            raise ValueError(f"{path}: noseboom.{key} must be {want!r}, got {brief(nb[key])}")
+            raise ValueError(f"{path}: {system}.{key} must be {want!r}, got {brief(nb[key])}")
     c = nb["coefficients"]
     if not isinstance(c, list) or len(c) > 3 or not c or not all(
             isinstance(x, (int, float)) and np.isfinite(x) for x in c):
-        raise ValueError(f"{path}: noseboom.coefficients must be up to 3 finite numbers "
+        raise ValueError(f"{path}: {system}.coefficients must be up to 3 finite numbers "
                          f"[c0, c1, c2], got {brief(c)}")
     c = list(map(float, c)) + [0.0] * (3 - len(c))
     speeds = np.linspace(30.0, 300.0, 28)
     worst = float(np.max(np.abs(c[0] + c[1] * speeds + c[2] * speeds ** 2)))
     if worst > 3000.0:
-        raise ValueError(f"{path}: noseboom.coefficients {c} give a position error of "
+        raise ValueError(f"{path}: {system}.coefficients {c} give a position error of "
                          f"{worst:.3g} Pa within 30-300 m/s; static position errors are "
                          "below 30 hPa: the file is not a position error fit (or in hPa)")
     return c[0], c[1], c[2]
@@ -217,7 +234,8 @@ def model_names(campaign, maneuvers: Mapping, estimate: Sequence[str] | None = N
 
 _SET_HERE = ("probe_position_m", "imu_position_m", "gps_antenna_m", "vane_position_m",
              "k_alpha_per_deg", "k_beta_per_deg", "estimate", "start", "conventions",
-             "hold_initial", "pst_nb_position_error")
+             "hold_initial", "pst_nb_position_error", "pst_position_error",
+             "static_port_position_m")
 """Fields of CalibrationConfig that :func:`calibration_config` takes from the campaign and
 from its own arguments (not from ``**options``)."""
 
@@ -225,6 +243,7 @@ from its own arguments (not from ``**options``)."""
 def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] | None = None,
                        add: Sequence[str] = (), fix: Sequence[str] = (),
                        position_error: Sequence[float] | None = None,
+                       basic_position_error: Sequence[float] | None = None,
                        **options) -> CalibrationConfig:
     """The CalibrationConfig of a campaign and the command-line options.
 
@@ -240,6 +259,13 @@ def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] 
         The parameters, as for :func:`model_names`.
     position_error : sequence of 3 float, optional
         The noseboom's static position error ``c0, c1, c2`` (:func:`read_position_error`).
+    basic_position_error : sequence of 3 float, optional
+        The basic static system's (:func:`read_basic_position_error`): ``h`` and ``vtas``
+        are recomputed from the corrected ``pst``.
+
+    With ``[aircraft] static_port_position_m`` in campaign.toml, ``h`` and ``vtas`` are made
+    those of the c.g.: the ports' hydrostatic offset and, when every maneuver records ``oat``,
+    pressure against geometric height (``geometric_height``, unless given in `options`).
     **options
         Any other field of :class:`~flowangles.calibration.calibrator.CalibrationConfig`:
         ``still_air``, ``mach_bands``, ``biases_per_maneuver``, ``colored``, ``max_iter`` ...
@@ -260,6 +286,9 @@ def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] 
         options["mach_bands"] = tuple(options["mach_bands"])
     names, held = model_names(campaign, maneuvers, estimate, add, fix)
     a = campaign.aircraft
+    port = getattr(a, "static_port_position_m", None)
+    if port is not None and "geometric_height" not in options:
+        options["geometric_height"] = all("oat" in m for m in maneuvers.values())
     return CalibrationConfig(
         probe_position_m=tuple(a.probe_position_m), imu_position_m=tuple(a.imu_position_m),
         gps_antenna_m=None if a.gps_antenna_m is None else tuple(a.gps_antenna_m),
@@ -267,6 +296,9 @@ def calibration_config(campaign, maneuvers: Mapping, *, estimate: Sequence[str] 
         k_alpha_per_deg=campaign.probe.k_alpha_per_deg or 0.079,
         k_beta_per_deg=campaign.probe.k_beta_per_deg or 0.079, estimate=names, start=held,
         pst_nb_position_error=None if position_error is None else tuple(position_error),
+        pst_position_error=None if basic_position_error is None else tuple(
+            basic_position_error),
+        static_port_position_m=None if port is None else tuple(map(float, port)),
         conventions=campaign.conventions,
         hold_initial={m.name: m.hold_initial for m in campaign.maneuvers
                       if m.hold_initial and m.name in maneuvers},

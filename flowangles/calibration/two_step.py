@@ -33,8 +33,8 @@ import numpy as np
 from scipy import stats
 from scipy.signal import savgol_filter
 
-from flowangles.calibration.calibrator import DEFAULT_PROBE, CalibrationConfig
-from flowangles.calibration.checks import correct_pdyn, mach_of, vector3
+from flowangles.calibration.calibrator import DEFAULT_PROBE, CalibrationConfig, corrected_channels
+from flowangles.calibration.checks import mach_of, vector3
 from flowangles.calibration.estimates_json import estimates_document
 from flowangles.calibration.fit_result import ManeuverFit
 from flowangles.calibration.two_step_filter import (
@@ -278,8 +278,7 @@ def two_step_calibrate(maneuvers, config: CalibrationConfig,
     if config.still_air:
         fcfg = replace(fcfg, wind_std=(0.0, 0.0, 0.0))
     items = [(n, {k: np.asarray(v) for k, v in m.items()}) for n, m in items]
-    if config.pst_nb_position_error is not None:
-        items = [(n, correct_pdyn(n, m, config.pst_nb_position_error)) for n, m in items]
+    items = [(n, corrected_channels(n, m, config)) for n, m in items]   # as calibrate's
     lengths = [np.size(ch["t"]) for _, ch in items]
     starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(int)
     segments = tuple((int(a), int(a + n)) for a, n in zip(starts, lengths, strict=True))

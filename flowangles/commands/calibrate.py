@@ -69,7 +69,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="output folder (default: CAMPAIGN_DIR)")
     p.add_argument("--position-error", type=Path, default=None, metavar="FILE",
                    help="position_error.json of 'flyby static': its noseboom correction "
-                        "dp(V_cas) corrects pst_nb and hence pdyn before Eq. 5")
+                        "dp(V_cas) corrects pst_nb and hence pdyn before Eq. 5, its basic "
+                        "one (if there) pst and hence h and vtas")
     p.add_argument("--estimate", nargs="+", default=None, metavar="NAME",
                    help="parameters to estimate, replacing the default and [model] estimate "
                         "(names of estimates.json, comma- or space-separated)")
@@ -179,6 +180,7 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
         calibration_config,
         fit_without_delays,
         load_maneuvers,
+        read_basic_position_error,
         read_position_error,
         write_calibration,
     )
@@ -192,13 +194,14 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
     if args.position_error is not None:
         check_result_file(args.position_error, "static")
     pe = None if args.position_error is None else read_position_error(args.position_error)
+    pb = None if args.position_error is None else read_basic_position_error(args.position_error)
     rs.add_inputs({"campaign": campaign.path, "position_error": args.position_error,
                    **{f"maneuver:{m}": campaign.maneuver(m).file for m in maneuvers}})
     config = calibration_config(
         campaign, maneuvers, estimate=args.estimate, add=args.add, fix=args.fix,
         still_air=args.still_air, mach_bands=args.mach_bands,
         biases_per_maneuver=args.biases_per_maneuver, colored=not args.no_colored_correction,
-        position_error=pe, max_iter=args.max_iter)
+        position_error=pe, basic_position_error=pb, max_iter=args.max_iter)
     n = sum(len(m["t"]) for m in maneuvers.values())
     if not args.quiet:
         print(f"calibrating {len(maneuvers)} maneuvers ({n} samples) from {campaign.path}; "

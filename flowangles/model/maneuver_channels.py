@@ -5,7 +5,9 @@ which outputs are fitted and whether the flow angles come from vanes (:func:`sel
 the default parameters that act on the fitted outputs (:func:`default_estimate`), a maneuver's
 channels as float arrays of one length (:func:`check_maneuver`), the noseboom's static
 position error undone in ``pdyn = ptot - pst_nb`` (:func:`correct_pdyn`, paper Eq. 1-2 via
-:mod:`flyby.physics.airdata`) and the Mach number of each sample (:func:`mach_of`). Shared by the
+:mod:`flyby.physics.airdata`), the basic static system's ``h`` and ``vtas`` made those of the
+c.g. (:func:`correct_static`: its position error, its ports' height against the c.g., pressure
+against geometric height) and the Mach number of each sample (:func:`mach_of`). Shared by the
 calibration (:mod:`flowangles.calibration`) and the diagnosis' effect models. Every bad input
 raises a ValueError that names the maneuver, the channel or the option and what was received.
 """
@@ -18,8 +20,8 @@ import numpy as np
 
 from flowangles.model.fpr_layout import NEEDS, OUTPUTS, uses_vanes
 
-__all__ = ["check_maneuver", "correct_pdyn", "default_estimate", "mach_of", "select_outputs",
-           "vector3"]
+__all__ = ["check_maneuver", "correct_pdyn", "correct_static", "default_estimate", "mach_of",
+           "select_outputs", "vector3"]
 
 
 def vector3(name: str, v) -> np.ndarray:
@@ -112,6 +114,129 @@ def correct_pdyn(name: str, ch: dict, coeffs) -> dict:
         v = cas_from_impact_pressure(np.maximum(qc, 0.0))
         qc = pdyn + c[0] + c[1] * v + c[2] * v**2
     return {**ch, "pdyn": qc}
+
+
+def correct_static(name: str, ch: dict, position_error=None, port_position_m=None,
+                   geometric_height: bool = False) -> dict:
+    """``h``, ``vtas`` (and ``pst``, ``mach``) of the c.g. from the basic static system.
+
+    The air data computer's ``h`` (pressure altitude) and ``vtas`` come from the static
+    pressure ``pst`` of the basic system's ports; the model (``h`` the c.g.'s geometric height,
+    ``vtas`` its airspeed) needs them at the c.g. Each correction is made only where its datum
+    is given, in this order:
+
+    1. `position_error` ``(c0, c1, c2)``: ``pst - dp(vcas)``, ``dp = c0 + c1 V + c2 V^2`` [Pa]
+       (``position_error.json``'s ``basic`` fit of ``flyby static``), V the calibrated
+       airspeed of the air data computer's impact pressure;
+    2. `port_position_m` ``(x, y, z)`` [m], the static ports from the c.g. in body axes: the
+       hydrostatic ``p_cg = p_port - rho g0 d``, d how far the ports are below the c.g.
+       through the recorded attitude (``d = -sin(theta) x + sin(phi) cos(theta) y +
+       cos(phi) cos(theta) z``), ``rho = p / (R T)`` (T the recorded ``oat``, else ISA);
+    3. `geometric_height`: the pressure altitude's increments made geometric,
+       ``dh = dh_p T / T_std(h_p)`` (hydrostatics, ``dp = -rho g0 dh``; T the recorded
+       ``oat``, required), integrated by the trapezoidal rule from the first sample.
+
+    ``h`` moves by the pressure altitude of the corrected pressure minus that of ``pst``
+    (its own datum, e.g. QNH, is kept); ``vtas`` by the ratio of the Mach numbers of the air
+    data computer's impact pressure (from ``mach``, or ``vtas`` and T, with ``pst``) over the
+    corrected and the recorded pressure (the impact pressure is taken as measured: the
+    position error is that of the static pressure alone). ``pst`` and ``mach`` become the
+    corrected ones. A maneuver without ``h`` and ``vtas`` is returned as it is.
+
+    Raises
+    ------
+    ValueError
+        Bad coefficients or port position (named as the arguments), no ``pst`` (nor ``h``),
+        a non-positive pressure, no ``oat`` for `geometric_height`, or a ``mach``/``vtas``
+        that is not positive where the airspeed is corrected; each naming the maneuver.
+    """
+    from flyby.physics.airdata import (
+        cas_from_impact_pressure,
+        impact_pressure_from_mach,
+        mach_from_impact_pressure,
+    )
+    from flyby.physics.atmosphere import (
+        G0,
+        R_AIR,
+        isa_pressure,
+        isa_temperature,
+        pressure_altitude,
+        speed_of_sound,
+    )
+
+    if position_error is None and port_position_m is None and not geometric_height:
+        return ch
+    c = None
+    if position_error is not None:
+        c = np.asarray(position_error, dtype=float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise ValueError(f"pst_position_error must be 3 finite coefficients, got "
+                             f"{position_error!r}")
+    port = None if port_position_m is None else vector3("static_port_position_m",
+                                                        port_position_m)
+    if "h" not in ch and "vtas" not in ch:
+        return ch
+    if "pst" in ch:
+        p_rec = np.asarray(ch["pst"], dtype=float)
+    elif "h" in ch:
+        p_rec = np.asarray(isa_pressure(np.asarray(ch["h"], dtype=float)), dtype=float)
+    else:
+        raise ValueError(f"maneuver {name!r} lacks channel 'pst' (or 'h'), needed to correct "
+                         "'vtas' for the basic static system")
+    if not np.all(np.isfinite(p_rec)) or np.any(p_rec <= 0):
+        raise ValueError(f"maneuver {name!r}: channel 'pst' must be finite and positive for "
+                         "the static pressure corrections")
+    h_rec = pressure_altitude(p_rec)
+    if "oat" in ch:
+        temp = np.asarray(ch["oat"], dtype=float)
+        if not np.all(np.isfinite(temp)) or np.any(temp <= 0):
+            raise ValueError(f"maneuver {name!r}: channel 'oat' must be finite and positive "
+                             "[K] for the static pressure corrections")
+    elif geometric_height:
+        raise ValueError(f"maneuver {name!r} lacks channel 'oat' (outside air temperature), "
+                         "needed by geometric_height (pressure against geometric height)")
+    else:
+        temp = np.asarray(isa_temperature(h_rec), dtype=float)
+    mach0 = None
+    if "vtas" in ch:
+        mach0 = (np.asarray(ch["mach"], dtype=float) if "mach" in ch else
+                 np.asarray(ch["vtas"], dtype=float) / speed_of_sound(temp))
+        if not np.all(np.isfinite(mach0)) or np.any(mach0 <= 0):
+            raise ValueError(f"maneuver {name!r}: channel 'mach' (or 'vtas') must be finite "
+                             "and positive to correct 'vtas' for the basic static system")
+    p = p_rec
+    if c is not None:
+        if mach0 is None:
+            raise ValueError(f"maneuver {name!r} lacks 'vtas' (or 'mach'): the basic position "
+                             "error dp(vcas) needs the airspeed")
+        v = cas_from_impact_pressure(impact_pressure_from_mach(mach0, p_rec))
+        p = p - (c[0] + c[1] * v + c[2] * v**2)
+    if port is not None:
+        for a in ("phi", "theta"):
+            if a not in ch:
+                raise ValueError(f"maneuver {name!r} lacks channel {a!r}, needed by "
+                                 "static_port_position_m (the ports' height through the "
+                                 "attitude)")
+        phi, theta = (np.asarray(ch[a], dtype=float) for a in ("phi", "theta"))
+        down = (-np.sin(theta) * port[0] + np.sin(phi) * np.cos(theta) * port[1]
+                + np.cos(phi) * np.cos(theta) * port[2])
+        p = p - p / (R_AIR * temp) * G0 * down
+    out = dict(ch)
+    h_new = pressure_altitude(p)
+    if geometric_height:
+        ratio = temp / isa_temperature(h_new)
+        steps = 0.5 * (ratio[1:] + ratio[:-1]) * np.diff(h_new)
+        h_new = h_new[0] + np.concatenate(([0.0], np.cumsum(steps)))
+    if "h" in ch:
+        out["h"] = np.asarray(ch["h"], dtype=float) + (h_new - h_rec)
+    if mach0 is not None:
+        mach1 = mach_from_impact_pressure(impact_pressure_from_mach(mach0, p_rec), p)
+        out["vtas"] = np.asarray(ch["vtas"], dtype=float) * (mach1 / mach0)
+        if "mach" in ch:
+            out["mach"] = mach1
+    if "pst" in ch:
+        out["pst"] = p
+    return out
 
 
 def mach_of(name: str, ch: Mapping, required: bool) -> np.ndarray:

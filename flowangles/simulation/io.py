@@ -48,7 +48,8 @@ def campaign_tables(campaign: Campaign) -> dict[str, Any]:
     eff = cfg.effects
     aircraft = {"probe_position_m": eff.declared("probe").tolist(),
                 "imu_position_m": eff.declared("imu").tolist(),
-                "gps_antenna_m": eff.declared("gps").tolist()}
+                "gps_antenna_m": eff.declared("gps").tolist(),
+                "static_port_position_m": list(map(float, eff.static_port_position))}
     probe = (None if eff.vanes == "replace" else
              {"k_alpha_per_deg": MANUFACTURER_K, "k_beta_per_deg": MANUFACTURER_K})
     maneuvers = [{"file": m.file, "kind": m.spec.kind, "name": m.spec.name}
