@@ -35,7 +35,11 @@ from flowangles.windbox.calibration import (  # noqa: E402
     WindboxManeuver,
     calibrate_windbox,
 )
-from flowangles.windbox.error_state import error_state_system  # noqa: E402
+from flowangles.windbox.error_state import (  # noqa: E402
+    GpsNoise,
+    ProcessNoise,
+    error_state_system,
+)
 from flowangles.windbox.kalman import kalman_filter, rts_smooth  # noqa: E402
 
 FT = 0.3048
@@ -53,9 +57,10 @@ def speed() -> None:
     noise = np.array([DEFAULT_STATE_NOISE[n] for n in STATE_NAMES[3:]])
     theta = np.array([TRUTH[n] for n in STATE_NAMES[3:]])
     a = np.array(PAPER_STATES)
-    s = error_state_system(nav, theta, tau=noise[:, 2], sigma_gm=noise[:, 1],
-                           sigma_inputs=np.array([3, 3, 2, 0.1, 0.1, 5e-4, 5e-4, 5e-4]),
-                           velocity_psd=1e-3, sigma_gps=0.5)
+    s = error_state_system(nav, theta,
+                           ProcessNoise(noise[:, 2], noise[:, 1],
+                                        np.array([3, 3, 2, 0.1, 0.1, 5e-4, 5e-4, 5e-4]), 1e-3),
+                           GpsNoise(0.5))
     F = s.F[:, a][:, :, a]
     p0 = np.diag(np.concatenate([np.full(3, 10.0), noise[:, 0]])[a] ** 2)
     fr = kalman_filter(np.zeros(a.size), p0, F, s.Q[:, a][:, :, a], s.z, s.H[:, :, a], s.R)

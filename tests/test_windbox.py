@@ -28,7 +28,7 @@ from flowangles.windbox.calibration import (
     WindboxManeuver,
     calibrate_windbox,
 )
-from flowangles.windbox.error_state import error_state_system
+from flowangles.windbox.error_state import GpsNoise, ProcessNoise, error_state_system
 
 DEG = np.pi / 180.0
 FT = 0.3048
@@ -186,16 +186,15 @@ def test_antenna_offset_jacobians(small_nav):
 def test_error_state_transition_and_measurement_linearize_the_navigation(small_nav):
     nav, tr = small_nav
     theta = _theta(tr)
-    kw = {"tau": np.full(17, 3600.0), "sigma_gm": np.full(17, 1e-3),
-          "sigma_inputs": np.ones(8), "velocity_psd": 1e-3, "sigma_gps": 0.5,
-          "sigma_gps_velocity": 0.05}
-    s0 = error_state_system(nav, theta, **kw)
+    noise = ProcessNoise(np.full(17, 3600.0), np.full(17, 1e-3), np.ones(8), 1e-3)
+    gps = GpsNoise(0.5, 0.05)
+    s0 = error_state_system(nav, theta, noise, gps)
     T = np.diff(s0.t)
     B = s0.F[:, :3, 3:] / np.exp(-0.5 * T[:, None] / 3600.0)[:, None, :]
     rng = np.random.default_rng(1)
     delta = rng.standard_normal(17) * np.array([0.1] * 3 + [0.01] * 4 + [1, 1e-4, 1, 1]
                                                 + [1e-4] * 3 + [0.01] * 3)
-    s1 = error_state_system(nav, theta + delta, **kw)
+    s1 = error_state_system(nav, theta + delta, noise, gps)
     dpos = np.diff(s1.position[s1.index] - s0.position[s0.index], axis=0)
     np.testing.assert_allclose(dpos, B @ delta, atol=1e-4 * np.abs(dpos).max())
     # z(theta) - z(theta + delta) = H [p_nav(theta + delta) - p_nav(theta); delta]
@@ -400,14 +399,15 @@ def test_argument_and_channel_validation():
     nav = navigation_inputs(ch, **geo)
     with pytest.raises(ValueError, match="theta must have 17 entries"):
         airdata_solution(nav, np.zeros(3))
-    kw = {"sigma_gm": np.ones(17), "sigma_inputs": np.ones(8), "velocity_psd": 0.0,
-          "sigma_gps": 1.0}
     with pytest.raises(ValueError, match="tau must be 17 non-negative"):
-        error_state_system(nav, np.zeros(17), tau=np.ones(3), **kw)
+        ProcessNoise(np.ones(3), np.ones(17), np.ones(8), 0.0)
     with pytest.raises(ValueError, match="tau must be positive"):
-        error_state_system(nav, np.zeros(17), tau=np.zeros(17), **kw)
+        ProcessNoise(np.zeros(17), np.ones(17), np.ones(8), 0.0)
+    with pytest.raises(ValueError, match="sigma_inputs must be 8 non-negative"):
+        ProcessNoise(np.ones(17), np.ones(17), -np.ones(8), 0.0)
     with pytest.raises(ValueError, match="theta_ref must have 17"):
-        error_state_system(nav, np.zeros(15), tau=np.ones(17), **kw)
+        error_state_system(nav, np.zeros(15), ProcessNoise(np.ones(17), np.ones(17),
+                                                           np.ones(8), 0.0), GpsNoise(1.0))
     assert set(DEFAULT_STATE_NOISE) == set(STATE_NAMES[3:])
 
 

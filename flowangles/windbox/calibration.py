@@ -50,7 +50,13 @@ from flowangles.windbox.airdata_navigation import (
     navigation_inputs,
 )
 from flowangles.windbox.delays import advance_signal, delay_test
-from flowangles.windbox.error_state import ErrorStateSystem, error_state_system, gps_residuals
+from flowangles.windbox.error_state import (
+    ErrorStateSystem,
+    GpsNoise,
+    ProcessNoise,
+    error_state_system,
+    gps_residuals,
+)
 from flowangles.windbox.kalman import (
     FilterResult,
     fixed_gain_filter,
@@ -272,10 +278,10 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
                                   cfg.sigma_gps_velocity_mps if cfg.use_gps_velocity else None)
     prev = None
     for p in range(1, max_passes + 1):
-        sysm = error_state_system(nav, theta_ref, tau=model.tau, sigma_gm=model.gm_std,
-                                  sigma_inputs=model.sigma_inputs, velocity_psd=cfg.velocity_psd,
-                                  sigma_gps=gps_noise[0], sigma_gps_velocity=gps_noise[1],
-                                  block=model.block)
+        sysm = error_state_system(nav, theta_ref, ProcessNoise(model.tau, model.gm_std,
+                                                               model.sigma_inputs,
+                                                               cfg.velocity_psd),
+                                  GpsNoise(*gps_noise), block=model.block)
         cnt = np.ones(sysm.z.shape[0]) if sysm.count is None else sysm.count
         if em and p == 1 and gps_start is None:
             # start the EM at the GPS noise the measurements' second differences show
@@ -383,10 +389,10 @@ def _drift_scale(nav: NavInputs, cfg: WindboxConfig, model: _Model, sol: _Pass
                                  model.init_std]) ** 2)[np.ix_(a, a)]
     ll = {DRIFT_SCALES[0]: sol.filt.loglik}
     for f in DRIFT_SCALES[1:]:
-        sysm = error_state_system(nav, sol.system.theta_ref, tau=model.tau,
-                                  sigma_gm=f * model.gm_std, sigma_inputs=model.sigma_inputs,
-                                  velocity_psd=cfg.velocity_psd, sigma_gps=sol.gps_noise[0],
-                                  sigma_gps_velocity=sol.gps_noise[1], block=model.block)
+        sysm = error_state_system(nav, sol.system.theta_ref,
+                                  ProcessNoise(model.tau, f * model.gm_std, model.sigma_inputs,
+                                               cfg.velocity_psd),
+                                  GpsNoise(*sol.gps_noise), block=model.block)
         x0 = np.concatenate([np.zeros(3), model.start - sol.system.theta_ref])[a]
         ll[f] = kalman_filter(x0, p0, sysm.F[:, a][:, :, a],
                               sysm.Q[:, a][:, :, a], sysm.z, sysm.H[:, :, a], sysm.R).loglik

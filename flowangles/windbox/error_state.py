@@ -28,11 +28,52 @@ from flowangles.windbox.airdata_navigation import (
     antenna_offset,
 )
 
-__all__ = ["ErrorStateSystem", "average_blocks", "error_state_system", "gps_residuals"]
+__all__ = ["ErrorStateSystem", "GpsNoise", "ProcessNoise", "average_blocks", "error_state_system",
+           "gps_residuals"]
 
 _THETA = STATE_NAMES[3:]
 _EUL = slice(_THETA.index("bias_phi"), _THETA.index("bias_psi") + 1)      # within theta
 _ANT = slice(_THETA.index("antenna_x"), _THETA.index("antenna_z") + 1)
+
+
+@dataclass(frozen=True)
+class ProcessNoise:
+    """The process noise of the error-state system (Eq. 11-12's Gauss-Markov states).
+
+    Attributes
+    ----------
+    tau : ndarray, shape (17,)
+        Correlation times [s] of the states; ``inf`` for a random constant.
+    sigma_gm : ndarray, shape (17,)
+        Steady-state standard deviations of the Gauss-Markov processes.
+    sigma_inputs : ndarray, shape (8,)
+        White noise of :data:`INPUT_NAMES` [Pa, Pa, Pa, m/s, K, rad, rad, rad].
+    velocity_psd : float
+        Unmodelled velocity noise of the navigation (turbulence, model error) [m^2/s].
+    """
+
+    tau: np.ndarray
+    sigma_gm: np.ndarray
+    sigma_inputs: np.ndarray
+    velocity_psd: float
+
+    def __post_init__(self):
+        for nm, k in (("tau", NP), ("sigma_gm", NP), ("sigma_inputs", len(INPUT_NAMES))):
+            arr = np.asarray(getattr(self, nm), dtype=float)
+            if arr.shape != (k,) or np.any(~(arr >= 0)):
+                raise ValueError(f"{nm} must be {k} non-negative numbers, got {arr!r}")
+            object.__setattr__(self, nm, arr)
+        if np.any(self.tau <= 0):
+            raise ValueError(f"tau must be positive [s], got {self.tau!r}")
+
+
+@dataclass(frozen=True)
+class GpsNoise:
+    """The noise of the GPS measurements, per axis: ``position_m`` [m] and ``velocity_mps``
+    [m/s] (None: the GPS velocity is not used)."""
+
+    position_m: float
+    velocity_mps: float | None = None
 
 
 @dataclass(frozen=True)
@@ -143,10 +184,8 @@ def gps_residuals(nav: NavInputs, theta_ref: np.ndarray,
     return average_blocks(z, block)[0]
 
 
-def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray,
-                       sigma_gm: np.ndarray, sigma_inputs: np.ndarray, velocity_psd: float,
-                       sigma_gps: float, sigma_gps_velocity: float | None = None,
-                       block: int = 1) -> ErrorStateSystem:
+def error_state_system(nav: NavInputs, theta_ref: np.ndarray, noise: ProcessNoise,
+                       gps: GpsNoise, *, block: int = 1) -> ErrorStateSystem:
     """Discrete error-state system of the air-data navigation about ``theta_ref``.
 
     Between fixes ``i`` and ``i + 1`` (interval ``T``): ``dp <- dp + B dtheta``, with ``B`` the
@@ -162,18 +201,11 @@ def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray
     theta_ref : ndarray, shape (17,)
         Linearization point (units of
         :data:`~flowangles.windbox.airdata_navigation.STATE_UNITS` [3:]).
-    tau : ndarray, shape (17,)
-        Correlation times [s]; ``inf`` for a random constant.
-    sigma_gm : ndarray, shape (17,)
-        Steady-state standard deviations of the Gauss-Markov processes.
-    sigma_inputs : ndarray, shape (8,)
-        White noise of :data:`INPUT_NAMES` [Pa, Pa, Pa, m/s, K, rad, rad, rad].
-    velocity_psd : float
-        [m^2/s]
-    sigma_gps : float
-        GPS position noise per axis [m].
-    sigma_gps_velocity : float, optional
-        GPS velocity noise per axis [m/s]; used when given and ``nav.gps_vel`` exists.
+    noise : ProcessNoise
+        The states' Gauss-Markov processes, the inputs' white noise, the velocity noise.
+    gps : GpsNoise
+        GPS position noise per axis [m], and velocity noise [m/s] (used when given and
+        ``nav.gps_vel`` exists).
     block : int
         Step at every block-th fix, the measurements averaged (:func:`average_blocks`).
 
@@ -182,16 +214,11 @@ def error_state_system(nav: NavInputs, theta_ref: np.ndarray, *, tau: np.ndarray
     ErrorStateSystem
     """
     theta_ref = np.asarray(theta_ref, dtype=float)
-    tau, sigma_gm = np.asarray(tau, dtype=float), np.asarray(sigma_gm, dtype=float)
-    sigma_inputs = np.asarray(sigma_inputs, dtype=float)
     if np.shape(theta_ref) != (NP,):
         raise ValueError(f"theta_ref must have {NP} entries, got shape {np.shape(theta_ref)}")
-    for nm, arr, k in (("tau", tau, NP), ("sigma_gm", sigma_gm, NP),
-                       ("sigma_inputs", sigma_inputs, len(INPUT_NAMES))):
-        if arr.shape != (k,) or np.any(~(arr >= 0)):
-            raise ValueError(f"{nm} must be {k} non-negative numbers, got {arr!r}")
-    if np.any(tau <= 0):
-        raise ValueError(f"tau must be positive [s], got {tau!r}")
+    tau, sigma_gm, sigma_inputs = noise.tau, noise.sigma_gm, noise.sigma_inputs
+    velocity_psd = noise.velocity_psd
+    sigma_gps, sigma_gps_velocity = gps.position_m, gps.velocity_mps
     ad = airdata_solution(nav, theta_ref)
     t, v, J = nav.t, ad.velocity, ad.d_theta
     qu = (ad.d_inputs * sigma_inputs**2) @ ad.d_inputs.transpose(0, 2, 1)
