@@ -376,3 +376,23 @@ def test_input_noise_run_by_run_equals_whole(monkeypatch):
     np.testing.assert_allclose(mids[1] / scale, mids[0] / scale, atol=1e-9)
     for k, v in whole.reconstructed(theta).items():
         np.testing.assert_allclose(runs.reconstructed(theta)[k], v, rtol=1e-10, atol=1e-10)
+
+
+def test_options_grouped_or_by_name_give_the_same_fit():
+    from flowangles.estimation.fit_options import ParameterSpace, ResidualModel, StoppingRules
+
+    z = data(9)
+    lo, hi = np.full(START.size, -10.0), np.full(START.size, 10.0)
+    by_name = estimate_output_error(block_model, z, START, bounds=(lo, hi), colored=False,
+                                    max_iter=3)
+    grouped = estimate_output_error(block_model, z, START,
+                                    parameters=ParameterSpace(bounds=(lo, hi)),
+                                    residuals=ResidualModel(colored=False),
+                                    stopping=StoppingRules(max_iter=3))
+    np.testing.assert_array_equal(by_name.params, grouped.params)
+    np.testing.assert_array_equal(by_name.std, grouped.std)
+    assert by_name.iterations == grouped.iterations <= 3
+    with pytest.raises(TypeError, match="unexpected keyword argument 'maxiter'"):
+        estimate_output_error(block_model, z, START, maxiter=3)
+    with pytest.raises(TypeError, match="stopping= and its field"):
+        estimate_output_error(block_model, z, START, stopping=StoppingRules(), ftol=1e-3)

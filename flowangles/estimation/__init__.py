@@ -1,6 +1,7 @@
 """The estimators of the flow-angle calibration, generic over the model.
 
-* :mod:`~flowangles.estimation.output_error` (maximum-likelihood output error, Eq. 6-10) and
+* :mod:`~flowangles.estimation.output_error` (maximum-likelihood output error, Eq. 6-10),
+  :mod:`~flowangles.estimation.fit_options` (its options grouped) and
   :mod:`~flowangles.estimation.block_normal` (its normal equations in shared/local block form);
 * the standard deviations: :mod:`~flowangles.estimation.residual_colour` (coloured residuals),
   :mod:`~flowangles.estimation.input_noise` (noise on the measured inputs),
@@ -13,6 +14,7 @@
 Importable from here (each loaded on first use)::
 
     from flowangles.estimation import estimate_output_error, OutputErrorResult
+    from flowangles.estimation import ParameterSpace, ResidualModel, StoppingRules
 """
 
 from flyby._lazy import lazy_api
@@ -20,6 +22,9 @@ from flyby._lazy import lazy_api
 _API = {
     "estimate_output_error": "flowangles.estimation.output_error",
     "OutputErrorResult": "flowangles.estimation.output_error",
+    "ParameterSpace": "flowangles.estimation.fit_options",
+    "ResidualModel": "flowangles.estimation.fit_options",
+    "StoppingRules": "flowangles.estimation.fit_options",
 }
 
 __all__ = list(_API)

@@ -38,13 +38,20 @@ import numpy as np
 
 from flowangles.estimation.blas_threads import limited_blas_threads
 from flowangles.estimation.block_normal import BlockJacobian, BlockNormal
+from flowangles.estimation.fit_options import (
+    ParameterSpace,
+    ResidualModel,
+    StoppingRules,
+    grouped_options,
+)
 from flowangles.estimation.residual_colour import (
     combine_covariances,
     morelli_klein_middle,
     white_floor_middle,
 )
 
-__all__ = ["BlockJacobian", "OutputErrorResult", "estimate_output_error", "theil_u"]
+__all__ = ["BlockJacobian", "OutputErrorResult", "ParameterSpace", "ResidualModel", "StoppingRules",
+           "estimate_output_error", "theil_u"]
 
 _RHO_FLAG = 0.9
 
@@ -129,7 +136,7 @@ def theil_u(z: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- validation
-def _validate(z, theta0, names, free, bounds, R, max_iter):
+def _validate(z, theta0, names, free, bounds, R):
     z = np.asarray(z, dtype=float)
     if z.ndim != 2 or z.shape[0] < 2:
         raise ValueError(f"z must be a 2-D array (samples, outputs), got shape {z.shape}")
@@ -159,8 +166,6 @@ def _validate(z, theta0, names, free, bounds, R, max_iter):
         R = np.asarray(R, dtype=float)
         if R.shape != (z.shape[1],) or np.any(~(R > 0)):
             raise ValueError(f"R must be positive variances of shape ({z.shape[1]},), got {R!r}")
-    if int(max_iter) < 1:
-        raise ValueError(f"max_iter must be >= 1, got {max_iter!r}")
     return z, theta0, names, free, lo, hi, R
 
 
@@ -223,17 +228,6 @@ class _Problem:
 
 
 @dataclass(frozen=True)
-class _StoppingRules:
-    """When the iteration stops (see the module docstring)."""
-
-    max_iter: int
-    ftol: float
-    xtol: float
-    n_consecutive: int
-    max_halvings: int
-
-
-@dataclass(frozen=True)
 class _Step:
     """A Gauss-Newton step from the current estimates, R held.
 
@@ -285,19 +279,11 @@ def estimate_output_error(
     z: np.ndarray,
     theta0: np.ndarray,
     *,
-    names: Sequence[str] | None = None,
-    free: np.ndarray | None = None,
-    bounds: tuple | None = None,
-    R: np.ndarray | None = None,
-    segments: Sequence[tuple[int, int]] | None = None,
-    colored: bool = True,
-    max_iter: int = 50,
-    ftol: float = 1e-6,
-    xtol: float = 1e-3,
-    n_consecutive: int = 2,
-    max_halvings: int = 10,
+    parameters: ParameterSpace | None = None,
+    residuals: ResidualModel | None = None,
+    stopping: StoppingRules | None = None,
     callback: Callable[[dict], None] | None = None,
-    input_noise: Callable | None = None,
+    **fields_by_name,
 ) -> OutputErrorResult:
     """Estimate parameters by the maximum-likelihood output error method.
 
@@ -310,30 +296,20 @@ def estimate_output_error(
         Measured outputs; NaN where a channel is not recorded.
     theta0 : ndarray, shape (p,)
         Start values.
-    names : sequence of str, optional
-        Parameter names for messages and the result.
-    free : ndarray of bool, shape (p,), optional
-        Parameters to estimate (default all); the others stay at their start value.
-    bounds : (lower, upper), optional
-        Arrays of shape (p,), ``-inf``/``inf`` for none: bounded-variable Gauss-Newton.
-    R : ndarray, shape (m,), optional
-        Fixed residual variances; default: estimated by relaxation.
-    segments : sequence of (start, stop), optional
-        Independent time segments for the residual correlations (taken from a
-        :class:`BlockJacobian` when given; default one segment).
-    colored : bool
-        Correct the standard deviations for coloured residuals (Morelli & Klein).
-    max_iter, ftol, xtol, n_consecutive, max_halvings
-        Stopping rules, see the module docstring.
+    parameters : ParameterSpace, optional
+        ``names``, ``free``, ``bounds`` of the parameters (default: all free, unbounded).
+    residuals : ResidualModel, optional
+        ``R`` (default relaxed), ``segments``, ``colored`` (default True), ``input_noise``.
+    stopping : StoppingRules, optional
+        ``max_iter``, ``ftol``, ``xtol``, ``n_consecutive``, ``max_halvings``.
     callback : callable, optional
         Called after every iteration with its history entry (``iteration``, ``cost``,
         ``halvings``, ``max_step_std``), e.g. to print progress.
-    input_noise : callable, optional
-        ``input_noise(theta, jac, w, free) -> (p, p)``: the middle matrix
-        ``sum_s A(s) Sigma_n A(s)^T`` of noise on the model's inputs (see
-        :mod:`flowangles.estimation.input_noise`). With it and ``colored``, ``std`` is the larger
-        of the Morelli-Klein value and the model-based one (input noise plus the white floor of the
-        residuals), see :func:`flowangles.estimation.residual_colour.combine_covariances`.
+    **fields_by_name
+        The fields of the three groups by name instead (``names=``, ``free=``,
+        ``bounds=``, ``R=``, ``segments=``, ``colored=``, ``input_noise=``, ``max_iter=``,
+        ``ftol=``, ``xtol=``, ``n_consecutive=``, ``max_halvings=``), as the keywords of
+        :func:`scipy.optimize.least_squares`; any other name is a TypeError.
 
     Returns
     -------
@@ -341,14 +317,16 @@ def estimate_output_error(
 
     Notes
     -----
-    The options are keywords with defaults, as :func:`scipy.optimize.least_squares` has them.
     Inside, the fit runs in three steps: :func:`_iterate` (the Gauss-Newton iterations, each a
     :func:`_gauss_newton_step` and :func:`_halve_until_lower`) from a :class:`_Problem` to an
     :class:`_EndState`, then :func:`_result` (covariances, Eq. 10's residual statistics).
     BLAS runs single-threaded during the estimation (:mod:`flowangles.estimation.blas_threads`):
     the products are many and small.
     """
-    z, theta, names, free, lo, hi, r_fixed = _validate(z, theta0, names, free, bounds, R, max_iter)
+    space, resid, rules = grouped_options({"parameters": parameters, "residuals": residuals,
+                                           "stopping": stopping}, fields_by_name)
+    z, theta, names, free, lo, hi, r_fixed = _validate(z, theta0, space.names, space.free,
+                                                       space.bounds, resid.R)
     valid = np.isfinite(z)
     n_ch = valid.sum(axis=0)
     if np.any(n_ch == 0):
@@ -357,14 +335,13 @@ def estimate_output_error(
     problem = _Problem(
         model=model, z=z, valid=valid, n_ch=n_ch,
         r_floor=1e-24 + (1e-9 * np.sqrt((zf**2).sum(axis=0) / n_ch)) ** 2,
-        names=names, free=free, lo=lo, hi=hi, r_fixed=r_fixed, segments=segments,
-        colored=colored, input_noise=input_noise)
-    rules = _StoppingRules(int(max_iter), ftol, xtol, n_consecutive, max_halvings)
+        names=names, free=free, lo=lo, hi=hi, r_fixed=r_fixed, segments=resid.segments,
+        colored=resid.colored, input_noise=resid.input_noise)
     with limited_blas_threads(1):
         return _result(problem, _iterate(problem, theta, rules, callback))
 
 
-def _iterate(problem: _Problem, theta: np.ndarray, rules: _StoppingRules,
+def _iterate(problem: _Problem, theta: np.ndarray, rules: StoppingRules,
              callback) -> _EndState:
     """Gauss-Newton steps with R held, R relaxed after each accepted one, until a rule stops."""
     history: list[dict] = []
