@@ -7,7 +7,7 @@ import pytest
 
 from flowangles.campaign import write_campaign_toml
 from flowangles.cli import main
-from flowangles.simulation.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import FlightConditions, synthetic_campaign
 from flyby.io.flightdata import write_flight_csv
 
 IMU = {"ax": 0.015, "ay": 0.015, "az": 0.015, "p": 5e-4, "q": 5e-4, "r": 5e-4}
@@ -151,7 +151,8 @@ def test_position_error_file_corrects_pdyn(tmp_path):
 
 def test_biases_per_maneuver_and_mach_bands(tmp_path):
     man, tr = _campaign(tmp_path / "c", seed=3, n=3, duration=15.0,
-                        truth={"bias_pdb": 200.0}, speed_range=(150.0, 200.0))
+                        truth={"bias_pdb": 200.0},
+                        conditions=FlightConditions(speed_range=(150.0, 200.0)))
     mach = np.concatenate([m["mach"] for m in man.values()])
     edge = float(np.round(np.median(mach), 3))
     out = tmp_path / "o"

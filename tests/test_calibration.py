@@ -8,7 +8,11 @@ import pytest
 
 from flowangles.calibration.calibrator import DEFAULT_PROBE, CalibrationConfig, calibrate
 from flowangles.model.fpr_model import FprModel
-from flowangles.simulation.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import (
+    FlightConditions,
+    ProbeInstallation,
+    synthetic_campaign,
+)
 
 CFG = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5))
 QUIET = {"ax": 0.0, "ay": 0.0, "az": 0.0, "p": 0.0, "q": 0.0, "r": 0.0}
@@ -42,7 +46,8 @@ def test_recovers_truth(campaign):
 def test_sensitivities_match_finite_differences():
     """Analytic (and gyro finite-difference) sensitivities equal central differences."""
     man, _ = synthetic_campaign(np.random.default_rng(1), n_maneuvers=2, duration_s=8.0,
-                                gps_antenna_m=(1.5, 0.0, -2.0), wind_ned=(5.0, -3.0, 0.0))
+                                installation=ProbeInstallation(gps_antenna_m=(1.5, 0.0, -2.0)),
+                                conditions=FlightConditions(wind_ned=(5.0, -3.0, 0.0)))
     outputs = ("pda", "pdb", "vtas", "phi", "theta", "psi", "h", "gps_vn", "gps_ve", "gps_vd")
     shared = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "tau_beta", "tau_q",
               "bias_ax", "bias_ay", "bias_az", "bias_q", "tau_psi", "tau_gps_vd")
@@ -158,8 +163,9 @@ def test_gps_and_wind():
     (a free wind per maneuver and a sideslip bias are one in straight flight: their
     information is the same within 10 %, Cramer-Rao and stated std alike)."""
     man, tr = synthetic_campaign(np.random.default_rng(2), n_maneuvers=2, duration_s=30.0,
-                                 noise=IMU, gps_antenna_m=(1.5, 0.0, -2.0),
-                                 wind_ned=(6.0, -4.0, 0.0))
+                                 noise=IMU,
+                                 installation=ProbeInstallation(gps_antenna_m=(1.5, 0.0, -2.0)),
+                                 conditions=FlightConditions(wind_ned=(6.0, -4.0, 0.0)))
     plain = calibrate({k: {c: v for c, v in m.items() if not c.startswith("gps")}
                        for k, m in man.items()}, CFG)
     res = calibrate(man, dataclasses.replace(CFG, gps_antenna_m=(1.5, 0.0, -2.0)))
@@ -418,7 +424,7 @@ def test_still_air_holds_the_wind():
     """GPS velocities in still air: with still_air there are no wind parameters, and the
     fit is as good as with them (the estimated wind is then near zero)."""
     man, tr = synthetic_campaign(np.random.default_rng(13), n_maneuvers=1, duration_s=12.0,
-                                 gps_antenna_m=(1.5, 0.0, -2.0))
+                                 installation=ProbeInstallation(gps_antenna_m=(1.5, 0.0, -2.0)))
     cfg = dataclasses.replace(CFG, gps_antenna_m=(1.5, 0.0, -2.0))
     still = calibrate(man, dataclasses.replace(cfg, still_air=True))
     windy = calibrate(man, cfg)
@@ -434,7 +440,8 @@ def test_scale_factor_sensitivities_match_finite_differences():
     differences) equal central differences of the model, with biases, scale factors and an
     IMU away from the c.g. all nonzero."""
     man, _ = synthetic_campaign(np.random.default_rng(2), n_maneuvers=2, duration_s=8.0,
-                                gps_antenna_m=(1.5, 0.0, -2.0), wind_ned=(5.0, -3.0, 0.0))
+                                installation=ProbeInstallation(gps_antenna_m=(1.5, 0.0, -2.0)),
+                                conditions=FlightConditions(wind_ned=(5.0, -3.0, 0.0)))
     outputs = ("pda", "pdb", "vtas", "phi", "theta", "psi", "h", "gps_vn", "gps_ve", "gps_vd")
     shared = ("K_alpha", "K_beta", "bias_pda", "bias_pdb", "tau_alpha", "bias_ax", "bias_az",
               "bias_q", "scale_ax", "scale_ay", "scale_az", "scale_p", "scale_q", "scale_r")

@@ -20,7 +20,11 @@ from flowangles.calibration.two_step_filter import FlightPathFilterConfig, recon
 from flowangles.calibration.two_step_fit import Eq5Model, propagated_covariance
 from flowangles.model.probe import DEG
 from flowangles.simulation.sensors import SensorEffects
-from flowangles.simulation.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import (
+    FlightConditions,
+    ProbeInstallation,
+    synthetic_campaign,
+)
 
 EFF = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
 TRUTH = {"K_alpha": 0.0819, "K_beta": 0.0819, "bias_pda": 131.0, "bias_pdb": 200.0,
@@ -114,7 +118,8 @@ def kinematic():
              "pdb": 0.0, "pdyn": 0.0, "vtas": 0.05, "phi": 5e-4, "theta": 5e-4, "psi": 5e-4}
     tr = {"tau_alpha": 0.0, "tau_beta": 0.0, "tau_q": 0.0}
     man, truth = synthetic_campaign(np.random.default_rng(3), 2, 30.0, truth=tr, noise=noise,
-                                    gps_antenna_m=GPS, wind_ned=(4.0, -3.0, 0.0))
+                                    installation=ProbeInstallation(gps_antenna_m=GPS),
+                                    conditions=FlightConditions(wind_ned=(4.0, -3.0, 0.0)))
     fcfg = FlightPathFilterConfig(sigma_accel=0.03, sigma_gyro=1e-3, sigma_vtas=0.05,
                                   wind_std=(20.0, 20.0, 0.0))
     return man, truth, fcfg

@@ -10,7 +10,7 @@ from flowangles.calibration.calibrator import CalibrationConfig, calibrate
 from flowangles.estimation.observability import observability
 from flowangles.model.fpr_model import FprModel
 from flowangles.model.probe import vane_lag
-from flowangles.simulation.synthetic_fpr import synthetic_campaign
+from flowangles.simulation.synthetic_fpr import ProbeInstallation, synthetic_campaign
 
 
 def test_lag_is_the_continuous_first_order_lag():
@@ -40,7 +40,8 @@ def test_lag_is_the_continuous_first_order_lag():
 
 
 def _vane_maneuvers(seed=1, **kw):
-    man, truth = synthetic_campaign(np.random.default_rng(seed), vanes=True, **kw)
+    man, truth = synthetic_campaign(np.random.default_rng(seed), **kw,
+                                    installation=ProbeInstallation(vanes=True))
     return man, truth
 
 

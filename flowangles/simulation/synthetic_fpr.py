@@ -12,6 +12,7 @@ sensor error is a named parameter of the calibration.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from flowangles.model.kinematic_equations import cg_specific_force, flow_angles,
 from flowangles.model.probe import DEG
 from flowangles.model.rotations import euler_to_quat, quat_conjugate, quat_rotate
 
-__all__ = ["DEFAULT_TRUTH", "synthetic_campaign"]
+__all__ = ["DEFAULT_TRUTH", "FlightConditions", "ProbeInstallation", "synthetic_campaign"]
 
 DEFAULT_TRUTH = {"K_alpha": 0.0819, "K_beta": 0.0819, "bias_pda": 131.0, "bias_pdb": 200.0,
                  "tau_alpha": 0.13, "tau_beta": 0.13, "tau_q": 0.05, "bias_ax": 0.05,
@@ -49,6 +50,48 @@ class _SinSum:
         return (self.c if d == 0 else 0.0) + trig @ (self.a * self.w**d)
 
 
+@dataclass(frozen=True)
+class ProbeInstallation:
+    """Where the sensors of the synthetic maneuvers sit, and which flow sensor is recorded.
+
+    Attributes
+    ----------
+    probe_position_m : array_like (3,)
+        Probe (or vanes) relative to the c.g. [m]; the IMU sits at the c.g.
+    gps_antenna_m : array_like (3,), optional
+        With it, GPS velocities ``gps_vn, gps_ve, gps_vd`` are recorded.
+    vanes : bool
+        Record vane angles ``alpha = f_alpha * alpha_nb(t - tau_alpha) + bias_alpha`` (and
+        beta alike) instead of ``pda``, ``pdb``.
+    """
+
+    probe_position_m: tuple = (8.6, 0.0, 0.5)
+    gps_antenna_m: tuple | None = None
+    vanes: bool = False
+
+
+@dataclass(frozen=True)
+class FlightConditions:
+    """The air the synthetic maneuvers are flown in, and their speeds.
+
+    Attributes
+    ----------
+    speed_range : (float, float)
+        Range of the mean true airspeed of a maneuver [m/s].
+    wind_ned : array_like (3,)
+        Constant wind [m/s] (enters the GPS velocities only).
+    rho : float
+        Air density [kg/m^3].
+    speed_of_sound : float
+        [m/s], for the recorded ``mach`` channel.
+    """
+
+    speed_range: tuple = (110.0, 150.0)
+    wind_ned: tuple = (0.0, 0.0, 0.0)
+    rho: float = 0.9
+    speed_of_sound: float = 320.0
+
+
 def _cstep(f, s, h=1e-20):
     """Derivative of an analytic function by the complex step."""
     return np.imag(f(s + 1j * h)) / h
@@ -56,10 +99,9 @@ def _cstep(f, s, h=1e-20):
 
 def synthetic_campaign(rng: np.random.Generator, n_maneuvers: int = 2, duration_s: float = 30.0,
                        dt: float = 0.02, truth: Mapping | None = None,
-                       noise: Mapping | None = None, probe_position_m=(8.6, 0.0, 0.5),
-                       gps_antenna_m=None, wind_ned=(0.0, 0.0, 0.0), rho: float = 0.9,
-                       speed_range=(110.0, 150.0), vanes: bool = False,
-                       speed_of_sound: float = 320.0):
+                       noise: Mapping | None = None, *,
+                       installation: ProbeInstallation = ProbeInstallation(),
+                       conditions: FlightConditions = FlightConditions()):
     """Maneuvers with known truth from the kinematic equations (a test fixture, no aerodynamics).
 
     Smooth random flow angles (about 3 deg), bank and heading are drawn; rates and specific
@@ -79,33 +121,25 @@ def synthetic_campaign(rng: np.random.Generator, n_maneuvers: int = 2, duration_
         (a K law [1/deg]).
     noise : mapping, optional
         Standard deviations per channel [SI].
-    probe_position_m : array_like (3,)
-        Probe (or vanes) relative to the c.g. [m]; the IMU sits at the c.g.
-    gps_antenna_m : array_like (3,), optional
-        With it, GPS velocities ``gps_vn, gps_ve, gps_vd`` are recorded.
-    wind_ned : array_like (3,)
-        Constant wind [m/s] (enters the GPS velocities only).
-    rho : float
-        Air density [kg/m^3].
-    speed_range : (float, float)
-        Range of the mean true airspeed of a maneuver [m/s].
-    vanes : bool
-        Record vane angles ``alpha = f_alpha * alpha_nb(t - tau_alpha) + bias_alpha`` (and
-        beta alike) instead of ``pda``, ``pdb``.
-    speed_of_sound : float
-        [m/s], for the recorded ``mach`` channel.
+    installation : ProbeInstallation
+        The probe (or vanes) and GPS antenna positions.
+    conditions : FlightConditions
+        Speeds, wind, density and speed of sound.
 
     Returns
     -------
     maneuvers : dict of str to dict of ndarray
         Channels ``t, ax..az, p..r, pda, pdb (or alpha, beta), pdyn, vtas, mach, phi, theta,
-        psi, h`` (and ``gps_v*`` when ``gps_antenna_m`` is given).
+        psi, h`` (and ``gps_v*`` when the installation has a GPS antenna).
     truth : dict
         The parameters used.
     """
     tr = {**DEFAULT_TRUTH, **dict(truth or {})}
     sd = {**_NOISE, **dict(noise or {})}
-    r_nb = np.asarray(probe_position_m, float)
+    r_nb = np.asarray(installation.probe_position_m, float)
+    gps_antenna_m, vanes = installation.gps_antenna_m, installation.vanes
+    speed_range, wind_ned = conditions.speed_range, conditions.wind_ned
+    rho, speed_of_sound = conditions.rho, conditions.speed_of_sound
     out = {}
     for k in range(n_maneuvers):
         t = np.arange(0.0, duration_s + dt / 2, dt)
