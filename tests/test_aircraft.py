@@ -10,6 +10,7 @@ from flowangles.simulation.aircraft import (
     AircraftParams,
     AirMass,
     Atmosphere,
+    SteadyFlight,
     dcm_body_from_ned,
     derivatives,
     evaluate,
@@ -42,7 +43,7 @@ ENVELOPE = [(90, 140, 14), (90, 260, -6), (160, 140, 14), (160, 200, -6), (240, 
 def trims():
     h, v = np.array([condition(fl, k) for fl, k, _ in ENVELOPE]).T
     flaps = np.array([f for _, _, f in ENVELOPE], dtype=float)
-    return h, v, flaps, trim(v, h, flaps, atm=ATM)
+    return h, v, flaps, trim(SteadyFlight(v, h, flaps), atm=ATM)
 
 
 def test_trim_is_a_trim(trims):
@@ -57,8 +58,8 @@ def test_trim_is_a_trim(trims):
 
 def test_trim_with_sideslip_climb_and_wind():
     wind = np.array([5.0, -7.0, 0.0])
-    tr = trim(130.0, 3000.0, -6.0, gamma=0.05, beta=np.radians(6.0), psi=1.0, wind_ned=wind,
-              atm=ATM)
+    tr = trim(SteadyFlight(130.0, 3000.0, -6.0, gamma=0.05, beta=np.radians(6.0), psi=1.0),
+              wind_ned=wind, atm=ATM)
     assert tr.success
     xd = derivatives(tr.state, tr.controls, -6.0, wind, ATM)
     assert np.max(np.abs(xd[0:6])) < 1e-8
@@ -147,10 +148,10 @@ def test_dcm_is_a_rotation(phi, theta, psi):
 
 
 def test_mach_correction_switch_changes_lift_slope_only_with_mach():
-    tr = trim(190.0, 7000.0, -6.0, atm=ATM)
+    tr = trim(SteadyFlight(190.0, 7000.0, -6.0), atm=ATM)
     a1, _ = linearize(tr.state, tr.controls, -6.0, atm=ATM)
     p2 = AircraftParams(mach_correction=False)
-    tr2 = trim(190.0, 7000.0, -6.0, atm=ATM, params=p2)
+    tr2 = trim(SteadyFlight(190.0, 7000.0, -6.0), atm=ATM, params=p2)
     a2, _ = linearize(tr2.state, tr2.controls, -6.0, atm=ATM, params=p2)
     assert abs(a1[2, 2]) > 1.1 * abs(a2[2, 2])     # Z_w larger with Prandtl-Glauert at M 0.6
 
@@ -165,14 +166,14 @@ def test_validation_errors():
     with pytest.raises(ValueError, match="t0 must be within"):
         Atmosphere(t0=5.0)
     with pytest.raises(ValueError, match="vtas must be within"):
-        trim(500.0, 3000.0)
+        trim(SteadyFlight(500.0, 3000.0))
     with pytest.raises(ValueError, match="beta must be within"):
-        trim(120.0, 3000.0, beta=1.0)
+        trim(SteadyFlight(120.0, 3000.0, beta=1.0))
     with pytest.raises(ValueError, match="x must have 12 states"):
         derivatives(np.zeros(5), np.zeros(4))
     with pytest.raises(ValueError, match="x0 must be \\(12,\\)"):
         linearize(np.zeros(3), np.zeros(4))
     with pytest.raises(ValueError, match="a must be \\(12, 12\\)"):
         modes(np.zeros((4, 4)))
-    bad = trim(60.0, 9000.0, -6.0, atm=ATM)   # too slow for a clean wing at altitude
+    bad = trim(SteadyFlight(60.0, 9000.0, -6.0), atm=ATM)   # too slow for a clean wing at altitude
     assert not bad.success and "trim failed" in bad.message

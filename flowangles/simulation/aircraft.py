@@ -36,9 +36,8 @@ import flyby.physics.atmosphere as isa
 
 __all__ = [
     "STATES", "CONTROLS", "ALPHA_MAX", "SCALAR_MATH", "AircraftParams", "AirMass", "Atmosphere",
-    "Aux",
-    "TrimResult", "Mode", "rigid_body", "evaluate", "derivatives", "trim", "linearize", "modes",
-    "dcm_body_from_ned",
+    "Aux", "SteadyFlight", "TrimResult", "Mode", "rigid_body", "evaluate", "derivatives", "trim",
+    "linearize", "modes", "dcm_body_from_ned",
 ]
 
 STATES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x_n", "y_e", "h")
@@ -379,6 +378,30 @@ class TrimResult:
     ok: NDArray | None = None   # per-condition success (bool array, or bool for one)
 
 
+@dataclass(frozen=True)
+class SteadyFlight:
+    """A steady straight flight to trim for; every field broadcasts (a batch of conditions).
+
+    Attributes
+    ----------
+    vtas : array_like
+        True airspeed [m/s].
+    h : array_like
+        Altitude [m].
+    flaps_deg : array_like
+        Flap setting [deg].
+    gamma, beta, psi : array_like
+        Flight-path angle, sideslip and heading [rad].
+    """
+
+    vtas: ArrayLike
+    h: ArrayLike
+    flaps_deg: ArrayLike = -6.0
+    gamma: ArrayLike = 0.0
+    beta: ArrayLike = 0.0
+    psi: ArrayLike = 0.0
+
+
 def _state_from_trim(z, vtas, beta, h, psi, wind):
     alpha, theta, phi = z[:, 0], z[:, 1], z[:, 2]
     n = z.shape[0]
@@ -391,20 +414,26 @@ def _state_from_trim(z, vtas, beta, h, psi, wind):
     return x
 
 
-def trim(vtas: ArrayLike, h: ArrayLike, flaps_deg: ArrayLike = -6.0, *, gamma: ArrayLike = 0.0,
-         beta: ArrayLike = 0.0, psi: ArrayLike = 0.0, wind_ned: ArrayLike | None = None,
+def trim(flight: SteadyFlight, *, wind_ned: ArrayLike | None = None,
          atm: Atmosphere | None = None, params: AircraftParams | None = None,
          tol: float = 1e-10, max_iter: int = 40) -> TrimResult:
-    """Steady straight flight at true airspeed `vtas` [m/s], altitude `h` [m], flight-path
-    angle `gamma` [rad] and sideslip `beta` [rad], vectorized over broadcast inputs.
+    """The trim of `flight`: its true airspeed [m/s], altitude [m], flaps, flight-path angle
+    and sideslip [rad], vectorized over its broadcast fields, in the wind `wind_ned` [m/s].
 
     Newton iteration on (alpha, theta, phi, de, da, dr, thrust) for zero body accelerations
     and the climb rate ``vtas * sin(gamma)``; the Jacobian by finite differences.
+
+    Examples
+    --------
+    >>> tr = trim(SteadyFlight(120.0, 3000.0))
+    >>> tr.success, round(float(np.degrees(tr.alpha)), 2)
+    (True, 1.92)
     """
     atm = atm or Atmosphere()
     params = params or AircraftParams()
+    f = flight
     arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in
-                                   (vtas, h, flaps_deg, gamma, beta, psi)))
+                                   (f.vtas, f.h, f.flaps_deg, f.gamma, f.beta, f.psi)))
     scalar = arrays[0].ndim == 0
     vt, hh, fl, gm, bt, ps = (np.atleast_1d(a).ravel() for a in arrays)
     for name, arr, lo, hi in (("vtas", vt, 30.0, 300.0), ("h", hh, -500.0, 12000.0),

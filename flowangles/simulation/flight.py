@@ -26,6 +26,7 @@ from flowangles.simulation.aircraft import (
     SCALAR_MATH,
     AirMass,
     Atmosphere,
+    SteadyFlight,
     evaluate,
     rigid_body,
     trim,
@@ -91,8 +92,14 @@ def maneuver_program(spec: ManeuverSpec, vtas: float, h: float, psi: float, atm:
     """
     p = spec.params
     if spec.kind == "dynamic":
-        keys = ("de_deg", "dr_deg", "da_deg", "dt_unit", "t_elevator", "t_rudder", "t_aileron")
-        return pi.dynamic_program(**{k: p[k] for k in keys if k in p})
+        e, r, a = pi.ELEVATOR_3211, pi.RUDDER_DOUBLET, pi.AILERON_DOUBLET
+        return pi.dynamic_program(
+            pi.InputPulse(p.get("de_deg", e.amplitude_deg), p.get("t_elevator", e.start_s),
+                          p.get("dt_unit", e.step_s)),
+            pi.InputPulse(p.get("dr_deg", r.amplitude_deg), p.get("t_rudder", r.start_s),
+                          r.step_s),
+            pi.InputPulse(p.get("da_deg", a.amplitude_deg), p.get("t_aileron", a.start_s),
+                          a.step_s))
     if spec.kind == "sideslip":
         return pi.sideslip_program(p.get("beta_deg", 5.0), build=p.get("build", 12.0),
                                    hold=p.get("hold", 12.0))
@@ -122,7 +129,8 @@ def prepare_batch(specs: list[ManeuverSpec], config: SimulationConfig, dt: float
     crab = np.array([s.kind == "flyby" for s in specs]) * np.arcsin(w_right / cond[:, 1])
     psi = track - crab
     flaps = np.array([s.flaps_deg for s in specs], dtype=float)
-    tr = trim(cond[:, 1], cond[:, 0], flaps, psi=psi, wind_ned=wind, atm=atm, params=params)
+    tr = trim(SteadyFlight(cond[:, 1], cond[:, 0], flaps, psi=psi), wind_ned=wind, atm=atm,
+              params=params)
     if not tr.success:
         bad = [s.name for s, ok in zip(specs, tr.ok, strict=True) if not ok]
         raise ValueError(f"cannot trim maneuver(s) {bad}: {tr.message}")
@@ -134,8 +142,8 @@ def prepare_batch(specs: list[ManeuverSpec], config: SimulationConfig, dt: float
     rho = atm.pressure(cond[:, 0]) / (R_AIR * atm.temperature(cond[:, 0]))
     cl = params.mass * G0 / (0.5 * rho * cond[:, 1] ** 2 * params.wing_area)
     db = 0.05  # steady-sideslip feedforward from a second trim at beta = db
-    trb = trim(cond[:, 1], cond[:, 0], flaps, beta=db, psi=psi, wind_ned=wind, atm=atm,
-               params=params)
+    trb = trim(SteadyFlight(cond[:, 1], cond[:, 0], flaps, beta=db, psi=psi), wind_ned=wind,
+               atm=atm, params=params)
     ff = (trb.controls[:, 1:3] - tr.controls[:, 1:3]) / db
     base = np.column_stack([tr.controls[:, :3], tr.controls[:, 3], x0[:, 7],
                             cl / params.lift_alpha, ff, trb.state[:, 6] / db, track])

@@ -23,7 +23,8 @@ from flyby.physics.atmosphere import G0
 
 __all__ = [
     "SCHEDULE", "GAINS", "BASE", "Knots", "Program", "step_sequence", "multistep_3211",
-    "doublet", "hold_ramps", "dynamic_program", "sideslip_program", "accel_program",
+    "doublet", "hold_ramps", "InputPulse", "ELEVATOR_3211", "RUDDER_DOUBLET", "AILERON_DOUBLET",
+    "dynamic_program", "sideslip_program", "accel_program",
     "windbox_program", "flyby_program", "PilotLaw", "schedule_array",
 ]
 
@@ -196,18 +197,44 @@ _HEADING = {"k_psi": 1.2}
 _YAW = {"k_beta": 1.5, "k_r": 0.5}
 
 
-def dynamic_program(de_deg: float = 3.0, dr_deg: float = 6.0, da_deg: float = 4.0,
-                    dt_unit: float = 0.8, t_elevator: float = 4.0, t_rudder: float = 26.0,
-                    t_aileron: float = 40.0, half_period_rudder: float = 1.8,
-                    half_period_aileron: float = 1.5) -> Program:
-    """Hands-off dynamic maneuver: elevator 3-2-1-1, rudder doublet, aileron doublet [deg]."""
+@dataclass(frozen=True)
+class InputPulse:
+    """One control input of a hands-off dynamic maneuver.
+
+    Attributes
+    ----------
+    amplitude_deg : float
+        Surface deflection [deg]; 0: the input is not flown.
+    start_s : float
+        Its start [s] from the beginning of the maneuver.
+    step_s : float
+        Its time unit [s]: a 3-2-1-1's unit step, a doublet's half period.
+    """
+
+    amplitude_deg: float
+    start_s: float
+    step_s: float
+
+
+ELEVATOR_3211 = InputPulse(3.0, 4.0, 0.8)
+"""The elevator 3-2-1-1 of a dynamic maneuver."""
+RUDDER_DOUBLET = InputPulse(6.0, 26.0, 1.8)
+"""The rudder doublet of a dynamic maneuver."""
+AILERON_DOUBLET = InputPulse(4.0, 40.0, 1.5)
+"""The aileron doublet of a dynamic maneuver."""
+
+
+def dynamic_program(elevator: InputPulse = ELEVATOR_3211, rudder: InputPulse = RUDDER_DOUBLET,
+                    aileron: InputPulse = AILERON_DOUBLET) -> Program:
+    """Hands-off dynamic maneuver: elevator 3-2-1-1, rudder doublet, aileron doublet."""
     knots: dict[str, Knots] = {}
-    if de_deg:
-        knots["de"] = multistep_3211(t_elevator, dt_unit, np.radians(de_deg))
-    if dr_deg:
-        knots["dr"] = doublet(t_rudder, half_period_rudder, np.radians(dr_deg))
-    if da_deg:
-        knots["da"] = doublet(t_aileron, half_period_aileron, np.radians(da_deg))
+    if elevator.amplitude_deg:
+        knots["de"] = multistep_3211(elevator.start_s, elevator.step_s,
+                                     np.radians(elevator.amplitude_deg))
+    if rudder.amplitude_deg:
+        knots["dr"] = doublet(rudder.start_s, rudder.step_s, np.radians(rudder.amplitude_deg))
+    if aileron.amplitude_deg:
+        knots["da"] = doublet(aileron.start_s, aileron.step_s, np.radians(aileron.amplitude_deg))
     return Program(knots, {})
 
 
