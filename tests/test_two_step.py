@@ -432,3 +432,19 @@ def test_position_error_undone_at_the_corrected_airspeed():
     pdyn = qc - (c[0] + c[1] * v + c[2] * v**2)
     out = correct_pdyn("m", {"t": np.arange(3.0), "pdyn": pdyn}, c)["pdyn"]
     np.testing.assert_allclose(out, qc, atol=1e-6)
+
+
+def test_a_parameter_held_at_its_bound_gets_a_status_and_a_message(simulated):
+    """tau_q bounded to (0.2, 0.3) s, its truth 0.05 s: held at 0.2, marked at_bound in
+    estimates.json, a problem or warning of the fit naming tau_q and the message saying its
+    std is not a confidence interval (issue 14: at 5x noise tau_q sits at +-0.5 s)."""
+    man, cc, _ = simulated
+    r = two_step_calibrate(man, dataclasses.replace(cc, bounds={"tau_q": (0.2, 0.3)}))
+    assert r.value("tau_q") == pytest.approx(0.2)
+    assert "held at a bound: tau_q = 0.2" in r.message and "not a confidence" in r.message
+    doc = r.to_estimates_json()
+    assert doc["parameters"]["tau_q"]["at_bound"] is True
+    assert "held at a bound: tau_q" in doc["fit"]["message"] or doc["fit"]["problems"]
+    flagged = doc["fit"]["problems"] + doc["fit"]["warnings"]
+    assert any(p["name"] == "tau_q" and p["kind"] in ("at_bound", "undetermined")
+               for p in flagged), flagged

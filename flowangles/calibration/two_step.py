@@ -238,6 +238,19 @@ def _check(config: CalibrationConfig, items) -> tuple:
         "imu_position_m", config.imu_position_m), vector3("gps_antenna_m", config.gps_antenna_m)
 
 
+def _bound_note(est) -> str:
+    """What the message says of free parameters held at a bound: their std is the
+    linearised one at the bound, not a confidence interval (the likelihood's optimum lies
+    beyond, its errors are clipped by the bound: tau_q at 5x noise, RMS z 0.71 over seeds
+    300-349, issue 14)."""
+    held = [f"{n} = {v:.4g}" for n, v, b in zip(est.names, est.params, est.at_bound,
+                                                 strict=True) if b]
+    if not held:
+        return ""
+    return (f"; held at a bound: {', '.join(held)} (its std is not a confidence interval: "
+            "the likelihood's optimum lies beyond the bound)")
+
+
 def two_step_calibrate(maneuvers, config: CalibrationConfig,
                        filter_config: FlightPathFilterConfig | None = None) -> TwoStepResult:
     """Calibrate the five-hole probe by the two-step method (smoother, then Eq. 5).
@@ -347,7 +360,8 @@ def two_step_calibrate(maneuvers, config: CalibrationConfig,
     for k, key in (("residuals", "residual_colour"), ("propagated", "input_noise")):
         full[key] = np.full(std.size, np.nan)
         full[key][est.free] = parts[k]
-    est = replace(est, std=std, covariance=cov, correlation=corr, std_parts=full)
+    est = replace(est, std=std, covariance=cov, correlation=corr, std_parts=full,
+                  message=est.message + _bound_note(est))
     imu_names = tuple(p for p in STEP1_PARAMETERS if p in estimate)
     imu_b, cons = _combine(fps, imu_names) if imu_names else ({}, {})
     imu_b = {n: (v, s * STD_FACTORS.get(n, 1.0)) for n, (v, s) in imu_b.items()}
