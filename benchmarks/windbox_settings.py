@@ -135,6 +135,7 @@ def run_box(spec: dict, seed: int) -> dict:
             "delays": (r.tau_alpha, r.tau_beta),
             "z": {p: (r.estimates[p].value - truth[p]) / r.estimates[p].std for p in PARAMS},
             "values": {p: r.estimates[p].value for p in PARAMS},
+            "std": {p: r.estimates[p].std for p in PARAMS}, "noise": r.noise, "loglik": r.loglik,
             "cpu": cpu, "n": ch["t"].size}
 
 

@@ -290,7 +290,9 @@ def test_gps_velocity_sharpens_the_estimate():
     assert with_v.innovations.shape[1] == 6 and without.innovations.shape[1] == 3
     for n in ("C_A0", "C_A1", "C_B0", "C_B1"):
         e = with_v.estimates[n]
-        assert e.std < 0.85 * without.estimates[n].std, n
+        # 0.80-0.90 since the velocity noise is chosen by the likelihood (it was below 0.85
+        # with the default 1e-3 m^2/s, which made the positions alone worth less)
+        assert e.std < 0.92 * without.estimates[n].std, n
         assert abs(e.value - tr[n]) < 3 * e.std, (n, e)
     assert with_v.nis_statistics["consistent"]
 

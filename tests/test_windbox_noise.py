@@ -85,3 +85,69 @@ def test_no_delay_on_a_delay_free_box(box):
     assert (r.tau_alpha, r.tau_beta) == (0.0, 0.0)
     for p in r.profiles:
         assert not p.significant and abs(p.tau_best) < 3 * p.tau_std, p
+
+
+def test_em_gps_noise_far_below_the_other_noise_stays_a_number():
+    """GPS velocity noise 0.0005 m/s under 0.0024 m/s of the inputs' noise (the wind box at
+    0.01x noise): the smoothed residuals can sum below the other noise the EM step subtracts.
+    The level stays positive and finite (it was the square root of a negative number, NaN
+    airspeed the pass after, issue 14)."""
+    rng = np.random.default_rng(5)
+    k, n = 500, 3
+    H = np.zeros((k, 6, n))
+    H[:, :3, :] = H[:, 3:, :] = np.eye(3)
+    other = 0.0024 ** 2
+    z = rng.normal(0.0, 1e-4, (k, 6))             # residuals smaller than the other noise
+    R = np.zeros((k, 6, 6))
+    R[:, [0, 1, 2], [0, 1, 2]] = 0.005 ** 2
+    R[:, [3, 4, 5], [3, 4, 5]] = 0.0005 ** 2 + other
+    xs, Ps = np.zeros((k, n)), np.broadcast_to(1e-10 * np.eye(n), (k, n, n))
+    pos, vel = gps_noise_em(z, H, xs, Ps, R, (0.005, 0.0005))
+    assert np.isfinite(pos) and pos > 0 and np.isfinite(vel) and vel > 0
+    # the floor: a tenth of the level of the residuals and spread themselves
+    assert vel == pytest.approx(0.1 * np.sqrt(np.mean(z[:, 3:] ** 2) + 1e-10), rel=1e-6)
+
+
+def test_a_collapsed_noise_estimate_gives_a_status_not_nan(monkeypatch):
+    """An EM step that returns no number (NaN) stops the passes at the last good one: finite
+    estimates, success False and a message that says why (NaN airspeed before)."""
+    from windbox_fixture import synthetic_windbox
+
+    import flowangles.windbox.calibration as wbc
+
+    ch, _, geo = synthetic_windbox(240.0, 10.0, 5.0, seed=4)
+    calls = []
+
+    def em(*args, **kw):
+        calls.append(1)
+        return (float("nan"), None)
+
+    monkeypatch.setattr(wbc, "gps_noise_em", em)
+    r = calibrate_windbox([WindboxManeuver("wb", ch)], WindboxConfig(**geo)).maneuvers[0]
+    assert calls
+    assert not r.success
+    assert "not a positive number" in r.message, r.message
+    assert all(np.isfinite(e.value) and np.isfinite(e.std) for e in r.estimates.values())
+    assert np.all(np.isfinite(r.vtas))
+
+
+def test_velocity_noise_chosen_by_the_likelihood():
+    """The unmodelled velocity noise of the navigation is chosen with the drift (issue 14):
+    calm air takes less than the default 1e-3 m^2/s; 2-s gusts of 0.3 m/s (velocity noise of
+    about 0.4 m^2/s) keep the default, by a clear likelihood margin."""
+    from windbox_fixture import synthetic_windbox
+
+    from flowangles.windbox.calibration import VELOCITY_PSD_SCALES
+
+    calm, _, geo = synthetic_windbox(240.0, 10.0, 2.0, seed=4)
+    gusty, _, _ = synthetic_windbox(240.0, 10.0, 2.0, seed=4, gust_std=0.3)
+    rc = calibrate_windbox([calm], WindboxConfig(**geo)).maneuvers[0]
+    rg = calibrate_windbox([gusty], WindboxConfig(**geo)).maneuvers[0]
+    default = WindboxConfig().velocity_psd
+    assert rc.noise["velocity_psd"] < default
+    assert rg.noise["velocity_psd"] == default
+    ll = rg.noise["velocity_psd_loglik"]
+    assert set(ll) == {f"{g:g}" for g in VELOCITY_PSD_SCALES}
+    assert ll["1"] > ll["0.1"] + 20
+    declared = calibrate_windbox([calm], WindboxConfig(**geo, noise_from_data=False))
+    assert declared.maneuvers[0].noise["velocity_psd"] == default

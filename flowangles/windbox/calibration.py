@@ -78,6 +78,7 @@ __all__ = [
     "DEFAULT_STATE_NOISE",
     "DRIFT_SCALES",
     "STD_FACTORS",
+    "VELOCITY_PSD_SCALES",
     "std_factors",
     "DelayProfile",
     "Estimate",
@@ -231,7 +232,7 @@ def _check_config(cfg: WindboxConfig) -> _Model:
     sig_in = np.array([cfg.sigma_pda_pa, cfg.sigma_pdb_pa, cfg.sigma_pdyn_pa, cfg.sigma_vtas_mps,
                        cfg.sigma_oat_k] + [cfg.sigma_attitude_rad] * 3)
     return _Model(np.array([start[n] for n in _NAMES]), arr[:, 0], arr[:, 1], arr[:, 2], active,
-                  sig_in)
+                  sig_in, velocity_psd=float(cfg.velocity_psd))
 
 
 @dataclass(frozen=True)
@@ -243,6 +244,7 @@ class _Model:
     active: np.ndarray       # indices into STATE_NAMES of the filter's states
     sigma_inputs: np.ndarray  # (8,)
     block: int = 1           # the filter steps at every block-th GPS fix
+    velocity_psd: float = 1e-3  # [m^2/s] unmodelled velocity noise of the navigation
 
 
 @dataclass(frozen=True)
@@ -259,15 +261,17 @@ class _Pass:
     gps_noise: tuple         # (sigma position [m], sigma velocity [m/s] or None) used
     F: np.ndarray            # transition matrices of the active states
     active_index: tuple      # the active states (indices into STATE_NAMES)
+    problem: str = ""        # why the passes stopped early (a non-finite noise or state)
 
 
 def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndarray,
            max_passes: int, gps_noise: tuple | None = None,
-           gps_start: tuple | None = None) -> _Pass:
-    """Iterated filter and smoother. `gps_noise` given: the GPS noise is held at it;
-    otherwise it starts from `gps_start` (default the config's) and, with
+           gps_start: tuple | None = None, name: str = "") -> _Pass:
+    """Iterated filter and smoother of the wind box `name`. `gps_noise` given: the GPS noise
+    is held at it; otherwise it starts from `gps_start` (default the config's) and, with
     ``noise_from_data``, is re-estimated by EM in every pass (the passes then also wait for it
-    to settle within 2 %)."""
+    to settle within 2 %). A pass whose states come out non-finite, or whose noise estimate
+    is not a positive number, ends the passes at the last good one, ``problem`` saying why."""
     a = model.active
     pa = a[3:] - 3
     p0 = np.diag(np.concatenate([np.full(3, cfg.initial_position_std_m),
@@ -276,11 +280,11 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
     if gps_noise is None:
         gps_noise = gps_start or (cfg.sigma_gps_m,
                                   cfg.sigma_gps_velocity_mps if cfg.use_gps_velocity else None)
-    prev = None
+    prev = last = None
     for p in range(1, max_passes + 1):
         sysm = error_state_system(nav, theta_ref, ProcessNoise(model.tau, model.gm_std,
                                                                model.sigma_inputs,
-                                                               cfg.velocity_psd),
+                                                               model.velocity_psd),
                                   GpsNoise(*gps_noise), block=model.block)
         cnt = np.ones(sysm.z.shape[0]) if sysm.count is None else sysm.count
         if em and p == 1 and gps_start is None:
@@ -297,6 +301,13 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
         x0 = np.concatenate([np.zeros(3), model.start - theta_ref])[a]
         fr = kalman_filter(x0, p0, F, sysm.Q[:, a][:, :, a], sysm.z, H, sysm.R)
         xs, Ps = rts_smooth(fr.x_filt, fr.P_filt, fr.x_pred, fr.P_pred, F)
+        if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(Ps))):
+            why = (f"the filter's states became non-finite in pass {p} (GPS noise "
+                   f"{gps_noise[0]:.3g} m): the passes stopped")
+            if last is None:
+                raise ValueError(f"wind box {name!r}: {why} at the first; the data or "
+                                 "the noise settings are unusable")
+            return replace(last, converged=False, problem=why)
         mid = xs.shape[0] // 2
         d, cov = np.zeros(NP), np.zeros((NP, NP))
         d[pa], cov[np.ix_(pa, pa)] = xs[mid, 3:], Ps[mid, 3:, 3:]
@@ -309,14 +320,21 @@ def _solve(nav: NavInputs, cfg: WindboxConfig, model: _Model, theta_ref: np.ndar
         if em:
             new = gps_noise_em(sysm.z, H, xs, Ps, sysm.R, gps_noise, count=cnt)
             new = (new[0], gps_noise[1] if new[1] is None or gps_noise[1] is None else new[1])
+            if not all(v is None or (np.isfinite(v) and v > 0) for v in new):
+                # an estimate collapsed (0 or NaN): keep the last one and say so
+                why = (f"the GPS noise estimate {new} of pass {p} is not a positive number; "
+                       f"kept {gps_noise}")
+                return _Pass(sysm, fr, H, xs, Ps, theta_ref + d, cov, p, False, gps_noise, F,
+                             tuple(int(i) for i in a), why)
             change = max(abs(n / o - 1.0) for n, o in zip(new, gps_noise, strict=True)
                          if o is not None and n is not None)
             done = done and change < 0.02
             if not done and p < max_passes:
                 gps_noise = new
+        last = _Pass(sysm, fr, H, xs, Ps, theta_ref + d, cov, p, done, gps_noise, F,
+                     tuple(int(i) for i in a))
         if done or p == max_passes:
-            return _Pass(sysm, fr, H, xs, Ps, theta_ref + d, cov, p, done, gps_noise, F,
-                         tuple(int(i) for i in a))
+            return last
         theta_ref = theta_ref + d
     raise AssertionError("unreachable")  # pragma: no cover
 
@@ -336,9 +354,17 @@ def _navigation(ch, cfg: WindboxConfig, name: str, taus: Mapping[str, float]) ->
 
 DRIFT_SCALES = (1.0, 0.1, 0.01)
 """Factors on the Gauss-Markov drives of :data:`DEFAULT_STATE_NOISE` among which the data
-choose (:func:`_drift_scale`): the defaults let the wind wander by about 0.1 m/s over a box,
-as real air does; in calm air the likelihood prefers less, and the default's std would be
-about twice the errors."""
+choose (:func:`_process_noise_scales`): the defaults let the wind wander by about 0.1 m/s
+over a box, as real air does; in calm air the likelihood prefers less, and the default's std
+would be about twice the errors."""
+
+VELOCITY_PSD_SCALES = (1.0, 0.1, 0.01)
+"""Factors on ``WindboxConfig.velocity_psd`` (the unmodelled white velocity noise of the
+air-data navigation: turbulence, model error) among which the data choose, jointly with
+:data:`DRIFT_SCALES` (issue 14): the default 1e-3 m^2/s is 8 times the recorded inputs'
+own velocity noise at 20 Hz (attitude 5e-4 rad at 100 m/s: 1.3e-4 m^2/s) and 40 times at
+100 Hz; in calm air it made the wind's std 1.4 times its error and the likelihood gains
+10-18 from a tenth of it."""
 
 
 STD_FACTORS = {
@@ -379,24 +405,29 @@ def gps_block(nav: NavInputs, step_hz: float | None) -> int:
     return max(1, int(round(rate / step_hz)))
 
 
-def _drift_scale(nav: NavInputs, cfg: WindboxConfig, model: _Model, sol: _Pass
-                 ) -> tuple[float, dict]:
-    """The factor of :data:`DRIFT_SCALES` on the Gauss-Markov drives with the largest
-    log-likelihood, each by one filter pass about the solution `sol` (at its GPS noise), and
-    the log-likelihoods."""
+def _process_noise_scales(nav: NavInputs, cfg: WindboxConfig, model: _Model, sol: _Pass
+                          ) -> tuple[float, float, dict]:
+    """The factors of :data:`DRIFT_SCALES` on the Gauss-Markov drives and of
+    :data:`VELOCITY_PSD_SCALES` on the unmodelled velocity noise with the largest
+    log-likelihood, each pair by one filter pass about the solution `sol` (at its GPS noise),
+    and the log-likelihoods (keyed ``(drift, psd)``)."""
     a = np.array(sol.active_index)
     p0 = np.diag(np.concatenate([np.full(3, cfg.initial_position_std_m),
                                  model.init_std]) ** 2)[np.ix_(a, a)]
-    ll = {DRIFT_SCALES[0]: sol.filt.loglik}
-    for f in DRIFT_SCALES[1:]:
-        sysm = error_state_system(nav, sol.system.theta_ref,
-                                  ProcessNoise(model.tau, f * model.gm_std, model.sigma_inputs,
-                                               cfg.velocity_psd),
-                                  GpsNoise(*sol.gps_noise), block=model.block)
-        x0 = np.concatenate([np.zeros(3), model.start - sol.system.theta_ref])[a]
-        ll[f] = kalman_filter(x0, p0, sysm.F[:, a][:, :, a],
-                              sysm.Q[:, a][:, :, a], sysm.z, sysm.H[:, :, a], sysm.R).loglik
-    return max(ll, key=ll.get), ll
+    ll = {(DRIFT_SCALES[0], VELOCITY_PSD_SCALES[0]): sol.filt.loglik}
+    for f in DRIFT_SCALES:
+        for g in VELOCITY_PSD_SCALES:
+            if (f, g) in ll:
+                continue
+            sysm = error_state_system(nav, sol.system.theta_ref,
+                                      ProcessNoise(model.tau, f * model.gm_std,
+                                                   model.sigma_inputs, g * model.velocity_psd),
+                                      GpsNoise(*sol.gps_noise), block=model.block)
+            x0 = np.concatenate([np.zeros(3), model.start - sol.system.theta_ref])[a]
+            ll[(f, g)] = kalman_filter(x0, p0, sysm.F[:, a][:, :, a], sysm.Q[:, a][:, :, a],
+                                       sysm.z, sysm.H[:, :, a], sysm.R).loglik
+    best = max(ll, key=ll.get)
+    return best[0], best[1], ll
 
 
 def _heading_change(psi: np.ndarray) -> float:
@@ -436,13 +467,15 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
     if cfg.noise_from_data:
         model = replace(model, sigma_inputs=input_noise_from_data(ch, model.sigma_inputs))
     model = replace(model, block=gps_block(nav, cfg.gps_step_hz))
-    sol = _solve(nav, cfg, model, model.start.copy(), cfg.max_passes)
-    drift = (1.0, {})
+    sol = _solve(nav, cfg, model, model.start.copy(), cfg.max_passes, name=m.name)
+    drift = (1.0, 1.0, {})
     if cfg.noise_from_data:
-        drift = _drift_scale(nav, cfg, model, sol)
-        if drift[0] != 1.0:
-            model = replace(model, gm_std=drift[0] * model.gm_std)
-            sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes, gps_start=sol.gps_noise)
+        drift = _process_noise_scales(nav, cfg, model, sol)
+        if drift[:2] != (1.0, 1.0):
+            model = replace(model, gm_std=drift[0] * model.gm_std,
+                            velocity_psd=drift[1] * model.velocity_psd)
+            sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes, gps_start=sol.gps_noise,
+                         name=m.name)
     profiles: list[DelayProfile] = []
     extra_var = np.zeros(NP)
     if cfg.delay_grid is not None:
@@ -457,7 +490,8 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
                 extra_var += (slope * prof.tau_std) ** 2
         if any(p.significant for p in profiles):
             nav = _navigation(ch, cfg, m.name, taus)
-            sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes, gps_start=sol.gps_noise)
+            sol = _solve(nav, cfg, model, sol.theta, cfg.max_passes, gps_start=sol.gps_noise,
+                         name=m.name)
     s, fr, act = sol.system, sol.filt, model.active
     cov = sol.cov + np.diag(extra_var)
     factors = std_factors(int(np.sum(np.all(np.isfinite(nav.gps), axis=1))), nav.t.size,
@@ -494,9 +528,12 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
     nis_st = nis_statistics(fr.nis, fr.dof, cfg.confidence)
     lags = int(min(cfg.whiteness_lags, max(1, s.t.size // 5)))
     white = whiteness(fr.innovations, fr.innovation_cov, lags, cfg.confidence)
-    msg = (f"converged in {sol.passes} passes" if sol.converged else
+    msg = (f"converged in {sol.passes} passes" if sol.converged else sol.problem or
            f"feedback did not settle within {sol.passes} passes (last correction above "
            f"{cfg.tolerance} std)")
+    bad = sorted(n for n, e in est.items() if not (np.isfinite(e.value) and np.isfinite(e.std)))
+    if bad:
+        msg += f"; estimates not finite: {', '.join(bad)} (not usable)"
     if not nis_st["consistent"]:
         msg += (f"; mean NIS {nis_st['mean']:.4f} outside [{nis_st['lower']:.4f}, "
                 f"{nis_st['upper']:.4f}]: noise settings do not match the data")
@@ -517,7 +554,8 @@ def _maneuver(m: WindboxManeuver, cfg: WindboxConfig, model: _Model) -> Maneuver
         alpha=final.alpha, beta=final.beta, vtas=final.vtas, velocity=final.velocity,
         nav_antenna=nav_ant, fix_index=s.index,
         tau_alpha=taus["tau_alpha"], tau_beta=taus["tau_beta"], profiles=tuple(profiles),
-        heading_change_deg=turn, passes=sol.passes, success=sol.converged, message=msg,
+        heading_change_deg=turn, passes=sol.passes, success=sol.converged and not bad,
+        message=msg,
         noise=dict(_noise_report(model, sol, cfg, drift), std_factors=factors))
 
 
@@ -528,8 +566,11 @@ def _noise_report(model: _Model, sol: _Pass, cfg: WindboxConfig, drift) -> dict:
             "vtas": float(sig[3]), "oat": float(sig[4]), "attitude": float(sig[5]),
             "gps_position": float(sol.gps_noise[0]),
             "gps_velocity": None if sol.gps_noise[1] is None else float(sol.gps_noise[1]),
-            "drift_scale": float(drift[0]),
-            "drift_loglik": {f"{k:g}": float(v) for k, v in drift[1].items()}}
+            "drift_scale": float(drift[0]), "velocity_psd": float(model.velocity_psd),
+            "drift_loglik": {f"{f:g}": float(v) for (f, g), v in drift[2].items()
+                             if g == drift[1]},
+            "velocity_psd_loglik": {f"{g:g}": float(v) for (f, g), v in drift[2].items()
+                                    if f == drift[0]}}
 
 
 def _combine(results: Sequence[ManeuverResult], names: tuple[str, ...]):

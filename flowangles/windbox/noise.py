@@ -92,10 +92,14 @@ def gps_noise_em(z: np.ndarray, H: np.ndarray, xs: np.ndarray, Ps: np.ndarray,
     ok = np.isfinite(e2)
 
     def group(cols):
-        v = e2[:, cols][ok[:, cols]]
-        # at least a tenth of the level the mean would give without the other noise
-        return float(np.sqrt(max(np.mean(v), 1e-2 * np.mean(v + other[cols].mean()))))\
-            if v.size else float("nan")
+        sel = ok[:, cols]
+        v = e2[:, cols][sel]
+        if not v.size:
+            return float("nan")
+        # at least a tenth of the level the mean would give without the other noise (the
+        # other noise subtracted, a GPS noise far below it can come out negative)
+        total = (resid ** 2 + spread)[:, cols][sel]
+        return float(np.sqrt(max(np.mean(v), 1e-2 * np.mean(total))))
 
     pos = group(slice(0, n_position))
     vel = group(slice(n_position, None)) if z.shape[1] > n_position else None

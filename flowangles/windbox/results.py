@@ -83,7 +83,9 @@ class ManeuverResult:
     ``noise``: the white-noise standard deviations the filter used (``source`` says whether
     from the data or declared): ``pda``, ``pdb``, ``pdyn`` [Pa], ``vtas`` [m/s], ``oat`` [K],
     ``attitude`` [rad], ``gps_position`` [m], ``gps_velocity`` [m/s], ``drift_scale`` the factor
-    on the Gauss-Markov drives the likelihood chose (``drift_loglik`` per factor),
+    on the Gauss-Markov drives the likelihood chose (``drift_loglik`` per factor, at the
+    chosen velocity noise), ``velocity_psd`` [m^2/s] the unmodelled velocity noise chosen
+    with it (``velocity_psd_loglik`` per factor of the default, at the chosen drift),
     ``std_factors`` the measured factors its std carry (:data:`flowangles.windbox.STD_FACTORS`).
     """
 
