@@ -11,6 +11,9 @@ one run, under the same load. The findings must be the same.
     python benchmarks/diagnose_speed.py                        # simulate, then diagnose
     python benchmarks/diagnose_speed.py --campaign sim/campaign --baseline-src /tmp/old
 
+Without ``--campaign`` the campaign is simulated (by the baseline's tree when given, so that
+both versions read its files).
+
 The machine is shared: the CPU time is the figure to compare; the wall time is the larger
 when other processes hold the cores.
 """
@@ -61,8 +64,10 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="diagnose_speed_") as tmp:
         camp = args.campaign
         if camp is None:
+            # by the baseline's code when there is one: files both versions read
             rc, _, _ = _run(["simulate", "--out", f"{tmp}/sim", "--no-photos", "--quiet",
-                             "--seed", str(args.seed)])
+                             "--seed", str(args.seed)],
+                            None if args.baseline_src is None else args.baseline_src.resolve())
             if rc != 0:
                 print(f"simulate failed (exit {rc})")
                 return 1

@@ -71,8 +71,10 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="memory_scaling_") as tmp:
         for n in args.dynamic:
             sim = Path(tmp) / f"n{n}"
+            # by the baseline's code when there is one: files both versions read
             rc, *_ = _run(["simulate", "--maneuvers", str(n), "--no-photos", "--quiet",
-                                 "--seed", str(args.seed), "--out", str(sim)])
+                           "--seed", str(args.seed), "--out", str(sim.resolve())],
+                          None if args.baseline_src is None else args.baseline_src.resolve())
             if rc != 0:
                 print(f"simulate --maneuvers {n} failed (exit {rc})")
                 return 1

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import flowangles.diagnosis.steps as diagnosis_steps
 from flowangles.diagnosis.effect_models import (
     EffectModel,
     ModelSpec,
@@ -18,7 +19,8 @@ from flowangles.diagnosis.effect_models import (
     start_spec,
 )
 from flowangles.diagnosis.effects import CATALOG, Candidate, candidates, effect, separating_maneuver
-from flowangles.diagnosis.steps import score_tests
+from flowangles.diagnosis.pool import RefitPool
+from flowangles.diagnosis.steps import ScoreOptions, score_tests
 from flowangles.estimation.imu_noise import floor_sigma, noise_middle, predicted_rms
 from flowangles.estimation.residual_analysis import (
     effective_sample_size,
@@ -27,6 +29,7 @@ from flowangles.estimation.residual_analysis import (
     noise_floor,
     theil_split,
 )
+from flowangles.model.fpr_model import FprModel
 from flowangles.simulation.synthetic_fpr import synthetic_campaign
 
 CONTRACT_EFFECTS = ("time_delay", "bias", "scale_factor", "lever_arm", "mach_dependence",
@@ -303,7 +306,7 @@ def _toy(rng, n=2000, effect=0.0):
     return jac, r
 
 
-def test_score_tests_size_power_collinearity_and_absorption():
+def test_score_tests_size_power_collinearity_and_absorption(monkeypatch):
     rng = np.random.default_rng(5)
     current = np.array([True, True, False, False, False, False])
     groups = [np.array([2]), np.array([3]), np.array([4]), np.array([5])]
@@ -320,8 +323,20 @@ def test_score_tests_size_power_collinearity_and_absorption():
     tab = score_tests(jac, np.ones_like(r), r, current, groups, ((0, len(r)),))
     assert tab.p_value[3] < 1e-10 and abs(tab.step[3][0] - 0.3) < 0.1
     noise = noise_middle(jac, np.ones_like(r), np.ones_like(r), None)
-    tab_n = score_tests(jac, np.ones_like(r), r, current, groups, ((0, len(r)),), 10.0, noise)
+    tab_n = score_tests(jac, np.ones_like(r), r, current, groups, ((0, len(r)),),
+                        ScoreOptions(10.0, noise))
     assert abs(tab_n.statistic[3] / tab_n.statistic_white[3] - 1) < 0.2
+    # the candidates past the screen as jobs in forked processes (one a job): the same table
+    monkeypatch.setattr(diagnosis_steps, "_PER_PASS", 1)
+    with RefitPool(2) as pool:
+        assert pool.map_forked(lambda k: k * k, 3) == [0, 1, 4]
+        tab_f = score_tests(jac, np.ones_like(r), r, current, groups, ((0, len(r)),),
+                            ScoreOptions(0.5, noise, map_jobs=pool.map_forked))
+    tab_s = score_tests(jac, np.ones_like(r), r, current, groups, ((0, len(r)),),
+                        ScoreOptions(0.5, noise))
+    assert np.sum((tab_s.statistic_white > 0.5) & ~tab_s.absorbed) >= 2  # two jobs at least
+    assert np.array_equal(tab_f.statistic, tab_s.statistic)
+    assert np.array_equal(np.concatenate(tab_f.step_std), np.concatenate(tab_s.step_std))
     with pytest.raises(ValueError, match="groups must be disjoint"):
         score_tests(jac, np.ones_like(r), r, current, [np.array([0])], ((0, len(r)),))
 
@@ -335,3 +350,30 @@ def test_predicted_rms_of_white_noise_is_the_noise():
     cov = np.array([[1.0 / n]])
     out = predicted_rms(jac, w, cov, np.full((n, 1), 1.0), draws, ((0, n),))
     assert abs(out[0, 0] / np.sqrt(4.0 + 1.0) - 1) < 0.03
+
+
+def test_fpr_model_with_inputs_is_the_model_built_from_them(synthetic, monkeypatch):
+    """The noise draws' model (inputs swapped on one model, its delay operators reused) equals
+    the model built from the noisy maneuvers, bit for bit, in runs of maneuvers too."""
+    import flowangles.model.fpr_model as fpr_model
+
+    monkeypatch.setattr(fpr_model, "CHUNK_SAMPLES", 100)   # one run per maneuver
+    d = synthetic
+    shared = ("K_alpha", "K_beta", "bias_pda", "tau_alpha", "tau_q", "bias_q", "scale_ax")
+    rng = np.random.default_rng(11)
+    noisy = [(n, {**ch, **{c: ch[c] + rng.normal(0.0, 0.01, ch[c].shape)
+                           for c in ("ax", "q", "pdyn")}}) for n, ch in d.maneuvers]
+    base = FprModel(list(d.maneuvers), d.outputs, shared, d.k_start, d.probe_position_m)
+    assert len(base._parts) == 2
+    theta = base.theta0.copy()
+    theta[3], theta[4] = 0.05, 0.02
+    y0, _ = base.evaluate(theta)                     # delay operators in its runs' caches
+    swapped = base.with_inputs(noisy)
+    built = FprModel(noisy, d.outputs, shared, d.k_start, d.probe_position_m)
+    (ys, js), (yb, jb) = swapped.evaluate(theta), built.evaluate(theta)
+    np.testing.assert_array_equal(ys, yb)
+    np.testing.assert_array_equal(js.full, jb.full)
+    assert not np.array_equal(ys, y0)
+    np.testing.assert_array_equal(base.evaluate(theta)[0], y0)   # the base model unchanged
+    with pytest.raises(ValueError, match="maneuvers must be this model's 2 maneuvers"):
+        base.with_inputs(noisy[:1])

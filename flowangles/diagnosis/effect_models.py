@@ -67,7 +67,7 @@ from flowangles.model.maneuver_channels import (
     vector3,
 )
 
-__all__ = ["INPUT_SCALES", "EffectData", "EffectModel", "ModelSpec", "lag_filter",
+__all__ = ["INPUT_SCALES", "EffectData", "EffectModel", "Installation", "ModelSpec", "lag_filter",
            "parameter_bounds", "prepare_data", "start_spec"]
 
 INPUT_SCALES = tuple(f"scale_{c}" for c in INPUTS)
@@ -144,13 +144,22 @@ class EffectData:
         return any(c.startswith("gps_") for c in self.outputs)
 
 
-def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
-                 gps_antenna_m=None, k_alpha_per_deg: float = 0.079,
-                 k_beta_per_deg: float = 0.079, margin_s: float = 0.5,
-                 outputs: Sequence[str] | None = None,
+@dataclass(frozen=True)
+class Installation:
+    """Declared sensor positions relative to the c.g., body axes [m]: the probe, the
+    accelerometers, the GPS antenna (None: GPS velocities are not fitted) and the vanes
+    recorded beside the probe where they sit elsewhere (None: at the probe's)."""
+
+    probe_position_m: tuple
+    imu_position_m: tuple = (0.0, 0.0, 0.0)
+    gps_antenna_m: tuple | None = None
+    vane_position_m: tuple | None = None
+
+
+def prepare_data(maneuvers, installation, k_per_deg: tuple = (0.079, 0.079),
+                 margin_s: float = 0.5, outputs: Sequence[str] | None = None,
                  pst_nb_position_error: Sequence[float] | None = None,
-                 conventions: Conventions = DEFAULT_CONVENTIONS,
-                 vane_position_m=None) -> EffectData:
+                 conventions: Conventions = DEFAULT_CONVENTIONS) -> EffectData:
     """Check the maneuvers and build the common sample set of the diagnosis.
 
     Parameters
@@ -158,10 +167,10 @@ def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
     maneuvers : mapping of str to mapping
         Per maneuver its channels (contract names, SI): ``t``, ``ax..r``, ``pdyn`` with
         ``pda``/``pdb`` (or ``alpha``/``beta``), ``vtas`` or GPS velocities.
-    probe_position_m, imu_position_m, gps_antenna_m : array_like (3,)
-        Declared positions [m] (``gps_antenna_m`` None: GPS velocities are not fitted).
-    k_alpha_per_deg, k_beta_per_deg : float
-        Start values of K [1/deg].
+    installation : Installation or array_like (3,)
+        Declared positions [m] (an array: the probe's, the others at their defaults).
+    k_per_deg : (float, float)
+        Start values of ``K_alpha``, ``K_beta`` [1/deg].
     margin_s : float
         Samples within this time [s] of a maneuver's ends are not compared.
     outputs : sequence of str, optional
@@ -171,15 +180,18 @@ def prepare_data(maneuvers, probe_position_m, imu_position_m=(0.0, 0.0, 0.0),
         ``pdyn`` is corrected before Eq. 4.
     conventions : Conventions
         Gravity and the sideslip definition of the reconstruction.
-    vane_position_m : array_like (3,), optional
-        The vanes recorded beside the probe, where they sit elsewhere [m].
     """
+    if not isinstance(installation, Installation):
+        installation = Installation(installation)
+    k_alpha_per_deg, k_beta_per_deg = k_per_deg
+    imu_position_m, gps_antenna_m = installation.imu_position_m, installation.gps_antenna_m
+    vane_position_m = installation.vane_position_m
     if not isinstance(maneuvers, Mapping) or not maneuvers:
         raise ValueError(f"maneuvers must be a non-empty mapping of name to channels, got "
                          f"{type(maneuvers).__name__} of {len(maneuvers) if maneuvers else 0}")
     if not 0.0 <= float(margin_s) <= 5.0:
         raise ValueError(f"margin_s must be within 0-5 s, got {margin_s!r}")
-    probe = vector3("probe_position_m", probe_position_m)
+    probe = vector3("probe_position_m", installation.probe_position_m)
     imu = vector3("imu_position_m", imu_position_m)
     gps = None if gps_antenna_m is None else vector3("gps_antenna_m", gps_antenna_m)
     recorded = set().union(*(set(m) for m in maneuvers.values()))
@@ -378,12 +390,13 @@ class EffectModel:
         ex.update(zip(self._at_names, theta[self._at_idx], strict=True))
         return theta[self._fpr_idx], ex
 
-    def __call__(self, theta: np.ndarray):
-        """Outputs (N, m) and their :class:`BlockJacobian` at `theta`."""
+    def __call__(self, theta: np.ndarray, perturbed=None):
+        """Outputs (N, m) and their :class:`BlockJacobian` at `theta` (`perturbed` as for
+        :meth:`~flowangles.model.fpr_model.FprModel.evaluate`, at ``split(theta)[0]``)."""
         tb, ex = self.split(theta)
         base = self.base
         nb, ne = self._nb, self._ne
-        y, jb = base.evaluate(tb, True, extra=ne)  # the extra columns zero, in place
+        y, jb = base.evaluate(tb, True, ne, perturbed)  # the extra columns zero, in place
         local, full = list(jb.local), jb.full
         for seg, ps in enumerate(self.at):  # room for the zero shifts' columns
             if ps:

@@ -13,6 +13,8 @@ steady state; below ``T = 1e-4 s`` it is the identity with the sensitivity of it
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.signal import lfilter
 
@@ -82,6 +84,29 @@ EXTRA_PREFIXES = ("lag_", "upwash_", "mach_slope_", "misalignment_", "lever_arm_
                    "dp_noseboom", "scale_vtas")
 
 
+@dataclass(frozen=True)
+class _Flow:
+    """The flow-angle channels of an evaluation: their pressure parts ``P`` and gains ``G``
+    (Eq. 4), the delayed pdyn and its tau_q derivative (None without tau_q)."""
+
+    channels: list
+    P: dict
+    G: dict
+    pdyn: np.ndarray
+    dpdyn: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class _Sums:
+    """What the terms add: the output change per channel, the terms' own columns and the
+    shared ones they change (column, channel, values), and the cross-channel sensitivities."""
+
+    dy: dict
+    owncols: list
+    kcols: list
+    deferred: list
+
+
 def apply_terms(model, base, tb, v: dict, y, jac: Jac) -> None:
     """Add the extra terms of the spec to `y` and `jac` in place (see the module table)."""
     d, outs = model.data, model.outputs
@@ -127,12 +152,12 @@ def apply_terms(model, base, tb, v: dict, y, jac: Jac) -> None:
             kcols.append((kc, j, G[c] / v[GAIN[c]] * mis))
             if dpdyn is not None and c in ("pda", "pdb"):
                 kcols.append((col("tau_q"), j, G[c] * mis * dpdyn / pdyn))
+    fl, sums = _Flow(flow, P, G, pdyn, dpdyn), _Sums(dy, owncols, kcols, deferred)
     if "misalignment_roll" in ex and len(flow) == 2:
-        _roll_terms(model, v, flow, P, dy, owncols, kcols, jac, deferred)
+        _roll_terms(model, v, fl, sums, jac)
     levers = [p for p in ("lever_arm_x", "lever_arm_y", "lever_arm_z") if p in ex]
     if levers and flow:
-        _lever_terms(model, base, tb, v, levers, flow, G, dy, owncols, kcols,
-                     pdyn, dpdyn)
+        _lever_terms(model, (base, tb), v, levers, fl, sums)
     for c in ("phi", "theta", "vtas", "pda", "pdb", "alpha", "beta"):
         if f"bias_{c}" in ex and c in outs:
             dy[c] += v[f"bias_{c}"]
@@ -184,10 +209,12 @@ def _lag_channel(model, j, tc, ci, y, jac) -> None:
     jac.shared[:, j, ci] = own
 
 
-def _roll_terms(model, v, flow, P, dy, owncols, kcols, jac, deferred) -> None:
+def _roll_terms(model, v, fl: _Flow, sums: _Sums, jac) -> None:
     """Probe rolled by ``phi`` about its axis: ``alpha_m = alpha + phi beta``, ``beta_m =
     beta - phi alpha``, i.e. ``pda += phi (G_a / G_b) P_b`` and ``pdb -= phi (G_b / G_a) P_a``
     (the gain ratio is that of K, or of f for vanes)."""
+    flow, P = fl.channels, fl.P
+    dy, owncols, kcols, deferred = sums.dy, sums.owncols, sums.kcols, sums.deferred
     a, b = flow
     ja, jb = model.outputs.index(a), model.outputs.index(b)
     phi = v["misalignment_roll"]
@@ -211,11 +238,14 @@ def _roll_terms(model, v, flow, P, dy, owncols, kcols, jac, deferred) -> None:
               (model.column(GAIN[a]), jb, phi * kb / ka**2 * P[a])]
 
 
-def _lever_terms(model, base, tb, v, levers, flow, G, dy, owncols, kcols, pdyn,
-                 dpdyn) -> None:
+def _lever_terms(model, at: tuple, v, levers, fl: _Flow, sums: _Sums) -> None:
     """Angle change at the probe from a position error ``e`` (declared - true): the model's
     probe velocity ``V + omega x (r - e)``, first order in ``e`` and linear in the rates
-    ``omega = (omega_m - b) / (1 + s)`` (their scale factors and biases enter through it)."""
+    ``omega = (omega_m - b) / (1 + s)`` (their scale factors and biases enter through it);
+    `at` the FprModel and its parameter vector."""
+    base, tb = at
+    flow, G, pdyn, dpdyn = fl.channels, fl.G, fl.pdyn, fl.dpdyn
+    dy, owncols, kcols = sums.dy, sums.owncols, sums.kcols
     rec = base.reconstructed(tb)
     d = model.data
     omega = np.stack([np.concatenate([ch[c] for _, ch in d.maneuvers]) for c in "pqr"], 1)

@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ALONG_PATH_TOLERANCE", "ONE_G_TOLERANCE", "AlongPath", "OneG", "along_path_scale",
-           "steady_one_g"]
+__all__ = ["ALONG_PATH_TOLERANCE", "ONE_G_TOLERANCE", "AlongPath", "AlongPathLimits", "OneG",
+           "along_path_scale", "steady_one_g"]
 
 ONE_G_TOLERANCE = 0.02
 """Largest difference [-] of an accelerometer scale factor from the one the steady stretches
@@ -182,13 +182,42 @@ def steady_one_g(maneuvers: Sequence, g: float = 9.80665, window_s: float = 2.0,
                                     if s > 0.9), along_path_scale(maneuvers, g))
 
 
-def along_path_scale(maneuvers: Sequence, g: float = 9.80665, window_s: float = 4.0,
-                     max_rate: float = 0.02, max_theta_std: float = 0.005,
-                     max_ay: float = 0.3, min_span: float = 1.0, min_windows: int = 10,
-                     max_std: float = 0.01) -> AlongPath | None:
+@dataclass(frozen=True)
+class AlongPathLimits:
+    """The windows of :func:`along_path_scale` and what its regression needs.
+
+    Attributes
+    ----------
+    window_s : float
+        Length of the windows [s].
+    max_rate : float
+        Largest |p|, |q|, |r| in a window [rad/s].
+    max_theta_std : float
+        Largest standard deviation of the pitch attitude in a window [rad].
+    max_ay : float
+        Largest |mean ay| in a window [m/s^2] (no sideslip).
+    min_span : float
+        Smallest span of the predicted force over the windows [m/s^2].
+    min_windows : int
+        Fewest windows.
+    max_std : float
+        Largest standard deviation of the scale factor [-].
+    """
+
+    window_s: float = 4.0
+    max_rate: float = 0.02
+    max_theta_std: float = 0.005
+    max_ay: float = 0.3
+    min_span: float = 1.0
+    min_windows: int = 10
+    max_std: float = 0.01
+
+
+def along_path_scale(maneuvers: Sequence, g: float = 9.80665,
+                     limits: AlongPathLimits = AlongPathLimits()) -> AlongPath | None:
     """The longitudinal accelerometer's scale factor from the windows of steady attitude.
 
-    In each window (rates below `max_rate` [rad/s], pitch attitude steady within
+    In each window (`limits`: rates below `max_rate` [rad/s], pitch attitude steady within
     `max_theta_std` [rad], no sideslip: |mean ay| below `max_ay` [m/s^2]) the specific force
     along the body x axis is ``dV/dt cos(alpha) + g sin(theta)`` with ``alpha = theta -
     asin(dh/dt / V)`` (``dV/dt`` and ``dh/dt`` the slopes of ``vtas`` and ``h`` over the
@@ -202,7 +231,14 @@ def along_path_scale(maneuvers: Sequence, g: float = 9.80665, window_s: float = 
     maneuvers : sequence of (name, channels)
         Channels [SI] with ``t``, ``ax``, ``ay``, ``p``, ``q``, ``r``, ``theta``, ``vtas``,
         ``h``.
+    g : float
+        Gravity [m/s^2].
+    limits : AlongPathLimits
     """
+    lim = limits
+    window_s, max_rate, max_theta_std, max_ay = (lim.window_s, lim.max_rate, lim.max_theta_std,
+                                                 lim.max_ay)
+    min_span, min_windows, max_std = lim.min_span, lim.min_windows, lim.max_std
     x, y, names, secs = [], [], [], 0.0
     for name, ch in maneuvers:
         if not all(c in ch for c in ("vtas", "h", "theta")):

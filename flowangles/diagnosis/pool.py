@@ -41,6 +41,12 @@ def _refit(job):
         return f.result, floor_std(f, _STATE["data"], _STATE["draws"])
 
 
+def _job(k: int):
+    """In a worker: job `k` of the function :meth:`RefitPool.map_forked` forked it with."""
+    with limited_blas_threads(1):
+        return _STATE["job"](k)
+
+
 def _noise(job):
     """In a worker: the draws `keep` of the input-noise output perturbations."""
     spec, theta_base, start, n_draws, seed, keep = job
@@ -98,6 +104,37 @@ class RefitPool:
         parts = self._pool.map(_noise, [(spec, theta_base, start, n_draws, seed, keep)
                                         for keep in keeps])
         return np.concatenate(list(parts), axis=0, dtype=np.float32)
+
+    def map_forked(self, fn, n: int) -> list:
+        """``[fn(0), ..., fn(n - 1)]``, in `workers` processes forked for it: they inherit
+        `fn` and what it refers to (the score step's Jacobian: nothing of it is sent), only
+        the job's index goes out and its result comes back. Here, one after another, when
+        there are not two workers or not two jobs (or off Linux)."""
+        return self.start_forked(fn, n)()
+
+    def start_forked(self, fn, n: int):
+        """:meth:`map_forked` started: the workers forked and at work while this process goes
+        on; returns the callable that waits for the list of results (one after another,
+        here, when called, where :meth:`map_forked` would not fork)."""
+        n = int(n)
+        if self.workers < 2 or n < 2 or not sys.platform.startswith("linux"):
+            return lambda: [fn(k) for k in range(n)]
+        _STATE["job"] = fn
+        ex = ProcessPoolExecutor(min(self.workers, n), mp_context=mp.get_context("fork"))
+        try:
+            results = ex.map(_job, range(n))   # the workers fork here, with `fn`
+        except BaseException:
+            ex.shutdown(cancel_futures=True)
+            raise
+        finally:
+            _STATE.pop("job", None)
+
+        def collect() -> list:
+            try:
+                return list(results)
+            finally:
+                ex.shutdown(cancel_futures=True)
+        return collect
 
     @property
     def parallel(self) -> bool:

@@ -54,7 +54,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.stats import chi2
 
-from flowangles.diagnosis.effect_models import EffectData, prepare_data, start_spec
+from flowangles.diagnosis.effect_models import (
+    EffectData,
+    Installation,
+    prepare_data,
+    start_spec,
+)
 from flowangles.diagnosis.effects import CATALOG, PLAUSIBLE, candidates, separating_maneuver
 from flowangles.diagnosis.physical_bounds import (
     ALONG_PATH_TOLERANCE,
@@ -215,10 +220,11 @@ def _diagnose(maneuvers, config: DiagnosisConfig, say) -> DiagnosisResult:
 
 
 def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> DiagnosisResult:
-    data = prepare_data(maneuvers, config.probe_position_m, config.imu_position_m,
-                        config.gps_antenna_m, config.k_alpha_per_deg, config.k_beta_per_deg,
-                        config.margin_s, pst_nb_position_error=config.pst_nb_position_error,
-                        conventions=config.conventions, vane_position_m=config.vane_position_m)
+    data = prepare_data(maneuvers, Installation(config.probe_position_m, config.imu_position_m,
+                                                config.gps_antenna_m, config.vane_position_m),
+                        (config.k_alpha_per_deg, config.k_beta_per_deg), config.margin_s,
+                        pst_nb_position_error=config.pst_nb_position_error,
+                        conventions=config.conventions)
     n_samples = int(np.isfinite(data.z).sum())
     first = fit_spec(data, start_spec(data, config.start_estimate), None, config.max_iter)
     if not first.result.success:
@@ -271,7 +277,8 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
                 continue
             break
         level = config.alpha / len(cands)
-        step = score_step(data, fit, cands, chi2.isf(level, 1), draws, alternative=not rough)
+        step = score_step(data, fit, cands, chi2.isf(level, 1), draws, alternative=not rough,
+                          forked=pool.start_forked)
         tab = step.table
         # by p-value, ties (p underflows to 0 beyond chi-square ~1500) by the statistic
         zlike = (tab.statistic - tab.dof) / np.sqrt(2.0 * tab.dof)
@@ -361,8 +368,9 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
         if not decided & {c.key for c in amb.candidates}:
             ambiguous.append(amb)
             fit = fit_spec(data, fit.spec.plus(amb.candidates[0]), fit.values, config.max_iter)
-    return _conclude(data, first, fit, [f for f, _ in findings], ambiguous, steps, config,
-                     say, draws, symptoms)
+    return _conclude(data, (first, fit), _Verdicts([f for f, _ in findings], ambiguous, steps,
+                                                   symptoms), config, say, draws,
+                     pool.map_forked)
 
 
 def _implausible(cand, refit: Fit, before: Fit, one_g: OneG | None = None) -> dict | None:
@@ -445,9 +453,9 @@ def _separating_maneuver(data, fit: Fit, pair) -> str | None:
         if len(data.names) < 2:
             return None
         try:
-            d = prepare_data(sub, data.probe_position_m, data.imu_position_m,
-                             data.gps_antenna_m, data.k_start["K_alpha"],
-                             data.k_start["K_beta"], vane_position_m=data.vane_position_m)
+            d = prepare_data(sub, Installation(data.probe_position_m, data.imu_position_m,
+                                               data.gps_antenna_m, data.vane_position_m),
+                             (data.k_start["K_alpha"], data.k_start["K_beta"]))
             f = fit_spec(d, fit.spec, fit.values, 10)
             tab = score_step(d, f, pair).table
         except (ValueError, np.linalg.LinAlgError):
@@ -476,13 +484,32 @@ def _floor_model(data, fit: Fit, draws) -> np.ndarray | None:
                          draws, data.segments)
 
 
-def _conclude(data, first, fit, findings, ambiguous, steps, config, say,
-              draws, symptoms=()) -> DiagnosisResult:
+@dataclass(frozen=True)
+class _Verdicts:
+    """What the search concluded: findings, ambiguities, the steps' records, symptoms."""
+
+    findings: list
+    ambiguous: list
+    steps: list
+    symptoms: list
+
+
+def _conclude(data, fits: tuple, verdicts: _Verdicts, config, say, draws,
+              map_jobs=None) -> DiagnosisResult:
+    """The result: the starting and final fits (`fits`) localised against the noise floor
+    (the two as two jobs of `map_jobs`, see :class:`~flowangles.diagnosis.steps.ScoreOptions`),
+    turbulence and the unexplained rest."""
+    first, fit = fits
+    findings, ambiguous, steps = verdicts.findings, verdicts.ambiguous, verdicts.steps
+    symptoms = verdicts.symptoms
     inputs = _inputs(data)
-    before = localise(data.t, data.z, first.result.outputs, data.outputs, data.segments,
-                      data.names, inputs, floor_model=_floor_model(data, first, draws))
-    after = localise(data.t, data.z, fit.result.outputs, data.outputs, data.segments,
-                     data.names, inputs, floor_model=_floor_model(data, fit, draws))
+
+    def where(k: int) -> list:
+        f = fits[k]
+        return localise(data.t, data.z, f.result.outputs, data.outputs, data.segments,
+                        data.names, inputs, floor_model=_floor_model(data, f, draws))
+
+    before, after = (map_jobs or (lambda fn, n: [fn(k) for k in range(n)]))(where, 2)
     turb = turbulence_finding(after, fit, data, config.turbulence_excess)
     if turb is not None:
         findings = findings + [turb]

@@ -17,7 +17,7 @@ beside K).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,8 +30,8 @@ from flowangles.estimation.imu_noise import noise_middle, white_variance
 from flowangles.estimation.output_error import OutputErrorResult, estimate_output_error
 from flowangles.estimation.residual_colour import morelli_klein_middle
 
-__all__ = ["Fit", "ScoreStep", "ScoreTable", "acceptance", "fit_spec", "floor_std",
-           "new_params", "score_step", "score_tests", "start_for"]
+__all__ = ["Fit", "ScoreOptions", "ScoreStep", "ScoreTable", "acceptance", "fit_spec",
+           "floor_std", "new_params", "score_step", "score_tests", "start_for"]
 
 _ABSORBED = 1e-7
 
@@ -91,17 +91,66 @@ _PER_PASS = 4
 over the Jacobian (a product with 2-4 columns each)."""
 
 
-def _conclude_test(i, stat_n, vk, ck_inv, dof, stat, pval, infl, step_std) -> None:
-    """The statistic of candidate i, its p-value, variance inflation and one-step std."""
-    stat[i] = stat_n
-    pval[i] = float(chi2.sf(stat_n, dof))
-    infl[i] = float(np.mean(np.linalg.eigvals(ck_inv @ vk).real))
-    step_std[i] = np.sqrt(np.clip(np.diag(ck_inv @ vk @ ck_inv), 0.0, None))
+def _conclude_test(stat_n: float, vk: np.ndarray, ck_inv: np.ndarray, dof: int) -> tuple:
+    """A candidate's statistic, p-value, variance inflation and one-step std."""
+    infl = float(np.mean(np.linalg.eigvals(ck_inv @ vk).real))
+    return (stat_n, float(chi2.sf(stat_n, dof)), infl,
+            np.sqrt(np.clip(np.diag(ck_inv @ vk @ ck_inv), 0.0, None)))
+
+
+@dataclass(frozen=True)
+class ScoreOptions:
+    """How :func:`score_tests` forms the variance of the scores.
+
+    Attributes
+    ----------
+    screen : float
+        Candidates whose white-residual statistic exceeds `screen` get the variance ``V``
+        from the colour of the residual *after* a one-step fit of the candidate beside the
+        current parameters, ``r - S (M^-1 g)``: the residual of the null still holds the
+        effect itself, whose colour would otherwise inflate its own variance (and take the
+        test's power). Under the null the two residuals differ by one fitted direction.
+    noise : ndarray (p, p), optional
+        Covariance of ``S^T W r`` under a model of the noise floor
+        (:func:`flowangles.estimation.imu_noise.noise_middle`); then the statistic is the
+        smaller of ``g^T (A noise A^T)^-1 g`` and the residual-colour one (the latter
+        computed only where the former exceeds `screen`: below it the candidate fails either
+        way).
+    alternative : bool
+        False: the residual-colour variance from the residual of the null itself (the
+        conservative choice when the residual holds strong random colour, turbulence).
+    map_jobs : callable, optional
+        ``map_jobs(fn, n) -> [fn(0), ..., fn(n - 1)]``, e.g. in forked processes
+        (:meth:`flowangles.diagnosis.pool.RefitPool.map_forked`): the one-step residuals'
+        colour of the candidates past the screen, :data:`_PER_PASS` candidates a job (the same
+        jobs, the same results, wherever they run). Default: one after another, here.
+    """
+
+    screen: float = 0.0
+    noise: np.ndarray | None = None
+    alternative: bool = True
+    map_jobs: Callable[[Callable[[int], object], int], list] | None = None
+
+
+def _alternative_middles(jac, w: np.ndarray, r: np.ndarray, segments, cols: list) -> list:
+    """For each candidate of a pass, ``(d, e)`` its one-step parameter change (p,) and the
+    map to its orthogonalized signature (p, k): the Morelli-Klein middle matrix (k, k) of the
+    signature ``S e`` with the residual after the one-step fit, ``r - S d``; one product with
+    the Jacobian for the whole pass."""
+    prod = jacobian_product(jac, np.hstack([c for pair in cols for c in pair]))
+    out, o = [], 0
+    for _d, e in cols:
+        ng = e.shape[1]
+        r_alt = np.where(w > 0, r - prod[:, :, o], 0.0)
+        proj = prod[:, :, o + 1:o + 1 + ng]
+        o += 1 + ng
+        out.append(morelli_klein_middle(proj, w, r_alt, segments, ng, np.ones(ng, bool)))
+    return out
 
 
 def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
-                groups: Sequence[np.ndarray], segments, screen: float = 0.0,
-                noise: np.ndarray | None = None, alternative: bool = True) -> ScoreTable:
+                groups: Sequence[np.ndarray], segments,
+                options: ScoreOptions = ScoreOptions()) -> ScoreTable:
     """Score tests of candidate parameter groups at a fit of the current parameters.
 
     Parameters
@@ -118,21 +167,11 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
     groups : sequence of int arrays
         Columns of each candidate (disjoint, outside `current`).
     segments : sequence of (int, int)
-    screen : float
-        Candidates whose white-residual statistic exceeds `screen` get the variance ``V``
-        from the colour of the residual *after* a one-step fit of the candidate beside the
-        current parameters, ``r - S (M^-1 g)``: the residual of the null still holds the
-        effect itself, whose colour would otherwise inflate its own variance (and take the
-        test's power). Under the null the two residuals differ by one fitted direction.
-    noise : ndarray (p, p), optional
-        Covariance of ``S^T W r`` under a model of the noise floor
-        (:func:`flowangles.estimation.imu_noise.noise_middle`); then the statistic is the smaller of
-        ``g^T (A noise A^T)^-1 g`` and the residual-colour one (the latter computed only
-        where the former exceeds `screen`: below it the candidate fails either way).
-    alternative : bool
-        False: the residual-colour variance from the residual of the null itself (the
-        conservative choice when the residual holds strong random colour, turbulence).
+    options : ScoreOptions
+        The screen, the noise-floor model, the variance of the null or of the one-step
+        alternative, and where the jobs run (see :class:`ScoreOptions`).
     """
+    screen, noise, alternative = options.screen, options.noise, options.alternative
     current = np.asarray(current, bool)
     p = current.size
     cand = np.concatenate([np.asarray(g, int) for g in groups]) if groups else np.zeros(0, int)
@@ -203,13 +242,14 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
             continue
         elif noise is None:
             stat_n = float(gk @ np.linalg.pinv(vk, rcond=1e-12, hermitian=True) @ gk)
-        _conclude_test(i, stat_n, vk, ck_inv, len(grp), stat, pval, infl, step_std)
+        stat[i], pval[i], infl[i], step_std[i] = _conclude_test(stat_n, vk, ck_inv,
+                                                                len(grp))
     # the one-step fits' residuals and the orthogonalized signatures of the pending
-    # candidates, a few candidates' columns per pass over the Jacobian
+    # candidates, a few candidates' columns per pass over the Jacobian (a job each)
+    passes = []
     for part in range(0, len(pending), _PER_PASS):
-        batch = pending[part:part + _PER_PASS]
         cols = []
-        for i, sl, *_ in batch:
+        for i, sl, *_ in pending[part:part + _PER_PASS]:
             grp = groups[i]
             sub = np.concatenate([th, grp])
             d = np.zeros(p)
@@ -217,20 +257,20 @@ def score_tests(jac, w: np.ndarray, r: np.ndarray, current: np.ndarray,
             e = np.zeros((p, len(grp)))
             e[th] = -x[:, sl]
             e[grp, np.arange(len(grp))] = 1.0
-            cols += [d[:, None], e]
-        prod = jacobian_product(jac, np.hstack(cols))
-        o = 0
-        for i, _sl, ck_inv, gk, stat_n, vk in batch:
-            ng = len(groups[i])
-            r_alt = np.where(w > 0, r - prod[:, :, o], 0.0)
-            proj = prod[:, :, o + 1:o + 1 + ng]
-            o += 1 + ng
-            ve = morelli_klein_middle(proj, w, r_alt, segments, ng, np.ones(ng, bool))
-            stat_e = float(gk @ np.linalg.pinv(ve, rcond=1e-12, hermitian=True) @ gk)
-            if stat_e < stat_n:
-                stat_n, vk = stat_e, ve
-            _conclude_test(i, stat_n, vk, ck_inv, ng, stat, pval, infl, step_std)
-        del prod
+            cols.append((d[:, None], e))
+        passes.append(cols)
+
+    def job(k: int) -> list:
+        return _alternative_middles(jac, w, r, segments, passes[k])
+
+    map_jobs = options.map_jobs or (lambda fn, n: [fn(k) for k in range(n)])
+    middles = [ve for part in map_jobs(job, len(passes)) for ve in part]
+    for (i, _sl, ck_inv, gk, stat_n, vk), ve in zip(pending, middles, strict=True):
+        stat_e = float(gk @ np.linalg.pinv(ve, rcond=1e-12, hermitian=True) @ gk)
+        if stat_e < stat_n:
+            stat_n, vk = stat_e, ve
+        stat[i], pval[i], infl[i], step_std[i] = _conclude_test(stat_n, vk, ck_inv,
+                                                                len(groups[i]))
     rc = np.where(absorbed | (rwr <= 0), 0.0,
                   np.sqrt(np.clip(white, 0.0, None) / max(rwr, 1e-300)))
     corr = np.eye(k)
@@ -287,17 +327,29 @@ class ScoreStep:
 
 def score_step(data: EffectData, fit: Fit, cands: Sequence[Candidate],
                screen: float = 0.0, draws: np.ndarray | None = None,
-               alternative: bool = True) -> ScoreStep:
+               alternative: bool = True, forked=None) -> ScoreStep:
     """Score tests of `cands` at `fit` (all candidates added at their null values); `screen`
-    as for :func:`~flowangles.estimation.residual_analysis.score_tests`, `draws` the input-noise
-    output perturbations of :func:`~flowangles.estimation.imu_noise.input_noise_outputs` (None: no
-    noise-floor model)."""
+    and `alternative` as for :class:`ScoreOptions`, `draws` the input-noise output
+    perturbations of :func:`~flowangles.estimation.imu_noise.input_noise_outputs` (None: no
+    noise-floor model). `forked`, optional: ``forked(fn, n)`` starts the jobs ``fn(0..n-1)``
+    elsewhere and returns the callable that waits for their results
+    (:meth:`flowangles.diagnosis.pool.RefitPool.start_forked`): the outputs of the gyro
+    terms' forward differences while this process forms the rest of the Jacobian, and the
+    jobs of :class:`ScoreOptions`."""
     spec = fit.spec
     for c in cands:
         spec = spec.plus(c)
     start = fit.values
     sup = EffectModel(data, spec, start)
-    y, jac = sup(sup.theta0)
+    perturbed = None
+    names = sup.base.differenced
+    if forked is not None and names:
+        tb = sup.split(sup.theta0)[0]
+        outs = forked(lambda k: sup.base.perturbed_outputs(tb, names[k]), len(names))
+
+        def perturbed():
+            return dict(zip(names, outs(), strict=True))
+    y, jac = sup(sup.theta0, perturbed)
     ok = np.isfinite(data.z)
     res = np.where(ok, data.z - y, 0.0)
     w = ok / fit.result.R
@@ -316,8 +368,9 @@ def score_step(data: EffectData, fit: Fit, cands: Sequence[Candidate],
     if draws is not None:
         white = white_variance(fit.result.residuals, data.segments)
         noise = noise_middle(jac, w, white, draws)
-    table = score_tests(jac, w, res, current, groups, data.segments, screen, noise,
-                        alternative)
+    table = score_tests(jac, w, res, current, groups, data.segments,
+                        ScoreOptions(screen, noise, alternative, None if forked is None else (
+                            lambda fn, n: forked(fn, n)())))
     return ScoreStep(tuple(cands), table, sup.names)
 
 

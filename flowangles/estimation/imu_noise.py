@@ -83,12 +83,11 @@ def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws
     sig = {(name, c): floor_sigma(ch[c]) for name, ch in data.maneuvers
            for c in NOISY_INPUTS if c in ch}
 
-    def model(mans):
-        return FprModel(mans, data.outputs, spec.shared, start, data.probe_position_m,
-                        data.imu_position_m, data.gps_antenna_m, still_air=not spec.wind,
-                        conventions=data.conventions)
-
-    y0 = model(list(data.maneuvers)).evaluate(theta_base, False)[0]
+    # one model; each draw swaps its inputs (the layout and the delays are the draws' alike)
+    base = FprModel(list(data.maneuvers), data.outputs, spec.shared, start,
+                    data.probe_position_m, data.imu_position_m, data.gps_antenna_m,
+                    still_air=not spec.wind, conventions=data.conventions)
+    y0 = base.evaluate(theta_base, False)[0]
     keep = range(int(n_draws)) if keep is None else keep
     out = np.empty((len(keep),) + y0.shape)
     for k in range(max(keep, default=-1) + 1):
@@ -100,7 +99,7 @@ def input_noise_outputs(data, spec, theta_base: np.ndarray, start: dict, n_draws
                     ch[c] = ch[c] + rng.normal(0.0, sig[(name, c)], ch[c].shape)
             mans.append((name, ch))
         if k in keep:
-            out[keep.index(k)] = model(mans).evaluate(theta_base, False)[0] - y0
+            out[keep.index(k)] = base.with_inputs(mans).evaluate(theta_base, False)[0] - y0
     return out
 
 

@@ -20,7 +20,7 @@ wind``. Any of them may carry a delay ``tau_<channel>``. Inputs: the measured ``
 ``p..r`` minus their biases and divided by one plus their scale factors (shared parameters
 ``scale_ax`` ... ``scale_r`` [-] where named: ``u_measured = (1 + scale) u + bias``), the
 accelerometers corrected from ``imu_position_m`` to the c.g. Sensitivities are analytic
-except for the gyro biases and scale factors (central differences, one extra integration
+except for the gyro biases and scale factors (forward differences, one extra integration
 each); those to the accelerometer scale factors come from the integrals of each measured
 accelerometer axis (formed with the others in one batched integration).
 """
@@ -33,6 +33,7 @@ from dataclasses import replace
 import numpy as np
 
 from flowangles.model.delays import DelayOperator
+from flowangles.model.fpr_channels import model_channels
 from flowangles.model.fpr_layout import (
     INPUT_SCALES,
     INPUTS,
@@ -49,29 +50,37 @@ from flowangles.model.jacobian import BlockJacobian
 from flowangles.model.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
 from flowangles.model.kinematics import (
     cg_specific_force,
-    euler_rate_matrix,
     flight_path,
     flow_angles,
     kinematic_integrals,
-    quat_to_matrix,
-    reconstruction_sensitivities,
-    rotated_rate_integrals,
-    skew,
     smoothed_derivative,
-    specific_force_sensitivities,
 )
 from flowangles.model.probe import DEG, vane_lag
 from flowangles.model.rotations import cross
 from flowangles.model.savitzky_golay import savgol_filter
 
-__all__ = ["CHUNK_SAMPLES", "FprModel"]
+__all__ = ["CHUNK_SAMPLES", "FD_STEP", "FprModel"]
 
 CHUNK_SAMPLES = 32768
 """Samples of the runs of maneuvers evaluated together: the intermediate arrays of the
 reconstruction (several kB a sample) stay those of a run, the Python overhead is shared."""
 
+FD_STEP = 1e-7
+"""Step of the gyro biases [rad/s] and scale factors [-] in their forward differences."""
+
 _DELAYED = {"pda": ("tau_alpha", "tau_q"), "pdb": ("tau_beta", "tau_q")}
 _CROSS = {"alpha": ("c_alpha_beta", "beta"), "beta": ("c_beta_alpha", "alpha")}
+
+
+def _once(fn):
+    """`fn` called on the first call only, its result returned on every call."""
+    kept = []
+
+    def call():
+        if not kept:
+            kept.append(fn())
+        return kept[0]
+    return call
 
 
 def _runs(pairs) -> tuple:
@@ -158,11 +167,13 @@ class FprModel:
         self.delay_method = delay_method
         self._inputs(maneuvers)
         self._recorded_outputs(maneuvers, delay_margin_s)
+        self._pdyn_smoothing_s = float(pdyn_smoothing_s)
         self._dynamic_pressure(maneuvers, pdyn_smoothing_s)
         self._bands(mach_bands, self.t.size)
         gps = any(c.startswith("gps_") for c in self.outputs)
         self._layout(maneuvers, shared_start, gps and not still_air, tuple(local_biases))
         self._cache_key = None
+        self._span_of_part = False   # a run of maneuvers of a larger model (see _part)
         self._parts = self._chunks()
 
     # ------------------------------------------------------------------ data
@@ -254,8 +265,31 @@ class FprModel:
         part.offsets = self.offsets[s0 : s1 + 1] - o0 + ns
         part.theta0 = np.concatenate([self.theta0[:ns], self.theta0[o0:o1]])
         part.free_default = np.concatenate([self.free_default[:ns], self.free_default[o0:o1]])
-        part.span, part._parts = (s0, s1, a, b), ()
+        part.span, part._parts, part._span_of_part = (s0, s1, a, b), (), True
         return part
+
+    def with_inputs(self, maneuvers) -> FprModel:
+        """This model with the inputs ``ax..az``, ``p..r`` and ``pdyn`` of `maneuvers` (the
+        same maneuvers and samples, e.g. with noise added to the inputs): the same model as
+        one built from them, without building the layout, the recorded outputs and the start
+        values again, and with this model's delay operators (they depend on the times only).
+        """
+        names = tuple(n for n, _ in maneuvers)
+        if names != self.maneuver_names or any(
+                len(ch["t"]) != b - a for (a, b), (_, ch) in zip(self.segments, maneuvers,
+                                                                   strict=True)):
+            raise ValueError(f"maneuvers must be this model's {len(self.segments)} maneuvers "
+                             f"with their samples, got {len(names)}: {names[:3]}...")
+        new = object.__new__(FprModel)
+        new.__dict__.update({k: v for k, v in self.__dict__.items() if k != "_ops"})
+        new._inputs(maneuvers)
+        new._dynamic_pressure(maneuvers, self._pdyn_smoothing_s)
+        new._cache_key, new._cache = None, None
+        new._parts = new._chunks()
+        for old, part in ((self, new), *zip(self._parts, new._parts, strict=True)):
+            if "_ops" in old.__dict__:
+                part._ops = dict(old._ops)
+        return new
 
     # ------------------------------------------------------------------ layout
     def _bands(self, mach_bands, n: int) -> None:
@@ -421,17 +455,38 @@ class FprModel:
                          "theta": path.euler[:, 1], "psi": path.euler[:, 2], "h": path.height})
         return {k: np.concatenate([r[k] for r in runs]) for k in runs[0]}
 
-    def evaluate(self, theta: np.ndarray, jacobian: bool = True, extra: int = 0):
+    @property
+    def differenced(self) -> tuple[str, ...]:
+        """The shared parameters whose sensitivities are forward differences: the gyro biases
+        and scale factors (see :meth:`perturbed_outputs`)."""
+        return tuple(n for n in ("bias_p", "bias_q", "bias_r", *INPUT_SCALES[3:])
+                     if n in self._col)
+
+    def perturbed_outputs(self, theta: np.ndarray, name: str) -> np.ndarray:
+        """Outputs (N, m) at `theta` with the parameter `name` of :attr:`differenced` stepped
+        by :data:`FD_STEP`: what the forward difference of its column evaluates (elsewhere,
+        e.g. in another process, beside :meth:`evaluate` given them as `perturbed`)."""
+        tp = np.array(theta, dtype=float)
+        tp[self._col[name]] += FD_STEP
+        return self.evaluate(tp, False)[0]
+
+    def evaluate(self, theta: np.ndarray, jacobian: bool = True, extra: int = 0,
+                 perturbed=None):
         """Model outputs (N, m), and (if ``jacobian``) their BlockJacobian, at ``theta``.
 
         `extra` zero columns follow the shared ones in the Jacobian (its ``shared`` block has
         ``n_shared + extra`` columns): room for terms a wrapping model adds
         (:class:`~flowangles.diagnosis.effect_models.EffectModel`) without copying the Jacobian.
-        Evaluated maneuver by maneuver, into one Jacobian array.
+        Evaluated maneuver by maneuver, into one Jacobian array. `perturbed`, optional: a
+        callable returning ``{name: perturbed_outputs(theta, name)}`` for every name of
+        :attr:`differenced`, called once when they are needed (the same columns, the outputs
+        formed elsewhere).
         """
         theta = np.asarray(theta, dtype=float)
+        if perturbed is not None:
+            perturbed = _once(perturbed)
         if not self._parts:
-            return self._evaluate(theta, jacobian, extra)
+            return self._evaluate(theta, jacobian, extra, None, perturbed)
         ns, n, m = len(self.shared), self.t.size, len(self.outputs)
         q = ns + extra
         y = np.empty((n, m))
@@ -443,16 +498,18 @@ class FprModel:
             th = np.concatenate([theta[:ns], theta[o0:o1]])
             width = q + max(len(x) for x in part.local_names)
             out = full[a:b, :, :width] if jacobian else None
-            y[a:b], jp = part._evaluate(th, jacobian, extra, out)
+            y[a:b], jp = part._evaluate(th, jacobian, extra, out, perturbed)
             if jacobian:
                 local.extend(jp.local)
         if not jacobian:
             return y, None
         return y, BlockJacobian(full[:, :, :q], tuple(local), self.segments, full)
 
-    def _evaluate(self, theta: np.ndarray, jacobian: bool, extra: int = 0, out=None):
+    def _evaluate(self, theta: np.ndarray, jacobian: bool, extra: int = 0, out=None,
+                  perturbed=None):
         """:meth:`evaluate` of all segments at once (of one maneuver in a part), the
-        Jacobian into `out` (zeros, (N, m, n_shared + extra + n_local)) when given."""
+        Jacobian into `out` (zeros, (N, m, n_shared + extra + n_local)) when given; the
+        forward differences from `perturbed` (whole-model outputs) when given."""
         val, col = self._value, self._col.get
         per_axis = jacobian and self._accel_scaled
         path, omega, loc = self._states(theta, per_axis)
@@ -460,7 +517,8 @@ class FprModel:
         need = {("alpha" if c == "pda" else "beta" if c == "pdb" else src.get(c, c))
                 for c in self.outputs}
         need |= {src[x] for c, (p, x) in _CROSS.items() if c in self.outputs and p in self._col}
-        base, dbase = self._base(path, omega, need, jacobian, theta if per_axis else None)
+        base, dbase = model_channels(self, path, omega, need, jacobian,
+                                     theta if per_axis else None)
         n, m, ns = self.t.size, len(self.outputs), len(self.shared)
         y = np.zeros((n, m))
         lo = ns + extra  # the first local column
@@ -561,70 +619,17 @@ class FprModel:
         # whole reconstruction; one evaluation each, the truncation error ~ h y'' / 2 is 1e-7
         # of the derivative at h = 1e-7 rad/s and rounding 1e-9: negligible for Gauss-Newton
         # and the covariance)
-        for name in ("bias_p", "bias_q", "bias_r", *INPUT_SCALES[3:]):
-            if col(name) is not None:
-                h = 1e-7
+        rows = slice(*self.span[2:]) if self._span_of_part else slice(None)
+        for name in self.differenced:
+            h = FD_STEP
+            if perturbed is not None:
+                y_h = perturbed()[name][rows]
+            else:
                 tp = theta.copy()
                 tp[col(name)] += h
-                dshared[:, :, col(name)] = (self._evaluate(tp, False)[0] - y) / h
+                y_h = self._evaluate(tp, False)[0]
+            dshared[:, :, col(name)] = (y_h - y) / h
         return y, BlockJacobian(full[:, :, :lo], tuple(local), self.segments, full)
-
-    def _base(self, path, omega, need, jacobian, scaled_theta=None):
-        """Undelayed model channels and their state sensitivities (N, 10) each; (N, 13) with
-        the accelerometer scale factors at `scaled_theta` (after a per-axis :meth:`_states`);
-        the Euler angles' (N, 3), on the initial attitude alone (the others are zero)."""
-        base, dbase = {}, {}
-        if jacobian:
-            kept = self._cache[3]  # with the cached integrals (the path's)
-            if kept[0] is None:
-                kept[0] = rotated_rate_integrals(path.integrals)
-            dv, de, dh = reconstruction_sensitivities(path, kept[0])  # to bias / (1 + scale)
-            if scaled_theta is not None:
-                b_a, _, s_a, _ = self._input_errors(scaled_theta)
-                rv, rh = specific_force_sensitivities(path, *self._cache[2])  # e_i a_measured_i
-                k = 1.0 / (1.0 + s_a)
-                # d/ds_i: the response to -e_i (a_measured_i - bias_i) / (1 + s_i)^2
-                dv = np.concatenate([dv[:, :, :7], dv[:, :, 7:] * k,
-                                     -(rv + b_a * dv[:, :, 7:]) * k**2], axis=2)
-                de = np.concatenate([de, np.zeros(de.shape[:2] + (3,))], axis=2)
-                dh = np.concatenate([dh[:, :7], dh[:, 7:] * k, -(rh + b_a * dh[:, 7:]) * k**2],
-                                    axis=1)
-        for pre, r in (("", self.r_nb), ("vane_", self.r_vane)):
-            if not need & {f"{pre}alpha", f"{pre}beta"}:
-                continue
-            alpha, beta, _, jf = flow_angles(path.velocity + cross(omega, r),
-                                             self.conventions.sideslip)
-            base[f"{pre}alpha"], base[f"{pre}beta"] = alpha, beta
-            if jacobian:
-                dflow = np.matmul(jf[:, :2], dv)
-                dbase[f"{pre}alpha"], dbase[f"{pre}beta"] = dflow[:, 0], dflow[:, 1]
-        if "vtas" in need:
-            speed = np.linalg.norm(path.velocity, axis=1)
-            base["vtas"] = speed
-            if jacobian:
-                dbase["vtas"] = np.einsum("ni,nij->nj", path.velocity / speed[:, None], dv)
-        if need & {"phi", "theta", "psi"}:
-            psi = np.concatenate([np.unwrap(path.euler[a:b, 2]) for a, b in self.segments])
-            base.update(phi=path.euler[:, 0], theta=path.euler[:, 1], psi=psi)
-            if jacobian:  # de is zero but for the initial attitude (columns 3-5): those alone
-                deul = np.matmul(euler_rate_matrix(path.euler[:, 0], path.euler[:, 1]),
-                                 de[:, :, 3:6])
-                dbase.update(phi=deul[:, 0], theta=deul[:, 1], psi=deul[:, 2])
-        if "h" in need:
-            base["h"] = path.height
-            if jacobian:
-                dbase["h"] = dh
-        if need & {"gps_vn", "gps_ve", "gps_vd"}:
-            rmat = quat_to_matrix(path.quaternion)
-            vg_body = path.velocity + cross(omega, self.r_gps)
-            v_gps = np.einsum("nij,nj->ni", rmat, vg_body)
-            if jacobian:
-                dgps = rmat @ dv - rmat @ skew(vg_body) @ de
-            for i, x in enumerate("ned"):
-                base[f"gps_v{x}"] = v_gps[:, i]
-                if jacobian:
-                    dbase[f"gps_v{x}"] = dgps[:, i]
-        return base, dbase
 
     def _lags(self, theta, y, full, jacobian) -> None:
         """The vanes' own first-order lag (``lag_alpha``, ``lag_beta``), last: the recorded
