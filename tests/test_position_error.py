@@ -5,7 +5,12 @@ import pytest
 
 import flyby.physics.reference_pressure as rp
 from flyby.physics.atmosphere import height_to_pressure
-from flyby.static.position_error import altimetry_tolerance_pa, assess_source, fit_polynomial
+from flyby.static.position_error import (
+    NO_OUTLIERS,
+    altimetry_tolerance_pa,
+    assess_source,
+    fit_polynomial,
+)
 
 KT = 1852 / 3600
 TRUE = np.array([20.0, -0.9, 0.012])  # dp = c0 + c1 V + c2 V^2 [Pa], V in m/s
@@ -19,7 +24,7 @@ def _flybys(rng, n=16, noise=4.0):
 def test_matches_polyfit_and_recovers_truth():
     rng = np.random.default_rng(1)
     v, dp = _flybys(rng)
-    fit = fit_polynomial(v, dp, 2, outlier_threshold=None)
+    fit = fit_polynomial(v, dp, 2, outliers=NO_OUTLIERS)
     np.testing.assert_allclose(fit.coefficients, np.polyfit(v, dp, 2)[::-1], rtol=1e-9)
     assert np.all(np.abs(fit.coefficients - TRUE) < 3 * fit.std)
     vv = np.linspace(120, 240, 30) * KT
@@ -31,7 +36,7 @@ def test_weights_equal_to_scaled_polyfit():
     rng = np.random.default_rng(2)
     v, dp = _flybys(rng)
     s = np.linspace(2, 6, v.size)
-    fit = fit_polynomial(v, dp, 2, sigma_y=s, outlier_threshold=None)
+    fit = fit_polynomial(v, dp, 2, sigma_y=s, outliers=NO_OUTLIERS)
     np.testing.assert_allclose(fit.coefficients, np.polyfit(v, dp, 2, w=1 / s)[::-1], rtol=1e-9)
 
 
@@ -44,7 +49,7 @@ def test_bands_cover_truth_at_their_level(absolute):
     for _ in range(n_runs):
         v, dp = _flybys(rng)
         fit = fit_polynomial(v, dp, 2, sigma_y=np.full(v.size, 4.0),
-                             absolute_sigma=absolute, outlier_threshold=None)
+                             absolute_sigma=absolute, outliers=NO_OUTLIERS)
         lo, hi = fit.confidence_band(vv)
         conf_hits += np.sum((lo <= truth) & (truth <= hi))
         new = truth + rng.normal(0, 4.0, vv.size)

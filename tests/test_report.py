@@ -283,7 +283,7 @@ def test_drawn_bands_cover_the_true_curve_and_new_passes_at_their_level():
     """Known truth: over 600 simulated sets of 16 passes, the 95 % confidence band drawn from
     the JSON holds the true dp(V) curve, and the prediction band a new pass, 95 % of the time
     at each speed (binomial 3-sigma: +-0.027)."""
-    from flyby.static.position_error import fit_polynomial
+    from flyby.static.position_error import NO_OUTLIERS, fit_polynomial
     from flyby.static.static_calibration import _fit_json
 
     rng = np.random.default_rng(20261222)
@@ -296,7 +296,7 @@ def test_drawn_bands_cover_the_true_curve_and_new_passes_at_their_level():
     for _ in range(n_sets):
         x = rng.uniform(60.0, 125.0, 16)
         y = np.polynomial.polynomial.polyval(x, c_true) + rng.normal(0.0, sigma, x.size)
-        fit = fit_polynomial(x, y, degree=2, outlier_threshold=None)
+        fit = fit_polynomial(x, y, degree=2, outliers=NO_OUTLIERS)
         doc = json.loads(json.dumps(_fit_json(fit, "vcas", "m/s", "Pa", 0.95)))
         yfit, half_conf, half_pred = polynomial_bands(SourceFit.from_dict("noseboom", doc, "t"),
                                                       v, y - fit.predict(x))

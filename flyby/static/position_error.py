@@ -16,8 +16,8 @@ from scipy import stats
 
 from flyby.physics.atmosphere import G0, R_AIR
 
-__all__ = ["PolynomialFit", "fit_polynomial", "SourceVerdict", "assess_source",
-           "altimetry_tolerance_pa"]
+__all__ = ["PolynomialFit", "OutlierRule", "NO_OUTLIERS", "fit_polynomial", "SourceVerdict",
+           "assess_source", "altimetry_tolerance_pa"]
 
 FT = 0.3048
 KT = 1852.0 / 3600.0
@@ -124,9 +124,43 @@ def _solve(a, y, w):
     return coef, rinv @ rinv.T, q
 
 
-def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool = False,
-                   outlier_threshold: float | None = 3.5,
-                   max_outlier_fraction: float = 0.25, robust: bool = True,
+@dataclass(frozen=True)
+class OutlierRule:
+    """How :func:`fit_polynomial` flags outliers.
+
+    Attributes
+    ----------
+    threshold : float or None
+        Points whose externally studentized residual exceeds this are flagged, the worst
+        first, one per refit. The threshold is raised to the Bonferroni-corrected 5 % point
+        of Student's t with the leave-one-out degrees of freedom where that is higher, so
+        that a clean point is flagged with at most 5 % probability per fit even with few
+        points (with 6 points and a quadratic nothing short of a gross error is flagged).
+        None: no flagging.
+    max_fraction : float
+        At most this fraction of the points is flagged.
+    robust : bool
+        Start the flagging from a robust fit, so that several gross errors cannot hide each
+        other (masking) nor pull the least-squares fit towards them: the least median of
+        squares over exact fits of ``degree + 1`` points (all subsets up to 3000, else a
+        seeded sample) gives a robust scale; points beyond 2.5 of it are set aside, the
+        others fitted, and each point set aside is taken back when its prediction residual
+        against that fit (studentized with its leverage) is within the threshold. Then the
+        one-at-a-time flagging goes on as without. On clean data the result is the plain
+        fit's.
+    """
+
+    threshold: float | None = 3.5
+    max_fraction: float = 0.25
+    robust: bool = True
+
+
+NO_OUTLIERS = OutlierRule(threshold=None)
+"""Every point is used."""
+
+
+def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *,
+                   outliers: OutlierRule = OutlierRule(), absolute_sigma: bool = False,
                    scale_floor: float = 0.0) -> PolynomialFit:
     """Weighted least-squares polynomial fit with outlier flagging.
 
@@ -138,27 +172,12 @@ def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool 
         Polynomial degree (2: the paper's quadratic in speed).
     sigma_y : array_like, optional
         Standard deviation of each `y`; weights are ``1 / sigma_y**2``.
+    outliers : OutlierRule
+        The threshold of the flagging, the largest fraction flagged, the robust start
+        (:data:`NO_OUTLIERS`: none flagged).
     absolute_sigma : bool
         If True, `sigma_y` are taken as true standard deviations (covariance not rescaled,
         normal quantiles); otherwise as relative ones (rescaled, Student's t).
-    outlier_threshold : float or None
-        Points whose externally studentized residual exceeds this are flagged, the worst
-        first, one per refit. The threshold is raised to the Bonferroni-corrected 5 % point
-        of Student's t with the leave-one-out degrees of freedom where that is higher, so
-        that a clean point is flagged with at most 5 % probability per fit even with few
-        points (with 6 points and a quadratic nothing short of a gross error is flagged).
-        None: no flagging.
-    max_outlier_fraction : float
-        At most this fraction of the points is flagged.
-    robust : bool
-        Start the flagging from a robust fit, so that several gross errors cannot hide each
-        other (masking) nor pull the least-squares fit towards them: the least median of
-        squares over exact fits of ``degree + 1`` points (all subsets up to 3000, else a
-        seeded sample) gives a robust scale; points beyond 2.5 of it are set aside, the
-        others fitted, and each point set aside is taken back when its prediction residual
-        against that fit (studentized with its leverage) is within the threshold. Then the
-        one-at-a-time flagging goes on as without. On clean data the result is the plain
-        fit's.
     scale_floor : float
         Without `absolute_sigma`, the covariance is scaled by the residual variance of unit
         weight but by at least this (1: the stated `sigma_y` are a floor that a small
@@ -184,8 +203,9 @@ def fit_polynomial(x, y, degree: int = 2, sigma_y=None, *, absolute_sigma: bool 
     studentized = np.zeros(x.size)
     reasons: list[str] = []
     a_all = np.vander(x, ncoef, increasing=True)
-    max_out = int(np.floor(max_outlier_fraction * x.size))
-    if robust and outlier_threshold is not None and max_out > 0 and x.size >= ncoef + 4:
+    outlier_threshold = outliers.threshold
+    max_out = int(np.floor(outliers.max_fraction * x.size))
+    if outliers.robust and outlier_threshold is not None and max_out > 0 and x.size >= ncoef + 4:
         used, studentized, reasons = _robust_start(a_all, y, w, ncoef, max_out,
                                                    outlier_threshold)
     while True:

@@ -27,7 +27,14 @@ from scipy import stats
 
 from flyby.findings import Finding
 from flyby.static.flyby_passes import PassPoint
-from flyby.static.position_error import PolynomialFit, SourceVerdict, assess_source, fit_polynomial
+from flyby.static.position_error import (
+    NO_OUTLIERS,
+    OutlierRule,
+    PolynomialFit,
+    SourceVerdict,
+    assess_source,
+    fit_polynomial,
+)
 
 __all__ = ["StaticCalibration", "calibrate_static", "extra_std", "SOURCES"]
 
@@ -127,20 +134,20 @@ def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float =
     qc = np.array([p.qc for p in good])
     sig = np.sqrt(np.array([p.p_ref_std for p in good]) ** 2 + measurement_std_pa**2)
     speed_fits, mach_fits, verdicts, extra, sigs = {}, {}, {}, {}, {}
+    rule = OutlierRule(outlier_threshold)
     pressure = float(np.mean([p.p_ref for p in good]))
     temperature = float(np.mean([p.oat for p in good]))
     for src, attr in SOURCES.items():
         dp = np.array([getattr(p, attr) for p in good])
-        fit = fit_polynomial(v, dp, degree, sigma_y=sig, outlier_threshold=outlier_threshold,
-                             scale_floor=1.0)
+        fit = fit_polynomial(v, dp, degree, sigma_y=sig, outliers=rule, scale_floor=1.0)
         extra[src] = extra_std(v[fit.used], dp[fit.used], sig[fit.used], degree)
         sigs[src] = np.sqrt(sig**2 + extra[src] ** 2)
         if extra[src] > 0:
-            fit = fit_polynomial(v, dp, degree, sigma_y=sigs[src],
-                                 outlier_threshold=outlier_threshold, scale_floor=1.0)
+            fit = fit_polynomial(v, dp, degree, sigma_y=sigs[src], outliers=rule,
+                                 scale_floor=1.0)
         speed_fits[src] = fit
         mach_fits[src] = fit_polynomial(mach, dp / qc, degree, sigma_y=sigs[src] / qc,
-                                        outlier_threshold=outlier_threshold, scale_floor=1.0)
+                                        outliers=rule, scale_floor=1.0)
         verdicts[src] = assess_source(fit, src, v, pressure, temperature, level=level)
     by_flaps: dict[float, dict[str, PolynomialFit]] = {}
     flap_values = sorted({p.flaps for p in good if p.flaps is not None})
@@ -152,13 +159,14 @@ def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float =
             by_flaps[fl] = {src: fit_polynomial(v[sel], np.array([getattr(good[i], attr)
                                                                   for i in sel]), degree,
                                                 sigma_y=sigs[src][sel],
-                                                outlier_threshold=None)
+                                                outliers=NO_OUTLIERS)
                             for src, attr in SOURCES.items()}
     # The flap test on the plain fit: a robust start would set a flap setting's passes
     # aside as outliers when they are a flap-dependent error, which the test is to find.
     plain = {src: fit_polynomial(v, np.array([getattr(p, attr) for p in good]), degree,
-                                 sigma_y=sigs[src], outlier_threshold=outlier_threshold,
-                                 robust=False) for src, attr in SOURCES.items()}
+                                 sigma_y=sigs[src],
+                                 outliers=OutlierRule(outlier_threshold, robust=False))
+             for src, attr in SOURCES.items()}
     findings = tuple(f for src, fit in plain.items()
                      if (f := flap_dependence(fit, [p.flaps for p in good], src)) is not None)
     return StaticCalibration(points=points, fit_points=good, speed_fits=speed_fits,
