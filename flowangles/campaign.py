@@ -67,6 +67,7 @@ from flyby.io.result_set import inside_folder
 from flyby.io.tomlfile import (
     MISSING,
     MissingFileError,
+    NumberRange,
     check_keys,
     did_you_mean,
     dumps_toml,
@@ -334,8 +335,8 @@ def _hold_initial(table: Mapping[str, Any], label: str, path: Path) -> dict | No
         if value == "first":
             out[key] = None
         else:
-            out[key] = get_float(table, key, where, path,
-                                 expected='a number (SI units, rad) or "first"')
+            out[key] = get_float(table, key, where, path, within=NumberRange(
+                expected='a number (SI units, rad) or "first"'))
     return out or None
 
 
@@ -362,19 +363,19 @@ def _parse(doc: Mapping[str, Any], path: Path, check_files: bool) -> Campaign:
     aircraft = Aircraft(*arms.values())
     pr = get_table(doc, "probe", "", path, {})
     check_keys(pr, ("k_alpha_per_deg", "k_beta_per_deg"), "[probe]", path)
-    probe = Probe(*(get_float(pr, k, "[probe]", path, None, positive=True, lo=0.005, hi=0.5,
-                              expected="a sensitivity in 1/deg in [0.005, 0.5] (five-hole "
-                              "probes: about 0.08)") for k in ("k_alpha_per_deg",
-                                                                "k_beta_per_deg")))
+    k_range = NumberRange(0.005, 0.5, positive=True, expected="a sensitivity in 1/deg in "
+                          "[0.005, 0.5] (five-hole probes: about 0.08)")
+    probe = Probe(*(get_float(pr, k, "[probe]", path, None, within=k_range)
+                    for k in ("k_alpha_per_deg", "k_beta_per_deg")))
     atmosphere = None
     if "atmosphere" in doc:
         at = get_table(doc, "atmosphere", "", path)
         check_keys(at, ("qnh_hpa", "t0_degc"), "[atmosphere]", path)
         atmosphere = Atmosphere(
-            get_float(at, "qnh_hpa", "[atmosphere]", path, lo=850.0, hi=1100.0,
-                      expected="a pressure in hPa in [850, 1100] (not Pa, not inHg)"),
-            get_float(at, "t0_degc", "[atmosphere]", path, lo=-60.0, hi=60.0,
-                      expected="a temperature in degC in [-60, 60]"))
+            get_float(at, "qnh_hpa", "[atmosphere]", path, within=NumberRange(
+                850.0, 1100.0, expected="a pressure in hPa in [850, 1100] (not Pa, not inHg)")),
+            get_float(at, "t0_degc", "[atmosphere]", path, within=NumberRange(
+                -60.0, 60.0, expected="a temperature in degC in [-60, 60]")))
     channels = ChannelMap.from_dict(get_table(doc, "channels", "", path, {}),
                                     source=f"{path}: [channels]")
     estimate, delay_margin = None, None
@@ -383,11 +384,12 @@ def _parse(doc: Mapping[str, Any], path: Path, check_files: bool) -> Campaign:
         model = get_table(doc, "model", "", path)
         check_keys(model, ("estimate", "gravity_m_s2", "sideslip", "delay_margin_s"),
                    "[model]", path)
-        delay_margin = get_float(model, "delay_margin_s", "[model]", path, None, lo=0.02,
-                                 hi=5.0, expected="a time in s in [0.02, 5]")
+        delay_margin = get_float(model, "delay_margin_s", "[model]", path, None,
+                                 within=NumberRange(0.02, 5.0,
+                                                    expected="a time in s in [0.02, 5]"))
         conventions = Conventions(
             get_float(model, "gravity_m_s2", "[model]", path, DEFAULT_CONVENTIONS.gravity_m_s2,
-                      lo=9.7, hi=9.9, expected="a gravity in m/s^2 in [9.7, 9.9]"),
+                      within=NumberRange(9.7, 9.9, expected="a gravity in m/s^2 in [9.7, 9.9]")),
             get_str(model, "sideslip", "[model]", path, DEFAULT_CONVENTIONS.sideslip,
                     choices=SIDESLIP_DEFINITIONS))
         if "estimate" in model:

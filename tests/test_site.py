@@ -19,6 +19,7 @@ from flyby.io.site import (
 from flyby.io.tomlfile import (
     MISSING,
     MissingFileError,
+    NumberRange,
     check_keys,
     dumps_toml,
     get_bool,
@@ -219,7 +220,7 @@ def test_getters():
     with pytest.raises(ValueError, match=r"f.toml: \[w\]: flag must be a number, got True"):
         get_float(t, "flag", "[w]", "f.toml")
     with pytest.raises(ValueError, match=r"\[w\]: a must be a number in \[2, 3\], got 1"):
-        get_float(t, "a", "[w]", lo=2, hi=3)
+        get_float(t, "a", "[w]", within=NumberRange(2, 3))
     with pytest.raises(ValueError, match=r"\[w\]: zz is required"):
         get_float(t, "zz", "[w]")
     np.testing.assert_array_equal(get_vec3(t, "v", "[w]"), [1, 2.5, 3])

@@ -57,6 +57,8 @@ from flyby.io.image_header import MAX_IMAGE_PIXELS
 from flyby.io.input_limits import brief, csv_rows, read_text_file
 from flyby.io.result_set import inside_folder
 from flyby.io.tomlfile import (
+    POSITIVE,
+    NumberRange,
     check_file,
     check_keys,
     dumps_toml,
@@ -305,32 +307,34 @@ def site_from_dict(doc: dict[str, Any], path: str | os.PathLike | None = None) -
             raise ValueError(f"{where}: the [{key}] table is required")
     rw = get_table(doc, "runway", "", where)
     check_keys(rw, ("elevation_m",), "[runway]", where)
-    elev = get_float(rw, "elevation_m", "[runway]", where, lo=-500.0, hi=6000.0)
+    elev = get_float(rw, "elevation_m", "[runway]", where, within=NumberRange(-500.0, 6000.0))
     atm = get_table(doc, "atmosphere", "", where)
     check_keys(atm, ("qnh_hpa", "t0_degc", "tower_pressure_hpa", "tower_elevation_m"),
                "[atmosphere]", where)
     hpa = "a pressure in hPa in [850, 1100] (not Pa, not inHg)"
-    qnh = get_float(atm, "qnh_hpa", "[atmosphere]", where, lo=850.0, hi=1100.0, expected=hpa)
-    t0 = get_float(atm, "t0_degc", "[atmosphere]", where, lo=-60.0, hi=60.0,
-                   expected="a temperature in degC in [-60, 60]")
-    p_tower = get_float(atm, "tower_pressure_hpa", "[atmosphere]", where, None, lo=500.0,
-                        hi=1100.0, expected="a pressure in hPa in [500, 1100]")
-    h_tower = get_float(atm, "tower_elevation_m", "[atmosphere]", where, None, lo=-500.0,
-                        hi=6000.0)
+    qnh = get_float(atm, "qnh_hpa", "[atmosphere]", where,
+                    within=NumberRange(850.0, 1100.0, expected=hpa))
+    t0 = get_float(atm, "t0_degc", "[atmosphere]", where, within=NumberRange(
+        -60.0, 60.0, expected="a temperature in degC in [-60, 60]"))
+    p_tower = get_float(atm, "tower_pressure_hpa", "[atmosphere]", where, None,
+                        within=NumberRange(500.0, 1100.0,
+                                           expected="a pressure in hPa in [500, 1100]"))
+    h_tower = get_float(atm, "tower_elevation_m", "[atmosphere]", where, None,
+                        within=NumberRange(-500.0, 6000.0))
     if (p_tower is None) != (h_tower is None):
         raise ValueError(f"{where}: [atmosphere]: tower_pressure_hpa and tower_elevation_m go "
                          f"together; give both or neither")
     ac = get_table(doc, "aircraft", "", where)
     check_keys(ac, ("fuselage_length_m", "fuselage_diameter_m", "reference_station_m",
                     "radio_antenna_m", "static_port_m", "noseboom_static_m"), "[aircraft]", where)
-    length = get_float(ac, "fuselage_length_m", "[aircraft]", where, positive=True)
-    diam = get_float(ac, "fuselage_diameter_m", "[aircraft]", where, positive=True)
+    length = get_float(ac, "fuselage_length_m", "[aircraft]", where, within=POSITIVE)
+    diam = get_float(ac, "fuselage_diameter_m", "[aircraft]", where, within=POSITIVE)
     if length > 150.0 or diam > length / 2:
         raise ValueError(f"{where}: [aircraft]: a fuselage {length:g} m long and {diam:g} m in "
                          "diameter is not an aircraft's (at most 150 m, and at most half as "
                          "thick as long)")
-    station = get_float(ac, "reference_station_m", "[aircraft]", where, lo=0.0, hi=length,
-                        expected=f"a distance aft of the nose within the fuselage [0, {length:g}]")
+    station = get_float(ac, "reference_station_m", "[aircraft]", where, within=NumberRange(
+        0.0, length, expected=f"a distance aft of the nose within the fuselage [0, {length:g}]"))
     antenna, port, nb_port = (_within(get_vec3(ac, k, "[aircraft]", where, None),
                                       MAX_AIRCRAFT_M, k, "[aircraft]", where)
                               for k in ("radio_antenna_m", "static_port_m",

@@ -21,6 +21,7 @@ import os
 import re
 import tomllib
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,8 @@ from flyby.io.input_limits import check_arrays, read_text_file
 __all__ = [
     "MISSING",
     "MissingFileError",
+    "NumberRange",
+    "POSITIVE",
     "check_file",
     "check_keys",
     "did_you_mean",
@@ -167,9 +170,43 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+@dataclass(frozen=True)
+class NumberRange:
+    """The numbers a key accepts, and how the message names them.
+
+    Attributes
+    ----------
+    lo, hi : float, optional
+        Inclusive bounds.
+    positive : bool
+        Require > 0.
+    expected : str, optional
+        Replaces the generated description in the message.
+    """
+
+    lo: float | None = None
+    hi: float | None = None
+    positive: bool = False
+    expected: str | None = None
+
+    def description(self) -> str:
+        """What the message says the value must be."""
+        lo, hi = self.lo, self.hi
+        return self.expected or ("a positive number" if self.positive else "a number") + (
+            f" in [{lo:g}, {hi:g}]" if lo is not None and hi is not None else
+            f" >= {lo:g}" if lo is not None else f" <= {hi:g}" if hi is not None else "")
+
+    def __contains__(self, v: float) -> bool:
+        return not ((self.positive and v <= 0) or (self.lo is not None and v < self.lo)
+                    or (self.hi is not None and v > self.hi))
+
+
+POSITIVE = NumberRange(positive=True)
+"""Any number > 0."""
+
+
 def get_float(table: Mapping[str, Any], key: str, where: str, path: Any = None,
-              default: Any = MISSING, *, positive: bool = False, lo: float | None = None,
-              hi: float | None = None, expected: str | None = None) -> Any:
+              default: Any = MISSING, *, within: NumberRange = NumberRange()) -> Any:
     """A finite number (int or float) from `table`, as float.
 
     Parameters
@@ -181,23 +218,23 @@ def get_float(table: Mapping[str, Any], key: str, where: str, path: Any = None,
         The file, for the message.
     default : optional
         Value returned (as is) when the key is absent; without it the key is required.
-    positive : bool
-        Require > 0.
-    lo, hi : float, optional
-        Inclusive bounds.
-    expected : str, optional
-        Replaces the generated description in the message.
+    within : NumberRange
+        The numbers accepted (bounds, > 0) and their description in the message.
+
+    Examples
+    --------
+    >>> get_float({"qnh_hpa": 1013}, "qnh_hpa", "[atmosphere]", within=NumberRange(850, 1100))
+    1013.0
+    >>> get_float({"qnh_hpa": 29.92}, "qnh_hpa", "[atmosphere]", "site.toml",
+    ...           within=NumberRange(850, 1100))
+    Traceback (most recent call last):
+    ValueError: site.toml: [atmosphere]: qnh_hpa must be a number in [850, 1100], got 29.92
     """
     v = _fetch(table, key, where, path, default)
     if key not in table:
         return v
-    desc = expected or ("a positive number" if positive else "a number") + (
-        f" in [{lo:g}, {hi:g}]" if lo is not None and hi is not None else
-        f" >= {lo:g}" if lo is not None else f" <= {hi:g}" if hi is not None else "")
-    if not _is_number(v) or not math.isfinite(v):
-        raise _fail(where, path, key, desc, v)
-    if (positive and v <= 0) or (lo is not None and v < lo) or (hi is not None and v > hi):
-        raise _fail(where, path, key, desc, v)
+    if not _is_number(v) or not math.isfinite(v) or v not in within:
+        raise _fail(where, path, key, within.description(), v)
     return float(v)
 
 
