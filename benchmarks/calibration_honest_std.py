@@ -18,7 +18,9 @@ constant crosswind and a sideslip bias cannot be told apart in a straight maneuv
 ``--method two-step`` calibrates by the two-step method (GPS in every maneuver, still air;
 the step-1 accelerometer biases printed with the smoother's std), ``--noise 0.3`` scales every
 sensor's noise (:data:`NOISE_FIELDS`), ``--rate 25`` the recording rate, ``--turbulence
-light`` the simulator's turbulence.
+light`` the simulator's turbulence. ``--static none`` leaves the basic static pressure (hence
+``h`` and ``vtas``) as recorded instead of correcting it to the c.g. (position error, ports'
+position, geometric height; as benchmarks/std_honesty_settings.py).
 """
 
 from __future__ import annotations
@@ -55,6 +57,7 @@ def one_seed(job: tuple) -> dict:
     turbulence = rest[0] if rest else "none"
     method = rest[1] if len(rest) > 1 else "output-error"
     noise, rate = rest[2:4] if len(rest) > 3 else (1.0, 50.0)
+    static = rest[4] if len(rest) > 4 else "all"
     two_step = method == "two-step"
     gps = gps or two_step                       # the smoother measures the GPS velocities
     eff = SensorEffects(k_alpha_per_deg=(0.0819,), k_alpha_mach=(0.0,))
@@ -68,7 +71,10 @@ def one_seed(job: tuple) -> dict:
     cc = CalibrationConfig(
         probe_position_m=tuple(eff.declared("probe")),
         imu_position_m=tuple(eff.declared("imu")), pst_nb_position_error=eff.dp_noseboom,
-        gps_antenna_m=tuple(eff.declared("gps")) if gps else None, still_air=gps)
+        gps_antenna_m=tuple(eff.declared("gps")) if gps else None, still_air=gps,
+        **({} if static == "none" else {"pst_position_error": eff.dp_basic,
+                                        "static_port_position_m": eff.static_port_position,
+                                        "geometric_height": True}))
     res = two_step_calibrate(man, cc) if two_step else calibrate(man, cc)
     e = res.estimation
     out = {"maneuvers": len(man), "samples": int(res.t.size), "params": {}}
@@ -85,9 +91,11 @@ def one_seed(job: tuple) -> dict:
 
 def main(seeds: int, full: bool, gps: bool = False, workers: int | None = None,
          serial: bool = False, first_seed: int = 100, turbulence: str = "none",
-         method: str = "output-error", noise: float = 1.0, rate: float = 50.0) -> None:
+         method: str = "output-error", noise: float = 1.0, rate: float = 50.0,
+         static: str = "all") -> None:
     t0 = time.perf_counter()
-    outs = run_parallel(one_seed, [(first_seed + s, full, gps, turbulence, method, noise, rate)
+    outs = run_parallel(one_seed, [(first_seed + s, full, gps, turbulence, method, noise, rate,
+                                    static)
                                    for s in range(seeds)], workers=workers, serial=serial)
     failed = [o for o in outs if not o.ok]
     for o in failed:
@@ -95,7 +103,7 @@ def main(seeds: int, full: bool, gps: bool = False, workers: int | None = None,
     done = [o.value for o in outs if o.ok]
     print(f"{len(done)} seeds ({first_seed}-{first_seed + seeds - 1}) of the "
           f"{'full' if full else 'small'} simulated campaign, {method}, noise {noise:g}x, "
-          f"{rate:g} Hz"
+          f"{rate:g} Hz, pst corrections {static}"
           f"{' with GPS, still air' if gps or method == 'two-step' else ''} "
           f"({done[0]['maneuvers']} maneuvers, "
           f"{done[0]['samples']} samples each), {time.perf_counter() - t0:.0f} s wall "
@@ -128,6 +136,8 @@ if __name__ == "__main__":
     ap.add_argument("--noise", type=float, default=1.0,
                     help="scale of every sensor's noise (NOISE_FIELDS)")
     ap.add_argument("--rate", type=float, default=50.0, help="recording rate [Hz]")
+    ap.add_argument("--static", choices=("all", "none"), default="all",
+                    help="correct pst (h, vtas) to the c.g. (all) or use it as recorded (none)")
     args = ap.parse_args()
     main(args.seeds, args.full, args.gps, args.workers, args.serial, args.first_seed,
-         args.turbulence, args.method, args.noise, args.rate)
+         args.turbulence, args.method, args.noise, args.rate, args.static)
