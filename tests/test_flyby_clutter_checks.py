@@ -208,7 +208,7 @@ def test_a_fuselage_wider_than_blur_widens_the_height_std_across_the_axis():
     )
     from flyby.photogrammetry.fuselage_axis import AXIS_STD, TIP_STD
     from flyby.photogrammetry.photo_measure import _widened_across
-    from flyby.physics.height import height_from_length
+    from flyby.physics.height import Fuselage, height_from_length
 
     pos = np.array([-7.0, 5.3, 30.0])
     nose, tail = _tips(pos)
@@ -226,9 +226,8 @@ def test_a_fuselage_wider_than_blur_widens_the_height_std_across_the_axis():
                             np.zeros((0, 0), bool), "fin")
 
     def height(d):
-        return height_from_length(CAM, d.nose_px, d.tail_px, fuselage_length_m=L,
-                                  reference_station_m=6.0, nose_cov=d.nose_cov_px2,
-                                  tail_cov=d.tail_cov_px2)
+        return height_from_length(CAM, d.nose_px, d.tail_px, Fuselage(L, 6.0),
+                                  nose_cov=d.nose_cov_px2, tail_cov=d.tail_cov_px2)
 
     before = height(det)
     err = before.height_m - 30.0

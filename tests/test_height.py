@@ -8,6 +8,7 @@ from flyby.photogrammetry.lights import detect_spots, match_lights
 from flyby.physics.aircraft_mesh import twin_jet_mesh
 from flyby.physics.camera import CameraModel
 from flyby.physics.height import (
+    Fuselage,
     fuselage_from_endpoints,
     height_from_length,
     height_from_plane,
@@ -80,9 +81,9 @@ def test_lateral_offset_from_the_fuselage_length():
     r, m, pcam, det = measure(EAST, truth, (0.5, 4.0, 180.0), seed=12)
     naive = height_from_plane(pcam, det.reference_px)
     assert abs(naive.height_m - truth[2]) > 0.8          # the centreline assumption fails
-    h = height_from_length(pcam, det.nose_px, det.tail_px, fuselage_length_m=LENGTH,
-                           reference_station_m=REF, nose_cov=det.nose_cov_px2,
-                           tail_cov=det.tail_cov_px2, orientation_cov=m.pose.covariance)
+    h = height_from_length(pcam, det.nose_px, det.tail_px, Fuselage(LENGTH, REF),
+                           nose_cov=det.nose_cov_px2, tail_cov=det.tail_cov_px2,
+                           orientation_cov=m.pose.covariance)
     assert abs(h.height_m - truth[2]) < 0.3 and abs(h.y_plane_m - truth[1]) < 1.5
     assert np.degrees(h.pitch_rad) == pytest.approx(4.0, abs=0.5)
     assert h.method == "length"
@@ -108,9 +109,9 @@ def test_height_std_is_honest_over_seeds_and_geometries():
         truth = np.array([rng.uniform(-35, 35), rng.uniform(-15, 15), rng.uniform(40, 52)])
         att = (rng.uniform(-2, 2), rng.uniform(1, 6), 180.0 * (k % 2) + rng.uniform(-1, 1))
         _, m, pcam, det = measure(EAST, truth, att, seed=30 + k)
-        h = height_from_length(pcam, det.nose_px, det.tail_px, fuselage_length_m=LENGTH,
-                               reference_station_m=REF, nose_cov=det.nose_cov_px2,
-                               tail_cov=det.tail_cov_px2, orientation_cov=m.pose.covariance)
+        h = height_from_length(pcam, det.nose_px, det.tail_px, Fuselage(LENGTH, REF),
+                               nose_cov=det.nose_cov_px2, tail_cov=det.tail_cov_px2,
+                               orientation_cov=m.pose.covariance)
         z.append((h.height_m - truth[2]) / h.height_std_m)
     rms = float(np.sqrt(np.mean(np.square(z))))
     assert 0.2 < rms < 2.0, z
@@ -144,8 +145,7 @@ def test_fuselage_from_endpoints_is_exact():
     n3, t3, y = fuselage_from_endpoints(cam, cam.project(nose), cam.project(tail), LENGTH)
     assert np.allclose(n3, nose, atol=1e-8) and np.allclose(t3, tail, atol=1e-8)
     assert y == pytest.approx(9.0, abs=1e-9)
-    h = height_from_length(cam, cam.project(nose), cam.project(tail), fuselage_length_m=LENGTH,
-                           reference_station_m=REF)
+    h = height_from_length(cam, cam.project(nose), cam.project(tail), Fuselage(LENGTH, REF))
     assert np.allclose(h.position_m, nose + REF / LENGTH * (tail - nose), atol=1e-8)
     assert h.height_std_m == 0.0
 
@@ -229,10 +229,9 @@ def test_height_validation():
     with pytest.raises(ValueError, match="coincide"):
         fuselage_from_endpoints(cam, uv, uv, LENGTH)
     with pytest.raises(ValueError, match="reference_station_m"):
-        height_from_length(cam, uv, uv + 50, fuselage_length_m=LENGTH, reference_station_m=30)
+        height_from_length(cam, uv, uv + 50, Fuselage(LENGTH, 30))
     with pytest.raises(ValueError, match="length_std_m"):
-        height_from_length(cam, uv, uv + 50, fuselage_length_m=LENGTH, reference_station_m=REF,
-                           length_std_m=-1.0)
+        height_from_length(cam, uv, uv + 50, Fuselage(LENGTH, REF, length_std_m=-1.0))
     with pytest.raises(ValueError, match="2 cameras"):
         triangulate([cam], [uv])
     with pytest.raises(ValueError, match="parallel"):

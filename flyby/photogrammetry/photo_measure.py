@@ -38,6 +38,7 @@ from flyby.photogrammetry.pick_points import POINT_KINDS, PhotoPicks
 from flyby.photogrammetry.pose import PoseResult, initial_orientation, refine_pose
 from flyby.physics.camera import CameraModel, look_at_orientation
 from flyby.physics.height import (
+    Fuselage,
     HeightResult,
     fuselage_from_endpoints,
     height_from_length,
@@ -181,9 +182,9 @@ def _height(cam, det, pose, length_m, ref_m, centreline, ref_picked):
     if centreline or not tips:
         return height_from_plane(cam, det.reference_px, pixel_cov=det.reference_cov_px2,
                                  orientation_cov=pose.covariance), "centreline"
-    hl = height_from_length(cam, det.nose_px, det.tail_px, fuselage_length_m=length_m,
-                            reference_station_m=ref_m, nose_cov=det.nose_cov_px2,
-                            tail_cov=det.tail_cov_px2, orientation_cov=pose.covariance)
+    hl = height_from_length(cam, det.nose_px, det.tail_px, Fuselage(length_m, ref_m),
+                            nose_cov=det.nose_cov_px2, tail_cov=det.tail_cov_px2,
+                            orientation_cov=pose.covariance)
     if not ref_picked:
         return hl, "length"
     hp = height_from_plane(cam, det.reference_px, y_plane_m=hl.y_plane_m,
@@ -306,8 +307,7 @@ def _credible(cam, det, hl, length_m, diam_m, ref_m) -> str:
     centreline)."""
     try:
         if hl is None:
-            hl = height_from_length(cam, det.nose_px, det.tail_px, fuselage_length_m=length_m,
-                                    reference_station_m=ref_m)
+            hl = height_from_length(cam, det.nose_px, det.tail_px, Fuselage(length_m, ref_m))
     except ValueError as exc:
         return f"detection not credible: {exc}"
     return detection_credibility(cam, det.nose_px, det.tail_px, det.diameter_px,

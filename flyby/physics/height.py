@@ -27,8 +27,8 @@ import numpy as np
 
 from flyby.physics.camera import CameraModel, as_camera
 
-__all__ = ["HeightResult", "ray_plane_point", "height_from_plane", "fuselage_from_endpoints",
-           "height_from_length", "triangulate"]
+__all__ = ["HeightResult", "Fuselage", "ray_plane_point", "height_from_plane",
+           "fuselage_from_endpoints", "height_from_length", "triangulate"]
 
 
 @dataclass(frozen=True)
@@ -178,26 +178,45 @@ def fuselage_from_endpoints(camera, nose_px, tail_px, fuselage_length_m: float):
     return c + dy / dn[1] * dn, c + dy / dt[1] * dt, float(c[1] + dy)
 
 
-def height_from_length(camera, nose_px, tail_px, *, fuselage_length_m: float,
-                       reference_station_m: float, nose_cov=None, tail_cov=None,
-                       orientation_cov=None, length_std_m: float = 0.0) -> HeightResult:
+@dataclass(frozen=True)
+class Fuselage:
+    """The fuselage between the tips a camera sees.
+
+    Attributes
+    ----------
+    length_m : float
+        Nose tip to tail-cone tip [m].
+    reference_station_m : float
+        The reference point on the axis, this far aft of the nose tip [m].
+    length_std_m : float
+        Uncertainty of the length as seen (e.g. tip shapes) [m].
+    """
+
+    length_m: float
+    reference_station_m: float
+    length_std_m: float = 0.0
+
+
+def height_from_length(camera, nose_px, tail_px, fuselage: Fuselage, *, nose_cov=None,
+                       tail_cov=None, orientation_cov=None) -> HeightResult:
     """Reference point from one camera, the fuselage tips and the fuselage length.
 
     The lateral offset comes from the apparent length (:func:`fuselage_from_endpoints`) and
-    the reference point is ``nose + reference_station_m / fuselage_length_m * (tail - nose)``.
+    the reference point is ``nose + reference_station_m / length_m * (tail - nose)``.
 
     Parameters
     ----------
     camera : CameraModel or site camera
     nose_px, tail_px : array_like (2,)
         Images of the nose tip and the tail-cone tip [px].
-    fuselage_length_m, reference_station_m : float
+    fuselage : Fuselage
+        Its length, the reference point's station and the length's uncertainty [m].
     nose_cov, tail_cov : (2, 2) [px^2] or float [px], optional
     orientation_cov : (3, 3) [rad^2], optional
-    length_std_m : float
-        Uncertainty of the fuselage length as seen (e.g. tip shapes) [m].
     """
     cam = as_camera(camera)
+    fuselage_length_m, reference_station_m = fuselage.length_m, fuselage.reference_station_m
+    length_std_m = fuselage.length_std_m
     if not 0 <= reference_station_m <= fuselage_length_m:
         raise ValueError(f"reference_station_m must be within [0, fuselage_length_m], "
                          f"got {reference_station_m!r}")
