@@ -129,14 +129,24 @@ def _revolution(stations, radii, n_around, centre=(0.0, 0.0)):
     return np.stack([x, y, z], axis=-1)
 
 
-def _surface(b: _Builder, root, tip, chord_root, chord_tip, thick_root, thick_tip,
-             part: str, n_chord: int = 8, vertical: bool = False):
-    """A tapered lifting surface from `root` to `tip` leading-edge points (body axes)."""
+@dataclass(frozen=True)
+class _Section:
+    """A section of a lifting surface: its leading-edge point (body axes) [m], chord [m]
+    and relative thickness [-]."""
+
+    leading_edge: tuple
+    chord: float
+    thickness: float
+
+
+def _surface(b: _Builder, root: _Section, tip: _Section, part: str, n_chord: int = 8,
+             vertical: bool = False):
+    """A tapered lifting surface from the `root` to the `tip` section (body axes)."""
     s = np.linspace(0.0, 1.0, n_chord)
     prof = 4.0 * s * (1.0 - s) * (1.0 - 0.3 * s)            # thickness shape along chord
     prof /= prof.max()
     secs = []
-    for le, c, t in ((root, chord_root, thick_root), (tip, chord_tip, thick_tip)):
+    for le, c, t in ((sec.leading_edge, sec.chord, sec.thickness) for sec in (root, tip)):
         le = np.asarray(le, float)
         x = le[0] - s * c
         half = 0.5 * t * c * prof
@@ -210,16 +220,18 @@ def twin_jet_mesh(fuselage_length_m: float = 20.6, fuselage_diameter_m: float = 
     for side in (1.0, -1.0):
         tip_le = (x_le - semi * np.tan(np.radians(18.0)), side * semi,
                   0.55 * rad - semi * np.tan(np.radians(4.0)))
-        _surface(b, (x_le, 0.0, 0.55 * rad), tip_le, c_root, c_tip, 0.14, 0.11, "wing")
+        _surface(b, _Section((x_le, 0.0, 0.55 * rad), c_root, 0.14),
+                 _Section(tip_le, c_tip, 0.11), "wing")
     # Fin: root on the fuselage top at 0.76 L, swept 30 deg, 0.18 L high; T-tail on top.
     h_fin, fc_root, fc_tip = 0.18 * L, 0.18 * L, 0.11 * L
     fin_root = (x_of(0.76 * L), 0.0, -0.6 * rad)
     fin_tip = (fin_root[0] - h_fin * np.tan(np.radians(30.0)), 0.0, fin_root[2] - h_fin)
-    _surface(b, fin_root, fin_tip, fc_root, fc_tip, 0.12, 0.10, "fin", vertical=True)
+    _surface(b, _Section(fin_root, fc_root, 0.12),
+             _Section(fin_tip, fc_tip, 0.10), "fin", vertical=True)
     hs_semi, hc_root, hc_tip = 0.21 * L, 0.11 * L, 0.05 * L
     for side in (1.0, -1.0):
         tip = (fin_tip[0] - hs_semi * np.tan(np.radians(28.0)), side * hs_semi, fin_tip[2])
-        _surface(b, fin_tip, tip, hc_root, hc_tip, 0.10, 0.09, "stabilizer")
+        _surface(b, _Section(fin_tip, hc_root, 0.10), _Section(tip, hc_tip, 0.09), "stabilizer")
     # Nacelles beside the rear fuselage, slightly above the axis, on short pylons.
     n_len, n_rad = 0.17 * L, 0.22 * diam
     ns = np.linspace(0.0, 1.0, 10)
@@ -249,12 +261,26 @@ def _check_dims(length, diam, ref):
         raise ValueError(f"reference_station_m must be within [0, {length:g}] m, got {ref!r}")
 
 
-def _fuselage(b: _Builder, length, diam, ref, *, nose_frac, cyl_end, end_frac, tail_pow,
-              n_around=24, n_along=48, tail_up=0.0):
-    """Fuselage of revolution: elliptic nose over `nose_frac` D, cylinder to `cyl_end` L,
-    tail cone to `end_frac` of the radius; `tail_up` lifts the cone's axis (a fraction of
-    the radius at the tip, kept small so that the tip stays near the axis)."""
+@dataclass(frozen=True)
+class _FuselageShape:
+    """A fuselage of revolution's shape: elliptic nose over `nose_frac` D, cylinder to
+    `cyl_end` L, tail cone to `end_frac` of the radius with the exponent `tail_pow`;
+    `tail_up` lifts the cone's axis (a fraction of the radius at the tip, kept small so that
+    the tip stays near the axis)."""
+
+    nose_frac: float
+    cyl_end: float
+    end_frac: float
+    tail_pow: float
+    tail_up: float = 0.0
+
+
+def _fuselage(b: _Builder, length, diam, ref, shape: _FuselageShape, n_around=24, n_along=48):
+    """The fuselage of revolution of `shape`, `length` [m] long, `diam` [m] in diameter,
+    the reference point `ref` [m] aft of the nose tip at the origin."""
     rad, L = 0.5 * diam, length
+    nose_frac, cyl_end, end_frac = shape.nose_frac, shape.cyl_end, shape.end_frac
+    tail_pow, tail_up = shape.tail_pow, shape.tail_up
     ln, ltc = nose_frac * diam, cyl_end * L
     u = np.linspace(0.0, 1.0, n_along)
     s = np.concatenate([ln * (1 - np.cos(0.5 * np.pi * u[: n_along // 3])),
@@ -286,20 +312,23 @@ def business_jet_mesh(fuselage_length_m: float = 15.4, fuselage_diameter_m: floa
     _check_dims(length, diam, ref)
     rad, L = 0.5 * diam, length
     b = _Builder()
-    _fuselage(b, L, diam, ref, nose_frac=2.4, cyl_end=0.62, end_frac=0.12, tail_pow=1.5)
+    _fuselage(b, L, diam, ref,
+              _FuselageShape(nose_frac=2.4, cyl_end=0.62, end_frac=0.12, tail_pow=1.5))
     semi, c_root, c_tip = 0.48 * L, 0.19 * L, 0.07 * L
     x_le = ref - 0.40 * L
     for side in (1.0, -1.0):
         tip_le = (x_le - semi * np.tan(np.radians(24.0)), side * semi,
                   0.6 * rad - semi * np.tan(np.radians(3.0)))
-        _surface(b, (x_le, 0.0, 0.6 * rad), tip_le, c_root, c_tip, 0.13, 0.10, "wing")
+        _surface(b, _Section((x_le, 0.0, 0.6 * rad), c_root, 0.13),
+                 _Section(tip_le, c_tip, 0.10), "wing")
     h_fin, fc_root, fc_tip = 0.22 * L, 0.17 * L, 0.10 * L
     fin_root = (ref - 0.78 * L, 0.0, -0.6 * rad)
     fin_tip = (fin_root[0] - h_fin * np.tan(np.radians(38.0)), 0.0, fin_root[2] - h_fin)
-    _surface(b, fin_root, fin_tip, fc_root, fc_tip, 0.12, 0.10, "fin", vertical=True)
+    _surface(b, _Section(fin_root, fc_root, 0.12),
+             _Section(fin_tip, fc_tip, 0.10), "fin", vertical=True)
     for side in (1.0, -1.0):
         tip = (fin_tip[0] - 0.2 * L * np.tan(np.radians(30.0)), side * 0.2 * L, fin_tip[2])
-        _surface(b, fin_tip, tip, 0.10 * L, 0.05 * L, 0.10, 0.09, "stabilizer")
+        _surface(b, _Section(fin_tip, 0.10 * L, 0.10), _Section(tip, 0.05 * L, 0.09), "stabilizer")
     n_len, n_rad = 0.19 * L, 0.24 * diam
     ns = np.linspace(0.0, 1.0, 10)
     nr = n_rad * (0.75 + 0.25 * np.sin(np.pi * np.minimum(ns / 0.6, 1.0) * 0.5)
@@ -329,14 +358,15 @@ def turboprop_mesh(fuselage_length_m: float = 22.7, fuselage_diameter_m: float =
     _check_dims(length, diam, ref)
     rad, L = 0.5 * diam, length
     b = _Builder()
-    _fuselage(b, L, diam, ref, nose_frac=1.2, cyl_end=0.70, end_frac=0.15, tail_pow=1.3,
-              tail_up=0.0)
+    _fuselage(b, L, diam, ref,
+              _FuselageShape(nose_frac=1.2, cyl_end=0.70, end_frac=0.15, tail_pow=1.3, tail_up=0.0))
     semi, c_root, c_tip = 0.55 * L, 0.10 * L, 0.06 * L
     x_le = ref - 0.38 * L
     for side in (1.0, -1.0):
         tip_le = (x_le - semi * np.tan(np.radians(3.0)), side * semi,
                   -1.05 * rad + semi * np.tan(np.radians(1.5)))
-        _surface(b, (x_le, 0.0, -1.05 * rad), tip_le, c_root, c_tip, 0.16, 0.12, "wing")
+        _surface(b, _Section((x_le, 0.0, -1.05 * rad), c_root, 0.16),
+                 _Section(tip_le, c_tip, 0.12), "wing")
     for side in (1.0, -1.0):
         ns = np.linspace(0.0, 1.0, 10)
         n_len, n_rad = 0.24 * L, 0.18 * diam
@@ -347,11 +377,12 @@ def turboprop_mesh(fuselage_length_m: float = 22.7, fuselage_diameter_m: float =
     h_fin, fc_root, fc_tip = 0.20 * L, 0.20 * L, 0.10 * L
     fin_root = (ref - 0.74 * L, 0.0, -0.7 * rad)
     fin_tip = (fin_root[0] - h_fin * np.tan(np.radians(35.0)), 0.0, fin_root[2] - h_fin)
-    _surface(b, fin_root, fin_tip, fc_root, fc_tip, 0.12, 0.10, "fin", vertical=True)
+    _surface(b, _Section(fin_root, fc_root, 0.12),
+             _Section(fin_tip, fc_tip, 0.10), "fin", vertical=True)
     hs_root = (ref - 0.84 * L, 0.0, -0.3 * rad)
     for side in (1.0, -1.0):
         tip = (hs_root[0] - 0.2 * L * np.tan(np.radians(10.0)), side * 0.2 * L, hs_root[2])
-        _surface(b, hs_root, tip, 0.10 * L, 0.06 * L, 0.10, 0.09, "stabilizer")
+        _surface(b, _Section(hs_root, 0.10 * L, 0.10), _Section(tip, 0.06 * L, 0.09), "stabilizer")
     for side in (1.0, -1.0):                       # a small pylon part: wing-body fairing
         x0, x1 = x_le + 0.02 * L, x_le - 0.12 * L
         quad = np.array([[x0, side * 0.5 * rad, -0.95 * rad], [x1, side * 0.5 * rad,
