@@ -23,6 +23,7 @@ from flowangles.diagnosis.pool import RefitPool
 from flowangles.diagnosis.steps import ScoreOptions, score_tests
 from flowangles.estimation.imu_noise import floor_sigma, noise_middle, predicted_rms
 from flowangles.estimation.residual_analysis import (
+    RecordLayout,
     effective_sample_size,
     ljung_box,
     localise,
@@ -282,16 +283,16 @@ def test_localise_finds_the_window_and_the_band():
     burst = (t > 20) & (t < 25)
     z[burst, 0] += 8 * np.sin(2 * np.pi * 1.0 * t[burst])
     q = np.where(burst, np.sin(2 * np.pi * 1.0 * t), 0.0) + 0.01 * rng.standard_normal(t.size)
-    (row,) = localise(t, z, np.zeros_like(z), ("pda",), ((0, t.size),), ("m",), {"q": q})
+    layout = RecordLayout(t, ("pda",), ((0, t.size),), ("m",))
+    (row,) = localise(layout, z, np.zeros_like(z), {"q": q})
     assert row.above_floor and row.excess > 2
     assert 17 <= row.window[0] <= 23 and row.window_excess > 4
     assert row.band == (0.5, 2.0)
     assert row.input == "q" and row.coherence > row.coherence_limit
-    (quiet,) = localise(t, rng.normal(0, 1, (t.size, 1)), np.zeros((t.size, 1)), ("pda",),
-                        ((0, t.size),), ("m",))
+    (quiet,) = localise(layout, rng.normal(0, 1, (t.size, 1)), np.zeros((t.size, 1)))
     assert not quiet.above_floor and abs(quiet.excess - 1) < 0.1
     with pytest.raises(ValueError, match="z and y must have the same shape"):
-        localise(t, z, np.zeros((3, 1)), ("pda",), ((0, t.size),), ("m",))
+        localise(layout, z, np.zeros((3, 1)))
 
 
 def _toy(rng, n=2000, effect=0.0):

@@ -239,8 +239,8 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
                                if k in fpr.shared}}, config.noise_draws, config.seed)
     pool.start(data, draws, config.max_iter)
     rough = turbulence_pattern(
-        localise(data.t, data.z, first.result.outputs, data.outputs, data.segments,
-                 data.names), data.outputs, len(data.names), config.turbulence_excess)
+        localise(data, data.z, first.result.outputs), data.outputs, len(data.names),
+        config.turbulence_excess)
     if rough:
         say({"event": "turbulence", "cost": first.result.cost})
     fit, findings, ambiguous, steps, excluded = first, [], [], [], set()
@@ -506,8 +506,8 @@ def _conclude(data, fits: tuple, verdicts: _Verdicts, config, say, draws,
 
     def where(k: int) -> list:
         f = fits[k]
-        return localise(data.t, data.z, f.result.outputs, data.outputs, data.segments,
-                        data.names, inputs, floor_model=_floor_model(data, f, draws))
+        return localise(data, data.z, f.result.outputs, inputs,
+                        floor_model=_floor_model(data, f, draws))
 
     before, after = (map_jobs or (lambda fn, n: [fn(k) for k in range(n)]))(where, 2)
     turb = turbulence_finding(after, fit, data, config.turbulence_excess)

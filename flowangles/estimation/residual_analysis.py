@@ -36,8 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BANDS", "EXCESS_THRESHOLD", "LocalRow", "effective_sample_size", "ljung_box",
-           "localise", "noise_floor", "theil_split"]
+__all__ = ["BANDS", "EXCESS_THRESHOLD", "LocalRow", "RecordLayout", "effective_sample_size",
+           "ljung_box", "localise", "noise_floor", "theil_split"]
 
 BANDS = ((0.0, 0.1), (0.1, 0.5), (0.5, 2.0), (2.0, np.inf))
 EXCESS_THRESHOLD = 2.0
@@ -156,23 +156,40 @@ class LocalRow:
         return out
 
 
-def localise(t: np.ndarray, z: np.ndarray, y: np.ndarray, outputs: Sequence[str],
-             segments: Sequence[tuple[int, int]], names: Sequence[str],
-             inputs: dict | None = None, window_s: float = 5.0,
-             floor_model: np.ndarray | None = None) -> tuple[LocalRow, ...]:
-    """Residual statistics per channel and maneuver.
+@dataclass(frozen=True)
+class RecordLayout:
+    """What the rows and columns of a fit's samples are.
 
-    Parameters
+    Attributes
     ----------
     t : ndarray (N,)
         Time [s].
-    z, y : ndarray (N, m)
-        Recorded (NaN where not compared) and model outputs.
     outputs : sequence of str
+        The output channels, one per column.
     segments : sequence of (int, int)
         Rows of each maneuver.
     names : sequence of str
         Maneuver names.
+    """
+
+    t: np.ndarray
+    outputs: Sequence[str]
+    segments: Sequence[tuple[int, int]]
+    names: Sequence[str]
+
+
+def localise(layout: RecordLayout, z: np.ndarray, y: np.ndarray, inputs: dict | None = None,
+             window_s: float = 5.0, floor_model: np.ndarray | None = None
+             ) -> tuple[LocalRow, ...]:
+    """Residual statistics per channel and maneuver.
+
+    Parameters
+    ----------
+    layout : RecordLayout
+        Time, output channels, maneuver rows and names (any object with ``t``, ``outputs``,
+        ``segments`` and ``names``, as the diagnosis's ``EffectData``).
+    z, y : ndarray (N, m)
+        Recorded (NaN where not compared) and model outputs.
     inputs : dict of str to ndarray (N,), optional
         Input channels for the coherence and cross-correlation (``q``, ``de`` ...).
     window_s : float
@@ -181,6 +198,7 @@ def localise(t: np.ndarray, z: np.ndarray, y: np.ndarray, outputs: Sequence[str]
         Residual RMS the noise-floor model predicts per maneuver and channel
         (:func:`flowangles.estimation.imu_noise.predicted_rms`).
     """
+    t, outputs, segments, names = layout.t, layout.outputs, layout.segments, layout.names
     z, y = np.asarray(z, float), np.asarray(y, float)
     if z.shape != y.shape or z.ndim != 2 or z.shape[1] != len(outputs):
         raise ValueError(f"z and y must have the same shape (N, {len(outputs)}), got "
