@@ -8,7 +8,9 @@
 * the checks before anything is computed: :mod:`~flyby.io.photo_checks`,
   :mod:`~flyby.io.flyby_checks`, :mod:`~flyby.io.image_header`, :mod:`~flyby.io.input_limits`;
 * the results: :mod:`~flyby.io.flybys_file` (``flybys.csv``), :mod:`~flyby.io.atomic`
-  (atomic writes) and :mod:`~flyby.io.result_set` (results written as one unit).
+  (atomic writes), :mod:`~flyby.io.result_set` (results written as one unit) with
+  :mod:`~flyby.io.output_folder` (the folder checked first) and :mod:`~flyby.io.file_names`
+  (file names from data, paths kept inside their folder).
 
 Importable from here (each loaded on first use)::
 

@@ -50,9 +50,9 @@ from typing import Any
 import numpy as np
 
 from flyby.io.atomic import read_json, write_json
+from flyby.io.file_names import inside_folder
 from flyby.io.image_header import image_size
 from flyby.io.input_limits import brief
-from flyby.io.result_set import inside_folder
 from flyby.io.tomlfile import did_you_mean
 from flyby.photogrammetry.pick_points import PICK_STD_PX, POINT_KINDS, PhotoPicks, pixel_point
 

@@ -26,14 +26,13 @@ output folder is checked before the work starts (a folder or creatable, writable
 space): :class:`OutputFolderError`, exit status 3 of the command-line tools, as any failure to
 write the results (full disk, file size limit, read-only file system).
 
-:func:`safe_name` makes file names from data (maneuver names, photo names): only
-``[A-Za-z0-9_.-]``, no leading dot, bounded length, unique. :func:`inside_folder` resolves a
-path a file names (campaign.toml ``file``, photos.csv ``file``) inside its folder or refuses it.
+The output folder's check is :mod:`flyby.io.output_folder`, the names of files made from data
+and the paths files name inside their folder :mod:`flyby.io.file_names`; their names are
+importable from here too.
 """
 
 from __future__ import annotations
 
-import errno
 import fcntl
 import fnmatch
 import hashlib
@@ -49,23 +48,20 @@ from pathlib import Path
 from typing import Any
 
 from flyby.io.atomic import read_json
+from flyby.io.file_names import inside_folder, safe_name
+from flyby.io.output_folder import (
+    ENVIRONMENT_ERRNOS,
+    MIN_FREE_BYTES,
+    WRITE_ERRNOS,
+    OutputFolderError,
+    check_output_folder,
+    folder_error,
+)
 
 __all__ = ["ENVIRONMENT_ERRNOS", "MIN_FREE_BYTES", "WRITE_ERRNOS", "OutputFolderError",
            "ResultMismatchError", "ResultSet", "check_output_folder", "check_result_file",
            "exclusive", "inside_folder", "manifest_path", "read_manifest", "recover", "safe_name",
            "same_campaign", "sha256_file", "verify"]
-
-MIN_FREE_BYTES = 32 * 1024 * 1024
-"""Free space an output folder must have before a command starts [bytes]."""
-
-ENVIRONMENT_ERRNOS = frozenset(getattr(errno, n) for n in (
-    "ENOSPC", "EDQUOT", "EROFS", "EFBIG", "EACCES", "EPERM", "ENOTDIR", "EISDIR", "EIO")
-    if hasattr(errno, n))
-"""Error numbers that, when writing results, are a problem of the environment (exit 3)."""
-
-WRITE_ERRNOS = frozenset(getattr(errno, n) for n in ("ENOSPC", "EDQUOT", "EROFS", "EFBIG")
-                         if hasattr(errno, n))
-"""Error numbers that are a problem of the environment wherever they happen (exit 3)."""
 
 MANIFEST_FORMAT = "airdata result manifest"
 
@@ -87,13 +83,6 @@ OWNED = {
 }
 
 
-class OutputFolderError(Exception):
-    """The output folder cannot take the results (not a folder, not writable, full, locked
-    by another run): an environment problem, exit status 3."""
-
-    exit_status = 3
-
-
 class ResultMismatchError(ValueError):
     """A result file that is not the one its manifest names (another run, edited, or from
     another campaign): bad input, exit status 2."""
@@ -111,112 +100,6 @@ def sha256_file(path: str | os.PathLike) -> str:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
-
-
-# ----------------------------------------------------------------------------- names, paths
-
-_UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
-
-
-def safe_name(text: str, used: set[str] | None = None, max_len: int = 80) -> str:
-    """A file-name part made from data: only ``[A-Za-z0-9_.-]``, no leading dot, at most
-    `max_len` characters, and not in `used` (which receives it).
-
-    A name that had to be changed, or that collides, gets a short hash of the original text,
-    so two different names never give one file. ``safe_name("dyn_01") == "dyn_01"``;
-    ``safe_name("a/../../x/evil")`` is ``"a_.._.._x_evil"`` (no separator is left).
-    """
-    text = str(text)
-    s = _UNSAFE.sub("_", text).lstrip(".") or "_"
-    digest = hashlib.sha1(text.encode("utf-8")).hexdigest()[:8]
-    if len(s) > max_len:
-        s = f"{s[:max_len - 9]}_{digest}"
-    if used is not None:
-        if s in used:
-            s = f"{s[:max_len - 9]}_{digest}"
-        k = 2
-        base = s
-        while s in used:
-            s = f"{base}_{k}"
-            k += 1
-        used.add(s)
-    return s
-
-
-def inside_folder(folder: str | os.PathLike, name: str, where: str) -> Path:
-    """The path `name` (as written in a file) taken relative to `folder`, refused if it is
-    absolute or leaves the folder.
-
-    Relative paths with ``..`` that stay inside are fine (``a/../b.csv``). Symbolic links
-    placed in the folder are the user's and are followed. `where` names the file and the
-    line for the message (``"campaign.toml: line 12"``).
-
-    Raises
-    ------
-    ValueError
-        Naming `where` and the path.
-    """
-    p = Path(name)
-    if p.is_absolute() or name.startswith(("/", "\\")) or re.match(r"^[A-Za-z]:", name):
-        raise ValueError(f"{where}: the path {name!r} is absolute; files must be given "
-                         f"relative to the folder {folder} (and lie inside it)")
-    parts = os.path.normpath(name.replace("\\", "/")).split(os.sep)
-    if parts[0] == ".." or name.strip() in ("", "."):
-        raise ValueError(f"{where}: the path {name!r} leaves the folder {folder}; files must "
-                         "lie inside it")
-    return Path(folder) / name
-
-
-# ----------------------------------------------------------------------------- folder checks
-
-def _env_error(out: Path, what: str, exc: OSError | None = None) -> OutputFolderError:
-    why = f": {exc.strerror or exc}" if exc is not None else ""
-    return OutputFolderError(f"output folder {out}: {what}{why}")
-
-
-def check_output_folder(out: str | os.PathLike, min_free: int = MIN_FREE_BYTES) -> Path:
-    """Check (and create) the output folder before the work starts.
-
-    It must be a folder or creatable, writable, and have `min_free` bytes free.
-
-    Raises
-    ------
-    OutputFolderError
-        Naming the folder and what is wrong with it.
-    """
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise OutputFolderError(f"output folder {out}: is a file, not a folder")
-    if not out.exists():
-        for parent in out.parents:
-            if parent.exists():
-                if not parent.is_dir():
-                    raise OutputFolderError(f"output folder {out}: cannot be created, "
-                                            f"{parent} is a file")
-                break
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise _env_error(out, "cannot be created", exc) from None
-    probe = out / f".write_test.{os.getpid()}"
-    try:
-        fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-        try:
-            os.write(fd, b"x")
-        finally:
-            os.close(fd)
-    except OSError as exc:
-        raise _env_error(out, "is not writable", exc) from None
-    finally:
-        try:
-            probe.unlink()
-        except OSError:
-            pass
-    free = shutil.disk_usage(out).free
-    if free < min_free:
-        raise OutputFolderError(f"output folder {out}: only {free / 2**20:.1f} MB free, "
-                                f"{min_free / 2**20:.0f} MB needed")
-    return out
 
 
 # ----------------------------------------------------------------------------- locking
@@ -349,7 +232,7 @@ def exclusive(folder: str | os.PathLike, command: str, min_free: int = MIN_FREE_
     try:
         got = lock.acquire()
     except OSError as exc:
-        raise _env_error(out, f"cannot create the lock file {lock.path.name}", exc) from None
+        raise folder_error(out, f"cannot create the lock file {lock.path.name}", exc) from None
     if not got:
         raise OutputFolderError(f"output folder {out}: another run of {command!r} is writing "
                                 f"into it ({lock.owner()}); close it first")
@@ -451,7 +334,7 @@ class ResultSet:
         try:
             got = self._lock.acquire()
         except OSError as exc:
-            raise _env_error(self.out, f"cannot create the lock file {self._lock.path.name}",
+            raise folder_error(self.out, f"cannot create the lock file {self._lock.path.name}",
                              exc) from None
         if not got:
             raise OutputFolderError(
@@ -464,7 +347,7 @@ class ResultSet:
             self.staging.mkdir()
         except OSError as exc:
             self._lock.release()
-            raise _env_error(self.out, "cannot prepare the results", exc) from None
+            raise folder_error(self.out, "cannot prepare the results", exc) from None
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
@@ -474,13 +357,13 @@ class ResultSet:
                     self._commit()
                 except OSError as err:
                     shutil.rmtree(self.staging, ignore_errors=True)
-                    raise _env_error(self.out, "the results could not be written (the "
+                    raise folder_error(self.out, "the results could not be written (the "
                                      "previous results are kept)", err) from err
                 return False
             shutil.rmtree(self.staging, ignore_errors=True)
             if isinstance(exc, OSError) and not isinstance(exc, FileNotFoundError) and (
                     exc.errno in ENVIRONMENT_ERRNOS or _under(exc.filename, self.staging)):
-                raise _env_error(self.out, "the results could not be written (the "
+                raise folder_error(self.out, "the results could not be written (the "
                                  "previous results are kept)", exc) from exc
             return False
         finally:

@@ -53,9 +53,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flyby.io.atomic import atomic_write_text
+from flyby.io.file_names import inside_folder
 from flyby.io.image_header import MAX_IMAGE_PIXELS
 from flyby.io.input_limits import brief, csv_rows, read_text_file
-from flyby.io.result_set import inside_folder
 from flyby.io.tomlfile import (
     POSITIVE,
     NumberRange,
