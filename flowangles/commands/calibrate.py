@@ -202,6 +202,11 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
         still_air=args.still_air, mach_bands=args.mach_bands,
         biases_per_maneuver=args.biases_per_maneuver, colored=not args.no_colored_correction,
         position_error=pe, basic_position_error=pb, max_iter=args.max_iter)
+    if config.static_port_position_m is not None and not config.geometric_height:
+        notes.append("h stays pressure altitude (not made geometric): not every maneuver "
+                     "records 'oat', which [aircraft] static_port_position_m's correction "
+                     "of h to the c.g.'s geometric height needs")
+        print(f"note: {notes[-1]}", file=sys.stderr)
     n = sum(len(m["t"]) for m in maneuvers.values())
     if not args.quiet:
         print(f"calibrating {len(maneuvers)} maneuvers ({n} samples) from {campaign.path}; "
@@ -233,7 +238,11 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
                     "colored_correction": not args.no_colored_correction,
                     "method": args.method, "max_iter": args.max_iter,
                     "position_error": None if args.position_error is None else {
-                        "file": str(args.position_error), "noseboom_coefficients": list(pe)}},
+                        "file": str(args.position_error), "noseboom_coefficients": list(pe),
+                        "basic_coefficients": None if pb is None else list(pb)},
+                    "static_port_position_m": None if config.static_port_position_m is None
+                    else list(config.static_port_position_m),
+                    "geometric_height": config.geometric_height},
         "command": shlex.join(_argv(args)), "software": f"flowangles {__version__}",
         "seconds": round(time.perf_counter() - t0, 3),
     }
