@@ -338,6 +338,14 @@ def test_score_tests_size_power_collinearity_and_absorption(monkeypatch):
     assert np.sum((tab_s.statistic_white > 0.5) & ~tab_s.absorbed) >= 2  # two jobs at least
     assert np.array_equal(tab_f.statistic, tab_s.statistic)
     assert np.array_equal(np.concatenate(tab_f.step_std), np.concatenate(tab_s.step_std))
+    # a candidate wider than a segment's columns: e^T Mid e of the Jacobian's own middle
+    # matrix, the same as the middle matrix of its signature
+    monkeypatch.setattr(diagnosis_steps, "_segment_width", lambda jac: 0)
+    tab_w = score_tests(jac, np.ones_like(r), r, current, groups, ((0, len(r)),),
+                        ScoreOptions(0.5, noise))
+    np.testing.assert_allclose(tab_w.statistic, tab_s.statistic, rtol=1e-9)
+    np.testing.assert_allclose(np.concatenate(tab_w.step_std), np.concatenate(tab_s.step_std),
+                               rtol=1e-9)
     with pytest.raises(ValueError, match="groups must be disjoint"):
         score_tests(jac, np.ones_like(r), r, current, [np.array([0])], ((0, len(r)),))
 

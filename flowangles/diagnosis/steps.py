@@ -25,7 +25,7 @@ from scipy.stats import chi2, norm
 
 from flowangles.diagnosis.effect_models import EffectData, EffectModel, ModelSpec
 from flowangles.diagnosis.effects import Candidate
-from flowangles.estimation.block_normal import BlockNormal, jacobian_product
+from flowangles.estimation.block_normal import BlockJacobian, BlockNormal, jacobian_product
 from flowangles.estimation.imu_noise import noise_middle, white_variance
 from flowangles.estimation.output_error import OutputErrorResult, estimate_output_error
 from flowangles.estimation.residual_colour import morelli_klein_middle
@@ -132,16 +132,39 @@ class ScoreOptions:
     map_jobs: Callable[[Callable[[int], object], int], list] | None = None
 
 
+def _segment_width(jac) -> int:
+    """Columns a segment of `jac` touches at most (its shared and its own local ones)."""
+    if isinstance(jac, BlockJacobian):
+        return jac.shared.shape[2] + max((blk.shape[2] for blk in jac.local), default=0)
+    return jac.shape[2]
+
+
 def _alternative_middles(jac, w: np.ndarray, r: np.ndarray, segments, cols: list) -> list:
     """For each candidate of a pass, ``(d, e)`` its one-step parameter change (p,) and the
     map to its orthogonalized signature (p, k): the Morelli-Klein middle matrix (k, k) of the
     signature ``S e`` with the residual after the one-step fit, ``r - S d``; one product with
-    the Jacobian for the whole pass."""
-    prod = jacobian_product(jac, np.hstack([c for pair in cols for c in pair]))
+    the Jacobian for the whole pass.
+
+    A candidate of more columns than a segment touches (a zero shift of every maneuver) gets
+    ``e^T Mid e``, ``Mid`` the middle matrix of the Jacobian's own columns, segment by
+    segment (the same by linearity): its signature over all samples would be an array of
+    (N, m, k), quadratic in the campaign's size (4 GB at 160 maneuvers)."""
+    p = cols[0][1].shape[0] if cols else 0
+    wide = [e.shape[1] > _segment_width(jac) for _, e in cols]
+    prod = jacobian_product(jac, np.hstack([c for (d, e), wd in zip(cols, wide, strict=True)
+                                            for c in ((d,) if wd else (d, e))]))
     out, o = [], 0
-    for _d, e in cols:
+    for (_d, e), wd in zip(cols, wide, strict=True):
         ng = e.shape[1]
         r_alt = np.where(w > 0, r - prod[:, :, o], 0.0)
+        if wd:
+            o += 1
+            sub = np.flatnonzero(np.any(e != 0.0, axis=1))
+            mask = np.zeros(p, bool)
+            mask[sub] = True
+            mid = morelli_klein_middle(jac, w, r_alt, segments, p, mask)[np.ix_(sub, sub)]
+            out.append(e[sub].T @ mid @ e[sub])
+            continue
         proj = prod[:, :, o + 1:o + 1 + ng]
         o += 1 + ng
         out.append(morelli_klein_middle(proj, w, r_alt, segments, ng, np.ones(ng, bool)))
