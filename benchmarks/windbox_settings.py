@@ -1,24 +1,28 @@
 """The wind-box filter on data it was not tuned to (issue 14): per setting, over seeds.
 
-Each seed flies the 6-DOF simulator's wind box of the small campaign (414 s, calm air, wind
-8 m/s from 240 deg, no delays, a constant K, no static position error, the pda/pdb biases held
-at their truth as the output error gives them) at a setting other than ours -- sensor noise
-0.3x and 5x, recording rates 10 to 100 Hz, GPS at 1 or 10 Hz held between fixes, GPS at every
-sample, no ``gps_time`` column -- and analyses it with ``flowangles windbox``'s defaults
-(noise from the data, the delay profile over -0.1..0.3 s). Per setting it prints the mean NIS
-(median over the seeds) and how many boxes it left inside its bounds, the boxes with
-findings on this clean data (turbulence / not white / NIS: should be none), the boxes where a
-delay was adopted (should be none), and the RMS over the boxes of z = (estimate - truth) / std
-of each parameter (honest: 0.8-1.2; the truth of C_p0, C_p1 is the pdyn calibration that
-gives the true airspeed with the recorded basic static pressure, :func:`pdyn_truth`; it was
-0, 0 until issue 14's fourth session, an error floor of C_p1 ~ 1.4e-4 that did not fall with
-the noise, RMS z 9 at 0.03x noise; ``noise0.3:converged`` takes instead where the method
-converges without noise: the same box at a tenth of the noise (the same draws scaled) and
-the line through the two estimates taken to zero noise (the errors are linear in the noise
-there; at 0.01x the filter fails): the ports' error is not a
-line in pdyn, which Eq. 11 is). Two wrong models close the table: the
-data with pda, pdb recorded 0.13 s late analysed without delays, and the pda/pdb biases left
-out (held at 0): those should be caught (a finding, or a delay found).
+Each seed flies the 6-DOF simulator's wind box of the small campaign (414 s, calm air, wind 8
+m/s from 240 deg, no delays, a constant K, no static position error, the pda/pdb biases held at
+their truth as the output error gives them) at a setting other than ours -- sensor noise 0.3x
+and 5x, recording rates 10 to 100 Hz, GPS at 1 or 10 Hz held between fixes, GPS at every sample,
+no ``gps_time`` column -- and analyses it with ``flowangles windbox``'s defaults (noise from the
+data: the inputs' white noise, the GPS noise by EM, the drift and the velocity noise by the
+likelihood; the delay profile over -0.1..0.3 s). Per setting it prints the mean NIS (median over
+the seeds) and how many boxes it left inside its bounds, the boxes with findings on this clean
+data (turbulence / not white / NIS: should be none), the boxes where a delay was adopted (should
+be none), and the RMS over the boxes of z = (estimate - truth) / std of each parameter (honest:
+0.8-1.2; the truth of C_p0, C_p1 is the pdyn calibration that gives the true airspeed with the
+recorded basic static pressure, :func:`pdyn_truth`; it was 0, 0 until issue 14's fourth session,
+an error floor of C_p1 ~ 1.4e-4 that did not fall with the noise, RMS z 9 at 0.03x noise;
+``noise0.3:converged`` takes instead where the method converges without noise: the same box at a
+tenth of the noise (the same draws scaled) and the line through the two estimates taken to zero
+noise (the errors are linear in the noise there; at 0.01x the filter failed with NaN airspeed
+until issue 14's sixth session, an EM floor on the wrong axis): the ports' error is not a line
+in pdyn, which Eq. 11 is; ``static`` and ``noise0.3:static`` give the filter the basic system's
+position error and the ports' position, ``WindboxConfig.pst_position_error`` and
+``static_port_position_m``, and the truth is then the pdyn calibration against the c.g.'s free
+stream). Two wrong models close the table: the data with pda, pdb recorded 0.13 s late analysed
+without delays, and the pda/pdb biases left out (held at 0): those should be caught (a finding,
+or a delay found).
 
 The std carry the measured factors of :data:`flowangles.windbox.STD_FACTORS`, which were set
 from this table's seeds 0-19 without them; ``--first-seed 20`` gives the proof on other seeds.
@@ -50,6 +54,8 @@ SETTINGS = {
     "rate100": {"rate": 100.0}, "gps1": {"gps": 1.0}, "gps10": {"gps": 10.0},
     "gps_every25": {"rate": 25.0, "gps": 25.0}, "no_gps_time": {"gps_time": False},
     "noise0.3:converged": {"noise": 0.3, "cp_truth": "converged"},
+    "noise0.3:static": {"noise": 0.3, "static": True},
+    "static": {"static": True},
     "wrong:delay_left_out": {"tau": 0.13, "delays": "none"},
     "wrong:bias_left_out": {"bias_held": 0.0},
 }
@@ -73,14 +79,17 @@ def _effects(spec, seed: int = 0):
     return dataclasses.replace(eff, **{f: getattr(eff, f) * s for f in NOISE_FIELDS})
 
 
-def pdyn_truth(m, truth_at, eff) -> tuple[float, float]:
+def pdyn_truth(m, truth_at, eff, corrected: bool = False) -> tuple[float, float]:
     """The truth of C_p0 [Pa] and C_p1 [-] for this box: the airspeed ``a(oat) M(pdyn, pst)``
     takes the recorded basic static pressure, which senses the free stream at the ports' height
     plus their position error, while pdyn is the impact pressure at the probe (the noseboom's
     static at the probe). At a given Mach, qc is proportional to the static pressure, so the
     pdyn that gives the true airspeed is ``qc_probe * pst / p_probe``: its least-squares line
     on qc_probe over the box is the truth (``C_p0 = C_p1 = 0`` only with a perfect static
-    system: here the ports 0.6 m below the c.g. and ``dp_basic`` give C_p1 ~ 1.4e-4)."""
+    system: here the ports 0.6 m below the c.g. and ``dp_basic`` give C_p1 ~ 1.4e-4).
+    `corrected`: the filter was given the position error and the ports' position
+    (``WindboxConfig.pst_position_error``, ``static_port_position_m``), so its pst is the
+    c.g.'s free stream."""
     from flowangles.simulation.sensors import _hydrostatic, position_error, probe_flow
     from flyby.physics.airdata import cas_from_impact_pressure, impact_pressure_from_mach
 
@@ -89,8 +98,8 @@ def pdyn_truth(m, truth_at, eff) -> tuple[float, float]:
     rp = np.asarray(eff.probe_position, dtype=float)
     qc = probe_flow(s, rp, eff)["qc"]
     vcas = cas_from_impact_pressure(impact_pressure_from_mach(s.mach, s.pressure))
-    pst = (s.pressure + _hydrostatic(s, eff.static_port_position)
-           + position_error(eff.dp_basic, vcas))
+    pst = s.pressure if corrected else (s.pressure + _hydrostatic(s, eff.static_port_position)
+                                        + position_error(eff.dp_basic, vcas))
     p_probe = s.pressure + _hydrostatic(s, rp)
     a = np.stack([np.ones_like(qc), qc], axis=1)
     c0, c1 = np.linalg.lstsq(a, qc * (pst / p_probe - 1.0), rcond=None)[0]
@@ -115,13 +124,16 @@ def run_box(spec: dict, seed: int) -> dict:
         k_alpha_per_deg=0.079, k_beta_per_deg=0.079,
         start={"bias_pda": eff.bias_pda if held is None else held,
                "bias_pdb": eff.bias_pdb if held is None else held},
-        delay_grid=None if spec.get("delays") == "none" else DEFAULT_DELAY_GRID)
+        delay_grid=None if spec.get("delays") == "none" else DEFAULT_DELAY_GRID,
+        **({"pst_position_error": tuple(eff.dp_basic),
+            "static_port_position_m": tuple(eff.static_port_position)}
+           if spec.get("static") else {}))
     c0 = time.process_time()
     res = calibrate_windbox([WindboxManeuver(m.spec.name, ch)], wcfg)
     cpu = time.process_time() - c0
     r = res.maneuvers[0]
     wind = m.truth["wind_ned"]
-    cp0, cp1 = pdyn_truth(m, truth_at, eff)
+    cp0, cp1 = pdyn_truth(m, truth_at, eff, bool(spec.get("static")))
     if spec.get("cp_truth") == "converged":     # where the method converges without noise
         lo = 0.1 * spec.get("noise", 1.0)
         quiet = run_box({**spec, "cp_truth": None, "noise": lo}, seed)["values"]

@@ -38,6 +38,7 @@ import numpy as np
 from scipy import stats
 
 from flowangles.estimation.blas_threads import limited_blas_threads
+from flowangles.model.maneuver_channels import correct_static
 from flowangles.windbox.airdata_navigation import (
     DEG,
     NP,
@@ -133,6 +134,13 @@ class WindboxConfig:
     all are reported per wind box. ``gps_step_hz``: with GPS at (nearly) every sample the
     filter steps at about this rate, each step's GPS measurement the average of its fixes
     (:func:`flowangles.windbox.error_state.average_blocks`; None: a step at every fix).
+    ``pst_position_error`` (``c0, c1, c2`` of the basic system's ``dp(V)``, ``flyby static``'s
+    ``basic`` fit) and ``static_port_position_m`` (the basic ports from the c.g., body axes):
+    given, the recorded ``pst`` (and ``h``, ``vtas``) are corrected to the c.g.'s free stream
+    before the Mach number of Eq. 11 is taken from it
+    (:func:`flowangles.model.maneuver_channels.correct_static`): the ports' hydrostatic offset
+    changes with the attitude and is no line in pdyn, which Eq. 11 is (issue 14: C_p RMS z
+    1.37/1.50 at 0.3x noise without it).
     """
 
     k_alpha_per_deg: float = 0.079
@@ -164,6 +172,8 @@ class WindboxConfig:
     whiteness_lags: int = 20
     noise_from_data: bool = True
     gps_step_hz: float | None = 5.0
+    pst_position_error: tuple[float, float, float] | None = None
+    static_port_position_m: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -626,6 +636,10 @@ def calibrate_windbox(maneuvers: Sequence[WindboxManeuver | Mapping[str, np.ndar
             raise ValueError(f"maneuvers[{i}] must be a WindboxManeuver or a mapping of "
                              f"channels, got {type(m).__name__}")
         mans.append(m)
+    if cfg.pst_position_error is not None or cfg.static_port_position_m is not None:
+        mans = [WindboxManeuver(m.name, correct_static(
+            m.name, dict(m.channels), cfg.pst_position_error, cfg.static_port_position_m))
+            for m in mans]
     with limited_blas_threads(1):     # small products: a second thread only waits
         results = tuple(_maneuver(m, cfg, model) for m in mans)
     coef = PARAMETERS[:6]
