@@ -1,8 +1,12 @@
 """Intrinsics from rendered checkerboard photographs of a camera with known truth."""
 
+import re
+from pathlib import Path
+
 import cv2
 import numpy as np
 import pytest
+from site_fixture import site_toml
 
 from flyby.clikit import build_parser, run_cli
 from flyby.io.site import read_site
@@ -60,6 +64,37 @@ def test_intrinsics_recovered(checker_dir):
     assert res.distortion[4] == 0.0 and res.std["k3"] == 0.0                 # k3 held
 
 
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _readme_accuracy() -> tuple[float, float, float]:
+    """The accuracy the README quotes for ``flyby intrinsics`` on rendered checkerboards:
+    the corners' RMS [px], the intrinsics fx, fy, cx, cy [px] and k1 [-]."""
+    text = " ".join(README.read_text(encoding="utf-8").split())
+    m = re.search(r"the corners are found within ([\d.]+) px RMS and the intrinsics within "
+                  r"([\d.]+) px and ([\d.]+) in k1 \(`tests/test_intrinsics.py`\)", text)
+    assert m, "README: the accuracy sentence of `flyby intrinsics` is gone or reworded"
+    return float(m[1]), float(m[2]), float(m[3])
+
+
+def test_the_accuracy_the_readme_quotes(checker_dir):
+    """The README's figures, on the same known-truth camera: every corner of every board
+    (RMS), and fx, fy, cx, cy and k1 of the calibration."""
+    corners_rms, px, k1 = _readme_accuracy()
+    d, truth = checker_dir
+    err = []
+    for k, true_px in enumerate(truth):
+        c = find_corners(cv2.imread(str(d / f"board_{k:02d}.png")), PATTERN)
+        assert c is not None, f"board_{k:02d}.png: no corners found"
+        err.append(min((np.linalg.norm(c - true_px, axis=1),
+                        np.linalg.norm(c[::-1] - true_px, axis=1)), key=np.max))
+    assert np.sqrt(np.mean(np.concatenate(err) ** 2)) < corners_rms
+    res = calibrate_folder(d, PATTERN, SQUARE * 1000)
+    for name in ("fx", "fy", "cx", "cy"):
+        assert abs(getattr(res, name) - getattr(TRUE, name)) < px, name
+    assert abs(res.distortion[0] - TRUE.distortion[0]) < k1
+
+
 def test_intrinsics_command_writes_a_site_camera(checker_dir, tmp_path, capsys):
     d, _ = checker_dir
     parser = build_parser("flyby", "test", "0", ["flyby.commands.intrinsics"])
@@ -70,12 +105,8 @@ def test_intrinsics_command_writes_a_site_camera(checker_dir, tmp_path, capsys):
     assert "found in 10 photographs" in printed and "blank.png" in printed
     text = out.read_text()
     assert text.count("[[camera]]") == 1 and 'name = "east"' in text
-    site_text = ("[runway]\nelevation_m = 83.0\n[atmosphere]\nqnh_hpa = 1012.0\n"
-                 "t0_degc = 18.0\n[aircraft]\nfuselage_length_m = 20.6\n"
-                 "fuselage_diameter_m = 2.8\nreference_station_m = 6.0\n"
-                 + text + "position_m = [0.0, -152.0, 31.0]\n"
-                 "[[light]]\nname = \"A\"\nposition_m = [0, 20, 0]\n"
-                 "[[light]]\nname = \"B\"\nposition_m = [10, 20, 0]\n")
+    # the shared site of the tests, its camera the one just written (its position added)
+    site_text = site_toml(cameras=()) + text + "position_m = [0.0, -152.0, 31.0]\n"
     (tmp_path / "site.toml").write_text(site_text)
     cam = read_site(tmp_path).camera("east")
     assert abs(cam.fx - TRUE.fx) < 1.0 and cam.image_size_px == (960, 720)
