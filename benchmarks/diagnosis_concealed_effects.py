@@ -234,7 +234,7 @@ def main(n_seeds: int = 4, n_null: int = 16, first: int = 0) -> None:
                                                for a in res.ambiguous]))
             print(f"null ({label}) seed {seed}: findings {names or 'none'}", flush=True)
     print(f"\n{n_seeds} seeds per effect, {len(nulls)} null runs, "
-          f"{time.perf_counter() - t0:.0f} s\n")
+          f"{time.perf_counter() - t0:.0f} s wall\n")
     print(f"{'concealed effect':30s} {'detected':>9s} {'size off':>9s} {'ambig.':>7s} "
           f"{'wrong':>6s} {'missed':>7s} {'+other':>7s}")
     for name, c in rows:

@@ -97,8 +97,8 @@ def main(argv=None) -> int:
         dy.append(row.y_m - t["reference_position_m"][1])
     n = len(res.rows)
     w, h = rendered.image_size_px["east"]
-    print(f"{len(cal.points)} passes, {n} photos of {w}x{h} px; simulation {t1 - t0:.1f} s")
-    print(f"render: {(t2 - t1) / n:.2f} s per photo ({args.workers} workers); flyby process: "
+    print(f"{len(cal.points)} passes, {n} photos of {w}x{h} px; simulation {t1 - t0:.1f} s wall")
+    print(f"render: {(t2 - t1) / n:.2f} s per photo wall ({args.workers} workers); flyby process: "
           f"{(t3 - t2) / n:.2f} s per photo wall ({args.workers} workers); JPEG decoding and "
           f"measurement {np.mean(cpu):.2f} s CPU per photo on one core")
     print(f"photos with a height: {res.n_ok} of {n}")
