@@ -71,14 +71,15 @@ def main(n_seeds: int = 500) -> None:
         pred += np.sum((lo <= y) & (y <= hi))
         n += v.size
     elapsed = time.perf_counter() - t0
-    print(f"seeds: {n_seeds}  ({elapsed / n_seeds * 1e3:.1f} ms per campaign, two fits)")
-    print(f"noseboom dp(V) worst error over 120-240 kt: median {np.median(worst_nb):.2f} Pa,"
-          f" 95th percentile {np.percentile(worst_nb, 95):.2f} Pa (target < 5 Pa)")
-    print(f"basic    dp(V) worst error over 120-240 kt: median {np.median(worst_basic):.2f} Pa,"
-          f" 95th percentile {np.percentile(worst_basic, 95):.2f} Pa (target < 3 Pa)")
-    print(f"95 % confidence band holds the truth: {100 * conf / n:.1f} % of {n} checks")
-    print(f"95 % prediction band holds a new flyby: {100 * pred / (16 * n_seeds):.1f} % of "
-          f"{16 * n_seeds} new passes")
+    print(f"seeds: {n_seeds}  ({elapsed / n_seeds * 1e3:.1f} ms wall per campaign, two fits)")
+    print("\n| figure | measured |\n|---|---|")       # the README's table, in its form
+    for src, worst, target in (("noseboom", worst_nb, 5), ("basic", worst_basic, 3)):
+        print(f"| {src} dp(V) worst error over 120\u2013240 kt, median / 95th percentile | "
+              f"{np.median(worst):.2f} / {np.percentile(worst, 95):.2f} Pa "
+              f"(target < {target} Pa) |")
+    print(f"| 95 % confidence band holds the truth | {100 * conf / n:.1f} % of {n} checks |")
+    print(f"| 95 % prediction band holds a new flyby | {100 * pred / (16 * n_seeds):.1f} % of "
+          f"{16 * n_seeds} passes |")
 
 
 def simulated_seed(seed: int, common_m: float = 0.15, stated_m=(0.1, 0.4)) -> dict:
@@ -125,13 +126,15 @@ def honesty(n_seeds: int, first_seed: int = 0) -> None:
     print(f"flyby static on the 6-DOF simulator's 16 tower flybys, {n_seeds} seeds "
           f"({first_seed}-{first_seed + n_seeds - 1}), {time.perf_counter() - t0:.0f} s wall: "
           "RMS z (max |z|)")
-    print(f"{'':>12} " + " ".join(f"{n:>14}" for n in names) + "  passes flagged")
+    print("\n| source | " + " | ".join(names) + " |")          # the README's table, its form
+    print("|---" * (len(names) + 1) + "|")
     for src in ("noseboom", "basic"):
         z = np.array([r[src] for r in rows])
-        cells = [f"{np.sqrt(np.mean(z[:, j] ** 2)):6.2f} ({np.max(np.abs(z[:, j])):4.1f})"
+        cells = [f"{np.sqrt(np.mean(z[:, j] ** 2)):.2f} ({np.max(np.abs(z[:, j])):.1f})"
                  for j in range(z.shape[1])]
-        flagged = sum(r[f"{src}_flagged"] for r in rows)
-        print(f"{src:>12} " + " ".join(f"{c:>14}" for c in cells) + f"  {flagged}")
+        print(f"| {src} | " + " | ".join(cells) + " |")
+    print("passes flagged as outliers: " + ", ".join(
+        f"{src} {sum(r[f'{src}_flagged'] for r in rows)}" for src in ("noseboom", "basic")))
 
 
 if __name__ == "__main__":
