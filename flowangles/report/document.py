@@ -71,7 +71,24 @@ class InputFile:
 
 @dataclass(frozen=True)
 class Report:
-    """The report model: title block and sections, independent of HTML or PDF."""
+    """The report model: title block and sections, independent of HTML or PDF.
+
+    Examples
+    --------
+    >>> t = Table("Estimates", ("parameter", "value"), (("K_alpha", "0.0819 +- 0.0001 /deg"),))
+    >>> rep = Report("Air data system calibration report", "demo", "2026-12-22",
+    ...              (Section("answers", "The answers", "complete", tables=(t,)),
+    ...               Section("windbox", "Wind box", "not run",
+    ...                       commands=("flowangles windbox campaign --out results",))))
+    >>> rep.section("windbox").status, rep.section("windbox").commands
+    ('not run', ('flowangles windbox campaign --out results',))
+    >>> [row[0] for table in rep.tables for row in table.rows]
+    ['K_alpha']
+    >>> rep.section("flyby")
+    Traceback (most recent call last):
+    ...
+    ValueError: key: no section 'flyby'; sections: answers, windbox
+    """
 
     title: str
     campaign: str
