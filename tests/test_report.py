@@ -205,6 +205,30 @@ def test_every_section_complete_and_numbers_come_from_the_files(full):
     assert ("tau_alpha", "0.130 ± 0.004", "-", "s", "") in fa.rows
 
 
+def test_k_against_mach_draws_the_points_of_the_result_objects(full):
+    """The K-against-Mach figure takes frozen KPoints built from EstimatesFile and
+    WindboxFile, and draws one bar per point at its value."""
+    import matplotlib.pyplot as plt
+
+    from flowangles.report.flow_sections import k_points
+    from flowangles.report.inputs import read_report_inputs
+    from flowangles.report.plots import KPoint, plot_k_vs_mach
+    from flowangles.report.sections import Context
+
+    ctx = Context.from_inputs(read_report_inputs(full["campaign"], full["results"],
+                                                 full["flyby"]))
+    pts = k_points(ctx, "K_alpha")
+    assert pts and all(isinstance(p, KPoint) for p in pts)
+    oe = next(p for p in pts if p.label == "output error, all maneuvers")
+    k = ctx.res("estimates").parameters["K_alpha"]
+    assert (oe.value, oe.std) == (k.value, k.std) and oe.mach_lo <= oe.mach <= oe.mach_hi
+    assert any(p.label.startswith("wind box 1/") for p in pts), [p.label for p in pts]
+    fig, ax = plt.subplots()
+    art = plot_k_vs_mach(pts, 0.079, "K_alpha", ax=ax)
+    assert [float(a.lines[0].get_ydata()[0]) for a in art[:len(pts)]] == [p.value for p in pts]
+    plt.close(fig)
+
+
 def test_the_report_opens_with_the_answers_and_the_flags(full):
     rep = collect_report(full["campaign"], full["results"], full["flyby"])
     first = rep.sections[0]

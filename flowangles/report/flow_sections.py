@@ -78,11 +78,11 @@ def _mach_of(ctx: Context, names) -> tuple[float, float, float] | None:
             max(s.mach[2] for s in ss))
 
 
-def k_points(ctx: Context, which: str) -> list[dict]:
+def k_points(ctx: Context, which: str) -> list[rp.KPoint]:
     """Points of the K-against-Mach figure: the output error estimate over its maneuvers,
     estimates by Mach (``by_mach`` list, or extension parameters ``K_alpha_<suffix>`` with a
     ``mach`` or ``mach_range``), per-maneuver K, and the wind box's 1/C_A1 (1/C_B1)."""
-    pts: list[dict] = []
+    pts: list[rp.KPoint] = []
     est, wb = ctx.res("estimates"), ctx.res("windbox")
 
     def add(label, value, std, mr, mach=None, mach_range=None):
@@ -94,10 +94,8 @@ def k_points(ctx: Context, which: str) -> list[dict]:
             lo, m, hi = mr
         if m is None:
             return
-        pts.append({"label": label, "mach": float(m), "mach_lo": float(lo if lo is not None
-                                                                       else m),
-                    "mach_hi": float(hi if hi is not None else m), "value": float(value),
-                    "std": std})
+        pts.append(rp.KPoint(label, float(m), float(lo if lo is not None else m),
+                             float(hi if hi is not None else m), float(value), std))
 
     params = {} if est is None else est.parameters
     if which in params:

@@ -1,4 +1,4 @@
-"""Figures of the calibration report, drawn from the result files' dicts and flight data.
+"""Figures of the calibration report, drawn from the result files' objects and flight data.
 
 Matplotlib lives only here. Every ``plot_*`` draws on the axes it is given (a new figure
 when None) and returns the artists it made; multi-panel figures take a Figure (or
@@ -9,11 +9,13 @@ engineer reads them; the data are SI.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 __all__ = [
     "KT",
+    "KPoint",
     "plot_cost_history",
     "plot_envelope",
     "plot_flow_angles",
@@ -270,20 +272,34 @@ def plot_overview(segments: Sequence[tuple[str, np.ndarray, Mapping[str, tuple]]
     return axes
 
 
-def plot_k_vs_mach(points: Sequence[Mapping], manufacturer: float | None, name: str,
+@dataclass(frozen=True)
+class KPoint:
+    """One estimate of a sensitivity (or a vane's scale factor) at a Mach number: where it
+    comes from (`label`: the legend entry), the Mach number and the range of the maneuvers
+    behind it, the value and its std (None when the source states none)."""
+
+    label: str
+    mach: float
+    mach_lo: float
+    mach_hi: float
+    value: float
+    std: float | None = None
+
+
+def plot_k_vs_mach(points: Sequence[KPoint], manufacturer: float | None, name: str,
                    ax=None, unit: str = "1/deg"):
     """Sensitivity K [1/deg] against Mach with 95 % bars and the manufacturer's value
-    (paper Fig. 12). `points` are dicts ``label, mach, mach_lo, mach_hi, value, std``;
-    `unit` that of the values (``"-"`` for the scale factor of a vane)."""
+    (paper Fig. 12), one bar per :class:`KPoint`; `unit` that of the values (``"-"`` for
+    the scale factor of a vane)."""
     ax = _axes(ax)
     art = []
     styles = {}
     for p in points:
-        st = styles.setdefault(p["label"], "osD^v"[len(styles) % 5])
-        xerr = [[p["mach"] - p["mach_lo"]], [p["mach_hi"] - p["mach"]]]
-        yerr = None if p.get("std") is None else 1.96 * p["std"]
-        lab = p["label"] if not any(a.get_label() == p["label"] for a in art) else None
-        art.append(ax.errorbar([p["mach"]], [p["value"]], xerr=xerr, yerr=yerr, fmt=st,
+        st = styles.setdefault(p.label, "osD^v"[len(styles) % 5])
+        xerr = [[p.mach - p.mach_lo], [p.mach_hi - p.mach]]
+        yerr = None if p.std is None else 1.96 * p.std
+        lab = p.label if not any(a.get_label() == p.label for a in art) else None
+        art.append(ax.errorbar([p.mach], [p.value], xerr=xerr, yerr=yerr, fmt=st,
                                capsize=3, label=lab))
     if manufacturer is not None:
         art.append(ax.axhline(manufacturer, color="k", ls="--", lw=1,
