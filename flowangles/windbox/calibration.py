@@ -420,22 +420,30 @@ def _process_noise_scales(nav: NavInputs, cfg: WindboxConfig, model: _Model, sol
     """The factors of :data:`DRIFT_SCALES` on the Gauss-Markov drives and of
     :data:`VELOCITY_PSD_SCALES` on the unmodelled velocity noise with the largest
     log-likelihood, each pair by one filter pass about the solution `sol` (at its GPS noise),
-    and the log-likelihoods (keyed ``(drift, psd)``)."""
+    and the log-likelihoods (keyed ``(drift, psd)``). The process noise is linear in the
+    velocity noise and in the square of the drift factor, ``Q = Q_0 + g Q_v + f^2 Q_gm``
+    (also over averaged blocks): two systems more give every pair's ``Q``; the transitions,
+    measurements and their noise are those of `sol`."""
     a = np.array(sol.active_index)
+    base = sol.system
     p0 = np.diag(np.concatenate([np.full(3, cfg.initial_position_std_m),
                                  model.init_std]) ** 2)[np.ix_(a, a)]
+
+    def q_of(f, g):
+        return error_state_system(nav, base.theta_ref, ProcessNoise(
+            model.tau, f * model.gm_std, model.sigma_inputs, g * model.velocity_psd),
+            GpsNoise(*sol.gps_noise), block=model.block).Q[:, a][:, :, a]
+
+    q0, q1 = q_of(0.0, 0.0), q_of(0.0, 1.0)
+    q_v, q_gm = q1 - q0, base.Q[:, a][:, :, a] - q1
+    F, H = base.F[:, a][:, :, a], base.H[:, :, a]
+    x0 = np.concatenate([np.zeros(3), model.start - base.theta_ref])[a]
     ll = {(DRIFT_SCALES[0], VELOCITY_PSD_SCALES[0]): sol.filt.loglik}
     for f in DRIFT_SCALES:
         for g in VELOCITY_PSD_SCALES:
-            if (f, g) in ll:
-                continue
-            sysm = error_state_system(nav, sol.system.theta_ref,
-                                      ProcessNoise(model.tau, f * model.gm_std,
-                                                   model.sigma_inputs, g * model.velocity_psd),
-                                      GpsNoise(*sol.gps_noise), block=model.block)
-            x0 = np.concatenate([np.zeros(3), model.start - sol.system.theta_ref])[a]
-            ll[(f, g)] = kalman_filter(x0, p0, sysm.F[:, a][:, :, a], sysm.Q[:, a][:, :, a],
-                                       sysm.z, sysm.H[:, :, a], sysm.R).loglik
+            if (f, g) not in ll:
+                ll[(f, g)] = kalman_filter(x0, p0, F, q0 + g * q_v + f * f * q_gm, base.z, H,
+                                           base.R).loglik
     best = max(ll, key=ll.get)
     return best[0], best[1], ll
 
