@@ -16,11 +16,16 @@ def _section(text: str, title: str) -> str:
     return text[start:end if end > 0 else None]
 
 
-def test_the_python_api_example_runs_and_prints_what_the_readme_shows():
+def test_the_python_api_examples_run_and_print_what_the_readme_shows():
+    """Every ``python`` block of the section, each followed by the output it prints, runs in
+    its own namespace and prints exactly that."""
     sec = _section(README.read_text(encoding="utf-8"), "Python API")
-    code = re.search(r"```python\n(.*?)```", sec, re.S).group(1)
-    shown = re.search(r"```python\n.*?```\n```\n(.*?)```", sec, re.S).group(1)
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        exec(compile(code, "README.md (Python API)", "exec"), {"__name__": "readme"})
-    assert out.getvalue() == shown
+    examples = re.findall(r"```python\n(.*?)```\n```\n(.*?)```", sec, re.S)
+    assert len(examples) >= 2, "the calibration and the tower flyby examples"
+    assert len(examples) == sec.count("```python"), "a python block without its output"
+    for k, (code, shown) in enumerate(examples, 1):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(compile(code, f"README.md (Python API, example {k})", "exec"),
+                 {"__name__": "readme"})
+        assert out.getvalue() == shown, f"example {k}"
