@@ -130,8 +130,9 @@ class WindboxConfig:
     ``noise_from_data`` (the default) the ``sigma_*`` values are only start values: the inputs'
     noise is taken from each channel's own white-noise floor and the GPS noise is estimated by
     EM with the smoother (:mod:`flowangles.windbox.noise`), and the Gauss-Markov drives of
-    the states are scaled by the factor of :data:`DRIFT_SCALES` with the largest likelihood;
-    all are reported per wind box. ``gps_step_hz``: with GPS at (nearly) every sample the
+    the states and ``velocity_psd`` are scaled by the pair of factors of :data:`DRIFT_SCALES`
+    and :data:`VELOCITY_PSD_SCALES` with the largest likelihood; all are reported per wind
+    box. ``gps_step_hz``: with GPS at (nearly) every sample the
     filter steps at about this rate, each step's GPS measurement the average of its fixes
     (:func:`flowangles.windbox.error_state.average_blocks`; None: a step at every fix).
     ``pst_position_error`` (``c0, c1, c2`` of the basic system's ``dp(V)``, ``flyby static``'s
