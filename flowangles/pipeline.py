@@ -86,8 +86,9 @@ def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
                           results / "windbox.json",
                           frozenset({"calibrate"}) if flights else frozenset()))
     # The diagnosis refits the model for each candidate effect: on a large campaign it looks
-    # at 8 maneuvers spread over it (all 40 of the default campaign take about 100 s of CPU,
-    # over the 60 s a demo step may take: benchmarks/diagnose_speed.py).
+    # at 8 maneuvers spread over it (all 40 of the default campaign take about 130 s of CPU
+    # with the two workers, some 80 s wall on an idle 2-core machine by the CPU figures, over
+    # the 60 s a demo step may take: benchmarks/diagnose_speed.py).
     if flights:
         steps.append(Step("diagnose", "model discrepancy diagnosis", "flowangles",
                           ["diagnose", str(campaign_dir), "--out", str(results),
