@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+from flowangles import read_estimates
 from flowangles.cli import main
 from flowangles.pipeline import calibration_steps, run_steps
 from flowangles.report import collect_report
@@ -39,6 +40,17 @@ def test_demo_small(tmp_path, capsys):
     assert f"K_alpha is {fmt_pm(k['value'], k['std'], '/deg')}" in said, said
     html = (d / "results" / "report.html").read_text(encoding="utf-8")
     assert fmt_pm(k["value"], k["std"], "/deg") in html
+    # the report opens with the answers: the summary page's numbers are the result files'
+    first = report.sections[0]
+    assert first.key == "summary" and first.status == "complete", (first.key, first.status)
+    rows = {r[0]: r for r in first.tables[0].rows}
+    est_file = read_estimates(d / "results" / "estimates.json")
+    for name in ("K_alpha", "K_beta", "tau_alpha"):
+        p = est_file.parameters[name]
+        assert rows[name][3] == "calibrate (output error)", rows[name]
+        shown = rows[name][1].split(" ± ")
+        assert abs(float(shown[0]) - p.value) <= 0.51 * 10.0 ** -len(shown[0].split(".")[1]), \
+            (name, rows[name], p)
 
 
 def test_chain_order_and_needs(tmp_path):
