@@ -261,6 +261,25 @@ def calibrate(maneuvers, config: CalibrationConfig,
     CalibrationResult
         ``success=False`` with a message when the estimation did not converge or a parameter
         is not identifiable.
+
+    Examples
+    --------
+    One 20 s maneuver of the kinematic synthetic generator (known truth: the paper's
+    K = 0.0819 1/deg, tau_alpha = 0.13 s), the probe 8.6 m ahead of the c.g.:
+
+    >>> import numpy as np
+    >>> from flowangles.simulation.synthetic_fpr import synthetic_campaign
+    >>> maneuvers, truth = synthetic_campaign(np.random.default_rng(1), n_maneuvers=1,
+    ...                                       duration_s=20.0)
+    >>> config = CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5),
+    ...                            imu_position_m=(0.0, 0.0, 0.0))
+    >>> result = calibrate(maneuvers, config)
+    >>> result.success, f"{result.value('K_alpha'):.4f}"
+    (True, '0.0819')
+    >>> bool(abs(result.value("K_alpha") - truth["K_alpha"]) < 4 * result.std("K_alpha"))
+    True
+    >>> f"{result.value('tau_alpha'):.3f} s"
+    '0.130 s'
     """
     if not isinstance(config, CalibrationConfig):
         raise ValueError(f"config must be a CalibrationConfig, got {type(config).__name__}")

@@ -284,6 +284,33 @@ def read_estimates(path: str | os.PathLike) -> EstimatesFile:
     ------
     ValueError
         Naming the file and the key that is not in the contract's layout.
+
+    Examples
+    --------
+    A calibration of one synthetic maneuver (truth K_alpha = 0.0819 1/deg) written as
+    ``flowangles calibrate`` writes it, and read back:
+
+    >>> import json, pathlib, tempfile
+    >>> import numpy as np
+    >>> from flowangles.calibration import CalibrationConfig, calibrate
+    >>> from flowangles.simulation.synthetic_fpr import synthetic_campaign
+    >>> maneuvers, _ = synthetic_campaign(np.random.default_rng(1), n_maneuvers=1,
+    ...                                   duration_s=20.0)
+    >>> result = calibrate(maneuvers, CalibrationConfig(probe_position_m=(8.6, 0.0, 0.5),
+    ...                                                 imu_position_m=(0.0, 0.0, 0.0)))
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "estimates.json"
+    >>> _ = path.write_text(json.dumps(result.to_estimates_json()))
+    >>> est = read_estimates(path)
+    >>> k = est.parameters["K_alpha"]
+    >>> f"{k.value:.4f} {k.unit}", k.value == result.value("K_alpha"), k.at_bound
+    ('0.0819 1/deg', True, False)
+    >>> est.fit.success, est.at_bound
+    (True, ())
+    >>> _ = path.write_text(json.dumps({"parameters": {"K_alpha": {"value": "0.08"}}}))
+    >>> read_estimates(path)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: ...estimates.json: parameters.K_alpha: 'value' must be a number, got '0.08'
     """
     path = Path(path)
     return EstimatesFile.from_document(read_json(path, "estimates.json"), path)

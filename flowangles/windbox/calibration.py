@@ -629,6 +629,31 @@ def calibrate_windbox(maneuvers: Sequence[WindboxManeuver | Mapping[str, np.ndar
     ValueError
         For a bad configuration, a missing channel, a maneuver without GPS or without enough
         heading change to separate the wind.
+
+    Examples
+    --------
+    The wind box of the small simulated campaign (known truth: K_beta = 0.0819 1/deg, a wind
+    of 8 m/s from 240 deg; pda/pdb lag 0.13 s, which this configuration leaves out):
+
+    >>> from flowangles.simulation.config import SimulationConfig
+    >>> from flowangles.simulation.simulator import default_campaign, simulate_maneuvers
+    >>> sim = SimulationConfig(seed=7, small=True)
+    >>> [spec] = [s for s in default_campaign(sim) if s.kind == "windbox"]
+    >>> [(box, _)] = simulate_maneuvers([spec], sim)
+    >>> fx = sim.effects
+    >>> config = WindboxConfig(gps_antenna_m=tuple(fx.declared("gps")),
+    ...                        probe_position_m=tuple(fx.declared("probe")))
+    >>> result = calibrate_windbox([box.channels], config)
+    >>> result.success, f"K_beta = 1/C_B1 = {1 / result.parameters['C_B1'].value:.4f} 1/deg"
+    (True, 'K_beta = 1/C_B1 = 0.0819 1/deg')
+    >>> wind = [result.parameters[n].value for n in ("wind_n", "wind_e", "wind_d")]
+    >>> bool(np.max(np.abs(np.subtract(wind, spec.wind_ned))) < 0.2)     # [m/s]
+    True
+    >>> print(result.message)  # doctest: +ELLIPSIS
+    windbox_1: converged in 2 passes; innovations not white (32 % of the autocorrelations ...)
+
+    (the left-out delay shows in the innovations; ``flowangles windbox`` turns this into a
+    ``time_delay`` finding of ``windbox.json``, see :func:`~flowangles.windbox.read_windbox`).
     """
     cfg = WindboxConfig() if config is None else config
     if not isinstance(cfg, WindboxConfig):

@@ -214,6 +214,34 @@ def read_windbox(path: str | os.PathLike) -> WindboxFile:
     ------
     ValueError
         Naming the file and the key that is not in the contract's layout.
+
+    Examples
+    --------
+    The document ``flowangles windbox`` writes, of the small simulated campaign's wind box,
+    read back:
+
+    >>> import json, pathlib, tempfile
+    >>> from flowangles.windbox import WindboxConfig, calibrate_windbox
+    >>> from flowangles.windbox.io import windbox_document
+    >>> from flowangles.simulation.config import SimulationConfig
+    >>> from flowangles.simulation.simulator import default_campaign, simulate_maneuvers
+    >>> sim = SimulationConfig(seed=7, small=True)
+    >>> [spec] = [s for s in default_campaign(sim) if s.kind == "windbox"]
+    >>> [(box, _)] = simulate_maneuvers([spec], sim)
+    >>> fx = sim.effects
+    >>> config = WindboxConfig(gps_antenna_m=tuple(fx.declared("gps")),
+    ...                        probe_position_m=tuple(fx.declared("probe")))
+    >>> result = calibrate_windbox([box.channels], config)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "windbox.json"
+    >>> _ = path.write_text(json.dumps(windbox_document(result)))
+    >>> wb = read_windbox(path)
+    >>> wb.success, wb.mode, len(wb.boxes), sorted(wb.cross_check)
+    (True, 'kalman', 1, ['K_alpha', 'K_beta'])
+    >>> c = wb.parameters["C_B1"]
+    >>> c.value == result.parameters["C_B1"].value, f"{c.value:.2f} +- {c.std:.2f} {c.unit}"
+    (True, '12.22 +- 0.01 deg')
+    >>> [(f.effect, f.maneuver) for f in wb.findings]
+    [('time_delay', 'windbox_1')]
     """
     path = Path(path)
     return WindboxFile.from_document(read_json(path, "windbox.json"), path)

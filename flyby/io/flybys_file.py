@@ -108,6 +108,24 @@ def read_flybys_csv(path: str | os.PathLike) -> list[FlybyRow]:
     size, cells, columns and rows; numbers within what a photograph can give (``time``
     finite, ``height_std_m`` from 1e-6 to 1e4 m, ``lights_used`` a whole number from 0
     to 10000, ...); a row of status ``ok`` has a height and its standard deviation.
+
+    Examples
+    --------
+    >>> import math, pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "flybys.csv"
+    >>> _ = write_flybys_csv(path, [FlybyRow("p1.jpg", "east", 10.0, 30.2, 0.3),
+    ...                             FlybyRow("p2.jpg", "west", 10.2, status="no aircraft")])
+    >>> ok, lost = read_flybys_csv(path)
+    >>> ok.camera, ok.height_m, ok.height_std_m, ok.line
+    ('east', 30.2, 0.3, 2)
+    >>> lost.status, math.isnan(lost.height_m)
+    ('no aircraft', True)
+    >>> _ = path.write_text("file,camera,time,height_m,height_std_m,status\\n"
+    ...                     "p3.jpg,east,x,1,1,ok\\n")
+    >>> read_flybys_csv(path)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: ...flybys.csv...line 2...time...
     """
     path = Path(path)
     if not path.is_file():

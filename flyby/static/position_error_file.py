@@ -200,6 +200,26 @@ def read_position_error_file(path: str | os.PathLike) -> PositionErrorFile:
     ------
     ValueError
         Naming the file and the key that is not in the contract's layout.
+
+    Examples
+    --------
+    The file ``flyby static`` writes, of the synthetic Table 1 passes, read back:
+
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> from flyby.simulation.synthetic_passes import synthetic_flyby_passes
+    >>> from flyby.static.flyby_passes import RunwayAtmosphere, build_pass_points
+    >>> from flyby.static.static_calibration import calibrate_static
+    >>> from flyby.static.static_io import write_static_outputs
+    >>> photos, log = synthetic_flyby_passes(np.random.default_rng(3))
+    >>> points = build_pass_points(photos, log, RunwayAtmosphere(83.0, 101_200.0, 291.15))
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> pe = read_position_error_file(write_static_outputs(calibrate_static(points), out)["json"])
+    >>> sorted(pe.fits), len(pe.points)
+    (['basic', 'basic_mach', 'noseboom', 'noseboom_mach'], 16)
+    >>> nb = pe.fits["noseboom"]
+    >>> [round(c, 3) for c in nb.coefficients], nb.needs_correction    # truth 15, -0.6, 0.011
+    ([20.538, -0.723, 0.012], True)
     """
     path = Path(path)
     return PositionErrorFile.from_document(read_json(path, "position_error.json"), path)

@@ -122,6 +122,23 @@ def calibrate_static(points: list[PassPoint], *, degree: int = 2, level: float =
     beyond these (:func:`extra_std`, per source: ``extra_std_pa``); the covariance is scaled
     by the scatter of the residuals. Points flagged as outliers keep their row in the output,
     with the sources whose fit left them out (``outlier_in``) and the fits' reasons.
+
+    Examples
+    --------
+    The 16 passes of the paper's Table 1 from the synthetic generator, the noseboom's true
+    error ``15 - 0.6 V + 0.011 V^2`` [Pa]:
+
+    >>> import numpy as np
+    >>> from flyby.simulation.synthetic_passes import synthetic_flyby_passes
+    >>> from flyby.static.flyby_passes import RunwayAtmosphere, build_pass_points
+    >>> photos, log = synthetic_flyby_passes(np.random.default_rng(3))
+    >>> points = build_pass_points(photos, log, RunwayAtmosphere(83.0, 101_200.0, 291.15))
+    >>> cal = calibrate_static(points)
+    >>> fit, v = cal.speed_fits["noseboom"], np.array([180 * 1852 / 3600])   # 180 kt [m/s]
+    >>> lo, hi = fit.confidence_band(v)
+    >>> truth = 15.0 - 0.6 * v[0] + 0.011 * v[0] ** 2
+    >>> f"{fit.predict(v)[0]:.1f} Pa", bool(lo[0] < truth < hi[0]), len(cal.findings)
+    ('53.5 Pa', True, 0)
     """
     good = [p for p in points if p.status == "ok"]
     if len(good) < degree + 2:
