@@ -20,8 +20,8 @@ import numpy as np
 
 from flowangles.model.fpr_layout import NEEDS, OUTPUTS, uses_vanes
 
-__all__ = ["check_maneuver", "correct_pdyn", "correct_static", "default_estimate", "mach_of",
-           "select_outputs", "vector3"]
+__all__ = ["channel_array", "check_maneuver", "correct_pdyn", "correct_static",
+           "default_estimate", "mach_of", "select_outputs", "vector3"]
 
 
 def vector3(name: str, v) -> np.ndarray:
@@ -60,11 +60,23 @@ def select_outputs(recorded: set, outputs, gps: bool) -> tuple[bool, tuple]:
     return vane, outputs
 
 
+def channel_array(name: str, column, values) -> np.ndarray:
+    """Channel `column` of maneuver `name` as a float array (a list, an array, a pandas
+    Series), else ValueError naming both and what was received."""
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"maneuver {name!r}: channel {column!r} must be numbers, got "
+                         f"{type(values).__name__} ({exc})") from None
+
+
 def check_maneuver(name: str, ch: Mapping, needed: Sequence[str], min_duration: float) -> dict:
-    """The channels of maneuver `name` as float arrays, checked for the calibration."""
+    """The channels of maneuver `name` as float arrays, checked for the calibration.
+
+    `ch`: a mapping of channel name to 1-D values, or a pandas DataFrame (its columns)."""
     if "t" not in ch:
         raise ValueError(f"maneuver {name!r} lacks channel 't' (time), needed by calibrate")
-    t = np.asarray(ch["t"], dtype=float)
+    t = channel_array(name, "t", ch["t"])
     if t.ndim != 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise ValueError(f"maneuver {name!r}: channel 't' must be finite and strictly increasing")
     if t.size < 20 or t[-1] - t[0] < min_duration:
@@ -72,7 +84,7 @@ def check_maneuver(name: str, ch: Mapping, needed: Sequence[str], min_duration: 
                          f"{t[-1] - t[0]:.2f} s (need >= 20 samples and {min_duration:g} s)")
     out = {}
     for c, v in ch.items():
-        a = np.asarray(v, dtype=float)
+        a = channel_array(name, c, v)
         if a.shape != t.shape:
             raise ValueError(f"maneuver {name!r}: channel {c!r} has shape {a.shape}, "
                              f"expected {t.shape} like 't'")
