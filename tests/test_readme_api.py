@@ -21,7 +21,7 @@ def test_the_python_api_examples_run_and_print_what_the_readme_shows():
     its own namespace and prints exactly that."""
     sec = _section(README.read_text(encoding="utf-8"), "Python API")
     examples = re.findall(r"```python\n(.*?)```\n```\n(.*?)```", sec, re.S)
-    assert len(examples) >= 2, "the calibration and the tower flyby examples"
+    assert len(examples) >= 3, "the calibration, the tower flyby, the wind box and diagnosis"
     assert len(examples) == sec.count("```python"), "a python block without its output"
     for k, (code, shown) in enumerate(examples, 1):
         out = io.StringIO()
