@@ -7,7 +7,10 @@
 * :mod:`~flowangles.model.probe` (the five-hole probe and vanes, Eq. 3-5 and 11-12),
   :mod:`~flowangles.model.delays` (time delays, Eq. 9);
 * :mod:`~flowangles.model.fpr_model` (the flight-path reconstruction plus probe equations of
-  many maneuvers, the model the output error method fits) and
+  many maneuvers, the model the output error method fits), :mod:`~flowangles.model.fpr_settings`
+  (its sensor installation and options, grouped), :mod:`~flowangles.model.fpr_parameters`
+  (its parameter vector and start), :mod:`~flowangles.model.fpr_outputs` (its output
+  equations, Eq. 5 and 9, and their sensitivities) and
   :mod:`~flowangles.model.fpr_layout` (its parameters' names, units and start values),
   :mod:`~flowangles.model.jacobian` (its sensitivities as blocks: shared and per maneuver),
   :mod:`~flowangles.model.maneuver_channels` (a maneuver's channels and the fitted outputs,
@@ -16,13 +19,18 @@
 
 Importable from here (each loaded on first use)::
 
-    from flowangles.model import FprModel
+    from flowangles.model import FprModel, SensorInstallation, FprOptions, DelaySettings
 """
 
 from flyby._lazy import lazy_api
 
 _API = {
     "FprModel": "flowangles.model.fpr_model",
+    "SensorInstallation": "flowangles.model.fpr_settings",
+    "FprOptions": "flowangles.model.fpr_settings",
+    "DelaySettings": "flowangles.model.fpr_settings",
+    "DynamicPressureInput": "flowangles.model.fpr_settings",
+    "LocalTerms": "flowangles.model.fpr_settings",
 }
 
 __all__ = list(_API)

@@ -33,21 +33,16 @@ from dataclasses import replace
 import numpy as np
 
 from flowangles.model.delays import DelayOperator
-from flowangles.model.fpr_channels import model_channels
 from flowangles.model.fpr_layout import (
     INPUT_SCALES,
     INPUTS,
-    OUTPUT_BIASES,
-    STATE_PARAMETERS,
-    WIND_PARAMETERS,
-    band_name,
-    band_of,
-    default_start,
     delay_name,
-    initial_guess,
 )
+from flowangles.model.fpr_outputs import FD_STEP, evaluate_outputs, local_terms, vane_lags
+from flowangles.model.fpr_parameters import mach_band_columns, parameter_layout
+from flowangles.model.fpr_settings import FprOptions, model_settings
 from flowangles.model.jacobian import BlockJacobian
-from flowangles.model.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
+from flowangles.model.kinematic_equations import Conventions
 from flowangles.model.kinematics import (
     cg_specific_force,
     flight_path,
@@ -55,7 +50,6 @@ from flowangles.model.kinematics import (
     kinematic_integrals,
     smoothed_derivative,
 )
-from flowangles.model.probe import DEG, vane_lag
 from flowangles.model.rotations import cross
 from flowangles.model.savitzky_golay import savgol_filter
 
@@ -65,11 +59,7 @@ CHUNK_SAMPLES = 32768
 """Samples of the runs of maneuvers evaluated together: the intermediate arrays of the
 reconstruction (several kB a sample) stay those of a run, the Python overhead is shared."""
 
-FD_STEP = 1e-7
-"""Step of the gyro biases [rad/s] and scale factors [-] in their forward differences."""
-
 _DELAYED = {"pda": ("tau_alpha", "tau_q"), "pdb": ("tau_beta", "tau_q")}
-_CROSS = {"alpha": ("c_alpha_beta", "beta"), "beta": ("c_beta_alpha", "alpha")}
 
 
 def _once(fn):
@@ -81,18 +71,6 @@ def _once(fn):
             kept.append(fn())
         return kept[0]
     return call
-
-
-def _runs(pairs) -> tuple:
-    """``(i, c)`` pairs of source and target columns as runs ``(i0, c0, length)`` of
-    consecutive ones (one slice assignment per run)."""
-    runs: list[list[int]] = []
-    for i, c in pairs:
-        if runs and runs[-1][0] + runs[-1][2] == i and runs[-1][1] + runs[-1][2] == c:
-            runs[-1][2] += 1
-        else:
-            runs.append([i, c, 1])
-    return tuple(tuple(r) for r in runs)
 
 
 def _smooth(x: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
@@ -117,45 +95,33 @@ class FprModel:
         ``tau_psi``, ``scale_az``.
     shared_start : mapping of str to float
         Start values of the shared parameters (default 0, 1 for ``f_*``, 0.079 for K).
-    probe_position_m, imu_position_m : array_like (3,)
-        Probe tip and accelerometer position relative to the c.g., body axes [m].
-    gps_antenna_m : array_like (3,), optional
-        GPS antenna position [m] (required with GPS velocity outputs).
-    still_air : bool
-        No wind parameters with GPS outputs (wind held at zero).
-    delay_method : {"cubic", "linear"}
-    delay_margin_s : float
-        A channel with a delay parameter is not fitted in the first and last
-        ``delay_margin_s`` of each maneuver, where ``t - tau`` would fall outside the record
-        (so ``|tau|`` must stay below it).
-    pdyn_smoothing_s : float
-        Length [s] of the Savitzky-Golay filter (cubic) applied to the recorded ``pdyn``
-        before it enters Eq. 5 (0: none). Dynamic pressure varies slowly; its noise would
-        otherwise dominate the sensitivity to ``tau_q`` (errors in variables, biasing
-        ``tau_q`` towards zero).
-    mach_bands : sequence of ndarray of int, optional
-        Per maneuver, the Mach band (0, 1, ...) of each sample; needed when a shared name
-        is a band of K (``K_alpha_mach1`` is band 0).
-    local_biases : sequence of str
-        Output biases (``bias_pda``, ``bias_pdb``, ``bias_alpha``, ``bias_beta``) estimated
-        per maneuver, as local parameters, instead of shared.
-    conventions : Conventions
-        Gravity and the sideslip definition of the reconstruction.
-    vane_position_m : array_like (3,), optional
-        The vanes fitted beside the probe, where they sit elsewhere [m]: their angles (outputs
-        ``alpha``, ``beta`` with ``pda``/``pdb``) from the velocity at that point.
+    installation : SensorInstallation or array_like (3,)
+        The sensors' positions relative to the c.g. (or the probe tip's alone [m], body
+        axes, with the others by name: ``imu_position_m``, ``gps_antenna_m``,
+        ``vane_position_m``).
+    *positional
+        The former flat signature's arguments after the probe position, in its order
+        (``imu_position_m, gps_antenna_m, still_air, delay_method, delay_margin_s,
+        pdyn_smoothing_s, mach_bands, local_biases, conventions, vane_position_m``).
+    options : FprOptions, optional
+        The delays, the dynamic pressure of Eq. 5, the local terms and the conventions
+        (:mod:`flowangles.model.fpr_settings`).
+    **by_name
+        A group by its name (``delays=``, ``dynamic_pressure=``, ``local=``) or the former
+        keywords, each routed to its group: ``still_air``, ``local_biases`` (LocalTerms),
+        ``delay_method``, ``delay_margin_s`` (DelaySettings), ``pdyn_smoothing_s``,
+        ``mach_bands`` (DynamicPressureInput), ``conventions``, the sensor positions.
     """
 
     def __init__(self, maneuvers, outputs: Sequence[str], shared: Sequence[str],
-                 shared_start: Mapping[str, float], probe_position_m, imu_position_m=(0, 0, 0),
-                 gps_antenna_m=None, still_air: bool = False, delay_method: str = "cubic",
-                 delay_margin_s: float = 0.5, pdyn_smoothing_s: float = 1.0,
-                 mach_bands: Sequence[np.ndarray] | None = None,
-                 local_biases: Sequence[str] = (), conventions: Conventions = DEFAULT_CONVENTIONS,
-                 vane_position_m=None):
+                 shared_start: Mapping[str, float], installation=None, *positional,
+                 options: FprOptions | None = None, **by_name):
+        inst, opts = model_settings(installation, positional, options, by_name)
+        conventions = opts.conventions
         if not isinstance(conventions, Conventions):
             raise ValueError(f"conventions must be a Conventions, got "
                              f"{type(conventions).__name__}")
+        self.installation, self.options = inst, opts
         self.conventions = conventions
         self.outputs = tuple(outputs)
         self.delay_names = {c: delay_name(c, self.outputs) for c in self.outputs}
@@ -163,15 +129,17 @@ class FprModel:
         self._col = {n: i for i, n in enumerate(self.shared)}
         self._accel_scaled = any(n in self._col for n in INPUT_SCALES[:3])
         self.maneuver_names = tuple(name for name, _ in maneuvers)
-        self._installation(probe_position_m, imu_position_m, gps_antenna_m, vane_position_m)
-        self.delay_method = delay_method
+        self._installation(inst.probe_position_m, inst.imu_position_m, inst.gps_antenna_m,
+                           inst.vane_position_m)
+        self.delay_method = opts.delays.method
         self._inputs(maneuvers)
-        self._recorded_outputs(maneuvers, delay_margin_s)
-        self._pdyn_smoothing_s = float(pdyn_smoothing_s)
-        self._dynamic_pressure(maneuvers, pdyn_smoothing_s)
-        self._bands(mach_bands, self.t.size)
+        self._recorded_outputs(maneuvers, opts.delays.margin_s)
+        self._pdyn_smoothing_s = float(opts.dynamic_pressure.smoothing_s)
+        self._dynamic_pressure(maneuvers, opts.dynamic_pressure.smoothing_s)
+        self._bands(opts.dynamic_pressure.mach_bands, self.t.size)
         gps = any(c.startswith("gps_") for c in self.outputs)
-        self._layout(maneuvers, shared_start, gps and not still_air, tuple(local_biases))
+        self._layout(maneuvers, shared_start, gps and not opts.local.still_air,
+                     tuple(opts.local.local_biases))
         self._cache_key = None
         self._span_of_part = False   # a run of maneuvers of a larger model (see _part)
         self._parts = self._chunks()
@@ -292,72 +260,8 @@ class FprModel:
         return new
 
     # ------------------------------------------------------------------ layout
-    def _bands(self, mach_bands, n: int) -> None:
-        """Per-sample band index and the columns of the banded sensitivities."""
-        self.k_cols: dict[str, np.ndarray] = {}
-        banded = {}
-        for name in self.shared:
-            b = band_of(name)
-            if b is not None:
-                banded.setdefault(b[0], {})[b[1]] = self._col[name]
-        self.band = np.zeros(n, dtype=int)
-        if not banded:
-            return
-        if mach_bands is None or len(mach_bands) != len(self.segments):
-            raise ValueError(f"mach_bands must give the band of every sample of the "
-                             f"{len(self.segments)} maneuvers for {sorted(banded)} by Mach")
-        self.band = np.concatenate([np.asarray(b, dtype=int) for b in mach_bands])
-        if self.band.shape != (n,):
-            raise ValueError(f"mach_bands must have one entry per sample ({n}), got "
-                             f"{self.band.shape}")
-        n_bands = int(self.band.max()) + 1
-        for base, cols in banded.items():
-            if base in self.shared:
-                raise ValueError(f"shared names {base!r} and its Mach bands exclude each other")
-            missing = [band_name(base, k) for k in range(n_bands) if k not in cols]
-            if missing:
-                raise ValueError(f"shared names lack {missing} for samples in those Mach bands")
-            self.k_cols[base] = np.array([cols[k] for k in range(n_bands)])
-
-    def _layout(self, maneuvers, shared_start, wind: bool, local_biases: tuple) -> None:
-        self.local_biases = local_biases
-        self.local_names = []
-        for _, ch in maneuvers:
-            loc = list(STATE_PARAMETERS)
-            if wind and any(f"gps_v{x}" in ch for x in "ned"):
-                loc += list(WIND_PARAMETERS)
-            loc += list(local_biases)
-            self.local_names.append(tuple(loc))
-        self.names = tuple(self.shared) + tuple(
-            f"{p}[{m}]" for m, loc in zip(self.maneuver_names, self.local_names, strict=True)
-            for p in loc)
-        self.offsets = np.cumsum([len(self.shared)] + [len(x) for x in self.local_names])
-        self.theta0 = np.zeros(len(self.names))
-        for i, s in enumerate(self.shared):
-            self.theta0[i] = shared_start.get(s, default_start(s))
-        k_a = self._start_k("K_alpha", shared_start)
-        k_b = self._start_k("K_beta", shared_start)
-        self.free_default = np.ones(len(self.names), bool)
-        for seg, (_, ch) in enumerate(maneuvers):
-            biases = {b: shared_start.get(b, 0.0) for b in OUTPUT_BIASES}
-            start = {**initial_guess(ch, k_a, k_b, biases), **biases}
-            o = self.offsets[seg]
-            has = set(ch) & set(self.outputs)
-            for k, p in enumerate(self.local_names[seg]):
-                self.theta0[o + k] = start[p]
-                if p in OUTPUT_BIASES and OUTPUT_BIASES[p] not in has:
-                    self.free_default[o + k] = False
-            # initial conditions that no output of this maneuver sees are held
-            if not ({"psi", "gps_vn", "gps_ve"} & has):
-                self.free_default[o + 5] = False
-            if "h" not in has:
-                self.free_default[o + 6] = False
-
-    def _start_k(self, base: str, start) -> float:
-        if base in start:
-            return float(start[base])
-        bands = [v for k, v in start.items() if band_of(k) and band_of(k)[0] == base]
-        return float(np.mean(bands)) if bands else 0.079
+    _bands = mach_band_columns
+    _layout = parameter_layout
 
     # ------------------------------------------------------------------ evaluation
     def _integrals(self, b_g, s_g, s_a, per_axis: bool = False):
@@ -505,166 +409,6 @@ class FprModel:
             return y, None
         return y, BlockJacobian(full[:, :, :q], tuple(local), self.segments, full)
 
-    def _evaluate(self, theta: np.ndarray, jacobian: bool, extra: int = 0, out=None,
-                  perturbed=None):
-        """:meth:`evaluate` of all segments at once (of one maneuver in a part), the
-        Jacobian into `out` (zeros, (N, m, n_shared + extra + n_local)) when given; the
-        forward differences from `perturbed` (whole-model outputs) when given."""
-        val, col = self._value, self._col.get
-        per_axis = jacobian and self._accel_scaled
-        path, omega, loc = self._states(theta, per_axis)
-        src = self._src
-        need = {("alpha" if c == "pda" else "beta" if c == "pdb" else src.get(c, c))
-                for c in self.outputs}
-        need |= {src[x] for c, (p, x) in _CROSS.items() if c in self.outputs and p in self._col}
-        base, dbase = model_channels(self, path, omega, need, jacobian,
-                                     theta if per_axis else None)
-        n, m, ns = self.t.size, len(self.outputs), len(self.shared)
-        y = np.zeros((n, m))
-        lo = ns + extra  # the first local column
-        if jacobian:
-            full = out if out is not None else np.zeros(
-                (n, m, lo + max(len(x) for x in self.local_names)))
-        else:
-            full = None
-        dshared = full[:, :, :ns] if jacobian else None
-        acc_cols = _runs([(k + i, col(f"{p}_a{x}")) for k, p in ((7, "bias"), (10, "scale"))
-                          for i, x in enumerate("xyz") if col(f"{p}_a{x}") is not None])
-
-        def put(j, sens):
-            """State sensitivities (N, 10 or 13) of output j: initial conditions, accel biases
-            (and scale factors), the latter a slice of columns at a time; (N, 3): the initial
-            attitude's alone (an Euler angle; `full` is zero elsewhere already)."""
-            if sens.shape[1] == 3:
-                full[:, j, lo + 3 : lo + 6] = sens
-                return
-            full[:, j, lo : lo + 7] = sens[:, :7]
-            for i, ci, k in acc_cols:
-                full[:, j, ci : ci + k] = sens[:, i : i + k]
-
-        ops: dict = {}  # the delay operators by name, and the delayed pdyn
-
-        def op(tau_name):
-            if tau_name not in ops:
-                ops[tau_name] = (self._delay_operator(tau_name, val(theta, tau_name))
-                                 if tau_name in self._col else None)
-            return ops[tau_name]
-
-        for j, c in enumerate(self.outputs):
-            if c in ("pda", "pdb"):
-                ang = "alpha" if c == "pda" else "beta"
-                kname = f"K_{ang}"
-                if kname in self.k_cols:
-                    k = theta[self.k_cols[kname]][self.band]
-                else:
-                    k = val(theta, kname)
-                oa, oq = op(f"tau_{ang}"), op("tau_q")
-                a_d = (oa.apply(base[ang]) if oa else base[ang]) / DEG
-                if "q_d" not in ops:  # the delayed pdyn of pda and pdb alike
-                    ops["q_d"] = (oq.apply(self.pdyn), oq.derivative(self.pdyn)) if oq else (
-                        self.pdyn, None)
-                q_d, dq_d = ops["q_d"]
-                y[:, j] = k * q_d * a_d + val(theta, f"bias_{c}")  # Eq. 5
-                if jacobian:
-                    gain = k * q_d / DEG  # (the row scale folded into the delay's weights)
-                    ds = oa.apply(dbase[ang], gain) if oa else gain[:, None] * dbase[ang]
-                    put(j, ds)
-                    if kname in self.k_cols:
-                        for b, ci in enumerate(self.k_cols[kname]):
-                            dshared[:, j, ci] = np.where(self.band == b, q_d * a_d, 0.0)
-                    elif col(kname) is not None:
-                        dshared[:, j, col(kname)] = q_d * a_d
-                    if col(f"bias_{c}") is not None:
-                        dshared[:, j, col(f"bias_{c}")] = 1.0
-                    if oa is not None:
-                        dshared[:, j, col(f"tau_{ang}")] = k * q_d * oa.derivative(base[ang]) / DEG
-                    if oq is not None:
-                        dshared[:, j, col("tau_q")] += k * a_d * dq_d
-                continue
-            tau_c, sc = self.delay_names[c], src.get(c, c)
-            o = op(tau_c)
-            s = o.apply(base[sc]) if o else base[sc]
-            scale = val(theta, f"f_{c}", 1.0) if c in ("alpha", "beta") else 1.0
-            y[:, j] = scale * s + (val(theta, f"bias_{c}") if c in ("alpha", "beta") else 0.0)
-            cross = _CROSS.get(c)
-            cc = col(cross[0]) if cross else None
-            xc = src[cross[1]] if cross else None
-            if cc is not None:  # a side-mounted vane turns with the cross flow, delayed alike
-                x = o.apply(base[xc]) if o else base[xc]
-                y[:, j] += theta[cc] * x
-            if jacobian:
-                ds = o.apply(dbase[sc]) if o else dbase[sc]
-                if scale != 1.0:
-                    ds = scale * ds
-                if cc is not None:
-                    ds = ds + theta[cc] * (o.apply(dbase[xc]) if o else dbase[xc])
-                    dshared[:, j, cc] = x
-                put(j, ds)
-                if o is not None:
-                    dshared[:, j, col(tau_c)] = scale * o.derivative(base[sc]) + (
-                        theta[cc] * o.derivative(base[xc]) if cc is not None else 0.0)
-                if c in ("alpha", "beta"):
-                    for name, v in ((f"f_{c}", s), (f"bias_{c}", 1.0)):
-                        if col(name) is not None:
-                            dshared[:, j, col(name)] = v
-        local = self._local_terms(y, loc, full, jacobian, lo)
-        self._lags(theta, y, full, jacobian)
-        if "psi" in self.outputs:  # heading residuals taken the short way round
-            j = self.outputs.index("psi")
-            ok = np.isfinite(self.z[:, j])
-            y[ok, j] += 2 * np.pi * np.round((self.z[ok, j] - y[ok, j]) / (2 * np.pi))
-        if not jacobian:
-            return y, None
-        # gyro biases and scale factors by forward differences (they move the attitude of the
-        # whole reconstruction; one evaluation each, the truncation error ~ h y'' / 2 is 1e-7
-        # of the derivative at h = 1e-7 rad/s and rounding 1e-9: negligible for Gauss-Newton
-        # and the covariance)
-        rows = slice(*self.span[2:]) if self._span_of_part else slice(None)
-        for name in self.differenced:
-            h = FD_STEP
-            if perturbed is not None:
-                y_h = perturbed()[name][rows]
-            else:
-                tp = theta.copy()
-                tp[col(name)] += h
-                y_h = self._evaluate(tp, False)[0]
-            dshared[:, :, col(name)] = (y_h - y) / h
-        return y, BlockJacobian(full[:, :, :lo], tuple(local), self.segments, full)
-
-    def _lags(self, theta, y, full, jacobian) -> None:
-        """The vanes' own first-order lag (``lag_alpha``, ``lag_beta``), last: the recorded
-        angle is the lagged sensor output, biases and all (a constant passes unchanged)."""
-        for c in ("alpha", "beta"):
-            ci = self._col.get(f"lag_{c}")
-            if ci is None or c not in self.outputs:
-                continue
-            j, tc = self.outputs.index(c), float(theta[ci])
-            for a, b in self.segments:
-                dt = float(np.median(np.diff(self.t[a:b])))
-                y[a:b, j], own = vane_lag(y[a:b, j], tc, dt)
-                if jacobian:
-                    full[a:b, j, :] = vane_lag(full[a:b, j, :], tc, dt)[0]
-                    full[a:b, j, ci] = own
-
-    def _local_terms(self, y, loc, full, jacobian, lo):
-        """Add wind and per-maneuver biases to ``y``; the local sensitivity blocks (views of
-        `full` from column `lo`, whose initial-condition columns are filled already)."""
-        local = []
-        for seg, (a, b) in enumerate(self.segments):
-            names = self.local_names[seg]
-            blk = full[a:b, :, lo : lo + len(names)] if jacobian else None
-            for k, name in enumerate(names[7:], start=7):
-                if name in WIND_PARAMETERS:
-                    c = f"gps_v{name[-1]}"
-                    if c in self.outputs:
-                        j = self.outputs.index(c)
-                        y[a:b, j] += loc[seg][k]
-                        if jacobian:
-                            blk[:, j, k] = 1.0
-                elif name in OUTPUT_BIASES and OUTPUT_BIASES[name] in self.outputs:
-                    j = self.outputs.index(OUTPUT_BIASES[name])
-                    y[a:b, j] += loc[seg][k]
-                    if jacobian:
-                        blk[:, j, k] = 1.0
-            local.append(blk)
-        return local
+    _evaluate = evaluate_outputs
+    _lags = vane_lags
+    _local_terms = local_terms
