@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
 import logging
 import os
 import time
@@ -30,7 +29,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from flowangles.calibration.estimates_file import read_estimates
+from flowangles.diagnosis.results_file import read_diagnosis
 from flowangles.estimation.blas_threads import limited_blas_threads
+from flowangles.windbox.results_file import read_windbox
 from flyby.io.result_set import safe_name
 
 __all__ = ["STEPS", "CampaignJob", "CampaignOutcome", "ItemOutcome", "plan_jobs",
@@ -216,26 +218,38 @@ def _steps(job: CampaignJob):
                              report_out=job.out_dir)
 
 
-def _headline(out: Path) -> tuple[dict[str, tuple[float, float | None]], tuple[str, ...]]:
+_HEADLINE = {"estimates.json": ("", ("K_alpha", "K_beta", "f_alpha", "f_beta", "bias_pda",
+                                     "bias_pdb", "tau_alpha", "tau_beta")),
+             "windbox.json": ("windbox ", ("C_A1", "C_B1"))}
+
+
+def _headline(out: Path) -> tuple[dict[str, tuple[float, float | None]], tuple[str, ...],
+                                  tuple[str, ...]]:
+    """The headline numbers and the diagnosis' findings of a job's result files, each read by
+    its one checked reader (``read_estimates``, ``read_windbox``, ``read_diagnosis``); third,
+    the readers' errors (a file that is there but not what the contract says)."""
     res: dict[str, tuple[float, float | None]] = {}
-    for fname, prefix, names in (
-            ("estimates.json", "", ("K_alpha", "K_beta", "f_alpha", "f_beta", "bias_pda",
-                                    "bias_pdb", "tau_alpha", "tau_beta")),
-            ("windbox.json", "windbox ", ("C_A1", "C_B1"))):
-        p = out / fname
-        if not p.is_file():
-            continue
-        params = json.loads(p.read_text(encoding="utf-8")).get("parameters", {})
-        for n in names:
-            if isinstance(params.get(n), dict):
-                res[prefix + n] = (params[n]["value"], params[n].get("std"))
     findings: tuple[str, ...] = ()
-    p = out / "diagnosis.json"
-    if p.is_file():
-        doc = json.loads(p.read_text(encoding="utf-8"))
-        findings = tuple(f"{f['effect']}" + (f" on {f['channel']}" if f.get("channel") else "")
-                         for f in doc.get("findings", []))
-    return res, findings
+    errors: list[str] = []
+    readers = {"estimates.json": read_estimates, "windbox.json": read_windbox}
+    for fname, (prefix, names) in _HEADLINE.items():
+        if (out / fname).is_file():
+            try:
+                params = readers[fname](out / fname).parameters
+            except ValueError as exc:
+                errors.append(str(exc))
+                continue
+            res.update({prefix + n: (params[n].value, params[n].std) for n in names
+                        if n in params})
+    if (out / "diagnosis.json").is_file():
+        try:
+            diag = read_diagnosis(out / "diagnosis.json")
+        except ValueError as exc:
+            errors.append(str(exc))
+        else:
+            findings = tuple(f.effect + (f" on {f.channel}" if f.channel else "")
+                             for f in diag.findings)
+    return res, findings, tuple(errors)
 
 
 def run_campaign(job: CampaignJob) -> CampaignOutcome:
@@ -256,6 +270,8 @@ def run_campaign(job: CampaignJob) -> CampaignOutcome:
         status = 1
     (job.out_dir / "batch.log").write_text(log.getvalue() + err.getvalue(), encoding="utf-8")
     lines = [ln for ln in err.getvalue().splitlines() if ln.strip()]
-    results, findings = _headline(job.out_dir)
+    results, findings, errors = _headline(job.out_dir)
+    if errors:          # a step that exited 0 but left a file against the contract failed
+        status, lines = status or 1, [*lines, *errors]
     return CampaignOutcome(job.name, job.step, status, lines[-1] if lines else "", results,
                            findings)

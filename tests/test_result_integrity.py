@@ -463,6 +463,29 @@ def test_readers_refuse_a_result_file_not_its_manifests(tmp_path, old_results):
     assert check_result_file(tmp_path / "elsewhere.json", "calibrate") is None
 
 
+def test_batch_headline_reads_the_files_through_their_checked_readers(tmp_path, old_results):
+    """`flowangles batch`'s summary row: the values read_estimates gives; a file against the
+    contract (a bool for a value, which json.loads took) is an error naming file and key."""
+    from flowangles import read_estimates
+    from flowangles.batch import _headline
+
+    out = tmp_path / "out"
+    shutil.copytree(old_results, out)
+    res, findings, errors = _headline(out)
+    est = read_estimates(out / "estimates.json")
+    assert res["K_alpha"] == (est.parameters["K_alpha"].value, est.parameters["K_alpha"].std)
+    assert set(res) >= {"K_alpha", "K_beta", "tau_alpha"} and not findings and not errors
+    doc = json.loads((out / "estimates.json").read_text())
+    doc["parameters"]["K_alpha"]["value"] = True
+    (out / "estimates.json").write_text(json.dumps(doc))
+    (out / "diagnosis.json").write_text(json.dumps({"findings": [{"effect": 3}]}))
+    res, findings, errors = _headline(out)
+    assert res == {} and findings == ()
+    assert len(errors) == 2
+    assert re.search(r"estimates.json: parameters.K_alpha: 'value' must be a number", errors[0])
+    assert "diagnosis.json" in errors[1]
+
+
 def test_lock_refuses_a_second_run_in_process(tmp_path):
     with ResultSet(tmp_path, "windbox") as rs:
         (rs.staging / "windbox.json").write_text("{}")
