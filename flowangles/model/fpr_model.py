@@ -23,6 +23,12 @@ accelerometers corrected from ``imu_position_m`` to the c.g. Sensitivities are a
 except for the gyro biases and scale factors (forward differences, one extra integration
 each); those to the accelerometer scale factors come from the integrals of each measured
 accelerometer axis (formed with the others in one batched integration).
+
+The model's settings are grouped in :mod:`flowangles.model.fpr_settings`
+(:class:`~flowangles.model.fpr_settings.SensorInstallation`,
+:class:`~flowangles.model.fpr_settings.FprOptions`); its parameter vector is laid out by
+:mod:`flowangles.model.fpr_parameters`, its output equations are
+:mod:`flowangles.model.fpr_outputs`.
 """
 
 from __future__ import annotations

@@ -102,7 +102,14 @@ class LocalTerms:
 class FprOptions:
     """The options of the model: :class:`DelaySettings`, :class:`DynamicPressureInput`,
     :class:`LocalTerms` and the :class:`~flowangles.model.kinematic_equations.Conventions`
-    (gravity, the sideslip definition) of the reconstruction."""
+    (gravity, the sideslip definition) of the reconstruction.
+
+    Examples
+    --------
+    >>> opts = FprOptions(delays=DelaySettings(margin_s=0.7))
+    >>> opts.delays, opts.local.still_air
+    (DelaySettings(method='cubic', margin_s=0.7), False)
+    """
 
     delays: DelaySettings = field(default_factory=DelaySettings)
     dynamic_pressure: DynamicPressureInput = field(default_factory=DynamicPressureInput)
@@ -152,6 +159,19 @@ def model_settings(installation, positional: tuple, options: FprOptions | None,
     TypeError
         An unknown keyword, too many positional arguments, a field given twice, or a group
         and one of its fields both given.
+
+    Examples
+    --------
+    The former ``FprModel(..., probe, imu, still_air=True)``:
+
+    >>> inst, opts = model_settings((8.6, 0.0, 0.5), ((0.3, 0.0, 0.1),), None,
+    ...                             {"still_air": True})
+    >>> inst.imu_position_m, opts.local.still_air, opts.delays.margin_s
+    ((0.3, 0.0, 0.1), True, 0.5)
+    >>> model_settings((8.6, 0.0, 0.5), (), None, {"delay_margin": 0.7})
+    Traceback (most recent call last):
+    ...
+    TypeError: FprModel() got an unexpected keyword argument 'delay_margin'
     """
     if len(positional) > len(_POSITIONAL):
         raise TypeError(f"FprModel() takes at most {5 + len(_POSITIONAL)} positional "
