@@ -54,11 +54,16 @@ def sim(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def old_results(sim, tmp_path_factory):
-    """A complete earlier calibration (dynamic and sideslip maneuvers: with sideslips.png)."""
+    """A complete earlier calibration (dynamic and sideslip maneuvers: with sideslips.png).
+
+    Exit status 0, the one right answer: the campaign is the seeded simulator's (known truth,
+    no fault), the dynamic maneuvers determine every default parameter and the calibration is
+    deterministic, so the fit converges and passes its plausibility checks. (1 would be a
+    failed or implausible fit; 2, 3 bad input or environment.)"""
     out = tmp_path_factory.mktemp("old") / "results"
     rc = flowangles_main(["calibrate", str(sim / "campaign"), "--out", str(out), "--quiet",
                           "--kinds", "dynamic,sideslip"])
-    assert rc in (0, 1)
+    assert rc == 0
     assert verify(out, "calibrate") == []
     assert "sideslips.png" in read_manifest(out, "calibrate")["files"]
     return out
@@ -93,8 +98,9 @@ def _state(out: Path, old: dict) -> str:
 # ----------------------------------------------------------------------------- kills
 
 def test_sigkill_at_random_points_leaves_old_or_new_complete_set(tmp_path, sim, old_results):
-    """The new run (the sideslip only: other figures, exit status 1 as it is not plausible)
-    is killed at 5 random points of its duration over a complete earlier result."""
+    """The new run (the sideslip only: other figures; it exits 0 with a warning that tau_q
+    went to a bound, which this test does not need) is killed at 5 random points of its
+    duration over a complete earlier result."""
     old = read_manifest(old_results, "calibrate")
     ref = tmp_path / "ref"
     shutil.copytree(old_results, ref)
@@ -207,7 +213,7 @@ def test_two_runs_into_one_out_do_not_mix_and_names_stay_inside(tmp_path, sim):
     assert f"output folder {out}: another run of 'calibrate' is writing into it " \
            f"(pid {first.pid}, started" in second.stderr
     _, err = first.communicate(timeout=60)
-    assert first.returncode in (0, 1), err
+    assert first.returncode == 0, err            # the dynamic maneuvers: a plausible fit
     assert verify(out, "calibrate") == []
     man = read_manifest(out, "calibrate")
     assert man["argv"][man["argv"].index("--kinds") + 1] == "dynamic"
