@@ -80,3 +80,27 @@ def test_a_column_that_is_not_numbers_is_named(campaign):
     arrays["m0"]["t"] = ["start"] + list(arrays["m0"]["t"][1:])
     with pytest.raises(ValueError, match=r"maneuver 'm0': channel 't' must be numbers"):
         calibrate(arrays, config)
+
+
+def test_calibrate_windbox_gives_the_same_estimates_from_a_dataframe():
+    from flowangles import WindboxConfig, calibrate_windbox
+    from flowangles.simulation.config import SimulationConfig
+    from flowangles.simulation.simulator import default_campaign, simulate_maneuvers
+
+    sim = SimulationConfig(seed=5, small=True)
+    [spec] = [s for s in default_campaign(sim) if s.kind == "windbox"]
+    [(box, _)] = simulate_maneuvers([spec], sim)
+    config = WindboxConfig(gps_antenna_m=tuple(sim.effects.declared("gps")),
+                           probe_position_m=tuple(sim.effects.declared("probe")))
+    frame = pd.DataFrame(box.channels)
+    a, b = calibrate_windbox([box.channels], config), calibrate_windbox([frame], config)
+    assert a.success and b.success
+    assert {n: (e.value, e.std) for n, e in b.parameters.items()} == {
+        n: (e.value, e.std) for n, e in a.parameters.items()}
+    bad = frame.assign(pdb=frame["pdb"].astype(object))
+    bad.loc[7, "pdb"] = "--"
+    with pytest.raises(ValueError, match=r"maneuver 'windbox_1': channel 'pdb' must be numbers"):
+        calibrate_windbox([bad], config)
+    with pytest.raises(ValueError, match="must be a non-empty sequence of wind boxes, got "
+                                         "DataFrame"):
+        calibrate_windbox(frame, config)

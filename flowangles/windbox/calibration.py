@@ -38,7 +38,7 @@ import numpy as np
 from scipy import stats
 
 from flowangles.estimation.blas_threads import limited_blas_threads
-from flowangles.model.maneuver_channels import correct_static
+from flowangles.model.maneuver_channels import channel_array, correct_static
 from flowangles.windbox.airdata_navigation import (
     DEG,
     NP,
@@ -410,8 +410,9 @@ def calibrate_windbox(maneuvers: Sequence[WindboxManeuver | Mapping[str, np.ndar
     ----------
     maneuvers : sequence of WindboxManeuver or of channel mappings
         The wind boxes (contract channel names, SI units; see
-        :func:`flowangles.windbox.airdata_navigation.navigation_inputs`). A bare mapping is named
-        ``windbox_<i>``.
+        :func:`flowangles.windbox.airdata_navigation.navigation_inputs`). A bare mapping (or a
+        pandas DataFrame: its columns) is named ``windbox_<i>``; the channels are converted
+        to float arrays once, a column that is not numbers refused naming it.
     config : WindboxConfig, optional
         Geometry, start values, noise model, delays; defaults of :class:`WindboxConfig`.
 
@@ -456,17 +457,21 @@ def calibrate_windbox(maneuvers: Sequence[WindboxManeuver | Mapping[str, np.ndar
     if not isinstance(cfg, WindboxConfig):
         raise ValueError(f"config must be a WindboxConfig, got {type(cfg).__name__}")
     model = filter_setup(cfg)
-    if isinstance(maneuvers, Mapping | WindboxManeuver) or len(maneuvers) == 0:
+    if (isinstance(maneuvers, Mapping | WindboxManeuver) or hasattr(maneuvers, "columns")
+            or len(maneuvers) == 0):
         raise ValueError("maneuvers must be a non-empty sequence of wind boxes, got "
                          f"{type(maneuvers).__name__}")
     mans = []
     for i, m in enumerate(maneuvers):
-        if isinstance(m, Mapping):
+        if isinstance(m, Mapping) or hasattr(m, "columns"):      # a dict, a pandas DataFrame
             m = WindboxManeuver(f"windbox_{i + 1}", m)
         if not isinstance(m, WindboxManeuver):
             raise ValueError(f"maneuvers[{i}] must be a WindboxManeuver or a mapping of "
                              f"channels, got {type(m).__name__}")
-        mans.append(m)
+        ch = m.channels
+        mans.append(WindboxManeuver(m.name, {str(c): channel_array(m.name, c, ch[c])
+                                             for c in (ch.columns if hasattr(ch, "columns")
+                                                       else ch)}))
     if cfg.pst_position_error is not None or cfg.static_port_position_m is not None:
         mans = [WindboxManeuver(m.name, correct_static(
             m.name, dict(m.channels), cfg.pst_position_error, cfg.static_port_position_m))
