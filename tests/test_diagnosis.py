@@ -208,6 +208,10 @@ def test_command_writes_diagnosis_json(tmp_path, capsys):
     assert doc["findings"][0]["channel"] == "pdb"
     assert abs(doc["findings"][0]["value"] - 0.08) <= 3 * doc["findings"][0]["std"]
     assert "diagnose" in doc["provenance"]["command"]
+    # the corrections used, named as in estimates.json (the simulator declares its ports)
+    assert doc["provenance"]["position_error"] is None
+    assert doc["provenance"]["static_port_position_m"] == [3.0, 0.0, 0.6]
+    assert doc["provenance"]["geometric_height"] is True
     assert (out / "diagnosis_finding_1_time_delay_pdb.png").stat().st_size > 1000
     assert (out / "diagnosis_localisation.png").exists()
     assert main(["diagnose", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
@@ -296,3 +300,64 @@ def test_refits_in_two_worker_processes_equal_the_serial_ones(delayed, monkeypat
     assert [e["event"] for e in par_events] == [e["event"] for e in events]
     with pytest.raises(ValueError, match="workers must be >= 1"):
         replace(conf, workers=0)
+
+
+def test_the_static_corrections_reach_the_fitted_channels():
+    """DiagnosisConfig's basic position error and static ports give prepare_data calibrate's
+    channels (``correct_static``): h and vtas of the c.g., not the ports' as recorded."""
+    from flowangles.diagnosis.effect_models import Installation, prepare_data
+    from flowangles.model.maneuver_channels import correct_static
+
+    man, conf = _campaign(seed=5)
+    corr = dict(pst_position_error=(40.0, 0.0, 0.0), static_port_position_m=(3.0, 0.0, 0.6),
+                geometric_height=True)
+    conf = replace(conf, **corr)
+    assert (conf.pst_position_error, conf.static_port_position_m, conf.geometric_height) == (
+        (40.0, 0.0, 0.0), (3.0, 0.0, 0.6), True)
+    inst = Installation(conf.probe_position_m, conf.imu_position_m)
+    raw = prepare_data(man, inst)
+    data = prepare_data(man, inst, **corr)
+    for name in ("h", "vtas"):
+        j = data.outputs.index(name)
+        want = np.concatenate([correct_static(n, {k: np.asarray(v, float) for k, v in m.items()},
+                                              *corr.values())[name] for n, m in man.items()])
+        keep = np.isfinite(data.z[:, j])
+        assert np.allclose(data.z[keep, j], want[keep], rtol=0, atol=1e-9)
+        # 40 Pa of position error: about 3.5 m of h; the ports' offset moves vtas too
+        assert np.max(np.abs(data.z[keep, j] - raw.z[keep, j])) > (1.0 if name == "h"
+                                                                   else 1e-3)
+
+
+def test_command_passes_the_campaign_ports_and_the_basic_fit(tmp_path, monkeypatch):
+    """diagnose reads --position-error's basic fit and [aircraft] static_port_position_m as
+    calibrate does (commands.calibrate.read_position_error_fits) into DiagnosisConfig."""
+    import flowangles.diagnosis.search as search
+    from flowangles.cli import main
+    from flowangles.simulation.io import write_simulation
+    from flowangles.simulation.simulator import build_campaign
+
+    cfg = SimulationConfig(seed=3, effects=SensorEffects(**CLEAN), small=True)
+    specs = [s for s in default_campaign(cfg) if s.kind == "dynamic"][:1]
+    write_simulation(tmp_path / "sim", build_campaign(cfg, specs), photos=False)
+    pe = tmp_path / "position_error.json"
+    fit = {"speed": "vcas", "speed_unit": "m/s", "unit": "Pa"}
+    pe.write_text(json.dumps({"noseboom": {**fit, "coefficients": [1.0, 0.0, 0.0]},
+                              "basic": {**fit, "coefficients": [5.0, 0.1, 0.0]}}))
+    seen = []
+
+    class Stop(BaseException):
+        """Not an Exception: past the command's error handling."""
+
+    def fake(maneuvers, config, progress=None):
+        seen.append(config)
+        raise Stop
+
+    monkeypatch.setattr(search, "diagnose", fake)
+    with pytest.raises(Stop):
+        main(["diagnose", str(tmp_path / "sim" / "campaign"), "--out", str(tmp_path / "d"),
+              "--kinds", "dynamic", "--position-error", str(pe), "--no-figures"])
+    (c,) = seen
+    assert c.pst_nb_position_error == (1.0, 0.0, 0.0)
+    assert c.pst_position_error == (5.0, 0.1, 0.0)
+    assert c.static_port_position_m == (3.0, 0.0, 0.6)     # the simulator's campaign.toml
+    assert c.geometric_height is True                       # every maneuver records oat

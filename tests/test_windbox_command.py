@@ -46,7 +46,7 @@ def _held(ch):
     return out
 
 
-def _campaign(folder: Path, gps=True, antenna=True, kind="windbox", seed=21):
+def _campaign(folder: Path, gps=True, antenna=True, kind="windbox", seed=21, port=None):
     ch, truth, _ = synthetic_windbox(240.0, 5.0, 1.0, seed=seed, truth=dict(BIASES),
                                      tau_alpha=0.13, tau_beta=0.13)
     ch = _held(ch)
@@ -57,6 +57,8 @@ def _campaign(folder: Path, gps=True, antenna=True, kind="windbox", seed=21):
     aircraft = {"probe_position_m": list(GEOMETRY["probe_position_m"])}
     if antenna:
         aircraft["gps_antenna_m"] = list(GEOMETRY["gps_antenna_m"])
+    if port is not None:
+        aircraft["static_port_position_m"] = list(port)
     write_campaign_toml(folder, "test", aircraft, {"k_alpha_per_deg": 0.079,
                                                     "k_beta_per_deg": 0.079},
                         [{"file": "wbx_01.csv", "kind": kind}])
@@ -306,3 +308,34 @@ def test_innovation_findings_name_what_the_filter_left_out():
     # delays at zero (none modelled, as windbox.json writes them) still point at a delay
     zero = {**coloured, "time_delays": {"tau_alpha": 0.0, "tau_beta": 0.0}}
     assert innovation_findings([zero])[0]["effect"] == "time_delay"
+
+
+def test_position_error_and_static_ports_reach_the_filter(tmp_path, capsys):
+    """--position-error's basic fit and [aircraft] static_port_position_m reach the filter's
+    config (windbox_config), move C_p as a 300 Pa static error must, and windbox.json's
+    inputs name both."""
+    from flowangles.windbox.io import windbox_config
+
+    folder = tmp_path / "camp"
+    _campaign(folder, port=(3.0, 0.0, 0.6))
+    cfg, notes = windbox_config(read_campaign(folder), basic_position_error=(300.0, 0, 0))
+    assert cfg.pst_position_error == (300.0, 0.0, 0.0)
+    assert cfg.static_port_position_m == (3.0, 0.0, 0.6)
+    assert any("static_port_position_m" in n for n in notes)
+    pe = tmp_path / "position_error.json"
+    pe.write_text(json.dumps({"basic": {"speed": "vcas", "speed_unit": "m/s", "unit": "Pa",
+                                        "coefficients": [300.0, 0.0, 0.0]}}))
+    docs = []
+    for extra in ([], ["--position-error", str(pe)]):
+        out = tmp_path / f"out{len(docs)}"
+        assert main(["windbox", str(folder), "--out", str(out), "--delays", "none",
+                     "--no-figures", *extra]) in (0, 1)
+        docs.append(json.loads((out / "windbox.json").read_text()))
+    capsys.readouterr()
+    before, after = (d["inputs"] for d in docs)
+    assert before["position_error"] is None
+    assert after["position_error"] == {"file": str(pe), "basic_coefficients": [300.0, 0.0, 0.0]}
+    assert before["static_port_position_m"] == after["static_port_position_m"] == [3.0, 0.0, 0.6]
+    c0, c1 = ({k: d["parameters"][k] for k in ("C_p0", "C_p1")} for d in docs)
+    moved = max(abs(c1[k]["value"] - c0[k]["value"]) / c0[k]["std"] for k in c0)
+    assert moved > 3.0, moved

@@ -170,6 +170,42 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def read_position_error_fits(path: Path | None) -> tuple[tuple | None, tuple | None]:
+    """The noseboom and the basic static system's fits ``(c0, c1, c2)`` of the
+    ``position_error.json`` at `path` (checked as 'flyby static''s result; the noseboom fit
+    required, the basic one None when the file has none); ``(None, None)`` without a file.
+    The one reading of ``--position-error`` for ``calibrate`` and ``diagnose``."""
+    from flowangles.calibration.io import read_basic_position_error, read_position_error
+    from flyby.io.result_set import check_result_file
+
+    if path is None:
+        return None, None
+    check_result_file(path, "static")
+    return read_position_error(path), read_basic_position_error(path)
+
+
+def pressure_altitude_note(port, geometric_height: bool) -> str | None:
+    """The note when the static ports are declared but ``h`` cannot be made geometric."""
+    if port is None or geometric_height:
+        return None
+    return ("h stays pressure altitude (not made geometric): not every maneuver records "
+            "'oat', which [aircraft] static_port_position_m's correction of h to the c.g.'s "
+            "geometric height needs")
+
+
+def air_data_corrections(path: Path | None, noseboom, basic, port,
+                         geometric_height: bool) -> dict:
+    """The provenance entries naming the air data corrections used (estimates.json's
+    ``options``, diagnosis.json's ``provenance``): ``position_error`` (its file and the
+    noseboom and basic coefficients), ``static_port_position_m`` and ``geometric_height``."""
+    return {"position_error": None if path is None else {
+                "file": str(path),
+                "noseboom_coefficients": None if noseboom is None else list(noseboom),
+                "basic_coefficients": None if basic is None else list(basic)},
+            "static_port_position_m": None if port is None else list(port),
+            "geometric_height": bool(geometric_height)}
+
+
 def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
     """Load, estimate and write into the staging folder of `rs`: (result, final paths)."""
     from flowangles import __version__
@@ -180,21 +216,15 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
         calibration_config,
         fit_without_delays,
         load_maneuvers,
-        read_basic_position_error,
-        read_position_error,
         write_calibration,
     )
     from flowangles.calibration.plots import write_figures
-    from flyby.io.result_set import check_result_file
 
     notes: list[str] = []
     maneuvers, kinds_of = load_maneuvers(campaign, args.kinds, notes)
     for note in notes:      # channels the data-compatibility checks left out, and why
         print(f"note: {note}", file=sys.stderr)
-    if args.position_error is not None:
-        check_result_file(args.position_error, "static")
-    pe = None if args.position_error is None else read_position_error(args.position_error)
-    pb = None if args.position_error is None else read_basic_position_error(args.position_error)
+    pe, pb = read_position_error_fits(args.position_error)
     rs.add_inputs({"campaign": campaign.path, "position_error": args.position_error,
                    **{f"maneuver:{m}": campaign.maneuver(m).file for m in maneuvers}})
     config = calibration_config(
@@ -202,11 +232,10 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
         still_air=args.still_air, mach_bands=args.mach_bands,
         biases_per_maneuver=args.biases_per_maneuver, colored=not args.no_colored_correction,
         position_error=pe, basic_position_error=pb, max_iter=args.max_iter)
-    if config.static_port_position_m is not None and not config.geometric_height:
-        notes.append("h stays pressure altitude (not made geometric): not every maneuver "
-                     "records 'oat', which [aircraft] static_port_position_m's correction "
-                     "of h to the c.g.'s geometric height needs")
-        print(f"note: {notes[-1]}", file=sys.stderr)
+    note = pressure_altitude_note(config.static_port_position_m, config.geometric_height)
+    if note:
+        notes.append(note)
+        print(f"note: {note}", file=sys.stderr)
     n = sum(len(m["t"]) for m in maneuvers.values())
     if not args.quiet:
         print(f"calibrating {len(maneuvers)} maneuvers ({n} samples) from {campaign.path}; "
@@ -237,12 +266,9 @@ def _calibrate(args: argparse.Namespace, campaign, rs, t0: float):
                     "biases_per_maneuver": args.biases_per_maneuver,
                     "colored_correction": not args.no_colored_correction,
                     "method": args.method, "max_iter": args.max_iter,
-                    "position_error": None if args.position_error is None else {
-                        "file": str(args.position_error), "noseboom_coefficients": list(pe),
-                        "basic_coefficients": None if pb is None else list(pb)},
-                    "static_port_position_m": None if config.static_port_position_m is None
-                    else list(config.static_port_position_m),
-                    "geometric_height": config.geometric_height},
+                    **air_data_corrections(args.position_error, pe, pb,
+                                           config.static_port_position_m,
+                                           config.geometric_height)},
         "command": shlex.join(_argv(args)), "software": f"flowangles {__version__}",
         "seconds": round(time.perf_counter() - t0, 3),
     }

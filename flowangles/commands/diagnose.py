@@ -12,6 +12,11 @@ when the likelihood gain is significant, BIC improves, its parameter is well det
 (|value| > 4 std, the std allowing for coloured residuals and integrated IMU noise) and it
 lowers some channel's residual RMS by 3 % or more.
 
+The channels are those calibrate fits: ``pdyn`` corrected by --position-error's noseboom fit,
+``h`` and ``vtas`` made the c.g.'s by its basic fit and campaign.toml's ``[aircraft]
+static_port_position_m`` (and geometric through ``oat``); diagnosis.json's provenance names
+the corrections used.
+
 Writes into --out: diagnosis.json (the contract's form plus ambiguous, unexplained and the
 localisation tables) and the figures diagnosis_cost.png, diagnosis_localisation.png and
 diagnosis_finding_<k>_<effect>_<channel>.png. Prints each finding as it is accepted.
@@ -69,7 +74,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "the campaign's list (a quicker look at a large campaign; the "
                         "diagnosis refits the model for every candidate effect)")
     p.add_argument("--position-error", type=Path, default=None, metavar="FILE",
-                   help="position_error.json of 'flyby static': corrects pdyn before Eq. 4")
+                   help="position_error.json of 'flyby static': its noseboom correction "
+                        "dp(V_cas) corrects pst_nb and hence pdyn before Eq. 4, its basic "
+                        "one (if there) pst and hence h and vtas (as calibrate's)")
     p.add_argument("--start", type=_names, default=None, metavar="NAMES",
                    help="parameters of the starting model instead of the contract's "
                         "(names of estimates.json, comma-separated)")
@@ -132,11 +139,15 @@ def run(args: argparse.Namespace) -> int:
 def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
     """Load, diagnose and write into the staging folder of `rs`: (result, final paths)."""
     from flowangles import __version__
-    from flowangles.calibration.io import load_maneuvers, read_position_error
+    from flowangles.calibration.io import load_maneuvers
+    from flowangles.commands.calibrate import (
+        air_data_corrections,
+        pressure_altitude_note,
+        read_position_error_fits,
+    )
     from flowangles.diagnosis.io import write_diagnosis
     from flowangles.diagnosis.plots import write_figures
     from flowangles.diagnosis.search import DiagnosisConfig, diagnose
-    from flyby.io.result_set import check_result_file
 
     notes: list[str] = []
     maneuvers, kinds_of = load_maneuvers(campaign, args.kinds, notes)
@@ -147,12 +158,18 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
         keep = {names[int(i)] for i in np.linspace(0, len(names) - 1, args.max_maneuvers)}
         maneuvers = {n: m for n, m in maneuvers.items() if n in keep}
         kinds_of = {n: k for n, k in kinds_of.items() if n in keep}
-    if args.position_error is not None:
-        check_result_file(args.position_error, "static")
-    pe = None if args.position_error is None else read_position_error(args.position_error)
+    pe, pb = read_position_error_fits(args.position_error)
     rs.add_inputs({"campaign": campaign.path, "position_error": args.position_error,
                    **{f"maneuver:{m}": campaign.maneuver(m).file for m in maneuvers}})
     a = campaign.aircraft
+    port = None if a.static_port_position_m is None else tuple(
+        float(x) for x in a.static_port_position_m)
+    # as calibrate (calibration.io.calibration_config): geometric where every maneuver has oat
+    geometric = port is not None and all("oat" in m for m in maneuvers.values())
+    note = pressure_altitude_note(port, geometric)
+    if note:
+        notes.append(note)
+        print(f"note: {note}", file=sys.stderr)
     config = DiagnosisConfig(
         probe_position_m=tuple(a.probe_position_m), imu_position_m=tuple(a.imu_position_m),
         gps_antenna_m=None if a.gps_antenna_m is None else tuple(a.gps_antenna_m),
@@ -160,7 +177,8 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
         k_alpha_per_deg=campaign.probe.k_alpha_per_deg or 0.079,
         k_beta_per_deg=campaign.probe.k_beta_per_deg or 0.079, start_estimate=args.start,
         effects=args.effects, alpha=args.alpha, wald_threshold=args.wald,
-        max_findings=args.max_findings, pst_nb_position_error=pe,
+        max_findings=args.max_findings, pst_nb_position_error=pe, pst_position_error=pb,
+        static_port_position_m=port, geometric_height=geometric,
         workers=args.workers or min(2, os.cpu_count() or 1),
         conventions=campaign.conventions,
         **({} if campaign.delay_margin_s is None else {"margin_s": campaign.delay_margin_s}))
@@ -172,6 +190,7 @@ def _diagnose(args: argparse.Namespace, campaign, rs, t0: float):
     provenance = {"notes": notes, "campaign": str(campaign.path), "campaign_name": campaign.name,
                   "maneuvers": [{"name": m, "kind": kinds_of[m],
                                  "file": str(campaign.maneuver(m).file)} for m in maneuvers],
+                  **air_data_corrections(args.position_error, pe, pb, port, geometric),
                   "command": shlex.join(_argv(args)), "software": f"flowangles {__version__}",
                   "seconds": round(time.perf_counter() - t0, 3)}
     written = write_diagnosis(rs.staging, result, provenance)

@@ -22,6 +22,11 @@ Examples::
     flowangles windbox uav/campaign --out results --airspeed-only --sideslip zero
     flowangles windbox sim/campaign --out results --estimates results/estimates.json --delays fixed
     flowangles windbox sim/campaign --out results --paper-form --delays none
+    flowangles windbox sim/campaign --out results --position-error results/position_error.json
+
+With --position-error, position_error.json's basic fit corrects the recorded pst (and h,
+vtas) before Eq. 11's Mach number, and campaign.toml's [aircraft] static_port_position_m moves
+it from the ports to the c.g., as calibrate does; windbox.json's inputs name both.
 """
 
 from __future__ import annotations
@@ -47,6 +52,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "estimates.json when it has them, else the profile), the filter's "
                         "likelihood profile (a delay adopted only when significant), none, or "
                         "fixed at the output error's")
+    p.add_argument("--position-error", type=Path, default=None, metavar="FILE",
+                   help="position_error.json of 'flyby static': its basic fit (if there) "
+                        "corrects pst (and h, vtas) before Eq. 11, as calibrate's; "
+                        "[aircraft] static_port_position_m moves it from the ports to the "
+                        "c.g.")
     p.add_argument("--delay-grid", type=_grid, default=None, metavar="T0,T1,...",
                    help="delays [s] of the likelihood profile (default -0.1,-0.05,...,0.3)")
     p.add_argument("--paper-form", action="store_true",
@@ -74,8 +84,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _argv(args: argparse.Namespace) -> list[str]:
     argv = ["flowangles", "windbox", str(args.campaign_dir), "--out", str(args.out),
             "--delays", args.delays]
-    if args.estimates is not None:
-        argv += ["--estimates", str(args.estimates)]
+    for opt in ("estimates", "position_error"):
+        if getattr(args, opt, None) is not None:
+            argv += [f"--{opt.replace('_', '-')}", str(getattr(args, opt))]
     if args.delay_grid is not None:
         argv += ["--delay-grid", ",".join(f"{d:g}" for d in args.delay_grid)]
     argv += [f for f, on in (("--paper-form", args.paper_form),
@@ -116,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
                    campaign=camp.path, campaign_name=camp.name) as rs:
         r = run_windbox(args.campaign_dir, args.out, args.estimates, args.delays,
                         args.paper_form, delay_grid=args.delay_grid or DEFAULT_DELAY_GRID,
-                        result_set=rs)
+                        result_set=rs, position_error=args.position_error)
         files = dict(r.files)
         if not args.no_figures:
             files.update((p.stem, p) for p in write_figures(rs.staging, r.result))
@@ -171,7 +182,9 @@ def _run_airspeed_only(args: argparse.Namespace, camp) -> int:
     unused = [flag for flag, given in (("--estimates", args.estimates is not None),
                                        ("--delays", args.delays != "auto"),
                                        ("--delay-grid", args.delay_grid is not None),
-                                       ("--paper-form", args.paper_form)) if given]
+                                       ("--paper-form", args.paper_form),
+                                       ("--position-error",
+                                        args.position_error is not None)) if given]
     ignored = ([f"{', '.join(unused)}: not used by the airspeed-only mode (they are options "
                 "of the five-hole probe's Eq. 12)"] if unused else [])
     base = PitotWindConfig(sideslip=args.sideslip, offset=args.airspeed_offset,

@@ -61,6 +61,7 @@ from flowangles.model.kinematic_equations import DEFAULT_CONVENTIONS, Convention
 from flowangles.model.maneuver_channels import (
     check_maneuver,
     correct_pdyn,
+    correct_static,
     default_estimate,
     mach_of,
     select_outputs,
@@ -159,7 +160,10 @@ class Installation:
 def prepare_data(maneuvers, installation, k_per_deg: tuple = (0.079, 0.079),
                  margin_s: float = 0.5, outputs: Sequence[str] | None = None,
                  pst_nb_position_error: Sequence[float] | None = None,
-                 conventions: Conventions = DEFAULT_CONVENTIONS) -> EffectData:
+                 conventions: Conventions = DEFAULT_CONVENTIONS,
+                 pst_position_error: Sequence[float] | None = None,
+                 static_port_position_m: Sequence[float] | None = None,
+                 geometric_height: bool = False) -> EffectData:
     """Check the maneuvers and build the common sample set of the diagnosis.
 
     Parameters
@@ -180,6 +184,11 @@ def prepare_data(maneuvers, installation, k_per_deg: tuple = (0.079, 0.079),
         ``pdyn`` is corrected before Eq. 4.
     conventions : Conventions
         Gravity and the sideslip definition of the reconstruction.
+    pst_position_error, static_port_position_m, geometric_height
+        The basic static system's position error ``c0, c1, c2``, its ports from the c.g.
+        (body axes [m]) and pressure against geometric height: ``h`` and ``vtas`` are made
+        the c.g.'s (:func:`~flowangles.model.maneuver_channels.correct_static`), as
+        ``calibrate`` makes them (``calibrator.corrected_channels``).
     """
     if not isinstance(installation, Installation):
         installation = Installation(installation)
@@ -202,6 +211,8 @@ def prepare_data(maneuvers, installation, k_per_deg: tuple = (0.079, 0.079),
         m = check_maneuver(name, ch, needed, 5.0)
         if pst_nb_position_error is not None:
             m = correct_pdyn(name, m, pst_nb_position_error)
+        m = correct_static(name, m, pst_position_error, static_port_position_m,
+                           geometric_height)
         checked.append((name, m))
     n = sum(len(m["t"]) for _, m in checked)
     z = np.full((n, len(outs)), np.nan)

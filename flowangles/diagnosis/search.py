@@ -133,6 +133,14 @@ class DiagnosisConfig:
         Samples within this time [s] of each maneuver's ends are not compared.
     pst_nb_position_error : tuple of 3 float, optional
         Known noseboom position error (``position_error.json``), corrects pdyn.
+    pst_position_error : tuple of 3 float, optional
+        The basic static system's position error (``position_error.json``'s ``basic`` fit),
+        corrects ``pst`` and hence ``h`` and ``vtas``.
+    static_port_position_m : tuple of 3 float, optional
+        The basic static ports from the c.g., body axes [m] (``[aircraft]
+        static_port_position_m``): ``h`` and ``vtas`` are made the c.g.'s.
+    geometric_height : bool
+        The pressure altitude's increments made geometric through ``oat`` (needs ``oat``).
     max_iter : int
         Gauss-Newton iterations per fit.
     noise_draws : int
@@ -166,6 +174,9 @@ class DiagnosisConfig:
     turbulence_excess: float = 3.0
     margin_s: float = 0.5
     pst_nb_position_error: tuple | None = None
+    pst_position_error: tuple | None = None
+    static_port_position_m: tuple | None = None
+    geometric_height: bool = False
     max_iter: int = 30
     noise_draws: int = 48
     seed: int = 0
@@ -224,7 +235,10 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
                                                 config.gps_antenna_m, config.vane_position_m),
                         (config.k_alpha_per_deg, config.k_beta_per_deg), config.margin_s,
                         pst_nb_position_error=config.pst_nb_position_error,
-                        conventions=config.conventions)
+                        conventions=config.conventions,
+                        pst_position_error=config.pst_position_error,
+                        static_port_position_m=config.static_port_position_m,
+                        geometric_height=config.geometric_height)
     n_samples = int(np.isfinite(data.z).sum())
     first = fit_spec(data, start_spec(data, config.start_estimate), None, config.max_iter)
     if not first.result.success:

@@ -99,7 +99,9 @@ def _value(est: EstimatesFile | None, name: str) -> float | None:
 def windbox_config(campaign: Campaign, estimates: EstimatesFile | None = None,
                    delays: str = "auto", paper_form: bool = False,
                    delay_grid: Sequence[float] = DEFAULT_DELAY_GRID,
-                   base: WindboxConfig | None = None) -> tuple[WindboxConfig, list[str]]:
+                   base: WindboxConfig | None = None,
+                   basic_position_error: Sequence[float] | None = None
+                   ) -> tuple[WindboxConfig, list[str]]:
     """The filter's configuration for `campaign`, and notes saying where each input came from.
 
     Parameters
@@ -122,6 +124,11 @@ def windbox_config(campaign: Campaign, estimates: EstimatesFile | None = None,
         [s], for ``delays="profile"``.
     base : WindboxConfig, optional
         Noise model and other options (default :class:`WindboxConfig`'s).
+    basic_position_error : 3 floats, optional
+        The basic static system's ``c0, c1, c2`` (``position_error.json``'s ``basic`` fit,
+        :func:`~flowangles.calibration.io.read_basic_position_error`). With it and the
+        campaign's ``[aircraft] static_port_position_m`` the recorded ``pst`` (and ``h``,
+        ``vtas``) are corrected to the c.g.'s free stream before Eq. 11, as calibrate's are.
     """
     if delays not in DELAY_MODES:
         raise ValueError(f"delays must be one of {DELAY_MODES}, got {delays!r}")
@@ -175,6 +182,15 @@ def windbox_config(campaign: Campaign, estimates: EstimatesFile | None = None,
                   gps_antenna_m=tuple(float(x) for x in campaign.aircraft.gps_antenna_m),
                   probe_position_m=tuple(float(x) for x in campaign.aircraft.probe_position_m),
                   start=start, estimate_pressure_biases=False, **kw)
+    port = campaign.aircraft.static_port_position_m
+    if basic_position_error is not None:
+        cfg = replace(cfg, pst_position_error=tuple(float(c) for c in basic_position_error))
+        notes.append("pst corrected by the basic static system's position error "
+                     "(position_error.json)")
+    if port is not None:
+        cfg = replace(cfg, static_port_position_m=tuple(float(x) for x in port))
+        notes.append("pst corrected from the static ports to the c.g. ([aircraft] "
+                     "static_port_position_m)")
     return cfg, notes
 
 
@@ -329,8 +345,8 @@ class WindboxRun:
 def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
                 estimates: str | os.PathLike | None = None, delays: str = "auto",
                 paper_form: bool = False, base: WindboxConfig | None = None,
-                delay_grid: Sequence[float] = DEFAULT_DELAY_GRID, result_set=None
-                ) -> WindboxRun:
+                delay_grid: Sequence[float] = DEFAULT_DELAY_GRID, result_set=None,
+                position_error: str | os.PathLike | None = None) -> WindboxRun:
     """Campaign -> wind boxes -> filter and smoother -> ``windbox.json`` and time histories.
 
     Parameters
@@ -347,7 +363,11 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
         A result set on `out_dir`: the files are written into its staging folder (else into
         `out_dir`), and it receives the input files (campaign, wind boxes, estimates.json)
         for its manifest.
+    position_error : path-like, optional
+        ``position_error.json`` of ``flyby static``: its ``basic`` fit (if there) corrects
+        ``pst`` (:func:`windbox_config`'s `basic_position_error`).
     """
+    from flowangles.calibration.io import read_basic_position_error
     from flyby.io.result_set import check_result_file
 
     camp = read_campaign(campaign_dir)
@@ -359,7 +379,14 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
     if est_path is not None:
         check_result_file(est_path, "calibrate", campaign=camp.path)
     est = read_estimates(est_path) if est_path is not None else None
-    cfg, notes = windbox_config(camp, est, delays, paper_form, delay_grid, base)
+    pb = None
+    if position_error is not None:
+        check_result_file(position_error, "static")
+        pb = read_basic_position_error(position_error)
+    cfg, notes = windbox_config(camp, est, delays, paper_form, delay_grid, base, pb)
+    if position_error is not None and pb is None:
+        notes.append(f"{position_error} has no basic fit: pst not corrected for the basic "
+                     "system's position error")
     if est_path is not None:
         notes.insert(0, f"output error result: {est_path}")
     mans = load_windboxes(camp)
@@ -369,11 +396,17 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
                   "profile" if cfg.delay_grid is not None else "fixed"),
               "paper_form": paper_form,
               "held": {k: cfg.start.get(k, 0.0) for k in ("bias_pda", "bias_pdb")},
+              "position_error": None if position_error is None else {
+                  "file": str(position_error),
+                  "basic_coefficients": None if pb is None else list(pb)},
+              "static_port_position_m": None if cfg.static_port_position_m is None
+              else list(cfg.static_port_position_m),
               "maneuvers": [m.name for m in mans]}
     doc = windbox_document(result, est, notes, inputs)
     arrays = timehistory_arrays(result, {m.name: m.channels["vtas"] for m in mans})
     if result_set is not None:
         result_set.add_inputs({"campaign": camp.path, "estimates": est_path,
+                               "position_error": position_error,
                                **{f"maneuver:{m.name}": camp.maneuver(m.name).file
                                   for m in mans}})
     target = Path(result_set.staging) if result_set is not None else out
