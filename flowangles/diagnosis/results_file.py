@@ -155,6 +155,33 @@ def read_diagnosis(path: str | os.PathLike) -> DiagnosisFile:
     ------
     ValueError
         Naming the file and the key that is not in the layout.
+
+    Examples
+    --------
+    Two synthetic maneuvers whose ``az`` carries a 2 % scale factor the starting model leaves
+    out, diagnosed, written as ``flowangles diagnose`` writes them, and read back:
+
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> from flowangles.diagnosis import DiagnosisConfig, diagnose
+    >>> from flowangles.diagnosis.io import write_diagnosis
+    >>> from flowangles.simulation.synthetic_fpr import synthetic_campaign
+    >>> truth = {"scale_az": 0.02, "tau_alpha": 0.0, "tau_beta": 0.0}
+    >>> maneuvers, _ = synthetic_campaign(np.random.default_rng(2), n_maneuvers=2,
+    ...                                   duration_s=30.0, truth=truth)
+    >>> result = diagnose(maneuvers, DiagnosisConfig(probe_position_m=(8.6, 0.0, 0.5),
+    ...                                              noise_draws=0))
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> doc = read_diagnosis(write_diagnosis(out, result)["diagnosis"])
+    >>> [(f.effect, f.channel, f"{f.value:.4f}", f.unit) for f in doc.findings]
+    [('scale_factor', 'az', '0.0197', '-')]
+    >>> doc.findings[0].value == result.findings[0].value, doc.ambiguous, doc.unexplained
+    (True, (), ())
+    >>> _ = (out / "diagnosis.json").write_text('{"findings": [{"effect": 3}]}')
+    >>> read_diagnosis(out / "diagnosis.json")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: ...diagnosis.json: findings[0] must have an 'effect' name, got 3
     """
     path = Path(path)
     return DiagnosisFile.from_document(read_json(path, "diagnosis.json"), path)
