@@ -229,14 +229,14 @@ def diagnose(maneuvers: Mapping, config: DiagnosisConfig,
     >>> config = DiagnosisConfig(probe_position_m=(8.6, 0.0, 0.5), noise_draws=0)
     >>> truth = {"scale_az": 0.02, "tau_alpha": 0.0, "tau_beta": 0.0}
     >>> maneuvers, _ = synthetic_campaign(np.random.default_rng(2), n_maneuvers=2,
-    ...                                   duration_s=30.0, truth=truth)
+    ...                                   duration_s=20.0, truth=truth)
     >>> result = diagnose(maneuvers, config)
     >>> [(f.effect, f.channel, f"{f.value:.3f}") for f in result.findings]
     [('scale_factor', 'az', '0.020')]
     >>> f = result.findings[0]
     >>> bool(abs(f.value - 0.02) < 4 * f.std), result.final_cost < result.initial_cost
     (True, True)
-    >>> clean, _ = synthetic_campaign(np.random.default_rng(2), n_maneuvers=2, duration_s=30.0,
+    >>> clean, _ = synthetic_campaign(np.random.default_rng(2), n_maneuvers=2, duration_s=20.0,
     ...                               truth={**truth, "scale_az": 0.0})
     >>> diagnose(clean, config).findings
     ()
