@@ -71,9 +71,11 @@ def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
             steps.append(Step("static", "static pressure position error", "flyby",
                               ["static", str(flyby_dir), "--flight", str(log), "--out",
                                str(results)], pe, frozenset({"process"})))
-    calibrate = ["calibrate", str(campaign_dir), "--out", str(results)]
-    if any(s.name == "static" for s in steps):
-        calibrate[2:2] = ["--position-error", str(pe)]
+    # The static step's position error reaches every fit of the air data: calibrate, the wind
+    # box and the diagnosis correct pdyn, h and vtas with the same file.
+    with_pe = (["--position-error", str(pe)] if any(s.name == "static" for s in steps)
+               else [])
+    calibrate = ["calibrate", str(campaign_dir), "--out", str(results)] + with_pe
     if flights:
         steps.append(Step("calibrate", "flow-angle calibration (output error)", "flowangles",
                           calibrate, results / "estimates.json",
@@ -82,9 +84,10 @@ def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
     if _has_windbox(campaign_dir):
         steps.append(Step("windbox", "wind-box calibration (Kalman filter and smoother)",
                           "flowangles", ["windbox", str(campaign_dir), "--out", str(results)]
-                          + (["--delays", "fixed"] if flights else []),
+                          + (["--delays", "fixed"] if flights else []) + with_pe,
                           results / "windbox.json",
-                          frozenset({"calibrate"}) if flights else frozenset()))
+                          frozenset({"calibrate"} if flights else set())
+                          | frozenset({"static"} if with_pe else set())))
     # The diagnosis refits the model for each candidate effect: on a large campaign it looks
     # at 8 maneuvers spread over it (all 40 of the default campaign take about 130 s of CPU
     # with the two workers, some 80 s wall on an idle 2-core machine by the CPU figures, over
@@ -92,7 +95,8 @@ def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
     if flights:
         steps.append(Step("diagnose", "model discrepancy diagnosis", "flowangles",
                           ["diagnose", str(campaign_dir), "--out", str(results),
-                           "--max-maneuvers", "8"], results / "diagnosis.json"))
+                           "--max-maneuvers", "8"] + with_pe, results / "diagnosis.json",
+                          frozenset({"static"} if with_pe else set())))
     if report_out is not None:
         argv = ["report", str(campaign_dir), "--results", str(results), "--out",
                 str(report_out), "--no-compute"]

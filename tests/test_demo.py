@@ -61,8 +61,10 @@ def test_chain_order_and_needs(tmp_path):
     assert names[0] == "process" and names[-1] == "report"
     for s in steps:
         assert all(names.index(n) < names.index(s.name) for n in s.needs)
-    cal = next(s for s in steps if s.name == "calibrate")
-    assert "--position-error" in cal.argv
+    # The flyby's position error reaches every fit of the air data, after the static step.
+    for name in ("calibrate", "windbox", "diagnose"):
+        step = next(s for s in steps if s.name == name)
+        assert "--position-error" in step.argv and "static" in step.needs
     # Without a flyby folder the calibration runs without the position error.
     steps = calibration_steps(tmp_path / "s" / "campaign", tmp_path / "r", None)
     assert [s.name for s in steps][0] == "calibrate"
