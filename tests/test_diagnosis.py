@@ -306,7 +306,7 @@ def test_the_static_corrections_reach_the_fitted_channels():
     """DiagnosisConfig's basic position error and static ports give prepare_data calibrate's
     channels (``correct_static``): h and vtas of the c.g., not the ports' as recorded."""
     from flowangles.diagnosis.effect_models import Installation, prepare_data
-    from flowangles.model.maneuver_channels import correct_static
+    from flowangles.model.maneuver_channels import AirDataCorrections, correct_static
 
     man, conf = _campaign(seed=5)
     corr = dict(pst_position_error=(40.0, 0.0, 0.0), static_port_position_m=(3.0, 0.0, 0.6),
@@ -316,7 +316,7 @@ def test_the_static_corrections_reach_the_fitted_channels():
         (40.0, 0.0, 0.0), (3.0, 0.0, 0.6), True)
     inst = Installation(conf.probe_position_m, conf.imu_position_m)
     raw = prepare_data(man, inst)
-    data = prepare_data(man, inst, **corr)
+    data = prepare_data(man, inst, corrections=AirDataCorrections(**corr))
     for name in ("h", "vtas"):
         j = data.outputs.index(name)
         want = np.concatenate([correct_static(n, {k: np.asarray(v, float) for k, v in m.items()},

@@ -35,9 +35,8 @@ from flowangles.model.fpr_layout import (
 from flowangles.model.fpr_model import FprModel
 from flowangles.model.kinematic_equations import Conventions
 from flowangles.model.maneuver_channels import (
+    AirDataCorrections,
     check_maneuver,
-    correct_pdyn,
-    correct_static,
     default_estimate,
     mach_of,
     select_outputs,
@@ -369,10 +368,9 @@ def corrected_channels(name: str, ch: dict, config: CalibrationConfig) -> dict:
     ``pdyn`` for the noseboom position error (:func:`correct_pdyn`), ``h`` and ``vtas`` (with
     ``pst``, ``mach``) to the c.g. for the basic system's position error, its ports' position
     and the temperature (:func:`correct_static`). Unchanged without them."""
-    if config.pst_nb_position_error is not None:
-        ch = correct_pdyn(name, ch, config.pst_nb_position_error)
-    return correct_static(name, ch, config.pst_position_error, config.static_port_position_m,
-                          config.geometric_height)
+    return AirDataCorrections(config.pst_nb_position_error, config.pst_position_error,
+                              config.static_port_position_m,
+                              config.geometric_height).apply(name, ch)
 
 
 def _hold_initial(model: FprModel, maneuvers: Mapping, hold: Mapping, theta0: np.ndarray,

@@ -59,9 +59,9 @@ from flowangles.model.fpr_model import FprModel
 from flowangles.model.jacobian import BlockJacobian
 from flowangles.model.kinematic_equations import DEFAULT_CONVENTIONS, Conventions
 from flowangles.model.maneuver_channels import (
+    NO_CORRECTIONS,
+    AirDataCorrections,
     check_maneuver,
-    correct_pdyn,
-    correct_static,
     default_estimate,
     mach_of,
     select_outputs,
@@ -159,11 +159,8 @@ class Installation:
 
 def prepare_data(maneuvers, installation, k_per_deg: tuple = (0.079, 0.079),
                  margin_s: float = 0.5, outputs: Sequence[str] | None = None,
-                 pst_nb_position_error: Sequence[float] | None = None,
                  conventions: Conventions = DEFAULT_CONVENTIONS,
-                 pst_position_error: Sequence[float] | None = None,
-                 static_port_position_m: Sequence[float] | None = None,
-                 geometric_height: bool = False) -> EffectData:
+                 corrections: AirDataCorrections = NO_CORRECTIONS) -> EffectData:
     """Check the maneuvers and build the common sample set of the diagnosis.
 
     Parameters
@@ -179,16 +176,13 @@ def prepare_data(maneuvers, installation, k_per_deg: tuple = (0.079, 0.079),
         Samples within this time [s] of a maneuver's ends are not compared.
     outputs : sequence of str, optional
         Output channels (default: every recorded one the model knows).
-    pst_nb_position_error : 3 floats, optional
-        Known noseboom position error ``c0, c1, c2`` (``dp = c0 + c1 V + c2 V^2``, Pa):
-        ``pdyn`` is corrected before Eq. 4.
     conventions : Conventions
         Gravity and the sideslip definition of the reconstruction.
-    pst_position_error, static_port_position_m, geometric_height
-        The basic static system's position error ``c0, c1, c2``, its ports from the c.g.
-        (body axes [m]) and pressure against geometric height: ``h`` and ``vtas`` are made
-        the c.g.'s (:func:`~flowangles.model.maneuver_channels.correct_static`), as
-        ``calibrate`` makes them (``calibrator.corrected_channels``).
+    corrections : AirDataCorrections
+        The known position errors (noseboom: ``pdyn`` before Eq. 4; basic system), the static
+        ports' position and pressure against geometric height: ``pdyn``, ``h`` and ``vtas``
+        are made the c.g.'s as ``calibrate`` makes them (``calibrator.corrected_channels``);
+        default as recorded.
     """
     if not isinstance(installation, Installation):
         installation = Installation(installation)
@@ -209,11 +203,7 @@ def prepare_data(maneuvers, installation, k_per_deg: tuple = (0.079, 0.079),
     checked = []
     for name, ch in maneuvers.items():
         m = check_maneuver(name, ch, needed, 5.0)
-        if pst_nb_position_error is not None:
-            m = correct_pdyn(name, m, pst_nb_position_error)
-        m = correct_static(name, m, pst_position_error, static_port_position_m,
-                           geometric_height)
-        checked.append((name, m))
+        checked.append((name, corrections.apply(name, m)))
     n = sum(len(m["t"]) for _, m in checked)
     z = np.full((n, len(outs)), np.nan)
     segs, a = [], 0

@@ -90,6 +90,7 @@ from flowangles.estimation.imu_noise import predicted_rms, white_variance
 from flowangles.estimation.observability import observability
 from flowangles.estimation.residual_analysis import EXCESS_THRESHOLD, localise
 from flowangles.model.kinematic_equations import Conventions
+from flowangles.model.maneuver_channels import AirDataCorrections
 
 __all__ = ["ROUGH_AIR_WALD", "DiagnosisConfig", "DiagnosisResult", "diagnose"]
 
@@ -256,11 +257,10 @@ def _search(maneuvers, config: DiagnosisConfig, say, pool: RefitPool) -> Diagnos
     data = prepare_data(maneuvers, Installation(config.probe_position_m, config.imu_position_m,
                                                 config.gps_antenna_m, config.vane_position_m),
                         (config.k_alpha_per_deg, config.k_beta_per_deg), config.margin_s,
-                        pst_nb_position_error=config.pst_nb_position_error,
                         conventions=config.conventions,
-                        pst_position_error=config.pst_position_error,
-                        static_port_position_m=config.static_port_position_m,
-                        geometric_height=config.geometric_height)
+                        corrections=AirDataCorrections(
+                            config.pst_nb_position_error, config.pst_position_error,
+                            config.static_port_position_m, config.geometric_height))
     n_samples = int(np.isfinite(data.z).sum())
     first = fit_spec(data, start_spec(data, config.start_estimate), None, config.max_iter)
     if not first.result.success:

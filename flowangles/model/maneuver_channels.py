@@ -15,13 +15,15 @@ raises a ValueError that names the maneuver, the channel or the option and what 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from flowangles.model.fpr_layout import NEEDS, OUTPUTS, uses_vanes
 
-__all__ = ["channel_array", "check_maneuver", "correct_pdyn", "correct_static",
-           "default_estimate", "mach_of", "select_outputs", "vector3"]
+__all__ = ["NO_CORRECTIONS", "AirDataCorrections", "channel_array", "check_maneuver",
+           "correct_pdyn", "correct_static", "default_estimate", "mach_of", "select_outputs",
+           "vector3"]
 
 
 def vector3(name: str, v) -> np.ndarray:
@@ -249,6 +251,52 @@ def correct_static(name: str, ch: dict, position_error=None, port_position_m=Non
     if "pst" in ch:
         out["pst"] = p
     return out
+
+
+@dataclass(frozen=True)
+class AirDataCorrections:
+    """The corrections of the recorded air data a fit asks for, made in one order by
+    :meth:`apply`: ``pdyn`` for the noseboom's position error (:func:`correct_pdyn`), then
+    ``h`` and ``vtas`` (with ``pst``, ``mach``) to the c.g. for the basic system's position
+    error, its ports' position and the temperature (:func:`correct_static`). Each only where
+    its datum is given; :data:`NO_CORRECTIONS` leaves the channels as recorded.
+
+    Attributes
+    ----------
+    pst_nb_position_error, pst_position_error : 3 floats or None
+        ``c0, c1, c2`` of ``dp = c0 + c1 V + c2 V^2`` [Pa] of the noseboom and of the basic
+        system (``position_error.json``'s ``noseboom`` and ``basic`` fits).
+    static_port_position_m : 3 floats or None
+        The basic system's static ports from the c.g., body axes [m].
+    geometric_height : bool
+        ``h`` made geometric through ``oat`` (pressure against geometric height).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ch = {"t": np.arange(3.0), "pdyn": np.full(3, 5000.0)}
+    >>> fixed = AirDataCorrections(pst_nb_position_error=(10.0, 0.0, 0.0)).apply("m1", ch)
+    >>> float(fixed["pdyn"][0])
+    5010.0
+    >>> NO_CORRECTIONS.apply("m1", ch) is ch
+    True
+    """
+
+    pst_nb_position_error: Sequence[float] | None = None
+    pst_position_error: Sequence[float] | None = None
+    static_port_position_m: Sequence[float] | None = None
+    geometric_height: bool = False
+
+    def apply(self, name: str, ch: dict) -> dict:
+        """The channels of maneuver `name` corrected (`ch` itself where nothing applies)."""
+        if self.pst_nb_position_error is not None:
+            ch = correct_pdyn(name, ch, self.pst_nb_position_error)
+        return correct_static(name, ch, self.pst_position_error, self.static_port_position_m,
+                              self.geometric_height)
+
+
+#: The channels as recorded.
+NO_CORRECTIONS = AirDataCorrections()
 
 
 def mach_of(name: str, ch: Mapping, required: bool) -> np.ndarray:
