@@ -18,6 +18,8 @@ from flowangles.timehistories import read_timehistories
 from flowangles.windbox.airdata_navigation import gps_fixes
 from flowangles.windbox.calibration import WindboxConfig, calibrate_windbox
 from flowangles.windbox.io import (
+    WindboxInputs,
+    WindboxMethod,
     load_windboxes,
     read_estimates,
     run_windbox,
@@ -179,7 +181,7 @@ def test_fixed_delays_come_from_the_estimates(camp, tmp_path, mode):
     est = _estimates(tmp_path / "oe.json", tau_alpha={"value": 0.02, "std": 0.01, "unit": "s"},
                      tau_beta={"value": 0.03, "std": 0.01, "unit": "s"})
     out = tmp_path / "out"
-    r = run_windbox(folder, out, est, delays=mode)
+    r = run_windbox(folder, out, WindboxInputs(est), WindboxMethod(delays=mode))
     assert r.document["inputs"]["delays"] == "fixed"
     m = r.result.maneuvers[0]
     assert (m.tau_alpha, m.tau_beta) == (0.02, 0.03) and not m.profiles

@@ -116,7 +116,12 @@ def _grid(text: str) -> tuple[float, ...]:
 def run(args: argparse.Namespace) -> int:
     from flowangles import __version__
     from flowangles.campaign import read_campaign
-    from flowangles.windbox.io import DEFAULT_DELAY_GRID, run_windbox
+    from flowangles.windbox.io import (
+        DEFAULT_DELAY_GRID,
+        WindboxInputs,
+        WindboxMethod,
+        run_windbox,
+    )
     from flowangles.windbox.plots import write_figures
     from flyby.io.result_set import ResultSet
 
@@ -125,9 +130,10 @@ def run(args: argparse.Namespace) -> int:
         return _run_airspeed_only(args, camp)
     with ResultSet(args.out, NAME, software=f"flowangles {__version__}", argv=_argv(args),
                    campaign=camp.path, campaign_name=camp.name) as rs:
-        r = run_windbox(args.campaign_dir, args.out, args.estimates, args.delays,
-                        args.paper_form, delay_grid=args.delay_grid or DEFAULT_DELAY_GRID,
-                        result_set=rs, position_error=args.position_error)
+        r = run_windbox(args.campaign_dir, args.out,
+                        WindboxInputs(args.estimates, args.position_error),
+                        WindboxMethod(args.delays, args.paper_form,
+                                      args.delay_grid or DEFAULT_DELAY_GRID), result_set=rs)
         files = dict(r.files)
         if not args.no_figures:
             files.update((p.stem, p) for p in write_figures(rs.staging, r.result))

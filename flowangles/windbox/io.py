@@ -50,6 +50,8 @@ __all__ = [
     "innovation_findings",
     "DEFAULT_DELAY_GRID",
     "DELAY_MODES",
+    "WindboxInputs",
+    "WindboxMethod",
     "WindboxRun",
     "load_windboxes",
     "read_estimates",
@@ -342,11 +344,32 @@ class WindboxRun:
     estimates_path: Path | None
 
 
+@dataclass(frozen=True)
+class WindboxInputs:
+    """The other steps' result files a wind-box run takes: the output error result
+    (``estimates.json``: pressure biases and delays; None: the one in the output folder, if
+    any) and ``flyby static``'s ``position_error.json`` (its ``basic`` fit corrects ``pst``,
+    :func:`windbox_config`'s `basic_position_error`; None: not corrected)."""
+
+    estimates: str | os.PathLike | None = None
+    position_error: str | os.PathLike | None = None
+
+
+@dataclass(frozen=True)
+class WindboxMethod:
+    """How the wind boxes are fitted, as for :func:`windbox_config`: the delay handling
+    (``auto``, ``fixed``, ``profile``) with its grid [s], the paper's form of Eq. 11-12 and
+    a base configuration."""
+
+    delays: str = "auto"
+    paper_form: bool = False
+    delay_grid: Sequence[float] = DEFAULT_DELAY_GRID
+    base: WindboxConfig | None = None
+
+
 def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
-                estimates: str | os.PathLike | None = None, delays: str = "auto",
-                paper_form: bool = False, base: WindboxConfig | None = None,
-                delay_grid: Sequence[float] = DEFAULT_DELAY_GRID, result_set=None,
-                position_error: str | os.PathLike | None = None) -> WindboxRun:
+                inputs: WindboxInputs = WindboxInputs(),
+                method: WindboxMethod = WindboxMethod(), result_set=None) -> WindboxRun:
     """Campaign -> wind boxes -> filter and smoother -> ``windbox.json`` and time histories.
 
     Parameters
@@ -354,22 +377,22 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
     campaign_dir : path-like
         Folder with ``campaign.toml`` (or the file).
     out_dir : path-like
-        Output folder; an ``estimates.json`` there is used when `estimates` is not given.
-    estimates : path-like, optional
-        Output error result to take the pressure biases and delays from.
-    delays, paper_form, base, delay_grid
-        As for :func:`windbox_config`.
+        Output folder; an ``estimates.json`` there is used when ``inputs.estimates`` is not
+        given.
+    inputs : WindboxInputs
+        The output error result and the position error file, if any.
+    method : WindboxMethod
+        The delay handling, the paper's form and a base configuration.
     result_set : flyby.io.result_set.ResultSet, optional
         A result set on `out_dir`: the files are written into its staging folder (else into
         `out_dir`), and it receives the input files (campaign, wind boxes, estimates.json)
         for its manifest.
-    position_error : path-like, optional
-        ``position_error.json`` of ``flyby static``: its ``basic`` fit (if there) corrects
-        ``pst`` (:func:`windbox_config`'s `basic_position_error`).
     """
     from flowangles.calibration.io import read_basic_position_error
     from flyby.io.result_set import check_result_file
 
+    estimates, position_error = inputs.estimates, inputs.position_error
+    delays, paper_form = method.delays, method.paper_form
     camp = read_campaign(campaign_dir)
     out = Path(out_dir)
     est_path = Path(estimates) if estimates is not None else (
@@ -383,7 +406,7 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
     if position_error is not None:
         check_result_file(position_error, "static")
         pb = read_basic_position_error(position_error)
-    cfg, notes = windbox_config(camp, est, delays, paper_form, delay_grid, base, pb)
+    cfg, notes = windbox_config(camp, est, delays, paper_form, method.delay_grid, method.base, pb)
     if position_error is not None and pb is None:
         notes.append(f"{position_error} has no basic fit: pst not corrected for the basic "
                      "system's position error")
@@ -391,7 +414,7 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
         notes.insert(0, f"output error result: {est_path}")
     mans = load_windboxes(camp)
     result = calibrate_windbox(mans, cfg)
-    inputs = {"campaign": str(camp.path), "estimates": None if est_path is None else
+    used = {"campaign": str(camp.path), "estimates": None if est_path is None else
               str(est_path), "delays": delays if delays != "auto" else (
                   "profile" if cfg.delay_grid is not None else "fixed"),
               "paper_form": paper_form,
@@ -402,7 +425,7 @@ def run_windbox(campaign_dir: str | os.PathLike, out_dir: str | os.PathLike,
               "static_port_position_m": None if cfg.static_port_position_m is None
               else list(cfg.static_port_position_m),
               "maneuvers": [m.name for m in mans]}
-    doc = windbox_document(result, est, notes, inputs)
+    doc = windbox_document(result, est, notes, used)
     arrays = timehistory_arrays(result, {m.name: m.channels["vtas"] for m in mans})
     if result_set is not None:
         result_set.add_inputs({"campaign": camp.path, "estimates": est_path,
