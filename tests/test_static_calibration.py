@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from flyby.simulation.synthetic_passes import PhotoBursts, synthetic_flyby_passes
 from flyby.simulation.synthetic_passes import quadratic as dp
-from flyby.simulation.synthetic_passes import synthetic_flyby_passes
 from flyby.static.flyby_passes import (
     PassPoint,
     PassWindow,
@@ -25,8 +25,7 @@ BASIC = np.array([1.0, 0.0, 0.0001])   # small basic-system error [Pa]
 
 
 def synthetic_campaign(rng, rate=20.0):
-    return synthetic_flyby_passes(rng, noseboom=NB, basic=BASIC, runway_elevation=ELEV,
-                                  qnh=QNH, t0=T0, rate=rate)
+    return synthetic_flyby_passes(rng, noseboom=NB, basic=BASIC, atmosphere=ATM, rate=rate)
 
 
 def test_fit_recovers_hidden_errors():
@@ -173,9 +172,8 @@ def test_stated_std_honest_over_seeds_with_errors_common_to_a_pass():
     z = []
     for seed in range(30):
         rng = np.random.default_rng(700 + seed)
-        exact, log = synthetic_flyby_passes(rng, noseboom=NB, basic=BASIC,
-                                            runway_elevation=ELEV, qnh=QNH, t0=T0,
-                                            height_std=1e-9)
+        exact, log = synthetic_flyby_passes(rng, noseboom=NB, basic=BASIC, atmosphere=ATM,
+                                            photos=PhotoBursts(height_std=1e-9))
         common = {k: rng.normal(0.0, 0.15) for k in {p.file.split("_")[0] for p in exact}}
         photos = []
         for p in exact:
