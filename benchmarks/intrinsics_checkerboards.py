@@ -37,7 +37,7 @@ def one_set(seed: int, boards: int, normalized: np.ndarray) -> tuple[np.ndarray,
         d = Path(tmp)
         poses = random_board_poses(TRUE, PATTERN, SQUARE, boards, np.random.default_rng(seed))
         for k, (r, t) in enumerate(poses):
-            img = render_checkerboard(TRUE, r, t, PATTERN, SQUARE, seed=k, normalized=normalized)
+            img = render_checkerboard(TRUE, (r, t), PATTERN, SQUARE, seed=k, normalized=normalized)
             cv2.imwrite(str(d / f"board_{k:02d}.png"), img)
         res = calibrate_folder(d, PATTERN, SQUARE * 1000)
     true = dict(fx=TRUE.fx, fy=TRUE.fy, cx=TRUE.cx, cy=TRUE.cy, k1=TRUE.distortion[0])

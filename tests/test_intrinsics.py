@@ -33,7 +33,7 @@ def checker_dir(tmp_path_factory):
     poses = random_board_poses(TRUE, PATTERN, SQUARE, 10, np.random.default_rng(3))
     truth = []
     for k, (r, t) in enumerate(poses):
-        img = render_checkerboard(TRUE, r, t, PATTERN, SQUARE, seed=k, normalized=nrm)
+        img = render_checkerboard(TRUE, (r, t), PATTERN, SQUARE, seed=k, normalized=nrm)
         cv2.imwrite(str(d / f"board_{k:02d}.png"), img)
         pc = board_points(PATTERN, SQUARE) @ r.T + t
         truth.append(TRUE.normalized_to_pixel(pc[:, :2] / pc[:, 2:]))

@@ -21,16 +21,17 @@ def _soft(coord, grad):
     return np.clip(2.0 * np.sin(np.pi * coord) / (np.pi * np.maximum(grad, 1e-9)), -1, 1)
 
 
-def render_checkerboard(camera: CameraModel, rotation, translation_m, pattern,
-                        square_m: float, *, noise_std: float = 1.5, blur_sigma_px: float = 0.5,
-                        seed: int = 0, normalized=None) -> np.ndarray:
+def render_checkerboard(camera: CameraModel, pose, pattern, square_m: float, *,
+                        noise_std: float = 1.5, blur_sigma_px: float = 0.5, seed: int = 0,
+                        normalized=None) -> np.ndarray:
     """A gray photograph (H, W) uint8 of a checkerboard with a white border.
 
     Parameters
     ----------
     camera : CameraModel   intrinsics, distortion and ``image_size_px`` (its pose is unused).
-    rotation : array_like (3, 3)   board to camera frame (OpenCV camera axes).
-    translation_m : array_like (3,)   board origin (first inner corner) in the camera frame.
+    pose : (rotation, translation_m)   as :func:`random_board_poses` gives them: the board to
+        camera frame rotation (3, 3) (OpenCV camera axes) and the board origin (first inner
+        corner) in the camera frame (3,) [m].
     pattern : str or (int, int)   inner corners.
     square_m : float
     noise_std, blur_sigma_px : float   Gaussian noise [DN] and blur [px].
@@ -43,6 +44,7 @@ def render_checkerboard(camera: CameraModel, rotation, translation_m, pattern,
     if normalized is None:
         uu, vv = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
         normalized = camera.pixel_to_normalized(np.stack([uu, vv], -1))
+    rotation, translation_m = pose
     r = np.asarray(rotation, float)
     t = np.asarray(translation_m, float)
     d = np.concatenate([normalized, np.ones((h, w, 1))], axis=-1)
