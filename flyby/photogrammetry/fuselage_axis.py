@@ -46,11 +46,21 @@ TIP_OBLIQUE = 0.12
 
 def _refine(vals, k, cols):
     """Sub-pixel 50 % crossing near the coarse edge index k (first sample outside) of each
-    column of `vals` (samples walking outward): local contrast from 3-5 samples inside."""
+    column of `vals` (samples walking outward): the contrast of the limb itself, the larger
+    of the last two samples inside.
+
+    The fuselage is shaded: lit by the sun from above, its upper limb meets the sky with
+    more contrast than the side facing the camera a few pixels inside (rendered oblique
+    view: 200 DN at the limb, 120 DN 5 px in). Half the contrast of samples 3-5 px inside,
+    as the level was, put that edge 0.2 px outward and the midline 0.1-0.15 px off the
+    axis towards the sunlit side, in every camera alike (none without the sun); at the
+    limb's own level the offset is halved, and what is left is counted in the two-camera
+    covariance (:data:`flyby.photogrammetry.process.SHADE_STD_PX`).
+    """
     n = vals.shape[0]
     idx = np.clip(k[None, :] + np.arange(-5, 3)[:, None], 0, n - 1)
     w = vals[idx, cols[None, :]]
-    lt = 0.5 * np.median(w[:3], axis=0)
+    lt = 0.5 * np.maximum(w[3], w[4])
     above = w >= lt
     cross = above[:-1] & ~above[1:]
     j = np.where(cross.any(axis=0), 6 - np.argmax(cross[::-1], axis=0), 4)
