@@ -5,7 +5,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import flyby.photogrammetry.process as process
+import flyby.photogrammetry.pair_triangulation as pair
 from flyby.photogrammetry.detection_result import AircraftDetection
 from flyby.photogrammetry.photo_measure import PhotoMeasurement
 from flyby.physics.height import triangulate
@@ -37,14 +37,14 @@ def test_the_shared_shading_term_matches_a_simulation_of_it():
     midlines moved towards the fuselage's upper side, correlated): the stated height std
     is their scatter."""
     a, b = _pair_of_cameras()
-    tri = process._triangulate(a, b)
+    tri = pair.triangulate_pair(a, b)
     rng = np.random.default_rng(5)
     n = 3000
-    covs = [process._pair_pixel_cov(m) for m in (a, b)]
-    ups = [process._upward_perp(m, tri.position_m) for m in (a, b)]
-    s = process.SHADE_STD_PX
-    shared = rng.multivariate_normal([0, 0], s ** 2 * np.array([[1, process.SHADE_CORR],
-                                                                [process.SHADE_CORR, 1]]), n)
+    covs = [pair.pair_pixel_cov(m) for m in (a, b)]
+    ups = [pair.upward_perp(m, tri.position_m) for m in (a, b)]
+    s = pair.SHADE_STD_PX
+    shared = rng.multivariate_normal([0, 0], s ** 2 * np.array([[1, pair.SHADE_CORR],
+                                                                [pair.SHADE_CORR, 1]]), n)
     h = []
     for k in range(n):
         px = [m.detection.reference_px + rng.multivariate_normal([0, 0], c) + shared[k, j]
@@ -59,23 +59,23 @@ def test_the_shared_shading_term_cancels_in_part_between_the_cameras():
     the correlated term gives a smaller std than the same term counted independent, and a
     larger one than none."""
     a, b = _pair_of_cameras()
-    with_corr = process._triangulate(a, b).height_std_m
-    corr = process.SHADE_CORR
+    with_corr = pair.triangulate_pair(a, b).height_std_m
+    corr = pair.SHADE_CORR
     try:
-        process.SHADE_CORR = 0.0
-        independent = process._triangulate(a, b).height_std_m
+        pair.SHADE_CORR = 0.0
+        independent = pair.triangulate_pair(a, b).height_std_m
     finally:
-        process.SHADE_CORR = corr
+        pair.SHADE_CORR = corr
     try:
-        std = process.SHADE_STD_PX
-        process.SHADE_STD_PX = 0.0
-        none = process._triangulate(a, b).height_std_m
+        std = pair.SHADE_STD_PX
+        pair.SHADE_STD_PX = 0.0
+        none = pair.triangulate_pair(a, b).height_std_m
     finally:
-        process.SHADE_STD_PX = std
+        pair.SHADE_STD_PX = std
     assert none < with_corr < independent
     # a picked reference point keeps its own covariance: no shading term for it
     pa, pb = (_measurement(m.camera, manual=("reference",)) for m in (a, b))
-    picked = process._triangulate(pa, pb)
+    picked = pair.triangulate_pair(pa, pb)
     plain = triangulate([a.camera, b.camera], [pa.detection.reference_px,
                                                pb.detection.reference_px],
                         pixel_covs=[pa.detection.reference_cov_px2,
@@ -86,7 +86,7 @@ def test_the_shared_shading_term_cancels_in_part_between_the_cameras():
 def test_the_upward_side_is_up_in_both_views():
     a, b = _pair_of_cameras()
     for m in (a, b):
-        up = process._upward_perp(m, POINT)
+        up = pair.upward_perp(m, POINT)
         moved = m.camera.project(POINT + [0.0, 0.0, 0.3]) - m.camera.project(POINT)
         assert float(up @ moved) > 0
         assert abs(float(up @ m.detection.axis_direction)) < 1e-9

@@ -55,7 +55,7 @@ def _refine(vals, k, cols):
     as the level was, put that edge 0.2 px outward and the midline 0.1-0.15 px off the
     axis towards the sunlit side, in every camera alike (none without the sun); at the
     limb's own level the offset is halved, and what is left is counted in the two-camera
-    covariance (:data:`flyby.photogrammetry.process.SHADE_STD_PX`).
+    covariance (:data:`flyby.photogrammetry.pair_triangulation.SHADE_STD_PX`).
     """
     n = vals.shape[0]
     idx = np.clip(k[None, :] + np.arange(-5, 3)[:, None], 0, n - 1)
