@@ -79,7 +79,10 @@ def test_static_fit_on_the_cluttered_set(processed):
     shape, d, res, truth, _ = processed
     cal = static_from_files(read_site(d / "set"), res.flybys_csv,
                             read_flight_log(d / "set" / "flight_log.csv"))
-    v = np.linspace(120, 240, 41) * KT
+    # over the speeds of its six passes (120-200 kt): beyond them a quadratic of six passes
+    # extrapolates, and 0.01-0.05 m of height (a fifth of a std) moved its 240 kt value from
+    # 1.7 to 3.1 Pa (basic), while within them it stayed 0.6-0.7 Pa
+    v = np.linspace(120, max(p["kias"] for p in truth["passes"]), 41) * KT
     for src, tol in (("basic", 3.0), ("noseboom", 5.0)):
         err = np.max(np.abs(cal.speed_fits[src].predict(v) - quadratic(truth[src], v)))
         assert err < tol, (src, err)

@@ -44,23 +44,25 @@ AXIS_STD = (0.12, 2.5e-4)
 TIP_OBLIQUE = 0.12
 
 
-def _refine(vals, k, cols):
+def _refine(vals, k, cols, limb: bool = True):
     """Sub-pixel 50 % crossing near the coarse edge index k (first sample outside) of each
-    column of `vals` (samples walking outward): the contrast of the limb itself, the larger
-    of the last two samples inside.
+    column of `vals` (samples walking outward): with `limb`, at half the contrast of the limb
+    itself, the larger of the last two samples inside (the fuselage's edges across its
+    axis); else at half the median of the samples 3-5 inside (the tips along the axis, as
+    :data:`TIP_STD` was calibrated).
 
     The fuselage is shaded: lit by the sun from above, its upper limb meets the sky with
     more contrast than the side facing the camera a few pixels inside (rendered oblique
-    view: 200 DN at the limb, 120 DN 5 px in). Half the contrast of samples 3-5 px inside,
-    as the level was, put that edge 0.2 px outward and the midline 0.1-0.15 px off the
-    axis towards the sunlit side, in every camera alike (none without the sun); at the
-    limb's own level the offset is halved, and what is left is counted in the two-camera
-    covariance (:data:`flyby.photogrammetry.pair_triangulation.SHADE_STD_PX`).
+    view: 200 DN at the limb, 120 DN 5 px in). Half the contrast of samples 3-5 px inside
+    put that edge 0.2 px outward and the midline 0.1-0.15 px off the axis towards the
+    sunlit side, in every camera alike (none without the sun); at the limb's own level the
+    offset is halved, and what is left is counted in the two-camera covariance
+    (:data:`flyby.photogrammetry.pair_triangulation.SHADE_STD_PX`).
     """
     n = vals.shape[0]
     idx = np.clip(k[None, :] + np.arange(-5, 3)[:, None], 0, n - 1)
     w = vals[idx, cols[None, :]]
-    lt = 0.5 * np.maximum(w[3], w[4])
+    lt = 0.5 * (np.maximum(w[3], w[4]) if limb else np.median(w[:3], axis=0))
     above = w >= lt
     cross = above[:-1] & ~above[1:]
     j = np.where(cross.any(axis=0), 6 - np.argmax(cross[::-1], axis=0), 4)
@@ -90,7 +92,8 @@ def _tip(profile, inside, c_start, step):
         return None
     vals = profile[c_start:] if step > 0 else profile[c_start::-1]
     k = abs(c - c_start) + 1
-    return c_start + step * float(_refine(vals[:, None], np.array([k]), np.array([0]))[0])
+    return c_start + step * float(_refine(vals[:, None], np.array([k]), np.array([0]),
+                                          limb=False)[0])
 
 
 def measure_fuselage(dcrop, mask, thr, bbox, cam, length_m, diam_m, ref_m, nose_direction,
