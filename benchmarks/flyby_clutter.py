@@ -17,7 +17,11 @@ rows of ``flybys.csv`` are compared with the truth:
 * dp(V) of both sources against the hidden truth over 120-240 kt.
 
     python benchmarks/flyby_clutter.py [--seeds 101 102 103] [--shapes twin_jet ...]
-        [--scale 0.3] [--cameras tower apron] [--no-radio] [--std-breakdown]
+        [--scale 0.3] [--cameras tower apron] [--no-radio] [--std-breakdown] [--sets-dir DIR]
+
+``--sets-dir DIR`` keeps the rendered sets in ``DIR/<shape>_<cameras>_<seed>`` (rendered there
+when missing, re-used when there: same measurements, only the rendering's CPU saved); the
+folder must hold sets of the same ``--scale`` and clutter.
 
 ``--std-breakdown`` prints, per set, what makes the two-camera heights' errors: the part of
 each camera's reference-point error across the fuselage axis (the height's largest term),
@@ -185,6 +189,9 @@ def main(argv=None) -> int:
     ap.add_argument("--std-breakdown", action="store_true",
                     help="per set, the two cameras' cross-axis error parts of the two-camera "
                          "heights and their correlation")
+    ap.add_argument("--sets-dir", type=Path, default=None,
+                    help="keep the rendered sets here (<shape>_<cameras>_<seed>) and re-use "
+                         "them when present (same --scale and clutter)")
     args = ap.parse_args(argv)
     tot = {k: [] for k in ("err2", "err1", "z2", "z1", "silent", "flagged", "missed", "far")}
     dps = {"noseboom": [], "basic": []}
@@ -192,12 +199,20 @@ def main(argv=None) -> int:
         for shape in args.shapes:
             with tempfile.TemporaryDirectory() as tmp:
                 t0 = time.perf_counter()
+                folder = Path(tmp) / "set" if args.sets_dir is None else \
+                    args.sets_dir / f"{shape}_{'-'.join(args.cameras)}_{seed}"
                 cfg = FlybySetConfig(seed=seed, scale=args.scale, shape=shape,
-                                     clutter=not args.no_clutter,
-                                     cameras=tuple(args.cameras))
-                write_flyby_set(Path(tmp) / "set", cfg, workers=args.workers)
+                                     clutter=not args.no_clutter, cameras=tuple(args.cameras))
+                if (folder / "truth.json").is_file():
+                    kept = json.loads((folder / "truth.json").read_text())["config"]
+                    want = dict(seed=seed, scale=args.scale, shape=shape,
+                                clutter=not args.no_clutter, cameras=list(args.cameras))
+                    if any(kept.get(k) != v for k, v in want.items()):
+                        raise SystemExit(f"{folder}: a set rendered with {kept}, not {want}")
+                else:
+                    write_flyby_set(folder, cfg, workers=args.workers)
                 t1 = time.perf_counter()
-                r = evaluate(Path(tmp) / "set", Path(tmp) / "out", args.workers,
+                r = evaluate(folder, Path(tmp) / "out", args.workers,
                              args.verbose, radio=not args.no_radio,
                              breakdown=args.std_breakdown)
                 t2 = time.perf_counter()

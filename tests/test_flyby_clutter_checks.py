@@ -249,3 +249,16 @@ def test_a_fuselage_wider_than_blur_widens_the_height_std_across_the_axis():
     for ratio, credible in ((1.14, True), (1.19, True), (1.35, False)):
         s = one_sided_width_px(CAM, ratio * exp24, far, fuselage_diameter_m=D)
         assert (s <= MAX_ONE_SIDED_PX) == credible
+
+
+def test_a_fuselage_whose_midpoints_scatter_is_not_credible():
+    """103 pass 9 (apron): the midpoints scattered 0.58 px about the axis, which stood
+    0.93 px off; the pair was fused 0.109 m high with a std of 0.036 m. A scatter beyond
+    MAX_AXIS_RMS_PX gives no height; the scatter of the photos measured right passes."""
+    from flyby.photogrammetry.crosschecks import MAX_AXIS_RMS_PX, axis_scatter_credibility
+
+    st = axis_scatter_credibility(0.58)
+    assert st.startswith("detection not credible") and "0.58 px" in st
+    assert axis_scatter_credibility(0.77) != "ok"                  # 101 pass 16 (apron alone)
+    for ok in (0.06, 0.2, 0.48, MAX_AXIS_RMS_PX, float("nan")):   # 101 pass 11: 0.48 px
+        assert axis_scatter_credibility(ok) == "ok"

@@ -28,7 +28,8 @@ from flyby.physics.camera import as_camera
 
 __all__ = ["MAX_LATERAL_M", "MIN_HEIGHT_M", "MAX_HEIGHT_M", "DIAMETER_RATIO", "MAX_AXIS_DEG",
            "PAIR_SIGMA", "CLIMB_RATE_MPS", "RADIO_SCATTER_FLOOR_M", "RADIO_STD_M",
-           "PHOTO_RADIO_STD_M", "DIAMETER_BLUR_RATIO", "MAX_ONE_SIDED_PX",
+           "PHOTO_RADIO_STD_M", "DIAMETER_BLUR_RATIO", "MAX_ONE_SIDED_PX", "MAX_AXIS_RMS_PX",
+           "axis_scatter_credibility",
            "detection_credibility", "one_sided_width_px", "heights_agree", "radio_offset",
            "radio_outliers"]
 
@@ -59,6 +60,27 @@ DIAMETER_BLUR_RATIO = 1.07
 #: the error (0.30 m) it would not any more. Diagnosed on 202: pass 15 measured 1.19,
 #: 1.45 px, and stood 1.7 px off (the height 0.07 m off).
 MAX_ONE_SIDED_PX = 2.0
+#: Largest scatter of the fuselage's midpoints about the fitted axis
+#: (``AircraftDetection.axis_rms_px``) for a detection to be credible [px]. Beyond it,
+#: something else stands on the outline (wing roots, clutter) and the axis may be off by
+#: more than the scatter says, in a way that does not average over the columns. Set on the
+#: cluttered two-camera sets of seeds 101-103 (twin jet, scale 0.3): the photos with a
+#: height scatter up to 0.48 px (101 pass 11, apron: the pair's height 0.02 m off, 0.5 std);
+#: above it, 103 pass 9 (apron, 0.58 px: its axis 0.93 px off, the pair fused 0.109 m high
+#: with a std of 0.036 m) and 101 pass 16 (apron alone, 0.77 px: 0.72 m high, std 0.36 m).
+MAX_AXIS_RMS_PX = 0.5
+
+
+def axis_scatter_credibility(axis_rms_px: float) -> str:
+    """``"ok"`` or why a fuselage whose midpoints scatter `axis_rms_px` [px] about the fitted
+    axis is not credible (:data:`MAX_AXIS_RMS_PX`; NaN: not known, ``"ok"``)."""
+    if math.isfinite(axis_rms_px) and axis_rms_px > MAX_AXIS_RMS_PX:
+        return (f"detection not credible: the fuselage's midpoints scatter {axis_rms_px:.2f} "
+                f"px about its axis (more than {MAX_AXIS_RMS_PX:g} px): something else on "
+                f"its outline")
+    return "ok"
+
+
 #: Largest angle between the fuselage axis and the runway direction in the image [deg]
 #: (pitch, crab and roll of a flyby, seen obliquely).
 MAX_AXIS_DEG = 14.0

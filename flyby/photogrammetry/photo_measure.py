@@ -30,6 +30,7 @@ import numpy as np
 from flyby.photogrammetry.aircraft_detect import AircraftDetection, detect_aircraft
 from flyby.photogrammetry.crosschecks import (
     MAX_ONE_SIDED_PX,
+    axis_scatter_credibility,
     detection_credibility,
     one_sided_width_px,
 )
@@ -266,6 +267,8 @@ def measure_photo(image, camera, lights_m, *, fuselage_length_m: float,
                            fuselage_diameter_m, reference_station_m)
         side = one_sided_width_px(cam, used_det.diameter_px, hr.position_m,
                                   fuselage_diameter_m=fuselage_diameter_m)
+        if status == "ok":
+            status = axis_scatter_credibility(used_det.axis_rms_px)
         if status == "ok" and side > MAX_ONE_SIDED_PX:
             return PhotoMeasurement(
                 f"detection not credible: fuselage {used_det.diameter_px:.1f} px thick, "
