@@ -45,8 +45,9 @@ from flyby.photogrammetry.crosschecks import (
     radio_offset,
     radio_outliers,
 )
+from flyby.photogrammetry.pair_triangulation import triangulate_pair as _triangulate
 from flyby.photogrammetry.photo_measure import PhotoMeasurement, measure_photo
-from flyby.physics.height import fuselage_from_endpoints, triangulate
+from flyby.physics.height import fuselage_from_endpoints
 
 __all__ = ["PhotoMeasurement", "ProcessResult", "measure_photo", "process_folder",
            "read_image", "CENTRELINE_Y_STD_M"]
@@ -226,56 +227,6 @@ def _radio_model(records, meas, radio):
 #: The lateral position of the two cameras' reference points (triangulated) and the one a
 #: photo's fuselage length gives must agree within this many combined std.
 LATERAL_SIGMA = 3.0
-
-
-#: The reference point's standard deviation across the fuselage axis in a triangulation
-#: [px]: ``hypot(TRI_CROSS_STD_PX, axis_rms / sqrt(n_eff))``, the axis fit's own scatter of
-#: midpoints with ``n_eff = n_columns / (TRI_AXIS_CORR_D * diameter)`` independent columns
-#: (neighbouring columns share the outline: one independent in about a diameter). It
-#: replaces the detector's single-photo ``AXIS_STD`` floor (0.13 px, calibrated on the tips
-#: of other renders), which overstated the cross-axis error of the reference point 3 times
-#: in the tower's side view (0.045 px RMS) and understated it in the oblique apron view
-#: where wing roots stand on the outline (axis scatter 0.3-0.5 px, errors 0.35 px).
-#: Set on the cluttered sets of seeds 101-103 (twin jet, scale 0.3): the normalized RMS of
-#: the two-camera heights was 0.82 / 0.27 / 0.61 per set with the detector's cross-axis
-#: std, 0.90 / 0.50 / 1.17 with this (``benchmarks/flyby_clutter.py``; the held-out seeds
-#: are in the README).
-TRI_CROSS_STD_PX = 0.03
-TRI_AXIS_CORR_D = 1.0
-
-
-def _pair_pixel_cov(m: PhotoMeasurement) -> np.ndarray:
-    """The reference point's pixel covariance for a triangulation: the detector's along the
-    axis, :data:`TRI_CROSS_STD_PX` and the axis fit's scatter across it (a picked nose, tail
-    or reference point keeps its own)."""
-    det = m.detection
-    cov = np.asarray(det.reference_cov_px2, float)
-    ax = np.asarray(det.axis_direction, float)
-    if any(not k.startswith("light") for k in m.manual):
-        return cov
-    if not (np.all(np.isfinite(cov)) and np.all(np.isfinite(ax))
-            and math.isfinite(det.axis_rms_px) and det.n_axis_columns > 0
-            and math.isfinite(det.diameter_px) and det.diameter_px > 0):
-        return cov                      # picked points: their own covariance
-    perp = np.array([-ax[1], ax[0]])
-    n_eff = max(1.0, det.n_axis_columns / (TRI_AXIS_CORR_D * det.diameter_px))
-    cross = math.hypot(TRI_CROSS_STD_PX, det.axis_rms_px / math.sqrt(n_eff))
-    return float(ax @ cov @ ax) * np.outer(ax, ax) + cross ** 2 * np.outer(perp, perp)
-
-
-def _triangulate(a: PhotoMeasurement, b: PhotoMeasurement):
-    """The cross-runway triangulation of the reference points of `a` and `b` (on `a`'s
-    ray, :func:`flyby.physics.height.triangulate`), or None where the cameras cannot triangulate."""
-    if any(m.camera is None or m.detection is None or m.pose is None for m in (a, b)):
-        return None
-    try:
-        return triangulate([a.camera, b.camera],
-                           [a.detection.reference_px, b.detection.reference_px],
-                           pixel_covs=[_pair_pixel_cov(a), _pair_pixel_cov(b)],
-                           orientation_covs=[a.pose.covariance, b.pose.covariance],
-                           cross_plane=True)
-    except ValueError:
-        return None
 
 
 def _lateral_disagreement(recs, ms, tri) -> str | None:
