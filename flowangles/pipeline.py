@@ -88,14 +88,12 @@ def calibration_steps(campaign_dir: Path, results: Path, flyby_dir: Path | None,
                           results / "windbox.json",
                           frozenset({"calibrate"} if flights else set())
                           | frozenset({"static"} if with_pe else set())))
-    # The diagnosis refits the model for each candidate effect: on a large campaign it looks
-    # at 8 maneuvers spread over it (all 40 of the default campaign take about 130 s of CPU
-    # with the two workers, some 80 s wall on an idle 2-core machine by the CPU figures, over
-    # the 60 s a demo step may take: benchmarks/diagnose_speed.py).
+    # The diagnosis looks at the whole campaign: the default 40 maneuvers take about 83 s
+    # wall on an idle 2-core machine with its two workers (README, issue 17).
     if flights:
         steps.append(Step("diagnose", "model discrepancy diagnosis", "flowangles",
-                          ["diagnose", str(campaign_dir), "--out", str(results),
-                           "--max-maneuvers", "8"] + with_pe, results / "diagnosis.json",
+                          ["diagnose", str(campaign_dir), "--out", str(results)] + with_pe,
+                          results / "diagnosis.json",
                           frozenset({"static"} if with_pe else set())))
     if report_out is not None:
         argv = ["report", str(campaign_dir), "--results", str(results), "--out",
