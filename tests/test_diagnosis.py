@@ -361,3 +361,41 @@ def test_command_passes_the_campaign_ports_and_the_basic_fit(tmp_path, monkeypat
     assert c.pst_position_error == (5.0, 0.1, 0.0)
     assert c.static_port_position_m == (3.0, 0.0, 0.6)     # the simulator's campaign.toml
     assert c.geometric_height is True                       # every maneuver records oat
+
+
+def test_finding_figure_stays_readable_on_a_whole_campaign():
+    """40 maneuvers side by side: at most MAX_MANEUVER_LABELS names along the top; a score
+    and a likelihood ratio of one size drawn from zero (not a log axis of one decade), each bar
+    labelled with its number."""
+    from types import SimpleNamespace
+
+    import matplotlib.pyplot as plt
+
+    from flowangles.diagnosis.plots import MAX_MANEUVER_LABELS, plot_evidence, plot_residuals
+
+    n, per = 40, 50
+    names = [f"dyn_{i + 1:02d}" for i in range(n)]
+    rng = np.random.default_rng(0)
+    finding = SimpleNamespace(
+        effect="mach_dependence", channel="pda", unit="1/deg", value=-0.0056, evidence={},
+        residuals_before=rng.normal(0, 10, (n * per, 1)),
+        residuals_after=rng.normal(0, 9, (n * per, 1)),
+        rms_before={"pda": 10.4}, rms_after={"pda": 9.9},
+        tests={"score": 43.5, "lr": 42.0})
+    result = SimpleNamespace(
+        findings=[finding], outputs=("pda",), maneuvers=tuple(names),
+        segments=tuple((i * per, (i + 1) * per) for i in range(n)),
+        t=np.concatenate([np.arange(per) * 0.1 for _ in range(n)]))
+    fig, (a0, a1) = plt.subplots(1, 2)
+    plot_residuals(result, 0, a0)
+    labels = [t.get_text().strip() for t in a0.texts]
+    assert 2 <= len(labels) <= MAX_MANEUVER_LABELS and labels[0] == "dyn_01"
+    arts = plot_evidence(result, 0, a1)
+    assert a1.get_yscale() == "linear" and a1.get_ylim()[0] == 0.0
+    assert [a.get_text() for a in arts if hasattr(a, "get_text")] == ["43.5", "42"]
+    # decades apart: a log axis
+    finding.tests = {"score": 5000.0, "lr": 12.0}
+    a1.cla()
+    plot_evidence(result, 0, a1)
+    assert a1.get_yscale() == "log"
+    plt.close(fig)

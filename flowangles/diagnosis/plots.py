@@ -28,6 +28,9 @@ __all__ = ["main_channel", "plot_cost_steps", "plot_evidence", "plot_finding",
            "plot_localisation", "plot_residuals", "write_figures"]
 
 
+#: At most this many maneuver names along a residual plot's top edge (every k-th beyond).
+MAX_MANEUVER_LABELS = 12
+
 def _ax(ax):
     if ax is None:
         import matplotlib.pyplot as plt
@@ -63,7 +66,8 @@ def plot_residuals(result, k: int, ax=None) -> list:
     scale = 1.0 / DEG if unit == "rad" else 1.0
     unit = "deg" if unit == "rad" else unit
     arts, offset = [], 0.0
-    for (a, b), name in zip(result.segments, result.maneuvers, strict=True):
+    every = -(-len(result.maneuvers) // MAX_MANEUVER_LABELS)    # names that stay readable
+    for i, ((a, b), name) in enumerate(zip(result.segments, result.maneuvers, strict=True)):
         t = result.t[a:b] - result.t[a] + offset
         lab = name == result.maneuvers[0]
         arts += ax.plot(t, f.residuals_before[a:b, j] * scale, color="tab:red", lw=0.6,
@@ -71,8 +75,9 @@ def plot_residuals(result, k: int, ax=None) -> list:
         arts += ax.plot(t, f.residuals_after[a:b, j] * scale, color="tab:blue", lw=0.6,
                         label="after" if lab else None)
         arts.append(ax.axvline(offset, color="0.7", lw=0.5))
-        arts.append(ax.text(offset, 1.0, f" {name}", transform=ax.get_xaxis_transform(),
-                            va="top", fontsize=7))
+        if i % every == 0:
+            arts.append(ax.text(offset, 1.0, f" {name}", transform=ax.get_xaxis_transform(),
+                                va="top", fontsize=7))
         offset = t[-1] + 2.0
     ax.set_xlabel("time in maneuver [s] (maneuvers side by side)")
     ax.set_ylabel(f"{ch} residual [{unit}]")
@@ -85,7 +90,8 @@ def plot_residuals(result, k: int, ax=None) -> list:
 def plot_evidence(result, k: int, ax=None) -> list:
     """The finding's evidence: for delays, lags and lever arms the cross-correlation of the
     recording with the starting model against lag (its peak at the delay); otherwise the
-    score statistic against the significance limit."""
+    score and the scaled likelihood-ratio statistics, each bar labelled (log axis only where they
+    differ by decades)."""
     f = _finding(result, k)
     ax = _ax(ax)
     if f.evidence.get("lags"):
@@ -102,7 +108,11 @@ def plot_evidence(result, k: int, ax=None) -> list:
     stat = f.tests.get("score", 0.0)
     lr = f.tests.get("lr", 0.0)
     arts = list(ax.bar(["score test", "LR (scaled)"], [stat, lr], color=["0.5", "tab:blue"]))
-    ax.set_yscale("log")
+    if min(stat, lr) > 0 and max(stat, lr) > 100 * min(stat, lr):
+        ax.set_yscale("log")        # only where the two differ by decades; else from zero
+    for bar, v in zip(list(arts), (stat, lr), strict=True):
+        arts.append(ax.annotate(f"{v:.3g}", (bar.get_x() + bar.get_width() / 2, v),
+                                ha="center", va="bottom", fontsize=8))
     ax.set_ylabel("chi-square statistic")
     ax.set_title(f"{f.effect}: score {stat:.3g}, likelihood ratio {lr:.3g}", fontsize=9)
     return arts
