@@ -20,6 +20,7 @@
 Importable from here (each loaded on first use)::
 
     from flowangles.model import FprModel, SensorInstallation, FprOptions, DelaySettings
+    from flowangles.model import AirDataCorrections, reconstruct, angles_from_pressures
 """
 
 from flyby._lazy import lazy_api
@@ -31,6 +32,19 @@ _API = {
     "DelaySettings": "flowangles.model.fpr_settings",
     "DynamicPressureInput": "flowangles.model.fpr_settings",
     "LocalTerms": "flowangles.model.fpr_settings",
+    "AirDataCorrections": "flowangles.model.maneuver_channels",
+    "correct_pdyn": "flowangles.model.maneuver_channels",
+    "correct_static": "flowangles.model.maneuver_channels",
+    "Conventions": "flowangles.model.kinematic_equations",
+    "DEFAULT_CONVENTIONS": "flowangles.model.kinematic_equations",
+    "FlightPath": "flowangles.model.kinematics",
+    "flight_path": "flowangles.model.kinematics",
+    "reconstruct": "flowangles.model.kinematics",
+    "angles_from_pressures": "flowangles.model.probe",
+    "vane_angle": "flowangles.model.probe",
+    "DelayOperator": "flowangles.model.delays",
+    "delay_signal": "flowangles.model.delays",
+    "savgol_filter": "flowangles.model.savitzky_golay",
 }
 
 __all__ = list(_API)
