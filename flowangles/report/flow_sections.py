@@ -80,8 +80,8 @@ def _mach_of(ctx: Context, names) -> tuple[float, float, float] | None:
 
 def k_points(ctx: Context, which: str) -> list[rp.KPoint]:
     """Points of the K-against-Mach figure: the output error estimate over its maneuvers,
-    estimates by Mach (``by_mach`` list, or extension parameters ``K_alpha_<suffix>`` with a
-    ``mach`` or ``mach_range``), per-maneuver K, and the wind box's 1/C_A1 (1/C_B1)."""
+    estimates by Mach (extension parameters ``K_alpha_<suffix>`` with a ``mach`` or
+    ``mach_range``), per-maneuver K, and the wind box's 1/C_A1 (1/C_B1)."""
     pts: list[rp.KPoint] = []
     est, wb = ctx.res("estimates"), ctx.res("windbox")
 
@@ -105,11 +105,6 @@ def k_points(ctx: Context, which: str) -> list[rp.KPoint]:
         if n.startswith(which + "_") and ("mach" in e.details or "mach_range" in e.details):
             add("output error by Mach", e.value, e.std, None, e.details.get("mach"),
                 e.details.get("mach_range"))
-    for g in ([] if est is None else est.details.get("by_mach") or []):
-        e = (g.get("parameters") or {}).get(which) if isinstance(g, dict) else None
-        if isinstance(e, dict) and isinstance(e.get("value"), (int, float)):
-            add("output error by Mach", e["value"], e.get("std"),
-                _mach_of(ctx, g.get("maneuvers") or []), g.get("mach"), g.get("mach_range"))
     for m in ([] if est is None else est.maneuvers):
         e = m.parameters.get(which)
         if e is not None:
