@@ -31,7 +31,7 @@ from flyby.photogrammetry.aircraft_candidates import (
     segment_candidates,
 )
 from flyby.photogrammetry.crosschecks import DIAMETER_RATIO
-from flyby.photogrammetry.detection_result import AircraftDetection, not_found
+from flyby.photogrammetry.detection_result import AircraftDetection, DeclaredFuselage, not_found
 from flyby.photogrammetry.silhouette import measure_silhouette
 from flyby.photogrammetry.sky_background import colour_difference, sky_model
 from flyby.physics.camera import as_camera
@@ -102,9 +102,9 @@ def detect_aircraft(image, *, fuselage_length_m: float, fuselage_diameter_m: flo
     if sky.sum() < 100:
         return not_found("no sky in the image to see the aircraft against")
     if cam is not None and region is None:
-        return _detect_with_geometry(img, small, f, cam, fuselage_length_m,
-                                     fuselage_diameter_m, reference_station_m, nose_direction,
-                                     min_length_px, predicted_px)
+        fus = DeclaredFuselage(fuselage_length_m, fuselage_diameter_m, reference_station_m,
+                               nose_direction)
+        return _detect_with_geometry(img, small, f, cam, fus, min_length_px, predicted_px)
     diff = colour_difference(small, sky_model(small, sky))
     noise = 1.4826 * float(np.median(np.abs(diff[sky] - np.median(diff[sky])))) + 0.5
     coarse = (diff > max(25.0, 6.0 * noise)) & sky
@@ -123,12 +123,14 @@ def detect_aircraft(image, *, fuselage_length_m: float, fuselage_diameter_m: flo
                               fuselage_diameter_m, reference_station_m, nose_direction, None)
 
 
-def _detect_with_geometry(img, small, f, cam, length_m, diam_m, ref_m, nose_direction,
-                          min_length_px, predicted_px=None):
+def _detect_with_geometry(img, small, f, cam, fus: DeclaredFuselage, min_length_px,
+                          predicted_px=None):
     """The aircraft among the candidate silhouettes by shape evidence (issue 13): the size a
-    fuselage of the declared dimensions has where the pass geometry puts it, the direction
-    of the runway, sharp edges; against a local median background, so that clouds, the
-    treeline and the ground do not pass for the aircraft."""
+    fuselage of the declared dimensions `fus` has where the pass geometry puts it, the
+    direction of the runway, sharp edges; against a local median background, so that
+    clouds, the treeline and the ground do not pass for the aircraft."""
+    length_m, diam_m = fus.length_m, fus.diameter_m
+    ref_m, nose_direction = fus.reference_station_m, fus.nose_direction
     sh, sw = small.shape[:2]
     region = search_region(cam, f, sh, sw)
     if region.sum() < 100:

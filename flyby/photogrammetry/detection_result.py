@@ -8,7 +8,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["AircraftDetection", "not_found"]
+__all__ = ["AircraftDetection", "DeclaredFuselage", "not_found"]
+
+
+@dataclass(frozen=True)
+class DeclaredFuselage:
+    """The fuselage the detection looks for, as the user declared it (issue 16: these
+    travel together through the detection's internal steps).
+
+    Attributes
+    ----------
+    length_m : float
+        Nose tip to tail-cone tip [m].
+    diameter_m : float
+        Fuselage diameter [m].
+    reference_station_m : float
+        The reference point on the axis, this far aft of the nose tip [m].
+    nose_direction : float or None
+        Sign of the image u-component from tail to nose, when known (+1: nose right).
+    """
+
+    length_m: float
+    diameter_m: float
+    reference_station_m: float
+    nose_direction: float | None = None
 
 
 @dataclass(frozen=True)
