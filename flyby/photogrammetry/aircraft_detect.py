@@ -32,7 +32,7 @@ from flyby.photogrammetry.aircraft_candidates import (
 )
 from flyby.photogrammetry.crosschecks import DIAMETER_RATIO
 from flyby.photogrammetry.detection_result import AircraftDetection, DeclaredFuselage, not_found
-from flyby.photogrammetry.silhouette import measure_silhouette
+from flyby.photogrammetry.silhouette import CoarseBlob, measure_silhouette
 from flyby.photogrammetry.sky_background import colour_difference, sky_model
 from flyby.physics.camera import as_camera
 from flyby.physics.height import fuselage_from_endpoints
@@ -119,8 +119,10 @@ def detect_aircraft(image, *, fuselage_length_m: float, fuselage_diameter_m: flo
                           f"{max(bw, bh) * f} px)")
     if x == 0 or y == 0 or x + bw >= sw or y + bh >= sh:
         return not_found("aircraft cut by the image border")
-    return measure_silhouette(img, labels == best, f, (x, y, bw, bh), cam, fuselage_length_m,
-                              fuselage_diameter_m, reference_station_m, nose_direction, None)
+    fus = DeclaredFuselage(fuselage_length_m, fuselage_diameter_m, reference_station_m,
+                           nose_direction)
+    return measure_silhouette(img, CoarseBlob(labels == best, f, (x, y, bw, bh)), cam, fus,
+                              None)
 
 
 def _detect_with_geometry(img, small, f, cam, fus: DeclaredFuselage, min_length_px,
@@ -130,7 +132,6 @@ def _detect_with_geometry(img, small, f, cam, fus: DeclaredFuselage, min_length_
     direction of the runway, sharp edges; against a local median background, so that
     clouds, the treeline and the ground do not pass for the aircraft."""
     length_m, diam_m = fus.length_m, fus.diameter_m
-    ref_m, nose_direction = fus.reference_station_m, fus.nose_direction
     sh, sw = small.shape[:2]
     region = search_region(cam, f, sh, sw)
     if region.sum() < 100:
@@ -167,8 +168,8 @@ def _detect_with_geometry(img, small, f, cam, fus: DeclaredFuselage, min_length_
     first = None
     # the best candidate that measures
     for best in sorted(good, key=lambda c: candidate_score(c, pred))[:3]:
-        args = (img, best["labels"] == best["k"], f, best["box"], cam, length_m, diam_m,
-                ref_m, nose_direction, best["axis"])
+        args = (img, CoarseBlob(best["labels"] == best["k"], f, best["box"]), cam, fus,
+                best["axis"])
         det = measure_silhouette(*args, local=True, diam_px=best["dp"])
         if det.found and not diameter_credible(cam, det, length_m, diam_m):
             # the haze over a treeline brought under the belly by the inpainting (too

@@ -12,11 +12,17 @@ keeps a faint fin. The fuselage is then measured in it
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 from scipy import ndimage
 
-from flyby.photogrammetry.detection_result import AircraftDetection, not_found
+from flyby.photogrammetry.detection_result import (
+    AircraftDetection,
+    DeclaredFuselage,
+    not_found,
+)
 from flyby.photogrammetry.fuselage_axis import measure_fuselage
 from flyby.photogrammetry.sky_background import (
     colour_difference,
@@ -25,20 +31,39 @@ from flyby.photogrammetry.sky_background import (
     sky_model,
 )
 
-__all__ = ["measure_silhouette"]
+__all__ = ["CoarseBlob", "measure_silhouette"]
 
 
-def measure_silhouette(img, blob_small, f, box, cam, length_m, diam_m, ref_m, nose_direction,
-                       axis0, local: bool = False, diam_px: float = np.nan,
+@dataclass(frozen=True)
+class CoarseBlob:
+    """A candidate silhouette as found in the reduced image.
+
+    Attributes
+    ----------
+    mask_small : ndarray bool (h, w)
+        The blob in the reduced image.
+    reduction : int
+        The reduction factor of that image (full-resolution px per reduced px).
+    box : tuple (x, y, bw, bh)
+        The blob's bounding box in the reduced image [reduced px].
+    """
+
+    mask_small: np.ndarray
+    reduction: int
+    box: tuple
+
+
+def measure_silhouette(img, coarse: CoarseBlob, cam, fus: DeclaredFuselage, axis0,
+                       local: bool = False, diam_px: float = np.nan,
                        rows: bool = False) -> AircraftDetection:
-    """Silhouette in the full-resolution crop about the coarse blob `blob_small` (reduced
-    image, reduction `f`, bounding box `box`), then
-    :func:`flyby.photogrammetry.fuselage_axis.measure_fuselage`.
+    """Silhouette in the full-resolution crop about the coarse blob `coarse` (its mask in
+    the reduced image, the reduction and its bounding box) of the declared fuselage `fus`,
+    then :func:`flyby.photogrammetry.fuselage_axis.measure_fuselage`.
     `local`: the background is a median of the crop (clutter: treeline, clouds) instead of
     the smooth sky model; where that is not smooth, inpainted under the aircraft from
     around it (Telea's), or with `rows` carried along the rows (:func:`row_background`)."""
+    blob_small, f, (x, y, bw, bh) = coarse.mask_small, coarse.reduction, coarse.box
     h, w = img.shape[:2]
-    x, y, bw, bh = box
     pad = max(10, int(0.15 * max(bw, bh) * f))
     tall = max(bh, 0.4 * bw) * f               # the aircraft's height in the image, at least
     pad_v = pad if not local else max(pad, int(0.5 * tall))
@@ -92,6 +117,7 @@ def measure_silhouette(img, blob_small, f, box, cam, length_m, diam_m, ref_m, no
     if cam is not None:
         d = cam.unproject(np.array([0.5 * (u0 + u1), 0.5 * (v0 + v1)]))
         side = float(np.degrees(np.arccos(min(abs(d[0]) / np.linalg.norm(d), 1.0))))
-    return measure_fuselage(dcrop, mask, thr, (u0, v0, u1, v1), cam, length_m, diam_m, ref_m,
-                            nose_direction, axis0, mask_low, side)
+    return measure_fuselage(dcrop, mask, thr, (u0, v0, u1, v1), cam, fus.length_m,
+                            fus.diameter_m, fus.reference_station_m, fus.nose_direction, axis0,
+                            mask_low, side)
 
