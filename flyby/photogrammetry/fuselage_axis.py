@@ -18,14 +18,20 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
-from flyby.photogrammetry.detection_result import AircraftDetection, not_found
+from flyby.photogrammetry.detection_result import (
+    AircraftDetection,
+    DeclaredFuselage,
+    not_found,
+)
 from flyby.photogrammetry.nose_tail import nose_end
 from flyby.physics.height import fuselage_from_endpoints
 
-__all__ = ["TIP_STD", "AXIS_STD", "TIP_OBLIQUE", "measure_fuselage"]
+__all__ = ["TIP_STD", "AXIS_STD", "TIP_OBLIQUE", "SilhouetteCrop", "measure_fuselage"]
 
 #: Standard deviations of a fuselage tip along the axis and of the axis across it, as
 #: ``(constant [px], fraction of the apparent fuselage length [-])`` added in quadrature;
@@ -96,10 +102,39 @@ def _tip(profile, inside, c_start, step):
                                           limb=False)[0])
 
 
-def measure_fuselage(dcrop, mask, thr, bbox, cam, length_m, diam_m, ref_m, nose_direction,
-                     axis0=None, mask_low=None, side_angle_deg=None) -> AircraftDetection:
-    """The fuselage of silhouette `mask` (crop at `bbox`'s corner) in the colour difference
-    `dcrop` (threshold `thr`): axis, tips, nose and tail, reference point, covariances."""
+@dataclass(frozen=True)
+class SilhouetteCrop:
+    """The aircraft's silhouette in a full-resolution crop of the image.
+
+    Attributes
+    ----------
+    difference : ndarray (h, w)
+        Colour difference from the background in the crop.
+    mask : ndarray bool (h, w)
+        The silhouette: `difference` beyond `threshold`.
+    threshold : float
+        The silhouette's threshold on `difference`.
+    bbox : tuple (u0, v0, u1, v1)
+        The crop in the image [px].
+    mask_low : ndarray bool (h, w) or None
+        The silhouette at a lower threshold (keeps a faint fin).
+    """
+
+    difference: np.ndarray
+    mask: np.ndarray
+    threshold: float
+    bbox: tuple
+    mask_low: np.ndarray | None = None
+
+
+def measure_fuselage(crop: SilhouetteCrop, cam, fus: DeclaredFuselage, axis0=None,
+                     side_angle_deg=None) -> AircraftDetection:
+    """The fuselage of the silhouette `crop` (its mask, colour difference and threshold) of
+    the declared fuselage `fus`: axis, tips, nose and tail, reference point, covariances."""
+    dcrop, mask, thr, bbox, mask_low = (crop.difference, crop.mask, crop.threshold, crop.bbox,
+                                        crop.mask_low)
+    length_m, diam_m = fus.length_m, fus.diameter_m
+    ref_m, nose_direction = fus.reference_station_m, fus.nose_direction
     u0, v0 = bbox[:2]
     vv, uu = np.nonzero(mask)
     m = np.array([uu.mean(), vv.mean()])

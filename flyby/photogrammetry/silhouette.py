@@ -23,7 +23,7 @@ from flyby.photogrammetry.detection_result import (
     DeclaredFuselage,
     not_found,
 )
-from flyby.photogrammetry.fuselage_axis import measure_fuselage
+from flyby.photogrammetry.fuselage_axis import SilhouetteCrop, measure_fuselage
 from flyby.photogrammetry.sky_background import (
     colour_difference,
     inpainted_background,
@@ -117,7 +117,6 @@ def measure_silhouette(img, coarse: CoarseBlob, cam, fus: DeclaredFuselage, axis
     if cam is not None:
         d = cam.unproject(np.array([0.5 * (u0 + u1), 0.5 * (v0 + v1)]))
         side = float(np.degrees(np.arccos(min(abs(d[0]) / np.linalg.norm(d), 1.0))))
-    return measure_fuselage(dcrop, mask, thr, (u0, v0, u1, v1), cam, fus.length_m,
-                            fus.diameter_m, fus.reference_station_m, fus.nose_direction, axis0,
-                            mask_low, side)
+    return measure_fuselage(SilhouetteCrop(dcrop, mask, thr, (u0, v0, u1, v1), mask_low), cam,
+                            fus, axis0, side)
 
