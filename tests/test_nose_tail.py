@@ -4,7 +4,7 @@ axis frame."""
 import numpy as np
 import pytest
 
-from flyby.photogrammetry.nose_tail import nose_end
+from flyby.photogrammetry.nose_tail import AxisFrame, nose_end
 
 R0 = 50
 E = np.array([1.0, 0.0])          # axis frame columns along image u
@@ -35,23 +35,23 @@ def fuselage(fin_at=None, blunt_at=None):
 ])
 def test_the_fin_and_the_taper_tell_the_nose(fin, blunt, right, evidence):
     m = fuselage(fin, blunt)
-    assert nose_end(m, m, R0, NVEC, E, 10.0, 90.0) == (right, evidence)
+    assert nose_end(AxisFrame(m, m, R0, NVEC, E), 10.0, 90.0) == (right, evidence)
 
 
 def test_contradicting_or_missing_evidence_is_ambiguous_and_the_direction_decides():
     m = fuselage("right", "right")            # the fin at the blunt end
-    right, ev = nose_end(m, m, R0, NVEC, E, 10.0, 90.0)
+    right, ev = nose_end(AxisFrame(m, m, R0, NVEC, E), 10.0, 90.0)
     assert ev.startswith("ambiguous: the fin stands at the blunt end")
     plain = fuselage()
-    assert nose_end(plain, plain, R0, NVEC, E, 10.0, 90.0)[1].startswith("ambiguous")
+    assert nose_end(AxisFrame(plain, plain, R0, NVEC, E), 10.0, 90.0)[1].startswith("ambiguous")
     for sign in (+1.0, -1.0):
-        assert nose_end(m, m, R0, NVEC, E, 10.0, 90.0, nose_direction=sign) == (
+        assert nose_end(AxisFrame(m, m, R0, NVEC, E), 10.0, 90.0, nose_direction=sign) == (
             sign > 0, "direction of flight")
 
 
 def test_the_taper_is_not_used_seen_obliquely_and_a_faint_fin_on_the_low_mask():
     m = fuselage(None, "right")
-    assert nose_end(m, m, R0, NVEC, E, 10.0, 90.0, side_angle_deg=50.0)[1].startswith(
+    assert nose_end(AxisFrame(m, m, R0, NVEC, E), 10.0, 90.0, side_angle_deg=50.0)[1].startswith(
         "ambiguous")
     body, low = fuselage(), fuselage("left")   # the fin only above the lower threshold
-    assert nose_end(body, low, R0, NVEC, E, 10.0, 90.0) == (True, "fin")
+    assert nose_end(AxisFrame(body, low, R0, NVEC, E), 10.0, 90.0) == (True, "fin")

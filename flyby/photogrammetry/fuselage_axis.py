@@ -28,7 +28,7 @@ from flyby.photogrammetry.detection_result import (
     DeclaredFuselage,
     not_found,
 )
-from flyby.photogrammetry.nose_tail import nose_end
+from flyby.photogrammetry.nose_tail import AxisFrame, nose_end
 from flyby.physics.height import fuselage_from_endpoints
 
 __all__ = ["TIP_STD", "AXIS_STD", "TIP_OBLIQUE", "SilhouetteCrop", "measure_fuselage"]
@@ -199,7 +199,7 @@ def measure_fuselage(crop: SilhouetteCrop, cam, fus: DeclaredFuselage, axis0=Non
     if mask_low is not None:
         inside_low = cv2.warpAffine(mask_low.astype(np.float32), mat, (size, size),
                                     flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP) > 0.5
-    nose_right, evidence = nose_end(inside, inside_low, r0, nvec, e, left, right,
+    nose_right, evidence = nose_end(AxisFrame(inside, inside_low, r0, nvec, e), left, right,
                                     nose_direction, side_angle_deg)
     c_nose, c_tail = (right, left) if nose_right else (left, right)
     nose = m + (c_nose - c0) * e + [u0, v0]

@@ -10,24 +10,43 @@ answer is ``ambiguous`` and the pass must settle it.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["nose_end"]
+__all__ = ["AxisFrame", "nose_end"]
 
 
-def nose_end(inside, inside_low, r0, nvec, e, left, right, nose_direction=None,
+@dataclass(frozen=True)
+class AxisFrame:
+    """The silhouette resampled in the frame of the fuselage axis.
+
+    Attributes
+    ----------
+    inside, inside_low : ndarray bool (n, n)
+        The silhouette, and its mask of lower threshold, in the axis frame (the axis along
+        row `r0`).
+    r0 : int
+        The axis row.
+    nvec, e : ndarray (2,)
+        Image directions across the axis (the frame's rows grow along it) and along it.
+    """
+
+    inside: np.ndarray
+    inside_low: np.ndarray
+    r0: int
+    nvec: np.ndarray
+    e: np.ndarray
+
+
+def nose_end(frame: AxisFrame, left, right, nose_direction=None,
              side_angle_deg=None) -> tuple[bool, str]:
     """Whether the nose is the `right` tip (larger column) of the axis frame, and what told.
 
     Parameters
     ----------
-    inside, inside_low : ndarray bool (n, n)
-        The silhouette, and its mask of lower threshold, resampled in the axis frame (the
-        axis along row `r0`).
-    r0 : int
-        The axis row.
-    nvec, e : ndarray (2,)
-        Image directions across the axis (the frame's rows grow along it) and along it.
+    frame : AxisFrame
+        The silhouette and its mask of lower threshold in the axis frame.
     left, right : float
         Sub-pixel columns of the two tips.
     nose_direction : float, optional
@@ -42,6 +61,8 @@ def nose_end(inside, inside_low, r0, nvec, e, left, right, nose_direction=None,
         Nose at `right`; the evidence: ``direction of flight``, ``fin``, ``taper``,
         ``fin and taper`` or ``ambiguous: ...``.
     """
+    inside, inside_low, r0, nvec, e = (frame.inside, frame.inside_low, frame.r0, frame.nvec,
+                                       frame.e)
     # The tail is the end where the silhouette reaches high above the axis (the fin; seen
     # on a mask of lower threshold: a white fin against a hazy sky has little contrast).
     up = -1 if nvec[1] > 0 else 1                       # row direction of image-up
