@@ -12,13 +12,34 @@ thick). :func:`candidate_score` ranks those that may be the aircraft.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
 from flyby.photogrammetry.sky_background import colour_difference, column_median
 
-__all__ = ["LEVELS", "expected_fuselage_px", "search_region", "segment_candidates",
-           "candidate_evidence", "candidate_score", "cut_aircraft"]
+__all__ = ["LEVELS", "ReducedImage", "expected_fuselage_px", "search_region",
+           "segment_candidates", "candidate_evidence", "candidate_score", "cut_aircraft"]
+
+
+@dataclass(frozen=True)
+class ReducedImage:
+    """What the candidates are measured on in the reduced image.
+
+    Attributes
+    ----------
+    difference : ndarray (sh, sw)
+        Colour difference from the running column median [DN].
+    gradient : ndarray (sh, sw)
+        Grey-level gradient magnitude (Sobel, over 8) [DN/px].
+    reduction : int
+        Full-resolution px per reduced px.
+    """
+
+    difference: np.ndarray
+    gradient: np.ndarray
+    reduction: int
 
 
 def expected_fuselage_px(cam, uv, length_m: float, diam_m: float, y_m: float = 0.0):
@@ -78,6 +99,7 @@ def segment_candidates(small, f, cam, region, lp, length_m, diam_m, min_length_p
     vals = dsmall[region]
     noise = 1.4826 * float(np.median(np.abs(vals - np.median(vals)))) + 0.5
     base = max(10.0, 5.0 * noise)
+    reduced = ReducedImage(dsmall, grad, f)
     cands, seen = [], set()
     for level in LEVELS:
         mask = ((dsmall > base * level) & region).astype(np.uint8)
@@ -91,8 +113,7 @@ def segment_candidates(small, f, cam, region, lp, length_m, diam_m, min_length_p
             if key in seen:
                 continue
             seen.add(key)
-            c = candidate_evidence(labels, k, stats, f, cam, length_m, diam_m, dsmall, grad,
-                                   sw, sh)
+            c = candidate_evidence(labels, k, stats, reduced, cam, length_m, diam_m)
             c["labels"], c["level"] = labels, level
             cands.append(c)
     return cands
@@ -107,9 +128,13 @@ def candidate_score(c, pred=None) -> float:
         - min(c["sharp"], 0.6) / 0.2 + 0.5 * np.log(c["level"]) + near
 
 
-def candidate_evidence(labels, k, stats, f, cam, length_m, diam_m, dsmall, grad, sw, sh):
-    """Shape evidence of component `k`: a dict, with ``reject`` saying why it is not the
-    aircraft (empty when it may be)."""
+def candidate_evidence(labels, k, stats, reduced: ReducedImage, cam, length_m, diam_m):
+    """Shape evidence of component `k` (of `labels`, `stats` from
+    ``cv2.connectedComponentsWithStats`` on the reduced image `reduced`) for a fuselage of
+    `length_m`, `diam_m`: a dict, with ``reject`` saying why it is not the aircraft (empty
+    when it may be)."""
+    f, dsmall, grad = reduced.reduction, reduced.difference, reduced.gradient
+    sh, sw = dsmall.shape[:2]
     x, y, bw, bh, area = stats[k]
     sub = labels[y:y + bh, x:x + bw] == k
     vv, uu = np.nonzero(sub)
