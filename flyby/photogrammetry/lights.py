@@ -27,7 +27,7 @@ from scipy.optimize import linear_sum_assignment
 from flyby.photogrammetry.pose import PoseResult, refine_pose
 from flyby.physics.camera import as_camera, look_at_orientation, orientation_from_rotation
 
-__all__ = ["Spots", "LightMatch", "detect_spots", "match_lights", "to_gray",
+__all__ = ["Spots", "LightMatch", "MatchGates", "detect_spots", "match_lights", "to_gray",
            "CENTROID_SIGMA_FLOOR_PX"]
 
 #: Floor of the centroid standard deviation [px], from rendered photos (tests and
@@ -270,9 +270,31 @@ def _assign(pred, spots_uv, gate, forbidden=None):
     return r[keep], c[keep]
 
 
+@dataclass(frozen=True)
+class MatchGates:
+    """Which lights a match keeps (:func:`match_lights`).
+
+    Attributes
+    ----------
+    gate_px : float
+        Matching gate after the first refinement [px].
+    edge_margin_px : float
+        Lights predicted closer than this to the image border are not used [px].
+    min_lights : int
+        Fewer matched lights is a failure.
+    outlier_px : float
+        A matched light is dropped while its residual exceeds ``max(outlier_px,
+        5 sigma_px)`` [px].
+    """
+
+    gate_px: float = 3.0
+    edge_margin_px: float = 7.0
+    min_lights: int = 4
+    outlier_px: float = 0.3
+
+
 def match_lights(spots: Spots | np.ndarray, lights_m, camera, *, max_rotation_deg: float = 8.0,
-                 gate_px: float = 3.0, edge_margin_px: float = 7.0, min_lights: int = 4,
-                 outlier_px: float = 0.3, estimate_position: bool = False,
+                 gates: MatchGates = MatchGates(), estimate_position: bool = False,
                  sigma_floor_px: float = CENTROID_SIGMA_FLOOR_PX) -> LightMatch:
     """Match surveyed lights to detected spots and refine the camera orientation.
 
@@ -287,15 +309,8 @@ def match_lights(spots: Spots | np.ndarray, lights_m, camera, *, max_rotation_de
         assumed to look at the runway origin, level, and `max_rotation_deg` is widened).
     max_rotation_deg : float
         Largest error of the first-guess orientation [deg].
-    gate_px : float
-        Matching gate after the first refinement [px].
-    edge_margin_px : float
-        Lights predicted closer than this to the image border are not used [px].
-    min_lights : int
-        Fewer matched lights is a failure.
-    outlier_px : float
-        A matched light is dropped while its residual exceeds ``max(outlier_px,
-        5 sigma_px)`` [px].
+    gates : MatchGates
+        The matching gate, edge margin, least number of lights and outlier limit.
     estimate_position : bool
         Also refine the projection centre (see :func:`flyby.photogrammetry.pose.refine_pose`).
     sigma_floor_px : float
@@ -306,6 +321,8 @@ def match_lights(spots: Spots | np.ndarray, lights_m, camera, *, max_rotation_de
     -------
     LightMatch
     """
+    gate_px, edge_margin_px = gates.gate_px, gates.edge_margin_px
+    min_lights, outlier_px = gates.min_lights, gates.outlier_px
     lights = np.asarray(lights_m, float).reshape(-1, 3)
     if isinstance(spots, Spots):
         uv_all = spots.uv
