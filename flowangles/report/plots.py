@@ -13,6 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# the flyby's Fig. 4, drawn by the one function flyby static uses
+from flyby.static.plots import plot_heights_by_source
+
 __all__ = [
     "KT",
     "KPoint",
@@ -89,33 +92,6 @@ def plot_photo(image: np.ndarray, title: str = "", ax=None):
     ax.set_axis_off()
     if title:
         ax.set_title(title, fontsize=9)
-    return art
-
-
-def plot_heights_by_source(pe, ax=None):
-    """Height of the reference point per pass by camera, fused and radio (paper Fig. 4), of
-    a :class:`~flyby.static.position_error_file.PositionErrorFile`."""
-    ax = _axes(ax)
-    pts = pe.points
-    idx = np.arange(1, len(pts) + 1)
-    cams = sorted({c for p in pts for c in p.heights_by_camera})
-    art = []
-    for j, cam in enumerate(cams):
-        h = [_f(p.heights_by_camera.get(cam)) for p in pts]
-        art += ax.plot(idx, h, "os^vD"[j % 5], mfc="none", label=f"camera {cam}")
-    fused = np.array([p.height_m for p in pts])
-    err = np.array([p.height_std_m for p in pts])
-    art.append(ax.errorbar(idx, fused, yerr=1.96 * np.nan_to_num(err), fmt="k.", capsize=3,
-                           label="fused (95 %)"))
-    radio = np.array([p.height_radio_m for p in pts])
-    if np.any(np.isfinite(radio)):
-        art += ax.plot(idx, radio, "x", color="tab:red", label="radio altimeter")
-    ax.set_xlabel("flyby pass")
-    ax.set_ylabel("height above runway [m]")
-    ax.set_xticks(idx)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("Height of the reference point by source")
     return art
 
 

@@ -34,7 +34,10 @@ def _axes(ax):
 
 
 def plot_heights_by_source(cal, ax=None):
-    """Height of the reference point above the runway per pass, by source (Fig. 4)."""
+    """Height of the reference point above the runway per pass, by source (Fig. 4), of a
+    :class:`~flyby.static.static_calibration.StaticCalibration` or of position_error.json read
+    back (:class:`~flyby.static.position_error_file.PositionErrorFile`): both hold the passes'
+    :class:`~flyby.static.flyby_passes.PassPoint`."""
     ax = _axes(ax)
     pts = cal.points
     idx = np.arange(1, len(pts) + 1)
@@ -42,11 +45,12 @@ def plot_heights_by_source(cal, ax=None):
     cameras = sorted({c for p in pts for c in p.heights_by_camera})
     markers = "os^vD"
     for j, cam in enumerate(cameras):
-        h = [p.heights_by_camera.get(cam, np.nan) for p in pts]
+        h = [np.nan if p.heights_by_camera.get(cam) is None else
+             float(p.heights_by_camera[cam]) for p in pts]
         artists += ax.plot(idx, h, markers[j % 5], mfc="none", label=f"camera {cam}")
     fused = np.array([p.height_m for p in pts])
     err = np.array([p.height_std_m for p in pts])
-    artists.append(ax.errorbar(idx, fused, yerr=1.96 * err, fmt="k.", capsize=3,
+    artists.append(ax.errorbar(idx, fused, yerr=1.96 * np.nan_to_num(err), fmt="k.", capsize=3,
                                label="fused (95 %)"))
     radio = np.array([p.height_radio_m for p in pts])
     if np.any(np.isfinite(radio)):
